@@ -1,0 +1,10 @@
+if(NOT NEUROSERVO_BUILD_BENCH)
+  return()
+endif()
+# One folder of benchmarks per area; each owns its CMakeLists.txt.
+file(GLOB children RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/*)
+foreach(child ${children})
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${child}/CMakeLists.txt)
+    add_subdirectory(${child})
+  endif()
+endforeach()

@@ -1,0 +1,10 @@
+if(NOT NEUROSERVO_BUILD_TESTS)
+  return()
+endif()
+# One folder of tests per library or service; each owns its CMakeLists.txt.
+file(GLOB children RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/*)
+foreach(child ${children})
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${child}/CMakeLists.txt)
+    add_subdirectory(${child})
+  endif()
+endforeach()
