@@ -1,0 +1,126 @@
+#pragma once
+// A spiking network built from a NetworkDesc: the batched STBP path (forward + BPTT with
+// surrogate gradients) and the sparse batch-1 inference path for the control loop.
+#include "neuroservo/snn/description.hpp"
+
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace neuroservo::snn {
+
+/// Per-layer statistics of one inference window.
+struct LayerStats {
+  std::string name, type;
+  long neurons = 0;
+  long spikes = 0;        ///< spikes emitted in the window (pooling: nonzero outputs)
+  double firing_rate = 0; ///< spikes / (neurons * T)
+  long synops = 0;        ///< synaptic operations actually done (active inputs x fan-out)
+  double cost_model = 0;  ///< dense cost of eqs. 5-6 for the same window
+};
+
+class Network {
+ public:
+  /// Builds the layers and initialises weights: trainable ones from desc.seed, the LSM reservoirs
+  /// from their own seeds (so ensemble members differ only by seed).
+  explicit Network(NetworkDesc desc);
+  ~Network();
+  Network(const Network&);
+  Network& operator=(const Network&);
+
+  const NetworkDesc& description() const { return desc_; }
+  int steps() const { return desc_.steps; }
+  long input_size() const;
+  long output_size() const;
+
+  /// All trainable weights and biases, flat (layout fixed by the description).
+  const Vector& parameters() const { return params_; }
+  void set_parameters(const Vector& p);
+  /// Non-trainable weights (LSM reservoirs, fixed connections), saved in model files too.
+  const Vector& fixed_weights() const { return fixed_; }
+  void set_fixed_weights(const Vector& f);
+
+  /// Population-encodes input values (needs input coding in the description).
+  Raster encode_input(const std::vector<double>& values) const;
+  /// Decodes output spike counts (one per output neuron, summed over the window).
+  std::vector<double> decode_output(const Vector& counts) const;
+
+  /// Verification mode for gradient checks: spikes become sigmoid(slope (U - V_th)), so the loss
+  /// is smooth and BPTT with the sigmoid surrogate is its exact gradient. Never for real use.
+  void set_smooth_forward(bool on) { smooth_ = on; }
+  bool smooth_forward() const { return smooth_; }
+
+  /// Scratch memory of the batched path (one per thread; reused across calls).
+  struct Workspace;
+  struct WorkspaceDeleter {
+    void operator()(Workspace* w) const;
+  };
+  using WorkspacePtr = std::unique_ptr<Workspace, WorkspaceDeleter>;
+  WorkspacePtr make_workspace() const;
+
+  /// Batched forward + BPTT over samples [begin, end): returns the summed loss
+  /// sum_b mean_j ((v^_j - v_j) / (hi_j - lo_j))^2 and adds scale * d(loss)/d(params) to *grad
+  /// (grad may be null: forward only). Thread-safe for distinct workspaces.
+  double loss_and_gradient(const std::vector<Raster>& inputs, const std::vector<Vector>& targets,
+                           size_t begin, size_t end, double scale, Vector* grad,
+                           Workspace& ws) const;
+  /// Output spike counts of the batched path (n_out x batch), for evaluation.
+  Matrix forward_counts(const std::vector<Raster>& inputs, size_t begin, size_t end,
+                        Workspace& ws) const;
+
+  // Internals shared with InferenceSession.
+  struct Conn {
+    int src = 0, begin = 0, end = 0;
+    Sign sign = Sign::free;
+    bool trainable = true;
+    long offset = 0;  ///< into params_ (trainable) or fixed_
+    int rows = 0, cols = 0;
+  };
+  struct Node {
+    LayerType type = LayerType::dense;
+    long n = 0;
+    LifParams lif;
+    long bias_offset = -1;  ///< into params_, -1 = no bias
+    std::vector<Conn> conns;
+    long rec_offset = -1;   ///< LSM recurrent matrix n x n in fixed_
+    std::vector<std::pair<int, Scalar>> gated_by;  ///< (gate node, strength)
+    // spatial geometry (conv / pool): input C,H,W and output C,H,W
+    int ci = 0, hi = 0, wi = 0, co = 0, ho = 0, wo = 0, k = 1, stride = 1, pad = 0;
+  };
+  const std::vector<Node>& nodes() const { return nodes_; }
+  /// Effective weight matrix of connection c of node k (sign constraint applied).
+  const Matrix& weight(int k, int c) const { return weff_[k][c]; }
+  const Matrix& recurrent(int k) const { return wrec_[k]; }
+  Scalar bias(int k, long i) const { return params_[nodes_[k].bias_offset + i]; }
+
+ private:
+  void sync_weights();
+  NetworkDesc desc_;
+  std::vector<Node> nodes_;
+  Vector params_, fixed_;
+  std::vector<std::vector<Matrix>> weff_;
+  std::vector<Matrix> wrec_;
+  bool smooth_ = false;
+};
+
+/// The batch-1 inference path for the control loop: event-driven, only spiking inputs touch their
+/// weight columns. Holds its buffers; one session per thread. Keeps a reference to the network.
+class InferenceSession {
+ public:
+  explicit InferenceSession(const Network& net);
+  /// Runs one window of T steps from rest; returns spike counts per output neuron.
+  const Vector& run(const Raster& input);
+  std::vector<double> decoded() const { return net_.decode_output(counts_); }
+  /// Statistics of the last run, one entry per layer (input included).
+  const std::vector<LayerStats>& stats() const { return stats_; }
+
+ private:
+  const Network& net_;
+  std::vector<Vector> u_, i_, val_;
+  std::vector<std::vector<int>> active_, prev_active_;
+  std::vector<std::vector<char>> spiked_;
+  Vector counts_;
+  std::vector<LayerStats> stats_;
+};
+
+}  // namespace neuroservo::snn

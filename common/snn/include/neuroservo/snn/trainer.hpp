@@ -1,0 +1,72 @@
+#pragma once
+// STBP training: minibatch BPTT with surrogate gradients (Network::loss_and_gradient), Adam,
+// two threads, deterministic for a seed.
+#include "neuroservo/snn/network.hpp"
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace neuroservo::snn {
+
+/// Samples: input rasters (n_in x T, or one column for constant inputs) and target values in the
+/// order of the output coding.
+struct Dataset {
+  std::vector<Raster> inputs;
+  std::vector<Vector> targets;
+  size_t size() const { return inputs.size(); }
+};
+
+/// Content hash of a data set (FNV-1a 64 over shapes and float bits, hex), for provenance.
+/// Hand-written: a 20-line FNV is simpler than a crypto dependency and is not a security hash.
+std::string dataset_hash(const Dataset& d);
+
+struct TrainOptions {
+  int epochs = 10;
+  int batch_size = 32;
+  double learning_rate = 1e-3;
+  double beta1 = 0.9, beta2 = 0.999, epsilon = 1e-8;
+  std::uint64_t seed = 1;  ///< shuffling
+  int threads = 2;         ///< worker threads (the machine's two cores)
+  /// Each minibatch is cut into this many fixed chunks whose gradients are summed in order, so
+  /// results do not depend on `threads` (only on the seed and this number).
+  int chunks = 2;
+  void validate() const;
+};
+
+/// Adam (Kingma & Ba 2015) on the flat parameter vector.
+class Adam {
+ public:
+  Adam(long n, double lr, double beta1, double beta2, double eps);
+  void step(Vector& params, const Vector& grad);
+  long steps() const { return t_; }
+
+ private:
+  Eigen::VectorXd m_, v_;
+  double lr_, b1_, b2_, eps_;
+  long t_ = 0;
+};
+
+class Trainer {
+ public:
+  Trainer(Network& net, TrainOptions opt);
+  ~Trainer();
+  /// One epoch over the data set (shuffled with the seed); returns the mean training loss.
+  double train_epoch(const Dataset& data);
+  /// One Adam step on samples idx; returns their mean loss.
+  double train_batch(const Dataset& data, const std::vector<size_t>& idx);
+  /// Mean loss over a data set (no update).
+  double evaluate(const Dataset& data);
+  const TrainOptions& options() const { return opt_; }
+  long epochs_done() const { return epochs_; }
+
+ private:
+  Network& net_;
+  TrainOptions opt_;
+  Adam adam_;
+  std::vector<Network::WorkspacePtr> ws_;
+  std::uint64_t shuffle_state_;
+  long epochs_ = 0;
+};
+
+}  // namespace neuroservo::snn
