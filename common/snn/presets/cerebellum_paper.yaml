@@ -1,0 +1,40 @@
+# Cerebellum: MF -> GC -> PC -> DCN (DCN excitatory from MF, inhibitory from PC), gated off when r > s_T = 400 um.
+# Generated sizes follow SPEC §4 (paper preset); see docs/snn.md for the format.
+name: cerebellum_paper
+module: cerebellum
+preset: paper
+T: 50
+seed: 1
+defaults: {k_r: 0.2, v_th: 0.5, surrogate: rectangular, surrogate_width: 1.0}
+input:
+  size: 910
+  coding:
+    - {name: s_r, lo: 0, hi: 10000, neurons: 400}
+    - {name: s_theta, lo: -3.141592653589793, hi: 3.141592653589793, neurons: 125}
+    - {name: s_phi, lo: 0, hi: 3.141592653589793, neurons: 125}
+    - {name: s_T, lo: 0, hi: 1000, neurons: 20}
+    - {name: s_prev_x, lo: -1000, hi: 1000, neurons: 80}
+    - {name: s_prev_y, lo: -1000, hi: 1000, neurons: 80}
+    - {name: s_prev_z, lo: -1000, hi: 1000, neurons: 80}
+layers:
+  # Comparison neuron: no leak, fires while the r population spikes faster than it does at
+  # r = s_T = 400 um (16 spikes a step), and then silences the whole block.
+  - {name: gate, type: gate, size: 1, k_r: 0.0, bias: false, from: [{layer: input, slice: [0, 400], constant: 0.03125, trainable: false}], inhibits: [mf, gc, pc, dcn], strength: 10.0}
+  - {name: mf, type: dense, size: 100, from: input}
+  - {name: gc, type: dense, size: 1500, from: mf}
+  - {name: pc, type: dense, size: 540, from: gc}
+  - name: dcn
+    type: dense
+    size: 540
+    from:
+      - {layer: mf, sign: excitatory}
+      - {layer: pc, sign: inhibitory}
+output:
+  layer: dcn
+  coding:
+    - {name: tau_x, lo: -100, hi: 100, neurons: 100}
+    - {name: tau_y, lo: -100, hi: 100, neurons: 100}
+    - {name: tau_z, lo: -100, hi: 100, neurons: 100}
+    - {name: s_tilde_x, lo: -1000, hi: 1000, neurons: 80}
+    - {name: s_tilde_y, lo: -1000, hi: 1000, neurons: 80}
+    - {name: s_tilde_z, lo: -1000, hi: 1000, neurons: 80}
