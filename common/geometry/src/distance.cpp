@@ -1,0 +1,322 @@
+#include "neuroservo/geometry/distance.hpp"
+
+#include <ceres/ceres.h>
+
+#include <Eigen/LU>
+
+#include <algorithm>
+#include <array>
+#include <atomic>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+#include "neuroservo/geometry/projection.hpp"
+#include "neuroservo/geometry/spherical.hpp"
+#include "projection_impl.hpp"
+
+namespace neuroservo::geometry {
+namespace {
+
+std::array<std::atomic<std::uint64_t>, 4> g_counters{};
+
+void count(Path p) {
+  if (static_cast<int>(p) < 4) g_counters[static_cast<int>(p)].fetch_add(1, std::memory_order_relaxed);
+}
+
+/// Residual ∇f(x) = 2x − P_A(x) − P_B(x) of f = ½(d_A² + d_B²); zero exactly at midpoints of
+/// closest pairs (or at common points).
+struct GradientResidual {
+  const Cylinder* a;
+  const Cylinder* b;
+  template <typename T>
+  bool operator()(const T* x, T* r) const {
+    const Eigen::Matrix<T, 3, 1> X(x[0], x[1], x[2]);
+    const Eigen::Matrix<T, 3, 1> g = T(2.0) * X - detail::project<T>(*a, X) - detail::project<T>(*b, X);
+    r[0] = g[0];
+    r[1] = g[1];
+    r[2] = g[2];
+    return true;
+  }
+};
+
+/// Residuals [x − P_A(x); x − P_B(x)]: the cost is f itself, so Levenberg–Marquardt descends on
+/// a convex C¹ function whose only stationary points are the minimisers (Jᵀr = ∇f because
+/// DP·(x − P(x)) = 0). Globally reliable but only linearly convergent (Gauss–Newton misses the
+/// curvature term); used to re-solve what the Newton formulation left uncertified.
+struct DistanceResiduals {
+  const Cylinder* a;
+  const Cylinder* b;
+  template <typename T>
+  bool operator()(const T* x, T* r) const {
+    const Eigen::Matrix<T, 3, 1> X(x[0], x[1], x[2]);
+    const Eigen::Matrix<T, 3, 1> ga = X - detail::project<T>(*a, X);
+    const Eigen::Matrix<T, 3, 1> gb = X - detail::project<T>(*b, X);
+    for (int i = 0; i < 3; ++i) {
+      r[i] = ga[i];
+      r[3 + i] = gb[i];
+    }
+    return true;
+  }
+};
+
+enum class Formulation { newton, least_squares };
+
+/// Closest pair and certificate from candidate points on a and b.
+DistanceResult evaluate_pair(const Cylinder& a, const Cylinder& b, const Eigen::Vector3d& pa,
+                             const Eigen::Vector3d& pb, double gap_tolerance,
+                             double overlap_tolerance) {
+  DistanceResult res;
+  const Eigen::Vector3d s = pb - pa;
+  const double r = s.norm();
+  if (r <= overlap_tolerance) {
+    // Witness: the midpoint lies within r/2 of both sets; the true distance is in [0, r].
+    res.overlap = true;
+    res.pa = res.pb = 0.5 * (pa + pb);
+    res.gap = r;
+  } else {
+    res.s = s;
+    res.pa = pa;
+    res.pb = pb;
+    res.sph = to_spherical(s);
+    res.gap = std::max(0.0, r - certified_lower_bound(a, b, s));  // < 0 only by rounding
+  }
+  res.certified = res.gap <= gap_tolerance;
+  return res;
+}
+
+DistanceResult evaluate_midpoint(const Cylinder& a, const Cylinder& b, const Eigen::Vector3d& x,
+                                 const DistanceOptions& o) {
+  return evaluate_pair(a, b, project(a, x), project(b, x), o.gap_tolerance, o.overlap_tolerance);
+}
+
+/// Stops Ceres as soon as the current iterate is certified well inside the tolerance (or is a
+/// common point): the certificate, not Ceres' relative tolerances, decides when we are done.
+class CertificateCallback final : public ceres::IterationCallback {
+ public:
+  CertificateCallback(const Cylinder& a, const Cylinder& b, const Eigen::Vector3d& x,
+                      const DistanceOptions& o)
+      : a_(a), b_(b), x_(x), o_(o) {}
+  ceres::CallbackReturnType operator()(const ceres::IterationSummary& it) override {
+    if (!it.step_is_successful && it.iteration > 0) return ceres::SOLVER_CONTINUE;
+    const DistanceResult r = evaluate_midpoint(a_, b_, x_, o_);
+    // Below r = gap_tolerance the bound is trivial (gap = r), so only a common point stops it.
+    if (r.overlap || (r.r() > o_.gap_tolerance && r.gap <= kStopFraction * o_.gap_tolerance))
+      return ceres::SOLVER_TERMINATE_SUCCESSFULLY;
+    return ceres::SOLVER_CONTINUE;
+  }
+  static constexpr double kStopFraction = 1e-2;
+
+ private:
+  const Cylinder& a_;
+  const Cylinder& b_;
+  const Eigen::Vector3d& x_;
+  const DistanceOptions& o_;
+};
+
+DistanceResult ceres_solve(const Cylinder& a, const Cylinder& b, const Eigen::Vector3d& x0,
+                           const DistanceOptions& o, Formulation form = Formulation::newton) {
+  Eigen::Vector3d x = x0;
+  ceres::Problem problem;
+  if (form == Formulation::newton)
+    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<GradientResidual, 3, 3>(
+                                 new GradientResidual{&a, &b}),
+                             nullptr, x.data());
+  else
+    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<DistanceResiduals, 6, 3>(
+                                 new DistanceResiduals{&a, &b}),
+                             nullptr, x.data());
+  CertificateCallback callback(a, b, x, o);
+  ceres::Solver::Options so;
+  so.linear_solver_type = ceres::DENSE_QR;
+  so.max_num_iterations = o.max_iterations;
+  so.function_tolerance = 1e-16;
+  so.gradient_tolerance = 1e-30;
+  so.parameter_tolerance = 1e-15;
+  so.logging_type = ceres::SILENT;
+  so.minimizer_progress_to_stdout = false;
+  so.num_threads = 1;
+  so.update_state_every_iteration = true;
+  so.callbacks.push_back(&callback);
+  ceres::Solver::Summary summary;
+  ceres::Solve(so, &problem, &summary);
+  DistanceResult res = evaluate_midpoint(a, b, x, o);
+  // A run that stopped on the iteration limit is not trusted when its r is below the
+  // tolerance: the certificate is then trivial, but the overlap flag could be wrong.
+  if (summary.termination_type == ceres::NO_CONVERGENCE && !res.overlap &&
+      res.r() <= o.gap_tolerance)
+    res.certified = false;
+  res.iterations = static_cast<int>(summary.iterations.size());
+  return res;
+}
+
+Eigen::Vector3d axis_midpoint(const Cylinder& a, const Cylinder& b) {
+  const Eigen::Vector2d t = axis_closest_parameters(a, b);
+  return 0.5 * (a.p + t[0] * a.d + b.p + t[1] * b.d);
+}
+
+Eigen::Vector3d centre(const Cylinder& c) {
+  return c.p + (std::isfinite(c.length) ? 0.5 * c.length : c.radius) * c.d;
+}
+
+bool better(const DistanceResult& x, const DistanceResult& y) { return x.gap < y.gap; }
+
+}  // namespace
+
+const char* to_string(Path p) {
+  switch (p) {
+    case Path::first_solve: return "first_solve";
+    case Path::resolve: return "resolve";
+    case Path::fallback: return "fallback";
+    case Path::uncertified: return "uncertified";
+    case Path::projections: return "projections";
+  }
+  return "unknown";
+}
+
+void DistanceOptions::validate() const {
+  if (!(gap_tolerance > 0.0) || !std::isfinite(gap_tolerance))
+    throw std::invalid_argument("gap_tolerance: must be finite and > 0 µm, got " +
+                                std::to_string(gap_tolerance));
+  if (!(overlap_tolerance >= 0.0) || !std::isfinite(overlap_tolerance))
+    throw std::invalid_argument("overlap_tolerance: must be finite and >= 0 µm, got " +
+                                std::to_string(overlap_tolerance));
+  if (max_iterations < 1)
+    throw std::invalid_argument("max_iterations: must be >= 1, got " + std::to_string(max_iterations));
+  if (fallback_iterations < 1)
+    throw std::invalid_argument("fallback_iterations: must be >= 1, got " +
+                                std::to_string(fallback_iterations));
+}
+
+double support_lower_bound(const Cylinder& a, const Cylinder& b, const Eigen::Vector3d& n) {
+  return -(support(a, n) + support(b, -n));
+}
+
+double certified_lower_bound(const Cylinder& a, const Cylinder& b, const Eigen::Vector3d& s) {
+  const double r = s.norm();
+  if (!(r > 0.0)) return 0.0;
+  const Eigen::Vector3d n = s / r;
+  double best = support_lower_bound(a, b, n);
+  // h_a(n) is finite only for n·d_a ≤ 0 when a is semi-infinite, h_b(−n) only for n·d_b ≥ 0.
+  // Side contacts have n ⊥ d exactly, so rounding can leave n a hair outside; move it a hair
+  // inside (by kInside, which changes the bound by ~|p|·kInside, far below the tolerance).
+  constexpr double kCone = 1e-6, kInside = 1e-13;
+  const double na = n.dot(a.d), nb = n.dot(b.d);
+  const bool fix_a = !std::isfinite(a.length) && na > -kInside && na < kCone;
+  const bool fix_b = !std::isfinite(b.length) && nb < kInside && nb > -kCone;
+  auto try_n = [&](Eigen::Vector3d m) {
+    const double mn = m.norm();
+    if (!(mn > 0.5)) return;
+    best = std::max(best, support_lower_bound(a, b, m / mn));
+  };
+  if (fix_a) try_n(n - (na + kInside) * a.d);
+  if (fix_b) try_n(n - (nb - kInside) * b.d);
+  if (fix_a && fix_b) {
+    // Both: n' = n − D c with Dᵀn' = [−kInside, +kInside].
+    Eigen::Matrix<double, 3, 2> D;
+    D << a.d, b.d;
+    const Eigen::Matrix2d G = D.transpose() * D;
+    if (std::abs(G.determinant()) > 1e-12)
+      try_n(n - D * G.inverse() * (D.transpose() * n - Eigen::Vector2d(-kInside, kInside)));
+  }
+  return std::max(0.0, best);
+}
+
+DistanceResult alternating_projections(const Cylinder& a, const Cylinder& b, int max_sweeps,
+                                       double target_gap, double overlap_tolerance) {
+  validate(a, "a");
+  validate(b, "b");
+  const Eigen::Vector2d t = axis_closest_parameters(a, b);
+  Eigen::Vector3d pa = project(a, b.p + t[1] * b.d);
+  Eigen::Vector3d pb = project(b, pa);
+  DistanceResult res;
+  int sweep = 0;
+  for (;;) {
+    ++sweep;
+    pa = project(a, pb);
+    pb = project(b, pa);
+    if (sweep % 8 == 0 || sweep >= max_sweeps) {
+      res = evaluate_pair(a, b, pa, pb, target_gap, overlap_tolerance);
+      if (res.certified || sweep >= max_sweeps) break;
+    }
+  }
+  res.iterations = sweep;
+  res.path = Path::projections;
+  return res;
+}
+
+DistanceResult shortest_distance(const Cylinder& a, const Cylinder& b, const DistanceOptions& o) {
+  o.validate();
+  validate(a, "a");
+  validate(b, "b");
+  int iterations = 0;
+  auto done = [&](DistanceResult r, Path p) {
+    r.path = p;
+    r.iterations = iterations;
+    count(p);
+    return r;
+  };
+
+  DistanceResult best = ceres_solve(a, b, axis_midpoint(a, b), o);
+  iterations += best.iterations;
+  if (best.certified) return done(best, Path::first_solve);
+
+  // Re-solve. The Newton residual ∇f is continuous but only piecewise smooth, so LM can stall
+  // on a kink of |∇f|² (rim regions; measured: 3 in 10 000 random finite pairs). Other starts
+  // (a short run of alternating projections, the centres) usually avoid the kink; if not, the
+  // least-squares formulation (which descends on f itself) gets past it and Newton polishes.
+  const DistanceResult ap = alternating_projections(a, b, 64, o.gap_tolerance, o.overlap_tolerance);
+  for (const Eigen::Vector3d& x0 : {Eigen::Vector3d(0.5 * (ap.pa + ap.pb)),
+                                    Eigen::Vector3d(0.5 * (centre(a) + centre(b)))}) {
+    DistanceResult r = ceres_solve(a, b, x0, o);
+    iterations += r.iterations;
+    if (r.certified) return done(r, Path::resolve);
+    if (better(r, best)) best = r;
+  }
+  {
+    DistanceOptions slow = o;
+    slow.max_iterations = 10 * o.max_iterations;
+    DistanceResult r = ceres_solve(a, b, axis_midpoint(a, b), slow, Formulation::least_squares);
+    iterations += r.iterations;
+    if (!r.certified) {
+      const int before = r.iterations;
+      r = ceres_solve(a, b, 0.5 * (r.pa + r.pb), o);
+      iterations += r.iterations;
+      r.iterations += before;
+    }
+    if (r.certified) return done(r, Path::resolve);
+    if (better(r, best)) best = r;
+  }
+
+  DistanceResult fb = alternating_projections(a, b, o.fallback_iterations, 0.1 * o.gap_tolerance,
+                                              o.overlap_tolerance);
+  iterations += fb.iterations;
+  fb.certified = fb.gap <= o.gap_tolerance;
+  if (fb.certified) return done(fb, Path::fallback);
+  if (better(fb, best)) best = fb;
+
+  if (o.on_failure == OnFailure::raise) {
+    count(Path::uncertified);
+    throw std::runtime_error("shortest_distance: no answer passed the certificate (best gap " +
+                             std::to_string(best.gap) + " µm > gap_tolerance " +
+                             std::to_string(o.gap_tolerance) + " µm)");
+  }
+  best.certified = false;
+  return done(best, Path::uncertified);
+}
+
+PathCounters path_counters() {
+  PathCounters c;
+  c.first_solve = g_counters[0].load();
+  c.resolve = g_counters[1].load();
+  c.fallback = g_counters[2].load();
+  c.uncertified = g_counters[3].load();
+  return c;
+}
+
+void reset_path_counters() {
+  for (auto& c : g_counters) c.store(0);
+}
+
+}  // namespace neuroservo::geometry

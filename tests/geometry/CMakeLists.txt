@@ -1,0 +1,9 @@
+# Tests of neuroservo::geometry (and of the `neuroservo distance` CLI).
+neuroservo_test(test_geometry_distance
+  SOURCES test_geometry_distance.cpp
+  DEPS neuroservo::geometry)
+if(TARGET PkgConfig::FCL)
+  neuroservo_test(test_geometry_fcl
+    SOURCES test_geometry_fcl.cpp
+    DEPS neuroservo::geometry PkgConfig::FCL)
+endif()
