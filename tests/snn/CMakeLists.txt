@@ -1,2 +1,3 @@
 neuroservo_test(test_snn_coding SOURCES test_snn_coding.cpp DEPS neuroservo::snn)
 neuroservo_test(test_snn_network SOURCES test_snn_network.cpp DEPS neuroservo::snn)
+neuroservo_test(test_snn_gradients SOURCES test_snn_gradients.cpp DEPS neuroservo::snn)
