@@ -7,3 +7,6 @@ if(TARGET PkgConfig::FCL)
     SOURCES test_geometry_fcl.cpp
     DEPS neuroservo::geometry PkgConfig::FCL)
 endif()
+neuroservo_test(test_geometry_features
+  SOURCES test_geometry_features.cpp
+  DEPS neuroservo::geometry)

@@ -1,5 +1,6 @@
 #include "neuroservo/geometry/features.hpp"
 
+#include <Eigen/Geometry>
 #include <Eigen/QR>
 
 #include <cmath>

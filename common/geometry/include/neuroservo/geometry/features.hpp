@@ -26,8 +26,9 @@ Eigen::Vector3d axis_direction(const ImageJacobian& J, const Eigen::Vector2d& al
 /// Exact alternative to eq. 10 (not in the paper): the axis d must satisfy J_i d ∥ (cos α_i,
 /// sin α_i) in both cameras, i.e. two linear equations n_iᵀ J_i d = 0 with n_i = (−sin α_i,
 /// cos α_i); d is their cross product, signed so that d points along the seen directions.
-/// Throws std::invalid_argument when the two constraints are parallel (axis undetermined,
-/// e.g. it lies along one camera's optical axis).
+/// Throws std::invalid_argument when the two constraints are parallel: the axis is then not
+/// determined by the angles, e.g. a horizontal axis with two horizontal cameras (a horizontal
+/// line in both images), or an axis along one camera's optical axis. Ill-conditioned near those.
 Eigen::Vector3d axis_direction_exact(const ImageJacobian& J, const Eigen::Vector2d& alpha);
 
 }  // namespace neuroservo::geometry
