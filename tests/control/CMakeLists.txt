@@ -1,1 +1,5 @@
+# Tests of neuroservo::control (SPEC §3 teacher controllers). All fast: label unit.
 neuroservo_test(test_control_saturation SOURCES test_saturation.cpp DEPS neuroservo::control)
+neuroservo_test(test_control_repulsion SOURCES test_repulsion.cpp DEPS neuroservo::control)
+neuroservo_test(test_control_planner SOURCES test_planner.cpp DEPS neuroservo::control)
+neuroservo_test(test_control_tuning SOURCES test_tuning.cpp DEPS neuroservo::control)

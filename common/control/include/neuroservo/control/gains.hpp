@@ -1,0 +1,56 @@
+#pragma once
+/// @file gains.hpp
+/// The tuned gains of every teacher controller in one record, as stored in
+/// config/control/gains.yaml, and its YAML reader/writer (yaml-cpp). Geometry that belongs to the
+/// rig (R_m, the image Jacobians) is not stored here; it is passed in when building Params.
+#include <Eigen/Core>
+#include <array>
+#include <iosfwd>
+#include <string>
+
+#include "neuroservo/control/attraction.hpp"
+#include "neuroservo/control/baseline.hpp"
+#include "neuroservo/control/planner.hpp"
+#include "neuroservo/control/predictive.hpp"
+#include "neuroservo/control/repulsion.hpp"
+
+namespace neuroservo::control {
+
+struct ControlGains {
+  double dt = 0.05;         ///< control period [s]
+  double s_T = 400.0;       ///< region thickness [µm]
+  double tau_max = 2000.0;  ///< drive norm bound
+  // Repulsion (eqs. 13–15)
+  Eigen::Matrix3d K_rs = Eigen::Matrix3d::Identity() * 4.0;
+  Eigen::Matrix3d K_rd = Eigen::Matrix3d::Identity() * 0.2;
+  double epsilon = 800.0;
+  // Attraction (eq. 16): one scalar per block [u_a, u_b, α_a, α_b] [1/s]
+  std::array<double, 4> K_ap{4.0, 4.0, 4.0, 4.0};
+  std::array<double, 4> K_ai{2.0, 2.0, 2.0, 2.0};
+  // Predictive repulsion (eqs. 17–18)
+  Eigen::Matrix3d K_ar = Eigen::Matrix3d::Identity();
+  double sigma0 = 13.6;
+  // Baseline (ref. [6])
+  double baseline_k_s = 4.0;
+  double baseline_k_d = 0.2;
+
+  RepulsionParams repulsion_params(const Eigen::Matrix3d& R_m = Eigen::Matrix3d::Identity()) const;
+  AttractionParams attraction_params(const ImageJacobians& J) const;
+  PredictiveParams predictive_params(const Eigen::Matrix3d& R_m = Eigen::Matrix3d::Identity()) const;
+  PlannerParams planner_params(const ImageJacobians& J,
+                               const Eigen::Matrix3d& R_m = Eigen::Matrix3d::Identity()) const;
+  BaselineParams baseline_params(const Eigen::Matrix3d& R_m = Eigen::Matrix3d::Identity()) const;
+};
+
+/// Reads gains from YAML text; `source` names the file in error messages. Every key is required.
+/// Throws std::invalid_argument naming the bad key (e.g. "gains.yaml: repulsion.K_rs: ...") when a
+/// key is missing, has the wrong shape or fails the controller's own parameter checks.
+ControlGains parse_gains(const std::string& yaml_text, const std::string& source = "<string>");
+/// Reads a gains file (throws std::runtime_error if it cannot be read, else as parse_gains).
+ControlGains load_gains(const std::string& path);
+
+/// Writes the gains as YAML; `header` is written first as '#' comment lines (seed, command, loss).
+void write_gains_yaml(std::ostream& out, const ControlGains& gains, const std::string& header);
+void save_gains(const std::string& path, const ControlGains& gains, const std::string& header);
+
+}  // namespace neuroservo::control

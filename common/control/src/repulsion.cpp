@@ -1,0 +1,72 @@
+#include "neuroservo/control/repulsion.hpp"
+
+#include <cmath>
+#include <stdexcept>
+
+#include "checks.hpp"
+#include "neuroservo/control/drive.hpp"
+
+namespace neuroservo::control {
+
+RepulsionController::RepulsionController(const RepulsionParams& params) { set_params(params); }
+
+void RepulsionController::set_params(const RepulsionParams& p) {
+  detail::check_positive_definite("RepulsionParams.K_rs", p.K_rs);
+  detail::check_positive_semidefinite("RepulsionParams.K_rd", p.K_rd);
+  detail::check_invertible("RepulsionParams.R_m", p.R_m);
+  detail::check_positive("RepulsionParams.s_T", p.s_T);
+  detail::check_positive("RepulsionParams.epsilon", p.epsilon);
+  detail::check_positive("RepulsionParams.dt", p.dt);
+  if (!p.fallback_direction.allFinite() || !(p.fallback_direction.norm() > 0.0)) {
+    throw std::invalid_argument("RepulsionParams.fallback_direction must be finite and non-zero");
+  }
+  params_ = p;
+  params_.fallback_direction.normalize();
+  R_m_pinv_ = detail::pinv3(p.R_m);
+}
+
+Eigen::VectorXd RepulsionController::step(const Eigen::Vector3d& s) {
+  if (!s.allFinite()) throw std::invalid_argument("RepulsionController::step: s must be finite");
+  const double r = s.norm();
+  return r > 0.0 ? step(r, s / r) : step(0.0, Eigen::Vector3d::Zero());
+}
+
+Eigen::VectorXd RepulsionController::step(double r, const Eigen::Vector3d& d_s) {
+  if (!(std::isfinite(r) && r >= 0.0)) {
+    throw std::invalid_argument("RepulsionController::step: r must be finite and >= 0, got " +
+                                std::to_string(r));
+  }
+  if (r > 0.0 && (!d_s.allFinite() || std::abs(d_s.norm() - 1.0) > 1e-6)) {
+    throw std::invalid_argument("RepulsionController::step: d_s must be a unit vector when r > 0");
+  }
+  const RepulsionParams& p = params_;
+  if (r > p.s_T) {  // outside the region: no reaction, forget the inner state
+    state_.s_tilde_prev.setZero();
+    state_.d_prev = d_s;
+    state_.has_direction = true;
+    state_.inside = false;
+    last_tau_tilde_.setZero();
+    return Eigen::VectorXd::Zero(kDriveSize);
+  }
+  Eigen::Vector3d d;
+  Eigen::Vector3d s_target;
+  if (r > 0.0) {
+    d = d_s;
+    s_target = p.s_T * d;  // eq. 15, r ≠ 0
+  } else {                 // collision detachment: push along the last known direction
+    d = state_.has_direction ? state_.d_prev : p.fallback_direction;
+    s_target = p.epsilon * d;
+  }
+  const Eigen::Vector3d s_tilde = r * d;  // eq. 14
+  const bool entering = !state_.inside;
+  const Eigen::Vector3d s_prev = entering ? Eigen::Vector3d(p.s_T * d) : state_.s_tilde_prev;
+  const Eigen::Vector3d s_dot = (s_tilde - s_prev) / p.dt;
+  last_tau_tilde_ = R_m_pinv_ * (p.K_rs * (s_target - s_tilde) - p.K_rd * s_dot);  // eq. 13
+  state_.s_tilde_prev = s_tilde;
+  state_.d_prev = d;
+  state_.has_direction = true;
+  state_.inside = true;
+  return repulsion_drive(last_tau_tilde_);
+}
+
+}  // namespace neuroservo::control

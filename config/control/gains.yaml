@@ -1,0 +1,32 @@
+# Teacher-controller gains (SPEC section 3), produced by neuroservo::control::tune_gains
+# command: neuroservo_control_tune --seed 1 --out config/control/gains.yaml
+# seed: 1
+# repulsion (eqs. 13-15): Nelder-Mead on log-gains, mean sum_t L_c per episode (eq. 7) 249404 -> 132580 (401 evaluations)
+# baseline (ref. [6]): same episodes, 326428 -> 132992 (90 evaluations)
+# attraction (eq. 16), Ziegler-Nichols PI on the axis model: translation K_u = 3.78442, T_u = 0.149045 s; rotation K_u = 3.78442, T_u = 0.149045 s
+# predictive (eq. 17): K_ar = K_rs / q, not tuned
+dt: 0.05  # control period [s]
+s_T: 400  # region thickness [um]
+tau_max: 2000  # drive norm bound
+repulsion:
+  K_rs:
+    - [3.928231282, 0, 0]
+    - [0, 3.871864973, 0]
+    - [0, 0, 3.813457265]
+  K_rd:
+    - [0.09080678532, 0, 0]
+    - [0, 0.08321523328, 0]
+    - [0, 0, 0.09494793192]
+  epsilon: 800
+attraction:
+  K_ap: [34.05975807, 34.05975807, 34.05975807, 34.05975807]
+  K_ai: [13.71119236, 13.71119236, 13.71119236, 13.71119236]
+predictive:
+  K_ar:
+    - [1.309410427, 0, 0]
+    - [0, 1.290621658, 0]
+    - [0, 0, 1.271152422]
+  sigma0: 13.6
+baseline:
+  k_s: 4.961301714
+  k_d: 0.1969473113
