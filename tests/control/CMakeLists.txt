@@ -3,3 +3,4 @@ neuroservo_test(test_control_saturation SOURCES test_saturation.cpp DEPS neurose
 neuroservo_test(test_control_repulsion SOURCES test_repulsion.cpp DEPS neuroservo::control)
 neuroservo_test(test_control_planner SOURCES test_planner.cpp DEPS neuroservo::control)
 neuroservo_test(test_control_tuning SOURCES test_tuning.cpp DEPS neuroservo::control)
+neuroservo_test(test_control_comparison SOURCES test_comparison.cpp DEPS neuroservo::control)
