@@ -53,7 +53,7 @@ foreach(dir
     idl
     common/io common/dds common/snn common/geometry common/control common/vision
     sim
-    services/rig services/gateway services/driver services/v1 services/vh services/pfc_predict
+    services/common services/rig services/gateway services/driver services/v1 services/vh services/pfc_predict
     services/pfc_summary services/pfc_plan services/cerebellum
     tools/neuroservo
     tests bench)

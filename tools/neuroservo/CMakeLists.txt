@@ -1,8 +1,8 @@
 # The `neuroservo` CLI: main.cpp plus one cmd_<name>.cpp per sub-command (self-registering).
 file(GLOB NEUROSERVO_CLI_COMMANDS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cpp)
-add_executable(neuroservo main.cpp ${NEUROSERVO_CLI_COMMANDS})
+add_executable(neuroservo main.cpp launcher.cpp ${NEUROSERVO_CLI_COMMANDS})
 target_include_directories(neuroservo PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(neuroservo PRIVATE CLI11::CLI11 nlohmann_json::nlohmann_json spdlog::spdlog
+target_link_libraries(neuroservo PRIVATE neuroservo::io CLI11::CLI11 nlohmann_json::nlohmann_json spdlog::spdlog
                       Threads::Threads)
 # Libraries the sub-commands use are linked where they exist, so a partial tree still builds.
 foreach(lib io dds msgs geometry control vision sim snn)

@@ -1,0 +1,217 @@
+#pragma once
+/// @file node.hpp
+/// The one place NeuroServo touches the Fast DDS API (2.9). A `Node` is a domain participant with
+/// a name; it creates typed `Writer<T>` and `Reader<T>` whose QoS come from named profiles in the
+/// XML file(s) under deploy/fastdds/. Topics carry ROS 2 names (`rt/` prefix) and the types are
+/// registered as `neuroservo::msg::dds_::T_` (fastddsgen -typeros2), so ROS 2 tools can see them.
+///
+/// Everything is RAII: destroying a Writer/Reader deletes its DDS entity, destroying the Node
+/// deletes the participant (and with it its shared-memory segments).
+#include <atomic>
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+
+namespace eprosima::fastdds::dds {
+class DomainParticipant;
+class Publisher;
+class Subscriber;
+class Topic;
+class DataWriter;
+class DataReader;
+class TopicDataType;
+}  // namespace eprosima::fastdds::dds
+
+namespace neuroservo::dds {
+
+/// Maps a generated message type T to its fastddsgen PubSubType. Specialised for every message in
+/// <neuroservo/msgs/msgs.hpp>.
+template <class T>
+struct TypeSupport;
+
+/// Where the QoS profiles come from and which participant profile to use.
+struct NodeOptions {
+  /// XML profiles file. Empty: $NEUROSERVO_DDS_PROFILES, else the file installed with the source
+  /// tree (deploy/fastdds/profiles.xml).
+  std::string profiles_file;
+  /// Participant profile in that file. "loopback" restricts traffic to 127.0.0.1 and shared memory.
+  std::string participant_profile = "neuroservo";
+};
+
+/// Metadata handed to reader callbacks beside the sample.
+struct SampleMeta {
+  std::int64_t source_stamp_ns = 0;   ///< writer's source timestamp
+  std::int64_t receive_stamp_ns = 0;  ///< CLOCK_REALTIME when the sample was taken
+};
+
+/// Status hooks (all optional). Called from a DDS thread: keep them short and thread-safe.
+struct StatusHooks {
+  std::function<void()> deadline_missed;               ///< offered (writer) / requested (reader)
+  std::function<void()> liveliness_lost;               ///< writer: own liveliness lost
+  std::function<void(int alive, int not_alive)> liveliness_changed;  ///< reader
+  std::function<void(int matched)> matched_changed;    ///< current number of matched peers
+};
+
+/// Topic name as it goes on the wire: "rig/frames" -> "rt/rig/frames".
+std::string wire_topic_name(const std::string& topic);
+
+/// Nanoseconds since the epoch, CLOCK_REALTIME (stamps of message headers).
+std::int64_t now_ns();
+
+namespace detail {
+class WriterCore;
+class ReaderCore;
+}  // namespace detail
+
+class Node {
+ public:
+  /// Creates the participant on `domain_id` with the participant profile of `options`. Throws
+  /// std::runtime_error naming the file/profile when they cannot be loaded.
+  Node(std::string name, int domain_id, NodeOptions options = {});
+  ~Node();
+  Node(const Node&) = delete;
+  Node& operator=(const Node&) = delete;
+
+  const std::string& name() const { return name_; }
+  int domain_id() const { return domain_id_; }
+  const std::string& profiles_file() const { return profiles_file_; }
+
+  // Used by Writer/Reader; not part of the user API.
+  std::shared_ptr<detail::WriterCore> make_writer(const std::string& topic,
+                                                  eprosima::fastdds::dds::TopicDataType* type,
+                                                  const std::string& profile, StatusHooks hooks);
+  std::shared_ptr<detail::ReaderCore> make_reader(
+      const std::string& topic, eprosima::fastdds::dds::TopicDataType* type,
+      const std::string& profile, StatusHooks hooks,
+      std::function<void(detail::ReaderCore&)> on_data);
+
+ private:
+  eprosima::fastdds::dds::Topic* topic(const std::string& topic,
+                                       eprosima::fastdds::dds::TopicDataType* type);
+  std::string name_;
+  int domain_id_;
+  std::string profiles_file_;
+  std::mutex mutex_;
+  eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
+  eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
+  eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+namespace detail {
+
+/// Untyped writer: owns the DataWriter.
+class WriterCore {
+ public:
+  WriterCore(eprosima::fastdds::dds::Publisher* pub, eprosima::fastdds::dds::DataWriter* w,
+             StatusHooks hooks);
+  ~WriterCore();
+  bool write(void* sample);
+  int matched() const;
+  bool wait_for_matched(int count, std::chrono::milliseconds timeout) const;
+  struct Listener;
+
+ private:
+  eprosima::fastdds::dds::Publisher* publisher_;
+  eprosima::fastdds::dds::DataWriter* writer_;
+  std::unique_ptr<Listener> listener_;
+};
+
+/// Untyped reader: owns the DataReader.
+class ReaderCore {
+ public:
+  ReaderCore(eprosima::fastdds::dds::Subscriber* sub, eprosima::fastdds::dds::DataReader* r,
+             std::unique_ptr<struct ReaderListener> listener);
+  ~ReaderCore();
+  /// Takes the next valid sample into `sample`; false when none is available.
+  bool take(void* sample, SampleMeta* meta);
+  /// Waits until a sample is unread or `timeout` passes.
+  bool wait(std::chrono::nanoseconds timeout);
+  int matched() const;
+  bool wait_for_matched(int count, std::chrono::milliseconds timeout) const;
+
+ private:
+  eprosima::fastdds::dds::Subscriber* subscriber_;
+  eprosima::fastdds::dds::DataReader* reader_;
+  std::unique_ptr<ReaderListener> listener_;
+};
+
+}  // namespace detail
+
+/// Typed writer of messages T on one topic.
+template <class T>
+class Writer {
+ public:
+  Writer() = default;
+  /// `profile`: a <data_writer profile_name> of the profiles file.
+  Writer(Node& node, const std::string& topic, const std::string& profile, StatusHooks hooks = {})
+      : core_(node.make_writer(topic, type_instance(), profile, std::move(hooks))) {}
+  /// Publishes one sample; false if DDS refused it (the reason is logged by DDS).
+  bool write(const T& sample) { return core_->write(const_cast<T*>(&sample)); }
+  int matched() const { return core_->matched(); }
+  bool wait_for_matched(int count, std::chrono::milliseconds timeout) const {
+    return core_->wait_for_matched(count, timeout);
+  }
+  explicit operator bool() const { return static_cast<bool>(core_); }
+
+ private:
+  static eprosima::fastdds::dds::TopicDataType* type_instance() {
+    return new typename TypeSupport<T>::type();  // owned by the TypeSupport handle of the node
+  }
+  std::shared_ptr<detail::WriterCore> core_;
+};
+
+/// Typed reader of messages T on one topic. Two styles:
+///  - callback: pass `on_sample`; it runs on the DDS listener thread for every valid sample;
+///  - wait-set: pass no callback and call `take()` / `wait_take(timeout)` from your own thread.
+template <class T>
+class Reader {
+ public:
+  using Callback = std::function<void(const T&, const SampleMeta&)>;
+  Reader() = default;
+  Reader(Node& node, const std::string& topic, const std::string& profile, Callback on_sample = {},
+         StatusHooks hooks = {}) {
+    std::function<void(detail::ReaderCore&)> on_data;
+    if (on_sample) {
+      on_data = [cb = std::move(on_sample)](detail::ReaderCore& core) {
+        T sample;
+        SampleMeta meta;
+        while (core.take(&sample, &meta)) cb(sample, meta);
+      };
+    }
+    core_ = node.make_reader(topic, new typename TypeSupport<T>::type(), profile,
+                             std::move(hooks), std::move(on_data));
+  }
+  /// Next valid sample, if any (wait-set style).
+  std::optional<T> take(SampleMeta* meta = nullptr) {
+    T sample;
+    SampleMeta m;
+    if (!core_->take(&sample, &m)) return std::nullopt;
+    if (meta) *meta = m;
+    return sample;
+  }
+  /// Waits up to `timeout` for a sample and takes it.
+  template <class Rep, class Period>
+  std::optional<T> wait_take(std::chrono::duration<Rep, Period> timeout, SampleMeta* meta = nullptr) {
+    if (auto s = take(meta)) return s;
+    if (!core_->wait(std::chrono::duration_cast<std::chrono::nanoseconds>(timeout))) {
+      return std::nullopt;
+    }
+    return take(meta);
+  }
+  int matched() const { return core_->matched(); }
+  bool wait_for_matched(int count, std::chrono::milliseconds timeout) const {
+    return core_->wait_for_matched(count, timeout);
+  }
+  explicit operator bool() const { return static_cast<bool>(core_); }
+
+ private:
+  std::shared_ptr<detail::ReaderCore> core_;
+};
+
+}  // namespace neuroservo::dds

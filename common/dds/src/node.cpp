@@ -1,0 +1,280 @@
+#include "neuroservo/dds/node.hpp"
+
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/DataWriterListener.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
+
+#include <cstdlib>
+#include <filesystem>
+#include <map>
+#include <set>
+#include <stdexcept>
+#include <thread>
+
+#ifndef NEUROSERVO_DEFAULT_PROFILES
+#define NEUROSERVO_DEFAULT_PROFILES ""
+#endif
+
+namespace fdds = eprosima::fastdds::dds;
+
+namespace neuroservo::dds {
+
+std::string wire_topic_name(const std::string& topic) {
+  if (topic.empty()) throw std::invalid_argument("topic name must not be empty");
+  if (topic.rfind("rt/", 0) == 0) return topic;
+  return "rt/" + topic;
+}
+
+std::int64_t now_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+namespace {
+
+std::string resolve_profiles(const std::string& requested) {
+  std::string path = requested;
+  if (path.empty()) {
+    if (const char* env = std::getenv("NEUROSERVO_DDS_PROFILES"); env && *env) path = env;
+  }
+  if (path.empty()) path = NEUROSERVO_DEFAULT_PROFILES;
+  if (!std::filesystem::exists(path)) {
+    throw std::runtime_error("DDS profiles file not found: '" + path +
+                             "' (set --dds-profiles or NEUROSERVO_DDS_PROFILES)");
+  }
+  return path;
+}
+
+/// Fast DDS keeps loaded profiles process-wide; load each file once.
+void load_profiles_once(const std::string& path) {
+  static std::mutex m;
+  static std::set<std::string> loaded;
+  std::lock_guard lock(m);
+  if (loaded.count(path)) return;
+  if (fdds::DomainParticipantFactory::get_instance()->load_XML_profiles_file(path) !=
+      ReturnCode_t::RETCODE_OK) {
+    throw std::runtime_error("cannot load DDS profiles from '" + path + "' (XML error above)");
+  }
+  loaded.insert(path);
+}
+
+int count_matched_writer(fdds::DataWriter* w) {
+  fdds::PublicationMatchedStatus st;
+  w->get_publication_matched_status(st);
+  return st.current_count;
+}
+int count_matched_reader(fdds::DataReader* r) {
+  fdds::SubscriptionMatchedStatus st;
+  r->get_subscription_matched_status(st);
+  return st.current_count;
+}
+
+template <class F>
+bool poll_until(F done, std::chrono::milliseconds timeout) {
+  const auto end = std::chrono::steady_clock::now() + timeout;
+  while (!done()) {
+    if (std::chrono::steady_clock::now() >= end) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  return true;
+}
+
+}  // namespace
+
+struct Node::Impl {
+  std::map<std::string, fdds::Topic*> topics;
+};
+
+Node::Node(std::string name, int domain_id, NodeOptions options)
+    : name_(std::move(name)), domain_id_(domain_id), impl_(std::make_unique<Impl>()) {
+  if (domain_id < 0 || domain_id > 232) {
+    throw std::invalid_argument("DDS domain id must be in [0, 232], got " +
+                                std::to_string(domain_id));
+  }
+  profiles_file_ = resolve_profiles(options.profiles_file);
+  load_profiles_once(profiles_file_);
+  auto* factory = fdds::DomainParticipantFactory::get_instance();
+  fdds::DomainParticipantQos qos;
+  if (factory->get_participant_qos_from_profile(options.participant_profile, qos) !=
+      ReturnCode_t::RETCODE_OK) {
+    throw std::runtime_error("no participant profile '" + options.participant_profile +
+                             "' in " + profiles_file_);
+  }
+  qos.name(name_);
+  participant_ = factory->create_participant(domain_id, qos);
+  if (!participant_) throw std::runtime_error("cannot create DDS participant '" + name_ + "'");
+  publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
+  subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
+  if (!publisher_ || !subscriber_) throw std::runtime_error("cannot create publisher/subscriber");
+}
+
+Node::~Node() {
+  // Writers and readers must be gone already (they hold shared_ptrs to their cores; services keep
+  // them as members declared after the node). Deleting contained entities covers the rest.
+  if (participant_) {
+    participant_->delete_contained_entities();
+    fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
+  }
+}
+
+fdds::Topic* Node::topic(const std::string& topic_name, fdds::TopicDataType* type) {
+  fdds::TypeSupport ts(type);  // takes ownership; dropped if the type is registered already
+  std::lock_guard lock(mutex_);
+  const std::string wire = wire_topic_name(topic_name);
+  if (auto it = impl_->topics.find(wire); it != impl_->topics.end()) {
+    if (it->second->get_type_name() != ts.get_type_name()) {
+      throw std::invalid_argument("topic '" + topic_name + "' already has type " +
+                                  it->second->get_type_name() + ", not " + ts.get_type_name());
+    }
+    return it->second;
+  }
+  if (!participant_->find_type(ts.get_type_name()).get()) {
+    if (ts.register_type(participant_) != ReturnCode_t::RETCODE_OK) {
+      throw std::runtime_error("cannot register type " + ts.get_type_name());
+    }
+  }
+  fdds::Topic* t = participant_->create_topic(wire, ts.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
+  if (!t) throw std::runtime_error("cannot create topic " + wire);
+  impl_->topics[wire] = t;
+  return t;
+}
+
+// ---------------------------------------------------------------------------------------------
+namespace detail {
+
+struct WriterCore::Listener : fdds::DataWriterListener {
+  explicit Listener(StatusHooks h) : hooks(std::move(h)) {}
+  void on_publication_matched(fdds::DataWriter*, const fdds::PublicationMatchedStatus& s) override {
+    if (hooks.matched_changed) hooks.matched_changed(s.current_count);
+  }
+  void on_offered_deadline_missed(fdds::DataWriter*,
+                                  const fdds::OfferedDeadlineMissedStatus&) override {
+    if (hooks.deadline_missed) hooks.deadline_missed();
+  }
+  void on_liveliness_lost(fdds::DataWriter*, const fdds::LivelinessLostStatus&) override {
+    if (hooks.liveliness_lost) hooks.liveliness_lost();
+  }
+  StatusHooks hooks;
+};
+
+struct ReaderListener : fdds::DataReaderListener {
+  ReaderListener(StatusHooks h, std::function<void(ReaderCore&)> d)
+      : hooks(std::move(h)), on_data(std::move(d)) {}
+  void on_data_available(fdds::DataReader*) override { dispatch(); }
+  /// Serialised, so a callback never runs twice at once for one reader.
+  void dispatch() {
+    std::lock_guard lock(dispatch_mutex);
+    if (on_data && core) on_data(*core);
+  }
+  std::mutex dispatch_mutex;
+  void on_subscription_matched(fdds::DataReader*,
+                               const fdds::SubscriptionMatchedStatus& s) override {
+    if (hooks.matched_changed) hooks.matched_changed(s.current_count);
+  }
+  void on_requested_deadline_missed(fdds::DataReader*,
+                                    const fdds::RequestedDeadlineMissedStatus&) override {
+    if (hooks.deadline_missed) hooks.deadline_missed();
+  }
+  void on_liveliness_changed(fdds::DataReader*, const fdds::LivelinessChangedStatus& s) override {
+    if (hooks.liveliness_changed) hooks.liveliness_changed(s.alive_count, s.not_alive_count);
+  }
+  StatusHooks hooks;
+  std::function<void(ReaderCore&)> on_data;
+  std::atomic<ReaderCore*> core{nullptr};
+};
+
+WriterCore::WriterCore(fdds::Publisher* pub, fdds::DataWriter* w, StatusHooks hooks)
+    : publisher_(pub), writer_(w), listener_(std::make_unique<Listener>(std::move(hooks))) {
+  writer_->set_listener(listener_.get());
+}
+WriterCore::~WriterCore() {
+  writer_->set_listener(nullptr);
+  publisher_->delete_datawriter(writer_);
+}
+bool WriterCore::write(void* sample) { return writer_->write(sample); }
+int WriterCore::matched() const { return count_matched_writer(writer_); }
+bool WriterCore::wait_for_matched(int count, std::chrono::milliseconds timeout) const {
+  return poll_until([&] { return matched() >= count; }, timeout);
+}
+
+ReaderCore::ReaderCore(fdds::Subscriber* sub, fdds::DataReader* r,
+                       std::unique_ptr<ReaderListener> listener)
+    : subscriber_(sub), reader_(r), listener_(std::move(listener)) {
+  listener_->core = this;
+  reader_->set_listener(listener_.get());
+  // Samples that arrived before the listener was attached would otherwise wait for the next one.
+  if (reader_->get_unread_count() > 0) listener_->dispatch();
+}
+ReaderCore::~ReaderCore() {
+  reader_->set_listener(nullptr);
+  listener_->core = nullptr;
+  subscriber_->delete_datareader(reader_);
+}
+bool ReaderCore::take(void* sample, SampleMeta* meta) {
+  fdds::SampleInfo info;
+  while (reader_->take_next_sample(sample, &info) == ReturnCode_t::RETCODE_OK) {
+    if (!info.valid_data) continue;  // instance state changes, not data
+    if (meta) {
+      meta->source_stamp_ns = static_cast<std::int64_t>(info.source_timestamp.to_ns());
+      meta->receive_stamp_ns = now_ns();
+    }
+    return true;
+  }
+  return false;
+}
+bool ReaderCore::wait(std::chrono::nanoseconds timeout) {
+  const auto secs = std::chrono::duration_cast<std::chrono::seconds>(timeout);
+  const auto ns = timeout - secs;
+  return reader_->wait_for_unread_message(
+      eprosima::fastrtps::Duration_t(static_cast<int32_t>(secs.count()),
+                                     static_cast<uint32_t>(ns.count())));
+}
+int ReaderCore::matched() const { return count_matched_reader(reader_); }
+bool ReaderCore::wait_for_matched(int count, std::chrono::milliseconds timeout) const {
+  return poll_until([&] { return matched() >= count; }, timeout);
+}
+
+}  // namespace detail
+
+std::shared_ptr<detail::WriterCore> Node::make_writer(const std::string& topic_name,
+                                                      fdds::TopicDataType* type,
+                                                      const std::string& profile,
+                                                      StatusHooks hooks) {
+  fdds::Topic* t = topic(topic_name, type);
+  fdds::DataWriterQos qos;
+  if (publisher_->get_datawriter_qos_from_profile(profile, qos) != ReturnCode_t::RETCODE_OK) {
+    throw std::runtime_error("no data_writer profile '" + profile + "' in " + profiles_file_ +
+                             " (topic " + topic_name + ")");
+  }
+  fdds::DataWriter* w = publisher_->create_datawriter(t, qos);
+  if (!w) throw std::runtime_error("cannot create writer on " + topic_name);
+  return std::make_shared<detail::WriterCore>(publisher_, w, std::move(hooks));
+}
+
+std::shared_ptr<detail::ReaderCore> Node::make_reader(
+    const std::string& topic_name, fdds::TopicDataType* type, const std::string& profile,
+    StatusHooks hooks, std::function<void(detail::ReaderCore&)> on_data) {
+  fdds::Topic* t = topic(topic_name, type);
+  fdds::DataReaderQos qos;
+  if (subscriber_->get_datareader_qos_from_profile(profile, qos) != ReturnCode_t::RETCODE_OK) {
+    throw std::runtime_error("no data_reader profile '" + profile + "' in " + profiles_file_ +
+                             " (topic " + topic_name + ")");
+  }
+  // The listener is attached only after the core exists, so no callback sees a half-built reader.
+  auto listener = std::make_unique<detail::ReaderListener>(std::move(hooks), std::move(on_data));
+  fdds::DataReader* r = subscriber_->create_datareader(t, qos, nullptr, fdds::StatusMask::none());
+  if (!r) throw std::runtime_error("cannot create reader on " + topic_name);
+  auto core = std::make_shared<detail::ReaderCore>(subscriber_, r, std::move(listener));
+  return core;
+}
+
+}  // namespace neuroservo::dds

@@ -1,0 +1,113 @@
+<?xml version="1.0" encoding="UTF-8" ?>
+<!--
+  NeuroServo QoS profiles (Fast DDS 2.9). Every service loads this file (or the one named by
+  - -dds-profiles / NEUROSERVO_DDS_PROFILES) and picks a participant profile and one profile per
+  writer and reader. Topics and their profiles:
+    rig/frames            frames       reliable, keep last 2, volatile, async (large: 2 images)
+    rig/truth             state
+    v1/state vh/distance  state        reliable, keep last 8
+    pfc/prediction/*      state
+    pfc/torque cerebellum/torque gateway/command  control  reliable, keep last 16
+    task/goal             latched      reliable, transient local, keep last 1 (late joiners get it)
+    health                latched
+  Participant profiles:
+    neuroservo  shared memory (64 MiB segment, for full-resolution frames) + UDPv4 on all interfaces
+    loopback    the same, UDPv4 restricted to 127.0.0.1 (tests, single-host runs)
+-->
+<dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <profiles>
+    <transport_descriptors>
+      <transport_descriptor>
+        <transport_id>shm_large</transport_id>
+        <type>SHM</type>
+        <segment_size>67108864</segment_size>
+      </transport_descriptor>
+      <transport_descriptor>
+        <transport_id>udp_any</transport_id>
+        <type>UDPv4</type>
+        <sendBufferSize>4194304</sendBufferSize>
+        <receiveBufferSize>4194304</receiveBufferSize>
+      </transport_descriptor>
+      <transport_descriptor>
+        <transport_id>udp_loopback</transport_id>
+        <type>UDPv4</type>
+        <sendBufferSize>4194304</sendBufferSize>
+        <receiveBufferSize>4194304</receiveBufferSize>
+        <interfaceWhiteList>
+          <address>127.0.0.1</address>
+        </interfaceWhiteList>
+      </transport_descriptor>
+    </transport_descriptors>
+
+    <participant profile_name="neuroservo" is_default_profile="true">
+      <rtps>
+        <userTransports>
+          <transport_id>shm_large</transport_id>
+          <transport_id>udp_any</transport_id>
+        </userTransports>
+        <useBuiltinTransports>false</useBuiltinTransports>
+      </rtps>
+    </participant>
+
+    <participant profile_name="loopback">
+      <rtps>
+        <userTransports>
+          <transport_id>shm_large</transport_id>
+          <transport_id>udp_loopback</transport_id>
+        </userTransports>
+        <useBuiltinTransports>false</useBuiltinTransports>
+      </rtps>
+    </participant>
+
+    <data_writer profile_name="frames">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>2</depth></historyQos></topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <publishMode><kind>ASYNCHRONOUS</kind></publishMode>
+      </qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_writer>
+    <data_reader profile_name="frames">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>2</depth></historyQos></topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+      </qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_reader>
+
+    <data_writer profile_name="state">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>8</depth></historyQos></topic>
+      <qos><reliability><kind>RELIABLE</kind></reliability></qos>
+    </data_writer>
+    <data_reader profile_name="state">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>8</depth></historyQos></topic>
+      <qos><reliability><kind>RELIABLE</kind></reliability></qos>
+    </data_reader>
+
+    <data_writer profile_name="control">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>16</depth></historyQos></topic>
+      <qos><reliability><kind>RELIABLE</kind></reliability></qos>
+    </data_writer>
+    <data_reader profile_name="control">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>16</depth></historyQos></topic>
+      <qos><reliability><kind>RELIABLE</kind></reliability></qos>
+    </data_reader>
+
+    <data_writer profile_name="latched">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+      </qos>
+    </data_writer>
+    <data_reader profile_name="latched">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+      </qos>
+    </data_reader>
+  </profiles>
+</dds>

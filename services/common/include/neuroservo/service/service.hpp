@@ -1,0 +1,80 @@
+#pragma once
+/// @file service.hpp
+/// The thin shell every service process shares: common command-line options, config file,
+/// logging, signals, the DDS node and a health reporter. A service's main() is
+///
+///   int main(int argc, char** argv) {
+///     return neuroservo::service::run("gateway", "Sums and saturates the drives ...", argc, argv,
+///       [&](CLI::App& app) { /* extra options */ },
+///       [&](neuroservo::service::Context& ctx) { /* bind the region to topics; loop */ return 0; });
+///   }
+///
+/// Exit codes: 0 ok, 1 runtime failure, 2 bad command line or bad config (the message names the
+/// key and the allowed values).
+#include <neuroservo/dds/node.hpp>
+#include <neuroservo/io/config.hpp>
+#include <neuroservo/msgs/msgs.hpp>
+
+#include <CLI/CLI.hpp>
+
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+
+namespace neuroservo::service {
+
+struct CommonOptions {
+  std::string config;                          ///< --config FILE (YAML)
+  int domain = -1;                             ///< --domain; <0: $NEUROSERVO_DOMAIN_ID or 0
+  std::string profiles;                        ///< --dds-profiles FILE
+  std::string participant_profile;             ///< --dds-participant (default: neuroservo, or
+                                               ///< $NEUROSERVO_DDS_PARTICIPANT)
+  std::string instance;                        ///< --name: instance name (default: service name)
+  std::string log_level = "info";              ///< --log-level
+};
+
+/// Publishes the service's health on the `health` topic when it changes, and logs it.
+class HealthReporter {
+ public:
+  HealthReporter(dds::Node& node, std::string source);
+  void report(msg::HealthLevel level, const std::string& message, std::uint64_t step = 0);
+  msg::HealthLevel level() const;
+
+ private:
+  std::string source_;
+  dds::Writer<msg::Health> writer_;
+  mutable std::mutex mutex_;
+  std::optional<msg::HealthLevel> last_level_;
+  std::string last_message_;
+};
+
+/// What a running service gets: its options, config (strict reader) and DDS node. The node is
+/// created on first use, so a service reads and checks its whole config before joining DDS.
+class Context {
+ public:
+  Context(std::string service, CommonOptions options, io::ConfigReader config);
+  std::string service;                  ///< service kind, e.g. "gateway"
+  CommonOptions options;
+  io::ConfigReader config;              ///< the --config file, or an empty map
+  dds::Node& node();
+  HealthReporter& health();
+  /// Name used in message headers: the instance name.
+  const std::string& source() const { return options.instance; }
+
+ private:
+  std::unique_ptr<dds::Node> node_;
+  std::unique_ptr<HealthReporter> health_;
+};
+
+/// Parses the command line, loads config, sets up logging and signals, creates the node, and runs
+/// `body`. Catches io::ConfigError (exit 2) and std::exception (exit 1) with a clear message.
+int run(const std::string& service, const std::string& description, int argc, char** argv,
+        const std::function<void(CLI::App&)>& add_options,
+        const std::function<int(Context&)>& body);
+
+/// The DDS domain id to use: `requested` if >= 0, else $NEUROSERVO_DOMAIN_ID, else 0.
+int resolve_domain(int requested);
+
+}  // namespace neuroservo::service

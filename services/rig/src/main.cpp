@@ -1,0 +1,170 @@
+/// neuroservo-rig: the simulated rig as a service. Publishes both camera frames of a step on
+/// rig/frames and the exact ground truth on rig/truth; applies gateway/command.
+///
+/// Modes:
+///  - lockstep: step k+1 is simulated only after the command for step k arrived (a safe-stop
+///    command of any step counts as the command for k). Deterministic for a given seed. If no
+///    command arrives within command_timeout_s, step k is published again (late joiners catch up).
+///  - realtime: a fixed frame rate of 1/period_s; the latest command is applied, late commands are
+///    late. Overruns (a step that took longer than its period) are counted and logged.
+///
+/// Config keys: mode, period_s, steps, seed, frames, command_timeout_s, rig (sim/config.hpp).
+#include <neuroservo/io/runtime.hpp>
+#include <neuroservo/service/service.hpp>
+#include <neuroservo/sim/render.hpp>
+#include <neuroservo/sim/rig.hpp>
+#include <yaml-cpp/yaml.h>
+
+#include <spdlog/spdlog.h>
+
+#include <cmath>
+#include <thread>
+
+#include "rig_messages.hpp"
+
+using namespace neuroservo;
+
+namespace {
+
+struct RigServiceConfig {
+  std::string mode = "lockstep";
+  double period_s = 0.05;
+  std::uint64_t steps = 0;
+  std::uint64_t seed = 1;
+  bool frames = true;
+  double command_timeout_s = 0.5;
+  sim::RigConfig rig;
+};
+
+RigServiceConfig load(io::ConfigReader& cfg) {
+  RigServiceConfig c;
+  c.mode = cfg.get_choice("mode", c.mode, {"lockstep", "realtime"});
+  c.period_s = cfg.get_positive("period_s", c.period_s);
+  const auto steps = cfg.get<long long>("steps", 0);
+  if (steps < 0) cfg.fail("steps", "must be >= 0 (0: run until stopped), got " + std::to_string(steps));
+  c.steps = static_cast<std::uint64_t>(steps);
+  c.seed = cfg.get<std::uint64_t>("seed", c.seed);
+  c.frames = cfg.get<bool>("frames", c.frames);
+  c.command_timeout_s = cfg.get_positive("command_timeout_s", c.command_timeout_s);
+  if (auto node = cfg.raw("rig")) {
+    try {
+      c.rig = sim::from_yaml(*node);
+    } catch (const std::invalid_argument& e) {
+      throw io::ConfigError(cfg.origin() + ": key 'rig': " + e.what());
+    }
+  }
+  cfg.finish();
+  return c;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string mode_override;
+  long long steps_override = -1;
+  return service::run(
+      "rig",
+      "Simulated microscope rig: two cylinders on two 5-axis manipulators under two cameras. "
+      "Publishes rig/frames and rig/truth each step, applies gateway/command (lockstep or real "
+      "time).",
+      argc, argv,
+      [&](CLI::App& app) {
+        app.add_option("--mode", mode_override, "override config: lockstep or realtime")
+            ->check(CLI::IsMember({"lockstep", "realtime"}));
+        app.add_option("--steps", steps_override, "override config: steps to run (0: unlimited)")
+            ->check(CLI::NonNegativeNumber);
+      },
+      [&](service::Context& ctx) {
+        RigServiceConfig cfg = load(ctx.config);
+        if (!mode_override.empty()) cfg.mode = mode_override;
+        if (steps_override >= 0) cfg.steps = static_cast<std::uint64_t>(steps_override);
+        sim::Rig rig(cfg.rig);
+        sim::Renderer renderer(cfg.rig.render);
+
+        dds::Writer<msg::CameraPair> frames(ctx.node(), msg::topic::kFrames, "frames");
+        dds::Writer<msg::RigTruth> truth(ctx.node(), msg::topic::kTruth, "state");
+        dds::Reader<msg::Command> commands(ctx.node(), msg::topic::kCommand, "control");
+        const bool lockstep = cfg.mode == "lockstep";
+        spdlog::info("mode {}, period {} s, {} steps, seed {}, frames {}x{} + {}x{}", cfg.mode,
+                     cfg.period_s, cfg.steps == 0 ? std::string("unlimited") : std::to_string(cfg.steps),
+                     cfg.seed, rig.camera(0).width(), rig.camera(0).height(),
+                     rig.camera(1).width(), rig.camera(1).height());
+
+        msg::CameraPair pair;
+        sim::Drive last_drive = sim::Drive::Zero();
+        auto publish = [&](std::uint64_t k) {
+          const auto header = msg::make_header(k, ctx.source());
+          truth.write(rig::to_message(rig.truth(), last_drive, header));
+          if (cfg.frames) {
+            pair.header(header);
+            // The noise seed depends on the step, so a re-published step is the same frame.
+            rig::fill_image(pair.camera1(), rig, 0, renderer.render(rig, 0, cfg.seed * 1000003u + k));
+            rig::fill_image(pair.camera2(), rig, 1, renderer.render(rig, 1, cfg.seed * 1000003u + k));
+            frames.write(pair);
+          }
+        };
+        auto to_drive = [](const msg::Command& c) {
+          sim::Drive tau = sim::Drive::Zero();
+          if (c.mode() == msg::COMMAND_DRIVE) {
+            for (int i = 0; i < 10; ++i) tau[i] = c.tau()[i];
+          }
+          if (!tau.allFinite()) tau.setZero();  // the gateway never sends this; be safe anyway
+          return tau;
+        };
+
+        ctx.health().report(msg::HEALTH_OK, "running " + cfg.mode);
+        std::uint64_t k = 0, overruns = 0, republished = 0, safe_stops = 0;
+        publish(k);
+        auto next = std::chrono::steady_clock::now();
+        const auto period = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+            std::chrono::duration<double>(cfg.period_s));
+        while (!io::shutdown_requested() && (cfg.steps == 0 || k < cfg.steps)) {
+          if (lockstep) {
+            std::optional<msg::Command> cmd;
+            const auto timeout = std::chrono::duration<double>(cfg.command_timeout_s);
+            const auto until = std::chrono::steady_clock::now() + timeout;
+            while (!io::shutdown_requested() && std::chrono::steady_clock::now() < until) {
+              auto c = commands.wait_take(std::chrono::milliseconds(20));
+              if (!c) continue;
+              if (c->mode() == msg::COMMAND_SAFE_STOP || c->header().step() == k) {
+                cmd = std::move(c);
+                break;
+              }
+              // Stale command for an earlier step: drop it.
+            }
+            if (io::shutdown_requested()) break;
+            if (!cmd) {
+              ++republished;
+              spdlog::debug("no command for step {} after {} s: publishing it again", k,
+                            cfg.command_timeout_s);
+              publish(k);
+              continue;
+            }
+            if (cmd->mode() == msg::COMMAND_SAFE_STOP) ++safe_stops;
+            last_drive = to_drive(*cmd);
+          } else {
+            next += period;
+            const auto now = std::chrono::steady_clock::now();
+            if (now > next) {
+              ++overruns;
+              next = now;  // do not try to catch up: a real rig's frames are simply late
+            } else if (io::sleep_or_shutdown(next - now)) {
+              break;
+            }
+            while (auto c = commands.take()) {
+              if (c->mode() == msg::COMMAND_SAFE_STOP) ++safe_stops;
+              last_drive = to_drive(*c);
+            }
+          }
+          rig.step(last_drive, cfg.period_s);
+          ++k;
+          publish(k);
+          if (k % 100 == 0) spdlog::info("step {}", k);
+        }
+        spdlog::info("done: {} steps, {} safe-stop commands, {} re-published, {} overruns", k,
+                     safe_stops, republished, overruns);
+        // Give reliable readers a moment to fetch the last samples before the writers go.
+        std::this_thread::sleep_for(std::chrono::milliseconds(200));
+        return 0;
+      });
+}

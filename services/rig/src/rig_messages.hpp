@@ -1,0 +1,70 @@
+#pragma once
+/// Conversions between the rig model (sim/) and its messages.
+#include <neuroservo/msgs/msgs.hpp>
+#include <neuroservo/sim/rig.hpp>
+#include <opencv2/core.hpp>
+
+#include <cstring>
+
+namespace neuroservo::rig {
+
+inline void fill_pose(msg::ObjectPose& m, const sim::Pose& pose, const geometry::Cylinder& c) {
+  for (int i = 0; i < 3; ++i) {
+    m.p()[i] = c.p[i];
+    m.d()[i] = c.d[i];
+  }
+  m.yaw(pose.yaw_rad);
+  m.pitch(pose.pitch_rad);
+  m.radius(c.radius);
+  m.length(c.length);
+}
+
+inline msg::RigTruth to_message(const sim::Truth& t, const sim::Drive& drive,
+                                const msg::MessageHeader& header) {
+  msg::RigTruth m;
+  m.header(header);
+  fill_pose(m.a(), t.pose[0], t.cylinder[0]);
+  fill_pose(m.b(), t.pose[1], t.cylinder[1]);
+  for (int i = 0; i < 12; ++i) m.x()[i] = t.x[i];
+  for (int o = 0; o < 2; ++o)
+    for (int c = 0; c < 2; ++c) m.radius_px()[2 * o + c] = t.radius_px(o, c);
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 3; ++c) m.jacobian_u()[3 * r + c] = t.J_u(r, c);
+  for (int r = 0; r < 2; ++r)
+    for (int c = 0; c < 2; ++c) {
+      m.jacobian_alpha_a()[2 * r + c] = t.J_alpha[0](r, c);
+      m.jacobian_alpha_b()[2 * r + c] = t.J_alpha[1](r, c);
+    }
+  m.distance_valid(t.closest.has_value());
+  if (t.closest) {
+    for (int i = 0; i < 3; ++i) m.s()[i] = t.closest->s[i];
+    m.r(t.closest->r);
+    m.overlap(t.closest->overlap);
+  }
+  for (int i = 0; i < 10; ++i) m.drive()[i] = drive[i];
+  return m;
+}
+
+inline void fill_image(msg::CameraImage& m, const sim::Rig& rig, int camera, const cv::Mat& img) {
+  const auto& cam = rig.camera(camera);
+  m.camera(static_cast<std::uint32_t>(camera + 1));
+  m.width(static_cast<std::uint32_t>(img.cols));
+  m.height(static_cast<std::uint32_t>(img.rows));
+  m.magnification(cam.config().magnification);
+  m.pixel_pitch_um(cam.config().pixel_pitch_um * cam.config().downscale);
+  auto& data = m.data();
+  data.resize(static_cast<std::size_t>(img.cols) * img.rows);
+  if (img.isContinuous()) {
+    std::memcpy(data.data(), img.data, data.size());
+  } else {
+    for (int r = 0; r < img.rows; ++r) std::memcpy(data.data() + r * img.cols, img.ptr(r), img.cols);
+  }
+}
+
+/// The frame of a CameraImage as a cv::Mat header over its bytes (no copy).
+inline cv::Mat as_mat(const msg::CameraImage& m) {
+  return cv::Mat(static_cast<int>(m.height()), static_cast<int>(m.width()), CV_8UC1,
+                 const_cast<std::uint8_t*>(m.data().data()));
+}
+
+}  // namespace neuroservo::rig

@@ -1,0 +1,51 @@
+/// `neuroservo launch FILE`: see launcher.hpp for the launch-file format.
+#include <unistd.h>
+
+#include <filesystem>
+#include <iostream>
+
+#include "command.hpp"
+#include "launcher.hpp"
+
+namespace {
+
+std::string self_dir() {
+  std::error_code ec;
+  auto p = std::filesystem::read_symlink("/proc/self/exe", ec);
+  return ec ? std::string(".") : p.parent_path().string();
+}
+
+struct LaunchArgs {
+  std::string file;
+  int domain = -1;
+  bool quiet = false;
+  bool check = false;
+  std::string log_dir;
+};
+
+neuroservo::cli::Registration reg{
+    "launch",
+    "Start every service of a launch file as its own process (see deploy/local.yaml); Ctrl-C "
+    "stops them all",
+    [](CLI::App& app) {
+      auto args = std::make_shared<LaunchArgs>();
+      app.add_option("file", args->file, "launch file (YAML), e.g. deploy/local.yaml")
+          ->required()
+          ->check(CLI::ExistingFile);
+      app.add_option("--domain", args->domain, "DDS domain id for all services (overrides the file)")
+          ->check(CLI::Range(0, 232));
+      app.add_option("--log-dir", args->log_dir, "where each service's log goes (overrides the file)");
+      app.add_flag("--quiet", args->quiet, "do not echo service output (logs are still kept)");
+      app.add_flag("--check", args->check, "only parse and check the launch file");
+      return [args]() -> int {
+        auto spec = neuroservo::launch::load_launch_file(args->file, args->domain);
+        if (!args->log_dir.empty()) spec.log_dir = args->log_dir;
+        if (args->check) {
+          std::cout << args->file << ": ok, " << spec.services.size() << " services\n";
+          return 0;
+        }
+        return neuroservo::launch::run_launch(spec, self_dir(), args->quiet);
+      };
+    }};
+
+}  // namespace
