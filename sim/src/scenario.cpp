@@ -1,0 +1,252 @@
+#include "neuroservo/sim/scenario.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+#include <stdexcept>
+
+namespace neuroservo::sim {
+
+namespace {
+
+std::string num(double v) {
+  std::ostringstream s;
+  s << v;
+  return s.str();
+}
+
+/// Distance between segments [p1, q1] and [p2, q2] (Ericson §5.1.9).
+double segment_distance(const Eigen::Vector3d& p1, const Eigen::Vector3d& q1,
+                        const Eigen::Vector3d& p2, const Eigen::Vector3d& q2) {
+  const Eigen::Vector3d d1 = q1 - p1, d2 = q2 - p2, r = p1 - p2;
+  const double a = d1.squaredNorm(), e = d2.squaredNorm(), f = d2.dot(r);
+  constexpr double eps = 1e-12;
+  double s = 0, t = 0;
+  if (a <= eps && e <= eps) return r.norm();
+  if (a <= eps) {
+    t = std::clamp(f / e, 0.0, 1.0);
+  } else {
+    const double c = d1.dot(r);
+    if (e <= eps) {
+      s = std::clamp(-c / a, 0.0, 1.0);
+    } else {
+      const double b = d1.dot(d2), denom = a * e - b * b;
+      s = denom > eps * a * e ? std::clamp((b * f - c * e) / denom, 0.0, 1.0) : 0.0;
+      t = (b * s + f) / e;
+      if (t < 0) {
+        t = 0;
+        s = std::clamp(-c / a, 0.0, 1.0);
+      } else if (t > 1) {
+        t = 1;
+        s = std::clamp((b - c) / a, 0.0, 1.0);
+      }
+    }
+  }
+  return (p1 + s * d1 - (p2 + t * d2)).norm();
+}
+
+}  // namespace
+
+void validate(const SamplerConfig& c, const std::string& n) {
+  auto fail = [&](const std::string& f, const std::string& what, double got) {
+    throw std::invalid_argument(n + "." + f + " must be " + what + ", got " + num(got));
+  };
+  if (!(c.image_margin_px >= 0) || !std::isfinite(c.image_margin_px)) {
+    fail("image_margin_px", ">= 0 and finite", c.image_margin_px);
+  }
+  if (!(c.min_clearance_um >= 0) || !std::isfinite(c.min_clearance_um)) {
+    fail("min_clearance_um", ">= 0 and finite", c.min_clearance_um);
+  }
+  if (!(c.s_T_um > 0) || !std::isfinite(c.s_T_um)) fail("s_T_um", "> 0 and finite", c.s_T_um);
+  if (!(c.crossing_fraction >= 0 && c.crossing_fraction <= 1)) {
+    fail("crossing_fraction", "in [0, 1]", c.crossing_fraction);
+  }
+  for (int i = 0; i < 2; ++i) {
+    if (!std::isfinite(c.yaw_center_rad[i])) {
+      fail("yaw_center_rad[" + std::to_string(i) + "]", "finite", c.yaw_center_rad[i]);
+    }
+  }
+  if (!(c.yaw_spread_rad >= 0) || !std::isfinite(c.yaw_spread_rad)) {
+    fail("yaw_spread_rad", ">= 0 and finite", c.yaw_spread_rad);
+  }
+  if (!(c.pitch_min_rad <= c.pitch_max_rad) || !std::isfinite(c.pitch_min_rad) ||
+      !std::isfinite(c.pitch_max_rad)) {
+    fail("pitch_min_rad", "finite and <= pitch_max_rad (" + num(c.pitch_max_rad) + ")",
+         c.pitch_min_rad);
+  }
+  for (int i = 0; i < 3; ++i) {
+    if (!(c.workspace_half_extent_um[i] > 0) || !std::isfinite(c.workspace_half_extent_um[i])) {
+      fail("workspace_half_extent_um[" + std::to_string(i) + "]", "> 0 and finite",
+           c.workspace_half_extent_um[i]);
+    }
+  }
+  if (!(c.min_travel_um >= 0) || !std::isfinite(c.min_travel_um)) {
+    fail("min_travel_um", ">= 0 and finite", c.min_travel_um);
+  }
+  if (c.path_samples < 2 || c.path_samples > 100000) {
+    fail("path_samples", "in [2, 100000]", c.path_samples);
+  }
+  if (c.max_attempts < 1) fail("max_attempts", ">= 1", c.max_attempts);
+}
+
+ScenarioSampler::ScenarioSampler(const RigConfig& rig, const SamplerConfig& cfg)
+    : rig_((validate(rig), rig)),
+      cfg_((validate(cfg), cfg)),
+      cams_{Camera(rig.cameras[0]), Camera(rig.cameras[1])},
+      gen_(cfg.seed) {
+  const auto& ax = rig_.axes;
+  if (cfg_.pitch_min_rad < ax.pitch_min_rad || cfg_.pitch_max_rad > ax.pitch_max_rad) {
+    throw std::invalid_argument("SamplerConfig.pitch_min_rad/pitch_max_rad must lie within the "
+                                "pitch travel [" + num(ax.pitch_min_rad) + ", " +
+                                num(ax.pitch_max_rad) + "]");
+  }
+}
+
+double ScenarioSampler::uniform(double lo, double hi) {
+  const double u = double(gen_() >> 11) * (1.0 / 9007199254740992.0);  // [0, 1)
+  return lo + (hi - lo) * u;
+}
+
+Pose ScenarioSampler::interpolate(const Pose& a, const Pose& b, double s) {
+  Pose p;
+  p.position_um = a.position_um + s * (b.position_um - a.position_um);
+  p.yaw_rad = a.yaw_rad + s * (b.yaw_rad - a.yaw_rad);
+  p.pitch_rad = a.pitch_rad + s * (b.pitch_rad - a.pitch_rad);
+  return p;
+}
+
+double ScenarioSampler::gap(const Pose& pa, const Pose& pb) const {
+  std::array<geometry::Cylinder, 2> c;
+  const Pose* p[2] = {&pa, &pb};
+  for (int o = 0; o < 2; ++o) {
+    c[o].p = p[o]->position_um;
+    c[o].d = p[o]->direction();
+    c[o].radius = rig_.objects[o].radius_um;
+    c[o].length = rig_.objects[o].length_um;
+  }
+  if (closest_) {
+    if (auto r = closest_(c[0], c[1])) return r->overlap ? 0.0 : r->r;
+  }
+  const double La = std::isfinite(c[0].length) ? c[0].length : 1e7;
+  const double Lb = std::isfinite(c[1].length) ? c[1].length : 1e7;
+  const double dist = segment_distance(c[0].p, c[0].p + La * c[0].d, c[1].p, c[1].p + Lb * c[1].d);
+  return std::max(0.0, dist - c[0].radius - c[1].radius);
+}
+
+bool ScenarioSampler::in_limits(const Pose& p) const {
+  const auto& ax = rig_.axes;
+  for (int i = 0; i < 3; ++i) {
+    if (!(p.position_um[i] >= ax.translation_min_um[i] && p.position_um[i] <= ax.translation_max_um[i])) {
+      return false;
+    }
+  }
+  return p.yaw_rad >= ax.yaw_min_rad && p.yaw_rad <= ax.yaw_max_rad &&
+         p.pitch_rad >= ax.pitch_min_rad && p.pitch_rad <= ax.pitch_max_rad;
+}
+
+bool ScenarioSampler::in_view(int o, const Pose& p) const {
+  const Eigen::Vector3d d = p.direction();
+  const double R = rig_.objects[o].radius_um, L = rig_.objects[o].length_um;
+  for (const Camera& cam : cams_) {
+    const auto& J = cam.jacobian();
+    // Projected disc (centre c, normal d, radius R): half-extent along image row i is
+    // R·sqrt(|J_i|² − (J_i·d)²).
+    Eigen::Vector2d half;
+    for (int i = 0; i < 2; ++i) {
+      half[i] = R * std::sqrt(std::max(0.0, J.row(i).squaredNorm() - std::pow(J.row(i).dot(d), 2)));
+    }
+    const int ends = std::isfinite(L) ? 2 : 1;  // a semi-infinite body runs off the image anyway
+    for (int e = 0; e < ends; ++e) {
+      const Eigen::Vector2d c = cam.project(p.position_um + (e == 0 ? 0.0 : L) * d);
+      for (int sx = -1; sx <= 1; sx += 2) {
+        for (int sy = -1; sy <= 1; sy += 2) {
+          if (!cam.in_image(c + Eigen::Vector2d(sx * half.x(), sy * half.y()), cfg_.image_margin_px)) {
+            return false;
+          }
+        }
+      }
+    }
+  }
+  return true;
+}
+
+double ScenarioSampler::min_path_gap(const Scenario& s) const {
+  double g = std::numeric_limits<double>::infinity();
+  for (int i = 0; i < cfg_.path_samples; ++i) {
+    const double t = double(i) / (cfg_.path_samples - 1);
+    g = std::min(g, gap(interpolate(s.start[0], s.goal[0], t), interpolate(s.start[1], s.goal[1], t)));
+  }
+  return g;
+}
+
+Pose ScenarioSampler::random_orientation(int o, const Eigen::Vector3d& position) {
+  Pose p;
+  p.position_um = position;
+  p.yaw_rad = cfg_.yaw_center_rad[o] + uniform(-cfg_.yaw_spread_rad, cfg_.yaw_spread_rad);
+  p.pitch_rad = uniform(cfg_.pitch_min_rad, cfg_.pitch_max_rad);
+  return p;
+}
+
+bool ScenarioSampler::valid_endpoints(const Scenario& s) const {
+  for (int o = 0; o < 2; ++o) {
+    for (const Pose* p : {&s.start[o], &s.goal[o]}) {
+      if (!in_limits(*p) || !in_view(o, *p)) return false;
+    }
+    if ((s.goal[o].position_um - s.start[o].position_um).norm() < cfg_.min_travel_um) return false;
+  }
+  return gap(s.start[0], s.start[1]) >= cfg_.min_clearance_um &&
+         gap(s.goal[0], s.goal[1]) >= cfg_.min_clearance_um;
+}
+
+Scenario ScenarioSampler::sample() {
+  const bool want_cross = uniform(0.0, 1.0) < cfg_.crossing_fraction;
+  const Eigen::Vector3d& h = cfg_.workspace_half_extent_um;
+  auto random_point = [&](double shrink) {
+    return Eigen::Vector3d(uniform(-h.x(), h.x()) * shrink, uniform(-h.y(), h.y()) * shrink,
+                           uniform(-h.z(), h.z()) * shrink);
+  };
+  for (int attempt = 0; attempt < cfg_.max_attempts; ++attempt) {
+    Scenario s;
+    if (!want_cross) {
+      for (int o = 0; o < 2; ++o) {
+        s.start[o] = random_orientation(o, random_point(1.0));
+        s.goal[o] = random_orientation(o, random_point(1.0));
+      }
+    } else {
+      // Both end faces pass near a meeting point C at the same progress s*; orientations are
+      // drawn at the end points and the meeting offset uses the interpolated ones.
+      const double sm = uniform(0.3, 0.7);
+      const Eigen::Vector3d C = random_point(0.6);
+      for (int o = 0; o < 2; ++o) {
+        s.start[o] = random_orientation(o, Eigen::Vector3d::Zero());
+        s.goal[o] = random_orientation(o, Eigen::Vector3d::Zero());
+      }
+      // b's end face sits beside a's at s*: offset along a random direction, tips nearly touching.
+      Eigen::Vector3d off(uniform(-1, 1), uniform(-1, 1), uniform(-1, 1));
+      if (off.norm() < 1e-6) continue;
+      const double Ra = rig_.objects[0].radius_um, Rb = rig_.objects[1].radius_um;
+      off = off.normalized() * uniform(0.0, Ra + Rb + 0.5 * cfg_.s_T_um);
+      const Eigen::Vector3d meet[2] = {C, C + off};
+      for (int o = 0; o < 2; ++o) {
+        Eigen::Vector3d u(uniform(-1, 1), uniform(-1, 1), uniform(-1, 1));
+        if (u.norm() < 1e-6) u = Eigen::Vector3d::UnitX();
+        u.normalize();
+        const double D = uniform(cfg_.min_travel_um, 2.0 * h.head<2>().norm());
+        s.start[o].position_um = meet[o] - sm * D * u;
+        s.goal[o].position_um = meet[o] + (1.0 - sm) * D * u;
+      }
+    }
+    if (!valid_endpoints(s)) continue;
+    s.min_path_gap_um = min_path_gap(s);
+    s.crossing = s.min_path_gap_um < cfg_.s_T_um;
+    if (want_cross && !s.crossing) continue;
+    return s;
+  }
+  throw std::runtime_error("ScenarioSampler::sample: no valid scenario in " +
+                           std::to_string(cfg_.max_attempts) +
+                           " attempts; widen workspace_half_extent_um, lower the magnification or "
+                           "image_margin_px, or shorten the objects");
+}
+
+}  // namespace neuroservo::sim

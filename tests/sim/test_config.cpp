@@ -1,0 +1,92 @@
+#include <gtest/gtest.h>
+#include <yaml-cpp/yaml.h>
+
+#include <cmath>
+
+#include "neuroservo/sim/config.hpp"
+
+using namespace neuroservo::sim;
+
+namespace {
+std::string error_of(const std::string& yaml) {
+  try {
+    from_yaml(YAML::Load(yaml));
+  } catch (const std::invalid_argument& e) {
+    return e.what();
+  }
+  return "";
+}
+}  // namespace
+
+TEST(SimConfig, EmptyYamlGivesValidDefaults) {
+  const RigConfig c = from_yaml(YAML::Load(""));
+  EXPECT_NO_THROW(validate(c));
+  EXPECT_EQ(c.objects[0].radius_um, 492.5);
+  EXPECT_EQ(c.objects[0].length_um, 6000.0);
+  EXPECT_EQ(c.cameras[0].magnification, 0.7);
+}
+
+TEST(SimConfig, ReadsEveryGroup) {
+  const RigConfig c = from_yaml(YAML::Load(R"(
+cameras:
+  - {magnification: 2.0, downscale: 4, look_at_um: [1, 2, 3], focal_offset_um: 50}
+  - {view_azimuth_rad: 3.0, principal_point_px: [10, 20], depth_of_field_um: .inf}
+objects:
+  - {radius_um: 400, length_um: .inf, initial: {position_um: [0, 0, 100], yaw_rad: 0.1}}
+  - {held: end_face, initial: {pitch_rad: -0.2}}
+axes: {translation_time_constant_s: 0.1, translation_min_um: [-1000, -1000, -1000]}
+render: {supersample: 8, noise_sigma_dn: 0, gradient: [0.1, 0.0], draw_end_faces: false}
+)"));
+  EXPECT_EQ(c.cameras[0].magnification, 2.0);
+  EXPECT_EQ(c.cameras[0].downscale, 4.0);
+  EXPECT_EQ(c.cameras[0].look_at_um, Eigen::Vector3d(1, 2, 3));
+  EXPECT_EQ(c.cameras[0].focal_offset_um, 50.0);
+  EXPECT_EQ(c.cameras[1].view_azimuth_rad, 3.0);
+  ASSERT_TRUE(c.cameras[1].principal_point_px.has_value());
+  EXPECT_EQ(c.cameras[1].principal_point_px->y(), 20.0);
+  EXPECT_TRUE(std::isinf(c.cameras[1].depth_of_field_um));
+  EXPECT_TRUE(std::isinf(c.objects[0].length_um));
+  EXPECT_EQ(c.objects[0].initial.position_um.z(), 100.0);
+  EXPECT_EQ(c.objects[0].initial.yaw_rad, 0.1);
+  EXPECT_EQ(c.objects[1].held, HeldEnd::end_face);
+  EXPECT_EQ(c.objects[1].initial.pitch_rad, -0.2);
+  EXPECT_EQ(c.objects[1].initial.yaw_rad, 0.25 * std::numbers::pi);  // default kept
+  EXPECT_EQ(c.axes.translation_time_constant_s, 0.1);
+  EXPECT_EQ(c.axes.translation_min_um.x(), -1000.0);
+  EXPECT_EQ(c.render.supersample, 8);
+  EXPECT_FALSE(c.render.draw_end_faces);
+}
+
+TEST(SimConfig, UnknownKeysRejectedWithAllowedList) {
+  const std::string e = error_of("cameras: [{zoom: 2}, {}]");
+  EXPECT_NE(e.find("unknown key 'cameras[0].zoom'"), std::string::npos) << e;
+  EXPECT_NE(e.find("allowed keys: view_azimuth_rad, magnification"), std::string::npos) << e;
+  EXPECT_NE(error_of("lights: 1").find("unknown key 'lights'"), std::string::npos);
+  EXPECT_NE(error_of("objects: [{initial: {roll_rad: 1}}, {}]")
+                .find("unknown key 'objects[0].initial.roll_rad'"),
+            std::string::npos);
+}
+
+TEST(SimConfig, BadValuesNameKeyAndRange) {
+  std::string e = error_of("cameras: [{}, {magnification: 5}]");
+  EXPECT_NE(e.find("cameras[1].magnification must be in [0.7, 4.5], got 5"), std::string::npos) << e;
+  e = error_of("render: {supersample: two}");
+  EXPECT_NE(e.find("render.supersample must be an integer"), std::string::npos) << e;
+  e = error_of("objects: [{held: middle}, {}]");
+  EXPECT_NE(e.find("objects[0].held must be one of far_end, end_face"), std::string::npos) << e;
+  e = error_of("objects: [{held: end_face, length_um: .inf}, {}]");
+  EXPECT_NE(e.find("objects[0].held must be far_end for a semi-infinite object"), std::string::npos)
+      << e;
+  e = error_of("cameras: [{}]");
+  EXPECT_NE(e.find("cameras must be a sequence of exactly 2 maps"), std::string::npos) << e;
+  e = error_of("axes: {pitch_min_rad: 0.5, pitch_max_rad: 0.4}");
+  EXPECT_NE(e.find("axes.pitch_min_rad must be < pitch_max_rad"), std::string::npos) << e;
+  e = error_of("cameras: [{look_at_um: [1, 2]}, {}]");
+  EXPECT_NE(e.find("cameras[0].look_at_um must be a sequence of 3 numbers"), std::string::npos) << e;
+  e = error_of("render: {vignetting: 1.0}");
+  EXPECT_NE(e.find("render.vignetting must be in [0, 1)"), std::string::npos) << e;
+  e = error_of("objects: [{initial: {position_um: [20000, 0, 0]}}, {}]");
+  EXPECT_NE(e.find("objects[0].initial.position_um[0] must be in [-12500, 12500]"),
+            std::string::npos)
+      << e;
+}
