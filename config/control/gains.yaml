@@ -1,10 +1,13 @@
 # Teacher-controller gains (SPEC section 3), produced by neuroservo::control::tune_gains
 # command: neuroservo_control_tune --seed 1 --out config/control/gains.yaml
 # seed: 1
+# episodes: 256 random intrusions x 60 steps of 0.05 s, gamma_c = 0.01 s^2, axis time constant 0.05 s (rotation 0.05 s), tau_max = 2000
 # repulsion (eqs. 13-15): Nelder-Mead on log-gains, mean sum_t L_c per episode (eq. 7) 249404 -> 132580 (401 evaluations)
 # baseline (ref. [6]): same episodes, 326428 -> 132992 (90 evaluations)
 # attraction (eq. 16), Ziegler-Nichols PI on the axis model: translation K_u = 3.78442, T_u = 0.149045 s; rotation K_u = 3.78442, T_u = 0.149045 s
 # predictive (eq. 17): K_ar = K_rs / q, not tuned
+# check, repulsion, 1000 fresh intrusions (seed 2): mean sum_t L_c 144320, steps to r >= s_T - 0.5 um mean 6.819 max 9, final r [400.007, 405.676] um
+# check, baseline, 1000 fresh intrusions (seed 2): mean sum_t L_c 144715, steps to r >= s_T - 0.5 um mean 10.606 max 13, final r [400, 404.581] um
 dt: 0.05  # control period [s]
 s_T: 400  # region thickness [um]
 tau_max: 2000  # drive norm bound

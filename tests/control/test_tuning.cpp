@@ -219,3 +219,17 @@ TEST(Gains, ErrorsNameTheBadKey) {
   expect_key(replace("- [4, 0, 0]", "- [-4, 0, 0]"), "repulsion");
   EXPECT_THROW(load_gains("/nonexistent/gains.yaml"), std::runtime_error);
 }
+
+TEST(Tuning, ReactionStatsOfShippedGainsLeaveEveryIntrusion) {
+  const ControlGains g = load_gains(kGainsPath);
+  RepulsionTuningOptions o;
+  o.episodes = 50;
+  o.seed = 3;
+  for (bool baseline : {false, true}) {
+    const ReactionStats st = reaction_stats(g, baseline, o);
+    EXPECT_EQ(st.episodes, 50);
+    EXPECT_GE(st.max_exit_steps, 0) << "baseline " << baseline;  // every episode left
+    EXPECT_GE(st.final_r_min, g.s_T - 0.5);
+    EXPECT_GT(st.mean_loss, 0.0);
+  }
+}

@@ -69,8 +69,14 @@ void check_options(const RepulsionTuningOptions& o) {
 }
 
 /// Closed loop of one episode: controller `step(s) -> τ` drives the six translation axes.
+struct EpisodeTrace {
+  int exit_step = -1;  // first step with r ≥ s_T − 0.5 µm
+  double final_r = 0.0;
+};
+
 template <typename Controller>
-double episode_loss(Controller& ctrl, const Episode& ep, const RepulsionTuningOptions& o) {
+double episode_loss(Controller& ctrl, const Episode& ep, const RepulsionTuningOptions& o,
+                    EpisodeTrace* trace = nullptr) {
   sim::AxisState ax[6];
   for (int i = 0; i < 3; ++i) {
     ax[i] = {ep.p_a(i), ep.v_a(i)};
@@ -80,6 +86,10 @@ double episode_loss(Controller& ctrl, const Episode& ep, const RepulsionTuningOp
   for (int t = 0; t < o.steps; ++t) {
     const Eigen::Vector3d s(ax[3].q - ax[0].q, ax[4].q - ax[1].q, ax[5].q - ax[2].q);
     const double r = s.norm();
+    if (trace) {
+      if (trace->exit_step < 0 && r >= o.s_T - 0.5) trace->exit_step = t;
+      trace->final_r = r;
+    }
     const Eigen::VectorXd tau = saturate_norm(ctrl.step(s), o.tau_max);
     if (r <= o.s_T) loss += (o.s_T - r) * (o.s_T - r) + o.gamma_c * tau.squaredNorm();  // eq. 7
     for (int i = 0; i < 6; ++i) ax[i] = sim::step_axis(o.axis, ax[i], tau(i), o.dt);
@@ -242,6 +252,43 @@ BaselineTuningResult tune_baseline(const RepulsionTuningOptions& o) {
   return res;
 }
 
+ReactionStats reaction_stats(const ControlGains& g, bool baseline,
+                             const RepulsionTuningOptions& options) {
+  RepulsionTuningOptions o = options;
+  o.dt = g.dt;
+  o.s_T = g.s_T;
+  o.epsilon = g.epsilon;
+  o.tau_max = g.tau_max;
+  check_options(o);
+  ReactionStats st;
+  st.episodes = o.episodes;
+  st.final_r_min = 1e300;
+  st.final_r_max = -1e300;
+  double exit_sum = 0.0;
+  for (const Episode& ep : make_episodes(o)) {
+    EpisodeTrace tr;
+    double loss = 0.0;
+    if (baseline) {
+      BaselineSpringDamper c(g.baseline_params());
+      loss = episode_loss(c, ep, o, &tr);
+    } else {
+      RepulsionController c(g.repulsion_params());
+      loss = episode_loss(c, ep, o, &tr);
+    }
+    st.mean_loss += loss / o.episodes;
+    if (tr.exit_step < 0 || st.max_exit_steps < 0) {
+      st.max_exit_steps = -1;
+    } else {
+      st.max_exit_steps = std::max(st.max_exit_steps, tr.exit_step);
+    }
+    exit_sum += tr.exit_step;
+    st.final_r_min = std::min(st.final_r_min, tr.final_r);
+    st.final_r_max = std::max(st.final_r_max, tr.final_r);
+  }
+  st.mean_exit_steps = exit_sum / o.episodes;
+  return st;
+}
+
 Eigen::VectorXd p_only_step_response(double K, const ZieglerNicholsOptions& o) {
   detail::check_non_negative("K", K);
   detail::check_positive("ZieglerNicholsOptions.dt", o.dt);
@@ -312,6 +359,11 @@ std::string TuningReport::header(const std::string& command) const {
   h << "Teacher-controller gains (SPEC section 3), produced by neuroservo::control::tune_gains\n"
     << "command: " << command << "\n"
     << "seed: " << seed << "\n"
+    << "episodes: " << options.repulsion.episodes << " random intrusions x "
+    << options.repulsion.steps << " steps of " << options.repulsion.dt
+    << " s, gamma_c = " << options.repulsion.gamma_c << " s^2, axis time constant "
+    << options.repulsion.axis.time_constant_s << " s (rotation " << options.rotation_axis.time_constant_s
+    << " s), tau_max = " << options.repulsion.tau_max << "\n"
     << "repulsion (eqs. 13-15): Nelder-Mead on log-gains, mean sum_t L_c per episode (eq. 7) "
     << repulsion.loss_initial << " -> " << repulsion.loss << " (" << repulsion.evaluations
     << " evaluations)\n"
@@ -320,8 +372,18 @@ std::string TuningReport::header(const std::string& command) const {
     << "attraction (eq. 16), Ziegler-Nichols PI on the axis model: translation K_u = "
     << translation.K_u << ", T_u = " << translation.T_u << " s; rotation K_u = " << rotation.K_u
     << ", T_u = " << rotation.T_u << " s\n"
-    << "predictive (eq. 17): K_ar = K_rs / q, not tuned";
-  return h.str();
+    << "predictive (eq. 17): K_ar = K_rs / q, not tuned\n";
+  auto check = [&](const char* name, const ReactionStats& s) {
+    h << "check, " << name << ", " << s.episodes << " fresh intrusions (seed " << seed + 1
+      << "): mean sum_t L_c " << s.mean_loss << ", steps to r >= s_T - 0.5 um mean "
+      << s.mean_exit_steps << " max " << s.max_exit_steps << ", final r [" << s.final_r_min
+      << ", " << s.final_r_max << "] um\n";
+  };
+  check("repulsion", repulsion_check);
+  check("baseline", baseline_check);
+  std::string out = h.str();
+  out.pop_back();
+  return out;
 }
 
 TuningReport tune_gains(const TuningOptions& o) {
@@ -329,6 +391,7 @@ TuningReport tune_gains(const TuningOptions& o) {
   detail::check_positive("TuningOptions.sigma0", o.sigma0);
   TuningReport rep;
   rep.seed = o.repulsion.seed;
+  rep.options = o;
   rep.repulsion = tune_repulsion(o.repulsion);
   rep.baseline = tune_baseline(o.repulsion);
   rep.translation = ziegler_nichols({o.repulsion.axis, o.repulsion.dt, 400});
@@ -346,6 +409,11 @@ TuningReport tune_gains(const TuningOptions& o) {
   g.sigma0 = o.sigma0;
   g.baseline_k_s = rep.baseline.k_s;
   g.baseline_k_d = rep.baseline.k_d;
+  RepulsionTuningOptions fresh = o.repulsion;
+  fresh.seed = o.repulsion.seed + 1;
+  fresh.episodes = 1000;
+  rep.repulsion_check = reaction_stats(g, false, fresh);
+  rep.baseline_check = reaction_stats(g, true, fresh);
   return rep;
 }
 

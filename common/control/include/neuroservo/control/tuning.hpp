@@ -63,6 +63,21 @@ double baseline_loss(double k_s, double k_d, const RepulsionTuningOptions& optio
 RepulsionTuningResult tune_repulsion(const RepulsionTuningOptions& options);
 BaselineTuningResult tune_baseline(const RepulsionTuningOptions& options);
 
+/// How a tuned reaction behaves on fresh random intrusions (same generator as the tuning
+/// episodes, another seed): what gains.yaml's header reports.
+struct ReactionStats {
+  int episodes = 0;
+  double mean_exit_steps = 0.0;  ///< steps until r ≥ s_T − 0.5 µm (the spring settles on s_T)
+  int max_exit_steps = 0;        ///< worst case; −1 if some episode never left
+  double mean_loss = 0.0;        ///< mean Σ_t L_c per episode (eq. 7)
+  double final_r_min = 0.0, final_r_max = 0.0;  ///< r at the end of the episodes [µm]
+};
+
+/// Runs the repulsion controller (baseline = false) or the baseline on `options.episodes`
+/// intrusions drawn with `options.seed`.
+ReactionStats reaction_stats(const ControlGains& gains, bool baseline,
+                             const RepulsionTuningOptions& options);
+
 struct ZieglerNicholsOptions {
   sim::AxisParams axis;  ///< the axis model of the tuned block
   double dt = 0.05;      ///< control period [s]
@@ -96,9 +111,11 @@ struct TuningReport {
   RepulsionTuningResult repulsion;
   BaselineTuningResult baseline;
   ZieglerNicholsResult translation, rotation;
+  ReactionStats repulsion_check, baseline_check;  ///< on 1000 fresh episodes, seed + 1
   /// Comment lines for the YAML header: seed, the function, the losses reached.
   std::string header(const std::string& command) const;
   std::uint64_t seed = 0;
+  TuningOptions options;  ///< what produced it
 };
 
 /// Tunes everything: (a) repulsion and baseline, (b) ZN for the translation blocks (u_a, u_b) and
