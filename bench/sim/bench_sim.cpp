@@ -29,10 +29,11 @@ void two_frames(benchmark::State& state, double downscale, bool noise, bool defo
   Renderer r(cfg.render);
   std::uint64_t seed = 0;
   for (int c = 0; c < 2; ++c) benchmark::DoNotOptimize(r.render(rig, c, seed));  // warm caches
+  cv::Mat a, b;
   for (auto _ : state) {
     ++seed;
-    cv::Mat a = r.render(rig, 0, seed);
-    cv::Mat b = r.render(rig, 1, seed);
+    r.render(rig, 0, seed, a);
+    r.render(rig, 1, seed, b);
     benchmark::DoNotOptimize(a.data);
     benchmark::DoNotOptimize(b.data);
   }

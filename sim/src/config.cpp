@@ -49,6 +49,13 @@ void finite(double v, const std::string& name) {
 void in_range(double v, double lo, double hi, const std::string& name) {
   if (!(v >= lo && v <= hi)) fail(name, "in [" + num(lo) + ", " + num(hi) + "]", num(v));
 }
+/// "[i]" built by appending: GCC 12 warns falsely (-Wrestrict, PR 105329) on "[" + to_string(i).
+std::string idx_of(int i) {
+  std::string s(1, '[');
+  s += std::to_string(i);
+  s += ']';
+  return s;
+}
 void positive(double v, const std::string& name) {
   if (!(v > 0.0)) fail(name, "> 0", num(v));
 }
@@ -81,7 +88,7 @@ void validate(const AxesConfig& a, const std::string& n) {
   positive(a.rotation_time_constant_s, n + ".rotation_time_constant_s");
   finite(a.rotation_time_constant_s, n + ".rotation_time_constant_s");
   for (int i = 0; i < 3; ++i) {
-    const std::string idx = "[" + std::to_string(i) + "]";
+    const std::string idx = idx_of(i);
     finite(a.translation_min_um[i], n + ".translation_min_um" + idx);
     finite(a.translation_max_um[i], n + ".translation_max_um" + idx);
     if (!(a.translation_min_um[i] < a.translation_max_um[i])) {
@@ -271,7 +278,7 @@ void read_pair(const YAML::Node& root, const std::string& key, std::array<T, 2>&
   if (!s.IsSequence() || s.size() != 2) {
     throw std::invalid_argument(key + " must be a sequence of exactly 2 maps");
   }
-  for (int i = 0; i < 2; ++i) each(s[i], key + "[" + std::to_string(i) + "]", out[i]);
+  for (int i = 0; i < 2; ++i) each(s[i], key + idx_of(i), out[i]);
 }
 
 }  // namespace

@@ -29,22 +29,6 @@ struct ConvexPolygon {
     for (const auto& e : h) s = std::max(s, e.x() * x + e.y() * y - e.z());
     return s;
   }
-  /// Span [xl, xr] of the horizontal line at y inside the polygon; false if empty.
-  bool span(double y, double& xl, double& xr) const {
-    xl = -std::numeric_limits<double>::infinity();
-    xr = std::numeric_limits<double>::infinity();
-    for (const auto& e : h) {
-      const double rhs = e.z() - e.y() * y;
-      if (std::abs(e.x()) < 1e-12) {
-        if (rhs < 0) return false;
-      } else if (e.x() > 0) {
-        xr = std::min(xr, rhs / e.x());
-      } else {
-        xl = std::max(xl, rhs / e.x());
-      }
-    }
-    return xl <= xr;
-  }
 };
 
 /// Builds the half-planes of the convex hull of pts (cv::convexHull on float copies selects the
@@ -86,7 +70,10 @@ bool make_polygon(const std::vector<Eigen::Vector2d>& pts, ConvexPolygon& P) {
 }
 
 /// acc += weight · (area fraction of each pixel inside P), over the ROI whose top-left output
-/// pixel is (ox, oy); acc's size is a multiple of kTile.
+/// pixel is (ox, oy); acc's size is a multiple of kTile. In a boundary tile only the edges whose
+/// bounding boxes meet the tile are intersected: for convex P and a convex tile Q meeting P,
+/// P ∩ Q = Q ∩ (half-planes of the edges meeting Q) — leaving an inside point of Q requires
+/// crossing one of them — and extra edges are harmless since P lies in every half-plane.
 void add_coverage(const ConvexPolygon& P, int ox, int oy, int k, float weight, cv::Mat& acc) {
   const int T = kTile, S = T * k;
   const int tx0 = std::max(0, int(std::floor((P.xmin - ox) / T)));
@@ -95,10 +82,9 @@ void add_coverage(const ConvexPolygon& P, int ox, int oy, int k, float weight, c
   const int ty1 = std::min(acc.rows / T - 1, int(std::floor((P.ymax - oy + 1) / T)));
   if (tx0 > tx1 || ty0 > ty1) return;
   const double rad = T * std::sqrt(0.5) + 1e-6;  // tile half-diagonal
+  const std::size_t n = P.v.size();
   cv::Mat ss(S, S, CV_8U), small;
-  // Spans per supersampled row, computed lazily for boundary tiles.
-  std::vector<std::array<double, 2>> spans(std::size_t(acc.rows) * k,
-                                           {std::numeric_limits<double>::quiet_NaN(), 0.0});
+  std::vector<Eigen::Vector3d> local;
   for (int ty = ty0; ty <= ty1; ++ty) {
     for (int tx = tx0; tx <= tx1; ++tx) {
       const int x0 = ox + tx * T, y0 = oy + ty * T;
@@ -109,22 +95,43 @@ void add_coverage(const ConvexPolygon& P, int ox, int oy, int k, float weight, c
         tile += weight;
         continue;
       }
+      // Tile area [x0 − ½, x0 + T − ½] × [y0 − ½, y0 + T − ½], padded a little.
+      const double bx0 = x0 - 0.5 - 1e-6, bx1 = x0 + T - 0.5 + 1e-6;
+      const double by0 = y0 - 0.5 - 1e-6, by1 = y0 + T - 0.5 + 1e-6;
+      local.clear();
+      for (std::size_t i = 0; i < P.h.size(); ++i) {
+        const auto& a = P.v[i];
+        const auto& b = P.v[(i + 1) % n];
+        if (std::max(a.x(), b.x()) < bx0 || std::min(a.x(), b.x()) > bx1 ||
+            std::max(a.y(), b.y()) < by0 || std::min(a.y(), b.y()) > by1) {
+          continue;
+        }
+        local.push_back(P.h[i]);
+      }
+      if (local.empty()) {  // no edge in the tile: wholly inside or outside
+        if (g < 0) tile += weight;
+        continue;
+      }
       ss.setTo(0);
       for (int r = 0; r < S; ++r) {
-        auto& sp = spans[std::size_t(ty * T) * k + r];
-        if (std::isnan(sp[0])) {
-          const double y = y0 + (r + 0.5) / k - 0.5;
-          double xl, xr;
-          if (P.span(y, xl, xr)) {
-            sp = {xl, xr};
+        const double y = y0 + (r + 0.5) / k - 0.5;
+        double xl = -std::numeric_limits<double>::infinity();
+        double xr = std::numeric_limits<double>::infinity();
+        bool empty = false;
+        for (const auto& e : local) {
+          const double rhs = e.z() - e.y() * y;
+          if (std::abs(e.x()) < 1e-12) {
+            empty = empty || rhs < 0;
+          } else if (e.x() > 0) {
+            xr = std::min(xr, rhs / e.x());
           } else {
-            sp = {1.0, 0.0};  // empty
+            xl = std::max(xl, rhs / e.x());
           }
         }
-        if (!(sp[0] <= sp[1])) continue;
+        if (empty || !(xl <= xr)) continue;
         // Sample c of this tile row is centred at x0 + (c + 0.5)/k − 0.5.
-        const double clo = std::ceil((sp[0] - x0 + 0.5) * k - 0.5);
-        const double chi = std::floor((sp[1] - x0 + 0.5) * k - 0.5);
+        const double clo = std::ceil((xl - x0 + 0.5) * k - 0.5);
+        const double chi = std::floor((xr - x0 + 0.5) * k - 0.5);
         const int c0 = int(std::max(0.0, clo));
         const int c1 = int(std::min(double(S - 1), chi));
         if (c0 <= c1) std::fill(ss.ptr<uchar>(r) + c0, ss.ptr<uchar>(r) + c1 + 1, uchar(255));
@@ -241,6 +248,12 @@ static cv::Mat view(cv::Mat& buf, int w, int h) {
 }
 
 cv::Mat Renderer::render(const Rig& rig, int camera, std::uint64_t seed) {
+  cv::Mat out;
+  render(rig, camera, seed, out);
+  return out;
+}
+
+void Renderer::render(const Rig& rig, int camera, std::uint64_t seed, cv::Mat& out) {
   const Camera& cam = rig.camera(camera);
   const int W = cam.width(), H = cam.height();
   Frame& fr = frame_for(W, H);
@@ -377,51 +390,58 @@ cv::Mat Renderer::render(const Rig& rig, int camera, std::uint64_t seed) {
         if (!out_rect.empty()) blur_into(j, out_rect);
       }
     }
-    auto level = [&](int j, int rx, int ry) -> float {
-      const cv::Rect& r = rect[j];
-      if (rx < r.x || ry < r.y || rx >= r.x + r.width || ry >= r.y + r.height) return 0.0f;
-      return B[j].at<float>(ry - r.y, rx - r.x);
-    };
-    // Level coordinate q(t) = (σ(t) − σ_min)/(σ_max − σ_min)·(nlev − 1), tabulated along the axis.
-    constexpr int kQ = 4096;
-    std::vector<float> qtab;
-    if (nlev > 1) {
-      qtab.resize(kQ + 1);
+    // Opacity O = Σ_j hat(q(t) − j)·B_j over each level's rect, with q the level coordinate
+    // (σ(t) − σ_min)/(σ_max − σ_min)·(nlev − 1) tabulated along the axis, t the axial coordinate
+    // of the body point a pixel projects onto (clamped to [0, L]).
+    const cv::Rect roi_in = roi_img - cv::Point(x0, y0);  // image part of the ROI, ROI coordinates
+    cv::Mat O;
+    if (nlev == 1) {
+      O = B[0](roi_in);
+    } else {
+      constexpr int kQ = 4096;
+      std::vector<float> qtab(kQ + 1);
       for (int i = 0; i <= kQ; ++i) {
         qtab[i] = float(std::clamp((sigma_at(L * i / kQ) - smin) / (smax - smin) * (nlev - 1), 0.0,
                                    double(nlev - 1)));
       }
-    }
-    const double a2 = a_img.squaredNorm();
-    const bool along_view = !(a2 > 1e-18);
-    for (int y = roi_img.y; y < roi_img.y + roi_img.height; ++y) {
-      float* f = fr.work.ptr<float>(y);
-      const int ry = y - y0;
-      for (int x = roi_img.x; x < roi_img.x + roi_img.width; ++x) {
-        const int rx = x - x0;
-        float op;
-        if (nlev == 1) {
-          op = B[0].at<float>(ry, rx);
-        } else {
-          const double t =
-              along_view ? (ddep >= 0 ? 0.0 : L)
-                         : ((x - p_img.x()) * a_img.x() + (y - p_img.y()) * a_img.y()) / a2;
-          const int i = int(std::clamp(t / L, 0.0, 1.0) * kQ + 0.5);
-          const float q = qtab[i];
-          const int j = std::min(int(q), nlev - 2);
-          const float fq = q - float(j);
-          op = (1.0f - fq) * level(j, rx, ry) + fq * level(j + 1, rx, ry);
+      O = view(O_buf_, rw, rh);
+      O.setTo(0);
+      const double a2 = a_img.squaredNorm();
+      const bool along_view = !(a2 > 1e-18);
+      const double tx = along_view ? 0.0 : a_img.x() / a2 / L * kQ;  // table index per px in x
+      const double ty = along_view ? 0.0 : a_img.y() / a2 / L * kQ;
+      const double t_end = (ddep >= 0 ? 0.0 : double(kQ));
+      for (int j = 0; j < nlev; ++j) {
+        const cv::Rect r = rect[j] & roi_in;
+        if (r.empty()) continue;
+        for (int ry = r.y; ry < r.y + r.height; ++ry) {
+          const float* b = B[j].ptr<float>(ry - rect[j].y) - rect[j].x;
+          float* op = O.ptr<float>(ry);
+          const double yy = ry + y0 - p_img.y();
+          double idx = along_view ? t_end : (r.x + x0 - p_img.x()) * tx + yy * ty;
+          for (int rx = r.x; rx < r.x + r.width; ++rx, idx += tx) {
+            const int i = int(std::clamp(idx, 0.0, double(kQ)) + 0.5);
+            const float wgt = 1.0f - std::abs(qtab[i] - float(j));
+            if (wgt > 0.0f) op[rx] += wgt * b[rx];
+          }
         }
-        f[x] *= std::clamp(1.0f - op, 0.0f, 1.0f);
       }
+      O = O(roi_in);
     }
+    // work ·= clamp(1 − O, 0, 1)
+    cv::Mat trans = view(T_buf_, roi_in.width, roi_in.height);
+    cv::subtract(cv::Scalar(1.0), O, trans);
+    cv::threshold(trans, trans, 1.0, 1.0, cv::THRESH_TRUNC);
+    cv::max(trans, 0.0, trans);
+    cv::Mat dst = fr.work(roi_img);
+    cv::multiply(dst, trans, dst);
     fr.dirty.push_back(roi_img);
   }
 
-  cv::Mat out(H, W, CV_8U);
+  out.create(H, W, CV_8U);
   if (cfg_.noise_sigma_dn <= 0.0) {
     fr.work.convertTo(out, CV_8U);
-    return out;
+    return;
   }
   // Noise + rounding in one pass per row, leaving the work frame clean for the next call.
   const auto& pool = detail::noise_pool();
@@ -432,9 +452,9 @@ cv::Mat Renderer::render(const Rig& rig, int camera, std::uint64_t seed) {
   for (int y = 0; y < H; ++y) {
     const cv::Mat n(1, W, CV_32F, const_cast<float*>(pool.data() + (gen() % span)));
     cv::scaleAdd(n, cfg_.noise_sigma_dn, fr.work.row(y), row);
-    row.convertTo(out.row(y), CV_8U);
+    cv::Mat dst = out.row(y);
+    row.convertTo(dst, CV_8U);
   }
-  return out;
 }
 
 cv::Mat render(const Rig& rig, int camera, std::uint64_t seed) {

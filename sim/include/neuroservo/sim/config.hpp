@@ -90,8 +90,10 @@ struct AxesConfig {
 
 /// Look of the rendered frames (render.hpp). Grey levels in DN of the 8-bit output.
 struct RenderConfig {
-  /// Supersampling factor of the object silhouettes, integer in [1, 16].
-  int supersample = 4;
+  /// Supersampling factor of the object silhouettes, integer in [1, 16]. A straight edge lands
+  /// within 1/(2k) px of its true position (sampling quantises it across the edge); 8 keeps that
+  /// under 0.07 px for ~10 % more render time than 4 (bench_sim).
+  int supersample = 8;
   double background_dn = 200.0;  ///< backlight level at the image centre, in (0, 255]
   /// Relative darkening at the image corners (smooth quadratic vignetting), in [0, 1).
   double vignetting = 0.15;

@@ -40,6 +40,8 @@ class Renderer {
   /// The noise is drawn from std::mt19937_64 seeded with (seed, camera): the same rig state, seed
   /// and camera give the same frame on every run.
   cv::Mat render(const Rig& rig, int camera, std::uint64_t seed);
+  /// Same, into `out` (reallocated only when its size or type differs: no fresh pages per frame).
+  void render(const Rig& rig, int camera, std::uint64_t seed, cv::Mat& out);
 
   /// Noise-free background in DN (CV_32FC1) for an image of size w×h.
   cv::Mat background(int width, int height) const;
@@ -56,7 +58,7 @@ class Renderer {
 
   RenderConfig cfg_;
   std::vector<Frame> cache_;
-  cv::Mat A_buf_, tmp_;         // reused work buffers (float)
+  cv::Mat A_buf_, O_buf_, T_buf_, tmp_;  // reused work buffers (float)
   std::vector<cv::Mat> B_buf_;  // one per blur level
 };
 
