@@ -10,3 +10,9 @@ endif()
 neuroservo_test(test_geometry_features
   SOURCES test_geometry_features.cpp
   DEPS neuroservo::geometry)
+if(TARGET neuroservo)
+  neuroservo_test(test_geometry_cli
+    SOURCES test_geometry_cli.cpp
+    DEPS nlohmann_json::nlohmann_json)
+  add_dependencies(test_geometry_cli neuroservo)
+endif()
