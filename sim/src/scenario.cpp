@@ -1,5 +1,7 @@
 #include "neuroservo/sim/scenario.hpp"
 
+#include <yaml-cpp/yaml.h>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -88,6 +90,64 @@ void validate(const SamplerConfig& c, const std::string& n) {
     fail("path_samples", "in [2, 100000]", c.path_samples);
   }
   if (c.max_attempts < 1) fail("max_attempts", ">= 1", c.max_attempts);
+}
+
+SamplerConfig sampler_from_yaml(const YAML::Node& node) {
+  SamplerConfig c;
+  if (!node || node.IsNull()) return c;
+  static const char* const keys[] = {"seed",          "image_margin_px",          "min_clearance_um",
+                                     "s_T_um",        "crossing_fraction",        "yaw_center_rad",
+                                     "yaw_spread_rad", "pitch_min_rad",           "pitch_max_rad",
+                                     "workspace_half_extent_um", "min_travel_um", "path_samples",
+                                     "max_attempts"};
+  if (!node.IsMap()) throw std::invalid_argument("sampler config must be a map");
+  for (const auto& kv : node) {
+    const auto key = kv.first.as<std::string>();
+    bool ok = false;
+    std::string list;
+    for (const char* k : keys) {
+      ok = ok || key == k;
+      list += (list.empty() ? "" : ", ") + std::string(k);
+    }
+    if (!ok) throw std::invalid_argument("unknown key '" + key + "'; allowed keys: " + list);
+  }
+  auto get = [&](const char* key, auto& out, const char* type) {
+    if (!node[key]) return;
+    try {
+      out = node[key].as<std::decay_t<decltype(out)>>();
+    } catch (const YAML::Exception&) {
+      throw std::invalid_argument(std::string(key) + " must be " + type);
+    }
+  };
+  auto get_seq = [&](const char* key, double* out, std::size_t n) {
+    const YAML::Node v = node[key];
+    if (!v) return;
+    const std::string what = std::string(key) + " must be a sequence of " + std::to_string(n) +
+                             " numbers";
+    if (!v.IsSequence() || v.size() != n) throw std::invalid_argument(what);
+    for (std::size_t i = 0; i < n; ++i) {
+      try {
+        out[i] = v[i].as<double>();
+      } catch (const YAML::Exception&) {
+        throw std::invalid_argument(what);
+      }
+    }
+  };
+  get("seed", c.seed, "an unsigned integer");
+  get("image_margin_px", c.image_margin_px, "a number");
+  get("min_clearance_um", c.min_clearance_um, "a number");
+  get("s_T_um", c.s_T_um, "a number");
+  get("crossing_fraction", c.crossing_fraction, "a number");
+  get_seq("yaw_center_rad", c.yaw_center_rad.data(), 2);
+  get("yaw_spread_rad", c.yaw_spread_rad, "a number");
+  get("pitch_min_rad", c.pitch_min_rad, "a number");
+  get("pitch_max_rad", c.pitch_max_rad, "a number");
+  get_seq("workspace_half_extent_um", c.workspace_half_extent_um.data(), 3);
+  get("min_travel_um", c.min_travel_um, "a number");
+  get("path_samples", c.path_samples, "an integer");
+  get("max_attempts", c.max_attempts, "an integer");
+  validate(c, "sampler");
+  return c;
 }
 
 ScenarioSampler::ScenarioSampler(const RigConfig& rig, const SamplerConfig& cfg)

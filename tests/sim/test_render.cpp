@@ -221,3 +221,22 @@ TEST(SimRender, SemiInfiniteBodyRunsOffTheImage) {
   EXPECT_LT(img.at<uchar>(yc, img.cols - 1), 40);  // still dark at the right border
   EXPECT_GT(img.at<uchar>(yc, img.cols / 2 - 20), 150);  // bright left of the end face
 }
+
+TEST(SimRender, ReusedRendererMatchesFreshOne) {
+  // The work frame is restored from the background only inside the last frame's object boxes:
+  // a moved object must leave no trace.
+  RigConfig cfg;
+  Rig rig(cfg);
+  Renderer reused(cfg.render);
+  cv::Mat out;
+  reused.render(rig, 0, 5, out);
+  reused.render(rig, 1, 5, out);
+  Pose p = rig.pose(0);
+  p.position_um += Vector3d(-800, 300, 900);
+  p.pitch_rad = 0.3;
+  rig.set_pose(0, p);
+  reused.render(rig, 0, 6, out);
+  Renderer fresh(cfg.render);
+  const cv::Mat ref = fresh.render(rig, 0, 6);
+  EXPECT_EQ(cv::norm(out, ref, cv::NORM_INF), 0.0);
+}

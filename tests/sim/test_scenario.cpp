@@ -1,4 +1,5 @@
 #include <gtest/gtest.h>
+#include <yaml-cpp/yaml.h>
 
 #include "neuroservo/sim/scenario.hpp"
 
@@ -107,4 +108,27 @@ TEST(SimScenario, ConfigChecked) {
   c.workspace_half_extent_um = Eigen::Vector3d(1, 1, 1);  // no room for two objects
   ScenarioSampler s(rig, c);
   EXPECT_THROW(s.sample(), std::runtime_error);
+}
+
+TEST(SimScenario, ConfigFromYaml) {
+  const SamplerConfig c = sampler_from_yaml(
+      YAML::Load("{seed: 99, crossing_fraction: 0.5, workspace_half_extent_um: [1, 2, 3]}"));
+  EXPECT_EQ(c.seed, 99u);
+  EXPECT_EQ(c.crossing_fraction, 0.5);
+  EXPECT_EQ(c.workspace_half_extent_um.z(), 3.0);
+  EXPECT_EQ(c.min_clearance_um, 500.0);  // default kept
+  auto error_of = [](const char* y) {
+    try {
+      sampler_from_yaml(YAML::Load(y));
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_NE(error_of("{seeds: 1}").find("unknown key 'seeds'; allowed keys: seed,"),
+            std::string::npos);
+  EXPECT_NE(error_of("{path_samples: 1}").find("sampler.path_samples must be in [2, 100000]"),
+            std::string::npos);
+  EXPECT_NE(error_of("{yaw_center_rad: [1]}").find("yaw_center_rad must be a sequence of 2"),
+            std::string::npos);
 }
