@@ -61,6 +61,18 @@ void Rig::set_pose(int o, const Pose& p) {
   for (int a = 0; a < 5; ++a) axes_[drive_index(o, a)] = AxisState{q[a], 0.0};
 }
 
+void Rig::reset(const std::array<Pose, 2>& poses) {
+  // Check both before changing anything.
+  Rig probe = *this;
+  probe.set_pose(0, poses[0]);
+  probe.set_pose(1, poses[1]);
+  axes_ = probe.axes_;
+  time_ = 0.0;
+  steps_ = 0;
+}
+
+void Rig::reset() { reset({cfg_.objects[0].initial, cfg_.objects[1].initial}); }
+
 Pose Rig::pose(int o) const {
   check_object(o);
   Pose p;

@@ -240,3 +240,32 @@ TEST(SimRender, ReusedRendererMatchesFreshOne) {
   const cv::Mat ref = fresh.render(rig, 0, 6);
   EXPECT_EQ(cv::norm(out, ref, cv::NORM_INF), 0.0);
 }
+
+TEST(SimRender, DefocusSigmaMatchesTheOpticsModel) {
+  // σ measured from the edge's line-spread function (differences of the coverage down a column)
+  // against 2|Δ|/DoF (camera.hpp), on the direct blur (σ 1.5) and the reduced-copy paths (5, 12).
+  for (double sigma : {1.5, 5.0, 12.0}) {
+    RigConfig cfg = test_config();
+    cfg.cameras[0].depth_of_field_um = 1000.0;
+    cfg.cameras[0].focal_offset_um = sigma * 1000.0 / 2.0;
+    Rig rig(cfg);
+    Renderer r(cfg.render);
+    const cv::Mat img = r.render(rig, 0, 0);
+    const cv::Mat bg = r.background(img.cols, img.rows);
+    const Vector2d p = rig.camera(0).project(rig.pose(0).position_um);
+    const double Rk = 492.5 * rig.camera(0).px_per_um();
+    const int x = int(p.x() + 400), yc = int(p.y());
+    double s0 = 0, s1 = 0, s2 = 0;
+    for (int y = int(p.y() - Rk) - 60; y < yc; ++y) {
+      const double w = coverage(img, bg, 0.1, x, y + 1) - coverage(img, bg, 0.1, x, y);
+      const double c = y + 0.5;
+      s0 += w;
+      s1 += w * c;
+      s2 += w * c * c;
+    }
+    const double mean = s1 / s0, var = s2 / s0 - mean * mean;
+    const double measured = std::sqrt(std::max(0.0, var - 1.0 / 12.0));  // less pixel box
+    EXPECT_NEAR(measured, sigma, 0.06 * sigma) << "sigma " << sigma;
+    EXPECT_NEAR(mean, p.y() - Rk, 0.1) << "sigma " << sigma;
+  }
+}

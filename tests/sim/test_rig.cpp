@@ -189,3 +189,20 @@ TEST(SimRig, RejectsBadConfigAndIndices) {
   EXPECT_THROW(rig.camera(2), std::out_of_range);
   EXPECT_THROW(rig.pose(-1), std::out_of_range);
 }
+
+TEST(SimRig, ResetStartsANewEpisode) {
+  Rig rig;
+  rig.step(Drive::Constant(10.0), 0.1);
+  Pose a = rig.config().objects[0].initial, b = rig.config().objects[1].initial;
+  a.position_um.z() = 500.0;
+  rig.reset({a, b});
+  EXPECT_EQ(rig.step_count(), 0u);
+  EXPECT_EQ(rig.time_s(), 0.0);
+  EXPECT_EQ(rig.pose(0).position_um.z(), 500.0);
+  for (const auto& ax : rig.axes()) EXPECT_EQ(ax.v, 0.0);
+  b.pitch_rad = 2.0;  // out of travel: nothing changes
+  EXPECT_THROW(rig.reset({a, b}), std::invalid_argument);
+  EXPECT_EQ(rig.pose(0).position_um.z(), 500.0);
+  rig.reset();
+  EXPECT_EQ(rig.pose(0).position_um, rig.config().objects[0].initial.position_um);
+}

@@ -75,6 +75,10 @@ class Rig {
 
   /// Places object 0 (a) or 1 (b) at pose (checked against the travel limits), at rest.
   void set_pose(int object, const Pose& pose);
+  /// New episode: both objects at the given poses (default: the configured initial ones), at
+  /// rest, time and step count zero. The closest-distance hook is kept.
+  void reset(const std::array<Pose, 2>& poses);
+  void reset();
   Pose pose(int object) const;
   /// The object's shape at its current pose.
   geometry::Cylinder cylinder(int object) const;
