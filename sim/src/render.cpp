@@ -191,8 +191,9 @@ Eigen::Vector2d disc_half_extent(const Camera& cam, const Eigen::Vector3d& d, do
 /// Pool of N(0, 1) samples for the sensor noise, drawn once with cv::RNG (fixed seed). Each frame
 /// row adds a window of the pool starting at an offset drawn from std::mt19937_64(seed, camera):
 /// one random draw per row instead of one per pixel (a full-resolution frame needs 5 M samples,
-/// ~17 ms with cv::randn, measured here). Rows of one frame and of different frames get independent
-/// offsets, so repeats are windows of 2²² samples at random places, invisible to feature fitting.
+/// ~17 ms with cv::randn, measured here). The price: noise values recur, shifted, wherever two
+/// rows' windows of the 2²² pool overlap (about 0.1 % of row pairs); the pixel statistics are
+/// those of N(0, σ²).
 const std::vector<float>& noise_pool() {
   static const std::vector<float> pool = [] {
     std::vector<float> p(std::size_t(1) << 22);
@@ -238,8 +239,8 @@ Renderer::Frame& Renderer::frame_for(int w, int h) {
   return cache_.back();
 }
 
-/// A w×h view into buf, growing buf when needed (keeps the memory between frames: fresh pages
-/// for every frame cost more than the rendering itself).
+/// A w×h view into buf, growing buf when needed: keeps the memory between frames (page faults on
+/// fresh buffers took ~10 % of the render time in perf).
 static cv::Mat view(cv::Mat& buf, int w, int h) {
   if (buf.cols < w || buf.rows < h) {
     buf.create(std::max(h, buf.rows), std::max(w, buf.cols), CV_32F);

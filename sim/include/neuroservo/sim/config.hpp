@@ -51,7 +51,9 @@ struct CameraConfig {
 };
 
 /// Which end of an object its manipulator holds. SPEC §1: the axis d points from the free end face
-/// (whose centre p is the tracked feature) into the body, towards the holder.
+/// (whose centre p is the tracked feature) into the body, towards the holder. Recorded for the
+/// consumers of the model (which end a gripper may hide); it changes neither the kinematics
+/// (rotations are about p either way, see rig.hpp) nor the rendering (no gripper is drawn).
 enum class HeldEnd {
   far_end,   ///< the holder grips the end at p + L·d (SPEC convention; the only choice for L = ∞)
   end_face,  ///< the holder grips the end face at p itself (p is then hidden behind the holder)

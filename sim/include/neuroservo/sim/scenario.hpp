@@ -30,6 +30,8 @@
 
 namespace neuroservo::sim {
 
+/// Object sizes, zoom and travel limits come from the RigConfig given to the sampler (defaults:
+/// R = 492.5 µm, L = 6000 µm, M = 0.7, at which two such objects fit both views with margin).
 struct SamplerConfig {
   std::uint64_t seed = 1;  ///< any value; same seed → same sequence of scenarios
   /// Silhouettes keep this far inside both images [output px of each camera], >= 0.
