@@ -269,3 +269,24 @@ TEST(SimRender, DefocusSigmaMatchesTheOpticsModel) {
     EXPECT_NEAR(mean, p.y() - Rk, 0.1) << "sigma " << sigma;
   }
 }
+
+TEST(SimRender, SensorNoiseHasTheConfiguredSigma) {
+  RigConfig cfg;
+  cfg.render.noise_sigma_dn = 3.0;
+  Rig rig(cfg);
+  Renderer r(cfg.render);
+  const cv::Mat img = r.render(rig, 0, 11);
+  const cv::Mat bg = r.background(img.cols, img.rows);
+  // A 200×200 patch of bare background (top-left, away from the objects).
+  const cv::Rect patch(50, 50, 200, 200);
+  cv::Mat diff;
+  img(patch).convertTo(diff, CV_32F);
+  diff -= bg(patch);
+  cv::Scalar mean, sd;
+  cv::meanStdDev(diff, mean, sd);
+  EXPECT_NEAR(mean[0], 0.0, 0.1);
+  EXPECT_NEAR(sd[0], std::sqrt(9.0 + 1.0 / 12.0), 0.15);  // noise plus 8-bit rounding
+  // Another seed gives other noise, the same seed the same.
+  EXPECT_GT(cv::norm(img, r.render(rig, 0, 12), cv::NORM_L1), 0.0);
+  EXPECT_EQ(cv::norm(img, r.render(rig, 0, 11), cv::NORM_INF), 0.0);
+}

@@ -206,3 +206,36 @@ TEST(SimRig, ResetStartsANewEpisode) {
   rig.reset();
   EXPECT_EQ(rig.pose(0).position_um, rig.config().objects[0].initial.position_um);
 }
+
+TEST(SimRig, DriveMovesFeaturesWithTheExpectedSigns) {
+  // +x: right in camera 1, no motion in camera 2; +y: right in camera 2 only; +z: up (v falls)
+  // in both. Checked for a and b through τ.
+  for (int o = 0; o < 2; ++o) {
+    for (int axis = 0; axis < 3; ++axis) {
+      Rig rig;
+      const StateX x0 = rig.state_x();
+      Drive u = Drive::Zero();
+      u[drive_index(o, axis)] = 1000.0;
+      for (int i = 0; i < 10; ++i) rig.step(u, 0.01);
+      const StateX dx = rig.state_x() - x0;
+      const double du1 = dx[4 * o], dv1 = dx[4 * o + 1], du2 = dx[4 * o + 2], dv2 = dx[4 * o + 3];
+      const int other = 4 * (1 - o);
+      EXPECT_NEAR(dx.segment<4>(other).norm(), 0.0, 1e-12);  // the other object stays
+      EXPECT_NEAR(dx.tail<4>().norm(), 0.0, 1e-12);          // translations keep α
+      if (axis == 0) {
+        EXPECT_GT(du1, 1.0);
+        EXPECT_NEAR(du2, 0.0, 1e-9);
+      } else if (axis == 1) {
+        EXPECT_NEAR(du1, 0.0, 1e-9);
+        EXPECT_GT(du2, 1.0);
+      } else {
+        EXPECT_LT(dv1, -1.0);
+        EXPECT_LT(dv2, -1.0);
+      }
+      if (axis < 2) {
+        EXPECT_NEAR(dv1, 0.0, 1e-9);
+        EXPECT_NEAR(dv2, 0.0, 1e-9);
+      }
+    }
+  }
+}
