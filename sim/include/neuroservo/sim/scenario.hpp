@@ -6,15 +6,15 @@
 /// both images with a margin, both poses inside the axis travel limits, and the two objects at
 /// least min_clearance_um apart at start and at goal. With probability crossing_fraction an
 /// episode is built to *cross*: along the straight path (all five coordinates of each object
-/// interpolated linearly from start to goal with the same progress s ∈ [0, 1], which is what a
-/// decoupled attraction planner with a constant Jacobian drives) the objects come closer than s_T,
+/// interpolated linearly from start to goal with the same progress s ∈ [0, 1]; roughly what an
+/// attraction planner with equal gains on every coordinate drives) the objects come closer than s_T,
 /// so that without avoidance the episode intrudes into the too-close region.
 ///
 /// Distances: the closest-distance hook when set (exact, e.g. the geometry library), otherwise the
 /// capsule bound |axis segment distance| − R_a − R_b (hand-written closed form after Ericson,
 /// Real-Time Collision Detection §5.1.9), which never exceeds the true cylinder distance, so the
-/// clearance checks stay conservative; the crossing test is then optimistic by up to R near the
-/// flat end faces (set the hook for exact crossing labels). Measured with the defaults (seed 3,
+/// clearance checks stay conservative; the crossing test may then over-report crossings (the bound
+/// is low by up to R near the flat end faces; set the hook for exact crossing labels). Measured with the defaults (seed 3,
 /// 1000 samples, capsule bound): 85 % of episodes cross, 0.11 ms a sample; with
 /// crossing_fraction 0, 41 % cross by chance.
 ///
