@@ -16,3 +16,10 @@ if(TARGET neuroservo)
     DEPS nlohmann_json::nlohmann_json)
   add_dependencies(test_geometry_cli neuroservo)
 endif()
+if(TARGET PkgConfig::FCL)
+  neuroservo_test(test_geometry_sweep
+    SOURCES test_geometry_sweep.cpp
+    DEPS neuroservo::geometry PkgConfig::FCL
+    LABELS slow
+    TIMEOUT 3600)
+endif()

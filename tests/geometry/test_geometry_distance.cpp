@@ -33,8 +33,10 @@ void expect_consistent(const Cylinder& a, const Cylinder& b, const DistanceResul
   EXPECT_TRUE(r.certified);
   EXPECT_LE(r.gap, 1e-3);
   EXPECT_GE(r.gap, 0.0);
-  EXPECT_LE(distance_to(a, r.pa), 1e-6);
-  EXPECT_LE(distance_to(b, r.pb), 1e-6);
+  // On the sets to rounding: a few ulps of the coordinates (far points, e.g. 1e10 µm, have
+  // ulps of 2e-6 µm).
+  EXPECT_LE(distance_to(a, r.pa), 1e-6 + 1e-14 * r.pa.norm());
+  EXPECT_LE(distance_to(b, r.pb), 1e-6 + 1e-14 * r.pb.norm());
   if (r.overlap) {
     EXPECT_EQ(r.r(), 0.0);
     EXPECT_EQ(r.s, Vector3d::Zero());
@@ -306,4 +308,52 @@ TEST(GeometryDistance, UncertifiedAnswerIsFlaggedOrThrown) {
     EXPECT_TRUE(shortest_distance(a, b).certified);
   }
   EXPECT_GT(thrown, 0);
+}
+
+TEST(GeometryDistance, NearlyParallelFinitePairsAreCertified) {
+  // Axes 1e-1 … 1e-8 rad from (anti-)parallel: the axial position of the closest points is
+  // ill-conditioned and alternating projections crawl; every answer must still be certified.
+  int compared = 0;
+  double worst = 0.0;
+  for (const auto& [a, b] : geomtest::nearly_parallel_pairs(1000, 6, true)) {
+    const auto r = shortest_distance(a, b);
+    expect_consistent(a, b, r);
+    const auto x = alternating_projections(a, b, 20000);
+    if (!x.certified) continue;
+    ++compared;
+    EXPECT_EQ(r.overlap, x.overlap);
+    worst = std::max(worst, std::abs(r.r() - x.r()));
+  }
+  std::cout << "nearly parallel finite: worst |r - r_projections| = " << worst << " µm over "
+            << compared << "/1000 pairs the projections certified\n";
+  EXPECT_LE(worst, 1e-3);
+  EXPECT_GT(compared, 500);
+}
+
+TEST(GeometryDistance, NearlyParallelSemiInfiniteAreCertifiedOrFlagged) {
+  // Closest points can lie 1e8–1e11 µm away, where doubles cannot place them well enough to
+  // certify 1e-3 µm: such answers must come back flagged, never certified and wrong.
+  DistanceOptions o;
+  o.on_failure = OnFailure::flag;
+  o.fallback_iterations = 20000;
+  int flagged = 0, compared = 0;
+  double worst = 0.0;
+  for (const auto& [a, b] : geomtest::nearly_parallel_pairs(500, 5, false)) {
+    const auto r = shortest_distance(a, b, o);
+    if (!r.certified) {
+      ++flagged;
+      EXPECT_EQ(r.path, Path::uncertified);
+      EXPECT_GT(r.gap, o.gap_tolerance);
+      continue;
+    }
+    expect_consistent(a, b, r);
+    const auto x = alternating_projections(a, b, 20000);
+    if (!x.certified) continue;
+    ++compared;
+    worst = std::max(worst, std::abs(r.r() - x.r()));
+  }
+  std::cout << "nearly parallel semi-infinite: flagged " << flagged << "/500, worst |r - r_projections| = "
+            << worst << " µm over " << compared << " pairs both certified\n";
+  EXPECT_LE(worst, 1e-3);
+  EXPECT_LT(flagged, 50);
 }

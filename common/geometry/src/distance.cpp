@@ -2,13 +2,15 @@
 
 #include <ceres/ceres.h>
 
-#include <Eigen/LU>
+#include <Eigen/Householder>
+#include <Eigen/QR>
 
 #include <algorithm>
 #include <array>
 #include <atomic>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <stdexcept>
 #include <string>
 
@@ -193,33 +195,95 @@ double support_lower_bound(const Cylinder& a, const Cylinder& b, const Eigen::Ve
   return -(support(a, n) + support(b, -n));
 }
 
+namespace {
+
+/// Orthonormal basis Q of R³ from a Householder QR of [d_a, d_b]: Q's first two columns span
+/// the axes' plane, the third is their common normal. Householder QR is backward stable, so a
+/// vector built from Q's columns has dot products with d_a, d_b exact to ~1e-16 even when the
+/// axes are nearly parallel (a cross product or Gram–Schmidt loses ~1e-16/angle there).
+struct AxesFrame {
+  Eigen::Matrix3d Q;
+  Eigen::Vector2d da;  ///< d_a in Q's first two coordinates
+  Eigen::Vector2d db;  ///< d_b in Q's first two coordinates
+};
+
+AxesFrame axes_frame(const Cylinder& a, const Cylinder& b) {
+  Eigen::Matrix<double, 3, 2> D;
+  D << a.d, b.d;
+  Eigen::HouseholderQR<Eigen::Matrix<double, 3, 2>> qr(D);
+  AxesFrame f;
+  f.Q = qr.householderQ();
+  const Eigen::Matrix<double, 3, 2> R = f.Q.transpose() * D;
+  f.da = R.col(0).head<2>();
+  f.db = R.col(1).head<2>();
+  return f;
+}
+
+/// Moves a unit n into the cone where both supports are finite ({n·d_a ≤ 0} if a is
+/// semi-infinite, {n·d_b ≥ 0} if b is) by Euclidean projection, done in the axes' frame where
+/// the cone is a 2-D cone (the common-normal coordinate is free). Side contacts of semi-infinite
+/// cylinders have the optimal n on the cone's boundary, so a computed s/|s| falls outside it by
+/// rounding, and by more when nearly parallel axes make the axial position ill-conditioned.
+std::optional<Eigen::Vector3d> into_finite_cone(const Cylinder& a, const Cylinder& b,
+                                                const AxesFrame& f, const Eigen::Vector3d& n) {
+  const Eigen::Vector3d c = f.Q.transpose() * n;
+  const Eigen::Vector2d x = c.head<2>();
+  // Half-planes g·x ≤ 0 with unit normals g (d_a for a, −d_b for b).
+  std::array<Eigen::Vector2d, 2> g;
+  int m = 0;
+  if (!std::isfinite(a.length)) g[m++] = f.da.normalized();
+  if (!std::isfinite(b.length)) g[m++] = -f.db.normalized();
+  auto feasible = [&](const Eigen::Vector2d& y) {
+    for (int i = 0; i < m; ++i)
+      if (g[i].dot(y) > 1e-300) return false;
+    return true;
+  };
+  Eigen::Vector2d best = Eigen::Vector2d::Zero();  // the apex is always feasible
+  double best_d = x.squaredNorm();
+  if (feasible(x)) {
+    best = x;
+    best_d = 0.0;
+  }
+  for (int i = 0; i < m; ++i) {
+    Eigen::Vector2d y = x - g[i].dot(x) * g[i];
+    y -= g[i].dot(y) * g[i];  // second pass: on the line to rounding
+    if (i == 0 && m == 2 && g[1].dot(y) > 0.0) continue;
+    if (i == 1 && g[0].dot(y) > 0.0) continue;
+    if ((y - x).squaredNorm() < best_d) {
+      best = y;
+      best_d = (y - x).squaredNorm();
+    }
+  }
+  const Eigen::Vector3d out = f.Q * Eigen::Vector3d(best.x(), best.y(), c.z());
+  const double norm = out.norm();
+  if (!(norm > 1e-6)) return std::nullopt;
+  return out / norm;
+}
+
+}  // namespace
+
 double certified_lower_bound(const Cylinder& a, const Cylinder& b, const Eigen::Vector3d& s) {
   const double r = s.norm();
   if (!(r > 0.0)) return 0.0;
   const Eigen::Vector3d n = s / r;
   double best = support_lower_bound(a, b, n);
-  // h_a(n) is finite only for n·d_a ≤ 0 when a is semi-infinite, h_b(−n) only for n·d_b ≥ 0.
-  // Side contacts have n ⊥ d exactly, so rounding can leave n a hair outside; move it a hair
-  // inside (by kInside, which changes the bound by ~|p|·kInside, far below the tolerance).
-  constexpr double kCone = 1e-6, kInside = 1e-13;
-  const double na = n.dot(a.d), nb = n.dot(b.d);
-  const bool fix_a = !std::isfinite(a.length) && na > -kInside && na < kCone;
-  const bool fix_b = !std::isfinite(b.length) && nb < kInside && nb > -kCone;
-  auto try_n = [&](Eigen::Vector3d m) {
-    const double mn = m.norm();
-    if (!(mn > 0.5)) return;
-    best = std::max(best, support_lower_bound(a, b, m / mn));
+  auto also = [&](const Eigen::Vector3d& m) {
+    const double norm = m.norm();
+    if (norm > 1e-6) best = std::max(best, support_lower_bound(a, b, m / norm));
   };
-  if (fix_a) try_n(n - (na + kInside) * a.d);
-  if (fix_b) try_n(n - (nb - kInside) * b.d);
-  if (fix_a && fix_b) {
-    // Both: n' = n − D c with Dᵀn' = [−kInside, +kInside].
-    Eigen::Matrix<double, 3, 2> D;
-    D << a.d, b.d;
-    const Eigen::Matrix2d G = D.transpose() * D;
-    if (std::abs(G.determinant()) > 1e-12)
-      try_n(n - D * G.inverse() * (D.transpose() * n - Eigen::Vector2d(-kInside, kInside)));
-  }
+  // Side contacts have n ⊥ d; with nearly parallel axes the axial position of the closest
+  // points is ill-conditioned, which tilts s/|s| out of that plane while r stays accurate. So
+  // also try n with the axial parts removed, and the common normal of the axes, signed like s.
+  // Any unit n gives a valid bound, so extra candidates only tighten it.
+  also(n - n.dot(a.d) * a.d);
+  also(n - n.dot(b.d) * b.d);
+  const AxesFrame f = axes_frame(a, b);
+  const Eigen::Vector3d u = f.Q.col(2);
+  const Eigen::Vector3d us = n.dot(u) >= 0.0 ? u : Eigen::Vector3d(-u);
+  also(us);
+  if (!std::isfinite(a.length) || !std::isfinite(b.length))
+    for (const Eigen::Vector3d& m : {n, us})
+      if (const auto k = into_finite_cone(a, b, f, m)) best = std::max(best, support_lower_bound(a, b, *k));
   return std::max(0.0, best);
 }
 

@@ -33,7 +33,11 @@ double distance_to(const Cylinder& c, const Eigen::Vector3d& x) {
 double support(const Cylinder& c, const Eigen::Vector3d& n) {
   const double nd = n.dot(c.d);
   double h = n.dot(c.p) + c.radius * (n - nd * c.d).norm();
-  if (nd > 0.0) h += std::isfinite(c.length) ? c.length * nd : std::numeric_limits<double>::infinity();
+  if (std::isfinite(c.length)) {
+    if (nd > 0.0) h += c.length * nd;
+  } else if (nd > kSupportDotRounding) {
+    h = std::numeric_limits<double>::infinity();
+  }
   return h;
 }
 

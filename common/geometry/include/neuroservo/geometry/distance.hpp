@@ -75,13 +75,13 @@ DistanceResult alternating_projections(const Cylinder& a, const Cylinder& b,
                                        int max_sweeps = 1000000, double target_gap = 1e-6,
                                        double overlap_tolerance = 1e-6);
 
-/// Certificate lower bound −(h_a(n) + h_b(−n)) for a unit n (may be −∞ or negative). For
-/// semi-infinite cylinders, see certify() for how n is kept in the finite cone.
+/// Certificate lower bound −(h_a(n) + h_b(−n)) for a unit n (may be −∞ or negative).
 double support_lower_bound(const Cylinder& a, const Cylinder& b, const Eigen::Vector3d& n);
 
-/// Best certificate lower bound for a candidate s: n = s/|s|, and if that direction makes a
-/// semi-infinite support infinite by rounding (n·d within 1e-6 of the cone), also n moved into
-/// the cone; any unit n gives a valid bound, so this only tightens it. Returns max(0, bound).
+/// Best certificate lower bound for a candidate s: the bound at n = s/|s| and, when a cylinder is
+/// semi-infinite, at n projected into the cone where both supports are finite (s/|s| of a side
+/// contact falls outside it by rounding). Any unit n gives a valid bound, so this only tightens
+/// it. Returns max(0, bound).
 double certified_lower_bound(const Cylinder& a, const Cylinder& b, const Eigen::Vector3d& s);
 
 /// How often each path was taken by shortest_distance since start or the last reset

@@ -22,8 +22,13 @@ Eigen::Vector3d project(const Cylinder& c, const Eigen::Vector3d& x);
 /// Euclidean distance from x to the solid cylinder (0 inside).
 double distance_to(const Cylinder& c, const Eigen::Vector3d& x);
 
+/// Rounding allowance of the semi-infinite support: n·d ≤ this counts as n·d ≤ 0. A computed
+/// dot product carries ~1e-16 of rounding, so without it no n exactly on the cone boundary
+/// (where side contacts put the optimal n) could be used.
+inline constexpr double kSupportDotRounding = 1e-15;
+
 /// Support function h(n) = max_{x ∈ C} n·x = n·p + R|n − (n·d)d| + L·max(n·d, 0) (SPEC §3);
-/// +infinity for a semi-infinite cylinder when n·d > 0.
+/// +infinity for a semi-infinite cylinder when n·d > kSupportDotRounding.
 double support(const Cylinder& c, const Eigen::Vector3d& n);
 
 /// Closest points of the two axes (segments [0, L], rays for L = ∞), as axial parameters
