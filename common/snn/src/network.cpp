@@ -503,23 +503,23 @@ Matrix Network::forward_counts(const std::vector<Raster>& inputs, size_t begin, 
 // ---------------------------------------------------------------- sparse batch-1 inference
 
 InferenceSession::InferenceSession(const Network& net) : net_(net) {
-  const auto& nodes = net.nodes();
-  const size_t K = nodes.size();
-  u_.resize(K);
-  i_.resize(K);
-  val_.resize(K);
-  active_.resize(K);
-  prev_active_.resize(K);
-  spiked_.resize(K);
-  for (size_t k = 0; k < K; ++k) {
-    u_[k] = Vector::Zero(nodes[k].n);
-    i_[k] = Vector::Zero(nodes[k].n);
-    val_[k] = Vector::Zero(nodes[k].n);
-    spiked_[k].assign(nodes[k].n, 0);
-    active_[k].reserve(nodes[k].n);
-    prev_active_[k].reserve(nodes[k].n);
-  }
+  ev_.resize(net.nodes().size());
   counts_ = Vector::Zero(net.output_size());
+}
+
+void InferenceSession::Events::by_neuron(long n) {
+  nrn_off.assign(n + 1, 0);
+  for (int j : idx) ++nrn_off[j + 1];
+  for (long j = 0; j < n; ++j) nrn_off[j + 1] += nrn_off[j];
+  nrn_t.resize(idx.size());
+  nrn_v.resize(idx.size());
+  std::vector<int> fill(nrn_off.begin(), nrn_off.end() - 1);
+  for (size_t t = 0; t + 1 < step_off.size(); ++t)
+    for (int e = step_off[t]; e < step_off[t + 1]; ++e) {
+      const int pos = fill[idx[e]]++;
+      nrn_t[pos] = int(t);
+      nrn_v[pos] = val[e];
+    }
 }
 
 const Vector& InferenceSession::run(const Raster& input) {
@@ -538,41 +538,41 @@ const Vector& InferenceSession::run(const Raster& input) {
     stats_[k].type = to_string(desc.layers[k].type);
     stats_[k].neurons = nodes[k].n;
     stats_[k].cost_model = cost_model(desc, int(k));
-    u_[k].setZero();
-    std::fill(spiked_[k].begin(), spiked_[k].end(), 0);
-    active_[k].clear();
   }
   const int out = desc.index_of(desc.output);
   counts_.setZero();
-  std::vector<int> pool_src(K, 0);
-  for (size_t k = 1; k < K; ++k)
-    if (nodes[k].type == LayerType::avgpool2d) pool_src[k] = desc.index_of(desc.layers[k].from[0].from);
 
-  for (int t = 0; t < T; ++t) {
-    // Input events (values: the raster entries, normally 1).
-    if (t == 0 || input.cols() != 1) {
-      auto& a = active_[0];
-      a.clear();
+  // Input events (values: the raster entries, normally 1; a one-column raster repeats).
+  {
+    Events& E = ev_[0];
+    E.clear();
+    for (int t = 0; t < T; ++t) {
       const auto col = input.col(input.cols() == 1 ? 0 : t);
       for (long j = 0; j < col.size(); ++j)
         if (col[j] != 0) {
-          a.push_back(int(j));
-          val_[0][j] = col[j];
+          E.idx.push_back(int(j));
+          E.val.push_back(col[j]);
         }
+      E.step_off.push_back(int(E.idx.size()));
     }
-    stats_[0].spikes += long(active_[0].size());
-    for (size_t k = 1; k < K; ++k) {
-      const auto& n = nodes[k];
-      Vector& I = i_[k];
-      LayerStats& st = stats_[k];
-      if (n.type == LayerType::avgpool2d) {
-        // Scatter each active input into the pooling windows that cover it.
-        Vector& v = val_[k];
-        for (int j : active_[k]) v[j] = 0;
-        active_[k].clear();
-        const int src = pool_src[k];
-        const Scalar inv = 1.0f / Scalar(n.k * n.k);
-        for (int j : active_[src]) {
+    E.by_neuron(nodes[0].n);
+    stats_[0].spikes = long(E.idx.size());
+  }
+
+  for (size_t k = 1; k < K; ++k) {
+    const auto& n = nodes[k];
+    LayerStats& st = stats_[k];
+    Events& E = ev_[k];
+    E.clear();
+    if (n.type == LayerType::avgpool2d) {
+      // Scatter each input event into the pooling windows that cover it, step by step.
+      const Events& S = ev_[desc.index_of(desc.layers[k].from[0].from)];
+      tmp_.setZero(n.n);
+      const Scalar inv = 1.0f / Scalar(n.k * n.k);
+      for (int t = 0; t < T; ++t) {
+        const size_t first = E.idx.size();
+        for (int e = S.step_off[t]; e < S.step_off[t + 1]; ++e) {
+          const int j = S.idx[e];
           const int c = j / (n.hi * n.wi), y = (j / n.wi) % n.hi, x = j % n.wi;
           for (int yo = std::max(0, (y - n.k + n.stride) / n.stride); yo < n.ho; ++yo) {
             if (yo * n.stride > y) break;
@@ -580,32 +580,44 @@ const Vector& InferenceSession::run(const Raster& input) {
             for (int xo = std::max(0, (x - n.k + n.stride) / n.stride); xo < n.wo; ++xo) {
               if (xo * n.stride > x) break;
               if (xo * n.stride + n.k <= x) continue;
-              const long o = (long(c) * n.ho + yo) * n.wo + xo;
-              if (v[o] == 0) active_[k].push_back(int(o));
-              v[o] += val_[src][j] * inv;
+              const int o = int((long(c) * n.ho + yo) * n.wo + xo);
+              if (tmp_[o] == 0) E.idx.push_back(o);
+              tmp_[o] += S.val[e] * inv;
               ++st.synops;
             }
           }
         }
-        st.spikes += long(active_[k].size());
-        continue;
+        for (size_t e = first; e < E.idx.size(); ++e) {
+          E.val.push_back(tmp_[E.idx[e]]);
+          tmp_[E.idx[e]] = 0;
+        }
+        E.step_off.push_back(int(E.idx.size()));
       }
-      if (n.bias_offset < 0) {
-        I.setZero();
-      } else if (n.type == LayerType::conv2d) {
-        for (int c = 0; c < n.co; ++c)
-          I.segment(long(c) * n.ho * n.wo, long(n.ho) * n.wo).setConstant(net_.bias(int(k), c));
-      } else {
-        I = Eigen::Map<const Vector>(net_.parameters().data() + n.bias_offset, n.n);
-      }
-      for (size_t ci = 0; ci < n.conns.size(); ++ci) {
-        const auto& c = n.conns[ci];
-        const Matrix& W = net_.weight(int(k), int(ci));
-        const auto& src_active = active_[c.src];
-        const bool binary = nodes[c.src].type != LayerType::avgpool2d && c.src != 0;
-        if (n.type == LayerType::conv2d) {
-          for (int j : src_active) {
-            const Scalar v = binary ? 1.0f : val_[c.src][j];
+      E.by_neuron(n.n);
+      st.spikes = long(E.idx.size());
+      continue;
+    }
+    // Input currents of the whole window, n x T.
+    cur_.resize(n.n, T);
+    if (n.bias_offset < 0) {
+      cur_.setZero();
+    } else if (n.type == LayerType::conv2d) {
+      const long hw = long(n.ho) * n.wo;
+      for (int c = 0; c < n.co; ++c) cur_.middleRows(c * hw, hw).setConstant(net_.bias(int(k), c));
+    } else {
+      cur_.colwise() = Eigen::Map<const Vector>(net_.parameters().data() + n.bias_offset, n.n);
+    }
+    for (size_t ci = 0; ci < n.conns.size(); ++ci) {
+      const auto& c = n.conns[ci];
+      const Matrix& W = net_.weight(int(k), int(ci));
+      const Events& S = ev_[c.src];
+      if (n.type == LayerType::conv2d) {
+        const long hw = long(n.ho) * n.wo;
+        for (int t = 0; t < T; ++t) {
+          Scalar* I = cur_.col(t).data();
+          for (int e = S.step_off[t]; e < S.step_off[t + 1]; ++e) {
+            const int j = S.idx[e];
+            const Scalar v = S.val[e];
             const int ch = j / (n.hi * n.wi), y = (j / n.wi) % n.hi, x = j % n.wi;
             for (int ky = 0; ky < n.k; ++ky) {
               const int yy = y + n.pad - ky;
@@ -617,49 +629,56 @@ const Vector& InferenceSession::run(const Raster& input) {
                 if (xx < 0 || xx % n.stride) continue;
                 const int xo = xx / n.stride;
                 if (xo >= n.wo) continue;
-                const long col = (long(ch) * n.k + ky) * n.k + kx;
-                const long p = long(yo) * n.wo + xo, hw = long(n.ho) * n.wo;
+                const long col = (long(ch) * n.k + ky) * n.k + kx, p = long(yo) * n.wo + xo;
                 for (int o = 0; o < n.co; ++o) I[o * hw + p] += v * W(o, col);
                 st.synops += n.co;
               }
             }
           }
-        } else {
-          long used = 0;
-          for (int j : src_active) {
-            if (j < c.begin || j >= c.end) continue;
-            if (binary)
-              I.noalias() += W.col(j - c.begin);
+        }
+      } else {
+        for (int j = c.begin; j < c.end; ++j) {
+          const int e0 = S.nrn_off[j], e1 = S.nrn_off[j + 1];
+          if (e0 == e1) continue;
+          const auto w = W.col(j - c.begin);
+          for (int e = e0; e < e1; ++e) {
+            if (S.nrn_v[e] == 1.0f)
+              cur_.col(S.nrn_t[e]).noalias() += w;
             else
-              I.noalias() += val_[c.src][j] * W.col(j - c.begin);
-            ++used;
+              cur_.col(S.nrn_t[e]).noalias() += S.nrn_v[e] * w;
           }
-          st.synops += used * c.rows;
+          st.synops += long(e1 - e0) * c.rows;
         }
       }
-      if (n.type == LayerType::lsm) {
-        const Matrix& Wr = net_.recurrent(int(k));
-        for (int j : active_[k]) I.noalias() += Wr.col(j);
-        st.synops += long(active_[k].size()) * n.n;
-      }
-      for (const auto& [g, str] : n.gated_by) I.array() -= str * Scalar(active_[g].size());
-      // LIF update: U = k_r U (1 - S) + I; S = H(U - V_th).
-      Vector& U = u_[k];
-      auto& sp = spiked_[k];
-      for (int j : active_[k]) U[j] = 0;  // reset of the neurons that spiked at t - 1
-      U = n.lif.k_r * U + I;
-      auto& a = active_[k];
-      for (int j : a) sp[j] = 0;
-      a.clear();
-      for (long j = 0; j < n.n; ++j)
-        if (U[j] >= n.lif.v_th) {
-          a.push_back(int(j));
-          sp[j] = 1;
-        }
-      st.spikes += long(a.size());
-      if (int(k) == out)
-        for (int j : a) counts_[j] += 1;
     }
+    for (const auto& [g, str] : n.gated_by) {
+      const Events& G = ev_[g];
+      for (int t = 0; t < T; ++t)
+        if (G.step_off[t + 1] > G.step_off[t])
+          cur_.col(t).array() -= str * Scalar(G.step_off[t + 1] - G.step_off[t]);
+    }
+    // LIF recurrence: U[t] = k_r U[t-1] (1 - S[t-1]) + I[t] (+ W_rec S[t-1] in an LSM).
+    u_.setZero(n.n);
+    prev_.clear();
+    const Matrix* Wr = n.type == LayerType::lsm ? &net_.recurrent(int(k)) : nullptr;
+    for (int t = 0; t < T; ++t) {
+      for (int j : prev_) u_[j] = 0;
+      u_ = n.lif.k_r * u_ + cur_.col(t);
+      if (Wr) {
+        for (int j : prev_) u_.noalias() += Wr->col(j);
+        st.synops += long(prev_.size()) * n.n;
+      }
+      prev_.clear();
+      for (long j = 0; j < n.n; ++j)
+        if (u_[j] >= n.lif.v_th) prev_.push_back(int(j));
+      E.idx.insert(E.idx.end(), prev_.begin(), prev_.end());
+      E.step_off.push_back(int(E.idx.size()));
+      if (int(k) == out)
+        for (int j : prev_) counts_[j] += 1;
+    }
+    E.val.assign(E.idx.size(), 1.0f);
+    E.by_neuron(n.n);
+    st.spikes = long(E.idx.size());
   }
   for (auto& s : stats_) s.firing_rate = double(s.spikes) / (double(s.neurons) * T);
   return counts_;

@@ -104,7 +104,11 @@ class Network {
 };
 
 /// The batch-1 inference path for the control loop: event-driven, only spiking inputs touch their
-/// weight columns. Holds its buffers; one session per thread. Keeps a reference to the network.
+/// weight columns. Layers are feed-forward within a step, so it runs layer by layer over the whole
+/// window: each source neuron's weight column is loaded once and added to the currents of every
+/// step it spiked in (the paper-size weights do not fit in cache; this is what makes it fast);
+/// only the LIF (and LSM) recurrence runs step by step. Holds its buffers; one session per
+/// thread. Keeps a reference to the network.
 class InferenceSession {
  public:
   explicit InferenceSession(const Network& net);
@@ -115,10 +119,25 @@ class InferenceSession {
   const std::vector<LayerStats>& stats() const { return stats_; }
 
  private:
+  /// Events of one layer over the window (spikes; graded values for the input and pooling),
+  /// ordered by step and, after by_neuron(), also by neuron (CSR).
+  struct Events {
+    std::vector<int> step_off, idx;
+    std::vector<Scalar> val;
+    std::vector<int> nrn_off, nrn_t;
+    std::vector<Scalar> nrn_v;
+    void clear() {
+      step_off.assign(1, 0);
+      idx.clear();
+      val.clear();
+    }
+    void by_neuron(long n);
+  };
   const Network& net_;
-  std::vector<Vector> u_, i_, val_;
-  std::vector<std::vector<int>> active_, prev_active_;
-  std::vector<std::vector<char>> spiked_;
+  std::vector<Events> ev_;
+  Matrix cur_;
+  Vector u_, tmp_;
+  std::vector<int> prev_;
   Vector counts_;
   std::vector<LayerStats> stats_;
 };
