@@ -3,7 +3,7 @@
   NeuroServo QoS profiles (Fast DDS 2.9). Every service loads this file (or the one named by
   - -dds-profiles / NEUROSERVO_DDS_PROFILES) and picks a participant profile and one profile per
   writer and reader. Topics and their profiles:
-    rig/frames            frames       reliable, keep last 2, volatile, async (large: 2 images)
+    rig/frames            frames       reliable, keep last 4, volatile, async (large: 2 images)
     rig/truth             state
     v1/state vh/distance  state        reliable, keep last 8
     pfc/prediction/*      state
@@ -60,8 +60,10 @@
     </participant>
 
     <data_writer profile_name="frames">
-      <topic><historyQos><kind>KEEP_LAST</kind><depth>2</depth></historyQos></topic>
+      <!-- data sharing off: SHM transport still carries local traffic -->
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos></topic>
       <qos>
+        <data_sharing><kind>OFF</kind></data_sharing>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
         <publishMode><kind>ASYNCHRONOUS</kind></publishMode>
@@ -69,8 +71,10 @@
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_writer>
     <data_reader profile_name="frames">
-      <topic><historyQos><kind>KEEP_LAST</kind><depth>2</depth></historyQos></topic>
+      <!-- data sharing off: SHM transport still carries local traffic -->
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos></topic>
       <qos>
+        <data_sharing><kind>OFF</kind></data_sharing>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
       </qos>
@@ -78,33 +82,53 @@
     </data_reader>
 
     <data_writer profile_name="state">
+      <!-- data sharing off: SHM transport still carries local traffic -->
       <topic><historyQos><kind>KEEP_LAST</kind><depth>8</depth></historyQos></topic>
-      <qos><reliability><kind>RELIABLE</kind></reliability></qos>
+      <qos>
+        <data_sharing><kind>OFF</kind></data_sharing>
+        <reliability><kind>RELIABLE</kind></reliability>
+      </qos>
     </data_writer>
     <data_reader profile_name="state">
+      <!-- data sharing off: SHM transport still carries local traffic -->
       <topic><historyQos><kind>KEEP_LAST</kind><depth>8</depth></historyQos></topic>
-      <qos><reliability><kind>RELIABLE</kind></reliability></qos>
+      <qos>
+        <data_sharing><kind>OFF</kind></data_sharing>
+        <reliability><kind>RELIABLE</kind></reliability>
+      </qos>
     </data_reader>
 
     <data_writer profile_name="control">
+      <!-- data sharing off: SHM transport still carries local traffic -->
       <topic><historyQos><kind>KEEP_LAST</kind><depth>16</depth></historyQos></topic>
-      <qos><reliability><kind>RELIABLE</kind></reliability></qos>
+      <qos>
+        <data_sharing><kind>OFF</kind></data_sharing>
+        <reliability><kind>RELIABLE</kind></reliability>
+      </qos>
     </data_writer>
     <data_reader profile_name="control">
+      <!-- data sharing off: SHM transport still carries local traffic -->
       <topic><historyQos><kind>KEEP_LAST</kind><depth>16</depth></historyQos></topic>
-      <qos><reliability><kind>RELIABLE</kind></reliability></qos>
+      <qos>
+        <data_sharing><kind>OFF</kind></data_sharing>
+        <reliability><kind>RELIABLE</kind></reliability>
+      </qos>
     </data_reader>
 
     <data_writer profile_name="latched">
+      <!-- data sharing off: SHM transport still carries local traffic -->
       <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
       <qos>
+        <data_sharing><kind>OFF</kind></data_sharing>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
       </qos>
     </data_writer>
     <data_reader profile_name="latched">
+      <!-- data sharing off: SHM transport still carries local traffic -->
       <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
       <qos>
+        <data_sharing><kind>OFF</kind></data_sharing>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
       </qos>

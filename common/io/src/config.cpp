@@ -18,15 +18,16 @@ ConfigReader ConfigReader::from_file(const std::string& file) {
   if (!in) throw ConfigError("cannot open config file '" + file + "'");
   try {
     return ConfigReader(YAML::LoadFile(file), file);
-  } catch (const YAML::ParserException& e) {
+  } catch (const YAML::Exception& e) {
     throw ConfigError(file + ": YAML syntax error: " + e.what());
   }
 }
 
 ConfigReader ConfigReader::from_string(const std::string& yaml, std::string origin) {
   try {
-    return ConfigReader(YAML::Load(yaml), std::move(origin));
-  } catch (const YAML::ParserException& e) {
+    YAML::Node node = YAML::Load(yaml);
+    return ConfigReader(std::move(node), origin);
+  } catch (const YAML::Exception& e) {
     throw ConfigError(origin + ": YAML syntax error: " + e.what());
   }
 }

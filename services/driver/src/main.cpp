@@ -75,6 +75,7 @@ int main(int argc, char** argv) {
         std::uint64_t played = 0;
         dds::Writer<msg::Torque> writer(ctx.node(), topic, "control");
         std::optional<std::uint64_t> first_step;
+        msg::Torque last_sent;
         dds::Reader<msg::RigTruth> truth(ctx.node(), msg::topic::kTruth, "state");
         spdlog::info("playing {} segments ({} steps) on {}", segments.size(), total, topic);
 
@@ -83,7 +84,12 @@ int main(int argc, char** argv) {
           if (!t) continue;
           const std::uint64_t k = t->header().step();
           if (!first_step) first_step = k;
-          if (k < *first_step + played) continue;  // a re-published step already answered
+          if (k + 1 < *first_step + played) continue;  // older than the last answered step
+          if (played > 0 && k + 1 == *first_step + played) {
+            // The rig re-published the step we answered: its command was lost. Answer again.
+            writer.write(last_sent);
+            continue;
+          }
           const std::uint64_t idx = k - *first_step;
           // Segment of step idx; the state at a segment's first step is its start, the state
           // after its last drive (first step of the next one, or idx == total) is its end.
@@ -113,6 +119,7 @@ int main(int argc, char** argv) {
           for (int i = 0; i < 10; ++i) out.tau()[i] = segments[seg].tau[i];
           out.active(true);
           writer.write(out);
+          last_sent = out;
           ++played;
         }
         if (io::shutdown_requested() && played < total) {

@@ -34,7 +34,13 @@ Gateway::Gateway(GatewayParams params) : params_(std::move(params)) {
 std::optional<CommandOut> Gateway::on_input(std::size_t input, std::uint64_t step,
                                             const Drive& tau, Clock::time_point now) {
   if (input >= params_.inputs.size()) throw std::out_of_range("gateway: unknown input index");
-  if (last_emitted_ && step <= *last_emitted_) return std::nullopt;  // late: step already commanded
+  if (last_emitted_ && step < *last_emitted_) return std::nullopt;  // late: step already commanded
+  if (last_emitted_ && step == *last_emitted_) {
+    // A required input re-delivering the step just commanded (the rig re-published it because
+    // its command was lost, e.g. before discovery completed): send the same command again.
+    if (params_.inputs[input].required && last_command_) return last_command_;
+    return std::nullopt;
+  }
   auto& p = pending_[step];
   if (p.got.empty()) p.got.assign(params_.inputs.size(), false);
   if (p.got[input]) return std::nullopt;  // duplicate delivery
@@ -53,6 +59,7 @@ std::optional<CommandOut> Gateway::on_input(std::size_t input, std::uint64_t ste
   CommandOut out = p.invalid ? make_stop(step, p.invalid_reason) : make_drive(step);
   pending_.erase(pending_.begin(), pending_.upper_bound(step));
   last_emitted_ = step;
+  last_command_ = out;
   if (out.mode == Mode::Drive) {
     armed_ = true;
     stopped_ = false;

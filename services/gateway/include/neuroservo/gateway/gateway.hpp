@@ -4,6 +4,8 @@
 /// so its rules are unit-tested; services/gateway binds it to topics.
 ///
 /// Rules:
+///  - A required input re-delivering the last commanded step gets the same command again (the
+///    rig re-publishes a step whose command was lost; this keeps lockstep alive).
 ///  - Drives of the same step from all inputs are summed; a command for step k is emitted as soon
 ///    as every *required* input has delivered step k (optional inputs are added if present).
 ///  - The sum is clamped per axis, then saturated on the norm (SPEC eq. 19): sat(τ_p + τ_r).
@@ -81,6 +83,7 @@ class Gateway {
   std::map<std::uint64_t, Pending> pending_;
   std::vector<std::optional<Clock::time_point>> last_seen_;
   std::optional<std::uint64_t> last_emitted_;
+  std::optional<CommandOut> last_command_;
   bool armed_ = false;
   bool stopped_ = false;
   Clock::time_point last_stop_{};

@@ -1,0 +1,239 @@
+// Multi-process: rig + gateway + scripted driver as separate processes over loopback, on a DDS
+// domain of this test's own. Checks frame order, the direction commands move the objects, and
+// that killing the driver makes the gateway stop the motion.
+#include <neuroservo/dds/node.hpp>
+#include <neuroservo/msgs/msgs.hpp>
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <mutex>
+
+#include "../support/process.hpp"
+
+using neuroservo::testing::bin;
+using neuroservo::testing::Process;
+namespace dds = neuroservo::dds;
+namespace msg = neuroservo::msg;
+namespace fs = std::filesystem;
+using namespace std::chrono_literals;
+
+namespace {
+
+/// A domain id of this test process's own (tests run as separate processes under ctest).
+int test_domain() { return 150 + static_cast<int>(getpid() % 70); }
+
+class RigGatewayTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("ns-it-" + std::to_string(getpid()));
+    fs::create_directories(dir_);
+    env_ = {{"NEUROSERVO_DOMAIN_ID", std::to_string(test_domain())},
+            {"NEUROSERVO_DDS_PARTICIPANT", "loopback"}};
+    node_ = std::make_unique<dds::Node>("test-observer", test_domain(),
+                                        dds::NodeOptions{"", "loopback"});
+  }
+  void TearDown() override {
+    procs_.clear();  // SIGKILL what is left
+    readers_frames_ = {};
+    readers_truth_ = {};
+    readers_command_ = {};
+    readers_torque_ = {};
+    node_.reset();
+    neuroservo::testing::clean_dds_shm();
+    fs::remove_all(dir_);
+  }
+  std::string write(const std::string& name, const std::string& body) {
+    const auto p = (dir_ / name).string();
+    std::ofstream(p) << body;
+    return p;
+  }
+  Process& start(const std::string& exe, const std::string& config) {
+    procs_.push_back(std::make_unique<Process>(
+        std::vector<std::string>{bin(exe), "--config", config, "--log-level", "debug"}, env_,
+        (dir_ / (exe + ".log")).string()));
+    return *procs_.back();
+  }
+  std::string logs() {
+    std::string s;
+    for (auto& p : procs_) s += "----\n" + p->output();
+    return s;
+  }
+
+  fs::path dir_;
+  std::map<std::string, std::string> env_;
+  std::unique_ptr<dds::Node> node_;
+  std::vector<std::unique_ptr<Process>> procs_;
+  dds::Reader<msg::CameraPair> readers_frames_;
+  dds::Reader<msg::RigTruth> readers_truth_;
+  dds::Reader<msg::Command> readers_command_;
+  dds::Reader<msg::Torque> readers_torque_;
+};
+
+constexpr const char* kRigLockstep = R"(mode: lockstep
+period_s: 0.05
+seed: 3
+command_timeout_s: 0.3
+rig:
+  cameras: [{downscale: 8}, {downscale: 8}]
+)";
+
+}  // namespace
+
+TEST_F(RigGatewayTest, LockstepFramesInOrderAndCommandsMoveObjectsTheRightWay) {
+  std::mutex m;
+  std::vector<std::uint64_t> frame_steps;
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> sizes;
+  std::map<std::uint64_t, msg::RigTruth> truth;
+  readers_frames_ = dds::Reader<msg::CameraPair>(
+      *node_, msg::topic::kFrames, "frames", [&](const msg::CameraPair& f, const dds::SampleMeta&) {
+        std::lock_guard l(m);
+        frame_steps.push_back(f.header().step());
+        sizes.emplace_back(f.camera1().width(), f.camera1().height());
+        EXPECT_EQ(f.camera1().data().size(), std::size_t(f.camera1().width()) * f.camera1().height());
+        EXPECT_EQ(f.camera2().camera(), 2u);
+      });
+  readers_truth_ = dds::Reader<msg::RigTruth>(
+      *node_, msg::topic::kTruth, "state", [&](const msg::RigTruth& t, const dds::SampleMeta&) {
+        std::lock_guard l(m);
+        truth.emplace(t.header().step(), t);
+      });
+
+  start("neuroservo-rig", write("rig.yaml", kRigLockstep));
+  start("neuroservo-gateway",
+        write("gw.yaml", "deadline_s: 1.0\ninputs: [{name: pfc, topic: pfc/torque}]\n"));
+  // The observer must see every step: wait until it is matched with the rig before driving.
+  ASSERT_TRUE(readers_truth_.wait_for_matched(1, 20s)) << logs();
+  ASSERT_TRUE(readers_frames_.wait_for_matched(1, 20s)) << logs();
+  auto& driver = start("neuroservo-driver",
+                       write("drv.yaml",
+                             "segments:\n"
+                             "  - {steps: 30, tau: [200, 0, 0,  0, 0, 0,  0, 0, 0, 0]}\n"
+                             "  - {steps: 30, tau: [0, 0, 0,  0, -150, 0,  0, 0, 0, 0]}\n"));
+  auto rc = driver.wait(60s);
+  ASSERT_TRUE(rc) << "driver did not finish\n" << logs();
+  ASSERT_EQ(driver.exit_code(), 0) << logs();
+  std::this_thread::sleep_for(300ms);
+
+  std::lock_guard l(m);
+  // Frames arrive in order: steps never go back (a re-published step may repeat). This observer
+  // is outside the loop (the rig does not wait for it), so on a loaded machine its keep-last
+  // history may drop some; most must arrive.
+  ASSERT_GT(frame_steps.size(), 45u) << logs();
+  for (std::size_t i = 1; i < frame_steps.size(); ++i) {
+    EXPECT_GE(frame_steps[i], frame_steps[i - 1])
+        << "frame " << i << ": step " << frame_steps[i - 1] << " then " << frame_steps[i];
+  }
+  EXPECT_EQ(sizes.front().first, 306u);  // 2448 / 8
+  // The driver synchronises on the first truth it sees; find its first step.
+  ASSERT_FALSE(truth.empty());
+  auto p = [](const msg::ObjectPose& o) { return std::array<double, 3>{o.p()[0], o.p()[1], o.p()[2]}; };
+  // Take the steps where drive was applied and check each segment's effect.
+  double dax = 0, day = 0, dbx = 0, dby = 0;
+  int seg1 = 0, seg2 = 0;
+  for (auto it = std::next(truth.begin()); it != truth.end(); ++it) {
+    const auto& prev = std::prev(it)->second;
+    const auto& cur = it->second;
+    if (cur.header().step() != prev.header().step() + 1) continue;
+    const double drive_ax = cur.drive()[0], drive_by = cur.drive()[4];
+    const auto a0 = p(prev.a()), a1 = p(cur.a()), b0 = p(prev.b()), b1 = p(cur.b());
+    if (drive_ax > 0) {
+      ++seg1;
+      dax += a1[0] - a0[0];
+      dby += b1[1] - b0[1];
+      EXPECT_DOUBLE_EQ(a1[1], a0[1]);
+      EXPECT_DOUBLE_EQ(a1[2], a0[2]);
+    }
+    if (drive_by < 0) {
+      ++seg2;
+      dbx += b1[0] - b0[0];
+      day += a1[1] - a0[1];
+      EXPECT_LT(b1[1], b0[1] + 1e-9);  // b moves -y
+    }
+  }
+  EXPECT_EQ(seg1, 30);
+  EXPECT_EQ(seg2, 30);
+  EXPECT_GT(dax, 200.0 * 30 * 0.05 * 0.8);  // a moved +x by most of 300 µm (lag)
+  EXPECT_NEAR(dby, 0.0, 1e-9);                // b did not move during a's segment
+  EXPECT_NEAR(dbx, 0.0, 1e-9);
+  EXPECT_NEAR(day, 0.0, 1.0);                 // a only coasts out its lag in y: none
+}
+
+TEST_F(RigGatewayTest, KillingTheDriverMakesTheGatewayStopTheMotion) {
+  constexpr double kPeriod = 0.1, kDeadline = 0.15;
+  std::mutex m;
+  std::vector<std::pair<std::int64_t, msg::Command>> commands;  // receive time, command
+  std::vector<std::int64_t> torque_times;
+  std::vector<msg::RigTruth> truth;
+  readers_command_ = dds::Reader<msg::Command>(
+      *node_, msg::topic::kCommand, "control", [&](const msg::Command& c, const dds::SampleMeta& meta) {
+        std::lock_guard l(m);
+        commands.emplace_back(meta.receive_stamp_ns, c);
+      });
+  readers_torque_ = dds::Reader<msg::Torque>(
+      *node_, msg::topic::kPlanTorque, "control", [&](const msg::Torque&, const dds::SampleMeta& meta) {
+        std::lock_guard l(m);
+        torque_times.push_back(meta.receive_stamp_ns);
+      });
+  readers_truth_ = dds::Reader<msg::RigTruth>(
+      *node_, msg::topic::kTruth, "state", [&](const msg::RigTruth& t, const dds::SampleMeta&) {
+        std::lock_guard l(m);
+        truth.push_back(t);
+      });
+  start("neuroservo-rig", write("rig.yaml", "mode: realtime\nperiod_s: 0.1\nframes: false\n"));
+  start("neuroservo-gateway", write("gw.yaml", "deadline_s: 0.15\ninputs: [{name: pfc, topic: pfc/torque}]\n"));
+  ASSERT_TRUE(readers_truth_.wait_for_matched(1, 20s)) << logs();
+  ASSERT_TRUE(readers_command_.wait_for_matched(1, 20s)) << logs();
+  auto& driver = start("neuroservo-driver",
+                       write("drv.yaml", "segments: [{steps: 100000, tau: [300, 0, 0, 0, 0, 0, 0, 0, 0, 0]}]\n"));
+  // Let it drive for a while.
+  for (int i = 0; i < 300; ++i) {
+    {
+      std::lock_guard l(m);
+      if (torque_times.size() >= 10) break;
+    }
+    std::this_thread::sleep_for(20ms);
+  }
+  {
+    std::lock_guard l(m);
+    ASSERT_GE(torque_times.size(), 10u) << logs();
+  }
+  driver.signal(SIGKILL);
+  ASSERT_TRUE(driver.wait(5s));
+  std::this_thread::sleep_for(1500ms);
+
+  std::lock_guard l(m);
+  const std::int64_t last_torque = torque_times.back();
+  // The first safe stop after the last drive input.
+  std::optional<std::int64_t> stop_time;
+  for (const auto& [t, c] : commands) {
+    if (c.mode() == msg::COMMAND_SAFE_STOP && t >= last_torque) {
+      stop_time = t;
+      for (double v : c.tau()) EXPECT_EQ(v, 0.0);
+      break;
+    }
+  }
+  ASSERT_TRUE(stop_time) << "no safe stop after the driver died\n" << logs();
+  const double gap = (*stop_time - last_torque) * 1e-9;
+  EXPECT_GT(gap, kDeadline * 0.9);             // not before the deadline
+  EXPECT_LT(gap, kDeadline + kPeriod / 2);     // and at once after it
+  // The rig applied the stale drive for at most one more control period after the safe stop
+  // was issued, then zero; object a came to rest.
+  std::size_t first_zero = truth.size();
+  for (std::size_t i = 0; i < truth.size(); ++i) {
+    if (truth[i].header().stamp_ns() > *stop_time && truth[i].drive()[0] == 0.0) {
+      first_zero = i;
+      break;
+    }
+  }
+  ASSERT_LT(first_zero, truth.size()) << logs();
+  ASSERT_GT(first_zero, 0u) << truth.size() << " truths, first at " << (truth.front().header().stamp_ns() - *stop_time) * 1e-9 << " s after the stop; torques " << torque_times.size() << ", commands " << commands.size() << "\n" << logs();
+  EXPECT_LE(truth[first_zero].header().stamp_ns() - *stop_time, static_cast<std::int64_t>(kPeriod * 1.5e9));
+  for (std::size_t i = first_zero; i < truth.size(); ++i) EXPECT_EQ(truth[i].drive()[0], 0.0);
+  const auto& last = truth.back();
+  const auto& before = truth[truth.size() - 2];
+  EXPECT_NEAR(last.a().p()[0], before.a().p()[0], 1.0);  // at rest (lag decayed)
+  // The gateway said why on the health topic / in its log.
+  EXPECT_NE(logs().find("missed its deadline"), std::string::npos);
+}

@@ -1,0 +1,134 @@
+// `neuroservo launch`: processes, prefixes and logs, restart policy, clean stop, failure exit.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "../support/process.hpp"
+
+using neuroservo::testing::bin;
+using neuroservo::testing::Process;
+namespace fs = std::filesystem;
+using namespace std::chrono_literals;
+
+namespace {
+
+struct LaunchFile {
+  explicit LaunchFile(const std::string& body) {
+    dir = fs::temp_directory_path() / ("ns-launch-" + std::to_string(getpid()) + "-" +
+                                       std::to_string(n++));
+    fs::create_directories(dir);
+    path = (dir / "launch.yaml").string();
+    std::ofstream(path) << "log_dir: " << (dir / "logs").string() << "\n" << body;
+  }
+  ~LaunchFile() { fs::remove_all(dir); }
+  std::string log(const std::string& service) const {
+    std::ifstream in(dir / "logs" / (service + ".log"));
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  }
+  static inline int n = 0;
+  fs::path dir;
+  std::string path;
+};
+
+const char* kSleeper =
+    "    exec: /bin/sh\n"
+    "    args: [-c, \"echo started; trap 'echo got TERM; exit 0' TERM; while true; do sleep 0.05; "
+    "done\"]\n";
+
+}  // namespace
+
+TEST(Launch, HelpDescribesTheCommand) {
+  Process p({bin("neuroservo"), "launch", "--help"});
+  ASSERT_TRUE(p.wait(10s));
+  EXPECT_EQ(p.exit_code(), 0);
+  EXPECT_NE(p.output().find("launch file"), std::string::npos) << p.output();
+}
+
+TEST(Launch, MainServiceEndsTheLaunchAndOthersAreStopped) {
+  LaunchFile f(std::string("stop_timeout_s: 3\nservices:\n  - name: worker\n") + kSleeper +
+               "  - name: boss\n    exec: /bin/sh\n    args: [-c, \"sleep 0.5; echo boss done\"]\n"
+               "    main: true\n");
+  Process p({bin("neuroservo"), "launch", f.path});
+  ASSERT_TRUE(p.wait(20s)) << p.output();
+  EXPECT_EQ(p.exit_code(), 0) << p.output();
+  const auto out = p.output();
+  EXPECT_NE(out.find("[boss] boss done"), std::string::npos) << out;       // prefixed
+  EXPECT_NE(out.find("[worker] got TERM"), std::string::npos) << out;      // stopped with SIGTERM
+  EXPECT_NE(f.log("worker").find("started"), std::string::npos);           // log kept
+}
+
+TEST(Launch, RequiredServiceDeathFailsTheLaunchAfterRestarts) {
+  LaunchFile f(std::string("services:\n  - name: worker\n") + kSleeper +
+               "  - name: flaky\n    exec: /bin/sh\n    args: [-c, \"echo run; exit 3\"]\n"
+               "    restart: on-failure\n    max_restarts: 2\n    restart_delay_s: 0.05\n");
+  Process p({bin("neuroservo"), "launch", f.path});
+  ASSERT_TRUE(p.wait(20s)) << p.output();
+  EXPECT_NE(p.exit_code(), 0);
+  const auto out = p.output();
+  EXPECT_NE(out.find("required service flaky died (exit code 3, restarts used up)"),
+            std::string::npos) << out;
+  // 1 run + 2 restarts.
+  const auto log = f.log("flaky");
+  EXPECT_EQ(std::count(log.begin(), log.end(), '\n'), 3) << log;
+}
+
+TEST(Launch, OptionalServiceMayDie) {
+  LaunchFile f(std::string("services:\n  - name: boss\n    exec: /bin/sh\n"
+                           "    args: [-c, \"sleep 0.6\"]\n    main: true\n"
+                           "  - name: helper\n    exec: /bin/sh\n    args: [-c, \"exit 4\"]\n"
+                           "    required: false\n"));
+  Process p({bin("neuroservo"), "launch", f.path});
+  ASSERT_TRUE(p.wait(20s)) << p.output();
+  EXPECT_EQ(p.exit_code(), 0) << p.output();
+}
+
+TEST(Launch, SigtermStopsEveryServiceCleanly) {
+  LaunchFile f(std::string("services:\n  - name: one\n") + kSleeper + "  - name: two\n" + kSleeper);
+  Process p({bin("neuroservo"), "launch", f.path});
+  // Wait until both children run.
+  for (int i = 0; i < 200 && (f.log("one").empty() || f.log("two").empty()); ++i) {
+    std::this_thread::sleep_for(20ms);
+  }
+  ASSERT_FALSE(f.log("one").empty());
+  p.signal(SIGTERM);
+  ASSERT_TRUE(p.wait(20s)) << p.output();
+  EXPECT_EQ(p.exit_code(), 0) << p.output();
+  EXPECT_NE(f.log("one").find("got TERM"), std::string::npos);
+  EXPECT_NE(f.log("two").find("got TERM"), std::string::npos);
+}
+
+TEST(Launch, BadLaunchFilesAreRejectedNamingTheKey) {
+  {
+    LaunchFile f("services:\n  - name: x\n    exec: /bin/true\n    restart: sometimes\n");
+    Process p({bin("neuroservo"), "launch", f.path});
+    ASSERT_TRUE(p.wait(10s));
+    EXPECT_NE(p.exit_code(), 0);
+    EXPECT_NE(p.output().find("services[0].restart"), std::string::npos) << p.output();
+    EXPECT_NE(p.output().find("[never, on-failure, always]"), std::string::npos) << p.output();
+  }
+  {
+    LaunchFile f("services:\n  - name: x\n    exec: /bin/true\n    colour: red\n");
+    Process p({bin("neuroservo"), "launch", f.path});
+    ASSERT_TRUE(p.wait(10s));
+    EXPECT_NE(p.exit_code(), 0);
+    EXPECT_NE(p.output().find("'services[0].colour'"), std::string::npos) << p.output();
+  }
+  {
+    LaunchFile f("services: []\n");
+    Process p({bin("neuroservo"), "launch", f.path});
+    ASSERT_TRUE(p.wait(10s));
+    EXPECT_NE(p.exit_code(), 0);
+    EXPECT_NE(p.output().find("'services'"), std::string::npos) << p.output();
+  }
+}
+
+TEST(Launch, MissingExecutableIsReported) {
+  LaunchFile f("services:\n  - name: ghost\n    exec: /nonexistent/neuroservo-ghost\n");
+  Process p({bin("neuroservo"), "launch", f.path});
+  ASSERT_TRUE(p.wait(10s));
+  EXPECT_NE(p.exit_code(), 0);
+  EXPECT_NE(p.output().find("cannot run '/nonexistent/neuroservo-ghost'"), std::string::npos)
+      << p.output();
+  EXPECT_NE(p.output().find("required service ghost died"), std::string::npos) << p.output();
+}

@@ -1,0 +1,115 @@
+#pragma once
+// Test support: child processes with captured output, and cleanup of Fast DDS shared memory.
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/prctl.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+namespace neuroservo::testing {
+
+inline std::string bin(const std::string& name) {
+  return std::string(NEUROSERVO_BINARY_DIR) + "/bin/" + name;
+}
+inline std::string source(const std::string& rel) {
+  return std::string(NEUROSERVO_SOURCE_DIR) + "/" + rel;
+}
+
+/// A child process whose stdout+stderr go to a file; killed (SIGKILL) on destruction if running.
+class Process {
+ public:
+  Process(std::vector<std::string> argv, std::map<std::string, std::string> env = {},
+          std::string log = "")
+      : log_(log.empty() ? std::filesystem::temp_directory_path() /
+                               ("neuroservo-test-" + std::to_string(getpid()) + "-" +
+                                std::to_string(counter()++) + ".log")
+                         : std::filesystem::path(log)) {
+    pid_ = fork();
+    if (pid_ == 0) {
+      prctl(PR_SET_PDEATHSIG, SIGKILL);
+      const int fd = open(log_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+      dup2(fd, 1);
+      dup2(fd, 2);
+      for (auto& [k, v] : env) setenv(k.c_str(), v.c_str(), 1);
+      std::vector<char*> args;
+      for (auto& a : argv) args.push_back(a.data());
+      args.push_back(nullptr);
+      execv(args[0], args.data());
+      _exit(127);
+    }
+  }
+  ~Process() {
+    if (running()) {
+      kill(pid_, SIGKILL);
+      waitpid(pid_, nullptr, 0);
+    }
+    std::error_code ec;
+    std::filesystem::remove(log_, ec);
+  }
+  Process(const Process&) = delete;
+  Process& operator=(const Process&) = delete;
+
+  pid_t pid() const { return pid_; }
+  bool running() {
+    if (status_) return false;
+    int st = 0;
+    if (waitpid(pid_, &st, WNOHANG) == pid_) {
+      status_ = st;
+      return false;
+    }
+    return true;
+  }
+  void signal(int sig) { kill(pid_, sig); }
+  /// Waits for exit up to `timeout`; the raw wait status, or nullopt on time-out.
+  std::optional<int> wait(std::chrono::milliseconds timeout) {
+    const auto end = std::chrono::steady_clock::now() + timeout;
+    while (running()) {
+      if (std::chrono::steady_clock::now() > end) return std::nullopt;
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    return status_;
+  }
+  /// Exit code if it exited normally, -signal if killed, nullopt while running.
+  std::optional<int> exit_code() {
+    if (running()) return std::nullopt;
+    if (WIFEXITED(*status_)) return WEXITSTATUS(*status_);
+    return -WTERMSIG(*status_);
+  }
+  std::string output() const {
+    std::ifstream in(log_);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    return ss.str();
+  }
+
+ private:
+  static int& counter() {
+    static int c = 0;
+    return c;
+  }
+  std::filesystem::path log_;
+  pid_t pid_ = -1;
+  std::optional<int> status_;
+};
+
+/// Removes Fast DDS shared-memory segments and ports left by processes that no longer exist (a
+/// SIGKILLed service cannot remove its own): `fastdds shm clean` (fastdds-tools) leaves segments
+/// of live participants alone. Our profiles turn data sharing off, so nothing else is left.
+inline void clean_dds_shm() {
+  if (std::system("fastdds shm clean > /dev/null 2>&1") != 0) {
+    // Not fatal: the tool may be missing; leftovers are then only wasted /dev/shm space.
+  }
+}
+
+}  // namespace neuroservo::testing
