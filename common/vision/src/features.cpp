@@ -1,0 +1,768 @@
+#include "neuroservo/vision/features.hpp"
+
+#include <opencv2/imgproc.hpp>
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <random>
+#include <sstream>
+#include <stdexcept>
+
+namespace neuroservo::vision {
+
+namespace {
+
+std::string num(double v) {
+  std::ostringstream s;
+  s << v;
+  return s.str();
+}
+
+[[noreturn]] void fail(const std::string& field, const std::string& what, double got) {
+  throw std::invalid_argument("FeatureExtractor::Params." + field + " must be " + what + ", got " +
+                              num(got));
+}
+
+void in_range(double v, double lo, double hi, const std::string& field) {
+  if (!(v >= lo && v <= hi)) fail(field, "in [" + num(lo) + ", " + num(hi) + "]", v);
+}
+void in_open_closed(double v, double lo, double hi, const std::string& field) {
+  if (!(v > lo && v <= hi)) fail(field, "in (" + num(lo) + ", " + num(hi) + "]", v);
+}
+
+}  // namespace
+
+void validate(const FeatureExtractor::Params& p) {
+  in_range(p.smooth_sigma_px, 0.0, 10.0, "smooth_sigma_px");
+  in_range(p.threshold_level, 0.2, 0.8, "threshold_level");
+  in_range(p.min_contrast, 0.05, 0.95, "min_contrast");
+  in_range(p.background_degree, 0, 4, "background_degree");
+  in_range(p.background_cells, 16, 1024, "background_cells");
+  in_open_closed(p.line_inlier_px, 0.0, 20.0, "line_inlier_px");
+  in_range(p.normal_tolerance_rad, 0.05, 1.2, "normal_tolerance_rad");
+  in_range(p.ransac_iterations, 10, 100000, "ransac_iterations");
+  in_range(p.max_lines, 2, 64, "max_lines");
+  in_open_closed(p.min_edge_length_px, 0.0, 1e5, "min_edge_length_px");
+  in_open_closed(p.min_radius_px, 0.0, 1e5, "min_radius_px");
+  in_open_closed(p.max_radius_px, 0.0, 1e5, "max_radius_px");
+  if (!(p.min_radius_px < p.max_radius_px)) {
+    fail("max_radius_px", "> min_radius_px (" + num(p.min_radius_px) + ")", p.max_radius_px);
+  }
+  in_open_closed(p.parallel_tolerance_rad, 0.0, 0.5, "parallel_tolerance_rad");
+  in_open_closed(p.max_edge_rms_px, 0.0, 20.0, "max_edge_rms_px");
+  in_open_closed(p.max_cap_rms_px, 0.0, 20.0, "max_cap_rms_px");
+  in_range(p.max_cap_rms_rel, 0.0, 1.0, "max_cap_rms_rel");
+  in_range(p.edge_start_tolerance_px, 0.0, 1e4, "edge_start_tolerance_px");
+  in_range(p.edge_start_tolerance_rel, 0.0, 2.0, "edge_start_tolerance_rel");
+  for (int o = 0; o < 2; ++o) {
+    const std::string i = "[" + std::to_string(o) + "]";
+    if (p.expected_radius_px[o] != 0.0) {
+      in_range(p.expected_radius_px[o], p.min_radius_px, p.max_radius_px,
+               "expected_radius_px" + i + " (0 = off, else)");
+    }
+    if (p.max_length_px[o] != 0.0) {
+      in_open_closed(p.max_length_px[o], 0.0, 1e6, "max_length_px" + i + " (0 = off, else)");
+    }
+  }
+  in_range(p.identity_margin_rel, 0.0, 1.0, "identity_margin_rel");
+  in_open_closed(p.radius_tolerance, 0.0, 1.0, "radius_tolerance");
+  for (int o = 0; o < 2; ++o) {
+    if (!std::isfinite(p.prior_alpha_rad[o])) {
+      fail("prior_alpha_rad[" + std::to_string(o) + "]", "finite", p.prior_alpha_rad[o]);
+    }
+  }
+}
+
+namespace detail {
+
+/// A sub-pixel crossing of the edge level, with the unit intensity gradient there (dark → bright,
+/// i.e. pointing out of the silhouette).
+struct EdgePoint {
+  Eigen::Vector2d x;
+  Eigen::Vector2d g;
+};
+
+/// A straight edge: points i with n·x ≈ c; n is the outward normal (towards the bright side).
+struct Line {
+  Eigen::Vector2d m, e, n;
+  double c = 0.0;
+  std::vector<int> pts;
+};
+
+/// An object candidate: two parallel edges of opposite polarity with the body between.
+struct Band {
+  int li = -1, lj = -1;       // lines (li is the edge on the +n side)
+  std::vector<int> p1, p2;    // points of the +n edge and of the −n edge
+  Eigen::Vector2d e, n;       // common direction and normal (+n: outward of edge 1)
+  double c1 = 0, c2 = 0;      // offsets of the two edges (c1 > c2)
+  double rms = 0;
+  Eigen::Vector2d centre;     // a point on the mid-line inside the body
+  int score = 0;
+  std::pair<double, double> run;  // dark stretch of the mid-line, along line li
+  double radius() const { return 0.5 * (c1 - c2); }
+  double cmid() const { return 0.5 * (c1 + c2); }
+};
+
+/// Smallest-eigenvalue direction of a 2×2 scatter (the normal of a least-squares line).
+Eigen::Vector2d principal_direction(const Eigen::Matrix2d& S) {
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(S);
+  return es.eigenvectors().col(1);  // largest eigenvalue: the line direction
+}
+
+Eigen::Vector2d perp(const Eigen::Vector2d& v) { return Eigen::Vector2d(-v.y(), v.x()); }
+
+/// Least-squares line through pts (total least squares), normal oriented along the mean gradient.
+bool fit_line(const std::vector<EdgePoint>& E, Line& L) {
+  if (L.pts.size() < 2) return false;
+  Eigen::Vector2d m = Eigen::Vector2d::Zero(), g = Eigen::Vector2d::Zero();
+  for (int i : L.pts) {
+    m += E[i].x;
+    g += E[i].g;
+  }
+  m /= double(L.pts.size());
+  Eigen::Matrix2d S = Eigen::Matrix2d::Zero();
+  for (int i : L.pts) {
+    const Eigen::Vector2d q = E[i].x - m;
+    S += q * q.transpose();
+  }
+  L.m = m;
+  L.e = principal_direction(S);
+  L.n = perp(L.e);
+  if (L.n.dot(g) < 0) L.n = -L.n;
+  L.c = L.n.dot(m);
+  return true;
+}
+
+}  // namespace detail
+
+FeatureExtractor::FeatureExtractor() : FeatureExtractor(Params{}) {}
+FeatureExtractor::FeatureExtractor(const Params& p) { set_params(p); }
+
+void FeatureExtractor::set_params(const Params& p) {
+  validate(p);
+  p_ = p;
+}
+
+namespace {
+
+void check_frame(const cv::Mat& frame) {
+  if (frame.empty()) throw std::invalid_argument("FeatureExtractor: frame is empty (need CV_8UC1)");
+  if (frame.type() != CV_8UC1) {
+    throw std::invalid_argument("FeatureExtractor: frame must be CV_8UC1 (one 8-bit grey channel), got "
+                                "type " + std::to_string(frame.type()) + " with " +
+                                std::to_string(frame.channels()) + " channel(s)");
+  }
+  if (frame.cols < 16 || frame.rows < 16) {
+    throw std::invalid_argument("FeatureExtractor: frame must be at least 16×16, got " +
+                                std::to_string(frame.cols) + "×" + std::to_string(frame.rows));
+  }
+}
+
+/// Robust polynomial background (see file comment of features.hpp), evaluated at full size.
+cv::Mat fit_background(const cv::Mat& frame, int degree, int cells) {
+  const int W = frame.cols, H = frame.rows;
+  const int cw = std::min(cells, W);
+  const int ch = std::max(4, std::min(H, int(std::lround(double(cw) * H / W))));
+  cv::Mat small;
+  cv::resize(frame, small, cv::Size(cw, ch), 0, 0, cv::INTER_AREA);
+  small.convertTo(small, CV_64F);
+  const double cx = 0.5 * (W - 1), cy = 0.5 * (H - 1), hx = std::max(0.5 * W, 1.0),
+               hy = std::max(0.5 * H, 1.0);
+  std::vector<std::pair<int, int>> mono;
+  for (int a = 0; a <= degree; ++a)
+    for (int b = 0; a + b <= degree; ++b) mono.emplace_back(a, b);
+  const int nt = int(mono.size()), np = cw * ch;
+  Eigen::MatrixXd A(np, nt);
+  Eigen::VectorXd y(np);
+  for (int j = 0; j < ch; ++j) {
+    const double vn = ((j + 0.5) * H / ch - 0.5 - cy) / hy;
+    for (int i = 0; i < cw; ++i) {
+      const double un = ((i + 0.5) * W / cw - 0.5 - cx) / hx;
+      const int k = j * cw + i;
+      for (int t = 0; t < nt; ++t) A(k, t) = std::pow(un, mono[t].first) * std::pow(vn, mono[t].second);
+      y[k] = small.at<double>(j, i);
+    }
+  }
+  // Start from the clearly bright pixels, then keep those within ±15 % of the current fit.
+  std::vector<double> sorted(y.data(), y.data() + np);
+  std::nth_element(sorted.begin(), sorted.begin() + np * 95 / 100, sorted.end());
+  const double p95 = sorted[np * 95 / 100];
+  std::vector<char> use(np);
+  for (int k = 0; k < np; ++k) use[k] = y[k] > 0.6 * p95;
+  Eigen::VectorXd coef = Eigen::VectorXd::Zero(nt);
+  coef[0] = p95;
+  for (int it = 0; it < 5; ++it) {
+    int n = 0;
+    for (int k = 0; k < np; ++k) n += use[k];
+    if (n < 3 * nt) break;  // too few background pixels: keep the last (or constant) fit
+    Eigen::MatrixXd As(n, nt);
+    Eigen::VectorXd ys(n);
+    for (int k = 0, r = 0; k < np; ++k) {
+      if (!use[k]) continue;
+      As.row(r) = A.row(k);
+      ys[r++] = y[k];
+    }
+    coef = As.colPivHouseholderQr().solve(ys);
+    const Eigen::VectorXd f = A * coef;
+    for (int k = 0; k < np; ++k) use[k] = y[k] > 0.85 * f[k] && y[k] < 1.15 * f[k];
+  }
+  // Evaluate per row as Σ_b vn^b · P_b(un), P_b(un) = Σ_a c_ab un^a (tabulated over the row).
+  std::vector<std::vector<double>> P(degree + 1, std::vector<double>(W, 0.0));
+  for (int t = 0; t < nt; ++t) {
+    const auto [a, b] = mono[t];
+    for (int x = 0; x < W; ++x) P[b][x] += coef[t] * std::pow((x - cx) / hx, a);
+  }
+  cv::Mat bg(H, W, CV_32F);
+  for (int yy = 0; yy < H; ++yy) {
+    const double vn = (yy - cy) / hy;
+    float* row = bg.ptr<float>(yy);
+    for (int x = 0; x < W; ++x) {
+      double s = 0, vp = 1;
+      for (int b = 0; b <= degree; ++b, vp *= vn) s += vp * P[b][x];
+      row[x] = float(std::max(s, 1.0));
+    }
+  }
+  return bg;
+}
+
+/// Sub-pixel crossings of level `thr` between horizontally and vertically neighbouring pixels of
+/// N inside roi (linear interpolation), with the unit gradient (central differences) there.
+std::vector<detail::EdgePoint> crossings(const cv::Mat& N, double thr, const cv::Rect& roi) {
+  using Eigen::Vector2d;
+  std::vector<detail::EdgePoint> E;
+  const int W = N.cols, H = N.rows;
+  const int x0 = std::max(roi.x, 0), y0 = std::max(roi.y, 0);
+  const int x1 = std::min(roi.x + roi.width, W), y1 = std::min(roi.y + roi.height, H);
+  for (int y = std::max(y0, 1); y < std::min(y1, H - 1); ++y) {
+    const float *r = N.ptr<float>(y), *ru = N.ptr<float>(y - 1), *rd = N.ptr<float>(y + 1);
+    for (int x = x0; x + 1 < std::min(x1, W); ++x) {
+      const double a = r[x] - thr, b = r[x + 1] - thr;
+      if ((a < 0) == (b < 0)) continue;
+      const double f = a / (a - b);
+      const Vector2d g(r[x + 1] - r[x], 0.25 * ((rd[x] - ru[x]) + (rd[x + 1] - ru[x + 1])));
+      if (g.squaredNorm() > 0) E.push_back({Vector2d(x + f, y), g.normalized()});
+    }
+  }
+  for (int y = y0; y + 1 < std::min(y1, H); ++y) {
+    const float *r = N.ptr<float>(y), *rd = N.ptr<float>(y + 1);
+    for (int x = std::max(x0, 1); x < std::min(x1, W - 1); ++x) {
+      const double a = r[x] - thr, b = rd[x] - thr;
+      if ((a < 0) == (b < 0)) continue;
+      const double f = a / (a - b);
+      const Vector2d g(0.25 * ((r[x + 1] - r[x - 1]) + (rd[x + 1] - rd[x - 1])), rd[x] - r[x]);
+      if (g.squaredNorm() > 0) E.push_back({Vector2d(x, y + f), g.normalized()});
+    }
+  }
+  return E;
+}
+
+}  // namespace
+
+cv::Mat FeatureExtractor::flatten(const cv::Mat& frame) const {
+  check_frame(frame);
+  const cv::Mat bg = fit_background(frame, p_.background_degree, p_.background_cells);
+  cv::Mat f;
+  frame.convertTo(f, CV_32F);
+  if (p_.smooth_sigma_px > 0) {
+    cv::GaussianBlur(f, f, cv::Size(0, 0), p_.smooth_sigma_px, p_.smooth_sigma_px, cv::BORDER_REPLICATE);
+  }
+  cv::divide(f, bg, f);
+  return f;
+}
+
+Features FeatureExtractor::extract(const cv::Mat& frame, const Features* previous) const {
+  using detail::Band;
+  using detail::EdgePoint;
+  using detail::Line;
+  using Eigen::Vector2d;
+  const cv::Mat N = flatten(frame);
+  const int W = N.cols, H = N.rows;
+  Features out;
+  auto none = [&](const std::string& why) {
+    for (auto& o : out.object) {
+      o.reliable = false;
+      o.reason = why;
+    }
+    return out;
+  };
+
+  // --- Body level and edge level --------------------------------------------------------------
+  std::vector<float> dark;
+  for (int y = 0; y < H; y += 2) {
+    const float* r = N.ptr<float>(y);
+    for (int x = 0; x < W; x += 2) {
+      if (r[x] < 1.0 - p_.min_contrast) dark.push_back(r[x]);
+    }
+  }
+  if (dark.size() < 16) return none("no dark silhouette in the frame");
+  std::nth_element(dark.begin(), dark.begin() + dark.size() / 2, dark.end());
+  const double body = dark[dark.size() / 2];
+  out.body_level = body;
+  const double thr = 1.0 - p_.threshold_level * (1.0 - body);
+
+  // --- Sub-pixel crossings of the edge level ----------------------------------------------------
+  const std::vector<EdgePoint> E = crossings(N, thr, cv::Rect(0, 0, W, H));
+  if (E.size() < 8) return none("no silhouette edges in the frame");
+
+  // --- Sequential RANSAC for straight edges ------------------------------------------------------
+  const double tol = p_.line_inlier_px, cos_tol = std::cos(p_.normal_tolerance_rad);
+  std::mt19937_64 gen(p_.seed);
+  std::vector<int> pool(E.size());
+  for (std::size_t i = 0; i < E.size(); ++i) pool[i] = int(i);
+  std::vector<Line> lines;
+  const std::size_t min_pts = std::size_t(std::max(8.0, 0.5 * p_.min_edge_length_px));
+  constexpr std::size_t kScoreSample = 4000;  // hypotheses are scored on a subsample of the pool
+  int failures = 0;
+  while (int(lines.size()) < p_.max_lines && failures < 3 && pool.size() >= min_pts) {
+    std::vector<int> sample = pool;
+    if (sample.size() > kScoreSample) {
+      std::shuffle(sample.begin(), sample.end(), gen);
+      sample.resize(kScoreSample);
+    }
+    std::uniform_int_distribution<std::size_t> pick(0, pool.size() - 1);
+    int best = 0;
+    Vector2d bn = Vector2d::Zero();
+    double bc = 0;
+    for (int it = 0; it < p_.ransac_iterations; ++it) {
+      const EdgePoint& A = E[pool[pick(gen)]];
+      const EdgePoint& B = E[pool[pick(gen)]];
+      const Vector2d dv = B.x - A.x;
+      if (dv.norm() < 0.25 * p_.min_edge_length_px) continue;
+      Vector2d n = detail::perp(dv).normalized();
+      if (n.dot(A.g) < 0) n = -n;
+      if (n.dot(A.g) < cos_tol || n.dot(B.g) < cos_tol) continue;
+      const double c = n.dot(A.x);
+      int cnt = 0;
+      for (int i : sample) cnt += std::abs(n.dot(E[i].x) - c) < tol && n.dot(E[i].g) > cos_tol;
+      if (cnt > best) {
+        best = cnt;
+        bn = n;
+        bc = c;
+      }
+    }
+    if (best < 2) {
+      ++failures;
+      continue;
+    }
+    Line L;
+    L.n = bn;
+    L.c = bc;
+    for (int round = 0; round < 3; ++round) {
+      L.pts.clear();
+      for (int i : pool) {
+        if (std::abs(L.n.dot(E[i].x) - L.c) < tol && L.n.dot(E[i].g) > cos_tol) L.pts.push_back(i);
+      }
+      if (!detail::fit_line(E, L)) break;
+    }
+    double smin = 1e300, smax = -1e300;
+    for (int i : L.pts) {
+      const double s = L.e.dot(E[i].x - L.m);
+      smin = std::min(smin, s);
+      smax = std::max(smax, s);
+    }
+    if (L.pts.size() < min_pts || smax - smin < p_.min_edge_length_px) {
+      ++failures;
+      continue;
+    }
+    failures = 0;
+    std::vector<int> rest;
+    rest.reserve(pool.size());
+    for (int i : pool) {
+      if (!(std::abs(L.n.dot(E[i].x) - L.c) < 2 * tol && L.n.dot(E[i].g) > cos_tol)) rest.push_back(i);
+    }
+    pool.swap(rest);
+    out.lines.push_back({L.m, L.e, L.n, int(L.pts.size()), smax - smin});
+    lines.push_back(std::move(L));
+  }
+
+  // --- Pairs of edges: candidate objects --------------------------------------------------------
+  auto sample_dark = [&](const Vector2d& q) {
+    const int x = int(std::lround(q.x())), y = int(std::lround(q.y()));
+    if (x < 0 || y < 0 || x >= W || y >= H) return false;
+    return N.at<float>(y, x) < thr;
+  };
+  const double cos_par = std::cos(p_.parallel_tolerance_rad);
+  std::vector<Band> cands;
+  for (std::size_t i = 0; i < lines.size(); ++i) {
+    for (std::size_t j = i + 1; j < lines.size(); ++j) {
+      const Line &Li = lines[i], &Lj = lines[j];
+      if (!(Li.n.dot(Lj.n) < -cos_par)) continue;
+      // Each edge lies on the dark side of the other.
+      const double di = Li.c - Li.n.dot(Lj.m), dj = Lj.c - Lj.n.dot(Li.m);
+      if (!(di > 0 && dj > 0)) continue;
+      const double w = 0.5 * (di + dj);
+      if (w < 2 * p_.min_radius_px || w > 2 * p_.max_radius_px) continue;
+      // Positions of both edges' points along Li.
+      std::vector<double> si(Li.pts.size()), sj(Lj.pts.size());
+      double lo_all = 1e300, hi_all = -1e300;
+      for (std::size_t k = 0; k < Li.pts.size(); ++k) {
+        si[k] = Li.e.dot(E[Li.pts[k]].x - Li.m);
+        lo_all = std::min(lo_all, si[k]);
+        hi_all = std::max(hi_all, si[k]);
+      }
+      for (std::size_t k = 0; k < Lj.pts.size(); ++k) {
+        sj[k] = Li.e.dot(E[Lj.pts[k]].x - Li.m);
+        lo_all = std::min(lo_all, sj[k]);
+        hi_all = std::max(hi_all, sj[k]);
+      }
+      // Dark runs of the mid-line: collinear edges of two separate bodies (e.g. the tips facing
+      // each other on one line) are split where the mid-line turns bright between them, while a
+      // body crossing the band (dark) keeps both pieces of an edge together.
+      const Vector2d mid0 = Li.m - 0.5 * w * Li.n;
+      std::vector<std::pair<double, double>> runs;
+      double run0 = 0;
+      bool in_run = false;
+      for (double q = lo_all; q <= hi_all + 1.0; q += 1.0) {
+        const bool dk = q <= hi_all && sample_dark(mid0 + q * Li.e);
+        if (dk && !in_run) run0 = q;
+        if (!dk && in_run) runs.emplace_back(run0, q - 1.0);
+        in_run = dk;
+      }
+      for (const auto& [r0, r1] : runs) {
+        if (r1 - r0 < p_.min_edge_length_px) continue;
+        Band b;
+        b.li = int(i);
+        b.lj = int(j);
+        double a1 = 1e300, b1 = -1e300, a2 = 1e300, b2 = -1e300;
+        for (std::size_t k = 0; k < si.size(); ++k) {
+          if (si[k] < r0 - 2 || si[k] > r1 + 2) continue;
+          b.p1.push_back(Li.pts[k]);
+          a1 = std::min(a1, si[k]);
+          b1 = std::max(b1, si[k]);
+        }
+        for (std::size_t k = 0; k < sj.size(); ++k) {
+          if (sj[k] < r0 - 2 || sj[k] > r1 + 2) continue;
+          b.p2.push_back(Lj.pts[k]);
+          a2 = std::min(a2, sj[k]);
+          b2 = std::max(b2, sj[k]);
+        }
+        if (b.p1.size() < min_pts || b.p2.size() < min_pts) continue;
+        const double lo = std::max(a1, a2), hi = std::min(b1, b2);
+        if (hi - lo < std::max(p_.min_edge_length_px, 0.5 * std::min(b1 - a1, b2 - a2))) continue;
+        b.run = {r0, r1};
+        b.score = int(b.p1.size() + b.p2.size());
+        b.centre = mid0 + 0.5 * (lo + hi) * Li.e;
+        cands.push_back(std::move(b));
+      }
+    }
+  }
+  std::sort(cands.begin(), cands.end(), [](const Band& x, const Band& y) { return x.score > y.score; });
+
+  // Joint fit: one direction for both edges (orthographic: the edges are exactly parallel). The
+  // edge points are collected again from all crossings near the two edges within the band's dark
+  // run: a collinear edge of the other object may have claimed some of them in the RANSAC.
+  auto fit_once = [&](Band& b) {
+    Vector2d m1 = Vector2d::Zero(), m2 = Vector2d::Zero();
+    for (int k : b.p1) m1 += E[k].x;
+    for (int k : b.p2) m2 += E[k].x;
+    m1 /= double(b.p1.size());
+    m2 /= double(b.p2.size());
+    Eigen::Matrix2d S = Eigen::Matrix2d::Zero();
+    for (int k : b.p1) S += (E[k].x - m1) * (E[k].x - m1).transpose();
+    for (int k : b.p2) S += (E[k].x - m2) * (E[k].x - m2).transpose();
+    b.e = detail::principal_direction(S);
+    b.n = detail::perp(b.e);
+    if (b.n.dot(lines[b.li].n) < 0) b.n = -b.n;
+    b.c1 = b.n.dot(m1);
+    b.c2 = b.n.dot(m2);
+    double ss = 0;
+    for (int k : b.p1) ss += std::pow(b.n.dot(E[k].x) - b.c1, 2);
+    for (int k : b.p2) ss += std::pow(b.n.dot(E[k].x) - b.c2, 2);
+    b.rms = std::sqrt(ss / double(b.p1.size() + b.p2.size()));
+  };
+  auto joint_fit = [&](Band& b) {
+    fit_once(b);
+    const Line& Li = lines[b.li];
+    std::vector<int> q1, q2;
+    for (std::size_t k = 0; k < E.size(); ++k) {
+      const double s = Li.e.dot(E[k].x - Li.m);
+      if (s < b.run.first - 2 || s > b.run.second + 2) continue;
+      const double nx = b.n.dot(E[k].x), ng = b.n.dot(E[k].g);
+      if (std::abs(nx - b.c1) < tol && ng > cos_tol) q1.push_back(int(k));
+      if (std::abs(nx - b.c2) < tol && -ng > cos_tol) q2.push_back(int(k));
+    }
+    if (q1.size() >= min_pts && q2.size() >= min_pts) {
+      b.p1.swap(q1);
+      b.p2.swap(q2);
+      fit_once(b);
+    }
+    // Drop points beyond 3 RMS (cap ends, stray crossings) and refit once.
+    const double cut = std::max(3.0 * b.rms, 0.3);
+    auto keep = [&](std::vector<int>& v, double c) {
+      std::vector<int> r;
+      for (int k : v) {
+        if (std::abs(b.n.dot(E[k].x) - c) < cut) r.push_back(k);
+      }
+      if (r.size() >= 2) v.swap(r);
+    };
+    keep(b.p1, b.c1);
+    keep(b.p2, b.c2);
+    fit_once(b);
+  };
+
+  std::vector<Band> bands;
+  auto inside = [&](const Band& b, const Vector2d& q) {
+    if (std::abs(b.n.dot(q) - b.cmid()) > b.radius()) return false;
+    double lo = 1e300, hi = -1e300;
+    for (const auto* v : {&b.p1, &b.p2}) {
+      for (int k : *v) {
+        const double s = b.e.dot(E[k].x);
+        lo = std::min(lo, s);
+        hi = std::max(hi, s);
+      }
+    }
+    const double s = b.e.dot(q);
+    return s >= lo && s <= hi;
+  };
+  for (Band& c : cands) {
+    if (bands.size() == 2) break;
+    bool clash = false;
+    for (const Band& b : bands) {  // same edge line and the same stretch of it
+      const bool shared = c.li == b.li || c.li == b.lj || c.lj == b.li || c.lj == b.lj;
+      const bool same_frame = c.li == b.li;  // runs are measured along li
+      clash = clash || (shared && (!same_frame || (c.run.first <= b.run.second &&
+                                                   b.run.first <= c.run.second)));
+    }
+    if (clash) continue;
+    joint_fit(c);
+    for (const Band& b : bands) clash = clash || inside(b, c.centre) || inside(c, b.centre);
+    if (clash) continue;
+    bands.push_back(c);
+  }
+
+  // --- End face of a band, for object o and one orientation of d (+e or −e) -------------------
+  auto measure = [&](const Band& b, int o, double sign) {
+    ObjectFeatures f;
+    const Vector2d d = sign * b.e;
+    const double r = b.radius(), cm = b.cmid();
+    f.radius_px = r;
+    f.alpha_rad = std::atan2(d.y(), d.x());
+    if (f.alpha_rad == -std::numbers::pi) f.alpha_rad = std::numbers::pi;
+    f.edge_rms_px = b.rms;
+    f.edge_points = int(b.p1.size() + b.p2.size());
+    const Vector2d m0 = b.centre - (b.n.dot(b.centre) - cm) * b.n;  // on the axis
+    auto tcoord = [&](const Vector2d& x) { return d.dot(x - m0); };
+    auto ncoord = [&](const Vector2d& x) { return b.n.dot(x) - cm; };
+    double t1 = 1e300, t2 = 1e300, t1max = -1e300, t2max = -1e300;
+    for (int k : b.p1) {
+      t1 = std::min(t1, tcoord(E[k].x));
+      t1max = std::max(t1max, tcoord(E[k].x));
+    }
+    for (int k : b.p2) {
+      t2 = std::min(t2, tcoord(E[k].x));
+      t2max = std::max(t2max, tcoord(E[k].x));
+    }
+    const double t_ref = 0.5 * (std::max(t1, t2) + std::min(t1max, t2max));
+    f.uv = m0 + std::min(t1, t2) * d;  // provisional: where the edges start
+    // Apex: the boundary point on the axis nearest the body, on the end-face side.
+    double t_apex = -1e300;
+    for (const EdgePoint& q : E) {
+      const double t = tcoord(q.x);
+      if (t < t_ref && std::abs(ncoord(q.x)) < 0.3 * r) t_apex = std::max(t_apex, t);
+    }
+    if (t_apex == -1e300) {
+      f.reason = "end face not found (out of view?)";
+      return f;
+    }
+    // Outline points of the end: within the strip |n| < 0.85 r, in the t window [tlo, thi].
+    struct Cap {
+      std::vector<Eigen::Vector2d> tg;  // (t, g = sqrt(1 − (n/r)²))
+      double nmin = 1e300, nmax = -1e300;
+    };
+    auto collect = [&](const std::vector<EdgePoint>& pts, double tlo, double thi) {
+      Cap c;
+      for (const EdgePoint& q : pts) {
+        const double t = tcoord(q.x), n = ncoord(q.x);
+        if (t >= t_ref || t < tlo || t > thi || std::abs(n) >= 0.85 * r) continue;
+        if (-d.dot(q.g) < -0.2) continue;  // gradient into the body: not this end's outline
+        c.tg.emplace_back(t, std::sqrt(std::max(0.0, 1.0 - (n / r) * (n / r))));
+        c.nmin = std::min(c.nmin, n);
+        c.nmax = std::max(c.nmax, n);
+      }
+      return c;
+    };
+    // Linear least squares for t = t0 − b·g, one refit without points beyond 3 RMS.
+    double t0 = 0, bb = 0, rms = 0;
+    auto fit = [&](const Cap& c) {
+      std::vector<char> use(c.tg.size(), 1);
+      for (int round = 0; round < 2; ++round) {
+        Eigen::Matrix2d AtA = Eigen::Matrix2d::Zero();
+        Eigen::Vector2d Aty = Eigen::Vector2d::Zero();
+        int n = 0;
+        for (std::size_t k = 0; k < c.tg.size(); ++k) {
+          if (!use[k]) continue;
+          const Eigen::Vector2d a(1.0, -c.tg[k].y());
+          AtA += a * a.transpose();
+          Aty += a * c.tg[k].x();
+          ++n;
+        }
+        if (n < 8 || std::abs(AtA.determinant()) < 1e-9) return false;
+        const Eigen::Vector2d sol = AtA.ldlt().solve(Aty);
+        t0 = sol[0];
+        bb = sol[1];
+        double ss = 0;
+        for (std::size_t k = 0; k < c.tg.size(); ++k) {
+          if (use[k]) ss += std::pow(c.tg[k].x() - t0 + bb * c.tg[k].y(), 2);
+        }
+        rms = std::sqrt(ss / n);
+        const double cut = std::max(3.0 * rms, 0.5);
+        for (std::size_t k = 0; k < c.tg.size(); ++k) {
+          use[k] = std::abs(c.tg[k].x() - t0 + bb * c.tg[k].y()) < cut;
+        }
+      }
+      return true;
+    };
+    const double slack = 2.0 * tol;
+    Cap cap = collect(E, t_apex - slack, t_apex + 1.05 * r + slack);
+    if (!fit(cap)) {
+      f.reason = "end face: too few outline points";
+      return f;
+    }
+    // A visible end face may have its own grey (its outline then lies at the 50 % level between
+    // background and face, not body): re-extract the outline at the level read inside the face.
+    if (bb > 4.0) {
+      const Vector2d c = m0 + t0 * d;
+      const int rad = int(std::clamp(0.25 * std::min(bb, r), 1.0, 8.0));
+      const cv::Rect win = cv::Rect(int(std::lround(c.x())) - rad, int(std::lround(c.y())) - rad,
+                                    2 * rad + 1, 2 * rad + 1) & cv::Rect(0, 0, W, H);
+      if (win.area() > 0) {
+        const double face = cv::mean(N(win))[0];
+        const double thr_face = 1.0 - p_.threshold_level * (1.0 - face);
+        if (face < 1.0 - p_.min_contrast && std::abs(thr_face - thr) > 0.005) {
+          // Region of the end: the axis from the apex to t0, widened by the radius.
+          double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;
+          for (double tt : {t0 - bb - 4 * slack, t0 + slack}) {
+            for (double nn : {-r, r}) {
+              const Vector2d q = m0 + tt * d + (cm + nn - b.n.dot(m0)) * b.n;
+              x0 = std::min(x0, q.x());
+              y0 = std::min(y0, q.y());
+              x1 = std::max(x1, q.x());
+              y1 = std::max(y1, q.y());
+            }
+          }
+          const cv::Rect roi = cv::Rect(cv::Point(int(std::floor(x0)) - 2, int(std::floor(y0)) - 2),
+                                        cv::Point(int(std::ceil(x1)) + 3, int(std::ceil(y1)) + 3)) &
+                               cv::Rect(0, 0, W, H);
+          const std::vector<EdgePoint> local = crossings(N, thr_face, roi);
+          Cap c2 = collect(local, t0 - bb - 2 * slack, t0 + slack);
+          const double t0_old = t0, bb_old = bb, rms_old = rms;
+          if (fit(c2)) {
+            cap = std::move(c2);
+          } else {
+            t0 = t0_old;
+            bb = bb_old;
+            rms = rms_old;
+          }
+        }
+      }
+    }
+    f.uv = m0 + t0 * d;
+    f.cap_rms_px = rms;
+    const double start_tol = p_.edge_start_tolerance_px + p_.edge_start_tolerance_rel * r;
+    const double length = std::max(t1max, t2max) - t0;
+    const double r_exp = p_.expected_radius_px[o], l_max = p_.max_length_px[o];
+    if (cap.nmin > -0.4 * r || cap.nmax < 0.4 * r) {
+      f.reason = "end face outline incomplete (cut by the image border or hidden)";
+    } else if (bb < -std::max(2.0, 0.05 * r) || bb > 1.05 * r + 2.0) {
+      f.reason = "end face outline is not a half-ellipse of the edge radius";
+    } else if (rms > std::max(p_.max_cap_rms_px, p_.max_cap_rms_rel * r)) {
+      f.reason = "end face fit residual " + num(rms) + " px too large (hidden or merged outline?)";
+    } else if (t1 - t0 > start_tol || t2 - t0 > start_tol) {
+      f.reason = "a long edge stops short of the end face (end hidden by the other silhouette?)";
+    } else if (b.rms > p_.max_edge_rms_px) {
+      f.reason = "long edges residual " + num(b.rms) + " px too large";
+    } else if (r_exp > 0 && std::abs(r - r_exp) > p_.radius_tolerance * r_exp) {
+      f.reason = "radius " + num(r) + " px differs from the expected " + num(r_exp) +
+                 " px (merged with the other silhouette?)";
+    } else if (l_max > 0 && length > l_max) {
+      f.reason = "body " + num(length) + " px longer than max_length_px " + num(l_max) +
+                 " (merged with the other silhouette?)";
+    } else {
+      f.reliable = true;
+    }
+    return f;
+  };
+
+  // --- Identity (a, b) and direction ------------------------------------------------------------
+  auto by_prior = [&](const Band& b, int o) {
+    const Vector2d pr(std::cos(p_.prior_alpha_rad[o]), std::sin(p_.prior_alpha_rad[o]));
+    return measure(b, o, pr.dot(b.e) >= 0 ? 1.0 : -1.0);
+  };
+  const bool hint = previous && (previous->object[0].reliable || previous->object[1].reliable);
+  auto by_hint = [&](const Band& b, int o, double& cost) {
+    const ObjectFeatures& pv = previous->object[o];
+    if (!pv.reliable) {
+      cost = 0;
+      return by_prior(b, o);
+    }
+    ObjectFeatures best;
+    cost = 1e300;
+    for (double s : {1.0, -1.0}) {
+      ObjectFeatures f = measure(b, o, s);
+      const double c = (f.uv - pv.uv).norm() / std::max(f.radius_px, 1.0) +
+                       4.0 * (1.0 - std::cos(f.alpha_rad - pv.alpha_rad));
+      if (c < cost) {
+        cost = c;
+        best = f;
+      }
+    }
+    return best;
+  };
+  std::array<int, 2> who = {-1, -1};  // band of object a, b
+  bool ambiguous = false;
+  if (bands.size() == 2) {
+    if (hint) {
+      double c00, c11, c01, c10;
+      by_hint(bands[0], 0, c00);
+      by_hint(bands[1], 1, c11);
+      by_hint(bands[0], 1, c01);
+      by_hint(bands[1], 0, c10);
+      who = c00 + c11 <= c01 + c10 ? std::array<int, 2>{0, 1} : std::array<int, 2>{1, 0};
+    } else {
+      who = bands[0].centre.x() <= bands[1].centre.x() ? std::array<int, 2>{0, 1}
+                                                       : std::array<int, 2>{1, 0};
+      // A silhouette looks the same from both ends, so with the bodies side by side over most of
+      // their length (e.g. the tips passed each other in this view) either assignment fits.
+      auto u_extent = [&](const Band& b) {
+        double lo = 1e300, hi = -1e300;
+        for (const auto* v : {&b.p1, &b.p2}) {
+          for (int k : *v) {
+            lo = std::min(lo, E[k].x.x());
+            hi = std::max(hi, E[k].x.x());
+          }
+        }
+        return hi - lo;
+      };
+      const double du = std::abs(bands[0].centre.x() - bands[1].centre.x());
+      ambiguous = du < p_.identity_margin_rel * 0.5 * (u_extent(bands[0]) + u_extent(bands[1]));
+    }
+  } else if (bands.size() == 1) {
+    int o = bands[0].centre.x() <= 0.5 * (W - 1) ? 0 : 1;
+    if (hint) {
+      double c0, c1;
+      by_hint(bands[0], 0, c0);
+      by_hint(bands[0], 1, c1);
+      if (previous->object[0].reliable && previous->object[1].reliable) o = c0 <= c1 ? 0 : 1;
+      else o = previous->object[0].reliable ? (c0 < 2.0 ? 0 : 1) : (c1 < 2.0 ? 1 : 0);
+    }
+    who[o] = 0;
+  }
+  for (int o = 0; o < 2; ++o) {
+    if (who[o] < 0) {
+      out.object[o].reliable = false;
+      out.object[o].reason = "not found: no pair of parallel long edges with the body between";
+      continue;
+    }
+    double c;
+    out.object[o] = hint ? by_hint(bands[who[o]], o, c) : by_prior(bands[who[o]], o);
+    if (ambiguous) {
+      out.object[o].reliable = false;
+      out.object[o].reason = "identity ambiguous: bodies side by side along u (pass a previous result)";
+    }
+  }
+  return out;
+}
+
+}  // namespace neuroservo::vision
