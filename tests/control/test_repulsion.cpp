@@ -55,6 +55,31 @@ TEST(Repulsion, EveryStepIncreasesDistanceForRandomGeometries) {
   }
 }
 
+// A fast exit near s_T: the literal eq. 13 damper pulls the pair back together; never_attract
+// (default) removes that radial part, so r does not fall, whatever the history.
+TEST(Repulsion, NeverPullsTogetherEvenWhileBrakingAnExit) {
+  Random rnd(14);
+  int literal_pulls = 0;
+  for (int trial = 0; trial < 300; ++trial) {
+    RepulsionParams p = random_params(rnd);
+    p.K_rd = rnd.spd(0.2, 0.5);
+    const Eigen::Vector3d p_a = rnd.vec(2000.0), d = rnd.unit();
+    const double r = p.s_T * rnd.uniform(0.9, 1.0);
+    const Eigen::Vector3d d_prev = (d + 0.2 * rnd.unit()).normalized();
+    const double r_prev = r * rnd.uniform(0.0, 0.5);  // was much closer: receding fast
+    const Eigen::Vector3d p_b = p_a + r * d;
+    RepulsionController guarded(p);
+    guarded.step(r_prev, d_prev);
+    const Eigen::VectorXd tau = guarded.step(p_b - p_a);
+    EXPECT_GE(r_after(p_a, p_b, tau, p.R_m, kH), r - 1e-9) << trial;
+    p.never_attract = false;
+    RepulsionController literal(p);
+    literal.step(r_prev, d_prev);
+    if (r_after(p_a, p_b, literal.step(p_b - p_a), p.R_m, kH) < r) ++literal_pulls;
+  }
+  EXPECT_GT(literal_pulls, 0);  // the guard is not vacuous
+}
+
 TEST(Repulsion, CollisionDetachmentAtZeroDistancePushesAlongLastDirection) {
   Random rnd(12);
   for (int trial = 0; trial < 200; ++trial) {

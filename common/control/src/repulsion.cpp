@@ -61,7 +61,10 @@ Eigen::VectorXd RepulsionController::step(double r, const Eigen::Vector3d& d_s) 
   const bool entering = !state_.inside;
   const Eigen::Vector3d s_prev = entering ? Eigen::Vector3d(p.s_T * d) : state_.s_tilde_prev;
   const Eigen::Vector3d s_dot = (s_tilde - s_prev) / p.dt;
-  last_tau_tilde_ = R_m_pinv_ * (p.K_rs * (s_target - s_tilde) - p.K_rd * s_dot);  // eq. 13
+  Eigen::Vector3d cart = p.K_rs * (s_target - s_tilde) - p.K_rd * s_dot;  // eq. 13
+  const double radial = cart.dot(d);
+  if (p.never_attract && radial < 0.0) cart -= radial * d;
+  last_tau_tilde_ = R_m_pinv_ * cart;
   state_.s_tilde_prev = s_tilde;
   state_.d_prev = d;
   state_.has_direction = true;

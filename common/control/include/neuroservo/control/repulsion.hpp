@@ -22,6 +22,11 @@ struct RepulsionParams {
   double s_T = 400.0;      ///< region thickness s_T [µm] > 0: acts while r ≤ s_T
   double epsilon = 800.0;  ///< collision-detachment target ε [µm] > 0, used when r = 0 (eq. 15)
   double dt = 0.05;        ///< control period Δt [s] > 0 (T = 50 SNN steps of 1 ms)
+  /// When true (default), a Cartesian command with a component towards the other object (the
+  /// damper braking a fast exit can outweigh the spring near s_T) loses that component; the
+  /// tangential part is kept. So the reaction never pulls the pair together, as SPEC §1 asks of
+  /// every repulsion term. false gives the literal eq. 13.
+  bool never_attract = true;
   /// Direction used at r = 0 when no earlier direction is known (a start in contact); unit norm
   /// after normalisation, must be non-zero.
   Eigen::Vector3d fallback_direction = Eigen::Vector3d::UnitZ();
@@ -50,7 +55,8 @@ class RepulsionController {
   /// (d_s is ignored when r = 0, where it is undefined). Returns the 10-D drive
   /// [−τ̃_r; +τ̃_r; 0₄] [µm/s], zero when r > s_T.
   ///  - s̃_t = r d_s (eq. 14), s̃_T = s_T d_s, or ε d_{s,t−1} when r = 0 (eq. 15);
-  ///  - τ̃_r = R_m† (K_rs (s̃_T − s̃_t) − K_rd (s̃_t − s̃_{t−1})/Δt) (eq. 13).
+  ///  - τ̃_r = R_m† (K_rs (s̃_T − s̃_t) − K_rd (s̃_t − s̃_{t−1})/Δt) (eq. 13), without its
+  ///    component towards the other object when never_attract.
   /// Entering the region (s̃_{t−1} = 0 because the pair was outside) the literal eq. 14 would give
   /// ṡ̃ = r d_s/Δt, a damper kick *towards* the other object; we take s̃_{t−1} = s_T d_s instead
   /// (the pair crossed the boundary during the last period), so the damper resists the approach.
