@@ -4,6 +4,8 @@
 // checks the controllers, not a learned predictor.
 #include <gtest/gtest.h>
 
+#include <iostream>
+
 #include "neuroservo/control/gains.hpp"
 #include "neuroservo/control/saturation.hpp"
 #include "neuroservo/sim/dynamics.hpp"
@@ -55,6 +57,8 @@ TEST(Comparison, PredictiveSystemIntrudesLessThanBaseline) {
   for (double speed : {200.0, 400.0, 800.0}) {
     const double base = min_distance(g, speed, false);
     const double ours = min_distance(g, speed, true);
+    std::cout << "speed " << speed << " um/s: min r baseline " << base << " um, predictive "
+              << ours << " um\n";
     EXPECT_LT(base, g.s_T) << speed;  // the scenario does intrude
     EXPECT_GT(ours, base) << "speed " << speed << ": baseline " << base << " ours " << ours;
   }
