@@ -7,6 +7,5 @@ neuroservo_library(sim
     src/render.cpp
     src/rig.cpp
     src/scenario.cpp
-  DEPS Eigen3::Eigen opencv_core opencv_imgproc yaml-cpp)
-# geometry::Cylinder is used header-only until the geometry library links here.
-target_include_directories(neuroservo_sim PUBLIC ${PROJECT_SOURCE_DIR}/common/geometry/include)
+    src/truth_distance.cpp
+  DEPS Eigen3::Eigen opencv_core opencv_imgproc yaml-cpp neuroservo::geometry)

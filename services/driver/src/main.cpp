@@ -30,11 +30,15 @@ struct Segment {
 
 struct Record {
   Eigen::Vector3d pa_start, pb_start, pa_end, pb_end;
+  Eigen::Vector4d rot_start, rot_end;  // a yaw, a pitch, b yaw, b pitch
   double r_min = INFINITY;
   bool seen = false;
 };
 
 Eigen::Vector3d p_of(const msg::ObjectPose& o) { return {o.p()[0], o.p()[1], o.p()[2]}; }
+Eigen::Vector4d rot_of(const msg::RigTruth& t) {
+  return {t.a().yaw(), t.a().pitch(), t.b().yaw(), t.b().pitch()};
+}
 
 }  // namespace
 
@@ -105,6 +109,7 @@ int main(int argc, char** argv) {
           if (idx == acc && seg > 0 && seg <= segments.size()) {
             records[seg - 1].pa_end = p_of(t->a());
             records[seg - 1].pb_end = p_of(t->b());
+            records[seg - 1].rot_end = rot_of(*t);
           }
           if (seg == segments.size()) break;  // script done, final state recorded
           auto& rec = records[seg];
@@ -112,6 +117,7 @@ int main(int argc, char** argv) {
             rec.seen = true;
             rec.pa_start = rec.pa_end = p_of(t->a());
             rec.pb_start = rec.pb_end = p_of(t->b());
+            rec.rot_start = rec.rot_end = rot_of(*t);
           }
           if (t->distance_valid()) rec.r_min = std::min(rec.r_min, t->r());
           msg::Torque out;
@@ -134,16 +140,22 @@ int main(int argc, char** argv) {
           const auto& r = records[i];
           if (!r.seen) continue;
           const Eigen::Vector3d da = r.pa_end - r.pa_start, db = r.pb_end - r.pb_start;
+          const Eigen::Vector4d dr = r.rot_end - r.rot_start;
           std::cout << "  segment " << i << " (" << segments[i].steps << " steps, tau = [";
           for (int k = 0; k < 10; ++k) std::cout << (k ? ", " : "") << segments[i].tau[k];
           std::cout << "]): a moved (" << da.x() << ", " << da.y() << ", " << da.z()
                     << ") um, b moved (" << db.x() << ", " << db.y() << ", " << db.z() << ") um";
+          if (dr.cwiseAbs().maxCoeff() > 1e-9) {
+            std::cout << ", turned a (yaw " << dr[0] << ", pitch " << dr[1] << ") b (yaw " << dr[2]
+                      << ", pitch " << dr[3] << ") rad";
+          }
           if (std::isfinite(r.r_min)) std::cout << ", closest distance " << r.r_min << " um";
           std::cout << "\n";
           j["segments"].push_back({{"steps", segments[i].steps},
                                    {"tau", segments[i].tau},
                                    {"a_moved_um", {da.x(), da.y(), da.z()}},
                                    {"b_moved_um", {db.x(), db.y(), db.z()}},
+                                   {"turned_rad", {dr[0], dr[1], dr[2], dr[3]}},
                                    {"r_min_um", std::isfinite(r.r_min) ? nlohmann::json(r.r_min)
                                                                        : nlohmann::json(nullptr)}});
         }

@@ -8,11 +8,19 @@
 ///  - realtime: a fixed frame rate of 1/period_s; the latest command is applied, late commands are
 ///    late. Overruns (a step that took longer than its period) are counted and logged.
 ///
-/// Config keys: mode, period_s, steps, seed, frames, command_timeout_s, rig (sim/config.hpp).
+/// Start and goal: with a `scenario` section (sim/scenario.hpp keys, plus `episode`: which sample
+/// of the seeded sequence), the objects start at the sampled start poses and the sampled goal is
+/// published on task/goal; without one they start at rig.objects[*].initial and the goal is to
+/// stay there. task/goal also carries s_T and tau_max (`task` section).
+///
+/// Config keys: mode, period_s, steps, seed, frames, command_timeout_s, rig (sim/config.hpp),
+/// scenario, task {s_T, tau_max}.
 #include <neuroservo/io/runtime.hpp>
 #include <neuroservo/service/service.hpp>
 #include <neuroservo/sim/render.hpp>
 #include <neuroservo/sim/rig.hpp>
+#include <neuroservo/sim/scenario.hpp>
+#include <neuroservo/sim/truth_distance.hpp>
 #include <yaml-cpp/yaml.h>
 
 #include <spdlog/spdlog.h>
@@ -34,6 +42,10 @@ struct RigServiceConfig {
   bool frames = true;
   double command_timeout_s = 0.5;
   sim::RigConfig rig;
+  std::optional<sim::SamplerConfig> scenario;
+  std::uint64_t episode = 0;
+  double s_T = 400.0;
+  double tau_max = 2000.0;
 };
 
 RigServiceConfig load(io::ConfigReader& cfg) {
@@ -53,6 +65,25 @@ RigServiceConfig load(io::ConfigReader& cfg) {
       throw io::ConfigError(cfg.origin() + ": key 'rig': " + e.what());
     }
   }
+  if (auto node = cfg.raw("scenario")) {
+    YAML::Node copy = YAML::Clone(*node);
+    if (copy.IsMap() && copy["episode"]) {
+      const long long e = copy["episode"].as<long long>();
+      if (e < 0) cfg.fail("scenario.episode", "must be >= 0, got " + std::to_string(e));
+      c.episode = static_cast<std::uint64_t>(e);
+      copy.remove("episode");
+    }
+    try {
+      c.scenario = sim::sampler_from_yaml(copy);
+    } catch (const std::invalid_argument& e) {
+      throw io::ConfigError(cfg.origin() + ": key 'scenario': " + e.what());
+    }
+  }
+  auto task = cfg.section("task");
+  c.s_T = task.get_positive("s_T", c.s_T);
+  c.tau_max = task.get_positive("tau_max", c.tau_max);
+  task.finish();
+  if (c.scenario) c.scenario->s_T_um = c.s_T;
   cfg.finish();
   return c;
 }
@@ -80,6 +111,32 @@ int main(int argc, char** argv) {
         if (steps_override >= 0) cfg.steps = static_cast<std::uint64_t>(steps_override);
         sim::Rig rig(cfg.rig);
         sim::Renderer renderer(cfg.rig.render);
+        rig.set_closest_distance(sim::certified_closest_distance());
+        // Start and goal poses.
+        std::array<sim::Pose, 2> goal{rig.pose(0), rig.pose(1)};
+        if (cfg.scenario) {
+          sim::ScenarioSampler sampler(cfg.rig, *cfg.scenario);
+          sampler.set_closest_distance(sim::certified_closest_distance());
+          sim::Scenario sc;
+          for (std::uint64_t e = 0; e <= cfg.episode; ++e) sc = sampler.sample();
+          rig.set_pose(0, sc.start[0]);
+          rig.set_pose(1, sc.start[1]);
+          goal = sc.goal;
+          spdlog::info("scenario seed {} episode {}: {} (straight-path gap {:.0f} um)",
+                       cfg.scenario->seed, cfg.episode, sc.crossing ? "crossing" : "not crossing",
+                       sc.min_path_gap_um);
+        }
+        msg::Goal goal_msg;
+        {
+          sim::Rig at_goal(cfg.rig);
+          at_goal.set_pose(0, goal[0]);
+          at_goal.set_pose(1, goal[1]);
+          const sim::StateX xd = at_goal.state_x();
+          for (int i = 0; i < 12; ++i) goal_msg.x_d()[i] = xd[i];
+          goal_msg.s_T(cfg.s_T);
+          goal_msg.tau_max(cfg.tau_max);
+        }
+        dds::Writer<msg::Goal> goal_writer(ctx.node(), msg::topic::kGoal, "latched");
 
         dds::Writer<msg::CameraPair> frames(ctx.node(), msg::topic::kFrames, "frames");
         dds::Writer<msg::RigTruth> truth(ctx.node(), msg::topic::kTruth, "state");
@@ -112,6 +169,8 @@ int main(int argc, char** argv) {
           return tau;
         };
 
+        goal_msg.header(msg::make_header(0, ctx.source()));
+        goal_writer.write(goal_msg);
         ctx.health().report(msg::HEALTH_OK, "running " + cfg.mode);
         std::uint64_t k = 0, overruns = 0, republished = 0, safe_stops = 0;
         publish(k);
