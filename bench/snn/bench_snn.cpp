@@ -113,7 +113,11 @@ int do_export(const std::string& dir) {
   for (const auto& name : kNets) {
     Bench& b = get(name);
     const Network& net = b.net;
-    save_model(dir + "/" + name + ".nsnn", net, {net.description().preset, 0, dataset_hash(b.train)});
+    Provenance prov;
+    prov.preset = net.description().preset;
+    prov.dataset_hash = dataset_hash(b.train);
+    prov.notes = "untrained: initial weights (benchmark)";
+    save_model(dir + "/" + name + ".nsnn", net, prov);
     nlohmann::json lay;
     lay["name"] = name;
     lay["T"] = net.steps();
@@ -137,7 +141,6 @@ int do_export(const std::string& dir) {
       for (const auto& [g, s] : n.gated_by) nj["gated_by"].push_back({g, s});
       lay["nodes"].push_back(nj);
     }
-    std::vector<std::string> which = {"output_coding"};
     for (const auto& c : net.description().output_coding)
       lay["output_coding"].push_back({c.lo, c.hi, c.neurons});
     // Data: uint8 rasters [sample][neuron][t], float32 targets [sample][value].

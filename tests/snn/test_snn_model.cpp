@@ -44,7 +44,13 @@ TEST(SnnModelFile, RoundTripKeepsWeightsCodingAndProvenance) {
   data.inputs = random_rasters(net.input_size(), 50, 3, 0.2, 1);
   data.targets = random_targets(d, 3, 2);
   const std::string path = tmp_path("rt.nsnn");
-  save_model(path, net, {"compact", 42, dataset_hash(data), 7, "", "unit test"});
+  Provenance prov;
+  prov.preset = "compact";
+  prov.seed = 42;
+  prov.dataset_hash = dataset_hash(data);
+  prov.epochs = 7;
+  prov.notes = "unit test";
+  save_model(path, net, prov);
   const Model m = load_model(path, "pfc_predict");
   EXPECT_EQ(m.network.parameters(), net.parameters());
   EXPECT_EQ(m.network.fixed_weights(), net.fixed_weights());

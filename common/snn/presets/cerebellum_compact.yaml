@@ -27,8 +27,8 @@ layers:
     type: dense
     size: 96
     from:
-      - {layer: mf, sign: excitatory, init_gain: 1.5}
-      - {layer: pc, sign: inhibitory, init_gain: 0.3}
+      - {layer: mf, sign: excitatory, init_gain: 1.0}
+      - {layer: pc, sign: inhibitory, init_gain: 0.6}
 output:
   layer: dcn
   coding:
