@@ -281,14 +281,12 @@ TEST(GeometryDistance, PathCountersCountEveryCall) {
 }
 
 TEST(GeometryDistance, UncertifiedAnswerIsFlaggedOrThrown) {
-  // One Ceres iteration and one projection sweep per method cannot certify a generic pair to
-  // 1e-12 µm.
+  // Semi-infinite pairs within ~1e-7 rad of parallel whose closest points lie ~1e10 µm away
+  // cannot be certified in doubles (see NearlyParallelSemiInfinite…): a genuine failure.
   DistanceOptions o;
-  o.gap_tolerance = 1e-12;
-  o.max_iterations = 1;
-  o.fallback_iterations = 1;
+  o.fallback_iterations = 1000;
   int thrown = 0;
-  for (const auto& [a, b] : geomtest::random_pairs(200, 21, true)) {
+  for (const auto& [a, b] : geomtest::nearly_parallel_pairs(300, 5, false)) {
     reset_path_counters();
     o.on_failure = OnFailure::raise;
     try {
@@ -304,8 +302,6 @@ TEST(GeometryDistance, UncertifiedAnswerIsFlaggedOrThrown) {
     EXPECT_GT(r.gap, o.gap_tolerance);
     EXPECT_EQ(r.path, Path::uncertified);
     EXPECT_EQ(path_counters().uncertified, 2u);
-    // The same pair with default options is certified.
-    EXPECT_TRUE(shortest_distance(a, b).certified);
   }
   EXPECT_GT(thrown, 0);
 }

@@ -1,6 +1,8 @@
 #include "neuroservo/geometry/distance.hpp"
 
 #include <ceres/ceres.h>
+#include <ceres/tiny_solver.h>
+#include <ceres/tiny_solver_autodiff_function.h>
 
 #include <Eigen/Householder>
 #include <Eigen/QR>
@@ -13,6 +15,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "neuroservo/geometry/projection.hpp"
 #include "neuroservo/geometry/spherical.hpp"
@@ -140,6 +143,9 @@ DistanceResult ceres_solve(const Cylinder& a, const Cylinder& b, const Eigen::Ve
   so.minimizer_progress_to_stdout = false;
   so.num_threads = 1;
   so.update_state_every_iteration = true;
+  // Start as (semi-smooth) Newton: with nearly parallel axes the Hessian's smallest eigenvalue
+  // is ~angle², and the default damping (1/1e4) would freeze the step along the axes.
+  so.initial_trust_region_radius = 1e16;
   so.callbacks.push_back(&callback);
   ceres::Solver::Summary summary;
   ceres::Solve(so, &problem, &summary);
@@ -150,6 +156,41 @@ DistanceResult ceres_solve(const Cylinder& a, const Cylinder& b, const Eigen::Ve
       res.r() <= o.gap_tolerance)
     res.certified = false;
   res.iterations = static_cast<int>(summary.iterations.size());
+  return res;
+}
+
+/// The same Newton formulation with ceres::TinySolver (header-only LM for small dense
+/// problems, no bounds, which this formulation does not need): no Problem to build, so about
+/// 4× faster per label. It has no iteration callback, so it runs to its own tolerances and the
+/// certificate is checked afterwards; what fails goes to the re-solve chain as usual.
+DistanceResult tiny_solve(const Cylinder& a, const Cylinder& b, const Eigen::Vector3d& x0,
+                          const DistanceOptions& o) {
+  using Function = ceres::TinySolverAutoDiffFunction<GradientResidual, 3, 3>;
+  const GradientResidual residual{&a, &b};
+  Function f(residual);
+  ceres::TinySolver<Function> solver;
+  solver.options.max_num_iterations = o.max_iterations;
+  solver.options.gradient_tolerance = 0.0;
+  solver.options.parameter_tolerance = 1e-15;
+  solver.options.function_tolerance = 0.0;  // TinySolver's is absolute: off
+  solver.options.initial_trust_region_radius = 1e16;  // start as Newton (see ceres_solve)
+  // |∇f| cannot get below a few ulps of the coordinates.
+  const double floor = 1e-14 * (1e3 + x0.norm());
+  solver.options.cost_threshold = 0.5 * floor * floor;
+  Eigen::Vector3d x = x0;
+  const auto& summary = solver.Solve(f, &x);
+  DistanceResult res = evaluate_midpoint(a, b, x, o);
+  if (summary.status == ceres::TinySolver<Function>::HIT_MAX_ITERATIONS && !res.overlap &&
+      res.r() <= o.gap_tolerance)
+    res.certified = false;
+  res.iterations = summary.iterations;
+  // Certified but loosely (TinySolver stops on its own tolerances): continue with the
+  // Problem-based solve, whose callback runs until the gap is well inside the tolerance.
+  if (!res.overlap && res.gap > CertificateCallback::kStopFraction * o.gap_tolerance) {
+    DistanceResult more = ceres_solve(a, b, x, o);
+    more.iterations += res.iterations;
+    if (more.gap < res.gap) res = more;
+  }
   return res;
 }
 
@@ -186,6 +227,8 @@ void DistanceOptions::validate() const {
                                 std::to_string(overlap_tolerance));
   if (max_iterations < 1)
     throw std::invalid_argument("max_iterations: must be >= 1, got " + std::to_string(max_iterations));
+  if (solver != CeresSolver::tiny_solver && solver != CeresSolver::problem)
+    throw std::invalid_argument("solver: must be tiny_solver or problem");
   if (fallback_iterations < 1)
     throw std::invalid_argument("fallback_iterations: must be >= 1, got " +
                                 std::to_string(fallback_iterations));
@@ -322,7 +365,8 @@ DistanceResult shortest_distance(const Cylinder& a, const Cylinder& b, const Dis
     return r;
   };
 
-  DistanceResult best = ceres_solve(a, b, axis_midpoint(a, b), o);
+  DistanceResult best = o.solver == CeresSolver::tiny_solver ? tiny_solve(a, b, axis_midpoint(a, b), o)
+                                                               : ceres_solve(a, b, axis_midpoint(a, b), o);
   iterations += best.iterations;
   if (best.certified) return done(best, Path::first_solve);
 
@@ -331,8 +375,18 @@ DistanceResult shortest_distance(const Cylinder& a, const Cylinder& b, const Dis
   // (a short run of alternating projections, the centres) usually avoid the kink; if not, the
   // least-squares formulation (which descends on f itself) gets past it and Newton polishes.
   const DistanceResult ap = alternating_projections(a, b, 64, o.gap_tolerance, o.overlap_tolerance);
-  for (const Eigen::Vector3d& x0 : {Eigen::Vector3d(0.5 * (ap.pa + ap.pb)),
-                                    Eigen::Vector3d(0.5 * (centre(a) + centre(b)))}) {
+  // Starts near each end face too: with nearly parallel axes f is nearly flat along them and
+  // the minimum sits where one body ends.
+  std::vector<Eigen::Vector3d> starts = {0.5 * (ap.pa + ap.pb), 0.5 * (centre(a) + centre(b))};
+  for (const auto* c : {&a, &b}) {
+    const Cylinder& other = c == &a ? b : a;
+    for (double t : {0.0, c->length}) {
+      if (!std::isfinite(t)) continue;
+      const Eigen::Vector3d e = c->p + t * c->d;
+      starts.push_back(0.5 * (e + project(other, e)));
+    }
+  }
+  for (const Eigen::Vector3d& x0 : starts) {
     DistanceResult r = ceres_solve(a, b, x0, o);
     iterations += r.iterations;
     if (r.certified) return done(r, Path::resolve);

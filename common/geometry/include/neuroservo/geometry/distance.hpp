@@ -31,6 +31,11 @@ enum class Path {
 
 const char* to_string(Path p);
 
+/// Which Ceres solver runs the first Newton solve: ceres::TinySolver (fast, no Problem to build)
+/// or ceres::Problem + ceres::Solve with a certificate callback that stops as soon as the
+/// iterate is certified. Re-solves always use ceres::Problem.
+enum class CeresSolver { tiny_solver, problem };
+
 /// What shortest_distance does when no method passes the certificate.
 enum class OnFailure { raise, flag };
 
@@ -40,6 +45,7 @@ struct DistanceOptions {
   int max_iterations = 100;         ///< Ceres iterations per solve (≥ 1)
   int fallback_iterations = 200000;  ///< alternating-projection sweeps in the fallback (≥ 1)
   OnFailure on_failure = OnFailure::raise;
+  CeresSolver solver = CeresSolver::tiny_solver;
   /// Throws std::invalid_argument naming the field and its allowed range.
   void validate() const;
 };
