@@ -67,6 +67,24 @@ FeatureExtractor::Params known_geometry(const sim::Rig& rig, int camera) {
   return p;
 }
 
+vision::VerticalCalibration calibration(const sim::Rig& rig) {
+  vision::VerticalCalibration cal;
+  for (int c = 0; c < 2; ++c) {
+    cal.v0_px[c] = rig.camera(c).principal_point().y();
+    cal.px_per_um[c] = rig.camera(c).px_per_um();
+  }
+  return cal;
+}
+
+/// Both views of the rig, identities settled with the other view where one view alone cannot.
+std::array<Features, 2> extract_both(const FeatureExtractor& fx, const sim::Rig& rig,
+                                     sim::Renderer& renderer, std::uint64_t seed) {
+  std::array<Features, 2> f;
+  for (int c = 0; c < 2; ++c) f[c] = fx.extract(renderer.render(rig, c, seed));
+  vision::resolve_identities(f[0], f[1], calibration(rig));
+  return f;
+}
+
 std::string label(int scene, int object, int camera) {
   return "scene " + std::to_string(scene) + " object " + "ab"[object] + " camera " +
          std::to_string(camera + 1);
@@ -87,17 +105,17 @@ void separated_scenes(double ds, double uv_px, double alpha_rad, double radius_p
     rig.set_pose(0, sn.start[0]);
     rig.set_pose(1, sn.start[1]);
     const sim::Truth t = rig.truth();
+    const std::array<Features, 2> both = extract_both(fx, rig, renderer, 100 + s);
     for (int c = 0; c < 2; ++c) {
-      const cv::Mat img = renderer.render(rig, c, 100 + s);
-      Features f = fx.extract(img);
+      Features f = both[c];
+      if (f.identity_ambiguous) {
+        // Same height of both ends in both views: only tracking can tell a from b. With the
+        // previous result as a hint both must be found.
+        ++ambiguous;
+        const Features h = hint_from_truth(t, c);
+        f = fx.extract(renderer.render(rig, c, 100 + s), &h);
+      }
       for (int o = 0; o < 2; ++o) {
-        if (f.object[o].reason.find("identity ambiguous") != std::string::npos) {
-          // Bodies side by side in this view: a silhouette is symmetric, so only tracking can
-          // tell a from b. With the previous result as a hint both must be found.
-          ++ambiguous;
-          const Features h = hint_from_truth(t, c);
-          f = fx.extract(img, &h);
-        }
         if (!f.object[o].reliable) {
           ADD_FAILURE() << label(s, o, c) << " unreliable: " << f.object[o].reason;
           continue;
@@ -106,7 +124,7 @@ void separated_scenes(double ds, double uv_px, double alpha_rad, double radius_p
       }
     }
   }
-  EXPECT_LE(ambiguous, 4);  // of 24 (object, view) results
+  EXPECT_LE(ambiguous, 6);  // of 12 views (random poses: ends often passed in a view)
 }
 
 }  // namespace
@@ -149,7 +167,7 @@ TEST(VisionFeatures, CrossingSilhouettesBothFound) {
   sim::Renderer renderer(cfg.render);
   FeatureExtractor fx;
   const sim::Truth t = rig.truth();
-  const Features f = fx.extract(renderer.render(rig, 0, 9));
+  const Features f = extract_both(fx, rig, renderer, 9)[0];
   for (int o = 0; o < 2; ++o) {
     ASSERT_TRUE(f.object[o].reliable) << label(0, o, 0) << ": " << f.object[o].reason;
     expect_accurate(t, f, o, 0, 2.0, 2.0, 0.01, 2.0, label(0, o, 0));
@@ -173,7 +191,7 @@ TEST(VisionFeatures, OverlapIsFlaggedOrAccurate) {
       pb.position_um = Eigen::Vector3d(x, 1500.0, z);
       rig.set_pose(1, pb);
       const sim::Truth t = rig.truth();
-      const Features f = fx.extract(renderer.render(rig, 0, std::uint64_t(x + z)));
+      const Features f = extract_both(fx, rig, renderer, std::uint64_t(x + z))[0];
       for (int o = 0; o < 2; ++o, ++n) {
         const std::string what = "b at x " + std::to_string(x) + " z " + std::to_string(z) +
                                  " object " + "ab"[o];
@@ -192,6 +210,34 @@ TEST(VisionFeatures, OverlapIsFlaggedOrAccurate) {
   }
   EXPECT_GT(flagged, n / 2);  // b's body over a's end face cannot pass unnoticed
   EXPECT_GE(reliable, 6);     // at least the separated heights
+}
+
+TEST(VisionFeatures, OtherViewSettlesIdentity) {
+  // b's end face left of a's in camera 1 (passed, 600 µm higher): ambiguous there alone; camera 2
+  // sees the ends facing each other, and the heights pick camera 1's assignment.
+  sim::RigConfig cfg = rig_config(4.0);
+  sim::Rig rig(cfg);
+  sim::Pose pb = cfg.objects[1].initial;
+  pb.position_um = Eigen::Vector3d(-1800.0, 1500.0, 1200.0);
+  rig.set_pose(1, pb);
+  sim::Renderer renderer(cfg.render);
+  FeatureExtractor fx;
+  std::array<Features, 2> f;
+  for (int c = 0; c < 2; ++c) f[c] = fx.extract(renderer.render(rig, c, 4));
+  ASSERT_TRUE(f[0].identity_ambiguous);
+  EXPECT_FALSE(f[0].object[0].reliable);
+  EXPECT_NE(f[0].object[0].reason.find("identity ambiguous"), std::string::npos);
+  EXPECT_FALSE(f[1].identity_ambiguous);
+  EXPECT_EQ(vision::resolve_identities(f[0], f[1], calibration(rig)), 1);
+  const sim::Truth t = rig.truth();
+  for (int o = 0; o < 2; ++o) {
+    ASSERT_TRUE(f[0].object[o].reliable) << f[0].object[o].reason;
+    expect_accurate(t, f[0], o, 0, 4.0, 2.0, 0.01, 2.0, label(0, o, 0));
+  }
+  vision::VerticalCalibration bad = calibration(rig);
+  bad.px_per_um[1] = 0.0;
+  f[0].identity_ambiguous = true;
+  EXPECT_THROW(vision::resolve_identities(f[0], f[1], bad), std::invalid_argument);
 }
 
 TEST(VisionFeatures, EmptyFrameFlagsBoth) {

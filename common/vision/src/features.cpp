@@ -66,7 +66,7 @@ void validate(const FeatureExtractor::Params& p) {
       in_open_closed(p.max_length_px[o], 0.0, 1e6, "max_length_px" + i + " (0 = off, else)");
     }
   }
-  in_range(p.identity_margin_rel, 0.0, 1.0, "identity_margin_rel");
+  in_range(p.identity_margin_px, -1e5, 1e5, "identity_margin_px");
   in_open_closed(p.radius_tolerance, 0.0, 1.0, "radius_tolerance");
   for (int o = 0; o < 2; ++o) {
     if (!std::isfinite(p.prior_alpha_rad[o])) {
@@ -74,6 +74,12 @@ void validate(const FeatureExtractor::Params& p) {
     }
   }
 }
+
+namespace {
+const char* const kAmbiguous =
+    "identity ambiguous: the free ends passed each other in this view (pass a previous result or "
+    "resolve_identities with the other view)";
+}  // namespace
 
 namespace detail {
 
@@ -208,22 +214,15 @@ cv::Mat fit_background(const cv::Mat& frame, int degree, int cells) {
     const Eigen::VectorXd f = A * coef;
     for (int k = 0; k < np; ++k) use[k] = y[k] > 0.85 * f[k] && y[k] < 1.15 * f[k];
   }
-  // Evaluate per row as Σ_b vn^b · P_b(un), P_b(un) = Σ_a c_ab un^a (tabulated over the row).
-  std::vector<std::vector<double>> P(degree + 1, std::vector<double>(W, 0.0));
-  for (int t = 0; t < nt; ++t) {
-    const auto [a, b] = mono[t];
-    for (int x = 0; x < W; ++x) P[b][x] += coef[t] * std::pow((x - cx) / hx, a);
+  // Evaluated on the reduced grid and brought to full size bilinearly: the surface is so smooth
+  // that this is exact to ~0.01 DN (and ~10× cheaper than evaluating every pixel).
+  const Eigen::VectorXd fs = A * coef;
+  cv::Mat small_bg(ch, cw, CV_32F);
+  for (int j = 0; j < ch; ++j) {
+    for (int i = 0; i < cw; ++i) small_bg.at<float>(j, i) = float(std::max(fs[j * cw + i], 1.0));
   }
-  cv::Mat bg(H, W, CV_32F);
-  for (int yy = 0; yy < H; ++yy) {
-    const double vn = (yy - cy) / hy;
-    float* row = bg.ptr<float>(yy);
-    for (int x = 0; x < W; ++x) {
-      double s = 0, vp = 1;
-      for (int b = 0; b <= degree; ++b, vp *= vn) s += vp * P[b][x];
-      row[x] = float(std::max(s, 1.0));
-    }
-  }
+  cv::Mat bg;
+  cv::resize(small_bg, bg, cv::Size(W, H), 0, 0, cv::INTER_LINEAR);
   return bg;
 }
 
@@ -721,25 +720,39 @@ Features FeatureExtractor::extract(const cv::Mat& frame, const Features* previou
       by_hint(bands[1], 0, c10);
       who = c00 + c11 <= c01 + c10 ? std::array<int, 2>{0, 1} : std::array<int, 2>{1, 0};
     } else {
-      who = bands[0].centre.x() <= bands[1].centre.x() ? std::array<int, 2>{0, 1}
-                                                       : std::array<int, 2>{1, 0};
-      // A silhouette looks the same from both ends, so with the bodies side by side over most of
-      // their length (e.g. the tips passed each other in this view) either assignment fits.
-      auto u_extent = [&](const Band& b) {
-        double lo = 1e300, hi = -1e300;
+      // A silhouette looks the same from both ends, so without a hint the identities rest on the
+      // set-up: the holders sit on the sides given by prior_alpha_rad, and the free ends face
+      // each other. Of the two assignments, exactly one can put a's free end before b's along
+      // h = (prior direction of b − that of a); if neither does (the ends passed each other in
+      // this view, at different depths), either assignment fits and both are flagged.
+      const Vector2d pa(std::cos(p_.prior_alpha_rad[0]), std::sin(p_.prior_alpha_rad[0]));
+      const Vector2d pb(std::cos(p_.prior_alpha_rad[1]), std::sin(p_.prior_alpha_rad[1]));
+      const Vector2d h = (pb - pa).norm() > 1e-6 ? Vector2d((pb - pa).normalized()) : Vector2d::UnitX();
+      auto free_end = [&](const Band& b, const Vector2d& prior) {
+        const Vector2d d = prior.dot(b.e) >= 0 ? b.e : Vector2d(-b.e);
+        double tmin = 1e300;
+        Vector2d q = b.centre;
         for (const auto* v : {&b.p1, &b.p2}) {
           for (int k : *v) {
-            lo = std::min(lo, E[k].x.x());
-            hi = std::max(hi, E[k].x.x());
+            const double t = d.dot(E[k].x - b.centre);
+            if (t < tmin) {
+              tmin = t;
+              q = E[k].x;
+            }
           }
         }
-        return hi - lo;
+        return q;
       };
-      const double du = std::abs(bands[0].centre.x() - bands[1].centre.x());
-      ambiguous = du < p_.identity_margin_rel * 0.5 * (u_extent(bands[0]) + u_extent(bands[1]));
+      const double g01 = (free_end(bands[1], pb) - free_end(bands[0], pa)).dot(h);
+      const double g10 = (free_end(bands[0], pb) - free_end(bands[1], pa)).dot(h);
+      who = g01 >= g10 ? std::array<int, 2>{0, 1} : std::array<int, 2>{1, 0};
+      ambiguous = std::max(g01, g10) <= p_.identity_margin_px;
     }
   } else if (bands.size() == 1) {
+    // One body alone: nothing in the frame says which it is. Without a hint it is placed by the
+    // side of the image it lies on, and flagged.
     int o = bands[0].centre.x() <= 0.5 * (W - 1) ? 0 : 1;
+    ambiguous = !hint;
     if (hint) {
       double c0, c1;
       by_hint(bands[0], 0, c0);
@@ -749,20 +762,90 @@ Features FeatureExtractor::extract(const cv::Mat& frame, const Features* previou
     }
     who[o] = 0;
   }
-  for (int o = 0; o < 2; ++o) {
-    if (who[o] < 0) {
-      out.object[o].reliable = false;
-      out.object[o].reason = "not found: no pair of parallel long edges with the body between";
-      continue;
+  auto fill = [&](std::array<ObjectFeatures, 2>& dst, const std::array<int, 2>& w) {
+    for (int o = 0; o < 2; ++o) {
+      if (w[o] < 0) {
+        dst[o] = ObjectFeatures{};
+        dst[o].reason = "not found: no pair of parallel long edges with the body between";
+        continue;
+      }
+      double c;
+      dst[o] = hint ? by_hint(bands[w[o]], o, c) : by_prior(bands[w[o]], o);
+      if (ambiguous && dst[o].reliable) {  // passed its own checks; only the identity is open
+        dst[o].reliable = false;
+        dst[o].reason = kAmbiguous;
+      }
     }
-    double c;
-    out.object[o] = hint ? by_hint(bands[who[o]], o, c) : by_prior(bands[who[o]], o);
-    if (ambiguous) {
-      out.object[o].reliable = false;
-      out.object[o].reason = "identity ambiguous: bodies side by side along u (pass a previous result)";
-    }
+  };
+  fill(out.object, who);
+  if (ambiguous) {
+    out.identity_ambiguous = true;
+    fill(out.swapped, {who[1], who[0]});
   }
   return out;
+}
+
+int resolve_identities(Features& cam1, Features& cam2, const VerticalCalibration& cal) {
+  if (!cam1.identity_ambiguous && !cam2.identity_ambiguous) return 0;
+  for (int i = 0; i < 2; ++i) {
+    if (!(cal.px_per_um[i] > 0) || !std::isfinite(cal.px_per_um[i]) || !std::isfinite(cal.v0_px[i])) {
+      throw std::invalid_argument("VerticalCalibration of camera " + std::to_string(i + 1) +
+                                  ": px_per_um must be > 0 and finite, v0_px finite; got " +
+                                  num(cal.px_per_um[i]) + ", " + num(cal.v0_px[i]));
+    }
+  }
+  if (!(cal.max_mismatch_um > 0) || !(cal.min_margin_um >= 0)) {
+    throw std::invalid_argument("VerticalCalibration: max_mismatch_um must be > 0 and min_margin_um >= 0, got " +
+                                num(cal.max_mismatch_um) + ", " + num(cal.min_margin_um));
+  }
+  std::array<Features*, 2> f = {&cam1, &cam2};
+  auto usable = [](const ObjectFeatures& o) { return o.reliable || o.reason == kAmbiguous; };
+  // Options per view: as given, or swapped where the view is ambiguous.
+  struct Combo {
+    int s1, s2;
+    double cost;
+    int n;
+  };
+  std::vector<Combo> combos;
+  for (int s1 = 0; s1 < (cam1.identity_ambiguous ? 2 : 1); ++s1) {
+    for (int s2 = 0; s2 < (cam2.identity_ambiguous ? 2 : 1); ++s2) {
+      const auto& o1 = s1 ? cam1.swapped : cam1.object;
+      const auto& o2 = s2 ? cam2.swapped : cam2.object;
+      Combo c{s1, s2, 0.0, 0};
+      for (int o = 0; o < 2; ++o) {
+        if (!usable(o1[o]) || !usable(o2[o])) continue;
+        const double z1 = (cal.v0_px[0] - o1[o].uv.y()) / cal.px_per_um[0];
+        const double z2 = (cal.v0_px[1] - o2[o].uv.y()) / cal.px_per_um[1];
+        c.cost = std::max(c.cost, std::abs(z1 - z2));
+        ++c.n;
+      }
+      if (c.n > 0) combos.push_back(c);
+    }
+  }
+  if (combos.empty()) return 0;
+  std::sort(combos.begin(), combos.end(), [](const Combo& x, const Combo& y) {
+    return x.n != y.n ? x.n > y.n : x.cost < y.cost;
+  });
+  const Combo& best = combos[0];
+  if (best.cost > cal.max_mismatch_um) return 0;
+  for (std::size_t k = 1; k < combos.size(); ++k) {
+    if (combos[k].n == best.n && combos[k].cost - best.cost < cal.min_margin_um) return 0;
+  }
+  int resolved = 0;
+  const std::array<int, 2> pick = {best.s1, best.s2};
+  for (int i = 0; i < 2; ++i) {
+    if (!f[i]->identity_ambiguous) continue;
+    if (pick[i]) std::swap(f[i]->object, f[i]->swapped);
+    for (auto& o : f[i]->object) {
+      if (o.reason == kAmbiguous) {
+        o.reliable = true;
+        o.reason.clear();
+      }
+    }
+    f[i]->identity_ambiguous = false;
+    ++resolved;
+  }
+  return resolved;
 }
 
 }  // namespace neuroservo::vision

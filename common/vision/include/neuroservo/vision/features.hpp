@@ -27,10 +27,10 @@
 ///     a linear least-squares fit gives t0, whose point on the axis is the end-face centre (u, v),
 ///     for any tilt of the face (b = 0 for a face seen edge-on).
 ///  7. Identity and direction: with a previous result (hint), each object is matched to the nearest
-///     previous one and d keeps the previous direction; otherwise the object whose body lies further
-///     left is `a`, and d points the way of Params::prior_alpha_rad (holders on opposite sides).
-///     A silhouette looks the same from both ends, so bodies side by side (tips passed each other
-///     in this view) are flagged ambiguous without a hint.
+///     previous one and d keeps the previous direction; otherwise d points the way of
+///     Params::prior_alpha_rad (holders on opposite sides) and the free ends are taken to face
+///     each other. A silhouette looks the same from both ends, so when the free ends have passed
+///     each other in this view both assignments fit: both objects are flagged ambiguous.
 ///  Every object comes with `reliable` and, when false, a reason (no pair of edges found, end face
 ///  out of view or hidden by the other silhouette, fit residuals too large, radius off).
 ///
@@ -79,6 +79,11 @@ struct Features {
   std::array<ObjectFeatures, 2> object;
   double body_level = 0.0;  ///< body grey relative to the flattened background (1 = background)
   std::vector<EdgeLine> lines;  ///< straight edges found before pairing
+  /// Without a hint, a and b could not be told apart in this view (see FeatureExtractor, step 7):
+  /// `object` holds the more likely assignment, `swapped` the other, and objects that passed
+  /// their own checks say so in their reason. resolve_identities() settles it with the other view.
+  bool identity_ambiguous = false;
+  std::array<ObjectFeatures, 2> swapped;
 };
 
 class FeatureExtractor {
@@ -123,9 +128,10 @@ class FeatureExtractor {
     std::array<double, 2> expected_radius_px = {0.0, 0.0};
     double radius_tolerance = 0.1;
     std::array<double, 2> max_length_px = {0.0, 0.0};
-    /// Without a hint, a is the body further left; when the two bodies' centres are closer in u
-    /// than this fraction of their extent in u, the identities are flagged ambiguous, in [0, 1].
-    double identity_margin_rel = 0.25;
+    /// Without a hint the free ends are taken to face each other (a's before b's along the line
+    /// from a's holder side to b's); when neither assignment leaves a gap of more than this
+    /// [px] between them, the identities are flagged ambiguous, in [−1e5, 1e5].
+    double identity_margin_px = 0.0;
     /// Without a hint: d of a and b points the way of these image angles (default: a's holder on
     /// the left, b's on the right), finite.
     std::array<double, 2> prior_alpha_rad = {std::numbers::pi, 0.0};
@@ -153,5 +159,21 @@ class FeatureExtractor {
 
 /// Throws std::invalid_argument("FeatureExtractor::Params.<field> must be ..., got ...").
 void validate(const FeatureExtractor::Params& p);
+
+/// Both cameras look horizontally, so image v measures height in both: z = (v0_i − v) / k_i
+/// (camera i's row of the principal point and px per µm, from calibration).
+struct VerticalCalibration {
+  std::array<double, 2> v0_px = {0.0, 0.0};
+  std::array<double, 2> px_per_um = {1.0, 1.0};  ///< > 0
+  double max_mismatch_um = 50.0;  ///< largest height disagreement of a kept assignment, > 0
+  double min_margin_um = 100.0;   ///< the next assignment must disagree by this much more, >= 0
+};
+
+/// Settles identities left ambiguous in one or both views (Features::identity_ambiguous) with the
+/// other view: of the assignments, the one whose end faces have the same height in both views is
+/// kept when it is clearly the best (by min_margin_um); its objects that passed their own checks
+/// become reliable. Views that stay ambiguous are left as they were. Returns the number of views
+/// settled (0–2). Throws std::invalid_argument for a bad calibration.
+int resolve_identities(Features& cam1, Features& cam2, const VerticalCalibration& cal);
 
 }  // namespace neuroservo::vision
