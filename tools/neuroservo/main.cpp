@@ -1,6 +1,8 @@
 /// neuroservo: the one CLI of the project. Sub-commands register themselves (command.hpp).
 #include "command.hpp"
 
+#include <neuroservo/io/config.hpp>
+
 #include <algorithm>
 #include <iostream>
 #include <map>
@@ -35,6 +37,9 @@ int main(int argc, char** argv) {
     if (sub->parsed()) {
       try {
         return run();
+      } catch (const neuroservo::io::ConfigError& e) {
+        std::cerr << "neuroservo " << sub->get_name() << ": config error: " << e.what() << "\n";
+        return 2;
       } catch (const std::exception& e) {
         std::cerr << "neuroservo " << sub->get_name() << ": error: " << e.what() << "\n";
         return 1;
