@@ -259,3 +259,21 @@ output: {layer: o, coding: [{lo: 0, hi: 1, neurons: 4}, {lo: -1, hi: 1, neurons:
   EXPECT_GT(total_spikes, 0);
   EXPECT_THROW(s.run(Raster::Zero(5, 20)), std::invalid_argument);
 }
+
+TEST(SnnInference, OneColumnRasterMeansEveryStep) {
+  const auto d = desc_from_yaml(R"(
+T: 12
+input: {shape: [1, 4, 4]}
+layers:
+  - {name: c, type: conv2d, channels: 2, kernel: 3, padding: 1, init_gain: 2.0}
+  - {name: o, type: dense, size: 3, init_gain: 2.0}
+output: {layer: o, coding: [{lo: 0, hi: 1, neurons: 3}]}
+)");
+  Network net(d);
+  const Raster one = random_rasters(16, 1, 1, 0.5, 9)[0];
+  const Raster full = one.replicate(1, 12);
+  InferenceSession s(net);
+  const Vector a = s.run(one), b = s.run(full);
+  EXPECT_EQ(a, b);
+  EXPECT_EQ(s.stats()[0].spikes, long(one.sum()) * 12);
+}
