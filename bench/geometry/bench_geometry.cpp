@@ -20,19 +20,28 @@ const std::vector<std::pair<ng::Cylinder, ng::Cylinder>>& pairs(bool finite) {
   return finite ? f : s;
 }
 
-// One ceres::Problem per call, so threads share nothing but the read-only pairs.
+// Certified labels (solve + certificate + any re-solve). Args: finite (1) or semi-infinite (0);
+// first solve with ceres::TinySolver (0) or ceres::Problem (1). Each call owns its solver
+// state (one Problem per call), so threads share nothing but the read-only pairs.
 void BM_CeresCertified(benchmark::State& state) {
   const auto& ps = pairs(state.range(0) != 0);
+  ng::DistanceOptions o;
+  o.solver = state.range(1) == 0 ? ng::CeresSolver::tiny_solver : ng::CeresSolver::problem;
   std::size_t i = state.thread_index() * 997;
   double sum = 0.0;
   for (auto _ : state) {
     const auto& [a, b] = ps[i++ % ps.size()];
-    sum += ng::shortest_distance(a, b).r();
+    sum += ng::shortest_distance(a, b, o).r();
   }
   benchmark::DoNotOptimize(sum);
   state.SetItemsProcessed(state.iterations());
 }
-BENCHMARK(BM_CeresCertified)->ArgName("finite")->Arg(1)->Arg(0)->Threads(1)->Threads(2)->UseRealTime();
+BENCHMARK(BM_CeresCertified)
+    ->ArgNames({"finite", "problem"})
+    ->ArgsProduct({{1, 0}, {0, 1}})
+    ->Threads(1)
+    ->Threads(2)
+    ->UseRealTime();
 
 void BM_AlternatingProjections(benchmark::State& state) {
   const auto& ps = pairs(true);

@@ -281,12 +281,14 @@ TEST(GeometryDistance, PathCountersCountEveryCall) {
 }
 
 TEST(GeometryDistance, UncertifiedAnswerIsFlaggedOrThrown) {
-  // Semi-infinite pairs within ~1e-7 rad of parallel whose closest points lie ~1e10 µm away
-  // cannot be certified in doubles (see NearlyParallelSemiInfinite…): a genuine failure.
+  // One iteration per Ceres solve and one projection sweep cannot certify 1e-12 µm for curved
+  // contacts (rims), where no step is exact; those must come back flagged or thrown.
   DistanceOptions o;
-  o.fallback_iterations = 1000;
+  o.gap_tolerance = 1e-12;
+  o.max_iterations = 1;
+  o.fallback_iterations = 1;
   int thrown = 0;
-  for (const auto& [a, b] : geomtest::nearly_parallel_pairs(300, 5, false)) {
+  for (const auto& [a, b] : geomtest::random_pairs(300, 5, true)) {
     reset_path_counters();
     o.on_failure = OnFailure::raise;
     try {

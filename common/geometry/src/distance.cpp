@@ -305,6 +305,35 @@ std::optional<Eigen::Vector3d> into_finite_cone(const Cylinder& a, const Cylinde
 
 }  // namespace
 
+namespace {
+
+/// Closed-form candidate for side-to-side contact: the feet of the axes' common normal, moved out
+/// to each lateral surface (or, if the axes are closer than R_a + R_b there, a common point on
+/// that normal). Valid only when both feet lie on the bodies (0 ≤ t ≤ L). Solved in the
+/// Householder axes frame by Cramer's rule, whose determinant is ∝ the axes' angle θ (not θ²
+/// as in the textbook 1 − (d_a·d_b)² form), so nearly parallel axes with far-away feet stay
+/// accurate. The certificate then decides whether it is the answer.
+std::optional<std::pair<Eigen::Vector3d, Eigen::Vector3d>> side_to_side(const Cylinder& a,
+                                                                        const Cylinder& b) {
+  const AxesFrame f = axes_frame(a, b);
+  const Eigen::Vector3d c = f.Q.transpose() * (b.p - a.p);
+  const double det = f.da.x() * (-f.db.y()) - f.da.y() * (-f.db.x());  // det[da, −db]
+  if (!(std::abs(det) > 1e-300)) return std::nullopt;
+  const double ta = (c.x() * (-f.db.y()) - c.y() * (-f.db.x())) / det;
+  const double tb = (f.da.x() * c.y() - f.da.y() * c.x()) / det;
+  if (!(ta >= 0.0 && ta <= a.length && tb >= 0.0 && tb <= b.length)) return std::nullopt;
+  const Eigen::Vector3d u = c.z() >= 0.0 ? Eigen::Vector3d(f.Q.col(2)) : Eigen::Vector3d(-f.Q.col(2));
+  const double dist = std::abs(c.z());
+  const Eigen::Vector3d fa = a.p + ta * a.d, fb = b.p + tb * b.d;
+  if (dist <= a.radius + b.radius) {
+    const Eigen::Vector3d m = fa + std::min(a.radius, dist) * u;
+    return std::make_pair(m, m);
+  }
+  return std::make_pair(Eigen::Vector3d(fa + a.radius * u), Eigen::Vector3d(fb - b.radius * u));
+}
+
+}  // namespace
+
 double certified_lower_bound(const Cylinder& a, const Cylinder& b, const Eigen::Vector3d& s) {
   const double r = s.norm();
   if (!(r > 0.0)) return 0.0;
@@ -374,6 +403,11 @@ DistanceResult shortest_distance(const Cylinder& a, const Cylinder& b, const Dis
   // on a kink of |∇f|² (rim regions; measured: 3 in 10 000 random finite pairs). Other starts
   // (a short run of alternating projections, the centres) usually avoid the kink; if not, the
   // least-squares formulation (which descends on f itself) gets past it and Newton polishes.
+  if (const auto pair = side_to_side(a, b)) {
+    DistanceResult r = evaluate_pair(a, b, pair->first, pair->second, o.gap_tolerance, o.overlap_tolerance);
+    if (r.certified) return done(r, Path::resolve);
+    if (better(r, best)) best = r;
+  }
   const DistanceResult ap = alternating_projections(a, b, 64, o.gap_tolerance, o.overlap_tolerance);
   // Starts near each end face too: with nearly parallel axes f is nearly flat along them and
   // the minimum sits where one body ends.
