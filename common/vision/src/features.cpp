@@ -696,18 +696,26 @@ Features FeatureExtractor::extract(const cv::Mat& frame, const Features* previou
       cost = 0;
       return by_prior(b, o);
     }
-    ObjectFeatures best;
-    cost = 1e300;
-    for (double s : {1.0, -1.0}) {
-      ObjectFeatures f = measure(b, o, s);
-      const double c = (f.uv - pv.uv).norm() / std::max(f.radius_px, 1.0) +
-                       4.0 * (1.0 - std::cos(f.alpha_rad - pv.alpha_rad));
-      if (c < cost) {
-        cost = c;
-        best = f;
+    // Direction from the previous α (the two choices differ by π); the match cost from the band's
+    // geometry, not from the new end face, which may be hidden now: distance of the previous
+    // end face from the band's axis and beyond its ends, in radii, plus the turn of the axis.
+    const Vector2d dp(std::cos(pv.alpha_rad), std::sin(pv.alpha_rad));
+    const double sign = dp.dot(b.e) >= 0 ? 1.0 : -1.0;
+    const Vector2d d = sign * b.e;
+    const double r = std::max(b.radius(), 1.0);
+    double tmin = 1e300, tmax = -1e300;
+    for (const auto* v : {&b.p1, &b.p2}) {
+      for (int k : *v) {
+        const double t = d.dot(E[k].x - b.centre);
+        tmin = std::min(tmin, t);
+        tmax = std::max(tmax, t);
       }
     }
-    return best;
+    const double t = d.dot(pv.uv - b.centre);
+    const double across = std::abs(b.n.dot(pv.uv) - b.cmid());
+    const double beyond = std::max({0.0, tmin - r - t, t - tmax});
+    cost = (across + beyond) / r + 4.0 * (1.0 - d.dot(dp));
+    return measure(b, o, sign);
   };
   std::array<int, 2> who = {-1, -1};  // band of object a, b
   bool ambiguous = false;

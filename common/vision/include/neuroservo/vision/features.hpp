@@ -20,12 +20,14 @@
 ///     agreement, so edges of opposite polarity never merge), refined by least squares. Works when
 ///     the silhouettes overlap: the visible pieces of each long edge are still collinear.
 ///  5. Objects: pairs of parallel lines of opposite polarity facing each other with the body (dark)
-///     between them; both edges are refitted jointly with one common direction (orthographic: they
-///     are exactly parallel). Radius = half the distance between them.
+///     between them, cut where the mid-line turns bright (two bodies on one line, tips facing);
+///     both edges are refitted jointly with one common direction (orthographic: they are exactly
+///     parallel). Radius = half the distance between them.
 ///  6. End face: the silhouette boundary beyond the body's free end is the half-ellipse of the
 ///     projected end disc, t = t0 − b·sqrt(1 − (n/r)²) in axis coordinates (t along d, n across);
 ///     a linear least-squares fit gives t0, whose point on the axis is the end-face centre (u, v),
-///     for any tilt of the face (b = 0 for a face seen edge-on).
+///     for any tilt of the face (b = 0 for a face seen edge-on). A visible face with its own grey
+///     is re-traced at the 50 % level between background and face.
 ///  7. Identity and direction: with a previous result (hint), each object is matched to the nearest
 ///     previous one and d keeps the previous direction; otherwise d points the way of
 ///     Params::prior_alpha_rad (holders on opposite sides) and the free ends are taken to face
@@ -34,9 +36,12 @@
 ///  Every object comes with `reliable` and, when false, a reason (no pair of edges found, end face
 ///  out of view or hidden by the other silhouette, fit residuals too large, radius off).
 ///
-/// RANSAC, the cap fit and the joint two-line fit are written here (OpenCV has no constrained
-/// two-line or half-ellipse fit; cv::fitLine fits one line); OpenCV does the resizing, blurring and
-/// the per-row arithmetic.
+/// Written here: the level crossings, RANSAC, the joint two-line fit and the half-ellipse fit
+/// (OpenCV has no constrained two-line or half-ellipse fit, cv::fitLine fits one line, and Canny's
+/// edges sit at the gradient maximum, not at the 50 % level that stays put under defocus); the
+/// background fit is an Eigen QR least-squares; OpenCV does the resizing, blurring and division.
+/// Overlap: when the silhouettes merge so that one band could be one longer or wider object, only
+/// known geometry (expected_radius_px, max_length_px) can tell; set them where the rig knows it.
 #include <Eigen/Core>
 #include <opencv2/core.hpp>
 
