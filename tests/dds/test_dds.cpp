@@ -1,0 +1,118 @@
+// common/dds: typed round trip, both reader styles, profile errors, status hooks.
+#include <neuroservo/dds/node.hpp>
+#include <neuroservo/msgs/msgs.hpp>
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <thread>
+
+#include "../support/process.hpp"
+
+namespace dds = neuroservo::dds;
+namespace msg = neuroservo::msg;
+using namespace std::chrono_literals;
+
+namespace {
+const std::string kProfiles = std::string(NEUROSERVO_SOURCE_DIR) + "/tests/dds/profiles.xml";
+int domain() { return 100 + static_cast<int>(getpid() % 40); }
+dds::NodeOptions opts() { return {kProfiles, "loopback"}; }
+
+template <class F>
+bool eventually(F f, std::chrono::milliseconds t = 5000ms) {
+  const auto end = std::chrono::steady_clock::now() + t;
+  while (!f()) {
+    if (std::chrono::steady_clock::now() > end) return false;
+    std::this_thread::sleep_for(5ms);
+  }
+  return true;
+}
+}  // namespace
+
+TEST(Dds, WireNamesFollowRos2) {
+  EXPECT_EQ(dds::wire_topic_name("rig/frames"), "rt/rig/frames");
+  EXPECT_EQ(dds::wire_topic_name("rt/x"), "rt/x");
+  EXPECT_THROW(dds::wire_topic_name(""), std::invalid_argument);
+}
+
+TEST(Dds, TypedRoundTripWithCallbackAndWaitStyles) {
+  dds::Node a("a", domain(), opts()), b("b", domain(), opts());
+  std::atomic<int> got{0};
+  std::atomic<std::uint64_t> last_step{0};
+  dds::Writer<msg::Torque> w(a, "test/torque", "plain");
+  dds::Reader<msg::Torque> cb(b, "test/torque", "plain",
+                              [&](const msg::Torque& t, const dds::SampleMeta& m) {
+                                EXPECT_GT(m.receive_stamp_ns, 0);
+                                last_step = t.header().step();
+                                ++got;
+                              });
+  dds::Reader<msg::Torque> polled(b, "test/torque", "plain");
+  ASSERT_TRUE(w.wait_for_matched(2, 10s));
+  EXPECT_FALSE(polled.wait_take(50ms));  // nothing yet: times out
+  for (std::uint64_t k = 1; k <= 5; ++k) {
+    msg::Torque t;
+    t.header(msg::make_header(k, "test"));
+    t.tau()[3] = 0.5 * k;
+    ASSERT_TRUE(w.write(t));
+  }
+  ASSERT_TRUE(eventually([&] { return got == 5; }));
+  EXPECT_EQ(last_step, 5u);
+  for (std::uint64_t k = 1; k <= 5; ++k) {
+    auto t = polled.wait_take(2s);
+    ASSERT_TRUE(t);
+    EXPECT_EQ(t->header().step(), k);  // in order
+    EXPECT_DOUBLE_EQ(t->tau()[3], 0.5 * k);
+    EXPECT_EQ(t->header().source(), "test");
+  }
+}
+
+TEST(Dds, UnknownProfilesAndFilesAreNamed) {
+  try {
+    dds::Node n("x", domain(), {"/nonexistent/profiles.xml", "loopback"});
+    FAIL();
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/profiles.xml"), std::string::npos);
+  }
+  try {
+    dds::Node n("x", domain(), {kProfiles, "no-such-participant"});
+    FAIL();
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("no-such-participant"), std::string::npos);
+  }
+  dds::Node n("x", domain(), opts());
+  try {
+    dds::Writer<msg::Torque> w(n, "test/t2", "no-such-writer-profile");
+    FAIL();
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("no-such-writer-profile"), std::string::npos);
+  }
+  EXPECT_THROW(dds::Node("x", 233, opts()), std::invalid_argument);
+}
+
+TEST(Dds, OneTopicOneType) {
+  dds::Node n("x", domain(), opts());
+  dds::Writer<msg::Torque> w(n, "test/typed", "plain");
+  EXPECT_THROW((dds::Writer<msg::Command>(n, "test/typed", "plain")), std::invalid_argument);
+}
+
+TEST(Dds, DeadlineAndLivelinessHooksFire) {
+  dds::Node a("a", domain(), opts()), b("b", domain(), opts());
+  std::atomic<int> writer_deadline{0}, reader_deadline{0}, lost{0}, not_alive{0};
+  dds::StatusHooks wh;
+  wh.deadline_missed = [&] { ++writer_deadline; };
+  wh.liveliness_lost = [&] { ++lost; };
+  dds::StatusHooks rh;
+  rh.deadline_missed = [&] { ++reader_deadline; };
+  rh.liveliness_changed = [&](int, int dead) { not_alive = dead; };
+  dds::Writer<msg::Torque> w(a, "test/watched", "watched", wh);
+  dds::Reader<msg::Torque> r(b, "test/watched", "watched",
+                             [](const msg::Torque&, const dds::SampleMeta&) {}, rh);
+  ASSERT_TRUE(w.wait_for_matched(1, 10s));
+  msg::Torque t;
+  t.header(msg::make_header(1, "test"));
+  ASSERT_TRUE(w.write(t));
+  // Then silence: the 100 ms deadline is missed on both sides, the 300 ms manual lease expires.
+  EXPECT_TRUE(eventually([&] { return writer_deadline > 0 && reader_deadline > 0; }));
+  EXPECT_TRUE(eventually([&] { return lost > 0; }));
+  EXPECT_TRUE(eventually([&] { return not_alive > 0; }));
+}
