@@ -353,5 +353,5 @@ TEST(GeometryDistance, NearlyParallelSemiInfiniteAreCertifiedOrFlagged) {
   std::cout << "nearly parallel semi-infinite: flagged " << flagged << "/500, worst |r - r_projections| = "
             << worst << " µm over " << compared << " pairs both certified\n";
   EXPECT_LE(worst, 1e-3);
-  EXPECT_LT(flagged, 50);
+  EXPECT_LE(flagged, 5);
 }

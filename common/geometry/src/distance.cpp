@@ -146,6 +146,9 @@ DistanceResult ceres_solve(const Cylinder& a, const Cylinder& b, const Eigen::Ve
   // Start as (semi-smooth) Newton: with nearly parallel axes the Hessian's smallest eigenvalue
   // is ~angle², and the default damping (1/1e4) would freeze the step along the axes.
   so.initial_trust_region_radius = 1e16;
+  // Undamped steps on a nearly singular Hessian can fail to solve; each failure shrinks the
+  // trust region, so allow enough of them to reach a damped step (Ceres logs an error if not).
+  so.max_num_consecutive_invalid_steps = 40;
   so.callbacks.push_back(&callback);
   ceres::Solver::Summary summary;
   ceres::Solve(so, &problem, &summary);

@@ -6,12 +6,29 @@
 /// Formulation (why it is right every time): for closed convex sets A, B and any point x,
 /// d_A(x) + d_B(x) ≥ dist(A, B), so f(x) = ½(d_A(x)² + d_B(x)²) ≥ dist²/4 with equality exactly at
 /// midpoints of closest pairs. f is convex and C¹ on all of R³ (∇f = 2x − P_A(x) − P_B(x), with
-/// the closed-form projections P), so there are no bounds, no spurious local minima and no kinks
-/// in the residual. Ceres solves the zero-residual equation ∇f(x) = 0 with Levenberg–Marquardt
-/// (3 unknowns, 3 residuals, autodiff through the projections: its Jacobian is the exact
-/// generalised Hessian 2I − DP_A − DP_B, so Newton converges fast even when the closest points
-/// are far away). Closest points are P_A(x*), P_B(x*). Every answer is then certified:
-/// r − max(0, −(h_a(n) + h_b(−n))) ≤ gap_tolerance with n = s/|s|.
+/// the closed-form projections P), so there are no bounds, no local minima that are not global
+/// and no kink in ∇f. Ceres solves the zero-residual equation ∇f(x) = 0 with Levenberg–Marquardt
+/// started as plain Newton (3 unknowns, 3 residuals, autodiff through the projections: the
+/// Jacobian is the generalised Hessian 2I − DP_A − DP_B). Closest points are P_A(x*), P_B(x*).
+///
+/// Every answer is certified: gap = r − max(0, −(h_a(n) + h_b(−n))) ≤ gap_tolerance, with n = s/|s|
+/// and a few other valid n (axial parts removed, the axes' common normal, n moved into the cone
+/// where a semi-infinite support is finite). Paths, each counted (path_counters()):
+///  1. first_solve: Newton from the midpoint of the axes' closest points (ceres::TinySolver, or
+///     ceres::Problem with a callback that stops once certified).
+///  2. resolve: (a) the closed-form side-to-side candidate (feet of the axes' common normal);
+///     (b) Newton (ceres::Problem) from other starts: 64 sweeps of alternating projections, the
+///     centres, each end face; (c) the least-squares formulation [x − P_A; x − P_B] (descends on
+///     f itself, so it passes the kinks of |∇f|² where Newton's LM can stall), polished by Newton.
+///  3. fallback: long alternating projections.
+///  4. uncertified: thrown (OnFailure::raise, default) or returned flagged (OnFailure::flag).
+/// Overlap: |P_A(x) − P_B(x)| ≤ overlap_tolerance at the solution; the midpoint is then a common
+/// point of both (to that tolerance), r = 0, and touching counts as overlap.
+///
+/// Known limit (measured, see tests/geometry): semi-infinite pairs within ~1e-7 rad of parallel
+/// whose closest points lie 1e8–1e11 µm away can stay uncertified (1 in 20 000 of the
+/// nearly-parallel test family): doubles cannot place such points well enough. Use the physical
+/// length (SPEC §1).
 #include <Eigen/Core>
 
 #include <cstdint>
@@ -22,8 +39,8 @@ namespace neuroservo::geometry {
 
 /// Which way an answer was obtained.
 enum class Path {
-  first_solve,  ///< Ceres from the midpoint of the axes' closest points; certified
-  resolve,      ///< Ceres again from other starts (projections, centres); certified
+  first_solve,  ///< Newton (Ceres) from the midpoint of the axes' closest points; certified
+  resolve,      ///< closed-form side-to-side, other starts, or least squares; certified
   fallback,     ///< long alternating projections; certified
   uncertified,  ///< nothing passed the certificate (returned only with OnFailure::flag)
   projections,  ///< result of alternating_projections() itself
@@ -71,7 +88,8 @@ struct DistanceResult {
 DistanceResult shortest_distance(const Cylinder& a, const Cylinder& b,
                                  const DistanceOptions& options = {});
 
-/// Exact independent method (test oracle): alternating projections a ← P_A(P_B(a)), which for
+/// Exact independent method (test oracle), hand-written (no library in the stack provides it):
+/// alternating projections a ← P_A(P_B(a)), which for
 /// two closed convex sets converges to a closest pair (Cheney–Goldstein 1959), started from the
 /// axes' closest points and stopped once the certificate gap ≤ target_gap or after
 /// max_sweeps. Dykstra's variant is not needed: it finds the projection onto an intersection,

@@ -3,7 +3,8 @@
 /// Closed-form Euclidean projection onto a solid cylinder, its support function, and input
 /// validation. A solid cylinder is the orthogonal product [0, L] (axial) × disk(R) (cross-
 /// section), so its projection is the product of the two projections: clamp the axial
-/// coordinate to [0, L] and the radial vector to length R.
+/// coordinate to [0, L] and the radial vector to length R. Hand-written (a few lines of closed
+/// form): FCL and Eigen offer no point-to-solid-cylinder projection or support function.
 #include <Eigen/Core>
 
 #include <string>
