@@ -696,9 +696,9 @@ Features FeatureExtractor::extract(const cv::Mat& frame, const Features* previou
       cost = 0;
       return by_prior(b, o);
     }
-    // Direction from the previous α (the two choices differ by π); the match cost from the band's
-    // geometry, not from the new end face, which may be hidden now: distance of the previous
-    // end face from the band's axis and beyond its ends, in radii, plus the turn of the axis.
+    // Direction from the previous α (the two choices differ by π); the match cost mainly from the
+    // band's geometry, as the new end face may be hidden now: distance of the previous end face
+    // from the band's axis and beyond its ends, in radii, plus the turn of the axis.
     const Vector2d dp(std::cos(pv.alpha_rad), std::sin(pv.alpha_rad));
     const double sign = dp.dot(b.e) >= 0 ? 1.0 : -1.0;
     const Vector2d d = sign * b.e;
@@ -714,8 +714,12 @@ Features FeatureExtractor::extract(const cv::Mat& frame, const Features* previou
     const double t = d.dot(pv.uv - b.centre);
     const double across = std::abs(b.n.dot(pv.uv) - b.cmid());
     const double beyond = std::max({0.0, tmin - r - t, t - tmax});
-    cost = (across + beyond) / r + 4.0 * (1.0 - d.dot(dp));
-    return measure(b, o, sign);
+    ObjectFeatures f = measure(b, o, sign);
+    // Plus the distance of the new end face where it was measured reliably (capped): it tells
+    // apart nearly collinear bodies; a hidden end face says nothing.
+    cost = (across + beyond) / r + 4.0 * (1.0 - d.dot(dp)) +
+           (f.reliable ? std::min((f.uv - pv.uv).norm() / r, 4.0) : 0.0);
+    return f;
   };
   std::array<int, 2> who = {-1, -1};  // band of object a, b
   bool ambiguous = false;
