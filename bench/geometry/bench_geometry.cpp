@@ -54,7 +54,7 @@ void BM_AlternatingProjections(benchmark::State& state) {
   benchmark::DoNotOptimize(sum);
   state.SetItemsProcessed(state.iterations());
 }
-BENCHMARK(BM_AlternatingProjections);
+BENCHMARK(BM_AlternatingProjections)->UseRealTime();
 
 #ifdef NEUROSERVO_HAVE_FCL
 void BM_FclDistance(benchmark::State& state) {
@@ -75,7 +75,7 @@ void BM_FclDistance(benchmark::State& state) {
   benchmark::DoNotOptimize(sum);
   state.SetItemsProcessed(state.iterations());
 }
-BENCHMARK(BM_FclDistance);
+BENCHMARK(BM_FclDistance)->UseRealTime();
 #endif
 
 }  // namespace
