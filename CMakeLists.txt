@@ -51,7 +51,7 @@ endif()
 # Order matters only for dependencies; each folder owns its CMakeLists.txt.
 foreach(dir
     idl
-    common/io common/dds common/snn common/geometry common/control common/vision
+    common/io common/dds common/snn common/geometry common/control common/vision common/regions
     sim
     services/common services/rig services/gateway services/driver services/v1 services/vh services/pfc_predict
     services/pfc_summary services/pfc_plan services/cerebellum

@@ -1,0 +1,71 @@
+#pragma once
+/// @file planning.hpp
+/// PFC planning teacher (SPEC §3, eqs. 16–19): attraction from x_t, x_{t−1}, x_d plus predictive
+/// repulsion from the ensemble summary (r̄, d̄, σ per horizon step), saturated to τ_max.
+///
+/// Translations: control::AttractionPlanner (eq. 16 with ᶜᵘJ_w†). Rotations: eq. 16's
+/// ᶜᵅJ_w† block is written here, because ᶜᵅJ_w depends on the pose and is singular at pitch 0
+/// (a horizontal axis seen by horizontal cameras looks horizontal whatever its yaw, so yaw is
+/// invisible in α), where the control library's exact pseudo-inverse refuses it. So per object:
+///  - ᶜᵅJ_w is either the calibration's constant one ("calibrated") or, by default ("current"),
+///    recomputed each step from ᶜᵘJ_w and the current axis d (eq. 10, exact variant): for
+///    camera i, α_i = atan2(J_vi·d, J_ui·d), so ∂α_i/∂d = (a J_vi − b J_ui)/(a² + b²) with
+///    (a, b) = (J_ui·d, J_vi·d), times ∂d/∂(yaw, pitch) (the standard "current interaction
+///    matrix" of image-based visual servoing);
+///  - its inverse is the damped least-squares one, Jᵀ(JJᵀ + λ²I)⁻¹ (Eigen LDLT), which equals
+///    the pseudo-inverse far from the singularity and stays bounded at it.
+/// Predictive repulsion: control::PredictiveRepulsion (eqs. 17–18); saturation:
+/// control::saturate_norm (eq. 19).
+#include <Eigen/Core>
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <string>
+
+#include <neuroservo/control/gains.hpp>
+#include <neuroservo/control/planner.hpp>
+#include <neuroservo/regions/calibration.hpp>
+#include <neuroservo/regions/prediction.hpp>
+
+namespace neuroservo::regions {
+
+/// ᶜᵅJ_w (2×2: rows α1, α2; columns yaw, pitch) of an axis d (unit) seen through ᶜᵘJ_w, with yaw
+/// about +z and pitch the elevation of d (sim/ and SPEC §1). Throws std::invalid_argument when d
+/// is not finite or lies along a view axis (α undefined).
+Eigen::Matrix2d alpha_jacobian(const Eigen::Matrix<double, 4, 3>& J_u, const Eigen::Vector3d& d);
+
+class PlanningTeacher {
+ public:
+  struct Params {
+    control::ControlGains gains;  ///< K_ap, K_ai, K_ar, σ₀ (and defaults for s_T, τ_max)
+    Eigen::Matrix3d R_m = Eigen::Matrix3d::Identity();  ///< manipulator → Cartesian, invertible
+    double s_T = 400.0;       ///< [µm] > 0 (task/goal overrides it)
+    double tau_max = 2000.0;  ///< > 0 (task/goal overrides it)
+    std::string alpha_jacobian = "current";  ///< "current" or "calibrated" (see file comment)
+    double damping = 0.1;  ///< λ of the damped inverse of ᶜᵅJ_w [rad/rad], in [0, 10]
+  };
+  /// Throws std::invalid_argument naming the bad parameter.
+  PlanningTeacher(const Calibration& calibration, const Params& params);
+  void set_params(const Params& params);
+  const Params& params() const { return params_; }
+  void reset() { x_by_step_.clear(); }
+
+  /// τ_p for step k from x_t (12-D, finite), the goal x_d and, if it arrived, the summary of
+  /// step k. x_{t−1} is the x given for step k−1 (x_t itself when unknown: no proportional kick).
+  /// Calling again with the same k (re-published step) gives the same answer.
+  control::PlannerOutput step(std::uint64_t k, const Eigen::Matrix<double, 12, 1>& x,
+                              const Eigen::Matrix<double, 12, 1>& x_d,
+                              const std::optional<SummaryOut>& summary);
+
+  /// The predictions eq. 17 uses, from a summary (empty when it has no members).
+  static std::vector<control::PredictedDistance> predictions(const SummaryOut& summary);
+
+ private:
+  Calibration cal_;
+  Params params_;
+  std::optional<control::AttractionPlanner> attraction_;
+  std::optional<control::PredictiveRepulsion> predictive_;
+  std::map<std::uint64_t, Eigen::Matrix<double, 12, 1>> x_by_step_;
+};
+
+}  // namespace neuroservo::regions

@@ -1,0 +1,112 @@
+#pragma once
+/// @file prediction.hpp
+/// The PFC prediction ensemble's teachers (SPEC §3–4): each member predicts the next q distance
+/// vectors from the last m+1 = 5; the summary takes mean and σ over the members of a step.
+#include <Eigen/Core>
+#include <chrono>
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <set>
+#include <utility>
+#include <string>
+#include <vector>
+
+namespace neuroservo::regions {
+
+/// One ensemble member: a least-squares polynomial fit of each coordinate of s over the last
+/// `history` steps (time = step index, so a missing step leaves a gap instead of bending the fit),
+/// extrapolated to steps k+1..k+q. Members differ in model order and history, so the spread of
+/// the ensemble grows where the motion departs from the simpler models (acceleration, turns).
+/// The fit is Eigen's column-pivoting QR on the Vandermonde matrix (well-conditioned: times are
+/// 0, −1, …, −4).
+class PredictionMember {
+ public:
+  struct Params {
+    int member = 0;   ///< index ≥ 0; selects the default variant (variant_of)
+    int horizon = 3;  ///< q ≥ 1
+    /// Polynomial order: 0 constant, 1 constant velocity, 2 constant acceleration;
+    /// −1 (default): from the member index.
+    int order = -1;
+    /// Steps used, in [1, 5] (m + 1 = 5 at most); 0 (default): from the member index. The fit
+    /// uses min(order, available − 1) while fewer steps are known.
+    int history = 0;
+  };
+  /// The default variant of member index k: (order, history) cycles through
+  /// (1, 5), (2, 5), (1, 3), (0, 5), (2, 4).
+  static std::pair<int, int> variant_of(int member);
+
+  /// Throws std::invalid_argument naming the bad parameter and its allowed values.
+  PredictionMember();  ///< default Params
+  explicit PredictionMember(const Params& params);
+  void set_params(const Params& params);
+  const Params& params() const { return params_; }
+  int order() const { return order_; }
+  int history() const { return history_; }
+  void reset() { past_.clear(); }
+
+  /// Adds the distance s of step k (valid = false: not added) and predicts steps k+1..k+q.
+  /// Steps ≥ k already held are dropped first, so a re-published step (or a new episode starting
+  /// at a lower step) gives the same answer as the first time. Returns q vectors, or none while
+  /// no valid distance is known.
+  std::vector<Eigen::Vector3d> step(std::uint64_t k, const Eigen::Vector3d& s, bool valid = true);
+
+ private:
+  Params params_;
+  int order_ = 1, history_ = 5;
+  std::map<std::uint64_t, Eigen::Vector3d> past_;
+};
+
+/// Ensemble mean and spread of one step.
+struct SummaryOut {
+  std::uint64_t step = 0;
+  int members = 0;  ///< members that contributed a prediction
+  int horizon = 0;
+  std::vector<Eigen::Vector3d> mean;  ///< q
+  /// q: σ_j = sqrt(mean over members of |s_m,j − s̄_j|²), the RMS distance of the members from
+  /// their mean (population form, so one member gives 0). Units µm, like eq. 18's σ.
+  std::vector<double> sigma;
+  bool complete = false;  ///< all expected members arrived (else the deadline passed)
+};
+
+/// Collects member predictions per step; emits a step's summary as soon as all expected members
+/// arrived, or when its deadline (from the first arrival) passed with at least one member heard.
+/// A member heard again for a step already emitted starts a new round for that step (the rig
+/// re-published it), so every round gets exactly one answer.
+class PredictionSummary {
+ public:
+  using Clock = std::chrono::steady_clock;
+  struct Params {
+    int expected_members = 3;  ///< ≥ 1
+    double deadline_s = 0.1;   ///< > 0, finite
+    int horizon = 3;           ///< q ≥ 1; members with another horizon are rejected
+  };
+  /// Throws std::invalid_argument naming the bad parameter.
+  PredictionSummary();  ///< default Params
+  explicit PredictionSummary(const Params& params);
+  void set_params(const Params& params);
+  const Params& params() const { return params_; }
+
+  /// A member's prediction for step k (empty: the member had nothing to predict from; it counts
+  /// as heard, not as a contribution). Throws std::invalid_argument for a wrong horizon or member
+  /// index < 0.
+  std::optional<SummaryOut> add(std::uint64_t k, int member,
+                                const std::vector<Eigen::Vector3d>& prediction, Clock::time_point now);
+  /// Summaries whose deadline passed, oldest first.
+  std::vector<SummaryOut> poll(Clock::time_point now);
+  /// Mean and σ of the given predictions (each of `horizon` vectors); exposed for tests/datasets.
+  static SummaryOut summarise(std::uint64_t k, const std::vector<std::vector<Eigen::Vector3d>>& preds,
+                              int horizon);
+
+ private:
+  struct Pending {
+    std::map<int, std::vector<Eigen::Vector3d>> by_member;
+    Clock::time_point deadline;
+  };
+  SummaryOut finish(std::uint64_t k, Pending& p, bool complete);
+  Params params_;
+  std::map<std::uint64_t, Pending> pending_;
+  std::map<std::uint64_t, std::set<int>> emitted_;  // members of the last emitted round per step
+};
+
+}  // namespace neuroservo::regions

@@ -1,0 +1,60 @@
+#pragma once
+/// @file visual_cortex.hpp
+/// V1's teacher (SPEC §3 "Features"): both camera frames of a step → the state x_t (12-D), radii
+/// and a validity flag per object and camera, with vision::FeatureExtractor doing the image work.
+/// This class only assembles: it tracks each camera (the previous reliable result is the
+/// extractor's hint), settles a/b identities across the views (vision::resolve_identities with
+/// the calibration's principal-point rows), and holds the last reliable feature where a view is
+/// unreliable (valid = false then; NaN until one was ever seen).
+#include <Eigen/Core>
+#include <array>
+#include <cmath>
+#include <optional>
+
+#include <neuroservo/regions/calibration.hpp>
+#include <neuroservo/vision/features.hpp>
+#include <opencv2/core.hpp>
+
+namespace neuroservo::regions {
+
+/// x_t = [u_a1, v_a1, u_a2, v_a2, u_b1, v_b1, u_b2, v_b2, α_a1, α_a2, α_b1, α_b2] (px, rad).
+struct VisualState {
+  Eigen::Matrix<double, 12, 1> x = Eigen::Matrix<double, 12, 1>::Constant(NAN);
+  std::array<double, 4> radius_px{NAN, NAN, NAN, NAN};  ///< a cam1, a cam2, b cam1, b cam2
+  std::array<bool, 4> valid{};                          ///< same order: feature reliable now
+  bool all_valid() const { return valid[0] && valid[1] && valid[2] && valid[3]; }
+};
+
+class VisualCortexTeacher {
+ public:
+  struct Params {
+    /// Extractor settings; expected_radius_px and max_length_px are filled per camera from the
+    /// calibration (radius · px/µm, 1.05 · length · px/µm) unless use_known_geometry is false.
+    vision::FeatureExtractor::Params extractor;
+    bool use_known_geometry = true;
+    /// Largest vertical mismatch of an identity assignment across views [µm], > 0.
+    double identity_max_mismatch_um = 50.0;
+  };
+
+  /// Throws std::invalid_argument naming the bad parameter (also for a bad calibration).
+  VisualCortexTeacher(const Calibration& calibration, const Params& params);
+  void set_params(const Params& params);
+  const Params& params() const { return params_; }
+  /// Forget tracking and held features (a new episode).
+  void reset();
+
+  /// One step from camera 1 and camera 2 frames (CV_8UC1). Throws std::invalid_argument for a
+  /// frame of the wrong type or size (see FeatureExtractor::extract).
+  VisualState step(const cv::Mat& frame1, const cv::Mat& frame2);
+  /// The raw features of the last step, per camera (diagnostics).
+  const std::array<std::optional<vision::Features>, 2>& last_features() const { return last_; }
+
+ private:
+  Calibration cal_;
+  Params params_;
+  std::array<vision::FeatureExtractor, 2> extractors_;
+  std::array<std::optional<vision::Features>, 2> last_;
+  VisualState held_;
+};
+
+}  // namespace neuroservo::regions

@@ -1,0 +1,132 @@
+#include "neuroservo/regions/planning.hpp"
+
+#include <neuroservo/control/saturation.hpp>
+#include <neuroservo/geometry/features.hpp>
+
+#include <Eigen/Cholesky>
+#include <Eigen/LU>
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace neuroservo::regions {
+
+Eigen::Matrix2d alpha_jacobian(const Eigen::Matrix<double, 4, 3>& J_u, const Eigen::Vector3d& d) {
+  if (!d.allFinite() || d.norm() < 1e-12)
+    throw std::invalid_argument("alpha_jacobian: axis d must be finite and non-zero");
+  const Eigen::Vector3d n = d.normalized();
+  const double yaw = std::atan2(n.y(), n.x());
+  const double pitch = std::asin(std::clamp(n.z(), -1.0, 1.0));
+  const double cy = std::cos(yaw), sy = std::sin(yaw), cp = std::cos(pitch), sp = std::sin(pitch);
+  Eigen::Matrix<double, 3, 2> dd;  // ∂d/∂(yaw, pitch)
+  dd << -cp * sy, -sp * cy, cp * cy, -sp * sy, 0.0, cp;
+  Eigen::Matrix2d J;
+  for (int i = 0; i < 2; ++i) {
+    const Eigen::RowVector3d ru = J_u.row(2 * i), rv = J_u.row(2 * i + 1);
+    const double a = ru.dot(n), b = rv.dot(n), q = a * a + b * b;
+    if (q < 1e-12 * (ru.squaredNorm() + rv.squaredNorm()))
+      throw std::invalid_argument("alpha_jacobian: axis along camera " + std::to_string(i + 1) +
+                                  "'s view axis (alpha undefined)");
+    J.row(i) = ((a * rv - b * ru) / q) * dd;
+  }
+  return J;
+}
+
+PlanningTeacher::PlanningTeacher(const Calibration& calibration, const Params& params)
+    : cal_(calibration) {
+  cal_.validate();
+  set_params(params);
+}
+
+void PlanningTeacher::set_params(const Params& params) {
+  if (!(params.s_T > 0) || !std::isfinite(params.s_T))
+    throw std::invalid_argument("PlanningTeacher::Params.s_T must be finite and > 0, got " +
+                                std::to_string(params.s_T));
+  if (!(params.tau_max > 0) || !std::isfinite(params.tau_max))
+    throw std::invalid_argument("PlanningTeacher::Params.tau_max must be finite and > 0, got " +
+                                std::to_string(params.tau_max));
+  if (params.alpha_jacobian != "current" && params.alpha_jacobian != "calibrated")
+    throw std::invalid_argument("PlanningTeacher::Params.alpha_jacobian must be one of [current, "
+                                "calibrated], got '" + params.alpha_jacobian + "'");
+  if (!(params.damping >= 0 && params.damping <= 10))
+    throw std::invalid_argument("PlanningTeacher::Params.damping must be in [0, 10], got " +
+                                std::to_string(params.damping));
+  // The translation rows of eq. 16 depend on ᶜᵘJ_w only; the rotation block the library would
+  // use is replaced in step(), so any rank-2 ᶜᵅJ_w does for its construction.
+  control::ImageJacobians J;
+  J.Ju = cal_.J_u;
+  J.Jalpha = Eigen::Matrix2d::Identity();
+  control::PlannerParams pp = params.gains.planner_params(J, params.R_m);
+  pp.predictive.s_T = params.s_T;
+  pp.tau_max = params.tau_max;
+  control::AttractionPlanner att(pp.attraction);  // validates gains (names the field)
+  control::PredictiveRepulsion pred(pp.predictive);
+  attraction_.emplace(std::move(att));
+  predictive_.emplace(std::move(pred));
+  params_ = params;
+}
+
+std::vector<control::PredictedDistance> PlanningTeacher::predictions(const SummaryOut& summary) {
+  std::vector<control::PredictedDistance> out;
+  if (summary.members < 1) return out;
+  for (std::size_t j = 0; j < summary.mean.size() && j < summary.sigma.size(); ++j)
+    out.push_back(control::PredictedDistance::from_vector(summary.mean[j], summary.sigma[j]));
+  return out;
+}
+
+control::PlannerOutput PlanningTeacher::step(std::uint64_t k, const Eigen::Matrix<double, 12, 1>& x,
+                                             const Eigen::Matrix<double, 12, 1>& x_d,
+                                             const std::optional<SummaryOut>& summary) {
+  if (!x.allFinite()) throw std::invalid_argument("PlanningTeacher::step: x_t is not finite");
+  if (!x_d.allFinite()) throw std::invalid_argument("PlanningTeacher::step: x_d is not finite");
+  x_by_step_.erase(x_by_step_.lower_bound(k), x_by_step_.end());
+  Eigen::Matrix<double, 12, 1> x_prev = x;
+  if (k > 0) {
+    auto it = x_by_step_.find(k - 1);
+    if (it != x_by_step_.end()) x_prev = it->second;
+  }
+  x_by_step_[k] = x;
+  while (x_by_step_.size() > 8) x_by_step_.erase(x_by_step_.begin());
+
+  const Eigen::VectorXd xv = x, xpv = x_prev, xdv = x_d;
+  control::PlannerOutput out;
+  out.tau_p1 = attraction_->evaluate(xpv, xv, xdv);  // translation rows used as they are
+  // Rotation block of eq. 16 per object, with the damped inverse of ᶜᵅJ_w (see header).
+  const auto& g = params_.gains;
+  for (int o = 0; o < 2; ++o) {
+    Eigen::Matrix2d Ja = cal_.J_alpha[o];
+    if (params_.alpha_jacobian == "current") {
+      const Eigen::Vector2d al = x.segment<2>(8 + 2 * o);
+      Eigen::Vector3d d;
+      try {
+        d = geometry::axis_direction_exact(cal_.J_u, al);
+      } catch (const std::invalid_argument&) {
+        d = geometry::axis_direction(cal_.J_u, al);
+      }
+      Ja = alpha_jacobian(cal_.J_u, d);
+    }
+    auto wrap = [](Eigen::Vector2d v) {
+      for (int i = 0; i < 2; ++i) v[i] = std::remainder(v[i], 2 * M_PI);
+      return v;
+    };
+    const Eigen::Vector2d e_p = wrap(x_prev.segment<2>(8 + 2 * o) - x.segment<2>(8 + 2 * o));
+    const Eigen::Vector2d e_i = wrap(x_d.segment<2>(8 + 2 * o) - x.segment<2>(8 + 2 * o));
+    const Eigen::Vector2d v = g.K_ap[2 + o] * e_p + g.K_ai[2 + o] * e_i;
+    const double l2 = params_.damping * params_.damping;
+    const Eigen::Matrix2d JJt = Ja * Ja.transpose() + l2 * Eigen::Matrix2d::Identity();
+    Eigen::Vector2d rot;
+    if (JJt.determinant() > 1e-18) {
+      rot = Ja.transpose() * JJt.ldlt().solve(v);
+    } else {
+      rot.setZero();  // λ = 0 at an exact singularity: no rotation command rather than Inf
+    }
+    out.tau_p1.segment<2>(6 + 2 * o) = rot;
+  }
+  const auto preds = summary ? predictions(*summary) : std::vector<control::PredictedDistance>{};
+  out.tau_p2 = predictive_->drive(preds);
+  out.tau_p = control::saturate_norm(out.tau_p1 + out.tau_p2, params_.tau_max);
+  return out;
+}
+
+}  // namespace neuroservo::regions

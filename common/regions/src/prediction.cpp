@@ -1,0 +1,166 @@
+#include "neuroservo/regions/prediction.hpp"
+
+#include <Eigen/QR>
+#include <algorithm>
+#include <utility>
+#include <cmath>
+#include <stdexcept>
+
+namespace neuroservo::regions {
+
+std::pair<int, int> PredictionMember::variant_of(int member) {
+  static const std::pair<int, int> kVariants[] = {{1, 5}, {2, 5}, {1, 3}, {0, 5}, {2, 4}};
+  if (member < 0)
+    throw std::invalid_argument("PredictionMember::Params.member must be >= 0, got " +
+                                std::to_string(member));
+  return kVariants[member % 5];
+}
+
+PredictionMember::PredictionMember() : PredictionMember(Params{}) {}
+PredictionMember::PredictionMember(const Params& params) { set_params(params); }
+
+void PredictionMember::set_params(const Params& params) {
+  const auto [o, h] = variant_of(params.member);
+  if (params.horizon < 1)
+    throw std::invalid_argument("PredictionMember::Params.horizon must be >= 1, got " +
+                                std::to_string(params.horizon));
+  if (params.order < -1 || params.order > 2)
+    throw std::invalid_argument("PredictionMember::Params.order must be one of [-1 (from member), "
+                                "0, 1, 2], got " + std::to_string(params.order));
+  if (params.history < 0 || params.history > 5)
+    throw std::invalid_argument("PredictionMember::Params.history must be in [0 (from member), 5], "
+                                "got " + std::to_string(params.history));
+  params_ = params;
+  order_ = params.order >= 0 ? params.order : o;
+  history_ = params.history > 0 ? params.history : h;
+}
+
+std::vector<Eigen::Vector3d> PredictionMember::step(std::uint64_t k, const Eigen::Vector3d& s,
+                                                    bool valid) {
+  past_.erase(past_.lower_bound(k), past_.end());
+  if (valid && s.allFinite()) past_[k] = s;
+  // Keep only steps within the history window ending at k.
+  while (!past_.empty() && past_.begin()->first + static_cast<std::uint64_t>(history_) <= k)
+    past_.erase(past_.begin());
+  std::vector<Eigen::Vector3d> out;
+  if (past_.empty()) return out;
+  const int n = static_cast<int>(past_.size());
+  const int deg = std::min(order_, n - 1);
+  Eigen::MatrixXd V(n, deg + 1);
+  Eigen::MatrixXd Y(n, 3);
+  int i = 0;
+  for (const auto& [step, v] : past_) {
+    const double t = static_cast<double>(step) - static_cast<double>(k);  // ≤ 0
+    double p = 1.0;
+    for (int j = 0; j <= deg; ++j, p *= t) V(i, j) = p;
+    Y.row(i) = v.transpose();
+    ++i;
+  }
+  const Eigen::MatrixXd C = V.colPivHouseholderQr().solve(Y);  // (deg+1) × 3
+  out.reserve(static_cast<std::size_t>(params_.horizon));
+  for (int j = 1; j <= params_.horizon; ++j) {
+    Eigen::RowVectorXd basis(deg + 1);
+    double p = 1.0;
+    for (int c = 0; c <= deg; ++c, p *= j) basis[c] = p;
+    out.emplace_back((basis * C).transpose());
+  }
+  return out;
+}
+
+PredictionSummary::PredictionSummary() : PredictionSummary(Params{}) {}
+PredictionSummary::PredictionSummary(const Params& params) { set_params(params); }
+
+void PredictionSummary::set_params(const Params& params) {
+  if (params.expected_members < 1)
+    throw std::invalid_argument("PredictionSummary::Params.expected_members must be >= 1, got " +
+                                std::to_string(params.expected_members));
+  if (!(params.deadline_s > 0) || !std::isfinite(params.deadline_s))
+    throw std::invalid_argument("PredictionSummary::Params.deadline_s must be finite and > 0, got " +
+                                std::to_string(params.deadline_s));
+  if (params.horizon < 1)
+    throw std::invalid_argument("PredictionSummary::Params.horizon must be >= 1, got " +
+                                std::to_string(params.horizon));
+  params_ = params;
+}
+
+SummaryOut PredictionSummary::summarise(std::uint64_t k,
+                                        const std::vector<std::vector<Eigen::Vector3d>>& preds,
+                                        int horizon) {
+  SummaryOut out;
+  out.step = k;
+  out.horizon = horizon;
+  std::vector<const std::vector<Eigen::Vector3d>*> used;
+  for (const auto& p : preds)
+    if (static_cast<int>(p.size()) == horizon) used.push_back(&p);
+  out.members = static_cast<int>(used.size());
+  if (used.empty()) return out;
+  out.mean.assign(static_cast<std::size_t>(horizon), Eigen::Vector3d::Zero());
+  out.sigma.assign(static_cast<std::size_t>(horizon), 0.0);
+  for (int j = 0; j < horizon; ++j) {
+    for (const auto* p : used) out.mean[j] += (*p)[j];
+    out.mean[j] /= static_cast<double>(used.size());
+    double ss = 0.0;
+    for (const auto* p : used) ss += ((*p)[j] - out.mean[j]).squaredNorm();
+    out.sigma[j] = std::sqrt(ss / static_cast<double>(used.size()));
+  }
+  return out;
+}
+
+SummaryOut PredictionSummary::finish(std::uint64_t k, Pending& p, bool complete) {
+  std::vector<std::vector<Eigen::Vector3d>> preds;
+  std::set<int> members;
+  for (auto& [m, v] : p.by_member) {
+    preds.push_back(v);
+    members.insert(m);
+  }
+  SummaryOut out = summarise(k, preds, params_.horizon);
+  out.complete = complete;
+  emitted_[k] = std::move(members);
+  while (emitted_.size() > 64) emitted_.erase(emitted_.begin());
+  return out;
+}
+
+std::optional<SummaryOut> PredictionSummary::add(std::uint64_t k, int member,
+                                                 const std::vector<Eigen::Vector3d>& prediction,
+                                                 Clock::time_point now) {
+  if (member < 0)
+    throw std::invalid_argument("PredictionSummary: member index must be >= 0, got " +
+                                std::to_string(member));
+  if (!prediction.empty() && static_cast<int>(prediction.size()) != params_.horizon)
+    throw std::invalid_argument("PredictionSummary: member " + std::to_string(member) +
+                                " predicts " + std::to_string(prediction.size()) +
+                                " steps, horizon is " + std::to_string(params_.horizon));
+  auto it = pending_.find(k);
+  if (it == pending_.end()) {
+    auto em = emitted_.find(k);
+    // Late member of a round already answered (deadline passed): drop it. A member heard again
+    // after its round was answered means the step was re-published: a new round.
+    if (em != emitted_.end() && !em->second.count(member)) return std::nullopt;
+    Pending p;
+    p.deadline = now + std::chrono::duration_cast<Clock::duration>(
+                           std::chrono::duration<double>(params_.deadline_s));
+    it = pending_.emplace(k, std::move(p)).first;
+  }
+  it->second.by_member[member] = prediction;
+  if (static_cast<int>(it->second.by_member.size()) >= params_.expected_members) {
+    SummaryOut out = finish(k, it->second, true);
+    pending_.erase(it);
+    return out;
+  }
+  return std::nullopt;
+}
+
+std::vector<SummaryOut> PredictionSummary::poll(Clock::time_point now) {
+  std::vector<SummaryOut> out;
+  for (auto it = pending_.begin(); it != pending_.end();) {
+    if (now >= it->second.deadline && !it->second.by_member.empty()) {
+      out.push_back(finish(it->first, it->second, false));
+      it = pending_.erase(it);
+    } else {
+      ++it;
+    }
+  }
+  return out;
+}
+
+}  // namespace neuroservo::regions

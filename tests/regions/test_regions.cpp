@@ -1,0 +1,443 @@
+// Tests of the teacher regions: signs (repulsion increases r, attraction reduces |x_d − x| on the
+// simulated rig), predictor exactness, summary statistics, gating, re-published steps, vh against
+// the rig's certified truth distance, v1 against the rig's exact features.
+#include <neuroservo/regions/calibration.hpp>
+#include <neuroservo/regions/cerebellum.hpp>
+#include <neuroservo/regions/high_visual_cortex.hpp>
+#include <neuroservo/regions/planning.hpp>
+#include <neuroservo/regions/prediction.hpp>
+#include <neuroservo/regions/visual_cortex.hpp>
+#include <neuroservo/sim/render.hpp>
+#include <neuroservo/sim/rig.hpp>
+#include <neuroservo/sim/scenario.hpp>
+#include <neuroservo/sim/truth_distance.hpp>
+
+#include <gtest/gtest.h>
+#include <yaml-cpp/yaml.h>
+
+#include <functional>
+
+#include <cmath>
+#include <numbers>
+#include <sstream>
+
+using namespace neuroservo;
+using regions::Calibration;
+
+namespace {
+
+using Vec12 = Eigen::Matrix<double, 12, 1>;
+
+sim::RigConfig rig_config(double downscale = 4.0) {
+  sim::RigConfig cfg;
+  for (auto& c : cfg.cameras) c.downscale = downscale;
+  return cfg;
+}
+
+Calibration calibration_of(const sim::Rig& rig) {
+  const sim::Truth t = rig.truth();
+  Calibration c;
+  c.J_u = t.J_u;
+  c.J_alpha = t.J_alpha;
+  for (int o = 0; o < 2; ++o) {
+    c.radius_um[o] = rig.object(o).radius_um;
+    c.length_um[o] = rig.object(o).length_um;
+    c.v0_px[o] = rig.camera(o).principal_point().y();
+  }
+  c.source = "test";
+  return c;
+}
+
+std::string message_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const std::exception& e) {
+    return e.what();
+  }
+  return "";
+}
+
+regions::PredictionMember::Params member(int m, int horizon = 3, int order = -1, int history = 0) {
+  regions::PredictionMember::Params p;
+  p.member = m;
+  p.horizon = horizon;
+  p.order = order;
+  p.history = history;
+  return p;
+}
+
+regions::PredictionSummary::Params summary_params(int members, double deadline_s, int horizon) {
+  regions::PredictionSummary::Params p;
+  p.expected_members = members;
+  p.deadline_s = deadline_s;
+  p.horizon = horizon;
+  return p;
+}
+
+control::ControlGains gains() {
+  return control::load_gains(std::string(NEUROSERVO_SOURCE_DIR) + "/config/control/gains.yaml");
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------- calibration
+TEST(Calibration, RoundTripsThroughYaml) {
+  const sim::Rig rig(rig_config());
+  const Calibration c = calibration_of(rig);
+  std::ostringstream os;
+  regions::write_calibration(os, c, "source: test\nsecond line");
+  const Calibration back = regions::parse_calibration(os.str(), "cal.yaml");
+  EXPECT_LT((back.J_u - c.J_u).norm(), 1e-9 * c.J_u.norm());
+  for (int o = 0; o < 2; ++o) {
+    EXPECT_LT((back.J_alpha[o] - c.J_alpha[o]).norm(), 1e-9);
+    EXPECT_DOUBLE_EQ(back.radius_um[o], c.radius_um[o]);
+    EXPECT_DOUBLE_EQ(back.length_um[o], c.length_um[o]);
+    EXPECT_DOUBLE_EQ(back.v0_px[o], c.v0_px[o]);
+  }
+  EXPECT_EQ(os.str().rfind("# source: test\n", 0), 0u);
+  EXPECT_NEAR(back.px_per_um(0), rig.camera(0).px_per_um(), 1e-12);
+}
+
+TEST(Calibration, ErrorsNameTheKey) {
+  const sim::Rig rig(rig_config());
+  std::ostringstream os;
+  regions::write_calibration(os, calibration_of(rig), "");
+  const std::string good = os.str();
+  auto without = [&](const std::string& key) {
+    YAML::Node n = YAML::Load(good);
+    n.remove(key);
+    return YAML::Dump(n);
+  };
+  for (const char* key : {"J_u", "J_alpha_a", "J_alpha_b", "radius_um", "length_um", "v0_px"}) {
+    const auto m = message_of([&] { regions::parse_calibration(without(key), "cal.yaml"); });
+    EXPECT_NE(m.find(std::string("cal.yaml: ") + key + ": is required"), std::string::npos) << m;
+  }
+  YAML::Node n = YAML::Load(good);
+  n["J_alpha_b"] = YAML::Load("[[1, 0]]");
+  auto m = message_of([&] { regions::parse_calibration(YAML::Dump(n), "cal.yaml"); });
+  EXPECT_NE(m.find("J_alpha_b: must be 2 rows of 2 numbers"), std::string::npos) << m;
+  n = YAML::Load(good);
+  n["J_u"] = YAML::Load("[[1, 0, 0], [0, 0, -1], [1, 0, 0], [0, 0, -1]]");  // rank 2
+  m = message_of([&] { regions::parse_calibration(YAML::Dump(n), "cal.yaml"); });
+  EXPECT_NE(m.find("J_u must have rank 3"), std::string::npos) << m;
+  n = YAML::Load(good);
+  n["colour"] = "blue";
+  m = message_of([&] { regions::parse_calibration(YAML::Dump(n), "cal.yaml"); });
+  EXPECT_NE(m.find("colour: unknown key"), std::string::npos) << m;
+}
+
+TEST(Calibration, ShippedFileLoads) {
+  const auto c = regions::load_calibration(std::string(NEUROSERVO_SOURCE_DIR) +
+                                           "/deploy/config/calibration.yaml");
+  EXPECT_NE(c.source.find("not a calibration run"), std::string::npos);
+}
+
+// ---------------------------------------------------------------- cerebellum
+TEST(Cerebellum, GatedOffOutsideTheRegion) {
+  regions::CerebellumTeacher cb;
+  const auto out = cb.step(0, Eigen::Vector3d(0, 500, 0));
+  EXPECT_FALSE(out.active);
+  EXPECT_EQ(out.tau.norm(), 0.0);
+  const auto invalid = cb.step(1, Eigen::Vector3d(0, 100, 0), false);
+  EXPECT_FALSE(invalid.active);
+  EXPECT_EQ(invalid.tau.norm(), 0.0);
+}
+
+TEST(Cerebellum, RepulsionIncreasesDistance) {
+  regions::CerebellumTeacher::Params p;
+  p.repulsion = gains().repulsion_params();
+  regions::CerebellumTeacher cb(p);
+  const double dt = p.repulsion.dt;
+  for (const Eigen::Vector3d s0 : {Eigen::Vector3d(300, 0, 0), Eigen::Vector3d(-50, 120, 80),
+                                   Eigen::Vector3d(0, 0, -10)}) {
+    cb.reset();
+    Eigen::Vector3d s = s0;
+    for (std::uint64_t k = 0; k < 5; ++k) {
+      const auto out = cb.step(k, s);
+      ASSERT_TRUE(out.active);
+      // a moves by tau[0..2] dt, b by tau[3..5] dt: s = p_b − p_a changes by their difference.
+      const Eigen::Vector3d next = s + (out.tau.segment<3>(3) - out.tau.segment<3>(0)) * dt;
+      EXPECT_GT(next.norm(), s.norm()) << "step " << k << " from " << s0.transpose();
+      if (next.norm() > p.repulsion.s_T) break;
+      s = next;
+    }
+  }
+}
+
+TEST(Cerebellum, RepublishedStepGetsTheSameAnswer) {
+  regions::CerebellumTeacher cb;
+  cb.step(0, Eigen::Vector3d(350, 0, 0));
+  const auto first = cb.step(1, Eigen::Vector3d(300, 0, 0));
+  const auto again = cb.step(1, Eigen::Vector3d(300, 0, 0));
+  EXPECT_LT((first.tau - again.tau).norm(), 1e-12);
+}
+
+// ---------------------------------------------------------------- prediction members
+TEST(PredictionMember, ExactOnConstantVelocity) {
+  const Eigen::Vector3d s0(900, -300, 50), v(-40, 12, 3);
+  for (int m : {0, 1, 2, 4}) {
+    regions::PredictionMember pm(member(m, 3));
+    ASSERT_GE(pm.order(), 1) << m;
+    std::vector<Eigen::Vector3d> pred;
+    for (std::uint64_t k = 0; k < 6; ++k) pred = pm.step(k, s0 + v * double(k));
+    ASSERT_EQ(pred.size(), 3u);
+    for (int j = 0; j < 3; ++j)
+      EXPECT_LT((pred[j] - (s0 + v * double(5 + j + 1))).norm(), 1e-9) << "member " << m;
+  }
+  // The constant model lags, by |v| per step of horizon plus half its history.
+  regions::PredictionMember hold(member(3, 3));
+  EXPECT_EQ(hold.order(), 0);
+  std::vector<Eigen::Vector3d> pred;
+  for (std::uint64_t k = 0; k < 6; ++k) pred = hold.step(k, s0 + v * double(k));
+  EXPECT_GT((pred[0] - (s0 + v * 6.0)).norm(), v.norm());
+}
+
+TEST(PredictionMember, MembersDifferOnAcceleratedMotion) {
+  std::vector<std::vector<Eigen::Vector3d>> preds;
+  for (int m = 0; m < 5; ++m) {
+    regions::PredictionMember pm(member(m, 3));
+    std::vector<Eigen::Vector3d> p;
+    for (std::uint64_t k = 0; k < 8; ++k) {
+      const double t = double(k);
+      p = pm.step(k, Eigen::Vector3d(1000 - 5 * t * t, 20 * t, 0));
+    }
+    preds.push_back(p);
+  }
+  const auto s = regions::PredictionSummary::summarise(7, preds, 3);
+  EXPECT_GT(s.sigma[0], 1.0);
+  EXPECT_GT(s.sigma[2], s.sigma[0]);  // spread grows with the horizon
+  // The constant-acceleration member is exact here.
+  EXPECT_NEAR(preds[1][2].x(), 1000 - 5 * 100.0, 1e-8);
+}
+
+TEST(PredictionMember, RepublishedStepAndInvalidInput) {
+  regions::PredictionMember pm(member(0, 3));
+  for (std::uint64_t k = 0; k < 4; ++k) pm.step(k, Eigen::Vector3d(10.0 * k, 0, 0));
+  const auto a = pm.step(4, Eigen::Vector3d(40, 0, 0));
+  const auto b = pm.step(4, Eigen::Vector3d(40, 0, 0));
+  ASSERT_EQ(a.size(), 3u);
+  EXPECT_LT((a[0] - b[0]).norm(), 1e-12);
+  regions::PredictionMember empty(member(0, 3));
+  EXPECT_TRUE(empty.step(0, Eigen::Vector3d::Zero(), false).empty());
+}
+
+TEST(PredictionMember, ParamsChecked) {
+  EXPECT_NE(message_of([] { (void)regions::PredictionMember(member(0, 0)); }).find("horizon must be >= 1"),
+            std::string::npos);
+  EXPECT_NE(message_of([] { (void)regions::PredictionMember(member(0, 3, 3)); }).find("order must be one of"),
+            std::string::npos);
+  EXPECT_NE(message_of([] { (void)regions::PredictionMember(member(0, 3, -1, 6)); }).find("history"),
+            std::string::npos);
+  EXPECT_NE(message_of([] { (void)regions::PredictionMember(member(-1, 3)); }).find("member must be >= 0"),
+            std::string::npos);
+}
+
+// ---------------------------------------------------------------- summary
+TEST(PredictionSummary, MeanAndSigma) {
+  using V = Eigen::Vector3d;
+  const auto s = regions::PredictionSummary::summarise(
+      4, {{V(0, 0, 0), V(1, 0, 0)}, {V(2, 0, 0), V(1, 4, 0)}}, 2);
+  EXPECT_EQ(s.members, 2);
+  EXPECT_LT((s.mean[0] - V(1, 0, 0)).norm(), 1e-12);
+  EXPECT_LT((s.mean[1] - V(1, 2, 0)).norm(), 1e-12);
+  EXPECT_NEAR(s.sigma[0], 1.0, 1e-12);
+  EXPECT_NEAR(s.sigma[1], 2.0, 1e-12);
+}
+
+TEST(PredictionSummary, EmitsWhenCompleteOrAtDeadline) {
+  using V = Eigen::Vector3d;
+  using C = regions::PredictionSummary::Clock;
+  regions::PredictionSummary ps(summary_params(3, 0.1, 1));
+  const auto t0 = C::now();
+  EXPECT_FALSE(ps.add(7, 0, {V(1, 0, 0)}, t0));
+  EXPECT_FALSE(ps.add(7, 1, {V(3, 0, 0)}, t0));
+  auto done = ps.add(7, 2, {V(5, 0, 0)}, t0);
+  ASSERT_TRUE(done);
+  EXPECT_TRUE(done->complete);
+  EXPECT_EQ(done->members, 3);
+  EXPECT_NEAR(done->mean[0].x(), 3.0, 1e-12);
+  // Step 8: one member only; nothing before the deadline, the summary of one member after it.
+  EXPECT_FALSE(ps.add(8, 1, {V(2, 0, 0)}, t0));
+  EXPECT_TRUE(ps.poll(t0 + std::chrono::milliseconds(50)).empty());
+  auto late = ps.poll(t0 + std::chrono::milliseconds(150));
+  ASSERT_EQ(late.size(), 1u);
+  EXPECT_EQ(late[0].step, 8u);
+  EXPECT_FALSE(late[0].complete);
+  EXPECT_EQ(late[0].members, 1);
+  EXPECT_EQ(late[0].sigma[0], 0.0);
+  // A late member of step 8 is dropped; member 1 again means step 8 was re-published: new round.
+  EXPECT_FALSE(ps.add(8, 2, {V(9, 0, 0)}, t0 + std::chrono::milliseconds(160)));
+  EXPECT_TRUE(ps.poll(t0 + std::chrono::milliseconds(400)).empty());
+  EXPECT_FALSE(ps.add(8, 1, {V(2, 0, 0)}, t0 + std::chrono::milliseconds(400)));
+  EXPECT_EQ(ps.poll(t0 + std::chrono::milliseconds(600)).size(), 1u);
+  // A wrong horizon is an error naming both.
+  const auto m = message_of([&] { ps.add(9, 0, {V(1, 0, 0), V(2, 0, 0)}, t0); });
+  EXPECT_NE(m.find("predicts 2 steps, horizon is 1"), std::string::npos) << m;
+  EXPECT_NE(message_of([] { (void)regions::PredictionSummary(summary_params(0, 0.1, 3)); }).find("expected_members"),
+            std::string::npos);
+  EXPECT_NE(message_of([] { (void)regions::PredictionSummary(summary_params(3, 0.0, 3)); }).find("deadline_s"),
+            std::string::npos);
+}
+
+// ---------------------------------------------------------------- planning
+TEST(Planning, AttractionReducesGoalErrorOnTheRig) {
+  sim::Rig rig(rig_config());
+  const Calibration cal = calibration_of(rig);
+  regions::PlanningTeacher::Params p;
+  p.gains = gains();
+  regions::PlanningTeacher plan(cal, p);
+  // Goal: both end faces moved by a few hundred µm, small turns.
+  sim::Rig at_goal(rig_config());
+  for (int o = 0; o < 2; ++o) {
+    sim::Pose g = rig.pose(o);
+    g.position_um += Eigen::Vector3d(o ? -300 : 250, 200, o ? 150 : -100);
+    g.yaw_rad += 0.05;
+    g.pitch_rad -= 0.04;
+    at_goal.set_pose(o, g);
+  }
+  const Vec12 x_d = at_goal.state_x();
+  const double e0 = (x_d - rig.state_x()).norm();
+  double e = e0;
+  for (std::uint64_t k = 0; k < 60; ++k) {
+    const Vec12 x = rig.state_x();
+    const auto out = plan.step(k, x, x_d, std::nullopt);
+    EXPECT_EQ(out.tau_p2.norm(), 0.0);
+    EXPECT_LE(out.tau_p.norm(), p.tau_max * (1 + 1e-12));
+    rig.step(out.tau_p, p.gains.dt);
+    e = (x_d - rig.state_x()).norm();
+  }
+  EXPECT_LT(e, 0.05 * e0) << "from " << e0;
+  // Per block as well: positions in px and angles in rad.
+  const Vec12 err = x_d - rig.state_x();
+  EXPECT_LT(err.head<8>().cwiseAbs().maxCoeff(), 1.0);
+  EXPECT_LT(err.tail<4>().cwiseAbs().maxCoeff(), 0.01);
+}
+
+TEST(Planning, CurrentAlphaJacobianMatchesTheSimulator) {
+  const sim::RigConfig cfg = rig_config();
+  sim::Rig rig(cfg);
+  sim::SamplerConfig sc;
+  sc.seed = 9;
+  sim::ScenarioSampler sampler(cfg, sc);
+  for (int i = 0; i < 20; ++i) {
+    const sim::Scenario s = sampler.sample();
+    rig.set_pose(0, s.start[0]);
+    rig.set_pose(1, s.goal[1]);
+    const sim::Truth t = rig.truth();
+    for (int o = 0; o < 2; ++o) {
+      const Eigen::Matrix2d J = regions::alpha_jacobian(t.J_u, t.cylinder[o].d);
+      EXPECT_LT((J - t.J_alpha[o]).norm(), 1e-9 * (1 + t.J_alpha[o].norm())) << i << " " << o;
+    }
+  }
+}
+
+TEST(Planning, PredictedIntrusionPushesApartAndIsDeterministic) {
+  sim::Rig rig(rig_config());
+  regions::PlanningTeacher::Params p;
+  p.gains = gains();
+  regions::PlanningTeacher plan(calibration_of(rig), p);
+  const Vec12 x = rig.state_x();
+  regions::SummaryOut s;
+  s.step = 3;
+  s.members = 3;
+  s.horizon = 3;
+  const Eigen::Vector3d dir = Eigen::Vector3d(1, 2, -0.5).normalized();
+  s.mean = {dir * 450, dir * 380, dir * 300};  // entering the region in two steps
+  s.sigma = {2.0, 5.0, 40.0};
+  const auto out = plan.step(3, x, x, s);
+  EXPECT_LT(out.tau_p1.norm(), 1e-9);  // at the goal, at rest
+  const Eigen::Vector3d rel = out.tau_p2.segment<3>(3) - out.tau_p2.segment<3>(0);
+  EXPECT_GT(rel.dot(dir), 0.0);  // b moves away from a along s
+  const auto again = plan.step(3, x, x, s);
+  EXPECT_LT((again.tau_p - out.tau_p).norm(), 1e-12);
+  // Far predictions: no predictive term.
+  s.mean = {dir * 900, dir * 800, dir * 700};
+  EXPECT_EQ(plan.step(4, x, x, s).tau_p2.norm(), 0.0);
+  Vec12 bad = x;
+  bad[3] = NAN;
+  EXPECT_THROW(plan.step(5, bad, x, std::nullopt), std::invalid_argument);
+}
+
+// ---------------------------------------------------------------- vh
+TEST(HighVisualCortex, MatchesRigTruthOnExactFeatures) {
+  const sim::RigConfig cfg = rig_config();
+  sim::Rig rig(cfg);
+  rig.set_closest_distance(sim::certified_closest_distance());
+  const Calibration cal = calibration_of(rig);
+  regions::HighVisualCortexTeacher vh(cal, {});
+  sim::SamplerConfig sc;
+  sc.seed = 5;
+  sim::ScenarioSampler sampler(cfg, sc);
+  sampler.set_closest_distance(sim::certified_closest_distance());
+  double worst = 0.0;
+  int n = 0;
+  for (int i = 0; i < 30; ++i) {
+    const sim::Scenario s = sampler.sample();
+    for (double f : {0.0, 0.5, 1.0}) {
+      rig.set_pose(0, sim::ScenarioSampler::interpolate(s.start[0], s.goal[0], f));
+      rig.set_pose(1, sim::ScenarioSampler::interpolate(s.start[1], s.goal[1], f));
+      const sim::Truth t = rig.truth();
+      ASSERT_TRUE(t.closest);
+      const auto est = vh.estimate(t.x);
+      ASSERT_TRUE(est.valid) << est.reason;
+      worst = std::max(worst, (est.s - t.closest->s).norm());
+      EXPECT_EQ(est.overlap, t.closest->overlap);
+      ++n;
+    }
+  }
+  EXPECT_LT(worst, 1e-3) << n << " poses";
+  Vec12 missing = rig.state_x();
+  missing[0] = NAN;
+  EXPECT_FALSE(vh.estimate(missing).valid);
+  EXPECT_NE(message_of([&] {
+              regions::HighVisualCortexTeacher::Params p;
+              p.direction = "guess";
+              (void)regions::HighVisualCortexTeacher(cal, p);
+            }).find("direction must be one of [eq10, exact]"),
+            std::string::npos);
+}
+
+// ---------------------------------------------------------------- v1
+TEST(VisualCortex, FeaturesOfRenderedFramesMatchTruth) {
+  // Separated poses (the default tips-facing pair, moved about): v1's job here is assembling x_t,
+  // radii and validity from common/vision; the extractor's own accuracy is tested in tests/vision.
+  const sim::RigConfig cfg = rig_config();
+  sim::Rig rig(cfg);
+  sim::Renderer renderer(cfg.render);
+  regions::VisualCortexTeacher v1(calibration_of(rig), {});
+  const std::array<sim::Pose, 2> initial{rig.pose(0), rig.pose(1)};
+  const Eigen::Vector3d shifts[] = {{0, 0, 0}, {300, -200, 400}, {-400, 300, -300}};
+  int valid = 0, total = 0;
+  for (int i = 0; i < 3; ++i) {
+    for (int o = 0; o < 2; ++o) {
+      sim::Pose p = initial[o];
+      p.position_um += shifts[i];
+      p.pitch_rad = (o ? -0.1 : 0.15) * i;
+      rig.set_pose(o, p);
+    }
+    v1.reset();
+    const auto st = v1.step(renderer.render(rig, 0, 10 + i), renderer.render(rig, 1, 20 + i));
+    const sim::Truth t = rig.truth();
+    for (int o = 0; o < 2; ++o)
+      for (int c = 0; c < 2; ++c) {
+        ++total;
+        if (!st.valid[2 * o + c]) continue;
+        ++valid;
+        EXPECT_NEAR(st.x[4 * o + 2 * c], t.x[4 * o + 2 * c], 1.0) << i;
+        EXPECT_NEAR(st.x[4 * o + 2 * c + 1], t.x[4 * o + 2 * c + 1], 1.0) << i;
+        EXPECT_LT(std::abs(std::remainder(st.x[8 + 2 * o + c] - t.x[8 + 2 * o + c],
+                                          2 * std::numbers::pi)),
+                  0.02)
+            << i;
+        EXPECT_NEAR(st.radius_px[2 * o + c], t.radius_px(o, c), 1.0) << i;
+      }
+  }
+  EXPECT_EQ(valid, total);
+  // An empty frame: nothing reliable, x held (NaN before anything was seen).
+  v1.reset();
+  const cv::Mat blank(rig.camera(0).height(), rig.camera(0).width(), CV_8UC1, cv::Scalar(200));
+  const auto st = v1.step(blank, blank);
+  EXPECT_FALSE(st.valid[0] || st.valid[1] || st.valid[2] || st.valid[3]);
+  EXPECT_TRUE(std::isnan(st.x[0]));
+  EXPECT_THROW(v1.step(cv::Mat(4, 4, CV_8UC1), blank), std::invalid_argument);
+}
