@@ -99,7 +99,7 @@ void separated_scenes(double ds, double uv_px, double alpha_rad, double radius_p
   sim::ScenarioSampler sampler(cfg, sc);
   sim::Renderer renderer(cfg.render);
   FeatureExtractor fx;
-  int ambiguous = 0;
+  int ambiguous = 0, flagged = 0;
   for (int s = 0; s < 6; ++s) {
     const sim::Scenario sn = sampler.sample();
     rig.set_pose(0, sn.start[0]);
@@ -117,7 +117,11 @@ void separated_scenes(double ds, double uv_px, double alpha_rad, double radius_p
       }
       for (int o = 0; o < 2; ++o) {
         if (!f.object[o].reliable) {
-          ADD_FAILURE() << label(s, o, c) << " unreliable: " << f.object[o].reason;
+          // 3-D separation does not keep the silhouettes apart in every view; a partly hidden
+          // end must be flagged, and the rest found.
+          ++flagged;
+          EXPECT_NE(f.object[o].reason.find("hidden"), std::string::npos)
+              << label(s, o, c) << ": " << f.object[o].reason;
           continue;
         }
         expect_accurate(t, f, o, c, ds, uv_px, alpha_rad, radius_px, label(s, o, c));
@@ -125,6 +129,7 @@ void separated_scenes(double ds, double uv_px, double alpha_rad, double radius_p
     }
   }
   EXPECT_LE(ambiguous, 6);  // of 12 views (random poses: ends often passed in a view)
+  EXPECT_LE(flagged, 2);    // of 24 (object, view) results
 }
 
 }  // namespace

@@ -660,6 +660,21 @@ Features FeatureExtractor::extract(const cv::Mat& frame, const Features* previou
     f.uv = m0 + t0 * d;
     f.cap_rms_px = rms;
     const double start_tol = p_.edge_start_tolerance_px + p_.edge_start_tolerance_rel * r;
+    // Both edges must be seen right behind the end face: over the first 0.4 radius of the body
+    // each edge pixel gives at least one crossing, so a hidden stretch shows as a shortfall (a
+    // few stray crossings of another outline near the extended line do not make up for it).
+    auto edges_reach_end = [&](double t_end) {
+      const double lo = t_end + 0.05 * r + 1.0, hi = t_end + 0.4 * r + 2.0;
+      for (const auto* v : {&b.p1, &b.p2}) {
+        int n = 0;
+        for (int k : *v) {
+          const double t = tcoord(E[k].x);
+          n += t >= lo && t <= hi;
+        }
+        if (n < 0.5 * (hi - lo)) return false;
+      }
+      return true;
+    };
     const double length = std::max(t1max, t2max) - t0;
     const double r_exp = p_.expected_radius_px[o], l_max = p_.max_length_px[o];
     if (cap.nmin > -0.4 * r || cap.nmax < 0.4 * r) {
@@ -668,7 +683,7 @@ Features FeatureExtractor::extract(const cv::Mat& frame, const Features* previou
       f.reason = "end face outline is not a half-ellipse of the edge radius";
     } else if (rms > std::max(p_.max_cap_rms_px, p_.max_cap_rms_rel * r)) {
       f.reason = "end face fit residual " + num(rms) + " px too large (hidden or merged outline?)";
-    } else if (t1 - t0 > start_tol || t2 - t0 > start_tol) {
+    } else if (t1 - t0 > start_tol || t2 - t0 > start_tol || !edges_reach_end(t0)) {
       f.reason = "a long edge stops short of the end face (end hidden by the other silhouette?)";
     } else if (b.rms > p_.max_edge_rms_px) {
       f.reason = "long edges residual " + num(b.rms) + " px too large";
