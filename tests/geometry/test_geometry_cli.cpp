@@ -3,6 +3,9 @@
 #include <nlohmann/json.hpp>
 
 #include <cstdio>
+#include <cstdlib>
+#include <numbers>
+#include <unistd.h>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -62,7 +65,7 @@ TEST(GeometryCli, StreamWithBadLinesInTheMiddle) {
   using nlohmann::json;
   const json first = json::parse(r.lines[0]);
   EXPECT_NEAR(first["r"].get<double>(), 1507.5, 1e-6);
-  EXPECT_NEAR(first["theta"].get<double>(), M_PI / 2, 1e-9);
+  EXPECT_NEAR(first["theta"].get<double>(), std::numbers::pi / 2, 1e-9);
   EXPECT_FALSE(first["overlap"].get<bool>());
   EXPECT_LE(first["gap"].get<double>(), 1e-3);
   EXPECT_EQ(first["s"].size(), 3u);
