@@ -49,6 +49,9 @@ void PlanningTeacher::set_params(const Params& params) {
   if (params.alpha_jacobian != "current" && params.alpha_jacobian != "calibrated")
     throw std::invalid_argument("PlanningTeacher::Params.alpha_jacobian must be one of [current, "
                                 "calibrated], got '" + params.alpha_jacobian + "'");
+  if (params.max_blind_steps < 0 || params.max_blind_steps > 10000)
+    throw std::invalid_argument("PlanningTeacher::Params.max_blind_steps must be in [0, 10000], "
+                                "got " + std::to_string(params.max_blind_steps));
   if (!(params.damping >= 0 && params.damping <= 10))
     throw std::invalid_argument("PlanningTeacher::Params.damping must be in [0, 10], got " +
                                 std::to_string(params.damping));
@@ -77,7 +80,8 @@ std::vector<control::PredictedDistance> PlanningTeacher::predictions(const Summa
 
 control::PlannerOutput PlanningTeacher::step(std::uint64_t k, const Eigen::Matrix<double, 12, 1>& x,
                                              const Eigen::Matrix<double, 12, 1>& x_d,
-                                             const std::optional<SummaryOut>& summary) {
+                                             const std::optional<SummaryOut>& summary,
+                                             const std::array<bool, 4>& valid) {
   if (!x.allFinite()) throw std::invalid_argument("PlanningTeacher::step: x_t is not finite");
   if (!x_d.allFinite()) throw std::invalid_argument("PlanningTeacher::step: x_d is not finite");
   x_by_step_.erase(x_by_step_.lower_bound(k), x_by_step_.end());
@@ -88,6 +92,15 @@ control::PlannerOutput PlanningTeacher::step(std::uint64_t k, const Eigen::Matri
   }
   x_by_step_[k] = x;
   while (x_by_step_.size() > 8) x_by_step_.erase(x_by_step_.begin());
+  blind_by_step_.erase(blind_by_step_.lower_bound(k), blind_by_step_.end());
+  std::array<int, 2> blind{0, 0};
+  if (k > 0) {
+    auto it = blind_by_step_.find(k - 1);
+    if (it != blind_by_step_.end()) blind = it->second;
+  }
+  for (int o = 0; o < 2; ++o) blind[o] = (valid[2 * o] && valid[2 * o + 1]) ? 0 : blind[o] + 1;
+  blind_by_step_[k] = blind;
+  while (blind_by_step_.size() > 8) blind_by_step_.erase(blind_by_step_.begin());
 
   const Eigen::VectorXd xv = x, xpv = x_prev, xdv = x_d;
   control::PlannerOutput out;
@@ -122,6 +135,13 @@ control::PlannerOutput PlanningTeacher::step(std::uint64_t k, const Eigen::Matri
       rot.setZero();  // λ = 0 at an exact singularity: no rotation command rather than Inf
     }
     out.tau_p1.segment<2>(6 + 2 * o) = rot;
+  }
+  for (int o = 0; o < 2; ++o) {
+    suspended_[o] = blind[o] > params_.max_blind_steps;
+    if (suspended_[o]) {
+      out.tau_p1.segment<3>(3 * o).setZero();
+      out.tau_p1.segment<2>(6 + 2 * o).setZero();
+    }
   }
   const auto preds = summary ? predictions(*summary) : std::vector<control::PredictedDistance>{};
   out.tau_p2 = predictive_->drive(preds);

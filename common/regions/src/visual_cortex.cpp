@@ -13,6 +13,15 @@ VisualCortexTeacher::VisualCortexTeacher(const Calibration& calibration, const P
 }
 
 void VisualCortexTeacher::set_params(const Params& params) {
+  if (params.max_extrapolation_steps < 0 || params.max_extrapolation_steps > 1000)
+    throw std::invalid_argument(
+        "VisualCortexTeacher::Params.max_extrapolation_steps must be in [0, 1000], got " +
+        std::to_string(params.max_extrapolation_steps));
+  if (!(params.gate_px >= 0) || !(params.gate_growth_px >= 0) ||
+      !std::isfinite(params.gate_px + params.gate_growth_px))
+    throw std::invalid_argument("VisualCortexTeacher::Params.gate_px and gate_growth_px must be "
+                                "finite and >= 0, got " + std::to_string(params.gate_px) + ", " +
+                                std::to_string(params.gate_growth_px));
   if (!(params.identity_max_mismatch_um > 0))
     throw std::invalid_argument(
         "VisualCortexTeacher::Params.identity_max_mismatch_um must be > 0, got " +
@@ -35,7 +44,7 @@ void VisualCortexTeacher::set_params(const Params& params) {
 
 void VisualCortexTeacher::reset() {
   last_ = {};
-  held_ = {};
+  tracks_ = {};
 }
 
 VisualState VisualCortexTeacher::step(const cv::Mat& frame1, const cv::Mat& frame2) {
@@ -53,17 +62,56 @@ VisualState VisualCortexTeacher::step(const cv::Mat& frame1, const cv::Mat& fram
   vc.max_mismatch_um = params_.identity_max_mismatch_um;
   vision::resolve_identities(f[0], f[1], vc);
 
-  VisualState out = held_;
+  VisualState out;
   for (int o = 0; o < 2; ++o) {
     for (int c = 0; c < 2; ++c) {
       const auto& of = f[c].object[o];
       const int idx = 2 * o + c;
       out.valid[idx] = of.reliable && !f[c].identity_ambiguous;
-      if (!out.valid[idx]) continue;
-      out.x[4 * o + 2 * c] = of.uv.x();
-      out.x[4 * o + 2 * c + 1] = of.uv.y();
-      out.x[8 + 2 * o + c] = of.alpha_rad;
-      out.radius_px[idx] = of.radius_px;
+      Track& tr = tracks_[idx];
+      const Eigen::Vector3d m(of.uv.x(), of.uv.y(), of.alpha_rad);
+      if (out.valid[idx] && tr.last && params_.gate_px > 0) {
+        Eigen::Vector3d pred = *tr.last;
+        const int steps = std::min(tr.age, params_.max_extrapolation_steps);
+        if (tr.velocity) pred += *tr.velocity * static_cast<double>(steps);
+        const double gate = params_.gate_px + params_.gate_growth_px * tr.age;
+        if ((m.head<2>() - pred.head<2>()).norm() > gate) out.valid[idx] = false;
+      }
+      if (out.valid[idx]) {
+        if (tr.last && tr.age == 1) {
+          Eigen::Vector3d v = m - *tr.last;
+          v[2] = std::remainder(v[2], 2 * M_PI);
+          tr.velocity = v;
+        } else {
+          tr.velocity.reset();
+        }
+        tr.last = m;
+        tr.age = 0;
+        out.radius_px[idx] = of.radius_px;
+      }
+    }
+  }
+  for (int o = 0; o < 2; ++o) {
+    for (int c = 0; c < 2; ++c) {
+      const int idx = 2 * o + c;
+      Track& tr = tracks_[idx];
+      ++tr.age;  // now: steps since `last` as of the next call
+      if (!tr.last) continue;  // never seen: NaN
+      Eigen::Vector3d e = *tr.last;
+      if (!out.valid[idx] && tr.velocity)
+        e += *tr.velocity * static_cast<double>(std::min(tr.age - 1, params_.max_extrapolation_steps));
+      out.x[4 * o + 2 * c] = e[0];
+      out.x[4 * o + 2 * c + 1] = e[1];
+      out.x[8 + 2 * o + c] = std::remainder(e[2], 2 * M_PI);
+    }
+  }
+  for (int o = 0; o < 2; ++o) {
+    for (int c = 0; c < 2; ++c) {
+      const int oc = 1 - c;
+      if (out.valid[2 * o + c] || !out.valid[2 * o + oc]) continue;
+      // Height from the other view: z = (v0_o − v_o)/k_o, v_c = v0_c − k_c z.
+      const double z = (cal_.v0_px[oc] - out.x[4 * o + 2 * oc + 1]) / cal_.px_per_um(oc);
+      out.x[4 * o + 2 * c + 1] = cal_.v0_px[c] - cal_.px_per_um(c) * z;
     }
   }
   // Keep a camera's result as the next hint only when its objects were found reliably; an
@@ -71,8 +119,6 @@ VisualState VisualCortexTeacher::step(const cv::Mat& frame1, const cv::Mat& fram
   for (int c = 0; c < 2; ++c) {
     if (f[c].object[0].reliable || f[c].object[1].reliable) last_[c] = f[c];
   }
-  held_ = out;
-  held_.valid = {};
   return out;
 }
 

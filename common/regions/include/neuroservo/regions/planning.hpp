@@ -17,6 +17,7 @@
 /// Predictive repulsion: control::PredictiveRepulsion (eqs. 17–18); saturation:
 /// control::saturate_norm (eq. 19).
 #include <Eigen/Core>
+#include <array>
 #include <cstdint>
 #include <map>
 #include <optional>
@@ -43,19 +44,30 @@ class PlanningTeacher {
     double tau_max = 2000.0;  ///< > 0 (task/goal overrides it)
     std::string alpha_jacobian = "current";  ///< "current" or "calibrated" (see file comment)
     double damping = 0.1;  ///< λ of the damped inverse of ᶜᵅJ_w [rad/rad], in [0, 10]
+    /// An object with a view unreliable for more than this many steps in a row gets no
+    /// attraction (its x_t entries are then v1's extrapolation, which drifts: chasing it drives
+    /// the object away blind). The repulsion terms still act. In [0, 10000].
+    int max_blind_steps = 10;
   };
   /// Throws std::invalid_argument naming the bad parameter.
   PlanningTeacher(const Calibration& calibration, const Params& params);
   void set_params(const Params& params);
   const Params& params() const { return params_; }
-  void reset() { x_by_step_.clear(); }
+  void reset() {
+    x_by_step_.clear();
+    blind_by_step_.clear();
+  }
 
   /// τ_p for step k from x_t (12-D, finite), the goal x_d and, if it arrived, the summary of
   /// step k. x_{t−1} is the x given for step k−1 (x_t itself when unknown: no proportional kick).
   /// Calling again with the same k (re-published step) gives the same answer.
+  /// `valid`: v1's per-view flags (a1, a2, b1, b2); all true when omitted.
   control::PlannerOutput step(std::uint64_t k, const Eigen::Matrix<double, 12, 1>& x,
                               const Eigen::Matrix<double, 12, 1>& x_d,
-                              const std::optional<SummaryOut>& summary);
+                              const std::optional<SummaryOut>& summary,
+                              const std::array<bool, 4>& valid = {true, true, true, true});
+  /// Objects whose attraction was suspended in the last step (blind too long).
+  const std::array<bool, 2>& suspended() const { return suspended_; }
 
   /// The predictions eq. 17 uses, from a summary (empty when it has no members).
   static std::vector<control::PredictedDistance> predictions(const SummaryOut& summary);
@@ -66,6 +78,8 @@ class PlanningTeacher {
   std::optional<control::AttractionPlanner> attraction_;
   std::optional<control::PredictiveRepulsion> predictive_;
   std::map<std::uint64_t, Eigen::Matrix<double, 12, 1>> x_by_step_;
+  std::map<std::uint64_t, std::array<int, 2>> blind_by_step_;  // consecutive blind steps
+  std::array<bool, 2> suspended_{};
 };
 
 }  // namespace neuroservo::regions

@@ -4,8 +4,12 @@
 /// and a validity flag per object and camera, with vision::FeatureExtractor doing the image work.
 /// This class only assembles: it tracks each camera (the previous reliable result is the
 /// extractor's hint), settles a/b identities across the views (vision::resolve_identities with
-/// the calibration's principal-point rows), and holds the last reliable feature where a view is
-/// unreliable (valid = false then; NaN until one was ever seen).
+/// the calibration's principal-point rows). Where a view is unreliable (typically an end face
+/// hidden behind the other silhouette while the objects pass each other in that view) it
+/// reports valid = false and an estimate instead of a frozen value, which a controller would
+/// chase forever: v from the other camera when that one sees the object (both cameras look
+/// horizontally, so v measures height in both), u and α extrapolated at the last measured image
+/// velocity for at most max_extrapolation_steps, then held (NaN until a view was ever seen).
 #include <Eigen/Core>
 #include <array>
 #include <cmath>
@@ -34,6 +38,15 @@ class VisualCortexTeacher {
     bool use_known_geometry = true;
     /// Largest vertical mismatch of an identity assignment across views [µm], > 0.
     double identity_max_mismatch_um = 50.0;
+    /// Steps an unreliable view is extrapolated at its last image velocity before it is held,
+    /// in [0, 1000].
+    int max_extrapolation_steps = 20;
+    /// Innovation gate: a "reliable" measurement farther than gate_px + gate_growth_px · (steps
+    /// since the last accepted one) from the track's prediction is taken as a misidentification
+    /// (an end face confused with the other silhouette) and treated as unreliable. gate_px > 0,
+    /// gate_growth_px >= 0; gate_px = 0 switches the gate off.
+    double gate_px = 15.0;
+    double gate_growth_px = 3.0;
   };
 
   /// Throws std::invalid_argument naming the bad parameter (also for a bad calibration).
@@ -54,7 +67,11 @@ class VisualCortexTeacher {
   Params params_;
   std::array<vision::FeatureExtractor, 2> extractors_;
   std::array<std::optional<vision::Features>, 2> last_;
-  VisualState held_;
+  struct Track {  // per object and camera: last two reliable measurements (u, v, α)
+    std::optional<Eigen::Vector3d> last, velocity;
+    int age = 0;  // steps since `last`
+  };
+  std::array<Track, 4> tracks_;
 };
 
 }  // namespace neuroservo::regions

@@ -1,0 +1,2 @@
+backend: teacher
+gains: ../../../config/control/gains.yaml

@@ -1,0 +1,4 @@
+backend: teacher
+calibration: ../calibration.yaml
+gains: ../../../config/control/gains.yaml
+deadline_s: 0.5           # then plan without prediction (health says so)

@@ -1,0 +1,3 @@
+# One ensemble member; the launch passes --member N (member index selects order and history).
+backend: teacher
+horizon: 3

@@ -1,0 +1,2 @@
+backend: teacher
+calibration: ../calibration.yaml

@@ -1,0 +1,3 @@
+backend: teacher
+calibration: ../calibration.yaml
+direction: exact

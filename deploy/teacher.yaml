@@ -1,0 +1,43 @@
+# The closed teacher loop (SPEC §3, §5): simulated rig (lockstep, seeded start and goal) + gateway
+# + every brain region with its classical teacher backend, each its own process. The episode
+# monitor ends the launch when the goal is reached (or after max_steps) and prints the summary.
+#   build/release/bin/neuroservo launch deploy/teacher.yaml
+# Other scenario: edit deploy/config/teacher/rig.yaml (scenario.seed, scenario.episode).
+stop_timeout_s: 5
+services:
+  - name: episode_monitor
+    exec: neuroservo-episode-monitor
+    args: [--config, "${LAUNCH_DIR}/config/teacher/episode_monitor.yaml"]
+    main: true
+  - name: gateway
+    exec: neuroservo-gateway
+    args: [--config, "${LAUNCH_DIR}/config/teacher/gateway.yaml"]
+    restart: on-failure
+  - name: v1
+    exec: neuroservo-v1
+    args: [--config, "${LAUNCH_DIR}/config/teacher/v1.yaml"]
+  - name: vh
+    exec: neuroservo-vh
+    args: [--config, "${LAUNCH_DIR}/config/teacher/vh.yaml"]
+  - name: pfc_predict_0
+    exec: neuroservo-pfc_predict
+    args: [--config, "${LAUNCH_DIR}/config/teacher/pfc_predict.yaml", --member, "0"]
+  - name: pfc_predict_1
+    exec: neuroservo-pfc_predict
+    args: [--config, "${LAUNCH_DIR}/config/teacher/pfc_predict.yaml", --member, "1"]
+  - name: pfc_predict_2
+    exec: neuroservo-pfc_predict
+    args: [--config, "${LAUNCH_DIR}/config/teacher/pfc_predict.yaml", --member, "2"]
+  - name: pfc_summary
+    exec: neuroservo-pfc_summary
+    args: [--config, "${LAUNCH_DIR}/config/teacher/pfc_summary.yaml"]
+  - name: pfc_plan
+    exec: neuroservo-pfc_plan
+    args: [--config, "${LAUNCH_DIR}/config/teacher/pfc_plan.yaml"]
+  - name: cerebellum
+    exec: neuroservo-cerebellum
+    args: [--config, "${LAUNCH_DIR}/config/teacher/cerebellum.yaml"]
+  - name: rig
+    exec: neuroservo-rig
+    args: [--config, "${LAUNCH_DIR}/config/teacher/rig.yaml"]
+    start_delay_s: 1.0

@@ -1,0 +1,124 @@
+/// neuroservo-episode-monitor: watches one closed-loop episode from rig/truth and task/goal (it is
+/// an evaluation tool: it reads ground truth, which no brain region may) and ends it: when the
+/// goal is reached (every image position within goal_tolerance_px and every image angle within
+/// goal_tolerance_rad of x_d, for settle_steps steps in a row) or after max_steps. Prints a
+/// summary (steps, goal reached, final |x_d − x| in px, min distance r, steps inside s_T,
+/// collisions) and exits 0 when the goal was reached without collision, else 1. As the launch's
+/// `main` service, its exit ends the launch.
+///
+/// Config keys (all optional):
+///   max_steps: 400
+///   goal_tolerance_px: 2.0
+///   goal_tolerance_rad: 0.02
+///   settle_steps: 3
+///   summary: FILE        also write the summary as JSON
+#include <neuroservo/io/runtime.hpp>
+#include <neuroservo/service/service.hpp>
+
+#include <nlohmann/json.hpp>
+#include <spdlog/spdlog.h>
+
+#include <Eigen/Core>
+#include <cmath>
+#include <fstream>
+#include <iostream>
+#include <mutex>
+#include <numbers>
+
+using namespace neuroservo;
+
+int main(int argc, char** argv) {
+  long long max_steps_override = -1;
+  return service::run(
+      "episode_monitor",
+      "Ends a closed-loop episode when the goal is reached or after max_steps, and prints its "
+      "summary (from rig/truth: steps, goal error, min distance, collisions).",
+      argc, argv,
+      [&](CLI::App& app) {
+        app.add_option("--max-steps", max_steps_override, "override config: max_steps (> 0)")
+            ->check(CLI::PositiveNumber);
+      },
+      [&](service::Context& ctx) {
+        auto& cfg = ctx.config;
+        const auto max_steps_cfg = cfg.get<long long>("max_steps", 400);
+        if (max_steps_cfg <= 0) cfg.fail("max_steps", "must be > 0");
+        const double tol_px = cfg.get_positive("goal_tolerance_px", 2.0);
+        const double tol_rad = cfg.get_positive("goal_tolerance_rad", 0.02);
+        const auto settle = cfg.get<long long>("settle_steps", 3);
+        if (settle < 1) cfg.fail("settle_steps", "must be >= 1");
+        const auto summary_file = cfg.get<std::string>("summary", "");
+        cfg.finish();
+        const std::uint64_t max_steps = static_cast<std::uint64_t>(
+            max_steps_override > 0 ? max_steps_override : max_steps_cfg);
+
+        std::mutex mutex;
+        std::optional<Eigen::Matrix<double, 12, 1>> goal;
+        double s_T = 400.0;
+        dds::Reader<msg::Goal> goal_reader(
+            ctx.node(), msg::topic::kGoal, "latched", [&](const msg::Goal& g, const dds::SampleMeta&) {
+              std::lock_guard lock(mutex);
+              Eigen::Matrix<double, 12, 1> xd;
+              for (int i = 0; i < 12; ++i) xd[i] = g.x_d()[i];
+              goal = xd;
+              s_T = g.s_T();
+            });
+        dds::Reader<msg::RigTruth> truth(ctx.node(), msg::topic::kTruth, "state");
+
+        std::optional<std::uint64_t> first, last;
+        std::uint64_t steps = 0, inside = 0, collisions = 0, in_tol = 0;
+        double r_min = INFINITY, r_start = NAN, err_px = NAN, err_rad = NAN, err_px0 = NAN;
+        bool reached = false;
+        ctx.health().report(msg::HEALTH_OK, "watching");
+        while (!io::shutdown_requested()) {
+          auto t = truth.wait_take(std::chrono::milliseconds(50));
+          if (!t) continue;
+          const std::uint64_t k = t->header().step();
+          if (last && k <= *last) continue;  // re-published or stale
+          if (!first) first = k;
+          last = k;
+          std::optional<Eigen::Matrix<double, 12, 1>> xd;
+          {
+            std::lock_guard lock(mutex);
+            xd = goal;
+          }
+          if (t->distance_valid()) {
+            if (std::isnan(r_start)) r_start = t->r();
+            r_min = std::min(r_min, t->r());
+            if (t->r() <= s_T) ++inside;
+            if (t->overlap() || t->r() <= 0.0) ++collisions;
+          }
+          if (xd) {
+            double e_px = 0.0, e_rad = 0.0;
+            for (int i = 0; i < 8; ++i) e_px = std::max(e_px, std::abs((*xd)[i] - t->x()[i]));
+            for (int i = 8; i < 12; ++i)
+              e_rad = std::max(e_rad, std::abs(std::remainder((*xd)[i] - t->x()[i],
+                                                              2 * std::numbers::pi)));
+            if (std::isnan(err_px0)) err_px0 = e_px;
+            err_px = e_px;
+            err_rad = e_rad;
+            in_tol = (e_px <= tol_px && e_rad <= tol_rad) ? in_tol + 1 : 0;
+            if (in_tol >= static_cast<std::uint64_t>(settle)) reached = true;
+          }
+          steps = k - *first;
+          if (reached || steps >= max_steps) break;
+        }
+        nlohmann::json j;
+        j["steps"] = steps;
+        j["goal_reached"] = reached;
+        j["goal_error_px_start"] = std::isnan(err_px0) ? nlohmann::json(nullptr) : nlohmann::json(err_px0);
+        j["goal_error_px"] = std::isnan(err_px) ? nlohmann::json(nullptr) : nlohmann::json(err_px);
+        j["goal_error_rad"] = std::isnan(err_rad) ? nlohmann::json(nullptr) : nlohmann::json(err_rad);
+        j["r_start_um"] = std::isnan(r_start) ? nlohmann::json(nullptr) : nlohmann::json(r_start);
+        j["r_min_um"] = std::isfinite(r_min) ? nlohmann::json(r_min) : nlohmann::json(nullptr);
+        j["s_T_um"] = s_T;
+        j["steps_inside_s_T"] = inside;
+        j["collisions"] = collisions;
+        std::cout << "episode summary: " << j.dump() << std::endl;
+        std::cout << "  steps " << steps << ", goal " << (reached ? "reached" : "NOT reached")
+                  << ", max |x_d - x| " << err_px0 << " -> " << err_px << " px (angles " << err_rad
+                  << " rad), min r " << r_min << " um (s_T " << s_T << "), steps inside s_T "
+                  << inside << ", collisions " << collisions << std::endl;
+        if (!summary_file.empty()) std::ofstream(summary_file) << j.dump(2) << "\n";
+        return reached && collisions == 0 ? 0 : 1;
+      });
+}

@@ -1,0 +1,88 @@
+/// neuroservo-pfc_summary: the PFC prediction summary as a service. pfc/prediction/member →
+/// pfc/prediction (mean and σ per horizon step over the members heard from), with the teacher
+/// backend (regions::PredictionSummary). A step is answered when all expected members arrived,
+/// or when its deadline passed with at least one; a re-published step gets a new answer.
+///
+/// Config keys (all optional):
+///   backend: teacher
+///   members: 3        expected ensemble size
+///   horizon: 3        q
+///   deadline_s: 0.1   from the first member of a step; keep it below pfc_plan's deadline
+#include <neuroservo/io/runtime.hpp>
+#include <neuroservo/regions/prediction.hpp>
+#include <neuroservo/regions/service_config.hpp>
+#include <neuroservo/service/service.hpp>
+
+#include <spdlog/spdlog.h>
+
+#include <mutex>
+#include <thread>
+
+using namespace neuroservo;
+
+int main(int argc, char** argv) {
+  return service::run(
+      "pfc_summary",
+      "PFC prediction summary (teacher backend: ensemble mean and sigma with a deadline): "
+      "pfc/prediction/member -> pfc/prediction.",
+      argc, argv, nullptr, [](service::Context& ctx) {
+        auto& cfg = ctx.config;
+        regions::read_backend(cfg);
+        regions::PredictionSummary::Params p;
+        p.expected_members = static_cast<int>(cfg.get_in("members", p.expected_members, 1, 1000));
+        p.horizon = static_cast<int>(cfg.get_in("horizon", p.horizon, 1, 100));
+        p.deadline_s = cfg.get_positive("deadline_s", p.deadline_s);
+        cfg.finish();
+        regions::PredictionSummary summary(p);
+        std::mutex mutex;
+        dds::Writer<msg::PredictionSummary> writer(ctx.node(), msg::topic::kPrediction, "state");
+        std::uint64_t complete = 0, partial = 0, rejected = 0;
+        auto publish = [&](const regions::SummaryOut& s) {
+          msg::PredictionSummary out;
+          out.header(msg::make_header(s.step, ctx.source()));
+          out.members(static_cast<std::uint32_t>(s.members));
+          out.horizon(static_cast<std::uint32_t>(s.horizon));
+          for (const auto& m : s.mean)
+            for (int i = 0; i < 3; ++i) out.mean().push_back(m[i]);
+          for (double sg : s.sigma) out.sigma().push_back(sg);
+          writer.write(out);
+          if (s.complete) {
+            ++complete;
+            ctx.health().report(msg::HEALTH_OK, "all members", s.step);
+          } else {
+            ++partial;
+            ctx.health().report(msg::HEALTH_WARN,
+                                "deadline: " + std::to_string(s.members) + " of " +
+                                    std::to_string(p.expected_members) + " members",
+                                s.step);
+          }
+        };
+        dds::Reader<msg::MemberPrediction> members(
+            ctx.node(), msg::topic::kMemberPrediction, "state",
+            [&](const msg::MemberPrediction& m, const dds::SampleMeta&) {
+              std::vector<Eigen::Vector3d> pred;
+              for (std::size_t j = 0; j + 2 < m.s().size(); j += 3)
+                pred.emplace_back(m.s()[j], m.s()[j + 1], m.s()[j + 2]);
+              std::lock_guard lock(mutex);
+              try {
+                if (auto s = summary.add(m.header().step(), static_cast<int>(m.member()), pred,
+                                         regions::PredictionSummary::Clock::now()))
+                  publish(*s);
+              } catch (const std::invalid_argument& e) {
+                ++rejected;
+                ctx.health().report(msg::HEALTH_WARN, e.what(), m.header().step());
+              }
+            });
+        ctx.health().report(msg::HEALTH_OK, "waiting for members");
+        while (!io::shutdown_requested()) {
+          {
+            std::lock_guard lock(mutex);
+            for (const auto& s : summary.poll(regions::PredictionSummary::Clock::now())) publish(s);
+          }
+          std::this_thread::sleep_for(std::chrono::milliseconds(2));
+        }
+        spdlog::info("summaries: {} complete, {} at the deadline; {} member messages rejected",
+                     complete, partial, rejected);
+        return 0;
+      });
+}

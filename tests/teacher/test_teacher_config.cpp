@@ -1,0 +1,65 @@
+// The teacher services' strict config: `backend` accepts only [teacher] for now, unknown keys and
+// bad values are rejected with exit code 2 and a message naming the key (no DDS needed: the config
+// is checked before the node is created).
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "../support/process.hpp"
+
+using neuroservo::testing::bin;
+using neuroservo::testing::Process;
+namespace fs = std::filesystem;
+using namespace std::chrono_literals;
+
+namespace {
+
+struct Result {
+  int code = -1;
+  std::string output;
+};
+
+Result run(const std::string& exe, const std::string& yaml, std::vector<std::string> extra = {}) {
+  const fs::path cfg = fs::temp_directory_path() /
+                       ("ns-teacher-cfg-" + std::to_string(getpid()) + "-" + exe + ".yaml");
+  std::ofstream(cfg) << yaml;
+  std::vector<std::string> argv{bin(exe), "--config", cfg.string()};
+  argv.insert(argv.end(), extra.begin(), extra.end());
+  Process p(argv, {{"NEUROSERVO_DOMAIN_ID", "231"}, {"NEUROSERVO_DDS_PARTICIPANT", "loopback"}});
+  Result r;
+  const auto st = p.wait(20s);
+  if (st && WIFEXITED(*st)) r.code = WEXITSTATUS(*st);
+  r.output = p.output();
+  fs::remove(cfg);
+  return r;
+}
+
+const char* kServices[] = {"neuroservo-v1",          "neuroservo-vh",       "neuroservo-pfc_predict",
+                           "neuroservo-pfc_summary", "neuroservo-pfc_plan", "neuroservo-cerebellum"};
+
+TEST(TeacherConfig, BackendOtherThanTeacherIsRejected) {
+  for (const char* exe : kServices) {
+    const Result r = run(exe, "backend: snn\n");
+    EXPECT_EQ(r.code, 2) << exe << "\n" << r.output;
+    EXPECT_NE(r.output.find("backend"), std::string::npos) << exe << "\n" << r.output;
+    EXPECT_NE(r.output.find("teacher"), std::string::npos) << exe << "\n" << r.output;
+  }
+}
+
+TEST(TeacherConfig, UnknownKeysAndBadValuesAreRejected) {
+  Result r = run("neuroservo-pfc_summary", "backend: teacher\ndeadline: 0.1\n");
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("deadline"), std::string::npos) << r.output;
+  r = run("neuroservo-vh", "direction: guess\n");
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("direction"), std::string::npos) << r.output;
+  r = run("neuroservo-pfc_plan", "calibration: no-such-file.yaml\n");
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("calibration"), std::string::npos) << r.output;
+  r = run("neuroservo-pfc_predict", "history: 9\n");
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("history"), std::string::npos) << r.output;
+}
+
+}  // namespace

@@ -1,0 +1,121 @@
+// Multi-process: the whole teacher loop (rig, gateway, v1, vh, 3 pfc_predict members,
+// pfc_summary, pfc_plan, cerebellum, episode monitor) over loopback on a DDS domain of this test's
+// own, for a short lockstep episode of the default scenario. Checks, from the rig's ground truth,
+// that the objects approach the goal and never collide, and that the monitor's summary agrees.
+#include <neuroservo/dds/node.hpp>
+#include <neuroservo/msgs/msgs.hpp>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <Eigen/Core>
+#include <filesystem>
+#include <fstream>
+#include <mutex>
+
+#include "../support/process.hpp"
+
+using neuroservo::testing::bin;
+using neuroservo::testing::Process;
+using neuroservo::testing::source;
+namespace dds = neuroservo::dds;
+namespace msg = neuroservo::msg;
+namespace fs = std::filesystem;
+using namespace std::chrono_literals;
+
+namespace {
+
+int test_domain() { return 80 + static_cast<int>(getpid() % 60); }
+
+constexpr int kSteps = 40;
+
+TEST(TeacherLoop, ApproachesGoalWithoutCollision) {
+  const fs::path dir = fs::temp_directory_path() / ("ns-teacher-" + std::to_string(getpid()));
+  fs::create_directories(dir);
+  const std::map<std::string, std::string> env = {
+      {"NEUROSERVO_DOMAIN_ID", std::to_string(test_domain())},
+      {"NEUROSERVO_DDS_PARTICIPANT", "loopback"}};
+  const std::string cfg = source("deploy/config/teacher/");
+  const std::string summary = (dir / "summary.json").string();
+  {
+    std::ofstream(dir / "monitor.yaml") << "max_steps: " << kSteps << "\nsummary: " << summary
+                                        << "\n";
+  }
+  auto observer = std::make_unique<dds::Node>("test-observer", test_domain(),
+                                              dds::NodeOptions{"", "loopback"});
+  std::mutex mutex;
+  std::map<std::uint64_t, msg::RigTruth> truth;
+  std::optional<msg::Goal> goal;
+  dds::Reader<msg::RigTruth> truth_reader(*observer, msg::topic::kTruth, "state",
+                                          [&](const msg::RigTruth& t, const dds::SampleMeta&) {
+                                            std::lock_guard lock(mutex);
+                                            truth[t.header().step()] = t;
+                                          });
+  dds::Reader<msg::Goal> goal_reader(*observer, msg::topic::kGoal, "latched",
+                                     [&](const msg::Goal& g, const dds::SampleMeta&) {
+                                       std::lock_guard lock(mutex);
+                                       goal = g;
+                                     });
+  std::vector<std::unique_ptr<Process>> procs;
+  auto start = [&](const std::string& exe, std::vector<std::string> args) {
+    std::vector<std::string> argv{bin(exe)};
+    argv.insert(argv.end(), args.begin(), args.end());
+    procs.push_back(std::make_unique<Process>(argv, env, (dir / (exe + std::to_string(procs.size()) +
+                                                                 ".log")).string()));
+    return procs.back().get();
+  };
+  Process* monitor = start("neuroservo-episode-monitor", {"--config", (dir / "monitor.yaml").string()});
+  start("neuroservo-gateway", {"--config", cfg + "gateway.yaml"});
+  start("neuroservo-v1", {"--config", cfg + "v1.yaml"});
+  start("neuroservo-vh", {"--config", cfg + "vh.yaml"});
+  for (int m = 0; m < 3; ++m)
+    start("neuroservo-pfc_predict", {"--config", cfg + "pfc_predict.yaml", "--member", std::to_string(m)});
+  start("neuroservo-pfc_summary", {"--config", cfg + "pfc_summary.yaml"});
+  start("neuroservo-pfc_plan", {"--config", cfg + "pfc_plan.yaml"});
+  start("neuroservo-cerebellum", {"--config", cfg + "cerebellum.yaml"});
+  std::this_thread::sleep_for(1s);
+  start("neuroservo-rig", {"--config", cfg + "rig.yaml"});
+
+  const auto status = monitor->wait(90s);
+  std::string logs;
+  for (auto& p : procs) logs += "----\n" + p->output();
+  ASSERT_TRUE(status.has_value()) << "episode did not end\n" << logs;
+
+  std::lock_guard lock(mutex);
+  ASSERT_TRUE(goal.has_value()) << logs;
+  ASSERT_GE(truth.size(), static_cast<std::size_t>(kSteps)) << logs;
+  auto goal_error = [&](const msg::RigTruth& t) {
+    double e = 0;
+    for (int i = 0; i < 8; ++i) e = std::max(e, std::abs(goal->x_d()[i] - t.x()[i]));
+    return e;
+  };
+  const double e0 = goal_error(truth.begin()->second), e1 = goal_error(truth.rbegin()->second);
+  double r_min = INFINITY;
+  for (const auto& [k, t] : truth) {
+    ASSERT_TRUE(t.distance_valid());
+    EXPECT_FALSE(t.overlap()) << "collision at step " << k;
+    r_min = std::min(r_min, t.r());
+  }
+  EXPECT_GT(r_min, 0.0);
+  EXPECT_LT(e1, 0.5 * e0) << "max |x_d - x| " << e0 << " -> " << e1 << " px\n" << logs;
+
+  std::ifstream in(summary);
+  ASSERT_TRUE(in) << logs;
+  const auto j = nlohmann::json::parse(in);
+  EXPECT_EQ(j["collisions"].get<int>(), 0);
+  EXPECT_LT(j["goal_error_px"].get<double>(), j["goal_error_px_start"].get<double>());
+  RecordProperty("goal_error_px_start", std::to_string(e0));
+  RecordProperty("goal_error_px_end", std::to_string(e1));
+  RecordProperty("r_min_um", std::to_string(r_min));
+  std::cout << "teacher loop: " << truth.size() << " steps, max |x_d - x| " << e0 << " -> " << e1
+            << " px, min r " << r_min << " um\n";
+
+  procs.clear();
+  truth_reader = {};
+  goal_reader = {};
+  observer.reset();
+  neuroservo::testing::clean_dds_shm();
+  fs::remove_all(dir);
+}
+
+}  // namespace
