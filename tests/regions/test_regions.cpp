@@ -441,3 +441,53 @@ TEST(VisualCortex, FeaturesOfRenderedFramesMatchTruth) {
   EXPECT_TRUE(std::isnan(st.x[0]));
   EXPECT_THROW(v1.step(cv::Mat(4, 4, CV_8UC1), blank), std::invalid_argument);
 }
+
+TEST(VisualCortex, UnreliableViewIsEstimatedNotFrozen) {
+  const sim::RigConfig cfg = rig_config();
+  sim::Rig rig(cfg);
+  sim::Renderer renderer(cfg.render);
+  regions::VisualCortexTeacher v1(calibration_of(rig), {});
+  const cv::Mat blank(rig.camera(0).height(), rig.camera(0).width(), CV_8UC1, cv::Scalar(200));
+  // Two steps of steady motion seen by both cameras, then camera 1 goes blind.
+  sim::Drive tau = sim::Drive::Zero();
+  tau[0] = 400;   // a along +x (camera 1's u)
+  tau[5] = -300;  // b down
+  rig.step(tau, 0.5);  // reach the commanded rate first (stage lag)
+  for (int k = 0; k < 2; ++k) {
+    const auto st = v1.step(renderer.render(rig, 0, k).clone(), renderer.render(rig, 1, k).clone());
+    ASSERT_TRUE(st.all_valid());
+    rig.step(tau, 0.05);
+  }
+  for (int k = 0; k < 3; ++k) {
+    const auto st = v1.step(blank, renderer.render(rig, 1, 5 + k).clone());
+    const sim::Truth t = rig.truth();
+    EXPECT_FALSE(st.valid[0] || st.valid[2]);
+    EXPECT_TRUE(st.valid[1] && st.valid[3]);
+    // Height from camera 2 (exact relation of two horizontal cameras), u extrapolated.
+    EXPECT_NEAR(st.x[1], t.x[1], 1.0);
+    EXPECT_NEAR(st.x[5], t.x[5], 1.0);
+    EXPECT_NEAR(st.x[0], t.x[0], 0.5);
+    rig.step(tau, 0.05);
+  }
+}
+
+TEST(Planning, BlindObjectGetsNoAttraction) {
+  sim::Rig rig(rig_config());
+  regions::PlanningTeacher::Params p;
+  p.gains = gains();
+  p.max_blind_steps = 2;
+  regions::PlanningTeacher plan(calibration_of(rig), p);
+  const Vec12 x = rig.state_x();
+  Vec12 x_d = x;
+  x_d.head<8>().array() += 20.0;
+  const std::array<bool, 4> a_blind{false, true, true, true};
+  for (std::uint64_t k = 0; k < 5; ++k) {
+    const auto out = plan.step(k, x, x_d, std::nullopt, a_blind);
+    const bool suspended = k >= 2;  // blind for more than 2 steps
+    EXPECT_EQ(plan.suspended()[0], suspended) << k;
+    EXPECT_FALSE(plan.suspended()[1]);
+    EXPECT_EQ(out.tau_p1.segment<3>(0).norm() == 0.0, suspended) << k;
+    EXPECT_GT(out.tau_p1.segment<3>(3).norm(), 0.0);
+  }
+  EXPECT_FALSE(plan.suspended()[0] && plan.step(5, x, x_d, std::nullopt).tau_p1.norm() == 0.0);
+}
