@@ -74,7 +74,8 @@ TEST(TeacherLoop, ApproachesGoalWithoutCollision) {
   start("neuroservo-pfc_plan", {"--config", cfg + "pfc_plan.yaml"});
   start("neuroservo-cerebellum", {"--config", cfg + "cerebellum.yaml"});
   std::this_thread::sleep_for(1s);
-  start("neuroservo-rig", {"--config", cfg + "rig.yaml"});
+  // The rig starts stepping only once the monitor and this observer read rig/truth.
+  start("neuroservo-rig", {"--config", cfg + "rig.yaml", "--wait-readers", "2"});
 
   const auto status = monitor->wait(90s);
   std::string logs;

@@ -93,6 +93,7 @@ RigServiceConfig load(io::ConfigReader& cfg) {
 int main(int argc, char** argv) {
   std::string mode_override;
   long long steps_override = -1;
+  int wait_readers = 0;
   return service::run(
       "rig",
       "Simulated microscope rig: two cylinders on two 5-axis manipulators under two cameras. "
@@ -103,6 +104,10 @@ int main(int argc, char** argv) {
         app.add_option("--mode", mode_override, "override config: lockstep or realtime")
             ->check(CLI::IsMember({"lockstep", "realtime"}));
         app.add_option("--steps", steps_override, "override config: steps to run (0: unlimited)")
+            ->check(CLI::NonNegativeNumber);
+        app.add_option("--wait-readers", wait_readers,
+                       "before the first step, wait (up to 60 s) until this many readers of "
+                       "rig/truth are matched, so observers see the episode from step 0")
             ->check(CLI::NonNegativeNumber);
       },
       [&](service::Context& ctx) {
@@ -171,6 +176,13 @@ int main(int argc, char** argv) {
 
         goal_msg.header(msg::make_header(0, ctx.source()));
         goal_writer.write(goal_msg);
+        if (wait_readers > 0) {
+          spdlog::info("waiting for {} rig/truth readers", wait_readers);
+          if (!truth.wait_for_matched(wait_readers, std::chrono::seconds(60))) {
+            spdlog::warn("only {} of {} rig/truth readers after 60 s: starting anyway",
+                         truth.matched(), wait_readers);
+          }
+        }
         ctx.health().report(msg::HEALTH_OK, "running " + cfg.mode);
         std::uint64_t k = 0, overruns = 0, republished = 0, safe_stops = 0;
         publish(k);
