@@ -35,7 +35,7 @@ find_package(HDF5 REQUIRED COMPONENTS C CXX)
 find_package(fastcdr REQUIRED)
 find_package(fastrtps 2.9 REQUIRED)
 find_package(PkgConfig REQUIRED)
-pkg_check_modules(FCL IMPORTED_TARGET fcl)
+pkg_check_modules(FCL REQUIRED IMPORTED_TARGET fcl)  # cross-checks of common/geometry
 
 include(cmake/NeuroservoHelpers.cmake)
 
