@@ -61,10 +61,4 @@ inline void fill_image(msg::CameraImage& m, const sim::Rig& rig, int camera, con
   }
 }
 
-/// The frame of a CameraImage as a cv::Mat header over its bytes (no copy).
-inline cv::Mat as_mat(const msg::CameraImage& m) {
-  return cv::Mat(static_cast<int>(m.height()), static_cast<int>(m.width()), CV_8UC1,
-                 const_cast<std::uint8_t*>(m.data().data()));
-}
-
 }  // namespace neuroservo::rig
