@@ -218,15 +218,13 @@ TEST(Dataset, PfcPredictHistoriesContinueIntoTheirNextSteps) {
               st = read(f, "step");
   ASSERT_EQ(h.dims, dims({static_cast<hsize_t>(kCount), 5, 3}));
   ASSERT_EQ(nx.dims, dims({static_cast<hsize_t>(kCount), 3, 3}));
-  // Consecutive windows of one episode overlap: sample i+1's history is sample i's shifted by one,
-  // and its last entry is sample i's first "next" (true rig distances, not predictions).
+  // Windows of one episode are 5 steps apart: the next window's history starts with this one's
+  // true next q = 3 distances (rig truth, not predictions), and moves by a step at a time.
   int checked = 0;
   for (int i = 0; i + 1 < kCount; ++i) {
-    if (ep(i) != ep(i + 1) || st(i + 1) != st(i) + 1) continue;
-    for (int j = 0; j < 4; ++j)
-      EXPECT_EQ(vec3(h, i + 1, j, true), vec3(h, i, j + 1, true));
-    EXPECT_EQ(vec3(h, i + 1, 4, true), vec3(nx, i, 0, true));
-    EXPECT_EQ(vec3(nx, i + 1, 0, true), vec3(nx, i, 1, true));
+    if (ep(i) != ep(i + 1)) continue;
+    EXPECT_EQ(st(i + 1), st(i) + 5);
+    for (int j = 0; j < 3; ++j) EXPECT_EQ(vec3(h, i + 1, j, true), vec3(nx, i, j, true));
     ++checked;
   }
   EXPECT_GT(checked, 0);

@@ -50,6 +50,11 @@ constexpr int kHistory = 5;  ///< m + 1 distance vectors per pfc_predict sample 
 constexpr int kHorizon = 3;  ///< q predicted steps
 constexpr int kMembers = 3;  ///< prediction members feeding the planner's summary
 constexpr int kEpisodeSteps = 120;  ///< control steps per episode (6 s at Δt = 50 ms)
+/// Samples are taken every few steps (and the cerebellum's at most a few per episode) so that a
+/// set of a few hundred spans many episodes instead of a handful of strongly correlated ones.
+constexpr int kPredictStride = 5;  ///< steps between pfc_predict windows (history starts overlap)
+constexpr int kPlanStride = 4;     ///< steps between plan samples
+constexpr int kCerebellumPerEpisode = 20;  ///< cerebellum samples per episode at most
 
 std::string allowed_modules() {
   std::string s;
@@ -106,11 +111,7 @@ class Progress {
 /// time-stamp-free property lists.
 class H5Out {
  public:
-  explicit H5Out(const fs::path& path) {
-    H5::FileCreatPropList fcpl;
-    H5Pset_obj_track_times(fcpl.getId(), false);
-    file_ = H5::H5File(path.string(), H5F_ACC_TRUNC, fcpl);
-  }
+  explicit H5Out(const fs::path& path) : file_(path.string(), H5F_ACC_TRUNC, fcpl()) {}
   H5::H5File& file() { return file_; }
 
   void attr(const std::string& name, const std::string& value) { attr(file_, name, value); }
@@ -135,6 +136,12 @@ class H5Out {
     a.write(H5::PredType::NATIVE_DOUBLE, v.data());
   }
 
+  /// No time stamps on the root group (reproducible bytes).
+  static H5::FileCreatPropList fcpl() {
+    H5::FileCreatPropList p;
+    H5Pset_obj_track_times(p.getId(), false);
+    return p;
+  }
   static H5::DSetCreatPropList dcpl(const std::vector<hsize_t>& chunk) {
     H5::DSetCreatPropList p;
     H5Pset_obj_track_times(p.getId(), false);
@@ -585,7 +592,7 @@ void gen_pfc_predict(Context& c, const fs::path& path) {
       return true;
     });
     const int T = static_cast<int>(s.size());
-    for (int t = kHistory - 1; t + kHorizon < T && done < n; ++t) {
+    for (int t = kHistory - 1; t + kHorizon < T && done < n; t += kPredictStride) {
       bool ok = true;
       for (int j = t - kHistory + 1; j <= t + kHorizon; ++j) ok = ok && s[j].has_value();
       if (!ok) continue;
@@ -666,6 +673,7 @@ void gen_plan(Context& c, const fs::path& path) {
     const Driver d = e % 2 == 0 ? Driver::teacher : Driver::random_smooth;
     runner.run(d, [&](const StepInfo& i) {
       if (done >= n) return false;
+      if (i.k % kPlanStride != 0) return true;
       cols.add(i, e, d);
       append(p1, i.plan.tau_p1.transpose());
       append(p2, i.plan.tau_p2.transpose());
@@ -698,9 +706,11 @@ void gen_cerebellum(Context& c, const fs::path& path) {
   for (long e = 0; done < n; ++e) {
     guard_episodes(e, n, "cerebellum");
     const Driver d = Driver::attraction_cerebellum;
+    int taken = 0;
     runner.run(d, [&](const StepInfo& i) {
-      if (done >= n) return false;
+      if (done >= n || taken >= kCerebellumPerEpisode) return false;
       if (!i.cereb.active) return true;  // only states inside s_T carry a reaction to learn
+      ++taken;
       cols.add(i, e, d);
       append(tau, i.cereb.tau.transpose());
       append(tau_tilde, i.cereb.tau_tilde.transpose());
