@@ -715,7 +715,9 @@ void gen_cerebellum(Context& c, const fs::path& path) {
       append(tau, i.cereb.tau.transpose());
       append(tau_tilde, i.cereb.tau_tilde.transpose());
       bar.update(++done);
-      return true;
+      // The rig has no contact physics: once the pair overlaps it can stay inside the other
+      // object for many steps. One contact sample (eq. 15) per episode is kept, then it ends.
+      return i.r > 0.0;
     });
   }
   bar.finish();
