@@ -116,9 +116,11 @@ class H5Out {
 
   void attr(const std::string& name, const std::string& value) { attr(file_, name, value); }
   static void attr(H5::H5Object& obj, const std::string& name, const std::string& value) {
-    H5::StrType t(H5::PredType::C_S1, std::max<std::size_t>(1, value.size()));
+    // Variable-length UTF-8, so h5py returns str (fixed-length strings come back as bytes).
+    H5::StrType t(H5::PredType::C_S1, H5T_VARIABLE);
+    t.setCset(H5T_CSET_UTF8);
     H5::Attribute a = obj.createAttribute(name, t, H5::DataSpace(H5S_SCALAR));
-    a.write(t, value.empty() ? std::string(" ") : value);
+    a.write(t, value);
   }
   static void attr(H5::H5Object& obj, const std::string& name, std::int64_t value) {
     H5::Attribute a = obj.createAttribute(name, H5::PredType::STD_I64LE, H5::DataSpace(H5S_SCALAR));
