@@ -359,3 +359,21 @@ TEST(Dataset, MissingGainsFileIsNamed) {
   EXPECT_NE(r.rc, 0);
   EXPECT_NE(r.output.find("/nonexistent/gains.yaml"), std::string::npos) << r.output;
 }
+
+TEST(Dataset, DownscaleSetsTheFrameSizeAndTheStoredRigConfig) {
+  // At downscale 8 the sampler's image margin is kept in µm, so scenarios still exist.
+  const fs::path d = temp_dir("downscale");
+  const Result r = run("--module v1 --count 2 --downscale 8 --out " + d.string());
+  ASSERT_EQ(r.rc, 0) << r.output;
+  EXPECT_FALSE(fs::exists(d / "v1.h5.part"));
+  H5::H5File f((d / "v1.h5").string(), H5F_ACC_RDONLY);
+  const sim::RigConfig cfg = sim::from_yaml(YAML::Load(str_attr(f, "rig_config")));
+  EXPECT_DOUBLE_EQ(cfg.cameras[0].downscale, 8.0);
+  const sim::Rig rig(cfg);
+  std::vector<hsize_t> fd(4);
+  f.openDataSet("frames").getSpace().getSimpleExtentDims(fd.data());
+  EXPECT_EQ(fd, dims({2, 2, static_cast<hsize_t>(rig.camera(0).height()),
+                      static_cast<hsize_t>(rig.camera(0).width())}));
+  EXPECT_LT(fd[3], 400u);  // 2448 / 8 = 306 columns
+  fs::remove_all(d);
+}

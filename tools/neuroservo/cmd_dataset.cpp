@@ -278,6 +278,11 @@ std::uint64_t sub_seed(std::uint64_t seed, std::uint64_t salt) {
   return z ^ (z >> 31);
 }
 
+/// The sampler's image margin, held at its default's 40 px at downscale 4 (160 sensor px), so the
+/// same scenarios fit at every --downscale (a fixed 40 output px at downscale 8 is twice as wide
+/// in µm and leaves no valid scenarios at the default zoom).
+double margin_px(const Context& c) { return 160.0 / c.opt.downscale; }
+
 /// A random state of a sampled scenario: both poses at the same progress u ∈ [0, 1] along the
 /// scenario's straight path (so crossing scenarios give near, touching and overlapping pairs).
 struct PoseSampler {
@@ -287,6 +292,7 @@ struct PoseSampler {
       : scenarios(c.rig_cfg, [&] {
           sim::SamplerConfig s;
           s.seed = sub_seed(c.opt.seed, salt);
+          s.image_margin_px = margin_px(c);
           return s;
         }()),
         rnd(sub_seed(c.opt.seed, salt + 100)) {
@@ -482,6 +488,7 @@ class EpisodeRunner {
                  [&] {
                    sim::SamplerConfig s;
                    s.seed = sub_seed(c.opt.seed, salt);
+                   s.image_margin_px = margin_px(c);
                    s.s_T_um = c.need_gains().s_T;
                    return s;
                  }()),
@@ -759,25 +766,34 @@ int run(const Options& opt) {
     }
   }
   fs::remove(probe, ec);
+  fs::path partial;
   try {
     H5::Exception::dontPrint();
     Context c;
     c.opt = opt;
     load_rig(c);
     for (const auto& m : modules) {
+      // Written under a temporary name and renamed when complete: a failed run leaves no
+      // truncated <module>.h5 behind.
       const fs::path path = fs::path(opt.out) / (m + ".h5");
-      if (m == "v1") gen_v1(c, path);
-      else if (m == "vh") gen_vh(c, path);
-      else if (m == "pfc_predict") gen_pfc_predict(c, path);
-      else if (m == "plan") gen_plan(c, path);
-      else gen_cerebellum(c, path);
+      partial = path;
+      partial += ".part";
+      if (m == "v1") gen_v1(c, partial);
+      else if (m == "vh") gen_vh(c, partial);
+      else if (m == "pfc_predict") gen_pfc_predict(c, partial);
+      else if (m == "plan") gen_plan(c, partial);
+      else gen_cerebellum(c, partial);
+      fs::rename(partial, path);
+      partial.clear();
       std::cout << "wrote " << path.string() << "\n";
     }
   } catch (const H5::Exception& e) {
-    std::cerr << "neuroservo dataset: HDF5: " << e.getDetailMsg() << "\n";
+    std::cerr << "\nneuroservo dataset: HDF5: " << e.getDetailMsg() << "\n";
+    if (!partial.empty()) fs::remove(partial, ec);
     return 1;
   } catch (const std::exception& e) {
-    std::cerr << "neuroservo dataset: " << e.what() << "\n";
+    std::cerr << "\nneuroservo dataset: " << e.what() << "\n";
+    if (!partial.empty()) fs::remove(partial, ec);
     return 1;
   }
   return 0;
