@@ -772,6 +772,9 @@ int run(const Options& opt) {
     Context c;
     c.opt = opt;
     load_rig(c);
+    // Fail before any work when a control set needs gains that cannot be read.
+    for (const auto& m : modules)
+      if (m == "pfc_predict" || m == "plan" || m == "cerebellum") c.need_gains();
     for (const auto& m : modules) {
       // Written under a temporary name and renamed when complete: a failed run leaves no
       // truncated <module>.h5 behind.
