@@ -196,3 +196,37 @@ TEST_F(CalibrateTest, FailsClearlyWithoutV1) {
   EXPECT_NE(cal.output().find("no new v1/state within --timeout-s"), std::string::npos)
       << cal.output();
 }
+
+TEST_F(CalibrateTest, RefusesARunTheGatewaySaturated) {
+  // 200 um in 5 steps of 0.05 s is 800 um/s, above this gateway's 100 um/s axis limit: the moves
+  // did not travel the commanded distance, so no Jacobian may be fitted from them.
+  start({bin("neuroservo-gateway"), "--config",
+         write("gw.yaml", "tau_max: 2000\naxis_max: [100, 100, 100, 100, 100, 100, 0.5, 0.5, 0.5, "
+                          "0.5]\ndeadline_s: 2.5\ninputs: [{name: pfc, topic: pfc/torque}]\n")},
+        "gateway.log");
+  std::atomic<bool> stop{false};
+  std::thread v1([&] { fake_v1(*node_, stop, [](std::uint64_t) { return still_state(true); }); });
+  auto& cal = calibrate({"--settle-steps", "2", "--timeout-s", "10", "--axes", "0,1,2,3,4,5"});
+  const auto done = cal.wait(30s);
+  stop = true;
+  v1.join();
+  ASSERT_TRUE(done) << logs();
+  EXPECT_NE(cal.exit_code(), 0);
+  EXPECT_NE(cal.output().find("the gateway saturated"), std::string::npos) << logs();
+  EXPECT_FALSE(fs::exists(out()));
+}
+
+TEST_F(CalibrateTest, ChecksItsOptions) {
+  auto& bad_out = start({bin("neuroservo"), "calibrate", "--out", (dir_ / "no/such/cal.yaml").string(),
+                         "--base", source("deploy/config/calibration.yaml")},
+                        "bad_out.log");
+  ASSERT_TRUE(bad_out.wait(20s));
+  EXPECT_NE(bad_out.exit_code(), 0);
+  EXPECT_NE(bad_out.output().find("--out: folder"), std::string::npos) << bad_out.output();
+  auto& bad_axis = start({bin("neuroservo"), "calibrate", "--out", out(), "--base",
+                          source("deploy/config/calibration.yaml"), "--axes", "0,10"},
+                         "bad_axis.log");
+  ASSERT_TRUE(bad_axis.wait(20s));
+  EXPECT_NE(bad_axis.exit_code(), 0);
+  EXPECT_NE(bad_axis.output().find("--axes"), std::string::npos) << bad_axis.output();
+}

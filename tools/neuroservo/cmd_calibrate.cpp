@@ -4,7 +4,7 @@
 /// (never rig/truth), and stands where the planner would (publishes msg::Torque on pfc/torque, one
 /// per v1/state step, like neuroservo-driver does on rig/truth).
 ///
-/// Per axis j of the 10-D drive (SPEC §1 order) it plays a +step and a −step: `rate` for
+/// Per axis j of the 10-D drive (SPEC §1 order; --axes, default all 10) it plays a +step and a −step: `rate` for
 /// `--drive-steps` steps (rate = step / (drive_steps · period)), then `--settle-steps` of zero
 /// drive so the axis lag decays. The commanded displacement is rate · drive_steps · period (a
 /// first-order velocity lag preserves the integral of the command). The feature change between
@@ -27,6 +27,7 @@
 #include <chrono>
 #include <cmath>
 #include <ctime>
+#include <filesystem>
 #include <iomanip>
 #include <iostream>
 #include <memory>
@@ -217,6 +218,11 @@ std::string utc_now() {
 int run_calibration(const Args& a) {
   io::install_signal_handlers();
   const regions::Calibration base = regions::load_calibration(a.base);
+  // Fail before moving anything if the result could not be written.
+  const auto out_dir = std::filesystem::absolute(a.out).parent_path();
+  if (!std::filesystem::is_directory(out_dir)) {
+    throw std::runtime_error("--out: folder " + out_dir.string() + " does not exist");
+  }
   std::string participant = a.participant;
   if (participant.empty()) {
     const char* env = std::getenv("NEUROSERVO_DDS_PARTICIPANT");
@@ -423,10 +429,13 @@ neuroservo::cli::Registration reg{
           ->check(CLI::PositiveNumber);
       app.footer(
           "Stands where the planner would: publishes pfc/torque once per v1/state step (start rig,\n"
-          "gateway and v1 first). For each of the 10 axes it drives a +step and a -step, then\n"
-          "regresses J_u (4x3 px/um; from a and from b, written as their mean) and J_alpha per\n"
-          "object (2x2 rad/rad) by least squares, printing each fit's RMS residual. Fails if v1\n"
-          "never reports valid features or a fit is rank deficient. Exit status 0 on success.");
+          "gateway and v1 first). For each axis of --axes (default all 10) it drives a +step and a\n"
+          "-step, then "
+          "regresses J_u (4x3 px/um; from a and from b, written as their\n"
+          "mean) and J_alpha per object (2x2 rad/rad) by least squares, printing each fit's RMS\n"
+          "residual. Radii are measured; v0_px and length_um are copied from --base. Fails if v1\n"
+          "never reports valid features, a fit is rank deficient, or the gateway saturated a move.\n"
+          "Exit status 0 on success.");
       return [a]() -> int { return run_calibration(*a); };
     }};
 
