@@ -207,6 +207,12 @@ TEST(Dataset, VhLabelsAreTheShortestDistanceOfTheStoredCylinders) {
       EXPECT_LT((vec3(s, i) - d.s).norm(), 1.0) << i;
     }
   }
+  // On exact features the classical VH teacher reproduces the truth labels.
+  const Array st = read(f, "s_teacher"), tv = read(f, "teacher_valid");
+  for (int i = 0; i < kCount; ++i) {
+    EXPECT_EQ(tv(i), 1.0) << i;
+    EXPECT_LT((vec3(st, i) - vec3(s, i)).norm(), 1e-3) << i;
+  }
   std::vector<double> J(12);
   f.openAttribute("J_u").read(H5::PredType::NATIVE_DOUBLE, J.data());
   EXPECT_GT(std::abs(J[0]) + std::abs(J[1]), 0.0);  // calibration Jacobian stored

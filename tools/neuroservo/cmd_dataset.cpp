@@ -32,6 +32,7 @@
 #include "neuroservo/geometry/spherical.hpp"
 #include "neuroservo/regions/calibration.hpp"
 #include "neuroservo/regions/cerebellum.hpp"
+#include "neuroservo/regions/high_visual_cortex.hpp"
 #include "neuroservo/regions/planning.hpp"
 #include "neuroservo/regions/prediction.hpp"
 #include "neuroservo/sim/render.hpp"
@@ -411,8 +412,11 @@ void gen_vh(Context& c, const fs::path& path) {
   PoseSampler poses(c, 2);
   sim::Rig rig(c.rig_cfg);
   rig.set_closest_distance(c.distance);
-  std::vector<double> x, s, sph, pa, pb, ca, cb, Ja;
-  std::vector<std::uint8_t> overlap;
+  // The classical VH pipeline on the same x (eqs. 9–11, exact calibration): the reference an SNN
+  // is compared with, stored beside the truth labels.
+  const regions::HighVisualCortexTeacher teacher(c.calibration, {});
+  std::vector<double> x, s, sph, pa, pb, ca, cb, Ja, s_teacher;
+  std::vector<std::uint8_t> overlap, teacher_valid;
   Progress bar("vh", n);
   long done = 0, skipped = 0;
   while (done < n) {
@@ -423,6 +427,9 @@ void gen_vh(Context& c, const fs::path& path) {
       continue;
     }
     append(x, t.x.transpose());
+    const regions::DistanceEstimate est = teacher.estimate(t.x);
+    append(s_teacher, (est.valid ? est.s : Eigen::Vector3d::Zero()).transpose());
+    teacher_valid.push_back(est.valid ? 1 : 0);
     append(s, t.closest->s.transpose());
     const geometry::Spherical sp = geometry::to_spherical(t.closest->s);
     sph.insert(sph.end(), {t.closest->r, sp.theta, sp.phi});
@@ -451,6 +458,10 @@ void gen_vh(Context& c, const fs::path& path) {
   f.write("pb", pb, {N, 3}, "µm", "closest point on b (world frame)");
   f.write("cylinder_a", ca, {N, 2, 3}, "µm, -", "true cylinder a: [end-face centre p; unit axis d]");
   f.write("cylinder_b", cb, {N, 2, 3}, "µm, -", "true cylinder b: [end-face centre p; unit axis d]");
+  f.write("s_teacher", s_teacher, {N, 3}, "µm",
+          "regions::HighVisualCortexTeacher (eqs. 9-11) on x with the exact calibration; 0 where "
+          "teacher_valid = 0 (not a label: the classical reference)");
+  f.write("teacher_valid", teacher_valid, {N}, "", "1 when the teacher's estimate is valid");
   f.write("J_alpha", Ja, {N, 2, 2, 2}, "rad/rad",
           "ᶜᵅJ_w at the sample's pose [object, (α1, α2), (yaw, pitch)]");
 }
