@@ -5,15 +5,12 @@
 # The result goes to runs/calibration.yaml (relative to where you launch); copy it over
 # deploy/config/calibration.yaml to make the other services use it. On a real rig, replace the rig
 # service with the rig's driver; the procedure is the same (calibrate never reads rig/truth).
-# --axes leaves out b's yaw and pitch (J_alpha_b is then kept from --base): driving b's yaw from
-# the default start pose crashes the simulated rig's renderer (SIGSEGV in
-# sim::detail::add_coverage, seen 2026-12-12). Drop --axes once that is fixed.
 stop_timeout_s: 5
 services:
   - name: calibrate
     exec: neuroservo
     args: [calibrate, --out, runs/calibration.yaml, --base, "${LAUNCH_DIR}/config/calibration.yaml",
-           --period-s, "0.05", --axes, "0,1,2,3,4,5,6,7"]
+           --period-s, "0.05"]
     main: true
   - name: gateway
     exec: neuroservo-gateway

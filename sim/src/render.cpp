@@ -132,9 +132,13 @@ void add_coverage(const ConvexPolygon& P, int ox, int oy, int k, float weight, c
         // Sample c of this tile row is centred at x0 + (c + 0.5)/k − 0.5.
         const double clo = std::ceil((xl - x0 + 0.5) * k - 0.5);
         const double chi = std::floor((xr - x0 + 0.5) * k - 0.5);
+        // Reject empty, NaN and wholly-outside spans in double: converting an out-of-range value
+        // to int is undefined (it gave INT_MIN and a fill far before the row, seen when b's yaw
+        // moved a nearly vertical edge: |e.x| just above 1e-12 makes xl/xr huge).
+        if (!(clo <= chi) || clo > double(S - 1) || chi < 0.0) continue;
         const int c0 = int(std::max(0.0, clo));
         const int c1 = int(std::min(double(S - 1), chi));
-        if (c0 <= c1) std::fill(ss.ptr<uchar>(r) + c0, ss.ptr<uchar>(r) + c1 + 1, uchar(255));
+        std::fill(ss.ptr<uchar>(r) + c0, ss.ptr<uchar>(r) + c1 + 1, uchar(255));
       }
       cv::resize(ss, small, cv::Size(T, T), 0, 0, cv::INTER_AREA);
       for (int y = 0; y < T; ++y) {

@@ -115,9 +115,7 @@ TEST_F(CalibrateTest, RegressedJacobianMatchesTheSimulatorsExactOne) {
   start({bin("neuroservo-gateway"), "--config", source("deploy/config/calibrate/gateway.yaml")},
         "gateway.log");
   start({bin("neuroservo-v1"), "--config", source("deploy/config/teacher/v1.yaml")}, "v1.log");
-  // b's rotations are left out: driving b's yaw from the default start pose crashes the rig's
-  // renderer (SIGSEGV in sim::detail::add_coverage; reported), so J_alpha_b keeps --base's value.
-  auto& cal = calibrate({"--period-s", "0.05", "--axes", "0,1,2,3,4,5,6,7"});
+  auto& cal = calibrate({"--period-s", "0.05"});  // all 10 axes
   ASSERT_TRUE(cal.wait(100s)) << "calibrate did not finish\n" << logs();
   ASSERT_EQ(cal.exit_code(), 0) << logs();
   const std::string output = cal.output();
@@ -150,8 +148,9 @@ TEST_F(CalibrateTest, RegressedJacobianMatchesTheSimulatorsExactOne) {
   EXPECT_NEAR(c.radius_um[0], first_truth->a().radius(), 0.05 * first_truth->a().radius());
   EXPECT_NEAR(c.radius_um[1], first_truth->b().radius(), 0.05 * first_truth->b().radius());
   // J_alpha of a at the start pose: regressed close to the exact one, signs included.
-  for (int o = 0; o < 1; ++o) {  // a only (see --axes above)
-    const auto* ja = first_truth->jacobian_alpha_a().data();
+  for (int o = 0; o < 2; ++o) {
+    const auto* ja = o == 0 ? first_truth->jacobian_alpha_a().data()
+                            : first_truth->jacobian_alpha_b().data();
     Eigen::Matrix2d exact_alpha;
     exact_alpha << ja[0], ja[1], ja[2], ja[3];
     const double rel_alpha = (c.J_alpha[o] - exact_alpha).norm() / exact_alpha.norm();
