@@ -29,7 +29,7 @@ using namespace std::chrono_literals;
 
 namespace {
 
-int test_domain() { return 10 + static_cast<int>(getpid() % 60); }
+int test_domain() { return neuroservo::testing::test_domain(10); }
 
 class CalibrateTest : public ::testing::Test {
  protected:

@@ -15,7 +15,7 @@ using namespace std::chrono_literals;
 
 namespace {
 const std::string kProfiles = std::string(NEUROSERVO_SOURCE_DIR) + "/tests/dds/profiles.xml";
-int domain() { return 100 + static_cast<int>(getpid() % 40); }
+int domain() { return neuroservo::testing::test_domain(100); }
 dds::NodeOptions opts() { return {kProfiles, "loopback"}; }
 
 template <class F>

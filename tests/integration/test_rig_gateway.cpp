@@ -22,7 +22,7 @@ using namespace std::chrono_literals;
 namespace {
 
 /// A domain id of this test process's own (tests run as separate processes under ctest).
-int test_domain() { return 150 + static_cast<int>(getpid() % 70); }
+int test_domain() { return neuroservo::testing::test_domain(150); }
 
 class RigGatewayTest : public ::testing::Test {
  protected:

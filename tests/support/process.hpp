@@ -1,5 +1,7 @@
 #pragma once
 // Test support: child processes with captured output, and cleanup of Fast DDS shared memory.
+#include <gtest/gtest.h>
+
 #include <fcntl.h>
 #include <signal.h>
 #include <sys/prctl.h>
@@ -24,6 +26,23 @@ inline std::string bin(const std::string& name) {
 }
 inline std::string source(const std::string& rel) {
   return std::string(NEUROSERVO_SOURCE_DIR) + "/" + rel;
+}
+
+/// A DDS domain id of the running test case's own: `base` + the case's index in its suite. ctest
+/// runs every case as its own process, up to -j at once; ids taken from the pid modulo a range can
+/// collide (seen: two cases of one suite met on one domain), fixed per-case ids cannot. Each test
+/// suite that uses DDS gets its own base (tests/README.md lists them).
+inline int test_domain(int base) {
+  const auto* ut = ::testing::UnitTest::GetInstance();
+  const auto* suite = ut->current_test_suite();
+  const auto* info = ut->current_test_info();
+  int index = 0;
+  if (suite && info) {
+    for (int i = 0; i < suite->total_test_count(); ++i) {
+      if (std::string(suite->GetTestInfo(i)->name()) == info->name()) index = i;
+    }
+  }
+  return base + index;
 }
 
 /// A child process whose stdout+stderr go to a file; killed (SIGKILL) on destruction if running.

@@ -25,7 +25,7 @@ using namespace std::chrono_literals;
 
 namespace {
 
-int test_domain() { return 80 + static_cast<int>(getpid() % 60); }
+int test_domain() { return neuroservo::testing::test_domain(80); }
 
 constexpr int kSteps = 40;
 
