@@ -77,16 +77,25 @@ class CalibrateTest : public ::testing::Test {
 
 /// Stands where v1 would: publishes `state(k)` for step k, waits for calibrate's Torque of step k,
 /// then goes on to k + 1 (re-publishing a step whose answer is late), until `stop`.
+/// Publishes v1/state and advances a step when calibrate's torque for it arrives, or, with
+/// `through_gateway`, when the gateway's command for it arrives (lockstep as with a rig: nothing
+/// moves on before the gateway carries the drive).
 void fake_v1(dds::Node& node, std::atomic<bool>& stop,
-             const std::function<msg::ObjectState(std::uint64_t)>& state) {
+             const std::function<msg::ObjectState(std::uint64_t)>& state,
+             bool through_gateway = false) {
   dds::Writer<msg::ObjectState> writer(node, msg::topic::kState, "state");
   dds::Reader<msg::Torque> torque(node, msg::topic::kPlanTorque, "control");
+  dds::Reader<msg::Command> command(node, msg::topic::kCommand, "control");
   std::uint64_t k = 0;
   while (!stop) {
     msg::ObjectState s = state(k);
     s.header(msg::make_header(k, "fake-v1"));
     writer.write(s);
-    if (auto t = torque.wait_take(100ms); t && t->header().step() == k) ++k;
+    if (through_gateway) {
+      if (auto c = command.wait_take(100ms); c && c->header().step() == k) ++k;
+    } else if (auto t = torque.wait_take(100ms); t && t->header().step() == k) {
+      ++k;
+    }
   }
 }
 
@@ -204,7 +213,9 @@ TEST_F(CalibrateTest, RefusesARunTheGatewaySaturated) {
                           "0.5]\ndeadline_s: 2.5\ninputs: [{name: pfc, topic: pfc/torque}]\n")},
         "gateway.log");
   std::atomic<bool> stop{false};
-  std::thread v1([&] { fake_v1(*node_, stop, [](std::uint64_t) { return still_state(true); }); });
+  std::thread v1([&] {
+    fake_v1(*node_, stop, [](std::uint64_t) { return still_state(true); }, /*through_gateway=*/true);
+  });
   auto& cal = calibrate({"--settle-steps", "2", "--timeout-s", "10", "--axes", "0,1,2,3,4,5"});
   const auto done = cal.wait(30s);
   stop = true;
