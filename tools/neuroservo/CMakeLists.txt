@@ -7,7 +7,7 @@ target_link_libraries(neuroservo PRIVATE ${HDF5_CXX_LIBRARIES} ${HDF5_LIBRARIES}
 target_link_libraries(neuroservo PRIVATE neuroservo::io CLI11::CLI11 nlohmann_json::nlohmann_json spdlog::spdlog
                       Threads::Threads)
 # Libraries the sub-commands use are linked where they exist, so a partial tree still builds.
-foreach(lib io dds msgs service geometry control vision regions sim snn)
+foreach(lib io dds msgs service geometry control vision regions sim snn gateway evaluation)
   if(TARGET neuroservo_${lib})
     target_link_libraries(neuroservo PRIVATE neuroservo::${lib})
   endif()

@@ -49,6 +49,10 @@ void PlanningTeacher::set_params(const Params& params) {
   if (params.alpha_jacobian != "current" && params.alpha_jacobian != "calibrated")
     throw std::invalid_argument("PlanningTeacher::Params.alpha_jacobian must be one of [current, "
                                 "calibrated], got '" + params.alpha_jacobian + "'");
+  if (params.saturation != "priority" && params.saturation != "attraction_first" &&
+      params.saturation != "joint")
+    throw std::invalid_argument("PlanningTeacher::Params.saturation must be one of [priority, "
+                                "attraction_first, joint], got '" + params.saturation + "'");
   if (params.max_blind_steps < 0 || params.max_blind_steps > 10000)
     throw std::invalid_argument("PlanningTeacher::Params.max_blind_steps must be in [0, 10000], "
                                 "got " + std::to_string(params.max_blind_steps));
@@ -145,7 +149,17 @@ control::PlannerOutput PlanningTeacher::step(std::uint64_t k, const Eigen::Matri
   }
   const auto preds = summary ? predictions(*summary) : std::vector<control::PredictedDistance>{};
   out.tau_p2 = predictive_->drive(preds);
-  out.tau_p = control::saturate_norm(out.tau_p1 + out.tau_p2, params_.tau_max);
+  if (params_.saturation == "joint") {
+    out.tau_p = control::saturate_norm(out.tau_p1 + out.tau_p2, params_.tau_max);
+  } else if (params_.saturation == "attraction_first") {
+    out.tau_p = control::saturate_norm(control::saturate_norm(out.tau_p1, params_.tau_max) + out.tau_p2,
+                                       params_.tau_max);
+  } else {  // priority
+    const Eigen::VectorXd rep = control::saturate_norm(out.tau_p2, params_.tau_max);
+    const double left = std::max(0.0, params_.tau_max - rep.norm());
+    out.tau_p = rep + (left > 0.0 ? control::saturate_norm(out.tau_p1, left)
+                                  : Eigen::VectorXd::Zero(out.tau_p1.size()).eval());
+  }
   return out;
 }
 

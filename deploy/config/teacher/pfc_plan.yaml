@@ -2,3 +2,4 @@ backend: teacher
 calibration: ../calibration.yaml
 gains: ../../../config/control/gains.yaml
 deadline_s: 0.5           # then plan without prediction (health says so)
+saturation: priority      # eq. 19: the predictive repulsion keeps its share (regions/planning.hpp)

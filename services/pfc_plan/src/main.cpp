@@ -10,6 +10,7 @@
 ///   calibration: FILE    relative to this file (default deploy/config/calibration.yaml)
 ///   gains: FILE          relative to this file (default config/control/gains.yaml)
 ///   deadline_s: 0.2      wait for pfc/prediction of the same step at most this long
+///   saturation: priority   eq. 19 bound: priority | attraction_first | joint (regions/planning.hpp)
 ///   max_blind_steps: 10  no attraction for an object whose views stay unreliable longer
 #include <neuroservo/io/runtime.hpp>
 #include <neuroservo/regions/planning.hpp>
@@ -42,6 +43,8 @@ int main(int argc, char** argv) {
         const double deadline_s = cfg.get_positive("deadline_s", 0.2);
         p.max_blind_steps =
             static_cast<int>(cfg.get_in("max_blind_steps", p.max_blind_steps, 0, 10000));
+        p.saturation = cfg.get_choice("saturation", p.saturation,
+                                      {"priority", "attraction_first", "joint"});
         cfg.finish();
         regions::PlanningTeacher planner(cal, p);
         const auto deadline = std::chrono::duration_cast<Clock::duration>(

@@ -48,6 +48,18 @@ class PlanningTeacher {
     /// attraction (its x_t entries are then v1's extrapolation, which drifts: chasing it drives
     /// the object away blind). The repulsion terms still act. In [0, 10000].
     int max_blind_steps = 10;
+    /// How eq. 19 bounds τ_p = τ_p1 + τ_p2 to τ_max:
+    ///  - "priority" (default): the predictive repulsion keeps its share, τ_p = τ_p2' +
+    ///    sat(τ_p1, τ_max − |τ_p2'|) with τ_p2' = sat(τ_p2, τ_max): the attraction gets what the
+    ///    avoidance leaves of the budget (task-priority control);
+    ///  - "attraction_first": sat(sat(τ_p1) + τ_p2), the attraction bounded before the sum;
+    ///  - "joint": sat(τ_p1 + τ_p2), eq. 19 as the paper writes it.
+    /// Why not "joint": the Ziegler–Nichols PI (K_ai ≈ 13.7 /s, ≈ 20 µm per px) asks for
+    /// |τ_p1| ≈ 68 000 on a 230 px error, 34 τ_max, so scaling the sum leaves τ_p2 a few per cent
+    /// and the prediction does nothing: measured with `neuroservo eval avoidance --perception
+    /// features` (seed 1, 40 episodes) the predictive loop then intruded deeper than the baseline
+    /// (mean 253 vs 206 µm); "priority" with the same gains gave 134 µm (docs/evaluation.md).
+    std::string saturation = "priority";
   };
   /// Throws std::invalid_argument naming the bad parameter.
   PlanningTeacher(const Calibration& calibration, const Params& params);

@@ -1,0 +1,63 @@
+#pragma once
+/// @file report.hpp
+/// Scores of the avoidance evaluation: per-controller aggregates over episodes, the paired
+/// predictive-vs-baseline comparison the issue asks for, and the file formats (JSON summary, one
+/// CSV trace per episode and controller; layout in docs/evaluation.md).
+#include <iosfwd>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include <neuroservo/evaluation/closed_loop.hpp>
+
+namespace neuroservo::evaluation {
+
+/// Aggregates of one controller over its episodes.
+struct ControllerSummary {
+  int episodes = 0;
+  int episodes_with_collision = 0;
+  int collision_steps = 0;
+  int episodes_intruding = 0;        ///< r_min ≤ s_T
+  double mean_deepest_intrusion_um = 0.0;  ///< over all episodes (0 where none)
+  double max_deepest_intrusion_um = 0.0;
+  double mean_r_min_um = 0.0, min_r_min_um = 0.0;
+  double mean_steps_inside = 0.0;
+  int goals_reached = 0;
+  double goal_reach_rate = 0.0;
+  double mean_steps_to_goal = 0.0;   ///< over reached episodes (NaN when none)
+  double median_steps_to_goal = 0.0;
+  double mean_final_goal_error_px = 0.0;
+  double mean_blind_steps = 0.0;
+  int safe_stops = 0;
+};
+
+ControllerSummary summarise(const std::vector<EpisodeResult>& results);
+
+/// Paired comparison over the episodes both controllers ran (matched by episode index).
+struct Comparison {
+  int paired_episodes = 0;
+  /// Episodes where either controller came inside s_T, and the mean deepest intrusion of each
+  /// over them (the issue's measure); ratio = predictive / baseline (NaN when the baseline's is 0).
+  int episodes_either_intrudes = 0;
+  double predictive_mean_intrusion_um = 0.0, baseline_mean_intrusion_um = 0.0;
+  double ratio = NAN;
+  int predictive_shallower = 0;  ///< paired episodes where predictive's intrusion < baseline's
+  int predictive_deeper = 0;
+};
+
+Comparison compare(const std::vector<EpisodeResult>& predictive,
+                   const std::vector<EpisodeResult>& baseline);
+
+nlohmann::json to_json(const ControllerSummary& s);
+nlohmann::json to_json(const Comparison& c);
+/// One episode's scores (no trace).
+nlohmann::json to_json(const EpisodeResult& r);
+
+/// Header and rows of a trace CSV (one row per step; columns documented in docs/evaluation.md).
+void write_trace_csv(std::ostream& out, const EpisodeResult& r);
+/// Writes the trace to `path` through `path.part`, renamed when complete. Throws
+/// std::runtime_error naming the path when it cannot be written.
+void save_trace_csv(const std::string& path, const EpisodeResult& r);
+
+}  // namespace neuroservo::evaluation

@@ -1,0 +1,193 @@
+#include "neuroservo/evaluation/report.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <ostream>
+#include <stdexcept>
+
+namespace neuroservo::evaluation {
+
+namespace {
+
+/// JSON has no NaN: unknown values are null.
+nlohmann::json num(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
+
+double mean(const std::vector<double>& v) {
+  if (v.empty()) return NAN;
+  double s = 0.0;
+  for (double x : v) s += x;
+  return s / static_cast<double>(v.size());
+}
+
+double median(std::vector<double> v) {
+  if (v.empty()) return NAN;
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+}  // namespace
+
+ControllerSummary summarise(const std::vector<EpisodeResult>& results) {
+  ControllerSummary s;
+  s.episodes = static_cast<int>(results.size());
+  std::vector<double> intr, rmin, inside, to_goal, err, blind;
+  for (const auto& r : results) {
+    if (r.collision_steps > 0) ++s.episodes_with_collision;
+    s.collision_steps += r.collision_steps;
+    if (r.deepest_intrusion_um > 0.0) ++s.episodes_intruding;
+    intr.push_back(r.deepest_intrusion_um);
+    if (std::isfinite(r.r_min)) rmin.push_back(r.r_min);
+    inside.push_back(r.steps_inside);
+    if (r.goal_reached) {
+      ++s.goals_reached;
+      to_goal.push_back(r.steps_to_goal);
+    }
+    if (std::isfinite(r.goal_error_px)) err.push_back(r.goal_error_px);
+    blind.push_back(r.blind_steps);
+    s.safe_stops += r.safe_stops;
+  }
+  s.mean_deepest_intrusion_um = intr.empty() ? 0.0 : mean(intr);
+  s.max_deepest_intrusion_um = intr.empty() ? 0.0 : *std::max_element(intr.begin(), intr.end());
+  s.mean_r_min_um = mean(rmin);
+  s.min_r_min_um = rmin.empty() ? NAN : *std::min_element(rmin.begin(), rmin.end());
+  s.mean_steps_inside = mean(inside);
+  s.goal_reach_rate = s.episodes ? static_cast<double>(s.goals_reached) / s.episodes : NAN;
+  s.mean_steps_to_goal = mean(to_goal);
+  s.median_steps_to_goal = median(to_goal);
+  s.mean_final_goal_error_px = mean(err);
+  s.mean_blind_steps = mean(blind);
+  return s;
+}
+
+Comparison compare(const std::vector<EpisodeResult>& predictive,
+                   const std::vector<EpisodeResult>& baseline) {
+  std::map<int, const EpisodeResult*> base;
+  for (const auto& r : baseline) base[r.episode] = &r;
+  Comparison c;
+  std::vector<double> p_in, b_in;
+  for (const auto& p : predictive) {
+    const auto it = base.find(p.episode);
+    if (it == base.end()) continue;
+    const EpisodeResult& b = *it->second;
+    ++c.paired_episodes;
+    if (p.deepest_intrusion_um < b.deepest_intrusion_um) ++c.predictive_shallower;
+    if (p.deepest_intrusion_um > b.deepest_intrusion_um) ++c.predictive_deeper;
+    if (p.deepest_intrusion_um > 0.0 || b.deepest_intrusion_um > 0.0) {
+      p_in.push_back(p.deepest_intrusion_um);
+      b_in.push_back(b.deepest_intrusion_um);
+    }
+  }
+  c.episodes_either_intrudes = static_cast<int>(p_in.size());
+  c.predictive_mean_intrusion_um = p_in.empty() ? 0.0 : mean(p_in);
+  c.baseline_mean_intrusion_um = b_in.empty() ? 0.0 : mean(b_in);
+  c.ratio = c.baseline_mean_intrusion_um > 0.0
+                ? c.predictive_mean_intrusion_um / c.baseline_mean_intrusion_um
+                : NAN;
+  return c;
+}
+
+nlohmann::json to_json(const ControllerSummary& s) {
+  return {{"episodes", s.episodes},
+          {"episodes_with_collision", s.episodes_with_collision},
+          {"collision_steps", s.collision_steps},
+          {"episodes_intruding", s.episodes_intruding},
+          {"mean_deepest_intrusion_um", num(s.mean_deepest_intrusion_um)},
+          {"max_deepest_intrusion_um", num(s.max_deepest_intrusion_um)},
+          {"mean_r_min_um", num(s.mean_r_min_um)},
+          {"min_r_min_um", num(s.min_r_min_um)},
+          {"mean_steps_inside", num(s.mean_steps_inside)},
+          {"goals_reached", s.goals_reached},
+          {"goal_reach_rate", num(s.goal_reach_rate)},
+          {"mean_steps_to_goal", num(s.mean_steps_to_goal)},
+          {"median_steps_to_goal", num(s.median_steps_to_goal)},
+          {"mean_final_goal_error_px", num(s.mean_final_goal_error_px)},
+          {"mean_blind_steps", num(s.mean_blind_steps)},
+          {"safe_stops", s.safe_stops}};
+}
+
+nlohmann::json to_json(const Comparison& c) {
+  return {{"paired_episodes", c.paired_episodes},
+          {"episodes_either_intrudes", c.episodes_either_intrudes},
+          {"predictive_mean_intrusion_um", num(c.predictive_mean_intrusion_um)},
+          {"baseline_mean_intrusion_um", num(c.baseline_mean_intrusion_um)},
+          {"ratio_predictive_to_baseline", num(c.ratio)},
+          {"predictive_shallower", c.predictive_shallower},
+          {"predictive_deeper", c.predictive_deeper}};
+}
+
+nlohmann::json to_json(const EpisodeResult& r) {
+  return {{"episode", r.episode},
+          {"controller", to_string(r.controller)},
+          {"perception", to_string(r.perception)},
+          {"crossing", r.crossing},
+          {"straight_path_gap_um", num(r.straight_path_gap_um)},
+          {"steps", r.steps},
+          {"collision_steps", r.collision_steps},
+          {"r_start_um", num(r.r_start)},
+          {"r_min_um", num(r.r_min)},
+          {"deepest_intrusion_um", num(r.deepest_intrusion_um)},
+          {"steps_inside", r.steps_inside},
+          {"goal_reached", r.goal_reached},
+          {"steps_to_goal", r.steps_to_goal},
+          {"goal_error_px_start", num(r.goal_error_px_start)},
+          {"goal_error_px", num(r.goal_error_px)},
+          {"goal_error_rad", num(r.goal_error_rad)},
+          {"blind_steps", r.blind_steps},
+          {"safe_stops", r.safe_stops}};
+}
+
+void write_trace_csv(std::ostream& out, const EpisodeResult& r) {
+  out << "k,r_um,s_x_um,s_y_um,s_z_um,overlap,r_est_um,r_pred_um,sigma_pred_um,goal_error_px,"
+         "goal_error_rad,valid_a1,valid_a2,valid_b1,valid_b2,tau_attraction,tau_predictive,"
+         "tau_reactive";
+  for (int i = 0; i < 10; ++i) out << ",tau_" << i;
+  out << ",safe_stop\n";
+  out << std::setprecision(9);
+  auto f = [&](double v) -> std::ostream& {
+    if (std::isfinite(v)) out << v;  // empty field = unknown
+    return out;
+  };
+  for (const StepRecord& s : r.trace) {
+    out << s.k << ',';
+    f(s.r) << ',';
+    f(s.s.x()) << ',';
+    f(s.s.y()) << ',';
+    f(s.s.z()) << ',' << (s.overlap ? 1 : 0) << ',';
+    f(s.r_est) << ',';
+    f(s.r_pred) << ',';
+    f(s.sigma_pred) << ',';
+    f(s.goal_error_px) << ',';
+    f(s.goal_error_rad);
+    for (bool v : s.views_valid) out << ',' << (v ? 1 : 0);
+    out << ',';
+    f(s.tau_attraction) << ',';
+    f(s.tau_predictive) << ',';
+    f(s.tau_reactive);
+    for (int i = 0; i < 10; ++i) {
+      out << ',';
+      f(s.tau[i]);
+    }
+    out << ',' << (s.safe_stop ? 1 : 0) << '\n';
+  }
+}
+
+void save_trace_csv(const std::string& path, const EpisodeResult& r) {
+  const std::string part = path + ".part";
+  {
+    std::ofstream out(part);
+    if (!out) throw std::runtime_error("cannot write " + part);
+    write_trace_csv(out, r);
+    out.flush();
+    if (!out) throw std::runtime_error("error writing " + part);
+  }
+  std::error_code ec;
+  std::filesystem::rename(part, path, ec);
+  if (ec) throw std::runtime_error("cannot rename " + part + " to " + path + ": " + ec.message());
+}
+
+}  // namespace neuroservo::evaluation

@@ -1,0 +1,10 @@
+# The in-process closed loop (common/evaluation) and `neuroservo eval avoidance`.
+if(TARGET neuroservo_evaluation)
+  neuroservo_test(test_evaluation
+    SOURCES test_evaluation.cpp
+    DEPS neuroservo::evaluation neuroservo::sim nlohmann_json::nlohmann_json
+    TIMEOUT 600)
+  if(TARGET neuroservo)
+    add_dependencies(test_evaluation neuroservo)
+  endif()
+endif()

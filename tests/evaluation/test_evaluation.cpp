@@ -1,0 +1,259 @@
+/// The in-process teacher loop (evaluation::run_episode), its scores, and `neuroservo eval
+/// avoidance` end to end (files written, errors named). Perception "features" keeps these fast;
+/// the vision loop is exercised by one short episode.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include "neuroservo/control/gains.hpp"
+#include "neuroservo/evaluation/closed_loop.hpp"
+#include "neuroservo/evaluation/report.hpp"
+#include "neuroservo/regions/calibration.hpp"
+#include "neuroservo/sim/scenario.hpp"
+#include "neuroservo/sim/truth_distance.hpp"
+
+namespace fs = std::filesystem;
+using namespace neuroservo;
+using evaluation::Controller;
+using evaluation::Perception;
+
+namespace {
+
+const std::string kSource = NEUROSERVO_SOURCE_DIR;
+const std::string kCli = NEUROSERVO_BINARY_DIR "/bin/neuroservo";
+
+/// The teacher deployment's setup: both cameras binned 4x, the shipped calibration and gains.
+evaluation::LoopConfig teacher_config() {
+  evaluation::LoopConfig c;
+  for (auto& cam : c.rig.cameras) cam.downscale = 4;
+  c.calibration = regions::load_calibration(kSource + "/deploy/config/calibration.yaml");
+  c.gains = control::load_gains(kSource + "/config/control/gains.yaml");
+  c.axis_max.head<6>().setConstant(1000.0);
+  c.axis_max.tail<4>().setConstant(0.5);
+  return c;
+}
+
+/// The first `n` scenarios of seed 1, as the rig service plays them.
+std::vector<sim::Scenario> scenarios(const evaluation::LoopConfig& c, int n) {
+  sim::SamplerConfig sc;
+  sc.seed = 1;
+  sim::ScenarioSampler s(c.rig, sc);
+  s.set_closest_distance(sim::certified_closest_distance());
+  std::vector<sim::Scenario> out;
+  for (int i = 0; i < n; ++i) out.push_back(s.sample());
+  return out;
+}
+
+/// The first crossing scenario of seed 1 (without avoidance its straight path intrudes).
+sim::Scenario first_crossing(const evaluation::LoopConfig& c, int* index = nullptr) {
+  const auto sc = scenarios(c, 20);
+  for (int i = 0; i < static_cast<int>(sc.size()); ++i)
+    if (sc[i].crossing) {
+      if (index) *index = i;
+      return sc[i];
+    }
+  ADD_FAILURE() << "no crossing scenario among the first 20 of seed 1";
+  return sc[0];
+}
+
+struct Cli {
+  int rc = 0;
+  std::string output;
+};
+
+Cli cli(const std::string& args) {
+  const std::string cmd = "cd '" + kSource + "' && '" + kCli + "' " + args + " 2>&1";
+  Cli r;
+  FILE* p = popen(cmd.c_str(), "r");
+  if (!p) return {-1, "popen failed"};
+  char buf[4096];
+  std::size_t n;
+  while ((n = fread(buf, 1, sizeof buf, p)) > 0) r.output.append(buf, n);
+  const int st = pclose(p);
+  r.rc = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  return r;
+}
+
+fs::path temp_dir(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() /
+                     ("neuroservo_test_eval_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  return d;
+}
+
+}  // namespace
+
+TEST(ClosedLoop, PredictiveTeacherReachesTheGoalOfACrossingEpisodeWithoutCollision) {
+  const auto cfg = teacher_config();
+  const sim::Scenario sc = first_crossing(cfg);
+  const auto r = evaluation::run_episode(cfg, sc, 0, Controller::predictive, Perception::features);
+  EXPECT_EQ(r.collision_steps, 0);
+  EXPECT_TRUE(r.goal_reached) << "final goal error " << r.goal_error_px << " px";
+  EXPECT_GT(r.goal_error_px_start, 10 * cfg.goal_tolerance_px);  // a real move, not a no-op
+  EXPECT_LE(r.goal_error_px, cfg.goal_tolerance_px);
+  EXPECT_EQ(r.safe_stops, 0);
+  ASSERT_EQ(static_cast<int>(r.trace.size()), r.steps);
+  // Scores agree with the trace they summarise.
+  double r_min = INFINITY;
+  for (const auto& s : r.trace) r_min = std::min(r_min, s.r);
+  EXPECT_DOUBLE_EQ(r.r_min, r_min);
+  EXPECT_DOUBLE_EQ(r.deepest_intrusion_um, std::max(0.0, cfg.s_T - r_min));
+}
+
+TEST(ClosedLoop, BaselineComesCloserThanThePredictiveControllerOnACrossingEpisode) {
+  const auto cfg = teacher_config();
+  const sim::Scenario sc = first_crossing(cfg);
+  const auto p = evaluation::run_episode(cfg, sc, 0, Controller::predictive, Perception::features);
+  const auto b = evaluation::run_episode(cfg, sc, 0, Controller::baseline, Perception::features);
+  EXPECT_LT(b.r_min, cfg.s_T) << "the baseline acts only inside s_T: it must intrude here";
+  EXPECT_LT(b.r_min, p.r_min);
+  // The baseline has no predictive term.
+  for (const auto& s : b.trace) ASSERT_EQ(s.tau_predictive, 0.0);
+  for (const auto& s : b.trace) ASSERT_TRUE(std::isnan(s.r_pred));
+}
+
+TEST(ClosedLoop, ASecondRunGivesTheSameTrace) {
+  auto cfg = teacher_config();
+  cfg.max_steps = 30;
+  const sim::Scenario sc = first_crossing(cfg);
+  for (Perception per : {Perception::features, Perception::vision}) {
+    const auto a = evaluation::run_episode(cfg, sc, 0, Controller::predictive, per);
+    const auto b = evaluation::run_episode(cfg, sc, 0, Controller::predictive, per);
+    ASSERT_EQ(a.trace.size(), b.trace.size());
+    for (std::size_t i = 0; i < a.trace.size(); ++i) {
+      ASSERT_EQ(a.trace[i].r, b.trace[i].r) << to_string(per) << " step " << i;
+      ASSERT_EQ(a.trace[i].tau, b.trace[i].tau) << to_string(per) << " step " << i;
+    }
+  }
+}
+
+TEST(ClosedLoop, TheCommandRespectsTheGatewayBounds) {
+  auto cfg = teacher_config();
+  cfg.max_steps = 60;
+  const sim::Scenario sc = first_crossing(cfg);
+  for (Controller c : {Controller::predictive, Controller::baseline}) {
+    const auto r = evaluation::run_episode(cfg, sc, 0, c, Perception::features);
+    for (const auto& s : r.trace) {
+      ASSERT_LE(s.tau.norm(), cfg.tau_max * (1 + 1e-12));
+      for (int i = 0; i < 10; ++i) ASSERT_LE(std::abs(s.tau[i]), cfg.axis_max[i] * (1 + 1e-12));
+    }
+  }
+}
+
+TEST(ClosedLoop, BadConfigNamesTheField) {
+  auto cfg = teacher_config();
+  cfg.members = 0;
+  const sim::Scenario sc = scenarios(cfg, 1)[0];
+  try {
+    evaluation::run_episode(cfg, sc, 0, Controller::predictive, Perception::features);
+    FAIL() << "no throw";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("members"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(evaluation::controller_from_string("pid"), std::invalid_argument);
+  EXPECT_THROW(evaluation::perception_from_string("lidar"), std::invalid_argument);
+}
+
+TEST(Report, IntrusionIsAveragedOverTheEpisodesWhereEitherIntrudes) {
+  auto ep = [](int e, Controller c, double depth) {
+    evaluation::EpisodeResult r;
+    r.episode = e;
+    r.controller = c;
+    r.deepest_intrusion_um = depth;
+    r.r_min = 400.0 - depth;
+    return r;
+  };
+  // Episode 0: neither intrudes (left out); 1: both; 2: only the baseline; 3: unpaired.
+  const std::vector<evaluation::EpisodeResult> p = {ep(0, Controller::predictive, 0),
+                                                    ep(1, Controller::predictive, 20),
+                                                    ep(2, Controller::predictive, 0),
+                                                    ep(3, Controller::predictive, 90)};
+  const std::vector<evaluation::EpisodeResult> b = {ep(0, Controller::baseline, 0),
+                                                    ep(1, Controller::baseline, 100),
+                                                    ep(2, Controller::baseline, 60)};
+  const auto c = evaluation::compare(p, b);
+  EXPECT_EQ(c.paired_episodes, 3);
+  EXPECT_EQ(c.episodes_either_intrudes, 2);
+  EXPECT_DOUBLE_EQ(c.predictive_mean_intrusion_um, 10.0);
+  EXPECT_DOUBLE_EQ(c.baseline_mean_intrusion_um, 80.0);
+  EXPECT_DOUBLE_EQ(c.ratio, 0.125);
+  EXPECT_EQ(c.predictive_shallower, 2);
+  const auto s = evaluation::summarise(p);
+  EXPECT_EQ(s.episodes_intruding, 2);
+  EXPECT_DOUBLE_EQ(s.max_deepest_intrusion_um, 90.0);
+}
+
+TEST(Report, TraceCsvHasOneFieldPerColumnAndEmptyForUnknown) {
+  evaluation::EpisodeResult r;
+  evaluation::StepRecord s;
+  s.r = 512.5;  // r_est, r_pred, sigma_pred stay NaN
+  r.trace = {s, s};
+  std::ostringstream out;
+  evaluation::write_trace_csv(out, r);
+  std::istringstream in(out.str());
+  std::string header, row;
+  std::getline(in, header);
+  auto fields = [](const std::string& l) { return std::count(l.begin(), l.end(), ',') + 1; };
+  int rows = 0;
+  while (std::getline(in, row)) {
+    ++rows;
+    EXPECT_EQ(fields(row), fields(header));
+    EXPECT_NE(row.find("512.5"), std::string::npos);
+    EXPECT_NE(row.find(",,"), std::string::npos) << "NaN must be an empty field: " << row;
+    EXPECT_EQ(row.find("nan"), std::string::npos) << row;
+  }
+  EXPECT_EQ(rows, 2);
+}
+
+TEST(EvalCli, WritesASummaryAndATracePerRunAndRefusesToOverwrite) {
+  const fs::path out = temp_dir("cli");
+  const auto r = cli("eval avoidance --episodes 2 --perception features --max-steps 40 --jobs 2 --out " +
+                     out.string());
+  ASSERT_EQ(r.rc, 0) << r.output;
+  std::ifstream f(out / "summary.json");
+  ASSERT_TRUE(f) << r.output;
+  const auto j = nlohmann::json::parse(f);
+  EXPECT_EQ(j["episodes"], 2);
+  ASSERT_EQ(j["runs"].size(), 4u);
+  EXPECT_EQ(j["controllers"]["predictive"]["episodes"], 2);
+  EXPECT_EQ(j["controllers"]["baseline"]["episodes"], 2);
+  EXPECT_TRUE(j.contains("comparison"));
+  for (const auto& run : j["runs"]) {
+    char name[64];
+    std::snprintf(name, sizeof name, "episode_%04d_%s.csv", run["episode"].get<int>(),
+                  run["controller"].get<std::string>().c_str());
+    std::ifstream t(out / "traces" / name);
+    ASSERT_TRUE(t) << name;
+    int lines = 0;
+    for (std::string l; std::getline(t, l);) ++lines;
+    EXPECT_EQ(lines, run["steps"].get<int>() + 1) << name;  // header + one row per step
+  }
+  EXPECT_FALSE(fs::exists(out / "summary.json.part"));
+
+  const auto again = cli("eval avoidance --episodes 1 --perception features --out " + out.string());
+  EXPECT_EQ(again.rc, 1);
+  EXPECT_NE(again.output.find("--force"), std::string::npos) << again.output;
+  fs::remove_all(out);
+}
+
+TEST(EvalCli, RejectsBadOptionsNamingThem) {
+  const fs::path out = temp_dir("bad");
+  auto r = cli("eval avoidance --perception lidar --out " + out.string());
+  EXPECT_NE(r.rc, 0);
+  EXPECT_NE(r.output.find("--perception"), std::string::npos) << r.output;
+  r = cli("eval avoidance --episodes 1 --gains /nonexistent.yaml --out " + out.string());
+  EXPECT_EQ(r.rc, 1);
+  EXPECT_NE(r.output.find("--gains"), std::string::npos) << r.output;
+  r = cli("eval avoidance --episodes 1");
+  EXPECT_NE(r.rc, 0);
+  EXPECT_NE(r.output.find("--out"), std::string::npos) << r.output;
+  fs::remove_all(out);
+}

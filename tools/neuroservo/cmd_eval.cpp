@@ -1,0 +1,357 @@
+/// `neuroservo eval avoidance`: the paper's collision-avoidance comparison (Fig. 11) over seeded
+/// episodes. Each episode is a sim::ScenarioSampler start/goal pair (the same sequence the rig
+/// service plays with `scenario.episode: E`), run in lockstep in one process
+/// (evaluation::run_episode) once with the predictive controller and once with the baseline; the
+/// (episode, controller) runs are spread over --jobs threads. Writes DIR/summary.json and
+/// DIR/traces/episode_EEEE_<controller>.csv; tools/plot/fig11.py draws the figure from them.
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <memory>
+#include <mutex>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "command.hpp"
+#include "neuroservo/control/gains.hpp"
+#include "neuroservo/evaluation/closed_loop.hpp"
+#include "neuroservo/evaluation/report.hpp"
+#include "neuroservo/io/config.hpp"
+#include "neuroservo/io/runtime.hpp"
+#include "neuroservo/regions/calibration.hpp"
+#include "neuroservo/sim/scenario.hpp"
+#include "neuroservo/sim/truth_distance.hpp"
+#include <opencv2/core.hpp>
+
+namespace {
+
+using namespace neuroservo;
+namespace fs = std::filesystem;
+
+constexpr const char* kGenerator = "neuroservo eval avoidance 1";
+
+struct Options {
+  int episodes = 20;
+  int first_episode = 0;
+  std::uint64_t seed = 1;
+  std::string out;
+  std::string perception = "vision";
+  std::vector<std::string> controllers{"predictive", "baseline"};
+  int jobs = 0;
+  int max_steps = 400;
+  std::string rig_file = "deploy/config/teacher/rig.yaml";
+  std::string calibration_file = "deploy/config/calibration.yaml";
+  std::string gains_file = "config/control/gains.yaml";
+  std::string gateway_file = "deploy/config/teacher/gateway.yaml";
+  std::string saturation = "priority";
+  bool traces = true;
+  bool force = false;
+};
+
+std::string read_file(const std::string& path, const std::string& option) {
+  std::ifstream in(path);
+  if (!in)
+    throw std::runtime_error(option + ": cannot read '" + path +
+                             "' (run from the repository root or pass " + option + " FILE)");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+/// The rig service's config file (deploy/config/teacher/rig.yaml): rig, scenario, task, period_s
+/// and seed are used; mode, steps, frames and command_timeout_s belong to the service and are
+/// ignored here (lockstep in one process); scenario.episode is replaced by the episode range.
+void load_rig_file(const Options& o, evaluation::LoopConfig& lc, sim::SamplerConfig& sc) {
+  read_file(o.rig_file, "--rig");  // a readable-file error names the option
+  io::ConfigReader cfg = io::ConfigReader::from_file(o.rig_file);
+  cfg.get<std::string>("mode", "lockstep");
+  cfg.get<long long>("steps", 0);
+  cfg.get<bool>("frames", true);
+  cfg.get<double>("command_timeout_s", 1.0);
+  lc.period_s = cfg.get_positive("period_s", lc.period_s);
+  lc.render_seed = cfg.get<std::uint64_t>("seed", lc.render_seed);
+  if (auto node = cfg.raw("rig")) {
+    try {
+      lc.rig = sim::from_yaml(*node);
+    } catch (const std::invalid_argument& e) {
+      throw io::ConfigError(cfg.origin() + ": key 'rig': " + e.what());
+    }
+  }
+  if (auto node = cfg.raw("scenario")) {
+    YAML::Node copy = YAML::Clone(*node);
+    if (copy.IsMap() && copy["episode"]) copy.remove("episode");
+    try {
+      sc = sim::sampler_from_yaml(copy);
+    } catch (const std::invalid_argument& e) {
+      throw io::ConfigError(cfg.origin() + ": key 'scenario': " + e.what());
+    }
+  }
+  auto task = cfg.section("task");
+  lc.s_T = task.get_positive("s_T", lc.s_T);
+  lc.tau_max = task.get_positive("tau_max", lc.tau_max);
+  task.finish();
+  cfg.finish();
+  sc.s_T_um = lc.s_T;
+  sc.seed = o.seed;
+}
+
+/// The gateway's per-axis bound from its service config (tau_max comes from the task).
+void load_gateway_file(const Options& o, evaluation::LoopConfig& lc) {
+  read_file(o.gateway_file, "--gateway");
+  const YAML::Node root = YAML::LoadFile(o.gateway_file);
+  if (const YAML::Node a = root["axis_max"]) {
+    if (!a.IsSequence() || a.size() != 10)
+      throw io::ConfigError(o.gateway_file + ": key 'axis_max': must be a list of 10 numbers > 0");
+    for (int i = 0; i < 10; ++i) lc.axis_max[i] = a[i].as<double>();
+  }
+}
+
+class Progress {
+ public:
+  explicit Progress(int total) : total_(total), t0_(std::chrono::steady_clock::now()) {}
+  void done(const evaluation::EpisodeResult& r) {
+    std::lock_guard lock(mutex_);
+    ++done_;
+    if (r.collision_steps > 0) ++collisions_[r.controller == evaluation::Controller::predictive];
+    const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count();
+    const double eta = done_ ? el / done_ * (total_ - done_) : 0.0;
+    std::cerr << "\reval: " << done_ << "/" << total_ << " runs, " << std::fixed
+              << std::setprecision(0) << el << " s elapsed, ~" << eta << " s left; runs with a "
+              << "collision: predictive " << collisions_[1] << ", baseline " << collisions_[0]
+              << "   " << std::flush;
+  }
+  void finish() { std::cerr << "\n"; }
+
+ private:
+  std::mutex mutex_;
+  int total_, done_ = 0;
+  int collisions_[2] = {0, 0};
+  std::chrono::steady_clock::time_point t0_;
+};
+
+int run_avoidance(const Options& o) {
+  io::install_signal_handlers();  // Ctrl-C: finish the runs in flight, write nothing partial
+  const fs::path out(o.out);
+  if (fs::exists(out / "summary.json") && !o.force)
+    throw std::runtime_error("--out: '" + (out / "summary.json").string() +
+                             "' exists; pass --force to overwrite it or choose another --out");
+  evaluation::LoopConfig lc;
+  sim::SamplerConfig sc;
+  load_rig_file(o, lc, sc);
+  load_gateway_file(o, lc);
+  read_file(o.calibration_file, "--calibration");
+  lc.calibration = regions::load_calibration(o.calibration_file);
+  lc.gains = control::parse_gains(read_file(o.gains_file, "--gains"), o.gains_file);
+  lc.max_steps = o.max_steps;
+  lc.planner_saturation = o.saturation;
+  lc.record_trace = o.traces;
+  lc.validate();
+  const evaluation::Perception perception = evaluation::perception_from_string(o.perception);
+  std::vector<evaluation::Controller> controllers;
+  for (const auto& c : o.controllers) controllers.push_back(evaluation::controller_from_string(c));
+
+  fs::create_directories(out / "traces");
+
+  // Scenarios in the sampler's order (sequential: each depends on the draws before it).
+  sim::ScenarioSampler sampler(lc.rig, sc);
+  sampler.set_closest_distance(sim::certified_closest_distance());
+  std::vector<sim::Scenario> scenarios;
+  for (int e = 0; e < o.first_episode + o.episodes; ++e) {
+    sim::Scenario s = sampler.sample();
+    if (e >= o.first_episode) scenarios.push_back(s);
+  }
+
+  struct Item {
+    int episode;
+    evaluation::Controller controller;
+  };
+  std::vector<Item> items;
+  for (int i = 0; i < o.episodes; ++i)
+    for (auto c : controllers) items.push_back({o.first_episode + i, c});
+  std::vector<evaluation::EpisodeResult> results(items.size());
+  const int jobs = std::max(1, std::min<int>(o.jobs > 0 ? o.jobs : std::thread::hardware_concurrency(),
+                                             static_cast<int>(items.size())));
+  std::cerr << "eval avoidance: " << o.episodes << " episodes (seed " << o.seed << ", from "
+            << o.first_episode << ") x " << controllers.size() << " controllers, perception "
+            << o.perception << ", " << jobs << " threads, up to " << o.max_steps
+            << " steps each\n";
+  // Parallelism is over runs; OpenCV's own thread pool inside each run would only oversubscribe.
+  if (jobs > 1) cv::setNumThreads(1);
+  Progress progress(static_cast<int>(items.size()));
+  std::atomic<std::size_t> next{0};
+  std::mutex error_mutex;
+  std::string error;
+  const auto t0 = std::chrono::steady_clock::now();
+  auto worker = [&] {
+    for (;;) {
+      const std::size_t i = next++;
+      if (i >= items.size() || io::shutdown_requested()) return;
+      try {
+        const Item& it = items[i];
+        results[i] = evaluation::run_episode(lc, scenarios[it.episode - o.first_episode],
+                                             it.episode, it.controller, perception);
+        if (o.traces) {
+          std::ostringstream name;
+          name << "episode_" << std::setw(4) << std::setfill('0') << it.episode << '_'
+               << evaluation::to_string(it.controller) << ".csv";
+          evaluation::save_trace_csv((out / "traces" / name.str()).string(), results[i]);
+          results[i].trace.clear();
+          results[i].trace.shrink_to_fit();
+        }
+        progress.done(results[i]);
+      } catch (const std::exception& e) {
+        std::lock_guard lock(error_mutex);
+        if (error.empty()) error = e.what();
+        next = items.size();
+      }
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int j = 0; j < jobs; ++j) pool.emplace_back(worker);
+  for (auto& t : pool) t.join();
+  progress.finish();
+  if (!error.empty()) throw std::runtime_error(error);
+  if (io::shutdown_requested()) throw std::runtime_error("interrupted: no summary written");
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+
+  std::vector<evaluation::EpisodeResult> by[2];
+  for (const auto& r : results) by[r.controller == evaluation::Controller::predictive].push_back(r);
+  nlohmann::json j;
+  j["generator"] = kGenerator;
+  j["seed"] = o.seed;
+  j["first_episode"] = o.first_episode;
+  j["episodes"] = o.episodes;
+  j["perception"] = o.perception;
+  j["threads"] = jobs;
+  j["wall_s"] = wall;
+  j["config"] = {{"rig", o.rig_file},
+                 {"calibration", o.calibration_file},
+                 {"calibration_source", lc.calibration.source},
+                 {"gains", o.gains_file},
+                 {"gateway", o.gateway_file},
+                 {"s_T_um", lc.s_T},
+                 {"tau_max", lc.tau_max},
+                 {"period_s", lc.period_s},
+                 {"max_steps", lc.max_steps},
+                 {"goal_tolerance_px", lc.goal_tolerance_px},
+                 {"goal_tolerance_rad", lc.goal_tolerance_rad},
+                 {"settle_steps", lc.settle_steps},
+                 {"planner_saturation", lc.planner_saturation},
+                 {"crossing_fraction", sc.crossing_fraction}};
+  int crossing = 0;
+  for (const auto& s : scenarios) crossing += s.crossing;
+  j["crossing_episodes"] = crossing;
+  nlohmann::json ctl = nlohmann::json::object();
+  for (int p = 1; p >= 0; --p)
+    if (!by[p].empty())
+      ctl[p ? "predictive" : "baseline"] = evaluation::to_json(evaluation::summarise(by[p]));
+  j["controllers"] = ctl;
+  const bool both = !by[0].empty() && !by[1].empty();
+  evaluation::Comparison cmp;
+  if (both) {
+    cmp = evaluation::compare(by[1], by[0]);
+    j["comparison"] = evaluation::to_json(cmp);
+  }
+  nlohmann::json eps = nlohmann::json::array();
+  for (const auto& r : results) eps.push_back(evaluation::to_json(r));
+  j["runs"] = eps;
+  {
+    const fs::path part = out / "summary.json.part";
+    std::ofstream f(part);
+    if (!f) throw std::runtime_error("cannot write " + part.string());
+    f << j.dump(2) << "\n";
+    f.close();
+    if (!f) throw std::runtime_error("error writing " + part.string());
+    fs::rename(part, out / "summary.json");
+  }
+
+  std::cout << "eval avoidance: " << o.episodes << " episodes (" << crossing
+            << " built to cross s_T on a straight path), perception " << o.perception << ", "
+            << std::fixed << std::setprecision(0) << wall << " s on " << jobs << " threads\n";
+  for (int p = 1; p >= 0; --p) {
+    if (by[p].empty()) continue;
+    const auto s = evaluation::summarise(by[p]);
+    std::cout << std::setprecision(1) << "  " << std::setw(10) << (p ? "predictive" : "baseline")
+              << ": collisions in " << s.episodes_with_collision << "/" << s.episodes
+              << " episodes, intruding " << s.episodes_intruding << ", mean deepest intrusion "
+              << s.mean_deepest_intrusion_um << " um (max " << s.max_deepest_intrusion_um
+              << "), min r " << s.min_r_min_um << " um, goal reached " << s.goals_reached << "/"
+              << s.episodes << "\n";
+  }
+  if (both)
+    std::cout << std::setprecision(1) << "  over the " << cmp.episodes_either_intrudes
+              << " episodes where either intrudes: mean deepest intrusion predictive "
+              << cmp.predictive_mean_intrusion_um << " um vs baseline "
+              << cmp.baseline_mean_intrusion_um << " um (ratio " << std::setprecision(3)
+              << cmp.ratio << ")\n";
+  std::cout << "  wrote " << (out / "summary.json").string()
+            << (o.traces ? " and " + (out / "traces").string() + "/*.csv" : "") << "\n";
+  return 0;
+}
+
+}  // namespace
+
+static neuroservo::cli::Registration reg{
+    "eval", "Evaluate the closed loop on the simulated rig (avoidance: predictive vs baseline)",
+    [](CLI::App& app) -> neuroservo::cli::Run {
+      auto opt = std::make_shared<Options>();
+      app.require_subcommand(1);
+      CLI::App* av = app.add_subcommand(
+          "avoidance",
+          "Seeded lockstep episodes, each run with the predictive controller and with the "
+          "baseline (spring-damper acting only inside s_T); writes DIR/summary.json and per-step "
+          "CSV traces (docs/evaluation.md). Plot with tools/plot/fig11.py DIR.");
+      av->add_option("--episodes", opt->episodes, "Episodes (scenarios) to run")
+          ->capture_default_str()
+          ->check(CLI::Range(1, 1000000));
+      av->add_option("--first-episode", opt->first_episode,
+                     "Index of the first scenario of the seeded sequence")
+          ->capture_default_str()
+          ->check(CLI::NonNegativeNumber);
+      av->add_option("--seed", opt->seed, "Scenario seed (replaces the rig config's scenario.seed)")
+          ->capture_default_str();
+      av->add_option("--out", opt->out, "Output directory")->required();
+      av->add_option("--perception", opt->perception,
+                     "vision: rendered frames through V1; features: exact image features (control "
+                     "without vision errors)")
+          ->capture_default_str()
+          ->check(CLI::IsMember({"vision", "features"}));
+      av->add_option("--controllers", opt->controllers, "Controllers to run")
+          ->delimiter(',')
+          ->capture_default_str()
+          ->check(CLI::IsMember({"predictive", "baseline"}));
+      av->add_option("--jobs,-j", opt->jobs, "Threads (0: one per core)")
+          ->capture_default_str()
+          ->check(CLI::Range(0, 1024));
+      av->add_option("--max-steps", opt->max_steps, "Steps before an episode is ended")
+          ->capture_default_str()
+          ->check(CLI::Range(1, 1000000));
+      av->add_option("--rig", opt->rig_file, "Rig service config (rig, scenario, task, period_s)")
+          ->capture_default_str();
+      av->add_option("--calibration", opt->calibration_file, "Calibration the regions use")
+          ->capture_default_str();
+      av->add_option("--gains", opt->gains_file, "Controller gains")->capture_default_str();
+      av->add_option("--gateway", opt->gateway_file, "Gateway config (axis_max)")
+          ->capture_default_str();
+      av->add_option("--planner-saturation", opt->saturation,
+                     "How pfc_plan bounds attraction + predictive repulsion (eq. 19); see "
+                     "regions/planning.hpp (joint: the paper's sat(tau_p1 + tau_p2))")
+          ->capture_default_str()
+          ->check(CLI::IsMember({"priority", "attraction_first", "joint"}));
+      av->add_flag("!--no-traces", opt->traces, "Do not write the per-step CSV traces");
+      av->add_flag("--force", opt->force, "Overwrite an existing DIR/summary.json");
+      return [opt, av] {
+        if (!av->parsed()) return 2;
+        return run_avoidance(*opt);
+      };
+    }};
