@@ -3,12 +3,9 @@
 # monitor ends the launch when the goal is reached (or after max_steps) and prints the summary.
 #   build/release/bin/neuroservo launch deploy/teacher.yaml
 # Other scenario: edit deploy/config/teacher/rig.yaml (scenario.seed, scenario.episode).
-# Measured (2026-12-12, scenario seed 1 episode 0, 400 steps): no collision, min r 251.7 um
-# (s_T 400, 13 steps inside), max |x_d - x| 75.7 -> 8.2 px, goal NOT reached: near the goal both
-# silhouettes overlap in camera 1 and common/vision reports both unreliable there (also for a
-# fresh frame of the goal pose itself), so pfc_plan suspends the blind objects' attraction
-# (max_blind_steps) and the loop stops safely short of the goal. With exact features (in-process)
-# the same teachers reach this goal in ~40 steps.
+# Calibration: deploy/config/calibration.yaml is a `neuroservo launch deploy/calibrate.yaml` run on
+# this rig. The same loop runs in one process, many episodes at a time, as `neuroservo eval
+# avoidance` (docs/evaluation.md), which is where its measured results are kept.
 stop_timeout_s: 5
 services:
   - name: episode_monitor

@@ -17,6 +17,7 @@
 #include "neuroservo/evaluation/closed_loop.hpp"
 #include "neuroservo/evaluation/report.hpp"
 #include "neuroservo/regions/calibration.hpp"
+#include "neuroservo/sim/rig.hpp"
 #include "neuroservo/sim/scenario.hpp"
 #include "neuroservo/sim/truth_distance.hpp"
 
@@ -145,6 +146,19 @@ TEST(ClosedLoop, TheCommandRespectsTheGatewayBounds) {
       ASSERT_LE(s.tau.norm(), cfg.tau_max * (1 + 1e-12));
       for (int i = 0; i < 10; ++i) ASSERT_LE(std::abs(s.tau[i]), cfg.axis_max[i] * (1 + 1e-12));
     }
+  }
+}
+
+TEST(ClosedLoop, TheShippedCalibrationMatchesTheSimulatedTeacherRig) {
+  // deploy/config/calibration.yaml is a `neuroservo calibrate` run on this rig: its regressed
+  // Jacobians must agree with the simulator's exact ones (else the regions steer a different rig).
+  const auto cfg = teacher_config();
+  const sim::Rig rig(cfg.rig);
+  const sim::Truth t = rig.truth();
+  EXPECT_LT((cfg.calibration.J_u - t.J_u).norm() / t.J_u.norm(), 0.01);
+  for (int o = 0; o < 2; ++o) {
+    EXPECT_LT((cfg.calibration.J_alpha[o] - t.J_alpha[o]).norm() / t.J_alpha[o].norm(), 0.01) << o;
+    EXPECT_NEAR(cfg.calibration.radius_um[o], rig.object(o).radius_um, 0.01 * rig.object(o).radius_um);
   }
 }
 

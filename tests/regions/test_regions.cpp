@@ -129,7 +129,7 @@ TEST(Calibration, ErrorsNameTheKey) {
 TEST(Calibration, ShippedFileLoads) {
   const auto c = regions::load_calibration(std::string(NEUROSERVO_SOURCE_DIR) +
                                            "/deploy/config/calibration.yaml");
-  EXPECT_NE(c.source.find("not a calibration run"), std::string::npos);
+  EXPECT_NE(c.source.find("neuroservo calibrate"), std::string::npos) << c.source;
 }
 
 // ---------------------------------------------------------------- cerebellum
