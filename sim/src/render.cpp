@@ -9,6 +9,7 @@
 #include <memory>
 #include <random>
 #include <stdexcept>
+#include <string>
 
 namespace neuroservo::sim {
 
@@ -213,6 +214,14 @@ const std::vector<float>& noise_pool() {
 
 Renderer::Renderer(const RenderConfig& cfg) : cfg_(cfg) { validate(cfg_, "RenderConfig"); }
 
+void Renderer::set_holders(const Holders& h) {
+  if (!(h.radius_rel > 0.0 && h.radius_rel <= 1.0)) {
+    throw std::invalid_argument("Renderer::Holders.radius_rel must be in (0, 1], got " +
+                                std::to_string(h.radius_rel));
+  }
+  holders_ = h;
+}
+
 cv::Mat Renderer::background(int w, int h) const {
   cv::Mat bg(h, w, CV_32F);
   const double cx = 0.5 * (w - 1), cy = 0.5 * (h - 1);
@@ -269,8 +278,31 @@ void Renderer::render(const Rig& rig, int camera, std::uint64_t seed, cv::Mat& o
   const int ss = cfg_.supersample;
   const int T = detail::kTile;
 
-  for (int o = 0; o < 2; ++o) {
-    const geometry::Cylinder cyl = rig.cylinder(o);
+  // Parts drawn: both bodies, then (Holders) each object's holder, a coaxial rod of its own radius
+  // from the held end outwards, long enough to leave the image (semi-infinite bodies have none:
+  // they leave the image themselves).
+  struct Part {
+    geometry::Cylinder cyl;
+    bool faces = false;  // end faces in their own grey (bodies only)
+  };
+  std::vector<Part> parts;
+  for (int o = 0; o < 2; ++o) parts.push_back({rig.cylinder(o), true});
+  if (holders_.draw) {
+    for (int o = 0; o < 2; ++o) {
+      const geometry::Cylinder body = rig.cylinder(o);
+      if (!std::isfinite(body.length)) continue;
+      geometry::Cylinder h;
+      const Eigen::Vector3d d = body.d.normalized();
+      const bool far = rig.object(o).held == HeldEnd::far_end;
+      h.d = far ? d : Eigen::Vector3d(-d);
+      h.p = far ? Eigen::Vector3d(body.p + body.length * d) : body.p;
+      h.radius = holders_.radius_rel * body.radius;
+      h.length = std::numeric_limits<double>::infinity();
+      parts.push_back({h, false});
+    }
+  }
+  for (const Part& part : parts) {
+    const geometry::Cylinder& cyl = part.cyl;
     const Eigen::Vector3d d = cyl.d.normalized();
     const double R = cyl.radius;
     const Eigen::Vector2d p_img = cam.project(cyl.p);
@@ -327,7 +359,7 @@ void Renderer::render(const Rig& rig, int camera, std::uint64_t seed, cv::Mat& o
     cv::Mat A = view(A_buf_, rw, rh);
     A.setTo(0);
     detail::add_coverage(sil, x0, y0, ss, float(1.0 - cfg_.body_transmission), A);
-    if (cfg_.draw_end_faces) {
+    if (cfg_.draw_end_faces && part.faces) {
       const float fw = float(cfg_.end_face_transmission - cfg_.body_transmission);
       detail::ConvexPolygon face;
       // The face at p (outward normal −d) faces the camera when d·w > 0; the far face when < 0.

@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <numbers>
+#include <vector>
 #include <sstream>
 #include <stdexcept>
 
@@ -48,6 +50,74 @@ double segment_distance(const Eigen::Vector3d& p1, const Eigen::Vector3d& q1,
   return (p1 + s * d1 - (p2 + t * d2)).norm();
 }
 
+/// Convex hull (Andrew's monotone chain), counter-clockwise in (u, v), no repeated points.
+std::vector<Eigen::Vector2d> convex_hull(std::vector<Eigen::Vector2d> p) {
+  std::sort(p.begin(), p.end(), [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+    return a.x() != b.x() ? a.x() < b.x() : a.y() < b.y();
+  });
+  if (p.size() < 3) return p;
+  auto cross = [](const Eigen::Vector2d& o, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+    return (a - o).x() * (b - o).y() - (a - o).y() * (b - o).x();
+  };
+  std::vector<Eigen::Vector2d> h(2 * p.size());
+  std::size_t k = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    while (k >= 2 && cross(h[k - 2], h[k - 1], p[i]) <= 0) --k;
+    h[k++] = p[i];
+  }
+  for (std::size_t i = p.size() - 1, t = k + 1; i-- > 0;) {
+    while (k >= t && cross(h[k - 2], h[k - 1], p[i]) <= 0) --k;
+    h[k++] = p[i];
+  }
+  h.resize(k - 1);
+  return h;
+}
+
+double point_segment(const Eigen::Vector2d& q, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+  const Eigen::Vector2d ab = b - a;
+  const double t = ab.squaredNorm() > 0 ? std::clamp((q - a).dot(ab) / ab.squaredNorm(), 0.0, 1.0) : 0.0;
+  return (a + t * ab - q).norm();
+}
+
+/// Distance between two convex polygons (0 when they intersect): separating-axis test on the
+/// edge normals, else the closest vertex–edge pair (for disjoint convex sets the minimum is
+/// reached at a vertex of one of them).
+double polygon_distance(const std::vector<Eigen::Vector2d>& A, const std::vector<Eigen::Vector2d>& B) {
+  auto separated = [](const std::vector<Eigen::Vector2d>& P, const std::vector<Eigen::Vector2d>& Q) {
+    for (std::size_t i = 0; i < P.size(); ++i) {
+      const Eigen::Vector2d e = P[(i + 1) % P.size()] - P[i];
+      const Eigen::Vector2d n(e.y(), -e.x());
+      double pmin = 1e300, pmax = -1e300, qmin = 1e300, qmax = -1e300;
+      for (const auto& x : P) pmin = std::min(pmin, n.dot(x)), pmax = std::max(pmax, n.dot(x));
+      for (const auto& x : Q) qmin = std::min(qmin, n.dot(x)), qmax = std::max(qmax, n.dot(x));
+      if (pmax < qmin || qmax < pmin) return true;
+    }
+    return false;
+  };
+  if (!separated(A, B) && !separated(B, A)) return 0.0;
+  double d = std::numeric_limits<double>::infinity();
+  for (int pass = 0; pass < 2; ++pass) {
+    const auto& P = pass ? B : A;
+    const auto& Q = pass ? A : B;
+    for (const auto& q : P) {
+      for (std::size_t i = 0; i < Q.size(); ++i) d = std::min(d, point_segment(q, Q[i], Q[(i + 1) % Q.size()]));
+    }
+  }
+  return d;
+}
+
+/// Projected disc (centre c, normal d, radius R) as a polygon of n vertices on its ellipse
+/// (inscribed: inside the true outline by at most R·k·(1 − cos(π/n)), 0.2 px at R·k = 25 px, n = 32).
+void disc_outline(const Camera& cam, const Eigen::Vector3d& c, const Eigen::Vector3d& d, double R,
+                  std::vector<Eigen::Vector2d>& out, int n = 32) {
+  const Eigen::Vector3d helper = std::abs(d.z()) < 0.9 ? Eigen::Vector3d::UnitZ() : Eigen::Vector3d::UnitX();
+  const Eigen::Vector3d e1 = d.cross(helper).normalized(), e2 = d.cross(e1);
+  for (int i = 0; i < n; ++i) {
+    const double t = 2.0 * std::numbers::pi * i / n;
+    out.push_back(cam.project(c + R * (std::cos(t) * e1 + std::sin(t) * e2)));
+  }
+}
+
 }  // namespace
 
 void validate(const SamplerConfig& c, const std::string& n) {
@@ -86,6 +156,9 @@ void validate(const SamplerConfig& c, const std::string& n) {
   if (!(c.min_travel_um >= 0) || !std::isfinite(c.min_travel_um)) {
     fail("min_travel_um", ">= 0 and finite", c.min_travel_um);
   }
+  if (!(c.end_face_clear_px >= 0) || !std::isfinite(c.end_face_clear_px)) {
+    fail("end_face_clear_px", ">= 0 and finite (0 = off)", c.end_face_clear_px);
+  }
   if (c.path_samples < 2 || c.path_samples > 100000) {
     fail("path_samples", "in [2, 100000]", c.path_samples);
   }
@@ -99,7 +172,7 @@ SamplerConfig sampler_from_yaml(const YAML::Node& node) {
                                      "s_T_um",        "crossing_fraction",        "yaw_center_rad",
                                      "yaw_spread_rad", "pitch_min_rad",           "pitch_max_rad",
                                      "workspace_half_extent_um", "min_travel_um", "path_samples",
-                                     "max_attempts"};
+                                     "max_attempts", "end_face_clear_px"};
   if (!node.IsMap()) throw std::invalid_argument("sampler config must be a map");
   for (const auto& kv : node) {
     const auto key = kv.first.as<std::string>();
@@ -144,6 +217,7 @@ SamplerConfig sampler_from_yaml(const YAML::Node& node) {
   get("pitch_max_rad", c.pitch_max_rad, "a number");
   get_seq("workspace_half_extent_um", c.workspace_half_extent_um.data(), 3);
   get("min_travel_um", c.min_travel_um, "a number");
+  get("end_face_clear_px", c.end_face_clear_px, "a number");
   get("path_samples", c.path_samples, "an integer");
   get("max_attempts", c.max_attempts, "an integer");
   validate(c, "sampler");
@@ -231,6 +305,26 @@ bool ScenarioSampler::in_view(int o, const Pose& p) const {
   return true;
 }
 
+double ScenarioSampler::end_face_clearance(const Pose& pa, const Pose& pb) const {
+  const Pose* p[2] = {&pa, &pb};
+  double clear = std::numeric_limits<double>::infinity();
+  for (const Camera& cam : cams_) {
+    std::array<std::vector<Eigen::Vector2d>, 2> face, body;
+    for (int o = 0; o < 2; ++o) {
+      const Eigen::Vector3d d = p[o]->direction();
+      const double R = rig_.objects[o].radius_um, L = rig_.objects[o].length_um;
+      disc_outline(cam, p[o]->position_um, d, R, face[o]);
+      body[o] = face[o];
+      // A semi-infinite body: its far disc well outside any image stands in for infinity.
+      disc_outline(cam, p[o]->position_um + (std::isfinite(L) ? L : 1e7) * d, d, R, body[o]);
+      face[o] = convex_hull(face[o]);
+      body[o] = convex_hull(body[o]);
+    }
+    for (int o = 0; o < 2; ++o) clear = std::min(clear, polygon_distance(face[o], body[1 - o]));
+  }
+  return clear;
+}
+
 double ScenarioSampler::min_path_gap(const Scenario& s) const {
   double g = std::numeric_limits<double>::infinity();
   for (int i = 0; i < cfg_.path_samples; ++i) {
@@ -254,6 +348,11 @@ bool ScenarioSampler::valid_endpoints(const Scenario& s) const {
       if (!in_limits(*p) || !in_view(o, *p)) return false;
     }
     if ((s.goal[o].position_um - s.start[o].position_um).norm() < cfg_.min_travel_um) return false;
+  }
+  if (cfg_.end_face_clear_px > 0 &&
+      (end_face_clearance(s.start[0], s.start[1]) < cfg_.end_face_clear_px ||
+       end_face_clearance(s.goal[0], s.goal[1]) < cfg_.end_face_clear_px)) {
+    return false;
   }
   return gap(s.start[0], s.start[1]) >= cfg_.min_clearance_um &&
          gap(s.goal[0], s.goal[1]) >= cfg_.min_clearance_um;

@@ -290,3 +290,35 @@ TEST(SimRender, SensorNoiseHasTheConfiguredSigma) {
   EXPECT_GT(cv::norm(img, r.render(rig, 0, 12), cv::NORM_L1), 0.0);
   EXPECT_EQ(cv::norm(img, r.render(rig, 0, 11), cv::NORM_INF), 0.0);
 }
+
+TEST(SimRender, HolderRodsAtTheHeldEnd) {
+  // a along +x from x = −2000 to 2000 µm (held at its far end, x = 2000): with holders the axis
+  // stays dark beyond the far end (radius 0.5 R: bright 0.8 R off the axis), the free end is
+  // followed by background; without holders both ends are.
+  const RigConfig cfg = test_config(4.0);
+  Rig rig(cfg);
+  const Camera& cam = rig.camera(0);
+  const double R = rig.object(0).radius_um;
+  const Vector3d p = rig.pose(0).position_um, d = rig.pose(0).direction();
+  auto at = [&](const cv::Mat& img, const Vector3d& x) {
+    const Vector2d q = cam.project(x);
+    return double(img.at<uchar>(int(std::lround(q.y())), int(std::lround(q.x()))));
+  };
+  const Vector3d up(0, 0, 1);
+  Renderer with(cfg.render);
+  ASSERT_TRUE(with.holders().draw);
+  const cv::Mat img = with.render(rig, 0, 0);
+  const double bg = at(img, p - 3 * R * d + 2 * R * up);
+  EXPECT_GT(bg, 150);
+  const Vector3d far = p + rig.object(0).length_um * d;
+  EXPECT_LT(at(img, far + 2 * R * d), 0.2 * bg) << "holder on the axis beyond the far end";
+  EXPECT_LT(at(img, far + 2 * R * d + 0.3 * R * up), 0.2 * bg);
+  EXPECT_GT(at(img, far + 2 * R * d + 0.8 * R * up), 0.9 * bg) << "holder narrower than the body";
+  EXPECT_GT(at(img, p - 2 * R * d), 0.9 * bg) << "nothing beyond the free end";
+  Renderer without(cfg.render);
+  without.set_holders({false});
+  const cv::Mat bare = without.render(rig, 0, 0);
+  EXPECT_GT(at(bare, far + 2 * R * d), 0.9 * bg);
+  EXPECT_GT(at(bare, p - 2 * R * d), 0.9 * bg);
+  EXPECT_THROW(without.set_holders({true, 1.5}), std::invalid_argument);
+}

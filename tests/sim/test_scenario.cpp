@@ -1,6 +1,10 @@
 #include <gtest/gtest.h>
 #include <yaml-cpp/yaml.h>
 
+#include <limits>
+#include <numbers>
+
+#include "neuroservo/sim/camera.hpp"
 #include "neuroservo/sim/scenario.hpp"
 
 using namespace neuroservo::sim;
@@ -131,4 +135,61 @@ TEST(SimScenario, ConfigFromYaml) {
             std::string::npos);
   EXPECT_NE(error_of("{yaw_center_rad: [1]}").find("yaw_center_rad must be a sequence of 2"),
             std::string::npos);
+}
+
+// Two horizontal objects on one line along x, tips 500 µm apart (a's face at x = 0 looking +x,
+// b's at x = −500 looking −x), 2000 µm apart in y. Camera 1 (along +y) sees both faces edge-on,
+// 500 µm apart along u; camera 2 (along −x) sees the faces as discs 2000 µm apart: the clearance
+// is 500 µm · k in camera 1.
+TEST(SimScenario, EndFaceClearanceMeasuresTheHiddenFace) {
+  const RigConfig rig;
+  ScenarioSampler s(rig);
+  const double k = Camera(rig.cameras[0]).px_per_um();
+  Pose a, b;
+  a.position_um = {0, 0, 0};
+  a.yaw_rad = 0.0;
+  b.position_um = {-500, 2000, 0};
+  b.yaw_rad = std::numbers::pi;
+  EXPECT_NEAR(s.end_face_clearance(a, b), 500.0 * k, 0.5);
+  EXPECT_NEAR(s.end_face_clearance(b, a), 500.0 * k, 0.5) << "symmetric in the objects";
+  b.position_um.x() = 100;  // b's body now covers a's end face in camera 1 (b in front of it)
+  EXPECT_EQ(s.end_face_clearance(a, b), 0.0);
+  b.position_um = {-500, 2000, 3000};  // far above: clear in both views
+  EXPECT_GT(s.end_face_clearance(a, b), 2000.0 * k);
+}
+
+TEST(SimScenario, StartAndGoalEndFacesClearOfTheOtherSilhouette) {
+  RigConfig rig;
+  for (auto& cam : rig.cameras) cam.downscale = 4.0;  // the teacher loop's frames
+  SamplerConfig c;
+  c.seed = 11;
+  ASSERT_GT(c.end_face_clear_px, 0.0) << "on by default";
+  ScenarioSampler on(rig, c);
+  for (int i = 0; i < 40; ++i) {
+    const Scenario sc = on.sample();
+    EXPECT_GE(on.end_face_clearance(sc.start[0], sc.start[1]), c.end_face_clear_px);
+    EXPECT_GE(on.end_face_clearance(sc.goal[0], sc.goal[1]), c.end_face_clear_px);
+  }
+  // Off: the same draws include hidden or nearly hidden end faces, so the check does reject.
+  c.end_face_clear_px = 0.0;
+  ScenarioSampler off(rig, c);
+  int close = 0;
+  for (int i = 0; i < 40; ++i) {
+    const Scenario sc = off.sample();
+    close += off.end_face_clearance(sc.start[0], sc.start[1]) < 10.0 ||
+             off.end_face_clearance(sc.goal[0], sc.goal[1]) < 10.0;
+  }
+  EXPECT_GT(close, 0);
+}
+
+TEST(SimScenario, EndFaceClearFromYamlAndChecked) {
+  EXPECT_EQ(sampler_from_yaml(YAML::Load("{end_face_clear_px: 0}")).end_face_clear_px, 0.0);
+  EXPECT_EQ(sampler_from_yaml(YAML::Load("{end_face_clear_px: 12.5}")).end_face_clear_px, 12.5);
+  try {
+    sampler_from_yaml(YAML::Load("{end_face_clear_px: -1}"));
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("sampler.end_face_clear_px must be >= 0"), std::string::npos)
+        << e.what();
+  }
 }

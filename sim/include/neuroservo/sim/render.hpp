@@ -13,6 +13,14 @@
 /// range and each pixel interpolates between the two levels that bracket the σ of the body point
 /// it projects onto (a blur stack; seamless, unlike per-slice blurs). σ is capped at 48 px.
 ///
+/// Holders (SPEC §1: each object is held at one end, by default its far end p + L·d). A real rig
+/// sees the manipulator's holder in both views, and it is what tells a cylinder's free end from
+/// its held end (the silhouette of a bare cylinder looks the same from both ends). Each finite
+/// object gets a holder: a coaxial opaque rod of radius radius_rel · R from the held end outwards,
+/// drawn like a body (same transmission and depth-dependent blur) until it leaves the image. It
+/// sits behind the held end, so it never hides a free end face of its own object; it can pass in
+/// front of or behind the other object like any body.
+///
 /// Anti-aliasing. OpenCV 4.6's anti-aliased fillPoly inflates shapes by ~0.7 px a side, and its
 /// plain fill rounds span ends to the nearest sample (a +½-sample dilation, measured here). So the
 /// silhouette is sampled exactly — a sample is set iff its centre lies inside the convex polygon —
@@ -36,6 +44,15 @@ class Renderer {
   explicit Renderer(const RenderConfig& cfg = {});
   const RenderConfig& config() const { return cfg_; }
 
+  /// The objects' holders (see file comment). Default: drawn, radius 0.5 R.
+  struct Holders {
+    bool draw = true;
+    double radius_rel = 0.5;  ///< holder radius / object radius, in (0, 1]
+  };
+  /// Throws std::invalid_argument for radius_rel outside (0, 1].
+  void set_holders(const Holders& h);
+  const Holders& holders() const { return holders_; }
+
   /// Frame of camera `camera` (0 = camera "1", 1 = camera "2"), CV_8UC1 of the camera's size.
   /// The noise is drawn from std::mt19937_64 seeded with (seed, camera): the same rig state, seed
   /// and camera give the same frame on every run.
@@ -57,6 +74,7 @@ class Renderer {
   Frame& frame_for(int width, int height);
 
   RenderConfig cfg_;
+  Holders holders_;
   std::vector<Frame> cache_;
   cv::Mat A_buf_, O_buf_, T_buf_, tmp_;  // reused work buffers (float)
   std::vector<cv::Mat> B_buf_;  // one per blur level

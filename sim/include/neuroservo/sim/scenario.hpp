@@ -3,8 +3,12 @@
 /// Seeded start/goal poses for both objects, for training and evaluation episodes.
 ///
 /// Every sample has both objects' silhouettes (bounding boxes of the projected end discs) inside
-/// both images with a margin, both poses inside the axis travel limits, and the two objects at
-/// least min_clearance_um apart at start and at goal. With probability crossing_fraction an
+/// both images with a margin, both poses inside the axis travel limits, the two objects at
+/// least min_clearance_um apart at start and at goal, and, at start and at goal, every end face
+/// clear of the other object's silhouette in both views (end_face_clear_px): a goal whose end face
+/// is hidden in a view can never be servoed to by vision (its features there are unmeasurable).
+/// Overlaps during the passage are kept: they are what the vision pipeline must track through.
+/// With probability crossing_fraction an
 /// episode is built to *cross*: along the straight path (all five coordinates of each object
 /// interpolated linearly from start to goal with the same progress s ∈ [0, 1]; roughly what an
 /// attraction planner with equal gains on every coordinate drives) the objects come closer than s_T,
@@ -51,6 +55,11 @@ struct SamplerConfig {
   /// End-face centres are drawn in this box around the origin [µm], > 0 per axis.
   Eigen::Vector3d workspace_half_extent_um = Eigen::Vector3d(3500.0, 3500.0, 2500.0);
   double min_travel_um = 800.0;  ///< smallest |goal − start| of each end face [µm], >= 0
+  /// At start and at goal, in both cameras, each object's projected end disc keeps at least this
+  /// far from the other object's silhouette [output px of each camera], >= 0; 0 = off (overlap
+  /// allowed). Default 10 px (0.4 R at downscale 4): the end-face fit needs its outline and the
+  /// edges just behind it visible, with a little room for defocus blur.
+  double end_face_clear_px = 10.0;
   int path_samples = 64;         ///< points checked along a path, in [2, 100000]
   int max_attempts = 200000;     ///< tries per scenario before throwing std::runtime_error, >= 1
 };
@@ -87,6 +96,9 @@ class ScenarioSampler {
   bool in_view(int object, const Pose& p) const;
   /// Pose inside the travel limits.
   bool in_limits(const Pose& p) const;
+  /// Smallest image distance [px], over both cameras and both objects, from an object's projected
+  /// end disc to the other object's silhouette at poses pa, pb (0 when they overlap).
+  double end_face_clearance(const Pose& pa, const Pose& pb) const;
   /// Smallest gap along the straight path of s (interpolated as described above).
   double min_path_gap(const Scenario& s) const;
   static Pose interpolate(const Pose& a, const Pose& b, double s);
