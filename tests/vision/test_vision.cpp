@@ -218,15 +218,19 @@ TEST(VisionFeatures, OverlapIsFlaggedOrAccurate) {
 }
 
 TEST(VisionFeatures, OtherViewSettlesIdentity) {
-  // b's end face left of a's in camera 1 (passed, 600 µm higher): ambiguous there alone; camera 2
-  // sees the ends facing each other, and the heights pick camera 1's assignment.
+  // Without holders in view: b's end face left of a's in camera 1 (passed, 600 µm higher):
+  // ambiguous there alone; camera 2 sees the ends facing each other, and the heights pick camera
+  // 1's assignment.
   sim::RigConfig cfg = rig_config(4.0);
   sim::Rig rig(cfg);
   sim::Pose pb = cfg.objects[1].initial;
   pb.position_um = Eigen::Vector3d(-1800.0, 1500.0, 1200.0);
   rig.set_pose(1, pb);
   sim::Renderer renderer(cfg.render);
-  FeatureExtractor fx;
+  renderer.set_holders({false});
+  FeatureExtractor::Params no_holders;
+  no_holders.holders_visible = false;
+  FeatureExtractor fx(no_holders);
   std::array<Features, 2> f;
   for (int c = 0; c < 2; ++c) f[c] = fx.extract(renderer.render(rig, c, 4));
   ASSERT_TRUE(f[0].identity_ambiguous);
@@ -290,11 +294,16 @@ TEST(VisionFeatures, FlattenedBackgroundIsOne) {
 }
 
 TEST(VisionFeatures, HintFixesIdentity) {
+  // Without holders in view the hint alone decides (with holders they do: HoldersDecide...).
   sim::RigConfig cfg = rig_config(4.0);
   sim::Rig rig(cfg);
   const sim::Truth t = rig.truth();
-  FeatureExtractor fx;
-  const cv::Mat img = sim::Renderer(cfg.render).render(rig, 1, 2);
+  FeatureExtractor::Params no_holders;
+  no_holders.holders_visible = false;
+  FeatureExtractor fx(no_holders);
+  sim::Renderer renderer(cfg.render);
+  renderer.set_holders({false});
+  const cv::Mat img = renderer.render(rig, 1, 2);
   const Features f = fx.extract(img);
   ASSERT_TRUE(f.object[0].reliable && f.object[1].reliable);
   EXPECT_LT(f.object[0].uv.x(), f.object[1].uv.x());  // a on the left without a hint
@@ -313,6 +322,74 @@ TEST(VisionFeatures, HintFixesIdentity) {
   flipped.object[1].reliable = false;
   const Features h = fx.extract(img, &flipped);
   EXPECT_LT(std::cos(h.object[0].alpha_rad - f.object[0].alpha_rad), -0.99);
+}
+
+TEST(VisionFeatures, HoldersDecideIdentityWhereTheEndsPassed) {
+  // The scene of OtherViewSettlesIdentity with holders drawn: camera 1 alone now tells a from b
+  // (the free ends passed each other there, so the silhouettes alone could not), and a swapped
+  // hint does not carry its swap along.
+  sim::RigConfig cfg = rig_config(4.0);
+  sim::Rig rig(cfg);
+  sim::Pose pb = cfg.objects[1].initial;
+  pb.position_um = Eigen::Vector3d(-1800.0, 1500.0, 1200.0);
+  rig.set_pose(1, pb);
+  const sim::Truth t = rig.truth();
+  sim::Renderer renderer(cfg.render);
+  ASSERT_TRUE(renderer.holders().draw) << "drawn by default";
+  const cv::Mat img = renderer.render(rig, 0, 4);
+  FeatureExtractor fx;
+  const Features f = fx.extract(img);
+  EXPECT_FALSE(f.identity_ambiguous);
+  for (int o = 0; o < 2; ++o) {
+    ASSERT_TRUE(f.object[o].reliable) << label(0, o, 0) << ": " << f.object[o].reason;
+    expect_accurate(t, f, o, 0, 4.0, 2.0, 0.01, 2.0, label(0, o, 0));
+  }
+  Features swapped = f;
+  std::swap(swapped.object[0], swapped.object[1]);
+  const Features g = fx.extract(img, &swapped);
+  for (int o = 0; o < 2; ++o) expect_accurate(t, g, o, 0, 4.0, 2.0, 0.01, 2.0, "swapped hint");
+  // Without holders the same view is ambiguous (the test's premise).
+  renderer.set_holders({false});
+  FeatureExtractor::Params no_holders;
+  no_holders.holders_visible = false;
+  EXPECT_TRUE(FeatureExtractor(no_holders).extract(renderer.render(rig, 0, 4)).identity_ambiguous);
+  EXPECT_THROW(renderer.set_holders({true, 0.0}), std::invalid_argument);
+  no_holders.holder_max_radius_rel = 1.5;
+  EXPECT_THROW(FeatureExtractor{no_holders}, std::invalid_argument);
+}
+
+TEST(VisionFeatures, HeldEndFoundBesideTheHolder) {
+  // Separated start poses: where a held end is reported it is the far disc's centre p + L·d.
+  const sim::RigConfig cfg = rig_config(4.0);
+  sim::Rig rig(cfg);
+  sim::SamplerConfig sc;
+  sc.seed = 21;
+  sim::ScenarioSampler sampler(cfg, sc);
+  sim::Renderer renderer(cfg.render);
+  int found = 0, n = 0;
+  for (int s = 0; s < 4; ++s) {
+    const sim::Scenario sn = sampler.sample();
+    rig.set_pose(0, sn.start[0]);
+    rig.set_pose(1, sn.start[1]);
+    for (int c = 0; c < 2; ++c) {
+      const FeatureExtractor fx(known_geometry(rig, c));
+      const Features f = fx.extract(renderer.render(rig, c, 40 + s));
+      for (int o = 0; o < 2; ++o, ++n) {
+        if (!f.object[o].held_found) continue;
+        ++found;
+        const sim::Pose p = rig.pose(o);
+        const Eigen::Vector2d far =
+            rig.camera(c).project(p.position_um + rig.object(o).length_um * p.direction());
+        // With the outline's depth b = R·k·|d·w| known (as V1 knows it from both views).
+        const double bk = f.object[o].radius_px * std::abs(p.direction().dot(rig.camera(c).view_axis()));
+        const Eigen::Vector2d dir(std::cos(f.object[o].alpha_rad), std::sin(f.object[o].alpha_rad));
+        const Eigen::Vector2d held = f.object[o].held_mean_uv - bk * f.object[o].held_mean_g * dir;
+        EXPECT_LT((held - far).norm(), 0.75) << label(s, o, c) << " 2-parameter fit off by "
+                                            << (f.object[o].held_uv - far).norm();
+      }
+    }
+  }
+  EXPECT_GE(found, n / 2);
 }
 
 TEST(VisionFeatures, WrongFrameTypeThrows) {

@@ -1,5 +1,6 @@
 #include "neuroservo/regions/visual_cortex.hpp"
 
+#include <Eigen/Dense>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -22,6 +23,13 @@ void VisualCortexTeacher::set_params(const Params& params) {
     throw std::invalid_argument("VisualCortexTeacher::Params.gate_px and gate_growth_px must be "
                                 "finite and >= 0, got " + std::to_string(params.gate_px) + ", " +
                                 std::to_string(params.gate_growth_px));
+  if (!(params.held_agreement_px >= 0) || !std::isfinite(params.held_agreement_px))
+    throw std::invalid_argument(
+        "VisualCortexTeacher::Params.held_agreement_px must be finite and >= 0, got " +
+        std::to_string(params.held_agreement_px));
+  if (!(params.min_line_sin >= 0 && params.min_line_sin <= 1))
+    throw std::invalid_argument("VisualCortexTeacher::Params.min_line_sin must be in [0, 1], got " +
+                                std::to_string(params.min_line_sin));
   if (!(params.identity_max_mismatch_um > 0))
     throw std::invalid_argument(
         "VisualCortexTeacher::Params.identity_max_mismatch_um must be > 0, got " +
@@ -44,7 +52,66 @@ void VisualCortexTeacher::set_params(const Params& params) {
 
 void VisualCortexTeacher::reset() {
   last_ = {};
+  raw_ = {};
   tracks_ = {};
+}
+
+void VisualCortexTeacher::place_hidden_end_faces(std::array<vision::Features, 2>& f) const {
+  const Eigen::Matrix<double, 3, 4> J_pinv =
+      (cal_.J_u.transpose() * cal_.J_u).inverse() * cal_.J_u.transpose();
+  for (int o = 0; o < 2; ++o) {
+    if (!std::isfinite(cal_.length_um[o])) continue;
+    // α of both views from the bodies' long edges (found with the expected radius, not merged).
+    bool have = true;
+    Eigen::Vector4d ca;
+    for (int c = 0; c < 2; ++c) {
+      const auto& of = f[c].object[o];
+      const double r_exp = cal_.radius_um[o] * cal_.px_per_um(c);
+      have = have && !f[c].identity_ambiguous && std::abs(of.radius_px - r_exp) <= 0.1 * r_exp;
+      ca.segment<2>(2 * c) = Eigen::Vector2d(std::cos(of.alpha_rad), std::sin(of.alpha_rad));
+    }
+    if (!have) continue;
+    // d exactly: J_c·d must be parallel to view c's direction, i.e. normal to n_c = (−sin, cos):
+    // d ⟂ J_1ᵀn_1 and d ⟂ J_2ᵀn_2 (eq. 10's J_u†·c is only near it: the views' projected lengths
+    // differ, and that length is what places the end face here).
+    const Eigen::Vector3d g1 = cal_.J_u.block<2, 3>(0, 0).transpose() * Eigen::Vector2d(-ca[1], ca[0]);
+    const Eigen::Vector3d g2 = cal_.J_u.block<2, 3>(2, 0).transpose() * Eigen::Vector2d(-ca[3], ca[2]);
+    Eigen::Vector3d d = g1.cross(g2);
+    // Ill-conditioned when both constraints are nearly the same, i.e. d nearly horizontal (both
+    // views see a level axis, and its heading is then not in the angles): no placement.
+    if (!(d.norm() > 0.05 * g1.norm() * g2.norm())) continue;
+    d.normalize();
+    if ((J_pinv * ca).dot(d) < 0) d = -d;
+    for (int c = 0; c < 2; ++c) {
+      auto& of = f[c].object[o];
+      if (!of.held_found) continue;
+      const Eigen::Matrix<double, 2, 3> Jc = cal_.J_u.block<2, 3>(2 * c, 0);
+      const Eigen::Vector2d body = Jc * d * cal_.length_um[o];
+      // The two views must agree on the direction (else an α is wrong): within ~2.5°.
+      const Eigen::Vector2d dir = ca.segment<2>(2 * c);
+      if (!(body.normalized().dot(dir) > 0.999)) continue;
+      // The far disc's outline depth along the axis, b = r·|d·w| (w: the view axis, normal to
+      // both rows of J_c), fixes its centre from the outline seen beside the holder.
+      const Eigen::Vector3d w = Jc.row(0).transpose().cross(Jc.row(1).transpose()).normalized();
+      const double b = of.radius_px * std::abs(d.dot(w));
+      const Eigen::Vector2d placed = of.held_mean_uv - b * of.held_mean_g * dir - body;
+      if (of.reliable) {
+        // Both seen: they must agree. Where they do not, the end face was most likely fitted to
+        // the other body's outline (the tips touching in this view): the rigid body wins, or,
+        // with held_conflict_use_held off, the view is left unreliable.
+        const double tol = std::max(params_.held_agreement_px, 0.06 * of.radius_px);
+        if (params_.held_agreement_px <= 0 || (placed - of.uv).norm() <= tol) continue;
+        if (!params_.held_conflict_use_held) {
+          of.reliable = false;
+          of.reason = "end face disagrees with the held end and the body's length";
+          continue;
+        }
+      }
+      of.uv = placed;
+      of.reliable = true;
+      of.reason.clear();
+    }
+  }
 }
 
 VisualState VisualCortexTeacher::step(const cv::Mat& frame1, const cv::Mat& frame2) {
@@ -61,6 +128,8 @@ VisualState VisualCortexTeacher::step(const cv::Mat& frame1, const cv::Mat& fram
   }
   vc.max_mismatch_um = params_.identity_max_mismatch_um;
   vision::resolve_identities(f[0], f[1], vc);
+  if (params_.end_from_held_end) place_hidden_end_faces(f);
+  raw_ = {f[0], f[1]};
 
   VisualState out;
   for (int o = 0; o < 2; ++o) {
@@ -79,9 +148,11 @@ VisualState VisualCortexTeacher::step(const cv::Mat& frame1, const cv::Mat& fram
       }
       if (out.valid[idx]) {
         if (tr.last && tr.age == 1) {
+          // Image velocity, smoothed over consecutive measurements (one step's difference is
+          // noisy, and it is multiplied by up to max_extrapolation_steps).
           Eigen::Vector3d v = m - *tr.last;
           v[2] = std::remainder(v[2], 2 * M_PI);
-          tr.velocity = v;
+          tr.velocity = tr.velocity ? Eigen::Vector3d(0.5 * (*tr.velocity + v)) : v;
         } else {
           tr.velocity.reset();
         }
@@ -108,10 +179,35 @@ VisualState VisualCortexTeacher::step(const cv::Mat& frame1, const cv::Mat& fram
   for (int o = 0; o < 2; ++o) {
     for (int c = 0; c < 2; ++c) {
       const int oc = 1 - c;
-      if (out.valid[2 * o + c] || !out.valid[2 * o + oc]) continue;
-      // Height from the other view: z = (v0_o − v_o)/k_o, v_c = v0_c − k_c z.
-      const double z = (cal_.v0_px[oc] - out.x[4 * o + 2 * oc + 1]) / cal_.px_per_um(oc);
-      out.x[4 * o + 2 * c + 1] = cal_.v0_px[c] - cal_.px_per_um(c) * z;
+      const int idx = 2 * o + c;
+      if (out.valid[idx]) continue;
+      const double* hv = nullptr;  // height from the other view, if that one sees the object
+      double v_other = 0.0;
+      if (out.valid[2 * o + oc]) {
+        // z = (v0_o − v_o)/k_o, v_c = v0_c − k_c z.
+        const double z = (cal_.v0_px[oc] - out.x[4 * o + 2 * oc + 1]) / cal_.px_per_um(oc);
+        v_other = cal_.v0_px[c] - cal_.px_per_um(c) * z;
+        hv = &v_other;
+        out.x[4 * o + 2 * c + 1] = v_other;
+      }
+      // The body was found but its end face is hidden: its long edges still give α and the axis
+      // line exactly (the end-face centre lies on it, whatever hides the face). The estimate is
+      // put on that line: at the other view's height where the line is steep enough for it
+      // (|sin α| >= min_line_sin), else at the foot of the extrapolated point.
+      const auto& of = f[c].object[o];
+      const double r_exp = cal_.radius_um[o] * cal_.px_per_um(c);  // a merged band is no axis
+      if (f[c].identity_ambiguous || !(std::abs(of.radius_px - r_exp) <= 0.1 * r_exp) ||
+          !std::isfinite(out.x[4 * o + 2 * c]))
+        continue;
+      const Eigen::Vector2d dir(std::cos(of.alpha_rad), std::sin(of.alpha_rad));
+      const Eigen::Vector2d e(out.x[4 * o + 2 * c], out.x[4 * o + 2 * c + 1]);
+      Eigen::Vector2d q = of.uv + dir * dir.dot(e - of.uv);
+      if (hv && std::abs(dir.y()) >= params_.min_line_sin) {
+        q = of.uv + dir * ((*hv - of.uv.y()) / dir.y());
+      }
+      out.x[4 * o + 2 * c] = q.x();
+      out.x[4 * o + 2 * c + 1] = q.y();
+      out.x[8 + 2 * o + c] = of.alpha_rad;
     }
   }
   // Keep a camera's result as the next hint only when its objects were found reliably; an

@@ -67,6 +67,7 @@ void validate(const FeatureExtractor::Params& p) {
     }
   }
   in_range(p.identity_margin_px, -1e5, 1e5, "identity_margin_px");
+  in_open_closed(p.holder_max_radius_rel, 0.0, 1.0, "holder_max_radius_rel");
   in_open_closed(p.radius_tolerance, 0.0, 1.0, "radius_tolerance");
   for (int o = 0; o < 2; ++o) {
     if (!std::isfinite(p.prior_alpha_rad[o])) {
@@ -107,6 +108,9 @@ struct Band {
   Eigen::Vector2d centre;     // a point on the mid-line inside the body
   int score = 0;
   std::pair<double, double> run;  // dark stretch of the mid-line, along line li
+  double rad0 = 0;            // radius from the two RANSAC lines (before the joint fit)
+  Eigen::Vector2d axis0 = Eigen::Vector2d::Zero(), dir0 = Eigen::Vector2d::UnitX();  // mid-line
+  int dsign = 0;              // held end seen: d = dsign · e (0: not known)
   double radius() const { return 0.5 * (c1 - c2); }
   double cmid() const { return 0.5 * (c1 + c2); }
 };
@@ -366,14 +370,161 @@ Features FeatureExtractor::extract(const cv::Mat& frame, const Features* previou
       continue;
     }
     failures = 0;
+    // Two nearly collinear edges (e.g. the top edges of two bodies on one line, a few px apart)
+    // can win one compromise line that fits neither. So the inliers are cut into contiguous
+    // pieces (gaps > 4 px), each piece is fitted on its own, and pieces are joined again only where
+    // they are collinear (all points within 0.6 · tol of the joined line): the visible pieces of
+    // one edge interrupted by the other body stay one line.
+    std::vector<Line> groups;
+    {
+      std::vector<std::pair<double, int>> order;
+      for (int i : L.pts) order.emplace_back(L.e.dot(E[i].x - L.m), i);
+      std::sort(order.begin(), order.end());
+      std::vector<Line> pieces;
+      Line cur;
+      for (std::size_t k = 0; k < order.size(); ++k) {
+        if (k > 0 && order[k].first - order[k - 1].first > 4.0) {
+          pieces.push_back(cur);
+          cur.pts.clear();
+        }
+        cur.pts.push_back(order[k].second);
+      }
+      pieces.push_back(cur);
+      // Edges that touch end to end leave no gap: a piece whose points fit two lines (split at
+      // one place along it) far better than one is cut there (kept apart unless collinear).
+      {
+        std::vector<Line> cut;
+        std::vector<Line> todo = pieces;
+        while (!todo.empty()) {
+          Line q = std::move(todo.back());
+          todo.pop_back();
+          const std::size_t n = q.pts.size();
+          if (n < 40) {
+            cut.push_back(std::move(q));
+            continue;
+          }
+          // Prefix moments of the points in order along the line: scatter of any run in O(1).
+          std::vector<Eigen::Matrix<double, 5, 1>> pre(n + 1, Eigen::Matrix<double, 5, 1>::Zero());
+          for (std::size_t k = 0; k < n; ++k) {
+            const Vector2d x = E[q.pts[k]].x - E[q.pts[0]].x;
+            Eigen::Matrix<double, 5, 1> m;
+            m << x.x(), x.y(), x.x() * x.x(), x.x() * x.y(), x.y() * x.y();
+            pre[k + 1] = pre[k] + m;
+          }
+          auto sse = [&](std::size_t a, std::size_t b) {  // points [a, b)
+            const double c = double(b - a);
+            const Eigen::Matrix<double, 5, 1> m = pre[b] - pre[a];
+            const double mx = m[0] / c, my = m[1] / c;
+            const double sxx = m[2] - c * mx * mx, sxy = m[3] - c * mx * my, syy = m[4] - c * my * my;
+            const double tr = sxx + syy, det = sxx * syy - sxy * sxy;
+            return std::max(0.0, 0.5 * tr - std::sqrt(std::max(0.0, 0.25 * tr * tr - det)));
+          };
+          const double all = sse(0, n);
+          double best = all;
+          std::size_t at = 0;
+          for (std::size_t k = 20; k + 20 <= n; ++k) {
+            const double v = sse(0, k) + sse(k, n);
+            if (v < best) {
+              best = v;
+              at = k;
+            }
+          }
+          if (at > 0 && all / double(n) > 0.15 && best < 0.25 * all) {
+            Line l, r;
+            l.pts.assign(q.pts.begin(), q.pts.begin() + long(at));
+            r.pts.assign(q.pts.begin() + long(at), q.pts.end());
+            todo.push_back(std::move(l));
+            todo.push_back(std::move(r));
+          } else {
+            cut.push_back(std::move(q));
+          }
+        }
+        pieces.swap(cut);
+      }
+      std::vector<Line> fitted, small;
+      for (Line& q : pieces) {
+        if (q.pts.size() >= 8 && detail::fit_line(E, q)) fitted.push_back(std::move(q));
+        else small.push_back(std::move(q));
+      }
+      std::sort(fitted.begin(), fitted.end(),
+                [](const Line& x, const Line& y) { return x.pts.size() > y.pts.size(); });
+      for (Line& q : fitted) {
+        bool joined = false;
+        // Collinear: the piece's points lie on the group's line (median distance under 0.5 px,
+        // robust to the few points where an edge bends into an end-face outline).
+        for (Line& g : groups) {
+          // Same direction (the RANSAC band also holds short stretches of edges that merely
+          // cross it) and on the line.
+          if (!(g.n.dot(q.n) > std::cos(2.0 * p_.parallel_tolerance_rad))) continue;
+          std::vector<double> dist;
+          for (int i : q.pts) dist.push_back(std::abs(g.n.dot(E[i].x) - g.c));
+          std::nth_element(dist.begin(), dist.begin() + dist.size() / 2, dist.end());
+          if (!(dist[dist.size() / 2] < 0.5)) continue;
+          Line j = g;
+          j.pts.insert(j.pts.end(), q.pts.begin(), q.pts.end());
+          detail::fit_line(E, j);
+          g = std::move(j);
+          joined = true;
+          break;
+        }
+        if (!joined) groups.push_back(std::move(q));
+      }
+      for (const Line& q : small) {  // stragglers join the group they lie on, if any
+        for (Line& g : groups) {
+          bool fits = true;
+          for (int i : q.pts) fits = fits && std::abs(g.n.dot(E[i].x) - g.c) < tol;
+          if (!fits) continue;
+          g.pts.insert(g.pts.end(), q.pts.begin(), q.pts.end());
+          detail::fit_line(E, g);
+          break;
+        }
+      }
+    }
+    // Each group then takes all its inliers from the pool (a piece may be a short part of an
+    // edge whose other parts the compromise line missed), largest group first, no point twice.
+    std::sort(groups.begin(), groups.end(),
+              [](const Line& x, const Line& y) { return x.pts.size() > y.pts.size(); });
+    {
+      std::vector<char> taken(E.size(), 0);
+      for (Line& g : groups) {
+        for (int round = 0; round < 2; ++round) {
+          std::vector<int> mine;
+          for (int i : pool) {
+            if (!taken[i] && std::abs(g.n.dot(E[i].x) - g.c) < tol && g.n.dot(E[i].g) > cos_tol) {
+              mine.push_back(i);
+            }
+          }
+          if (mine.size() < 2) break;
+          Line h = g;
+          h.pts = std::move(mine);
+          if (!detail::fit_line(E, h)) break;
+          g = std::move(h);
+        }
+        for (int i : g.pts) taken[i] = 1;
+      }
+    }
     std::vector<int> rest;
     rest.reserve(pool.size());
     for (int i : pool) {
-      if (!(std::abs(L.n.dot(E[i].x) - L.c) < 2 * tol && L.n.dot(E[i].g) > cos_tol)) rest.push_back(i);
+      bool near = std::abs(L.n.dot(E[i].x) - L.c) < 2 * tol && L.n.dot(E[i].g) > cos_tol;
+      for (const Line& g : groups) {
+        near = near || (std::abs(g.n.dot(E[i].x) - g.c) < 2 * tol && g.n.dot(E[i].g) > cos_tol);
+      }
+      if (!near) rest.push_back(i);
     }
     pool.swap(rest);
-    out.lines.push_back({L.m, L.e, L.n, int(L.pts.size()), smax - smin});
-    lines.push_back(std::move(L));
+    for (Line& g : groups) {
+      double gmin = 1e300, gmax = -1e300;
+      for (int i : g.pts) {
+        const double t = g.e.dot(E[i].x - g.m);
+        gmin = std::min(gmin, t);
+        gmax = std::max(gmax, t);
+      }
+      if (g.pts.size() < min_pts || gmax - gmin < p_.min_edge_length_px) continue;
+      if (int(lines.size()) >= p_.max_lines) break;
+      out.lines.push_back({g.m, g.e, g.n, int(g.pts.size()), gmax - gmin});
+      lines.push_back(std::move(g));
+    }
   }
 
   // --- Pairs of edges: candidate objects --------------------------------------------------------
@@ -441,11 +592,31 @@ Features FeatureExtractor::extract(const cv::Mat& frame, const Features* previou
         const double lo = std::max(a1, a2), hi = std::min(b1, b2);
         if (hi - lo < std::max(p_.min_edge_length_px, 0.5 * std::min(b1 - a1, b2 - a2))) continue;
         b.run = {r0, r1};
+        b.rad0 = 0.5 * w;
+        b.axis0 = mid0;
+        b.dir0 = Li.e;
         b.score = int(b.p1.size() + b.p2.size());
         b.centre = mid0 + 0.5 * (lo + hi) * Li.e;
         cands.push_back(std::move(b));
       }
     }
+  }
+  // A holder is a narrower rod coaxial with its object: its two edges form a band of their own,
+  // which must not be taken for an object (it can outscore a partly hidden body).
+  if (p_.holders_visible) {
+    const double cos_coax = std::cos(2.0 * p_.parallel_tolerance_rad);
+    std::vector<Band> kept;
+    for (const Band& c : cands) {
+      bool holder = false;
+      for (const Band& b : cands) {
+        if (&b == &c || !(c.rad0 < p_.holder_max_radius_rel * b.rad0)) continue;
+        const Vector2d nb = detail::perp(b.dir0);
+        holder = holder || (std::abs(c.dir0.dot(b.dir0)) > cos_coax &&
+                            std::abs(nb.dot(c.axis0 - b.axis0)) < 0.3 * b.rad0);
+      }
+      if (!holder) kept.push_back(c);
+    }
+    cands.swap(kept);
   }
   std::sort(cands.begin(), cands.end(), [](const Band& x, const Band& y) { return x.score > y.score; });
 
@@ -498,6 +669,46 @@ Features FeatureExtractor::extract(const cv::Mat& frame, const Features* previou
     };
     keep(b.p1, b.c1);
     keep(b.p2, b.c2);
+    // Stretches apart from the rest (past a gap > 4 px) that do not run along the edge (own
+    // direction off by more than 2 · parallel_tolerance_rad, or under 5 points) are where another
+    // outline merely crosses the edge line, e.g. the other body's edges where the tips touch:
+    // kept, they would stretch the band over the other body. Pieces of the edge itself (beyond a
+    // body crossing it) run along it and stay.
+    auto contiguous = [&](std::vector<int>& v) {
+      std::vector<std::pair<double, int>> o;
+      for (int k : v) o.emplace_back(b.e.dot(E[k].x), k);
+      std::sort(o.begin(), o.end());
+      std::vector<std::pair<std::size_t, std::size_t>> runs;  // [first, last] indices into o
+      for (std::size_t k = 0; k < o.size(); ++k) {
+        if (k == 0 || o[k].first - o[k - 1].first > 4.0) runs.emplace_back(k, k);
+        runs.back().second = k;
+      }
+      if (runs.size() < 2) return;
+      std::size_t longest = 0;
+      for (std::size_t q = 1; q < runs.size(); ++q) {
+        auto ext = [&](std::size_t i) { return o[runs[i].second].first - o[runs[i].first].first; };
+        if (ext(q) > ext(longest)) longest = q;
+      }
+      std::vector<int> r;
+      const double cos_run = std::cos(2.0 * p_.parallel_tolerance_rad);
+      for (std::size_t q = 0; q < runs.size(); ++q) {
+        if (q != longest) {
+          if (runs[q].second - runs[q].first + 1 < 5) continue;
+          Eigen::Vector2d m = Eigen::Vector2d::Zero();
+          for (std::size_t k = runs[q].first; k <= runs[q].second; ++k) m += E[o[k].second].x;
+          m /= double(runs[q].second - runs[q].first + 1);
+          Eigen::Matrix2d S = Eigen::Matrix2d::Zero();
+          for (std::size_t k = runs[q].first; k <= runs[q].second; ++k) {
+            S += (E[o[k].second].x - m) * (E[o[k].second].x - m).transpose();
+          }
+          if (!(std::abs(detail::principal_direction(S).dot(b.e)) > cos_run)) continue;
+        }
+        for (std::size_t k = runs[q].first; k <= runs[q].second; ++k) r.push_back(o[k].second);
+      }
+      if (r.size() >= 2) v.swap(r);
+    };
+    contiguous(b.p1);
+    contiguous(b.p2);
     fit_once(b);
   };
 
@@ -531,6 +742,47 @@ Features FeatureExtractor::extract(const cv::Mat& frame, const Features* previou
     bands.push_back(c);
   }
 
+  // --- Held ends: with holders in view, the end of a band that is followed by background along
+  // its axis is the free end (a held end always has its holder, or the other body, beyond it).
+  // Probed on the axis and ±0.2 r beside it, 1.15 r to 1.65 r beyond the last edge points (past
+  // any end-face outline); "background" is a flattened level above 1 − 0.15 · contrast.
+  if (p_.holders_visible) {
+    const double bright = 1.0 - 0.15 * (1.0 - body);
+    for (Band& b : bands) {
+      const double r = b.radius(), cm = b.cmid();
+      const Vector2d m0 = b.centre - (b.n.dot(b.centre) - cm) * b.n;
+      double tlo = 1e300, thi = -1e300;
+      for (const auto* v : {&b.p1, &b.p2}) {
+        for (int k : *v) {
+          const double t = b.e.dot(E[k].x - m0);
+          tlo = std::min(tlo, t);
+          thi = std::max(thi, t);
+        }
+      }
+      // 1: background beyond this end, 0: not, −1: cannot tell (out of the image, or mixed).
+      auto beyond = [&](double t_end, double out) {
+        int in = 0, lit = 0, total = 0;
+        for (int j = 0; j < 6; ++j) {
+          for (double nn : {-0.2, 0.0, 0.2}) {
+            ++total;
+            const Vector2d q = m0 + (t_end + out * (1.15 + 0.1 * j) * r + out * 2.0) * b.e + nn * r * b.n;
+            const int x = int(std::lround(q.x())), y = int(std::lround(q.y()));
+            if (x < 0 || y < 0 || x >= W || y >= H) continue;
+            ++in;
+            lit += N.at<float>(y, x) > bright;
+          }
+        }
+        if (3 * in < 2 * total) return -1;
+        if (5 * lit >= 4 * in) return 1;
+        if (5 * lit <= in) return 0;
+        return -1;
+      };
+      const int lo = beyond(tlo, -1.0), hi = beyond(thi, 1.0);
+      if (lo == 1 && hi != 1) b.dsign = 1;        // free end at the low end: d = +e
+      else if (hi == 1 && lo != 1) b.dsign = -1;  // free end at the high end: d = −e
+    }
+  }
+
   // --- End face of a band, for object o and one orientation of d (+e or −e) -------------------
   auto measure = [&](const Band& b, int o, double sign) {
     ObjectFeatures f;
@@ -554,6 +806,81 @@ Features FeatureExtractor::extract(const cv::Mat& frame, const Features* previou
       t2max = std::max(t2max, tcoord(E[k].x));
     }
     const double t_ref = 0.5 * (std::max(t1, t2) + std::min(t1max, t2max));
+    // Held end (with holders in view): the far disc's outline beside the holder (0.6 r < |n| <
+    // 0.9 r, outward gradient along +d) is the half-ellipse t = t0 + b·sqrt(1 − (n/r)²); its t0
+    // is the far disc's centre. A rigid body: where the end face is hidden, the far end and the
+    // known length still place it (VisualCortexTeacher does, with d from both views).
+    if (p_.holders_visible && (b.dsign == 0 || std::abs(double(b.dsign) - sign) < 0.5)) {
+      const double t_far = std::max(t1max, t2max), slack = 2.0 * tol;
+      std::vector<Eigen::Vector2d> tg;
+      int neg = 0, pos = 0;
+      for (const EdgePoint& q : E) {
+        const double t = tcoord(q.x), n = ncoord(q.x);
+        if (t < t_far - slack || t > t_far + 1.05 * r + slack) continue;
+        if (std::abs(n) < 0.6 * r || std::abs(n) > 0.9 * r || d.dot(q.g) < 0.3) continue;
+        tg.emplace_back(t, std::sqrt(std::max(0.0, 1.0 - (n / r) * (n / r))));
+        (n < 0 ? neg : pos) += 1;
+      }
+      double t0f = 0, bf = 0, rmsf = 1e300;
+      std::vector<char> use(tg.size(), 1);
+      bool ok = neg >= 4 && pos >= 4;
+      for (int round = 0; ok && round < 2; ++round) {
+        Eigen::Matrix2d AtA = Eigen::Matrix2d::Zero();
+        Eigen::Vector2d Aty = Eigen::Vector2d::Zero();
+        int n = 0;
+        for (std::size_t k = 0; k < tg.size(); ++k) {
+          if (!use[k]) continue;
+          const Eigen::Vector2d a(1.0, tg[k].y());
+          AtA += a * a.transpose();
+          Aty += a * tg[k].x();
+          ++n;
+        }
+        if (n < 8 || std::abs(AtA.determinant()) < 1e-9) {
+          ok = false;
+          break;
+        }
+        const Eigen::Vector2d sol = AtA.ldlt().solve(Aty);
+        t0f = sol[0];
+        bf = sol[1];
+        double ss = 0;
+        for (std::size_t k = 0; k < tg.size(); ++k) {
+          if (use[k]) ss += std::pow(tg[k].x() - t0f - bf * tg[k].y(), 2);
+        }
+        rmsf = std::sqrt(ss / n);
+        const double cut = std::max(3.0 * rmsf, 0.5);
+        for (std::size_t k = 0; k < tg.size(); ++k) {
+          use[k] = std::abs(tg[k].x() - t0f - bf * tg[k].y()) < cut;
+        }
+      }
+      // Both long edges run up to it (else the far end is hidden and the edges stop early).
+      auto edges_reach = [&](double t_end) {
+        const double lo = t_end - 0.4 * r - 2.0, hi = t_end - 0.05 * r - 1.0;
+        for (const auto* v : {&b.p1, &b.p2}) {
+          int n = 0;
+          for (int k : *v) {
+            const double t = tcoord(E[k].x);
+            n += t >= lo && t <= hi;
+          }
+          if (n < 0.5 * (hi - lo)) return false;
+        }
+        return true;
+      };
+      if (ok && bf > -std::max(2.0, 0.05 * r) && bf < 1.05 * r + 2.0 &&
+          rmsf <= std::max(p_.max_cap_rms_px, p_.max_cap_rms_rel * r) && edges_reach(t0f)) {
+        double tbar = 0, gbar = 0;
+        int n = 0;
+        for (std::size_t k = 0; k < tg.size(); ++k) {
+          if (!use[k]) continue;
+          tbar += tg[k].x();
+          gbar += tg[k].y();
+          ++n;
+        }
+        f.held_uv = m0 + t0f * d;
+        f.held_mean_uv = m0 + (tbar / n) * d;
+        f.held_mean_g = gbar / n;
+        f.held_found = true;
+      }
+    }
     f.uv = m0 + std::min(t1, t2) * d;  // provisional: where the edges start
     // Apex: the boundary point on the axis nearest the body, on the end-face side.
     double t_apex = -1e300;
@@ -702,7 +1029,33 @@ Features FeatureExtractor::extract(const cv::Mat& frame, const Features* previou
   // --- Identity (a, b) and direction ------------------------------------------------------------
   auto by_prior = [&](const Band& b, int o) {
     const Vector2d pr(std::cos(p_.prior_alpha_rad[o]), std::sin(p_.prior_alpha_rad[o]));
+    if (b.dsign != 0) return measure(b, o, double(b.dsign));
     return measure(b, o, pr.dot(b.e) >= 0 ? 1.0 : -1.0);
+  };
+  auto prior_dir = [&](int o) {
+    return Vector2d(std::cos(p_.prior_alpha_rad[o]), std::sin(p_.prior_alpha_rad[o]));
+  };
+  // Identity from the held ends: each band whose free end is known points its d the way of a's
+  // or b's prior; decided when one assignment agrees clearly better (by > 0.5 in the sum of
+  // cosines; priors opposite by default, so one known band suffices).
+  auto by_holders = [&](std::array<int, 2>& w) {
+    if (!p_.holders_visible) return false;
+    auto agree = [&](int k, int o) {
+      return bands[k].dsign == 0 ? 0.0 : (double(bands[k].dsign) * bands[k].e).dot(prior_dir(o));
+    };
+    if (bands.size() == 2) {
+      const double s01 = agree(0, 0) + agree(1, 1), s10 = agree(0, 1) + agree(1, 0);
+      if (std::abs(s01 - s10) <= 0.5) return false;
+      w = s01 > s10 ? std::array<int, 2>{0, 1} : std::array<int, 2>{1, 0};
+      return true;
+    }
+    if (bands.size() == 1 && bands[0].dsign != 0) {
+      const double s0 = agree(0, 0), s1 = agree(0, 1);
+      if (std::abs(s0 - s1) <= 0.5) return false;
+      w = s0 > s1 ? std::array<int, 2>{0, -1} : std::array<int, 2>{-1, 0};
+      return true;
+    }
+    return false;
   };
   const bool hint = previous && (previous->object[0].reliable || previous->object[1].reliable);
   auto by_hint = [&](const Band& b, int o, double& cost) {
@@ -715,7 +1068,7 @@ Features FeatureExtractor::extract(const cv::Mat& frame, const Features* previou
     // band's geometry, as the new end face may be hidden now: distance of the previous end face
     // from the band's axis and beyond its ends, in radii, plus the turn of the axis.
     const Vector2d dp(std::cos(pv.alpha_rad), std::sin(pv.alpha_rad));
-    const double sign = dp.dot(b.e) >= 0 ? 1.0 : -1.0;
+    const double sign = b.dsign != 0 ? double(b.dsign) : dp.dot(b.e) >= 0 ? 1.0 : -1.0;
     const Vector2d d = sign * b.e;
     const double r = std::max(b.radius(), 1.0);
     double tmin = 1e300, tmax = -1e300;
@@ -738,7 +1091,9 @@ Features FeatureExtractor::extract(const cv::Mat& frame, const Features* previou
   };
   std::array<int, 2> who = {-1, -1};  // band of object a, b
   bool ambiguous = false;
-  if (bands.size() == 2) {
+  if (by_holders(who)) {
+    // decided by the held ends (over a hint too: tracking can carry a swap along, holders cannot)
+  } else if (bands.size() == 2) {
     if (hint) {
       double c00, c11, c01, c10;
       by_hint(bands[0], 0, c00);

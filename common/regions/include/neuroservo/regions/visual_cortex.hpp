@@ -9,7 +9,9 @@
 /// reports valid = false and an estimate instead of a frozen value, which a controller would
 /// chase forever: v from the other camera when that one sees the object (both cameras look
 /// horizontally, so v measures height in both), u and α extrapolated at the last measured image
-/// velocity for at most max_extrapolation_steps, then held (NaN until a view was ever seen).
+/// velocity (smoothed) for at most max_extrapolation_steps, then held (NaN until a view was ever
+/// seen); where the body itself is still found, α is its measured one and (u, v) is put on its
+/// axis line (see Params::min_line_sin).
 #include <Eigen/Core>
 #include <array>
 #include <cmath>
@@ -47,6 +49,19 @@ class VisualCortexTeacher {
     /// gate_growth_px >= 0; gate_px = 0 switches the gate off.
     double gate_px = 15.0;
     double gate_growth_px = 3.0;
+    /// An unreliable view whose body was still found is estimated on the body's axis line; at
+    /// the other view's height where |sin α| >= min_line_sin (the line is steep enough for the
+    /// row to fix u), else at the foot of the extrapolated point. In [0, 1].
+    double min_line_sin = 0.3;
+    /// An end face hidden in one view is placed from the same object's held end (far disc, seen
+    /// beside the holder) minus its projected length L·J_c·d, with d from both views' α (eq. 10):
+    /// the body is rigid, so that is a measurement, reported valid (the gate still applies).
+    bool end_from_held_end = true;
+    /// Where the end face is seen too, it must lie within max(held_agreement_px, 0.06 · radius)
+    /// of the one placed from the held end (0 = not checked, else > 0); if not, the placed one
+    /// is used (held_conflict_use_held) or the view is unreliable.
+    double held_agreement_px = 1.5;
+    bool held_conflict_use_held = false;
   };
 
   /// Throws std::invalid_argument naming the bad parameter (also for a bad calibration).
@@ -59,14 +74,18 @@ class VisualCortexTeacher {
   /// One step from camera 1 and camera 2 frames (CV_8UC1). Throws std::invalid_argument for a
   /// frame of the wrong type or size (see FeatureExtractor::extract).
   VisualState step(const cv::Mat& frame1, const cv::Mat& frame2);
-  /// The raw features of the last step, per camera (diagnostics).
-  const std::array<std::optional<vision::Features>, 2>& last_features() const { return last_; }
+  /// The features of the last step, per camera, as the extractor gave them after identities were
+  /// settled (diagnostics).
+  const std::array<std::optional<vision::Features>, 2>& last_features() const { return raw_; }
 
  private:
+  void place_hidden_end_faces(std::array<vision::Features, 2>& f) const;
+
   Calibration cal_;
   Params params_;
   std::array<vision::FeatureExtractor, 2> extractors_;
-  std::array<std::optional<vision::Features>, 2> last_;
+  std::array<std::optional<vision::Features>, 2> last_;  // hints (last reliable result)
+  std::array<std::optional<vision::Features>, 2> raw_;   // last step's results
   struct Track {  // per object and camera: last two reliable measurements (u, v, α)
     std::optional<Eigen::Vector3d> last, velocity;
     int age = 0;  // steps since `last`

@@ -28,7 +28,10 @@
 ///     a linear least-squares fit gives t0, whose point on the axis is the end-face centre (u, v),
 ///     for any tilt of the face (b = 0 for a face seen edge-on). A visible face with its own grey
 ///     is re-traced at the 50 % level between background and face.
-///  7. Identity and direction: with a previous result (hint), each object is matched to the nearest
+///  7. Identity and direction: with holders in view (Params::holders_visible), a band whose end is
+///     followed by background along its axis has its free end there, so d is known, and d's side
+///     (Params::prior_alpha_rad) says whether it is a or b; that decides whenever one band's free
+///     end is seen. Otherwise: with a previous result (hint), each object is matched to the nearest
 ///     previous one and d keeps the previous direction; otherwise d points the way of
 ///     Params::prior_alpha_rad (holders on opposite sides) and the free ends are taken to face
 ///     each other. A silhouette looks the same from both ends, so when the free ends have passed
@@ -68,6 +71,16 @@ struct ObjectFeatures {
   double edge_rms_px = 0.0;  ///< RMS distance of the edge points to the two fitted edges
   double cap_rms_px = 0.0;   ///< RMS residual of the end-face (half-ellipse) fit
   int edge_points = 0;       ///< edge points on the two long edges
+  /// Held end (holders in view, Params::holders_visible): centre of the far end disc [px], from
+  /// its outline beside the holder, when found with both long edges reaching it. Valid also when
+  /// the end face is hidden: the body is rigid, so with d and L it places the end face.
+  bool held_found = false;
+  Eigen::Vector2d held_uv = Eigen::Vector2d::Zero();
+  /// The same fit with the outline's depth b known (b = radius_px · |d·w|, from both views): the
+  /// centre is held_mean_uv − b · held_mean_g · (cos α, sin α). Only part of the outline is
+  /// visible beside the holder, so b and the centre are poorly separated by one view alone.
+  Eigen::Vector2d held_mean_uv = Eigen::Vector2d::Zero();
+  double held_mean_g = 0.0;
 };
 
 /// A straight silhouette edge found in the frame (diagnostics, e.g. for overlays).
@@ -108,7 +121,7 @@ class FeatureExtractor {
     /// Largest angle between an edge point's gradient and a line's normal, in [0.05, 1.2] rad.
     double normal_tolerance_rad = 0.35;
     int ransac_iterations = 400;  ///< hypotheses per line, in [10, 100000]
-    int max_lines = 10;           ///< lines extracted at most, in [2, 64]
+    int max_lines = 14;           ///< lines extracted at most (4 bodies' + 4 holders' edges, pieces), in [2, 64]
     double min_edge_length_px = 30.0;  ///< shortest edge (extent of its points) kept, in (0, 1e5]
     double min_radius_px = 4.0;     ///< radius range of an object, 0 < min < max <= 1e5
     double max_radius_px = 1000.0;
@@ -140,6 +153,13 @@ class FeatureExtractor {
     /// Without a hint: d of a and b points the way of these image angles (default: a's holder on
     /// the left, b's on the right), finite.
     std::array<double, 2> prior_alpha_rad = {std::numbers::pi, 0.0};
+    /// Each object's holder is in view at its held end (a coaxial, narrower rod, as on a real
+    /// rig and in sim::Renderer): the band end with background beyond it is the free end, which
+    /// fixes d and, with prior_alpha_rad, the identity, also over a hint (step 7). Bands coaxial
+    /// with a wider band and narrower than holder_max_radius_rel times it are holders, not
+    /// objects; in (0, 1]. Off: the silhouettes alone (both ends alike).
+    bool holders_visible = true;
+    double holder_max_radius_rel = 0.8;
     std::uint64_t seed = 1;  ///< RANSAC seed: the same frame gives the same result
   };
 
