@@ -87,6 +87,8 @@ int main(int argc, char** argv) {
   double held_agree = 1.5;
   app.add_option("--held-conflict", held_conflict, "V1 Params.held_conflict_use_held (1) or unreliable (0)");
   app.add_option("--held-agree", held_agree, "V1 Params.held_agreement_px (0 = off)");
+  std::string cal_file;
+  app.add_option("--calibration", cal_file, "calibration YAML the regions use (default: the simulator's exact model)");
   app.add_option("--gross-px", gross_px, "gross error threshold [full-res px]");
   app.add_option("--gross-rad", gross_rad, "gross angle error threshold [rad]");
   app.add_option("--goal-px", goal_px, "goal reached when |x_d − x|(positions) <= this [frame px]");
@@ -111,6 +113,7 @@ int main(int argc, char** argv) {
       cal.v0_px[o] = rig.camera(o).principal_point().y();
     }
   }
+  if (!cal_file.empty()) cal = regions::load_calibration(cal_file);
   sim::SamplerConfig sc_cfg;
   sc_cfg.seed = seed;
   sc_cfg.s_T_um = g.s_T;

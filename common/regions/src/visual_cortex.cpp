@@ -76,40 +76,76 @@ void VisualCortexTeacher::place_hidden_end_faces(std::array<vision::Features, 2>
     // differ, and that length is what places the end face here).
     const Eigen::Vector3d g1 = cal_.J_u.block<2, 3>(0, 0).transpose() * Eigen::Vector2d(-ca[1], ca[0]);
     const Eigen::Vector3d g2 = cal_.J_u.block<2, 3>(2, 0).transpose() * Eigen::Vector2d(-ca[3], ca[2]);
-    Eigen::Vector3d d = g1.cross(g2);
-    // Ill-conditioned when both constraints are nearly the same, i.e. d nearly horizontal (both
-    // views see a level axis, and its heading is then not in the angles): no placement.
-    if (!(d.norm() > 0.05 * g1.norm() * g2.norm())) continue;
-    d.normalize();
-    if ((J_pinv * ca).dot(d) < 0) d = -d;
-    for (int c = 0; c < 2; ++c) {
-      auto& of = f[c].object[o];
-      if (!of.held_found) continue;
-      const Eigen::Matrix<double, 2, 3> Jc = cal_.J_u.block<2, 3>(2 * c, 0);
-      const Eigen::Vector2d body = Jc * d * cal_.length_um[o];
-      // The two views must agree on the direction (else an α is wrong): within ~2.5°.
+    const double L = cal_.length_um[o];
+    auto Jof = [&](int c) { return Eigen::Matrix<double, 2, 3>(cal_.J_u.block<2, 3>(2 * c, 0)); };
+    auto view_axis = [&](int c) {
+      const Eigen::Matrix<double, 2, 3> Jc = Jof(c);
+      return Eigen::Vector3d(Jc.row(0).transpose().cross(Jc.row(1).transpose()).normalized());
+    };
+    // Centre of view c's held end for axis d: the far disc's outline depth along the axis is
+    // b = r·|d·w| (w: the view axis, normal to both rows of J_c).
+    auto held_centre = [&](int c, const Eigen::Vector3d& d) {
+      const auto& of = f[c].object[o];
       const Eigen::Vector2d dir = ca.segment<2>(2 * c);
-      if (!(body.normalized().dot(dir) > 0.999)) continue;
-      // The far disc's outline depth along the axis, b = r·|d·w| (w: the view axis, normal to
-      // both rows of J_c), fixes its centre from the outline seen beside the holder.
-      const Eigen::Vector3d w = Jc.row(0).transpose().cross(Jc.row(1).transpose()).normalized();
-      const double b = of.radius_px * std::abs(d.dot(w));
-      const Eigen::Vector2d placed = of.held_mean_uv - b * of.held_mean_g * dir - body;
+      return Eigen::Vector2d(of.held_mean_uv -
+                             of.radius_px * std::abs(d.dot(view_axis(c))) * of.held_mean_g * dir);
+    };
+    const std::array<bool, 2> face_seen = {f[0].object[o].reliable, f[1].object[o].reliable};
+    // Puts view c's end face at its held end − L·J_c·d (or checks a seen one against that).
+    auto place = [&](int c, const Eigen::Vector3d& d) {
+      auto& of = f[c].object[o];
+      if (!of.held_found) return;
+      const Eigen::Vector2d body = Jof(c) * d * L;
+      // The views must agree on the direction (else an α is wrong): within ~2.5°.
+      const Eigen::Vector2d dir = ca.segment<2>(2 * c);
+      if (!(body.normalized().dot(dir) > 0.999)) return;
+      const Eigen::Vector2d placed = held_centre(c, d) - body;
       if (of.reliable) {
         // Both seen: they must agree. Where they do not, the end face was most likely fitted to
         // the other body's outline (the tips touching in this view): the rigid body wins, or,
         // with held_conflict_use_held off, the view is left unreliable.
         const double tol = std::max(params_.held_agreement_px, 0.06 * of.radius_px);
-        if (params_.held_agreement_px <= 0 || (placed - of.uv).norm() <= tol) continue;
+        if (params_.held_agreement_px <= 0 || (placed - of.uv).norm() <= tol) return;
         if (!params_.held_conflict_use_held) {
           of.reliable = false;
           of.reason = "end face disagrees with the held end and the body's length";
-          continue;
+          return;
         }
       }
       of.uv = placed;
       of.reliable = true;
       of.reason.clear();
+    };
+    Eigen::Vector3d d = g1.cross(g2);
+    if (d.norm() > 0.05 * g1.norm() * g2.norm()) {
+      d.normalize();
+      if ((J_pinv * ca).dot(d) < 0) d = -d;
+      for (int c = 0; c < 2; ++c) place(c, d);
+      continue;
+    }
+    // A nearly level axis: both α say only that, not its heading. Where the other view sees both
+    // ends, its body vector J_oc·d·L fixes d (the part along oc's view axis from |d| = 1, its sign
+    // from view c's direction): place view c's hidden end face from that.
+    for (int c = 0; c < 2; ++c) {
+      const int oc = 1 - c;
+      if (face_seen[c] || !face_seen[oc] || !f[oc].object[o].held_found || !f[c].object[o].held_found)
+        continue;
+      const Eigen::Matrix<double, 2, 3> J = Jof(oc);
+      const Eigen::Matrix<double, 3, 2> J_plus = J.transpose() * (J * J.transpose()).inverse();
+      const Eigen::Vector3d w = view_axis(oc);
+      const Eigen::Vector2d dir_c = ca.segment<2>(2 * c);
+      Eigen::Vector3d e = Eigen::Vector3d::Zero();
+      bool ok = true;
+      for (int it = 0; it < 2 && ok; ++it) {  // b depends on d: refine once
+        const Eigen::Vector2d held = it == 0 ? f[oc].object[o].held_uv : held_centre(oc, e);
+        const Eigen::Vector3d d0 = J_plus * ((held - f[oc].object[o].uv) / L);
+        const double along = std::sqrt(std::max(0.0, 1.0 - d0.squaredNorm()));
+        const Eigen::Vector3d dp = d0 + along * w, dm = d0 - along * w;
+        const double sp = (Jof(c) * dp).dot(dir_c), sm = (Jof(c) * dm).dot(dir_c);
+        ok = std::max(sp, sm) > 0 && d0.norm() < 1.05;
+        e = (sp >= sm ? dp : dm).normalized();
+      }
+      if (ok) place(c, e);
     }
   }
 }
