@@ -8,6 +8,8 @@
 /// clear of the other object's silhouette in both views (end_face_clear_px): a goal whose end face
 /// is hidden in a view can never be servoed to by vision (its features there are unmeasurable).
 /// Overlaps during the passage are kept: they are what the vision pipeline must track through.
+/// (The holders the renderer draws are not part of this check: they sit beyond the far ends, away
+/// from the other object's free end, in the default set-up.)
 /// With probability crossing_fraction an
 /// episode is built to *cross*: along the straight path (all five coordinates of each object
 /// interpolated linearly from start to goal with the same progress s ∈ [0, 1]; roughly what an

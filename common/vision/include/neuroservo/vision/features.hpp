@@ -18,7 +18,10 @@
 ///     columns), linearly interpolated, with the local gradient direction (dark → bright).
 ///  4. Lines: sequential RANSAC over the edge points (a line hypothesis needs point and gradient
 ///     agreement, so edges of opposite polarity never merge), refined by least squares. Works when
-///     the silhouettes overlap: the visible pieces of each long edge are still collinear.
+///     the silhouettes overlap: the visible pieces of each long edge are still collinear. A line's
+///     inliers are cut where they leave a gap or fit two lines much better than one (two nearly
+///     collinear edges, e.g. of bodies on one line, tips touching), each piece is refitted, and
+///     pieces are joined again only where parallel and on one line.
 ///  5. Objects: pairs of parallel lines of opposite polarity facing each other with the body (dark)
 ///     between them, cut where the mid-line turns bright (two bodies on one line, tips facing);
 ///     both edges are refitted jointly with one common direction (orthographic: they are exactly
