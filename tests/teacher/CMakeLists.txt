@@ -7,7 +7,8 @@ if(TARGET neuroservo-v1)
 endif()
 if(TARGET neuroservo-rig AND TARGET neuroservo-v1)
   neuroservo_test(test_teacher_loop SOURCES test_teacher_loop.cpp
-                  DEPS neuroservo::msgs nlohmann_json::nlohmann_json Eigen3::Eigen
+                  DEPS neuroservo::msgs neuroservo::evaluation neuroservo::sim nlohmann_json::nlohmann_json
+                       Eigen3::Eigen
                   LABELS integration TIMEOUT 120)
   add_dependencies(test_teacher_loop neuroservo-rig neuroservo-gateway neuroservo-v1 neuroservo-vh
                    neuroservo-pfc_predict neuroservo-pfc_summary neuroservo-pfc_plan

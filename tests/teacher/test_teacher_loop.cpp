@@ -13,6 +13,10 @@
 #include <fstream>
 #include <mutex>
 
+#include <neuroservo/evaluation/closed_loop.hpp>
+#include <neuroservo/evaluation/config.hpp>
+#include <neuroservo/sim/truth_distance.hpp>
+
 #include "../support/process.hpp"
 
 using neuroservo::testing::bin;
@@ -78,8 +82,15 @@ TEST(TeacherLoop, ApproachesGoalWithoutCollision) {
   start("neuroservo-rig", {"--config", cfg + "rig.yaml", "--wait-readers", "2"});
 
   const auto status = monitor->wait(90s);
+  // Stop every service (SIGTERM: each logs its totals, pfc_plan how many steps it planned
+  // without prediction) and the readers before looking at what they published: a callback
+  // blocked on `mutex` would deadlock the reader's destruction.
+  for (auto& p : procs) p->signal(SIGTERM);
+  for (auto& p : procs) p->wait(10s);
   std::string logs;
   for (auto& p : procs) logs += "----\n" + p->output();
+  truth_reader = {};
+  goal_reader = {};
   ASSERT_TRUE(status.has_value()) << "episode did not end\n" << logs;
 
   std::lock_guard lock(mutex);
@@ -111,9 +122,39 @@ TEST(TeacherLoop, ApproachesGoalWithoutCollision) {
   std::cout << "teacher loop: " << truth.size() << " steps, max |x_d - x| " << e0 << " -> " << e1
             << " px, min r " << r_min << " um\n";
 
+  // The same episode in one process (evaluation::run_episode, the loop behind `neuroservo eval`)
+  // must give the same trajectory: same classes, same lockstep order, DDS only carries the
+  // messages. pfc_plan plans without prediction for a step whose summary missed its deadline
+  // (a loaded host); then the trajectories may part, and only the bound above is checked.
+  {
+    namespace ev = neuroservo::evaluation;
+    ev::DeploymentConfig dc = ev::load_deployment(
+        {cfg + "rig.yaml", source("deploy/config/calibration.yaml"),
+         source("config/control/gains.yaml"), cfg + "gateway.yaml"});
+    dc.loop.max_steps = static_cast<int>(truth.rbegin()->first);
+    neuroservo::sim::ScenarioSampler sampler(dc.loop.rig, dc.scenario);
+    sampler.set_closest_distance(neuroservo::sim::certified_closest_distance());
+    neuroservo::sim::Scenario sc;
+    for (std::uint64_t e = 0; e <= dc.episode; ++e) sc = sampler.sample();
+    const auto in_process =
+        ev::run_episode(dc.loop, sc, 0, ev::Controller::predictive, ev::Perception::vision);
+    if (logs.find("(0 without prediction") != std::string::npos) {
+      int compared = 0;
+      for (const auto& rec : in_process.trace) {
+        const auto it = truth.find(rec.k);
+        if (it == truth.end()) continue;
+        ASSERT_NEAR(it->second.r(), rec.r, 1e-6) << "step " << rec.k << "\n" << logs;
+        ++compared;
+      }
+      EXPECT_GE(compared, kSteps - 1);
+      std::cout << "in-process loop: same r as the services at " << compared << " steps\n";
+    } else {
+      std::cout << "pfc_plan planned some steps without prediction (loaded host): trajectories "
+                   "not compared\n";
+    }
+  }
+
   procs.clear();
-  truth_reader = {};
-  goal_reader = {};
   observer.reset();
   neuroservo::testing::clean_dds_shm();
   fs::remove_all(dir);

@@ -4,8 +4,6 @@
 /// (evaluation::run_episode) once with the predictive controller and once with the baseline; the
 /// (episode, controller) runs are spread over --jobs threads. Writes DIR/summary.json and
 /// DIR/traces/episode_EEEE_<controller>.csv; tools/plot/fig11.py draws the figure from them.
-#include <yaml-cpp/yaml.h>
-
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -25,8 +23,8 @@
 #include "command.hpp"
 #include "neuroservo/control/gains.hpp"
 #include "neuroservo/evaluation/closed_loop.hpp"
+#include "neuroservo/evaluation/config.hpp"
 #include "neuroservo/evaluation/report.hpp"
-#include "neuroservo/io/config.hpp"
 #include "neuroservo/io/runtime.hpp"
 #include "neuroservo/regions/calibration.hpp"
 #include "neuroservo/sim/scenario.hpp"
@@ -68,54 +66,6 @@ std::string read_file(const std::string& path, const std::string& option) {
   return ss.str();
 }
 
-/// The rig service's config file (deploy/config/teacher/rig.yaml): rig, scenario, task, period_s
-/// and seed are used; mode, steps, frames and command_timeout_s belong to the service and are
-/// ignored here (lockstep in one process); scenario.episode is replaced by the episode range.
-void load_rig_file(const Options& o, evaluation::LoopConfig& lc, sim::SamplerConfig& sc) {
-  read_file(o.rig_file, "--rig");  // a readable-file error names the option
-  io::ConfigReader cfg = io::ConfigReader::from_file(o.rig_file);
-  cfg.get<std::string>("mode", "lockstep");
-  cfg.get<long long>("steps", 0);
-  cfg.get<bool>("frames", true);
-  cfg.get<double>("command_timeout_s", 1.0);
-  lc.period_s = cfg.get_positive("period_s", lc.period_s);
-  lc.render_seed = cfg.get<std::uint64_t>("seed", lc.render_seed);
-  if (auto node = cfg.raw("rig")) {
-    try {
-      lc.rig = sim::from_yaml(*node);
-    } catch (const std::invalid_argument& e) {
-      throw io::ConfigError(cfg.origin() + ": key 'rig': " + e.what());
-    }
-  }
-  if (auto node = cfg.raw("scenario")) {
-    YAML::Node copy = YAML::Clone(*node);
-    if (copy.IsMap() && copy["episode"]) copy.remove("episode");
-    try {
-      sc = sim::sampler_from_yaml(copy);
-    } catch (const std::invalid_argument& e) {
-      throw io::ConfigError(cfg.origin() + ": key 'scenario': " + e.what());
-    }
-  }
-  auto task = cfg.section("task");
-  lc.s_T = task.get_positive("s_T", lc.s_T);
-  lc.tau_max = task.get_positive("tau_max", lc.tau_max);
-  task.finish();
-  cfg.finish();
-  sc.s_T_um = lc.s_T;
-  sc.seed = o.seed;
-}
-
-/// The gateway's per-axis bound from its service config (tau_max comes from the task).
-void load_gateway_file(const Options& o, evaluation::LoopConfig& lc) {
-  read_file(o.gateway_file, "--gateway");
-  const YAML::Node root = YAML::LoadFile(o.gateway_file);
-  if (const YAML::Node a = root["axis_max"]) {
-    if (!a.IsSequence() || a.size() != 10)
-      throw io::ConfigError(o.gateway_file + ": key 'axis_max': must be a list of 10 numbers > 0");
-    for (int i = 0; i < 10; ++i) lc.axis_max[i] = a[i].as<double>();
-  }
-}
-
 class Progress {
  public:
   explicit Progress(int total) : total_(total), t0_(std::chrono::steady_clock::now()) {}
@@ -145,13 +95,15 @@ int run_avoidance(const Options& o) {
   if (fs::exists(out / "summary.json") && !o.force)
     throw std::runtime_error("--out: '" + (out / "summary.json").string() +
                              "' exists; pass --force to overwrite it or choose another --out");
-  evaluation::LoopConfig lc;
-  sim::SamplerConfig sc;
-  load_rig_file(o, lc, sc);
-  load_gateway_file(o, lc);
+  read_file(o.rig_file, "--rig");  // an unreadable file is named with its option
+  read_file(o.gateway_file, "--gateway");
   read_file(o.calibration_file, "--calibration");
-  lc.calibration = regions::load_calibration(o.calibration_file);
-  lc.gains = control::parse_gains(read_file(o.gains_file, "--gains"), o.gains_file);
+  read_file(o.gains_file, "--gains");
+  evaluation::DeploymentConfig dc =
+      evaluation::load_deployment({o.rig_file, o.calibration_file, o.gains_file, o.gateway_file});
+  evaluation::LoopConfig& lc = dc.loop;
+  sim::SamplerConfig& sc = dc.scenario;
+  sc.seed = o.seed;  // scenario.episode of the rig config is replaced by the episode range
   lc.max_steps = o.max_steps;
   lc.planner_saturation = o.saturation;
   lc.record_trace = o.traces;

@@ -1,0 +1,33 @@
+#pragma once
+/// @file config.hpp
+/// The LoopConfig of a deployment, read from the same files its services read, so the in-process
+/// loop and `neuroservo launch deploy/teacher.yaml` run the same configuration.
+#include <cstdint>
+#include <string>
+
+#include <neuroservo/evaluation/closed_loop.hpp>
+#include <neuroservo/sim/scenario.hpp>
+
+namespace neuroservo::evaluation {
+
+/// Paths (relative ones are taken as given, i.e. from the working directory).
+struct LoopFiles {
+  std::string rig = "deploy/config/teacher/rig.yaml";  ///< rig service config
+  std::string calibration = "deploy/config/calibration.yaml";
+  std::string gains = "config/control/gains.yaml";
+  std::string gateway = "deploy/config/teacher/gateway.yaml";  ///< for axis_max
+};
+
+struct DeploymentConfig {
+  LoopConfig loop;
+  sim::SamplerConfig scenario;  ///< the rig config's `scenario` section (s_T from its task)
+  std::uint64_t episode = 0;    ///< its scenario.episode
+};
+
+/// Reads the rig service's config as neuroservo-rig does (rig, scenario, task, period_s, seed;
+/// mode, steps, frames and command_timeout_s belong to the service and are ignored), the
+/// calibration, the gains and the gateway's axis_max. Throws io::ConfigError naming the file and
+/// key, or std::runtime_error for an unreadable file.
+DeploymentConfig load_deployment(const LoopFiles& files);
+
+}  // namespace neuroservo::evaluation
