@@ -1,16 +1,48 @@
-# The local demo (bring-up stage): simulated rig + gateway + scripted driver, each its own process. The launch ends when
-# the driver has played its script (it prints what the objects did).
+# The demo (scripts/demo): the closed teacher loop (SPEC §3, §5) on the simulated rig: the rig
+# (lockstep, seeded start and goal), the gateway and every brain region with its classical teacher
+# backend, each its own process. The episode monitor ends the launch when the goal is reached (or
+# after max_steps), prints the summary and exits 0 only for a goal reached without collision.
 #   build/release/bin/neuroservo launch deploy/local.yaml
+# Other scenario: edit deploy/config/teacher/rig.yaml (scenario.seed, scenario.episode).
+# Calibration: deploy/config/calibration.yaml is a `neuroservo launch deploy/calibrate.yaml` run on
+# this rig. The same loop runs in one process, many episodes at a time, as `neuroservo eval
+# avoidance` (docs/evaluation.md), which is where its measured results are kept.
+# deploy/bringup.yaml is the earlier bring-up stage (rig + gateway + scripted driver).
 stop_timeout_s: 5
 services:
-  - name: rig
-    exec: neuroservo-rig
-    args: [--config, "${LAUNCH_DIR}/config/rig.yaml"]
+  - name: episode_monitor
+    exec: neuroservo-episode-monitor
+    args: [--config, "${LAUNCH_DIR}/config/teacher/episode_monitor.yaml"]
+    main: true
   - name: gateway
     exec: neuroservo-gateway
-    args: [--config, "${LAUNCH_DIR}/config/gateway.yaml"]
+    args: [--config, "${LAUNCH_DIR}/config/teacher/gateway.yaml"]
     restart: on-failure
-  - name: driver
-    exec: neuroservo-driver
-    args: [--config, "${LAUNCH_DIR}/config/driver.yaml"]
-    main: true
+  - name: v1
+    exec: neuroservo-v1
+    args: [--config, "${LAUNCH_DIR}/config/teacher/v1.yaml"]
+  - name: vh
+    exec: neuroservo-vh
+    args: [--config, "${LAUNCH_DIR}/config/teacher/vh.yaml"]
+  - name: pfc_predict_0
+    exec: neuroservo-pfc_predict
+    args: [--config, "${LAUNCH_DIR}/config/teacher/pfc_predict.yaml", --member, "0"]
+  - name: pfc_predict_1
+    exec: neuroservo-pfc_predict
+    args: [--config, "${LAUNCH_DIR}/config/teacher/pfc_predict.yaml", --member, "1"]
+  - name: pfc_predict_2
+    exec: neuroservo-pfc_predict
+    args: [--config, "${LAUNCH_DIR}/config/teacher/pfc_predict.yaml", --member, "2"]
+  - name: pfc_summary
+    exec: neuroservo-pfc_summary
+    args: [--config, "${LAUNCH_DIR}/config/teacher/pfc_summary.yaml"]
+  - name: pfc_plan
+    exec: neuroservo-pfc_plan
+    args: [--config, "${LAUNCH_DIR}/config/teacher/pfc_plan.yaml"]
+  - name: cerebellum
+    exec: neuroservo-cerebellum
+    args: [--config, "${LAUNCH_DIR}/config/teacher/cerebellum.yaml"]
+  - name: rig
+    exec: neuroservo-rig
+    args: [--config, "${LAUNCH_DIR}/config/teacher/rig.yaml"]
+    start_delay_s: 1.0

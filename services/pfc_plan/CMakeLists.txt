@@ -1,5 +1,5 @@
 # PFC planning service (teacher backend: eqs. 16-19 through neuroservo::regions), and the episode
-# monitor that ends a closed-loop launch (deploy/teacher.yaml) and prints its summary.
+# monitor that ends a closed-loop launch (deploy/local.yaml) and prints its summary.
 if(TARGET neuroservo_regions)
   add_executable(neuroservo-pfc_plan src/main.cpp)
   target_link_libraries(neuroservo-pfc_plan PRIVATE neuroservo::regions neuroservo::service)

@@ -324,7 +324,10 @@ TEST(Dataset, SameSeedGivesIdenticalFiles) {
   const fs::path e = temp_dir("other");
   ASSERT_EQ(run("--module vh --count 4 --seed 8 --out " + e.string()).rc, 0);
   H5::H5File a((e / "vh.h5").string(), H5F_ACC_RDONLY), b((sets() / "vh.h5").string(), H5F_ACC_RDONLY);
-  EXPECT_NE(read(a, "s").v[0], read(b, "s").v[0]);
+  // (whole arrays: a single label may be the same, e.g. s = 0 for overlapping pairs in both sets)
+  const auto sa = read(a, "s").v, sb = read(b, "s").v;
+  ASSERT_GE(sb.size(), sa.size());
+  EXPECT_FALSE(std::equal(sa.begin(), sa.end(), sb.begin()));
   fs::remove_all(d);
   fs::remove_all(e);
 }

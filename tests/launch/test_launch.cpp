@@ -132,3 +132,25 @@ TEST(Launch, MissingExecutableIsReported) {
       << p.output();
   EXPECT_NE(p.output().find("required service ghost died"), std::string::npos) << p.output();
 }
+
+TEST(Launch, ShippedLaunchFilesCheckAndNameExistingConfigs) {
+  // The demo (local.yaml) and the other shipped launch files: they parse, and every config file
+  // they pass to a service exists (a rename would otherwise surface only at launch time).
+  for (const char* name : {"local.yaml", "bringup.yaml", "calibrate.yaml"}) {
+    const std::string file = neuroservo::testing::source(std::string("deploy/") + name);
+    Process p({bin("neuroservo"), "launch", "--check", file});
+    ASSERT_TRUE(p.wait(10s)) << name;
+    EXPECT_EQ(p.exit_code(), 0) << name << ": " << p.output();
+    std::ifstream in(file);
+    const std::string text((std::istreambuf_iterator<char>(in)), {});
+    const std::string dir = "${LAUNCH_DIR}/";
+    int configs = 0;
+    for (std::size_t at = text.find(dir); at != std::string::npos; at = text.find(dir, at + 1)) {
+      const std::size_t end = text.find('"', at);
+      const std::string rel = text.substr(at + dir.size(), end - at - dir.size());
+      EXPECT_TRUE(fs::exists(neuroservo::testing::source("deploy/" + rel))) << name << ": " << rel;
+      ++configs;
+    }
+    EXPECT_GT(configs, 0) << name;
+  }
+}

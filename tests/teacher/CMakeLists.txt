@@ -9,7 +9,7 @@ if(TARGET neuroservo-rig AND TARGET neuroservo-v1)
   neuroservo_test(test_teacher_loop SOURCES test_teacher_loop.cpp
                   DEPS neuroservo::msgs neuroservo::evaluation neuroservo::sim nlohmann_json::nlohmann_json
                        Eigen3::Eigen
-                  LABELS integration TIMEOUT 120)
+                  LABELS integration TIMEOUT 300)
   add_dependencies(test_teacher_loop neuroservo-rig neuroservo-gateway neuroservo-v1 neuroservo-vh
                    neuroservo-pfc_predict neuroservo-pfc_summary neuroservo-pfc_plan
                    neuroservo-cerebellum neuroservo-episode-monitor)

@@ -1,7 +1,8 @@
 // Multi-process: the whole teacher loop (rig, gateway, v1, vh, 3 pfc_predict members,
 // pfc_summary, pfc_plan, cerebellum, episode monitor) over loopback on a DDS domain of this test's
-// own, for a short lockstep episode of the default scenario. Checks, from the rig's ground truth,
-// that the objects approach the goal and never collide, and that the monitor's summary agrees.
+// own, for the default scenario (the demo's). Checks, from the rig's ground truth, that the goal is
+// reached without collision, that the monitor's summary agrees, and that the in-process loop
+// (neuroservo eval) follows the same trajectory.
 #include <neuroservo/dds/node.hpp>
 #include <neuroservo/msgs/msgs.hpp>
 
@@ -31,7 +32,9 @@ namespace {
 
 int test_domain() { return neuroservo::testing::test_domain(80); }
 
-constexpr int kSteps = 40;
+/// Enough for the default scenario to reach its goal (it does in 141 steps: README); the monitor
+/// ends the episode there.
+constexpr int kSteps = 220;
 
 TEST(TeacherLoop, ApproachesGoalWithoutCollision) {
   const fs::path dir = fs::temp_directory_path() / ("ns-teacher-" + std::to_string(getpid()));
@@ -81,7 +84,7 @@ TEST(TeacherLoop, ApproachesGoalWithoutCollision) {
   // The rig starts stepping only once the monitor and this observer read rig/truth.
   start("neuroservo-rig", {"--config", cfg + "rig.yaml", "--wait-readers", "2"});
 
-  const auto status = monitor->wait(90s);
+  const auto status = monitor->wait(200s);
   // Stop every service (SIGTERM: each logs its totals, pfc_plan how many steps it planned
   // without prediction) and the readers before looking at what they published: a callback
   // blocked on `mutex` would deadlock the reader's destruction.
@@ -95,7 +98,7 @@ TEST(TeacherLoop, ApproachesGoalWithoutCollision) {
 
   std::lock_guard lock(mutex);
   ASSERT_TRUE(goal.has_value()) << logs;
-  ASSERT_GE(truth.size(), static_cast<std::size_t>(kSteps)) << logs;
+  ASSERT_GE(truth.size(), 20u) << logs;
   auto goal_error = [&](const msg::RigTruth& t) {
     double e = 0;
     for (int i = 0; i < 8; ++i) e = std::max(e, std::abs(goal->x_d()[i] - t.x()[i]));
@@ -109,12 +112,13 @@ TEST(TeacherLoop, ApproachesGoalWithoutCollision) {
     r_min = std::min(r_min, t.r());
   }
   EXPECT_GT(r_min, 0.0);
-  EXPECT_LT(e1, 0.5 * e0) << "max |x_d - x| " << e0 << " -> " << e1 << " px\n" << logs;
+  EXPECT_LT(e1, 0.05 * e0) << "max |x_d - x| " << e0 << " -> " << e1 << " px\n" << logs;
 
   std::ifstream in(summary);
   ASSERT_TRUE(in) << logs;
   const auto j = nlohmann::json::parse(in);
   EXPECT_EQ(j["collisions"].get<int>(), 0);
+  EXPECT_TRUE(j["goal_reached"].get<bool>()) << j.dump();
   EXPECT_LT(j["goal_error_px"].get<double>(), j["goal_error_px_start"].get<double>());
   RecordProperty("goal_error_px_start", std::to_string(e0));
   RecordProperty("goal_error_px_end", std::to_string(e1));
@@ -146,7 +150,7 @@ TEST(TeacherLoop, ApproachesGoalWithoutCollision) {
         ASSERT_NEAR(it->second.r(), rec.r, 1e-6) << "step " << rec.k << "\n" << logs;
         ++compared;
       }
-      EXPECT_GE(compared, kSteps - 1);
+      EXPECT_GE(compared, static_cast<int>(truth.size()) - 2);
       std::cout << "in-process loop: same r as the services at " << compared << " steps\n";
     } else {
       std::cout << "pfc_plan planned some steps without prediction (loaded host): trajectories "

@@ -1,6 +1,6 @@
 #pragma once
 /// @file closed_loop.hpp
-/// The teacher loop of deploy/teacher.yaml in one process, for evaluation: the simulated rig,
+/// The teacher loop of deploy/local.yaml in one process, for evaluation: the simulated rig,
 /// V1 → VH → the prediction ensemble → PFC planning + cerebellum → gateway rules, stepped in
 /// lockstep exactly as the services step (one command per rig step, the command of step k applied
 /// for period_s before step k+1 is rendered). The regions are the same classes the services wrap
@@ -44,7 +44,7 @@ std::string to_string(Perception p);
 Controller controller_from_string(const std::string& s);
 Perception perception_from_string(const std::string& s);
 
-/// Everything one episode needs. Defaults are those of deploy/teacher.yaml.
+/// Everything one episode needs. Defaults are those of deploy/local.yaml.
 struct LoopConfig {
   sim::RigConfig rig;                 ///< cameras (teacher: downscale 4), objects, axes, render
   regions::Calibration calibration;   ///< what the regions know of the optics

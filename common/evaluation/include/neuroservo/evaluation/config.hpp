@@ -1,7 +1,7 @@
 #pragma once
 /// @file config.hpp
 /// The LoopConfig of a deployment, read from the same files its services read, so the in-process
-/// loop and `neuroservo launch deploy/teacher.yaml` run the same configuration.
+/// loop and `neuroservo launch deploy/local.yaml` run the same configuration.
 #include <cstdint>
 #include <string>
 
