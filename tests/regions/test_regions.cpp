@@ -471,11 +471,40 @@ TEST(VisualCortex, UnreliableViewIsEstimatedNotFrozen) {
   }
 }
 
+TEST(Planning, ObjectSeenByOneCameraMovesOnlyWhereThatCameraSees) {
+  sim::Rig rig(rig_config());
+  regions::PlanningTeacher::Params p;
+  p.gains = gains();  // blind_policy "observed" (default)
+  const regions::Calibration cal = calibration_of(rig);
+  regions::PlanningTeacher plan(cal, p);
+  const Vec12 x = rig.state_x();
+  Vec12 x_d = x;
+  x_d.head<8>().array() += 20.0;
+  x_d.tail<4>().array() += 0.1;
+  // a is hidden in camera 1 (valid a1 false), seen in camera 2; b is seen by neither.
+  const auto out = plan.step(0, x, x_d, std::nullopt, {false, true, false, false});
+  const Eigen::Vector3d tau_a = out.tau_p1.segment<3>(0);
+  const Eigen::Matrix<double, 2, 3> J2 = cal.J_u.block<2, 3>(2, 0);
+  const Eigen::Vector3d unseen = J2.row(0).transpose().cross(J2.row(1).transpose()).normalized();
+  ASSERT_GT(tau_a.norm(), 0.0);
+  EXPECT_LT(std::abs(tau_a.dot(unseen)), 1e-9 * tau_a.norm()) << "moves along camera 2's view axis";
+  const Eigen::Vector2d e2 = x_d.segment<2>(2) - x.segment<2>(2);
+  EXPECT_GT((J2 * tau_a).dot(e2), 0.0) << "towards the goal in camera 2";
+  EXPECT_EQ(out.tau_p1.segment<2>(6).norm(), 0.0) << "no rotation on one view's angle";
+  EXPECT_EQ(out.tau_p1.segment<3>(3).norm(), 0.0) << "b is seen by no camera";
+  EXPECT_EQ(out.tau_p1.segment<2>(8).norm(), 0.0);
+  EXPECT_TRUE(plan.suspended()[1]);
+  EXPECT_FALSE(plan.suspended()[0]);
+  p.blind_policy = "peek";
+  EXPECT_THROW(plan.set_params(p), std::invalid_argument);
+}
+
 TEST(Planning, BlindObjectGetsNoAttraction) {
   sim::Rig rig(rig_config());
   regions::PlanningTeacher::Params p;
   p.gains = gains();
   p.max_blind_steps = 2;
+  p.blind_policy = "suspend";
   regions::PlanningTeacher plan(calibration_of(rig), p);
   const Vec12 x = rig.state_x();
   Vec12 x_d = x;

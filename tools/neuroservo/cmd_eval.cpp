@@ -52,6 +52,8 @@ struct Options {
   std::string gains_file = "config/control/gains.yaml";
   std::string gateway_file = "deploy/config/teacher/gateway.yaml";
   std::string saturation = "priority";
+  int max_blind_steps = -1;
+  std::string blind_policy = "observed";
   bool traces = true;
   bool force = false;
 };
@@ -106,6 +108,8 @@ int run_avoidance(const Options& o) {
   sc.seed = o.seed;  // scenario.episode of the rig config is replaced by the episode range
   lc.max_steps = o.max_steps;
   lc.planner_saturation = o.saturation;
+  if (o.max_blind_steps >= 0) lc.max_blind_steps = o.max_blind_steps;
+  lc.blind_policy = o.blind_policy;
   lc.record_trace = o.traces;
   lc.validate();
   const evaluation::Perception perception = evaluation::perception_from_string(o.perception);
@@ -199,6 +203,8 @@ int run_avoidance(const Options& o) {
                  {"goal_tolerance_rad", lc.goal_tolerance_rad},
                  {"settle_steps", lc.settle_steps},
                  {"planner_saturation", lc.planner_saturation},
+                 {"blind_policy", lc.blind_policy},
+                 {"max_blind_steps", lc.max_blind_steps},
                  {"crossing_fraction", sc.crossing_fraction}};
   int crossing = 0;
   for (const auto& s : scenarios) crossing += s.crossing;
@@ -300,6 +306,13 @@ static neuroservo::cli::Registration reg{
                      "regions/planning.hpp (joint: the paper's sat(tau_p1 + tau_p2))")
           ->capture_default_str()
           ->check(CLI::IsMember({"priority", "attraction_first", "joint"}));
+      av->add_option("--blind-policy", opt->blind_policy,
+                     "pfc_plan's attraction for an object some camera does not see (planning.hpp)")
+          ->capture_default_str()
+          ->check(CLI::IsMember({"observed", "suspend"}));
+      av->add_option("--max-blind-steps", opt->max_blind_steps,
+                     "pfc_plan's max_blind_steps (default: pfc_plan's own default)")
+          ->check(CLI::Range(0, 10000));
       av->add_flag("!--no-traces", opt->traces, "Do not write the per-step CSV traces");
       av->add_flag("--force", opt->force, "Overwrite an existing DIR/summary.json");
       return [opt, av] {

@@ -103,6 +103,7 @@ EpisodeResult run_episode(const LoopConfig& cfg, const sim::Scenario& scenario, 
   pp.tau_max = cfg.tau_max;
   pp.max_blind_steps = cfg.max_blind_steps;
   pp.saturation = cfg.planner_saturation;
+  pp.blind_policy = cfg.blind_policy;
   regions::PlanningTeacher planner(cfg.calibration, pp);
   regions::CerebellumTeacher::Params cp;
   cp.repulsion = cfg.gains.repulsion_params();

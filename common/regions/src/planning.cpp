@@ -53,6 +53,9 @@ void PlanningTeacher::set_params(const Params& params) {
       params.saturation != "joint")
     throw std::invalid_argument("PlanningTeacher::Params.saturation must be one of [priority, "
                                 "attraction_first, joint], got '" + params.saturation + "'");
+  if (params.blind_policy != "observed" && params.blind_policy != "suspend")
+    throw std::invalid_argument("PlanningTeacher::Params.blind_policy must be one of [observed, "
+                                "suspend], got '" + params.blind_policy + "'");
   if (params.max_blind_steps < 0 || params.max_blind_steps > 10000)
     throw std::invalid_argument("PlanningTeacher::Params.max_blind_steps must be in [0, 10000], "
                                 "got " + std::to_string(params.max_blind_steps));
@@ -141,7 +144,21 @@ control::PlannerOutput PlanningTeacher::step(std::uint64_t k, const Eigen::Matri
     out.tau_p1.segment<2>(6 + 2 * o) = rot;
   }
   for (int o = 0; o < 2; ++o) {
-    suspended_[o] = blind[o] > params_.max_blind_steps;
+    const bool seen1 = valid[2 * o], seen2 = valid[2 * o + 1];
+    if (params_.blind_policy == "observed") {
+      suspended_[o] = !seen1 && !seen2;
+      if (seen1 != seen2) {  // one camera sees o: eq. 16 on its two rows only
+        const int c = seen1 ? 0 : 1;
+        const int r = 4 * o + 2 * c;  // u_oc, v_oc in x
+        const Eigen::Vector2d e = g.K_ap[o] * (x_prev.segment<2>(r) - x.segment<2>(r)) +
+                                  g.K_ai[o] * (x_d.segment<2>(r) - x.segment<2>(r));
+        const Eigen::Matrix<double, 2, 3> Jc = cal_.J_u.block<2, 3>(2 * c, 0);
+        out.tau_p1.segment<3>(3 * o) = Jc.transpose() * (Jc * Jc.transpose()).ldlt().solve(e);
+      }
+      if (!seen1 || !seen2) out.tau_p1.segment<2>(6 + 2 * o).setZero();
+    } else {
+      suspended_[o] = blind[o] > params_.max_blind_steps;
+    }
     if (suspended_[o]) {
       out.tau_p1.segment<3>(3 * o).setZero();
       out.tau_p1.segment<2>(6 + 2 * o).setZero();

@@ -3,3 +3,4 @@ calibration: ../calibration.yaml
 gains: ../../../config/control/gains.yaml
 deadline_s: 0.5           # then plan without prediction (health says so)
 saturation: priority      # eq. 19: the predictive repulsion keeps its share (regions/planning.hpp)
+blind_policy: observed    # an object a camera does not see moves only where the other sees it

@@ -11,6 +11,7 @@
 ///   gains: FILE          relative to this file (default config/control/gains.yaml)
 ///   deadline_s: 0.2      wait for pfc/prediction of the same step at most this long
 ///   saturation: priority   eq. 19 bound: priority | attraction_first | joint (regions/planning.hpp)
+///   blind_policy: observed  attraction of an object a camera does not see: observed | suspend
 ///   max_blind_steps: 10  no attraction for an object whose views stay unreliable longer
 #include <neuroservo/io/runtime.hpp>
 #include <neuroservo/regions/planning.hpp>
@@ -43,6 +44,7 @@ int main(int argc, char** argv) {
         const double deadline_s = cfg.get_positive("deadline_s", 0.2);
         p.max_blind_steps =
             static_cast<int>(cfg.get_in("max_blind_steps", p.max_blind_steps, 0, 10000));
+        p.blind_policy = cfg.get_choice("blind_policy", p.blind_policy, {"observed", "suspend"});
         p.saturation = cfg.get_choice("saturation", p.saturation,
                                       {"priority", "attraction_first", "joint"});
         cfg.finish();

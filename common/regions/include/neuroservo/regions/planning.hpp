@@ -48,6 +48,16 @@ class PlanningTeacher {
     /// attraction (its x_t entries are then v1's extrapolation, which drifts: chasing it drives
     /// the object away blind). The repulsion terms still act. In [0, 10000].
     int max_blind_steps = 10;
+    /// What attraction an object gets while some of its views are unreliable (v1's valid flags):
+    ///  - "observed" (default): translation from the cameras that see it now only (eq. 16 with
+    ///    that camera's rows of ᶜᵘJ_w, minimum-norm: no motion along the unseen direction, so the
+    ///    held estimate of the hidden coordinate stays true), no rotation, and none at all while
+    ///    neither camera sees it;
+    ///  - "suspend": full attraction on v1's extrapolation for max_blind_steps, then none.
+    /// Why: with "suspend", measured over 200 vision episodes (docs/evaluation.md), every collision
+    /// of the predictive loop came after 5–7 blind steps at full speed, with VH's distance, built
+    /// on the extrapolated view, hundreds of µm too long.
+    std::string blind_policy = "observed";
     /// How eq. 19 bounds τ_p = τ_p1 + τ_p2 to τ_max:
     ///  - "priority" (default): the predictive repulsion keeps its share, τ_p = τ_p2' +
     ///    sat(τ_p1, τ_max − |τ_p2'|) with τ_p2' = sat(τ_p2, τ_max): the attraction gets what the
