@@ -283,6 +283,8 @@ std::uint64_t sub_seed(std::uint64_t seed, std::uint64_t salt) {
 /// same scenarios fit at every --downscale (a fixed 40 output px at downscale 8 is twice as wide
 /// in µm and leaves no valid scenarios at the default zoom).
 double margin_px(const Context& c) { return 160.0 / c.opt.downscale; }
+/// The sampler's end-face clearance, held likewise at its default's 10 px at downscale 4.
+double end_face_clear_px(const Context& c) { return 40.0 / c.opt.downscale; }
 
 /// A random state of a sampled scenario: both poses at the same progress u ∈ [0, 1] along the
 /// scenario's straight path (so crossing scenarios give near, touching and overlapping pairs).
@@ -294,6 +296,7 @@ struct PoseSampler {
           sim::SamplerConfig s;
           s.seed = sub_seed(c.opt.seed, salt);
           s.image_margin_px = margin_px(c);
+          s.end_face_clear_px = end_face_clear_px(c);
           return s;
         }()),
         rnd(sub_seed(c.opt.seed, salt + 100)) {
@@ -500,6 +503,7 @@ class EpisodeRunner {
                    sim::SamplerConfig s;
                    s.seed = sub_seed(c.opt.seed, salt);
                    s.image_margin_px = margin_px(c);
+                   s.end_face_clear_px = end_face_clear_px(c);
                    s.s_T_um = c.need_gains().s_T;
                    return s;
                  }()),
