@@ -150,7 +150,10 @@ TEST(TeacherLoop, ApproachesGoalWithoutCollision) {
         ASSERT_NEAR(it->second.r(), rec.r, 1e-6) << "step " << rec.k << "\n" << logs;
         ++compared;
       }
-      EXPECT_GE(compared, static_cast<int>(truth.size()) - 2);
+      // Every in-process step (it stops at the goal; the rig may step on until it is stopped)
+      // has its published twin.
+      EXPECT_EQ(compared, static_cast<int>(in_process.trace.size()));
+      EXPECT_GE(compared, 20);
       std::cout << "in-process loop: same r as the services at " << compared << " steps\n";
     } else {
       std::cout << "pfc_plan planned some steps without prediction (loaded host): trajectories "
