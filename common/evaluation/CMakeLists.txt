@@ -3,4 +3,5 @@
 neuroservo_library(evaluation
   SOURCES src/closed_loop.cpp src/report.cpp src/config.cpp
   DEPS Eigen3::Eigen neuroservo::regions neuroservo::sim neuroservo::control neuroservo::gateway
-  PRIVATE_DEPS nlohmann_json::nlohmann_json neuroservo::io yaml-cpp)
+       neuroservo::rig
+  PRIVATE_DEPS nlohmann_json::nlohmann_json neuroservo::io)

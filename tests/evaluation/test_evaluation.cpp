@@ -13,10 +13,9 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
-#include "neuroservo/control/gains.hpp"
 #include "neuroservo/evaluation/closed_loop.hpp"
+#include "neuroservo/evaluation/config.hpp"
 #include "neuroservo/evaluation/report.hpp"
-#include "neuroservo/regions/calibration.hpp"
 #include "neuroservo/sim/rig.hpp"
 #include "neuroservo/sim/scenario.hpp"
 #include "neuroservo/sim/truth_distance.hpp"
@@ -31,22 +30,19 @@ namespace {
 const std::string kSource = NEUROSERVO_SOURCE_DIR;
 const std::string kCli = NEUROSERVO_BINARY_DIR "/bin/neuroservo";
 
-/// The teacher deployment's setup: both cameras binned 4x, the shipped calibration and gains.
-evaluation::LoopConfig teacher_config() {
-  evaluation::LoopConfig c;
-  for (auto& cam : c.rig.cameras) cam.downscale = 4;
-  c.calibration = regions::load_calibration(kSource + "/deploy/config/calibration.yaml");
-  c.gains = control::load_gains(kSource + "/config/control/gains.yaml");
-  c.axis_max.head<6>().setConstant(1000.0);
-  c.axis_max.tail<4>().setConstant(0.5);
-  return c;
+/// The teacher deployment's setup, read from its files as `neuroservo eval` reads them (cameras
+/// binned 4x, the shipped calibration and gains, the gateway's axis bounds).
+evaluation::DeploymentConfig deployment() {
+  return evaluation::load_deployment({kSource + "/deploy/config/teacher/rig.yaml",
+                                      kSource + "/deploy/config/calibration.yaml",
+                                      kSource + "/config/control/gains.yaml",
+                                      kSource + "/deploy/config/teacher/gateway.yaml"});
 }
+evaluation::LoopConfig teacher_config() { return deployment().loop; }
 
-/// The first `n` scenarios of seed 1, as the rig service plays them.
+/// The first `n` scenarios of the deployment's seeded sequence, as the rig service plays them.
 std::vector<sim::Scenario> scenarios(const evaluation::LoopConfig& c, int n) {
-  sim::SamplerConfig sc;
-  sc.seed = 1;
-  sim::ScenarioSampler s(c.rig, sc);
+  sim::ScenarioSampler s(c.rig, deployment().scenario);
   s.set_closest_distance(sim::certified_closest_distance());
   std::vector<sim::Scenario> out;
   for (int i = 0; i < n; ++i) out.push_back(s.sample());

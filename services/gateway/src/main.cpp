@@ -1,9 +1,6 @@
 /// neuroservo-gateway: binds gateway::Gateway to pfc/torque + cerebellum/torque (configurable)
-/// and publishes gateway/command. Config keys (all optional):
-///   tau_max: 2000          norm bound (eq. 19)
-///   axis_max: [10 numbers] per-axis bound (µm/s x6, rad/s x4)
-///   deadline_s: 0.5        input deadline; a silent required input triggers a safe stop
-///   inputs: [{name: pfc, topic: pfc/torque, required: true}, ...]
+/// and publishes gateway/command. Config keys: neuroservo/gateway/config.hpp.
+#include <neuroservo/gateway/config.hpp>
 #include <neuroservo/gateway/gateway.hpp>
 #include <neuroservo/io/runtime.hpp>
 #include <neuroservo/service/service.hpp>
@@ -15,37 +12,6 @@
 
 using namespace neuroservo;
 
-namespace {
-
-gateway::GatewayParams load_params(io::ConfigReader& cfg) {
-  gateway::GatewayParams p;
-  p.tau_max = cfg.get_positive("tau_max", p.tau_max);
-  const auto axes = cfg.get_vector("axis_max", std::vector<double>(p.axis_max.data(),
-                                                                   p.axis_max.data() + 10), 10);
-  for (int i = 0; i < 10; ++i) p.axis_max[i] = axes[i];
-  p.deadline_s = cfg.get_positive("deadline_s", p.deadline_s);
-  if (cfg.has("inputs")) {
-    p.inputs.clear();
-    const YAML::Node list = cfg.node()["inputs"];
-    cfg.get<YAML::Node>("inputs", list);  // mark as read
-    if (!list.IsSequence()) cfg.fail("inputs", "must be a list of {name, topic, required}");
-    for (std::size_t i = 0; i < list.size(); ++i) {
-      io::ConfigReader in(list[i], cfg.origin(), cfg.full_key("inputs[" + std::to_string(i) + "]"));
-      gateway::InputSpec spec;
-      spec.name = in.require<std::string>("name");
-      spec.topic = in.require<std::string>("topic");
-      spec.required = in.get<bool>("required", true);
-      in.finish();
-      p.inputs.push_back(spec);
-    }
-  }
-  cfg.finish();
-  p.validate();
-  return p;
-}
-
-}  // namespace
-
 int main(int argc, char** argv) {
   return service::run(
       "gateway",
@@ -53,7 +19,7 @@ int main(int argc, char** argv) {
       "(norm, eq. 19, and per axis), never forwards NaN/Inf, and commands a safe stop when an "
       "input misses its deadline. Publishes gateway/command.",
       argc, argv, nullptr, [](service::Context& ctx) {
-        gateway::Gateway gw(load_params(ctx.config));
+        gateway::Gateway gw(gateway::load_params(ctx.config));
         std::mutex mutex;
         dds::Writer<msg::Command> command(ctx.node(), msg::topic::kCommand, "control");
         auto publish = [&](const gateway::CommandOut& out) {

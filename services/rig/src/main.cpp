@@ -13,9 +13,9 @@
 /// published on task/goal; without one they start at rig.objects[*].initial and the goal is to
 /// stay there. task/goal also carries s_T and tau_max (`task` section).
 ///
-/// Config keys: mode, period_s, steps, seed, frames, command_timeout_s, rig (sim/config.hpp),
-/// scenario, task {s_T, tau_max}.
+/// Config keys: neuroservo/rig/config.hpp.
 #include <neuroservo/io/runtime.hpp>
+#include <neuroservo/rig/config.hpp>
 #include <neuroservo/service/service.hpp>
 #include <neuroservo/sim/render.hpp>
 #include <neuroservo/sim/rig.hpp>
@@ -31,64 +31,6 @@
 #include "rig_messages.hpp"
 
 using namespace neuroservo;
-
-namespace {
-
-struct RigServiceConfig {
-  std::string mode = "lockstep";
-  double period_s = 0.05;
-  std::uint64_t steps = 0;
-  std::uint64_t seed = 1;
-  bool frames = true;
-  double command_timeout_s = 0.5;
-  sim::RigConfig rig;
-  std::optional<sim::SamplerConfig> scenario;
-  std::uint64_t episode = 0;
-  double s_T = 400.0;
-  double tau_max = 2000.0;
-};
-
-RigServiceConfig load(io::ConfigReader& cfg) {
-  RigServiceConfig c;
-  c.mode = cfg.get_choice("mode", c.mode, {"lockstep", "realtime"});
-  c.period_s = cfg.get_positive("period_s", c.period_s);
-  const auto steps = cfg.get<long long>("steps", 0);
-  if (steps < 0) cfg.fail("steps", "must be >= 0 (0: run until stopped), got " + std::to_string(steps));
-  c.steps = static_cast<std::uint64_t>(steps);
-  c.seed = cfg.get<std::uint64_t>("seed", c.seed);
-  c.frames = cfg.get<bool>("frames", c.frames);
-  c.command_timeout_s = cfg.get_positive("command_timeout_s", c.command_timeout_s);
-  if (auto node = cfg.raw("rig")) {
-    try {
-      c.rig = sim::from_yaml(*node);
-    } catch (const std::invalid_argument& e) {
-      throw io::ConfigError(cfg.origin() + ": key 'rig': " + e.what());
-    }
-  }
-  if (auto node = cfg.raw("scenario")) {
-    YAML::Node copy = YAML::Clone(*node);
-    if (copy.IsMap() && copy["episode"]) {
-      const long long e = copy["episode"].as<long long>();
-      if (e < 0) cfg.fail("scenario.episode", "must be >= 0, got " + std::to_string(e));
-      c.episode = static_cast<std::uint64_t>(e);
-      copy.remove("episode");
-    }
-    try {
-      c.scenario = sim::sampler_from_yaml(copy);
-    } catch (const std::invalid_argument& e) {
-      throw io::ConfigError(cfg.origin() + ": key 'scenario': " + e.what());
-    }
-  }
-  auto task = cfg.section("task");
-  c.s_T = task.get_positive("s_T", c.s_T);
-  c.tau_max = task.get_positive("tau_max", c.tau_max);
-  task.finish();
-  if (c.scenario) c.scenario->s_T_um = c.s_T;
-  cfg.finish();
-  return c;
-}
-
-}  // namespace
 
 int main(int argc, char** argv) {
   std::string mode_override;
@@ -111,7 +53,7 @@ int main(int argc, char** argv) {
             ->check(CLI::NonNegativeNumber);
       },
       [&](service::Context& ctx) {
-        RigServiceConfig cfg = load(ctx.config);
+        rig::RigServiceConfig cfg = rig::load_rig_service_config(ctx.config);
         if (!mode_override.empty()) cfg.mode = mode_override;
         if (steps_override >= 0) cfg.steps = static_cast<std::uint64_t>(steps_override);
         sim::Rig rig(cfg.rig);

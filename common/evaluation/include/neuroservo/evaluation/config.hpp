@@ -24,9 +24,10 @@ struct DeploymentConfig {
   std::uint64_t episode = 0;    ///< its scenario.episode
 };
 
-/// Reads the rig service's config as neuroservo-rig does (rig, scenario, task, period_s, seed;
-/// mode, steps, frames and command_timeout_s belong to the service and are ignored), the
-/// calibration, the gains and the gateway's axis_max. Throws io::ConfigError naming the file and
+/// Reads the rig service's config with neuroservo-rig's own reader (rig::load_rig_service_config;
+/// rig, scenario, task, period_s and seed are used, the service's mode, steps, frames and
+/// command_timeout_s are checked but not used), the calibration, the gains and the gateway's
+/// axis_max. Throws io::ConfigError naming the file and
 /// key, or std::runtime_error for an unreadable file.
 DeploymentConfig load_deployment(const LoopFiles& files);
 
