@@ -47,25 +47,19 @@ struct Options {
   std::vector<std::string> controllers{"predictive", "baseline"};
   int jobs = 0;
   int max_steps = 400;
-  std::string rig_file = "deploy/config/teacher/rig.yaml";
-  std::string calibration_file = "deploy/config/calibration.yaml";
-  std::string gains_file = "config/control/gains.yaml";
-  std::string gateway_file = "deploy/config/teacher/gateway.yaml";
-  std::string saturation = "priority";
-  int max_blind_steps = -1;
-  std::string blind_policy = "observed";
+  evaluation::LoopFiles files;  ///< the deployment's config files (defaults there)
+  std::string saturation = "priority";  ///< as LoopConfig::planner_saturation
+  int max_blind_steps = -1;  ///< −1: LoopConfig's (pfc_plan's) default
+  std::string blind_policy = "observed";  ///< as LoopConfig::blind_policy
   bool traces = true;
   bool force = false;
 };
 
-std::string read_file(const std::string& path, const std::string& option) {
-  std::ifstream in(path);
-  if (!in)
+/// Names the option of a file that cannot be read (load_deployment only knows the path).
+void require_readable(const std::string& path, const std::string& option) {
+  if (!std::ifstream(path))
     throw std::runtime_error(option + ": cannot read '" + path +
                              "' (run from the repository root or pass " + option + " FILE)");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
 }
 
 class Progress {
@@ -97,12 +91,11 @@ int run_avoidance(const Options& o) {
   if (fs::exists(out / "summary.json") && !o.force)
     throw std::runtime_error("--out: '" + (out / "summary.json").string() +
                              "' exists; pass --force to overwrite it or choose another --out");
-  read_file(o.rig_file, "--rig");  // an unreadable file is named with its option
-  read_file(o.gateway_file, "--gateway");
-  read_file(o.calibration_file, "--calibration");
-  read_file(o.gains_file, "--gains");
-  evaluation::DeploymentConfig dc =
-      evaluation::load_deployment({o.rig_file, o.calibration_file, o.gains_file, o.gateway_file});
+  require_readable(o.files.rig, "--rig");
+  require_readable(o.files.gateway, "--gateway");
+  require_readable(o.files.calibration, "--calibration");
+  require_readable(o.files.gains, "--gains");
+  evaluation::DeploymentConfig dc = evaluation::load_deployment(o.files);
   evaluation::LoopConfig& lc = dc.loop;
   sim::SamplerConfig& sc = dc.scenario;
   sc.seed = o.seed;  // scenario.episode of the rig config is replaced by the episode range
@@ -190,11 +183,11 @@ int run_avoidance(const Options& o) {
   j["perception"] = o.perception;
   j["threads"] = jobs;
   j["wall_s"] = wall;
-  j["config"] = {{"rig", o.rig_file},
-                 {"calibration", o.calibration_file},
+  j["config"] = {{"rig", o.files.rig},
+                 {"calibration", o.files.calibration},
                  {"calibration_source", lc.calibration.source},
-                 {"gains", o.gains_file},
-                 {"gateway", o.gateway_file},
+                 {"gains", o.files.gains},
+                 {"gateway", o.files.gateway},
                  {"s_T_um", lc.s_T},
                  {"tau_max", lc.tau_max},
                  {"period_s", lc.period_s},
@@ -294,12 +287,12 @@ static neuroservo::cli::Registration reg{
       av->add_option("--max-steps", opt->max_steps, "Steps before an episode is ended")
           ->capture_default_str()
           ->check(CLI::Range(1, 1000000));
-      av->add_option("--rig", opt->rig_file, "Rig service config (rig, scenario, task, period_s)")
+      av->add_option("--rig", opt->files.rig, "Rig service config (rig, scenario, task, period_s)")
           ->capture_default_str();
-      av->add_option("--calibration", opt->calibration_file, "Calibration the regions use")
+      av->add_option("--calibration", opt->files.calibration, "Calibration the regions use")
           ->capture_default_str();
-      av->add_option("--gains", opt->gains_file, "Controller gains")->capture_default_str();
-      av->add_option("--gateway", opt->gateway_file, "Gateway config (axis_max)")
+      av->add_option("--gains", opt->files.gains, "Controller gains")->capture_default_str();
+      av->add_option("--gateway", opt->files.gateway, "Gateway config (axis_max)")
           ->capture_default_str();
       av->add_option("--planner-saturation", opt->saturation,
                      "How pfc_plan bounds attraction + predictive repulsion (eq. 19); see "
