@@ -44,5 +44,8 @@ services:
     args: [--config, "${LAUNCH_DIR}/config/teacher/cerebellum.yaml"]
   - name: rig
     exec: neuroservo-rig
-    args: [--config, "${LAUNCH_DIR}/config/teacher/rig.yaml"]
+    # Step 0 waits until pfc_plan, the cerebellum and the monitor hold the goal, and the monitor
+    # reads rig/truth.
+    args: [--config, "${LAUNCH_DIR}/config/teacher/rig.yaml", --wait-goal-readers, "3",
+           --wait-readers, "1"]
     start_delay_s: 1.0

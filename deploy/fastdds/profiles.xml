@@ -10,6 +10,7 @@
     pfc/torque cerebellum/torque gateway/command  control  reliable, keep last 16
     task/goal             latched      reliable, transient local, keep last 1 (late joiners get it)
     health                latched
+  Every writer heartbeats every 100 ms (Fast DDS default: 3 s), so a lost sample is repaired fast.
   Participant profiles:
     neuroservo  shared memory (64 MiB segment, for full-resolution frames) + UDPv4 on all interfaces
     loopback    the same, UDPv4 restricted to 127.0.0.1 (tests, single-host runs)
@@ -68,6 +69,9 @@
         <durability><kind>VOLATILE</kind></durability>
         <publishMode><kind>ASYNCHRONOUS</kind></publishMode>
       </qos>
+      <!-- heartbeat every 100 ms (default 3 s): a sample lost while discovery is still one-sided
+           is repaired within a step instead of stalling the lockstep loop for seconds -->
+      <times><heartbeatPeriod><sec>0</sec><nanosec>100000000</nanosec></heartbeatPeriod></times>
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_writer>
     <data_reader profile_name="frames">
@@ -88,6 +92,9 @@
         <data_sharing><kind>OFF</kind></data_sharing>
         <reliability><kind>RELIABLE</kind></reliability>
       </qos>
+      <!-- heartbeat every 100 ms (default 3 s): a sample lost while discovery is still one-sided
+           is repaired within a step instead of stalling the lockstep loop for seconds -->
+      <times><heartbeatPeriod><sec>0</sec><nanosec>100000000</nanosec></heartbeatPeriod></times>
     </data_writer>
     <data_reader profile_name="state">
       <!-- data sharing off: SHM transport still carries local traffic -->
@@ -105,6 +112,9 @@
         <data_sharing><kind>OFF</kind></data_sharing>
         <reliability><kind>RELIABLE</kind></reliability>
       </qos>
+      <!-- heartbeat every 100 ms (default 3 s): a sample lost while discovery is still one-sided
+           is repaired within a step instead of stalling the lockstep loop for seconds -->
+      <times><heartbeatPeriod><sec>0</sec><nanosec>100000000</nanosec></heartbeatPeriod></times>
     </data_writer>
     <data_reader profile_name="control">
       <!-- data sharing off: SHM transport still carries local traffic -->
@@ -123,6 +133,9 @@
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
       </qos>
+      <!-- heartbeat every 100 ms (default 3 s): a sample lost while discovery is still one-sided
+           is repaired within a step instead of stalling the lockstep loop for seconds -->
+      <times><heartbeatPeriod><sec>0</sec><nanosec>100000000</nanosec></heartbeatPeriod></times>
     </data_writer>
     <data_reader profile_name="latched">
       <!-- data sharing off: SHM transport still carries local traffic -->

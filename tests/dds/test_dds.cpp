@@ -116,3 +116,26 @@ TEST(Dds, DeadlineAndLivelinessHooksFire) {
   EXPECT_TRUE(eventually([&] { return lost > 0; }));
   EXPECT_TRUE(eventually([&] { return not_alive > 0; }));
 }
+
+// The deployment's own profiles (deploy/fastdds/profiles.xml): they parse, and a latched sample
+// reaches a reader that joins after it was written; once the writer has matched the reader and
+// wait_for_acknowledgments returned, the reader holds it (the rig relies on this before step 0).
+TEST(Dds, LatchedSampleIsAcknowledgedByALateReader) {
+  const dds::NodeOptions deploy{std::string(NEUROSERVO_SOURCE_DIR) + "/deploy/fastdds/profiles.xml",
+                                "loopback"};
+  dds::Node a("a", domain(), deploy);
+  dds::Writer<msg::Goal> w(a, "test/goal", "latched");
+  msg::Goal g;
+  g.header(msg::make_header(7, "test"));
+  g.s_T(123.0);
+  ASSERT_TRUE(w.write(g));
+  EXPECT_TRUE(w.wait_for_acknowledgments(100ms));  // no readers: nothing to wait for
+  dds::Node b("b", domain(), deploy);
+  dds::Reader<msg::Goal> r(b, "test/goal", "latched");
+  ASSERT_TRUE(w.wait_for_matched(1, 10s));
+  ASSERT_TRUE(w.wait_for_acknowledgments(10s));
+  const auto got = r.wait_take(200ms);
+  ASSERT_TRUE(got);
+  EXPECT_EQ(got->header().step(), 7u);
+  EXPECT_DOUBLE_EQ(got->s_T(), 123.0);
+}

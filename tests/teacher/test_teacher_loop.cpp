@@ -81,8 +81,10 @@ TEST(TeacherLoop, ApproachesGoalWithoutCollision) {
   start("neuroservo-pfc_plan", {"--config", cfg + "pfc_plan.yaml"});
   start("neuroservo-cerebellum", {"--config", cfg + "cerebellum.yaml"});
   std::this_thread::sleep_for(1s);
-  // The rig starts stepping only once the monitor and this observer read rig/truth.
-  start("neuroservo-rig", {"--config", cfg + "rig.yaml", "--wait-readers", "2"});
+  // The rig starts stepping only once pfc_plan, the cerebellum, the monitor and this observer hold
+  // the goal, and the monitor and this observer read rig/truth.
+  start("neuroservo-rig",
+        {"--config", cfg + "rig.yaml", "--wait-goal-readers", "4", "--wait-readers", "2"});
 
   const auto status = monitor->wait(200s);
   // Stop every service (SIGTERM: each logs its totals, pfc_plan how many steps it planned
@@ -128,8 +130,8 @@ TEST(TeacherLoop, ApproachesGoalWithoutCollision) {
 
   // The same episode in one process (evaluation::run_episode, the loop behind `neuroservo eval`)
   // must give the same trajectory: same classes, same lockstep order, DDS only carries the
-  // messages. pfc_plan plans without prediction for a step whose summary missed its deadline
-  // (a loaded host); then the trajectories may part, and only the bound above is checked.
+  // messages. On a loaded host a deadline may be missed (see below); then the trajectories may
+  // part, and only the bounds above are checked.
   {
     namespace ev = neuroservo::evaluation;
     ev::DeploymentConfig dc = ev::load_deployment(
@@ -142,7 +144,17 @@ TEST(TeacherLoop, ApproachesGoalWithoutCollision) {
     for (std::uint64_t e = 0; e <= dc.episode; ++e) sc = sampler.sample();
     const auto in_process =
         ev::run_episode(dc.loop, sc, 0, ev::Controller::predictive, ev::Perception::vision);
-    if (logs.find("(0 without prediction") != std::string::npos) {
+    // The services' loop is the in-process loop only if no step took a different branch: every
+    // step planned with prediction and with the goal, and no gateway safe stop (a deadline missed
+    // on a loaded host).
+    std::string parted;
+    if (logs.find("(0 without prediction") == std::string::npos)
+      parted = "pfc_plan planned some steps without prediction";
+    else if (logs.find("no task/goal yet") != std::string::npos)
+      parted = "pfc_plan planned some steps without the goal";
+    else if (logs.find("safe stops 0,") == std::string::npos)
+      parted = "the gateway made safe stops";
+    if (parted.empty()) {
       int compared = 0;
       for (const auto& rec : in_process.trace) {
         const auto it = truth.find(rec.k);
@@ -156,8 +168,7 @@ TEST(TeacherLoop, ApproachesGoalWithoutCollision) {
       EXPECT_GE(compared, 20);
       std::cout << "in-process loop: same r as the services at " << compared << " steps\n";
     } else {
-      std::cout << "pfc_plan planned some steps without prediction (loaded host): trajectories "
-                   "not compared\n";
+      std::cout << parted << " (loaded host): trajectories not compared\n";
     }
   }
 

@@ -205,6 +205,13 @@ int WriterCore::matched() const { return count_matched_writer(writer_); }
 bool WriterCore::wait_for_matched(int count, std::chrono::milliseconds timeout) const {
   return poll_until([&] { return matched() >= count; }, timeout);
 }
+bool WriterCore::wait_for_acknowledgments(std::chrono::milliseconds timeout) const {
+  const auto s = std::chrono::duration_cast<std::chrono::seconds>(timeout);
+  const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(timeout - s);
+  const eprosima::fastrtps::Duration_t max_wait(static_cast<std::int32_t>(s.count()),
+                                                static_cast<std::uint32_t>(ns.count()));
+  return writer_->wait_for_acknowledgments(max_wait) == ReturnCode_t::RETCODE_OK;
+}
 
 ReaderCore::ReaderCore(fdds::Subscriber* sub, fdds::DataReader* r,
                        std::unique_ptr<ReaderListener> listener)

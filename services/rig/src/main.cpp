@@ -36,6 +36,7 @@ int main(int argc, char** argv) {
   std::string mode_override;
   long long steps_override = -1;
   int wait_readers = 0;
+  int wait_goal_readers = 0;
   return service::run(
       "rig",
       "Simulated microscope rig: two cylinders on two 5-axis manipulators under two cameras. "
@@ -50,6 +51,11 @@ int main(int argc, char** argv) {
         app.add_option("--wait-readers", wait_readers,
                        "before the first step, wait (up to 60 s) until this many readers of "
                        "rig/truth are matched, so observers see the episode from step 0")
+            ->check(CLI::NonNegativeNumber);
+        app.add_option("--wait-goal-readers", wait_goal_readers,
+                       "before the first step, wait (up to 60 s) until this many readers of "
+                       "task/goal are matched and have acknowledged the goal, so no region plans "
+                       "step 0 without it")
             ->check(CLI::NonNegativeNumber);
       },
       [&](service::Context& ctx) {
@@ -118,6 +124,20 @@ int main(int argc, char** argv) {
 
         goal_msg.header(msg::make_header(0, ctx.source()));
         goal_writer.write(goal_msg);
+        if (wait_goal_readers > 0) {
+          spdlog::info("waiting for {} task/goal readers to hold the goal", wait_goal_readers);
+          const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+          auto left = [&] {
+            return std::chrono::duration_cast<std::chrono::milliseconds>(
+                std::max(until - std::chrono::steady_clock::now(),
+                         std::chrono::steady_clock::duration::zero()));
+          };
+          if (!goal_writer.wait_for_matched(wait_goal_readers, left()) ||
+              !goal_writer.wait_for_acknowledgments(left())) {
+            spdlog::warn("only {} of {} task/goal readers hold the goal after 60 s: starting anyway",
+                         goal_writer.matched(), wait_goal_readers);
+          }
+        }
         if (wait_readers > 0) {
           spdlog::info("waiting for {} rig/truth readers", wait_readers);
           if (!truth.wait_for_matched(wait_readers, std::chrono::seconds(60))) {

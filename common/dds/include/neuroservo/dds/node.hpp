@@ -114,6 +114,7 @@ class WriterCore {
   bool write(void* sample);
   int matched() const;
   bool wait_for_matched(int count, std::chrono::milliseconds timeout) const;
+  bool wait_for_acknowledgments(std::chrono::milliseconds timeout) const;
   struct Listener;
 
  private:
@@ -156,6 +157,12 @@ class Writer {
   int matched() const { return core_->matched(); }
   bool wait_for_matched(int count, std::chrono::milliseconds timeout) const {
     return core_->wait_for_matched(count, timeout);
+  }
+  /// Waits until every matched reliable reader has acknowledged every sample written so far
+  /// (DataWriter::wait_for_acknowledgments); false after `timeout`. With wait_for_matched first,
+  /// this is how a writer knows its readers hold a latched sample before it goes on.
+  bool wait_for_acknowledgments(std::chrono::milliseconds timeout) const {
+    return core_->wait_for_acknowledgments(timeout);
   }
   explicit operator bool() const { return static_cast<bool>(core_); }
 
