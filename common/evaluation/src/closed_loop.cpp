@@ -152,6 +152,8 @@ EpisodeResult run_episode(const LoopConfig& cfg, const sim::Scenario& scenario, 
     }
     if (!rec.views_valid[0] || !rec.views_valid[1] || !rec.views_valid[2] || !rec.views_valid[3])
       ++res.blind_steps;
+    rec.x_est = x;
+    rec.x_true = t.x;
 
     // VH and the two controllers.
     const regions::DistanceEstimate d = vh.estimate(x);

@@ -146,7 +146,12 @@ void write_trace_csv(std::ostream& out, const EpisodeResult& r) {
          "goal_error_rad,valid_a1,valid_a2,valid_b1,valid_b2,tau_attraction,tau_predictive,"
          "tau_reactive";
   for (int i = 0; i < 10; ++i) out << ",tau_" << i;
-  out << ",safe_stop\n";
+  out << ",safe_stop";
+  static const char* const kX[12] = {"u_a1", "v_a1", "u_a2", "v_a2", "u_b1", "v_b1",
+                                     "u_b2", "v_b2", "alpha_a1", "alpha_a2", "alpha_b1", "alpha_b2"};
+  for (const char* n : kX) out << ",v1_" << n;
+  for (const char* n : kX) out << ",true_" << n;
+  out << '\n';
   out << std::setprecision(9);
   auto f = [&](double v) -> std::ostream& {
     if (std::isfinite(v)) out << v;  // empty field = unknown
@@ -172,7 +177,16 @@ void write_trace_csv(std::ostream& out, const EpisodeResult& r) {
       out << ',';
       f(s.tau[i]);
     }
-    out << ',' << (s.safe_stop ? 1 : 0) << '\n';
+    out << ',' << (s.safe_stop ? 1 : 0);
+    for (int i = 0; i < 12; ++i) {
+      out << ',';
+      f(s.x_est[i]);
+    }
+    for (int i = 0; i < 12; ++i) {
+      out << ',';
+      f(s.x_true[i]);
+    }
+    out << '\n';
   }
 }
 

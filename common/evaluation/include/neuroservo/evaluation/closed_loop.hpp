@@ -81,6 +81,11 @@ struct StepRecord {
   double sigma_pred = NAN;                             ///< its σ
   double goal_error_px = 0.0, goal_error_rad = 0.0;    ///< max over entries, truth vs x_d
   std::array<bool, 4> views_valid{};                   ///< V1 (a1, a2, b1, b2)
+  /// x_t as V1 published it (estimates where a view is invalid) and as the truth has it, in
+  /// SPEC order [u_a1, v_a1, u_a2, v_a2, u_b1, v_b1, u_b2, v_b2, α_a1, α_a2, α_b1, α_b2]: where
+  /// they part is where vision failed.
+  Eigen::Matrix<double, 12, 1> x_est = Eigen::Matrix<double, 12, 1>::Constant(NAN);
+  Eigen::Matrix<double, 12, 1> x_true = Eigen::Matrix<double, 12, 1>::Constant(NAN);
   double tau_attraction = 0.0;  ///< |τ_p1|
   double tau_predictive = 0.0;  ///< |τ_p2| (0 for the baseline)
   double tau_reactive = 0.0;    ///< |τ_r| (cerebellum) or the baseline's spring-damper
