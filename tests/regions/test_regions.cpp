@@ -16,6 +16,8 @@
 #include <yaml-cpp/yaml.h>
 
 #include <functional>
+#include <iostream>
+#include <map>
 
 #include <cmath>
 #include <numbers>
@@ -446,7 +448,9 @@ TEST(VisualCortex, UnreliableViewIsEstimatedNotFrozen) {
   const sim::RigConfig cfg = rig_config();
   sim::Rig rig(cfg);
   sim::Renderer renderer(cfg.render);
-  regions::VisualCortexTeacher v1(calibration_of(rig), {});
+  regions::VisualCortexTeacher::Params p;
+  p.hidden_motion = "velocity";  // an object that keeps moving unwatched
+  regions::VisualCortexTeacher v1(calibration_of(rig), p);
   const cv::Mat blank(rig.camera(0).height(), rig.camera(0).width(), CV_8UC1, cv::Scalar(200));
   // Two steps of steady motion seen by both cameras, then camera 1 goes blind.
   sim::Drive tau = sim::Drive::Zero();
@@ -469,6 +473,58 @@ TEST(VisualCortex, UnreliableViewIsEstimatedNotFrozen) {
     EXPECT_NEAR(st.x[0], t.x[0], 0.5);
     rig.step(tau, 0.05);
   }
+}
+
+// hidden_motion "other_view" (default): a view hidden while the controller has stopped the
+// object's unseen motion stays where it is and follows what the other camera sees; "velocity"
+// would carry it on at the speed it had when it was last seen.
+TEST(VisualCortex, HiddenViewMovesAsTheOtherCameraSees) {
+  const sim::RigConfig cfg = rig_config();
+  const cv::Mat blank(sim::Rig(cfg).camera(0).height(), sim::Rig(cfg).camera(0).width(), CV_8UC1,
+                      cv::Scalar(200));
+  std::map<std::string, double> u_error, v_error;
+  double coast = 0;
+  for (const std::string mode : {"other_view", "velocity"}) {
+    sim::Rig rig(cfg);
+    sim::Renderer renderer(cfg.render);
+    regions::VisualCortexTeacher::Params p;
+    p.hidden_motion = mode;
+    regions::VisualCortexTeacher v1(calibration_of(rig), p);
+    sim::Drive tau = sim::Drive::Zero();
+    tau[0] = 400;  // a along +x: camera 1's u, camera 2's view axis
+    rig.step(tau, 0.5);
+    double u_seen = 0;  // where camera 1 saw a last
+    for (int k = 0; k < 2; ++k) {
+      ASSERT_TRUE(v1.step(renderer.render(rig, 0, k).clone(), renderer.render(rig, 1, k).clone())
+                      .all_valid());
+      u_seen = rig.truth().x[0];
+      rig.step(tau, 0.05);
+    }
+    // Camera 1 goes blind; a is stopped along x (it coasts a little: stage lag) and moves down
+    // (along z, which camera 2 sees).
+    tau.setZero();
+    tau[2] = -300;
+    sim::Truth t;
+    regions::VisualState st;
+    for (int k = 0; k < 12; ++k) {
+      st = v1.step(blank, renderer.render(rig, 1, 5 + k).clone());
+      ASSERT_FALSE(st.valid[0]);
+      ASSERT_TRUE(st.valid[1]);
+      t = rig.truth();
+      EXPECT_NEAR(std::remainder(st.x[8] - t.x[8], 2 * std::numbers::pi), 0.0, 0.01)
+          << mode << ": a does not rotate";
+      rig.step(tau, 0.05);
+    }
+    coast = t.x[0] - u_seen;
+    u_error[mode] = std::abs(st.x[0] - t.x[0]);
+    v_error[mode] = std::abs(st.x[1] - t.x[1]);
+  }
+  // The coast after the last sight is unobservable; nothing else is missed.
+  EXPECT_LT(u_error["other_view"], std::abs(coast) + 0.5);
+  EXPECT_LT(v_error["other_view"], 1.0);
+  EXPECT_GT(u_error["velocity"], 3 * u_error["other_view"]) << "the test shows no difference";
+  std::cout << "u error after 12 hidden steps: other_view " << u_error["other_view"]
+            << " px, velocity " << u_error["velocity"] << " px (coast " << coast << " px)\n";
 }
 
 TEST(Planning, ObjectSeenByOneCameraMovesOnlyWhereThatCameraSees) {
@@ -519,4 +575,54 @@ TEST(Planning, BlindObjectGetsNoAttraction) {
     EXPECT_GT(out.tau_p1.segment<3>(3).norm(), 0.0);
   }
   EXPECT_FALSE(plan.suspended()[0] && plan.step(5, x, x_d, std::nullopt).tau_p1.norm() == 0.0);
+}
+
+// A blind stall (both objects seen by no camera: nothing would move again) is broken by a
+// retreat along the predicted s̄ that increases r, for retreat_steps steps; then attraction again.
+TEST(Planning, BlindStallRetreatsAlongThePredictedNormal) {
+  sim::Rig rig(rig_config());
+  regions::PlanningTeacher::Params p;
+  p.gains = gains();  // blind_policy "observed"
+  p.stall_steps = 3;
+  p.retreat_steps = 2;
+  p.retreat_drive = 400.0;
+  regions::PlanningTeacher plan(calibration_of(rig), p);
+  const Vec12 x = rig.state_x();
+  Vec12 x_d = x;
+  x_d.head<8>().array() += 20.0;
+  regions::SummaryOut summary;
+  summary.members = 3;
+  summary.horizon = 1;
+  summary.mean = {Eigen::Vector3d(600.0, 0.0, 800.0)};  // s̄ = p_b − p_a, r̄ = 1000 µm (> s_T)
+  summary.sigma = {5.0};
+  const std::array<bool, 4> unseen{false, false, false, false}, seen{true, true, true, true};
+  const Eigen::Vector3d s_hat = summary.mean[0].normalized();
+  for (std::uint64_t k = 0; k < 3; ++k) {  // 1..3 steps unseen: held still
+    const auto out = plan.step(k, x, x_d, summary, unseen);
+    EXPECT_FALSE(plan.retreating()) << k;
+    EXPECT_EQ(out.tau_p1.norm(), 0.0) << k;
+  }
+  for (std::uint64_t k = 3; k < 5; ++k) {  // 4 steps unseen: retreat, 2 steps, seen or not
+    const auto out = plan.step(k, x, x_d, summary, k == 3 ? unseen : seen);
+    EXPECT_TRUE(plan.retreating()) << k;
+    const Eigen::Vector3d ta = out.tau_p1.segment<3>(0), tb = out.tau_p1.segment<3>(3);
+    EXPECT_NEAR(ta.norm(), 400.0, 1e-9);
+    EXPECT_NEAR((tb - ta).dot(s_hat), 800.0, 1e-9) << "r grows at the full retreat drive";
+    EXPECT_NEAR((tb + ta).norm(), 0.0, 1e-9);
+    EXPECT_EQ(out.tau_p1.tail<4>().norm(), 0.0) << "no rotation while retreating";
+    // A re-published step is answered the same.
+    EXPECT_TRUE(plan.step(k, x, x_d, summary, k == 3 ? unseen : seen).tau_p1.isApprox(out.tau_p1));
+  }
+  const auto after = plan.step(5, x, x_d, summary, seen);
+  EXPECT_FALSE(plan.retreating());
+  const Eigen::Matrix<double, 4, 3> J = calibration_of(rig).J_u;
+  const Eigen::Vector4d e_a = x_d.segment<4>(0) - x.segment<4>(0);
+  EXPECT_GT((J * after.tau_p1.segment<3>(0)).dot(e_a), 0.0) << "attraction towards the goal again";
+  // stall_steps 0: never.
+  p.stall_steps = 0;
+  regions::PlanningTeacher never(calibration_of(rig), p);
+  for (std::uint64_t k = 0; k < 20; ++k) never.step(k, x, x_d, summary, unseen);
+  EXPECT_FALSE(never.retreating());
+  p.retreat_steps = 0;
+  EXPECT_THROW(never.set_params(p), std::invalid_argument);
 }

@@ -51,6 +51,8 @@ struct Options {
   std::string saturation = "priority";  ///< as LoopConfig::planner_saturation
   int max_blind_steps = -1;  ///< −1: LoopConfig's (pfc_plan's) default
   std::string blind_policy = "observed";  ///< as LoopConfig::blind_policy
+  std::string hidden_motion = "other_view";  ///< as VisualCortexTeacher::Params::hidden_motion
+  int stall_steps = -1;  ///< −1: LoopConfig's (pfc_plan's) default
   bool traces = true;
   bool force = false;
 };
@@ -103,6 +105,8 @@ int run_avoidance(const Options& o) {
   lc.planner_saturation = o.saturation;
   if (o.max_blind_steps >= 0) lc.max_blind_steps = o.max_blind_steps;
   lc.blind_policy = o.blind_policy;
+  lc.v1.hidden_motion = o.hidden_motion;
+  if (o.stall_steps >= 0) lc.stall_steps = o.stall_steps;
   lc.record_trace = o.traces;
   lc.validate();
   const evaluation::Perception perception = evaluation::perception_from_string(o.perception);
@@ -197,6 +201,8 @@ int run_avoidance(const Options& o) {
                  {"settle_steps", lc.settle_steps},
                  {"planner_saturation", lc.planner_saturation},
                  {"blind_policy", lc.blind_policy},
+                 {"v1_hidden_motion", lc.v1.hidden_motion},
+                 {"stall_steps", lc.stall_steps},
                  {"max_blind_steps", lc.max_blind_steps},
                  {"crossing_fraction", sc.crossing_fraction}};
   int crossing = 0;
@@ -303,6 +309,15 @@ static neuroservo::cli::Registration reg{
                      "pfc_plan's attraction for an object some camera does not see (planning.hpp)")
           ->capture_default_str()
           ->check(CLI::IsMember({"observed", "suspend"}));
+      av->add_option("--stall-steps", opt->stall_steps,
+                     "pfc_plan's stall_steps: retreat when an object is seen by no camera longer "
+                     "(0: never; default: pfc_plan's own)")
+          ->check(CLI::Range(0, 10000));
+      av->add_option("--v1-hidden-motion", opt->hidden_motion,
+                     "How V1 moves a view it cannot see (regions/visual_cortex.hpp): with the "
+                     "motion the other camera sees, or at its last image velocity")
+          ->capture_default_str()
+          ->check(CLI::IsMember({"other_view", "velocity"}));
       av->add_option("--max-blind-steps", opt->max_blind_steps,
                      "pfc_plan's max_blind_steps (default: pfc_plan's own default)")
           ->check(CLI::Range(0, 10000));

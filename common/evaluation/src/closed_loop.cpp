@@ -58,6 +58,7 @@ void LoopConfig::validate() const {
   require(members >= 1 && members <= 1000, "members", "in [1, 1000]");
   require(horizon >= 1 && horizon <= 100, "horizon", "in [1, 100]");
   require(max_blind_steps >= 0 && max_blind_steps <= 10000, "max_blind_steps", "in [0, 10000]");
+  require(stall_steps >= 0 && stall_steps <= 10000, "stall_steps", "in [0, 10000]");
   require(max_steps >= 1, "max_steps", ">= 1");
   require(std::isfinite(goal_tolerance_px) && goal_tolerance_px > 0, "goal_tolerance_px", "> 0 [px]");
   require(std::isfinite(goal_tolerance_rad) && goal_tolerance_rad > 0, "goal_tolerance_rad",
@@ -104,6 +105,7 @@ EpisodeResult run_episode(const LoopConfig& cfg, const sim::Scenario& scenario, 
   pp.max_blind_steps = cfg.max_blind_steps;
   pp.saturation = cfg.planner_saturation;
   pp.blind_policy = cfg.blind_policy;
+  pp.stall_steps = cfg.stall_steps;
   regions::PlanningTeacher planner(cfg.calibration, pp);
   regions::CerebellumTeacher::Params cp;
   cp.repulsion = cfg.gains.repulsion_params();

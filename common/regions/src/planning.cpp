@@ -59,6 +59,15 @@ void PlanningTeacher::set_params(const Params& params) {
   if (params.max_blind_steps < 0 || params.max_blind_steps > 10000)
     throw std::invalid_argument("PlanningTeacher::Params.max_blind_steps must be in [0, 10000], "
                                 "got " + std::to_string(params.max_blind_steps));
+  if (params.stall_steps < 0 || params.stall_steps > 10000)
+    throw std::invalid_argument("PlanningTeacher::Params.stall_steps must be in [0, 10000], got " +
+                                std::to_string(params.stall_steps));
+  if (params.retreat_steps < 1 || params.retreat_steps > 10000)
+    throw std::invalid_argument("PlanningTeacher::Params.retreat_steps must be in [1, 10000], "
+                                "got " + std::to_string(params.retreat_steps));
+  if (!(params.retreat_drive >= 0) || !std::isfinite(params.retreat_drive))
+    throw std::invalid_argument("PlanningTeacher::Params.retreat_drive must be finite and >= 0, "
+                                "got " + std::to_string(params.retreat_drive));
   if (!(params.damping >= 0 && params.damping <= 10))
     throw std::invalid_argument("PlanningTeacher::Params.damping must be in [0, 10], got " +
                                 std::to_string(params.damping));
@@ -100,12 +109,15 @@ control::PlannerOutput PlanningTeacher::step(std::uint64_t k, const Eigen::Matri
   x_by_step_[k] = x;
   while (x_by_step_.size() > 8) x_by_step_.erase(x_by_step_.begin());
   blind_by_step_.erase(blind_by_step_.lower_bound(k), blind_by_step_.end());
-  std::array<int, 2> blind{0, 0};
+  std::array<int, 4> blind{0, 0, 0, 0};
   if (k > 0) {
     auto it = blind_by_step_.find(k - 1);
     if (it != blind_by_step_.end()) blind = it->second;
   }
-  for (int o = 0; o < 2; ++o) blind[o] = (valid[2 * o] && valid[2 * o + 1]) ? 0 : blind[o] + 1;
+  for (int o = 0; o < 2; ++o) {
+    blind[o] = (valid[2 * o] && valid[2 * o + 1]) ? 0 : blind[o] + 1;
+    blind[2 + o] = (valid[2 * o] || valid[2 * o + 1]) ? 0 : blind[2 + o] + 1;
+  }
   blind_by_step_[k] = blind;
   while (blind_by_step_.size() > 8) blind_by_step_.erase(blind_by_step_.begin());
 
@@ -162,6 +174,27 @@ control::PlannerOutput PlanningTeacher::step(std::uint64_t k, const Eigen::Matri
     if (suspended_[o]) {
       out.tau_p1.segment<3>(3 * o).setZero();
       out.tau_p1.segment<2>(6 + 2 * o).setZero();
+    }
+  }
+  // A blind stall: retreat (see Params::stall_steps). Keyed by step, so a re-published step is
+  // answered the same; a step before the retreat began is a new episode.
+  if (retreat_from_ && k < *retreat_from_) retreat_from_.reset();
+  auto in_retreat = [&] {
+    return retreat_from_ && k < *retreat_from_ + static_cast<std::uint64_t>(params_.retreat_steps);
+  };
+  if (!in_retreat() && params_.stall_steps > 0 &&
+      std::max(blind[2], blind[3]) > params_.stall_steps)
+    retreat_from_ = k;
+  retreating_ = in_retreat();
+  if (retreating_) {
+    out.tau_p1.setZero();
+    if (summary && summary->members > 0 && !summary->mean.empty() &&
+        summary->mean[0].allFinite() && summary->mean[0].norm() > 0) {
+      // s = p_b − p_a: a moves along −ŝ, b along +ŝ.
+      const Eigen::Vector3d away =
+          params_.R_m.inverse() * (params_.retreat_drive * summary->mean[0].normalized());
+      out.tau_p1.segment<3>(0) = -away;
+      out.tau_p1.segment<3>(3) = away;
     }
   }
   const auto preds = summary ? predictions(*summary) : std::vector<control::PredictedDistance>{};

@@ -30,6 +30,9 @@ void VisualCortexTeacher::set_params(const Params& params) {
   if (!(params.min_line_sin >= 0 && params.min_line_sin <= 1))
     throw std::invalid_argument("VisualCortexTeacher::Params.min_line_sin must be in [0, 1], got " +
                                 std::to_string(params.min_line_sin));
+  if (params.hidden_motion != "other_view" && params.hidden_motion != "velocity")
+    throw std::invalid_argument("VisualCortexTeacher::Params.hidden_motion must be one of "
+                                "[other_view, velocity], got '" + params.hidden_motion + "'");
   if (!(params.identity_max_mismatch_um > 0))
     throw std::invalid_argument(
         "VisualCortexTeacher::Params.identity_max_mismatch_um must be > 0, got " +
@@ -47,6 +50,12 @@ void VisualCortexTeacher::set_params(const Params& params) {
     ex[c] = vision::FeatureExtractor(p);  // validates, naming the field
   }
   extractors_ = ex;
+  for (int c = 0; c < 2; ++c) {
+    // Least 3-D motion seen by the other camera, J_oc⁺ = J_ocᵀ(J_oc J_ocᵀ)⁻¹, as camera c sees it.
+    const Eigen::Matrix<double, 2, 3> Jc = cal_.J_u.block<2, 3>(2 * c, 0);
+    const Eigen::Matrix<double, 2, 3> Jo = cal_.J_u.block<2, 3>(2 * (1 - c), 0);
+    transfer_[c] = Jc * Jo.transpose() * (Jo * Jo.transpose()).inverse();
+  }
   params_ = params;
 }
 
@@ -168,35 +177,63 @@ VisualState VisualCortexTeacher::step(const cv::Mat& frame1, const cv::Mat& fram
   raw_ = {f[0], f[1]};
 
   VisualState out;
+  const bool other_view = params_.hidden_motion == "other_view";
+  // Measurements (u, v, α) and the extractor's verdict, per object and camera (idx = 2o + c; the
+  // same object's other view is idx ^ 1).
+  std::array<Eigen::Vector3d, 4> meas;
+  std::array<bool, 4> reliable{};
   for (int o = 0; o < 2; ++o) {
     for (int c = 0; c < 2; ++c) {
       const auto& of = f[c].object[o];
-      const int idx = 2 * o + c;
-      out.valid[idx] = of.reliable && !f[c].identity_ambiguous;
-      Track& tr = tracks_[idx];
-      const Eigen::Vector3d m(of.uv.x(), of.uv.y(), of.alpha_rad);
-      if (out.valid[idx] && tr.last && params_.gate_px > 0) {
-        Eigen::Vector3d pred = *tr.last;
-        const int steps = std::min(tr.age, params_.max_extrapolation_steps);
-        if (tr.velocity) pred += *tr.velocity * static_cast<double>(steps);
-        const double gate = params_.gate_px + params_.gate_growth_px * tr.age;
-        if ((m.head<2>() - pred.head<2>()).norm() > gate) out.valid[idx] = false;
-      }
-      if (out.valid[idx]) {
-        if (tr.last && tr.age == 1) {
-          // Image velocity, smoothed over consecutive measurements (one step's difference is
-          // noisy, and it is multiplied by up to max_extrapolation_steps).
-          Eigen::Vector3d v = m - *tr.last;
-          v[2] = std::remainder(v[2], 2 * M_PI);
-          tr.velocity = tr.velocity ? Eigen::Vector3d(0.5 * (*tr.velocity + v)) : v;
-        } else {
-          tr.velocity.reset();
-        }
-        tr.last = m;
-        tr.age = 0;
-        out.radius_px[idx] = of.radius_px;
-      }
+      meas[2 * o + c] = Eigen::Vector3d(of.uv.x(), of.uv.y(), of.alpha_rad);
+      reliable[2 * o + c] = of.reliable && !f[c].identity_ambiguous;
     }
+  }
+  // hidden_motion "other_view": where view idx would be now, moved as its other view moved since
+  // idx was last measured (when that view is seen now, per `other_seen`).
+  auto moved_with_other_view = [&](int idx, bool other_seen) -> std::optional<Eigen::Vector3d> {
+    const Track& tr = tracks_[idx];
+    if (!tr.last || !tr.other_at_last || !other_seen) return std::nullopt;
+    Eigen::Vector3d e = *tr.last;
+    e.head<2>() += transfer_[idx % 2] * (meas[idx ^ 1].head<2>() - *tr.other_at_last);
+    return e;
+  };
+  for (int idx = 0; idx < 4; ++idx) {
+    out.valid[idx] = reliable[idx];
+    const Track& tr = tracks_[idx];
+    if (out.valid[idx] && tr.last && params_.gate_px > 0) {
+      Eigen::Vector3d pred = *tr.last;
+      if (other_view) {
+        // Seen one step ago: it moves on as it moved (the one-step velocity also has the part
+        // the other camera cannot see); else as the estimate would have it.
+        if (tr.age == 1 && tr.velocity) pred += *tr.velocity;
+        else if (auto e = moved_with_other_view(idx, reliable[idx ^ 1])) pred = *e;
+        else if (tr.published) pred = *tr.published;
+      } else if (tr.velocity) {
+        pred += *tr.velocity * static_cast<double>(std::min(tr.age, params_.max_extrapolation_steps));
+      }
+      const double gate = params_.gate_px + params_.gate_growth_px * tr.age;
+      if ((meas[idx].head<2>() - pred.head<2>()).norm() > gate) out.valid[idx] = false;
+    }
+  }
+  for (int idx = 0; idx < 4; ++idx) {
+    if (!out.valid[idx]) continue;
+    Track& tr = tracks_[idx];
+    const Eigen::Vector3d& m = meas[idx];
+    if (tr.last && tr.age == 1) {
+      // Image velocity, smoothed over consecutive measurements (one step's difference is
+      // noisy, and it is multiplied by up to max_extrapolation_steps).
+      Eigen::Vector3d v = m - *tr.last;
+      v[2] = std::remainder(v[2], 2 * M_PI);
+      tr.velocity = tr.velocity ? Eigen::Vector3d(0.5 * (*tr.velocity + v)) : v;
+    } else {
+      tr.velocity.reset();
+    }
+    tr.last = m;
+    tr.age = 0;
+    tr.other_at_last = out.valid[idx ^ 1] ? std::optional<Eigen::Vector2d>(meas[idx ^ 1].head<2>())
+                                          : std::nullopt;
+    out.radius_px[idx] = f[idx % 2].object[idx / 2].radius_px;
   }
   for (int o = 0; o < 2; ++o) {
     for (int c = 0; c < 2; ++c) {
@@ -205,8 +242,15 @@ VisualState VisualCortexTeacher::step(const cv::Mat& frame1, const cv::Mat& fram
       ++tr.age;  // now: steps since `last` as of the next call
       if (!tr.last) continue;  // never seen: NaN
       Eigen::Vector3d e = *tr.last;
-      if (!out.valid[idx] && tr.velocity)
-        e += *tr.velocity * static_cast<double>(std::min(tr.age - 1, params_.max_extrapolation_steps));
+      if (!out.valid[idx]) {
+        if (other_view) {
+          if (auto moved = moved_with_other_view(idx, out.valid[idx ^ 1])) e = *moved;
+          else if (tr.published) e = *tr.published;
+        } else if (tr.velocity) {
+          e += *tr.velocity *
+               static_cast<double>(std::min(tr.age - 1, params_.max_extrapolation_steps));
+        }
+      }
       out.x[4 * o + 2 * c] = e[0];
       out.x[4 * o + 2 * c + 1] = e[1];
       out.x[8 + 2 * o + c] = std::remainder(e[2], 2 * M_PI);
@@ -244,6 +288,13 @@ VisualState VisualCortexTeacher::step(const cv::Mat& frame1, const cv::Mat& fram
       out.x[4 * o + 2 * c] = q.x();
       out.x[4 * o + 2 * c + 1] = q.y();
       out.x[8 + 2 * o + c] = of.alpha_rad;
+    }
+  }
+  for (int o = 0; o < 2; ++o) {
+    for (int c = 0; c < 2; ++c) {
+      const int idx = 2 * o + c;
+      const Eigen::Vector3d e(out.x[4 * o + 2 * c], out.x[4 * o + 2 * c + 1], out.x[8 + 2 * o + c]);
+      if (e.allFinite()) tracks_[idx].published = e;
     }
   }
   // Keep a camera's result as the next hint only when its objects were found reliably; an

@@ -13,6 +13,9 @@
 ///   saturation: priority   eq. 19 bound: priority | attraction_first | joint (regions/planning.hpp)
 ///   blind_policy: observed  attraction of an object a camera does not see: observed | suspend
 ///   max_blind_steps: 10  no attraction for an object whose views stay unreliable longer
+///   stall_steps: 10      retreat when an object is seen by no camera longer (0: never)
+///   retreat_steps: 10    steps a retreat lasts
+///   retreat_drive: 500   drive of each object along ∓s̄ while retreating, in [0, 1e6]
 #include <neuroservo/io/runtime.hpp>
 #include <neuroservo/regions/planning.hpp>
 #include <neuroservo/regions/service_config.hpp>
@@ -45,6 +48,9 @@ int main(int argc, char** argv) {
         p.max_blind_steps =
             static_cast<int>(cfg.get_in("max_blind_steps", p.max_blind_steps, 0, 10000));
         p.blind_policy = cfg.get_choice("blind_policy", p.blind_policy, {"observed", "suspend"});
+        p.stall_steps = static_cast<int>(cfg.get_in("stall_steps", p.stall_steps, 0, 10000));
+        p.retreat_steps = static_cast<int>(cfg.get_in("retreat_steps", p.retreat_steps, 1, 10000));
+        p.retreat_drive = cfg.get_in("retreat_drive", p.retreat_drive, 0, 1e6);
         p.saturation = cfg.get_choice("saturation", p.saturation,
                                       {"priority", "attraction_first", "joint"});
         cfg.finish();
@@ -83,6 +89,11 @@ int main(int argc, char** argv) {
             out.active(true);
             if (!goal) {
               ctx.health().report(msg::HEALTH_WARN, "no task/goal yet: holding still", k);
+            } else if (planner.retreating()) {
+              ctx.health().report(msg::HEALTH_WARN,
+                                  "an object seen by no camera too long: retreating from the "
+                                  "other to see them again",
+                                  k);
             } else if (planner.suspended()[0] || planner.suspended()[1]) {
               ctx.health().report(msg::HEALTH_WARN,
                                   "object blind too long (v1 views unreliable): attraction "

@@ -8,6 +8,8 @@
 ///   calibration: FILE         relative to this file (default deploy/config/calibration.yaml)
 ///   identity_max_mismatch_um: 50
 ///   smooth_sigma_px: 1.0      FeatureExtractor pre-smoothing
+///   hidden_motion: other_view how a view it cannot see moves: other_view | velocity
+///                             (regions/visual_cortex.hpp)
 #include <neuroservo/io/runtime.hpp>
 #include <neuroservo/regions/service_config.hpp>
 #include <neuroservo/regions/visual_cortex.hpp>
@@ -48,6 +50,8 @@ int main(int argc, char** argv) {
             cfg.get_positive("identity_max_mismatch_um", p.identity_max_mismatch_um);
         p.extractor.smooth_sigma_px =
             cfg.get_in("smooth_sigma_px", p.extractor.smooth_sigma_px, 0.0, 10.0);
+        p.hidden_motion =
+            cfg.get_choice("hidden_motion", p.hidden_motion, {"other_view", "velocity"});
         cfg.finish();
         regions::VisualCortexTeacher v1(cal, p);
 

@@ -58,6 +58,18 @@ class PlanningTeacher {
     /// of the predictive loop came after 5–7 blind steps at full speed, with VH's distance, built
     /// on the extrapolated view, hundreds of µm too long.
     std::string blind_policy = "observed";
+    /// Breaking a blind stall. With "observed", an object seen by no camera gets no attraction;
+    /// where the two silhouettes hide each other in both views, nothing moves again and nothing
+    /// is seen again (measured: every goal the predictive loop missed in 40 vision episodes
+    /// ended so, docs/evaluation.md). When an object has been seen by no camera for more than
+    /// stall_steps steps in a row (0: never), both objects retreat from each other along the
+    /// predicted s̄ (the summary's first step; none without a summary) with a drive of
+    /// retreat_drive each for retreat_steps steps, in place of the attraction (the repulsion
+    /// terms still act); then the attraction resumes. stall_steps in [0, 10000], retreat_steps
+    /// in [1, 10000], retreat_drive finite and >= 0 (eq. 19 bounds it like any drive).
+    int stall_steps = 10;
+    int retreat_steps = 10;
+    double retreat_drive = 500.0;
     /// How eq. 19 bounds τ_p = τ_p1 + τ_p2 to τ_max:
     ///  - "priority" (default): the predictive repulsion keeps its share, τ_p = τ_p2' +
     ///    sat(τ_p1, τ_max − |τ_p2'|) with τ_p2' = sat(τ_p2, τ_max): the attraction gets what the
@@ -78,6 +90,8 @@ class PlanningTeacher {
   void reset() {
     x_by_step_.clear();
     blind_by_step_.clear();
+    retreat_from_.reset();
+    retreating_ = false;
   }
 
   /// τ_p for step k from x_t (12-D, finite), the goal x_d and, if it arrived, the summary of
@@ -90,6 +104,8 @@ class PlanningTeacher {
                               const std::array<bool, 4>& valid = {true, true, true, true});
   /// Objects whose attraction was suspended in the last step (blind too long).
   const std::array<bool, 2>& suspended() const { return suspended_; }
+  /// Whether the last step retreated from a blind stall (see Params::stall_steps).
+  bool retreating() const { return retreating_; }
 
   /// The predictions eq. 17 uses, from a summary (empty when it has no members).
   static std::vector<control::PredictedDistance> predictions(const SummaryOut& summary);
@@ -100,8 +116,11 @@ class PlanningTeacher {
   std::optional<control::AttractionPlanner> attraction_;
   std::optional<control::PredictiveRepulsion> predictive_;
   std::map<std::uint64_t, Eigen::Matrix<double, 12, 1>> x_by_step_;
-  std::map<std::uint64_t, std::array<int, 2>> blind_by_step_;  // consecutive blind steps
+  // Per step: consecutive steps with a view unreliable (a, b), and seen by no camera (a, b).
+  std::map<std::uint64_t, std::array<int, 4>> blind_by_step_;
   std::array<bool, 2> suspended_{};
+  std::optional<std::uint64_t> retreat_from_;  // step the last stall retreat began
+  bool retreating_ = false;
 };
 
 }  // namespace neuroservo::regions

@@ -8,14 +8,14 @@
 /// hidden behind the other silhouette while the objects pass each other in that view) it
 /// reports valid = false and an estimate instead of a frozen value, which a controller would
 /// chase forever: v from the other camera when that one sees the object (both cameras look
-/// horizontally, so v measures height in both), u and α extrapolated at the last measured image
-/// velocity (smoothed) for at most max_extrapolation_steps, then held (NaN until a view was ever
-/// seen); where the body itself is still found, α is its measured one and (u, v) is put on its
-/// axis line (see Params::min_line_sin).
+/// horizontally, so v measures height in both), u and α moved as Params::hidden_motion says
+/// (NaN until a view was ever seen); where the body itself is still found, α is its measured one
+/// and (u, v) is put on its axis line (see Params::min_line_sin).
 #include <Eigen/Core>
 #include <array>
 #include <cmath>
 #include <optional>
+#include <string>
 
 #include <neuroservo/regions/calibration.hpp>
 #include <neuroservo/vision/features.hpp>
@@ -40,8 +40,19 @@ class VisualCortexTeacher {
     bool use_known_geometry = true;
     /// Largest vertical mismatch of an identity assignment across views [µm], > 0.
     double identity_max_mismatch_um = 50.0;
-    /// Steps an unreliable view is extrapolated at its last image velocity before it is held,
-    /// in [0, 1000].
+    /// How an unreliable view moves while it is hidden:
+    ///  - "other_view": with the motion the other camera sees. The view's last measurement plus
+    ///    J_c·J_oc⁺ times the other view's (u, v) change since then (the least 3-D motion that
+    ///    camera saw; motion along its view axis is unobservable and taken as none), α held. A
+    ///    closed loop moves a hidden object only where the other camera sees it (pfc_plan's
+    ///    blind_policy "observed"), so this is the motion that happens; without the other view,
+    ///    the last estimate is held.
+    ///  - "velocity": extrapolated at the last measured image velocity (smoothed) for at most
+    ///    max_extrapolation_steps, then held. Right for an object that keeps moving unwatched;
+    ///    wrong by that velocity times the steps for one the controller has stopped.
+    std::string hidden_motion = "other_view";
+    /// Steps an unreliable view is extrapolated at its last image velocity before it is held
+    /// (hidden_motion "velocity"), in [0, 1000].
     int max_extrapolation_steps = 20;
     /// Innovation gate: a "reliable" measurement farther than gate_px + gate_growth_px · (steps
     /// since the last accepted one) from the track's prediction is taken as a misidentification
@@ -88,9 +99,12 @@ class VisualCortexTeacher {
   std::array<std::optional<vision::Features>, 2> raw_;   // last step's results
   struct Track {  // per object and camera: last two reliable measurements (u, v, α)
     std::optional<Eigen::Vector3d> last, velocity;
+    std::optional<Eigen::Vector2d> other_at_last;  // the other view's (u, v) when `last` was taken
+    std::optional<Eigen::Vector3d> published;      // the last value published (measured or estimated)
     int age = 0;  // steps since `last`
   };
   std::array<Track, 4> tracks_;
+  std::array<Eigen::Matrix2d, 2> transfer_;  // camera c's (u, v) change per other-view change
 };
 
 }  // namespace neuroservo::regions
