@@ -578,14 +578,16 @@ TEST(Planning, BlindObjectGetsNoAttraction) {
 }
 
 // A blind stall (both objects seen by no camera: nothing would move again) is broken by a
-// retreat along the predicted s̄ that increases r, for retreat_steps steps; then attraction again.
-TEST(Planning, BlindStallRetreatsAlongThePredictedNormal) {
+// retreat for retreat_steps steps along the direction both cameras see (vertical here), away
+// from each other as s̄ says; then attraction again; at most max_retreats in a row.
+TEST(Planning, BlindStallRetreatsWhereBothCamerasSee) {
   sim::Rig rig(rig_config());
   regions::PlanningTeacher::Params p;
   p.gains = gains();  // blind_policy "observed"
   p.stall_steps = 3;
   p.retreat_steps = 2;
   p.retreat_drive = 400.0;
+  p.retreat_along = "both_views";
   regions::PlanningTeacher plan(calibration_of(rig), p);
   const Vec12 x = rig.state_x();
   Vec12 x_d = x;
@@ -597,6 +599,7 @@ TEST(Planning, BlindStallRetreatsAlongThePredictedNormal) {
   summary.sigma = {5.0};
   const std::array<bool, 4> unseen{false, false, false, false}, seen{true, true, true, true};
   const Eigen::Vector3d s_hat = summary.mean[0].normalized();
+  const Eigen::Vector3d up = Eigen::Vector3d::UnitZ();  // the rig's cameras both look horizontally
   for (std::uint64_t k = 0; k < 3; ++k) {  // 1..3 steps unseen: held still
     const auto out = plan.step(k, x, x_d, summary, unseen);
     EXPECT_FALSE(plan.retreating()) << k;
@@ -607,7 +610,8 @@ TEST(Planning, BlindStallRetreatsAlongThePredictedNormal) {
     EXPECT_TRUE(plan.retreating()) << k;
     const Eigen::Vector3d ta = out.tau_p1.segment<3>(0), tb = out.tau_p1.segment<3>(3);
     EXPECT_NEAR(ta.norm(), 400.0, 1e-9);
-    EXPECT_NEAR((tb - ta).dot(s_hat), 800.0, 1e-9) << "r grows at the full retreat drive";
+    EXPECT_NEAR((tb - ta).dot(up), 800.0, 1e-6) << "b up, a down: s̄ points up";
+    EXPECT_GT((tb - ta).dot(s_hat), 0.0) << "r grows";
     EXPECT_NEAR((tb + ta).norm(), 0.0, 1e-9);
     EXPECT_EQ(out.tau_p1.tail<4>().norm(), 0.0) << "no rotation while retreating";
     // A re-published step is answered the same.
@@ -618,6 +622,31 @@ TEST(Planning, BlindStallRetreatsAlongThePredictedNormal) {
   const Eigen::Matrix<double, 4, 3> J = calibration_of(rig).J_u;
   const Eigen::Vector4d e_a = x_d.segment<4>(0) - x.segment<4>(0);
   EXPECT_GT((J * after.tau_p1.segment<3>(0)).dot(e_a), 0.0) << "attraction towards the goal again";
+  // retreat_along "s": along ŝ itself.
+  {
+    auto q = p;
+    q.retreat_along = "s";
+    regions::PlanningTeacher along_s(calibration_of(rig), q);
+    control::PlannerOutput last;
+    for (std::uint64_t k = 0; k < 4; ++k) last = along_s.step(k, x, x_d, summary, unseen);
+    ASSERT_TRUE(along_s.retreating());
+    EXPECT_NEAR((last.tau_p1.segment<3>(3) - last.tau_p1.segment<3>(0)).dot(s_hat), 800.0, 1e-6);
+    q.retreat_along = "sideways";
+    EXPECT_THROW(along_s.set_params(q), std::invalid_argument);
+  }
+  // Unseen again: the next stall is counted from the end of the retreat; with max_retreats 1,
+  // no second retreat until both objects were seen again.
+  p.max_retreats = 1;
+  regions::PlanningTeacher once(calibration_of(rig), p);
+  int retreats = 0;
+  for (std::uint64_t k = 0; k < 40; ++k) {
+    once.step(k, x, x_d, summary, unseen);
+    retreats += once.retreating();
+  }
+  EXPECT_EQ(retreats, 2) << "one retreat of retreat_steps";
+  once.step(40, x, x_d, summary, seen);
+  for (std::uint64_t k = 41; k < 46; ++k) once.step(k, x, x_d, summary, unseen);
+  EXPECT_TRUE(once.retreating()) << "seen again: a new stall may retreat";
   // stall_steps 0: never.
   p.stall_steps = 0;
   regions::PlanningTeacher never(calibration_of(rig), p);

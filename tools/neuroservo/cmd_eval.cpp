@@ -53,6 +53,7 @@ struct Options {
   std::string blind_policy = "observed";  ///< as LoopConfig::blind_policy
   std::string hidden_motion = "other_view";  ///< as VisualCortexTeacher::Params::hidden_motion
   int stall_steps = -1;  ///< −1: LoopConfig's (pfc_plan's) default
+  std::string retreat_along = "s";  ///< as LoopConfig::retreat_along
   bool traces = true;
   bool force = false;
 };
@@ -107,6 +108,7 @@ int run_avoidance(const Options& o) {
   lc.blind_policy = o.blind_policy;
   lc.v1.hidden_motion = o.hidden_motion;
   if (o.stall_steps >= 0) lc.stall_steps = o.stall_steps;
+  lc.retreat_along = o.retreat_along;
   lc.record_trace = o.traces;
   lc.validate();
   const evaluation::Perception perception = evaluation::perception_from_string(o.perception);
@@ -203,6 +205,7 @@ int run_avoidance(const Options& o) {
                  {"blind_policy", lc.blind_policy},
                  {"v1_hidden_motion", lc.v1.hidden_motion},
                  {"stall_steps", lc.stall_steps},
+                 {"retreat_along", lc.retreat_along},
                  {"max_blind_steps", lc.max_blind_steps},
                  {"crossing_fraction", sc.crossing_fraction}};
   int crossing = 0;
@@ -313,6 +316,10 @@ static neuroservo::cli::Registration reg{
                      "pfc_plan's stall_steps: retreat when an object is seen by no camera longer "
                      "(0: never; default: pfc_plan's own)")
           ->check(CLI::Range(0, 10000));
+      av->add_option("--retreat-along", opt->retreat_along,
+                     "pfc_plan's retreat_along: direction of a stall retreat (planning.hpp)")
+          ->capture_default_str()
+          ->check(CLI::IsMember({"s", "both_views"}));
       av->add_option("--v1-hidden-motion", opt->hidden_motion,
                      "How V1 moves a view it cannot see (regions/visual_cortex.hpp): with the "
                      "motion the other camera sees, or at its last image velocity")

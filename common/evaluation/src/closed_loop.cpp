@@ -106,6 +106,7 @@ EpisodeResult run_episode(const LoopConfig& cfg, const sim::Scenario& scenario, 
   pp.saturation = cfg.planner_saturation;
   pp.blind_policy = cfg.blind_policy;
   pp.stall_steps = cfg.stall_steps;
+  pp.retreat_along = cfg.retreat_along;
   regions::PlanningTeacher planner(cfg.calibration, pp);
   regions::CerebellumTeacher::Params cp;
   cp.repulsion = cfg.gains.repulsion_params();

@@ -4,6 +4,7 @@
 #include <neuroservo/geometry/features.hpp>
 
 #include <Eigen/Cholesky>
+#include <Eigen/Geometry>
 #include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
@@ -68,6 +69,12 @@ void PlanningTeacher::set_params(const Params& params) {
   if (!(params.retreat_drive >= 0) || !std::isfinite(params.retreat_drive))
     throw std::invalid_argument("PlanningTeacher::Params.retreat_drive must be finite and >= 0, "
                                 "got " + std::to_string(params.retreat_drive));
+  if (params.retreat_along != "s" && params.retreat_along != "both_views")
+    throw std::invalid_argument("PlanningTeacher::Params.retreat_along must be one of [s, "
+                                "both_views], got '" + params.retreat_along + "'");
+  if (params.max_retreats < 0 || params.max_retreats > 10000)
+    throw std::invalid_argument("PlanningTeacher::Params.max_retreats must be in [0, 10000], got " +
+                                std::to_string(params.max_retreats));
   if (!(params.damping >= 0 && params.damping <= 10))
     throw std::invalid_argument("PlanningTeacher::Params.damping must be in [0, 10], got " +
                                 std::to_string(params.damping));
@@ -83,6 +90,16 @@ void PlanningTeacher::set_params(const Params& params) {
   control::PredictiveRepulsion pred(pp.predictive);
   attraction_.emplace(std::move(att));
   predictive_.emplace(std::move(pred));
+  {
+    const Eigen::Vector3d w1 = cal_.J_u.row(0).transpose().cross(cal_.J_u.row(1).transpose());
+    const Eigen::Vector3d w2 = cal_.J_u.row(2).transpose().cross(cal_.J_u.row(3).transpose());
+    both_seen_ = w1.cross(w2);
+    // Parallel view axes (a stereo pair): every direction of their common image plane is seen
+    // by both; take camera 1's v.
+    if (both_seen_.norm() < 1e-9 * w1.norm() * w2.norm())
+      both_seen_ = cal_.J_u.row(1).transpose();
+    both_seen_.normalize();
+  }
   params_ = params;
 }
 
@@ -109,7 +126,9 @@ control::PlannerOutput PlanningTeacher::step(std::uint64_t k, const Eigen::Matri
   x_by_step_[k] = x;
   while (x_by_step_.size() > 8) x_by_step_.erase(x_by_step_.begin());
   blind_by_step_.erase(blind_by_step_.lower_bound(k), blind_by_step_.end());
-  std::array<int, 4> blind{0, 0, 0, 0};
+  // [0, 1]: consecutive steps with a view of a, b unreliable; [2, 3]: seen by no camera (since
+  // the last retreat); [4]: retreats begun since both objects were last seen.
+  std::array<int, 5> blind{0, 0, 0, 0, 0};
   if (k > 0) {
     auto it = blind_by_step_.find(k - 1);
     if (it != blind_by_step_.end()) blind = it->second;
@@ -118,8 +137,7 @@ control::PlannerOutput PlanningTeacher::step(std::uint64_t k, const Eigen::Matri
     blind[o] = (valid[2 * o] && valid[2 * o + 1]) ? 0 : blind[o] + 1;
     blind[2 + o] = (valid[2 * o] || valid[2 * o + 1]) ? 0 : blind[2 + o] + 1;
   }
-  blind_by_step_[k] = blind;
-  while (blind_by_step_.size() > 8) blind_by_step_.erase(blind_by_step_.begin());
+  if (blind[2] == 0 && blind[3] == 0) blind[4] = 0;
 
   const Eigen::VectorXd xv = x, xpv = x_prev, xdv = x_d;
   control::PlannerOutput out;
@@ -182,21 +200,29 @@ control::PlannerOutput PlanningTeacher::step(std::uint64_t k, const Eigen::Matri
   auto in_retreat = [&] {
     return retreat_from_ && k < *retreat_from_ + static_cast<std::uint64_t>(params_.retreat_steps);
   };
-  if (!in_retreat() && params_.stall_steps > 0 &&
-      std::max(blind[2], blind[3]) > params_.stall_steps)
+  if (!in_retreat() && params_.stall_steps > 0 && blind[4] < params_.max_retreats &&
+      std::max(blind[2], blind[3]) > params_.stall_steps) {
     retreat_from_ = k;
+    ++blind[4];
+  }
   retreating_ = in_retreat();
   if (retreating_) {
+    blind[2] = blind[3] = 0;  // the next stall is counted from the end of this retreat
     out.tau_p1.setZero();
-    if (summary && summary->members > 0 && !summary->mean.empty() &&
-        summary->mean[0].allFinite() && summary->mean[0].norm() > 0) {
-      // s = p_b − p_a: a moves along −ŝ, b along +ŝ.
-      const Eigen::Vector3d away =
-          params_.R_m.inverse() * (params_.retreat_drive * summary->mean[0].normalized());
-      out.tau_p1.segment<3>(0) = -away;
-      out.tau_p1.segment<3>(3) = away;
-    }
+    // Along the direction both cameras see (n ∝ w1 × w2, their view axes: vertical for two
+    // horizontal cameras), which parts the silhouettes in both views, signed by s = p_b − p_a
+    // (the summary's s̄, else eq. 9 from x_t) so that r does not shrink to first order.
+    Eigen::Vector3d s_dir = geometry::relative_position(cal_.J_u, x.segment<4>(0), x.segment<4>(4));
+    if (summary && summary->members > 0 && !summary->mean.empty() && summary->mean[0].allFinite())
+      s_dir = summary->mean[0];
+    Eigen::Vector3d dir = s_dir.norm() > 0 ? s_dir.normalized() : both_seen_;
+    if (params_.retreat_along == "both_views") dir = (s_dir.dot(both_seen_) >= 0 ? 1.0 : -1.0) * both_seen_;
+    const Eigen::Vector3d away = params_.R_m.inverse() * (params_.retreat_drive * dir);
+    out.tau_p1.segment<3>(0) = -away;
+    out.tau_p1.segment<3>(3) = away;
   }
+  blind_by_step_[k] = blind;
+  while (blind_by_step_.size() > 8) blind_by_step_.erase(blind_by_step_.begin());
   const auto preds = summary ? predictions(*summary) : std::vector<control::PredictedDistance>{};
   out.tau_p2 = predictive_->drive(preds);
   if (params_.saturation == "joint") {

@@ -15,7 +15,9 @@
 ///   max_blind_steps: 10  no attraction for an object whose views stay unreliable longer
 ///   stall_steps: 10      retreat when an object is seen by no camera longer (0: never)
 ///   retreat_steps: 10    steps a retreat lasts
-///   retreat_drive: 500   drive of each object along ∓s̄ while retreating, in [0, 1e6]
+///   retreat_drive: 500   drive of each object while retreating, in [0, 1e6]
+///   max_retreats: 3      retreats in a row before both objects are seen again
+///   retreat_along: s     retreat direction: s | both_views (regions/planning.hpp)
 #include <neuroservo/io/runtime.hpp>
 #include <neuroservo/regions/planning.hpp>
 #include <neuroservo/regions/service_config.hpp>
@@ -51,6 +53,8 @@ int main(int argc, char** argv) {
         p.stall_steps = static_cast<int>(cfg.get_in("stall_steps", p.stall_steps, 0, 10000));
         p.retreat_steps = static_cast<int>(cfg.get_in("retreat_steps", p.retreat_steps, 1, 10000));
         p.retreat_drive = cfg.get_in("retreat_drive", p.retreat_drive, 0, 1e6);
+        p.max_retreats = static_cast<int>(cfg.get_in("max_retreats", p.max_retreats, 0, 10000));
+        p.retreat_along = cfg.get_choice("retreat_along", p.retreat_along, {"s", "both_views"});
         p.saturation = cfg.get_choice("saturation", p.saturation,
                                       {"priority", "attraction_first", "joint"});
         cfg.finish();

@@ -59,6 +59,7 @@ struct LoopConfig {
   std::string planner_saturation = "priority";  ///< PlanningTeacher::Params::saturation
   std::string blind_policy = "observed";         ///< PlanningTeacher::Params::blind_policy
   int stall_steps = 10;               ///< PlanningTeacher::Params::stall_steps (0: no retreat)
+  std::string retreat_along = "s";    ///< PlanningTeacher::Params::retreat_along
   regions::VisualCortexTeacher::Params v1;
   regions::HighVisualCortexTeacher::Params vh;
   int max_steps = 400;                ///< steps before an episode is ended, >= 1

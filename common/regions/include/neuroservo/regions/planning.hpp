@@ -62,14 +62,23 @@ class PlanningTeacher {
     /// where the two silhouettes hide each other in both views, nothing moves again and nothing
     /// is seen again (measured: every goal the predictive loop missed in 40 vision episodes
     /// ended so, docs/evaluation.md). When an object has been seen by no camera for more than
-    /// stall_steps steps in a row (0: never), both objects retreat from each other along the
-    /// predicted s̄ (the summary's first step; none without a summary) with a drive of
-    /// retreat_drive each for retreat_steps steps, in place of the attraction (the repulsion
-    /// terms still act); then the attraction resumes. stall_steps in [0, 10000], retreat_steps
-    /// in [1, 10000], retreat_drive finite and >= 0 (eq. 19 bounds it like any drive).
+    /// stall_steps steps in a row (0: never), both objects retreat from each other, in place of
+    /// the attraction (the repulsion terms still act), for retreat_steps steps with a drive of
+    /// retreat_drive each, along retreat_along:
+    ///  - "s" (default): ŝ, s = p_b − p_a the summary's s̄ (else eq. 9 from x_t): r grows fastest;
+    ///  - "both_views": the one direction both cameras see (the cross product of their view axes:
+    ///    vertical for two horizontal cameras), which parts the silhouettes in both views, signed
+    ///    by s so that r does not shrink.
+    /// Then the attraction resumes; at most max_retreats retreats follow one another until both
+    /// objects are seen again (unbounded, a retreat along s can carry them out of view: along
+    /// one camera's view axis they never part in that view). Measured, 80 vision episodes:
+    /// docs/evaluation.md. stall_steps in [0, 10000], retreat_steps in [1, 10000], retreat_drive
+    /// finite and >= 0 (eq. 19 bounds it like any drive), max_retreats in [0, 10000].
     int stall_steps = 10;
     int retreat_steps = 10;
     double retreat_drive = 500.0;
+    int max_retreats = 6;
+    std::string retreat_along = "s";
     /// How eq. 19 bounds τ_p = τ_p1 + τ_p2 to τ_max:
     ///  - "priority" (default): the predictive repulsion keeps its share, τ_p = τ_p2' +
     ///    sat(τ_p1, τ_max − |τ_p2'|) with τ_p2' = sat(τ_p2, τ_max): the attraction gets what the
@@ -116,10 +125,11 @@ class PlanningTeacher {
   std::optional<control::AttractionPlanner> attraction_;
   std::optional<control::PredictiveRepulsion> predictive_;
   std::map<std::uint64_t, Eigen::Matrix<double, 12, 1>> x_by_step_;
-  // Per step: consecutive steps with a view unreliable (a, b), and seen by no camera (a, b).
-  std::map<std::uint64_t, std::array<int, 4>> blind_by_step_;
+  // Per step: blind-step counters (see step()).
+  std::map<std::uint64_t, std::array<int, 5>> blind_by_step_;
   std::array<bool, 2> suspended_{};
   std::optional<std::uint64_t> retreat_from_;  // step the last stall retreat began
+  Eigen::Vector3d both_seen_ = Eigen::Vector3d::UnitZ();  // unit direction both cameras see
   bool retreating_ = false;
 };
 
