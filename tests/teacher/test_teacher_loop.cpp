@@ -32,7 +32,7 @@ namespace {
 
 int test_domain() { return neuroservo::testing::test_domain(80); }
 
-/// Enough for the default scenario to reach its goal (it does in 142 steps: README); the monitor
+/// Enough for the default scenario to reach its goal (it does in 140 steps: README); the monitor
 /// ends the episode there.
 constexpr int kSteps = 220;
 
