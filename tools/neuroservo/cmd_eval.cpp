@@ -52,6 +52,7 @@ struct Options {
   int max_blind_steps = -1;  ///< −1: LoopConfig's (pfc_plan's) default
   std::string blind_policy = "observed";  ///< as LoopConfig::blind_policy
   std::string hidden_motion = "other_view";  ///< as VisualCortexTeacher::Params::hidden_motion
+  double gate_px = -1;  ///< −1: VisualCortexTeacher's default
   int stall_steps = -1;  ///< −1: LoopConfig's (pfc_plan's) default
   std::string retreat_along = "s";  ///< as LoopConfig::retreat_along
   bool traces = true;
@@ -107,6 +108,7 @@ int run_avoidance(const Options& o) {
   if (o.max_blind_steps >= 0) lc.max_blind_steps = o.max_blind_steps;
   lc.blind_policy = o.blind_policy;
   lc.v1.hidden_motion = o.hidden_motion;
+  if (o.gate_px >= 0) lc.v1.gate_px = o.gate_px;
   if (o.stall_steps >= 0) lc.stall_steps = o.stall_steps;
   lc.retreat_along = o.retreat_along;
   lc.record_trace = o.traces;
@@ -204,6 +206,7 @@ int run_avoidance(const Options& o) {
                  {"planner_saturation", lc.planner_saturation},
                  {"blind_policy", lc.blind_policy},
                  {"v1_hidden_motion", lc.v1.hidden_motion},
+                 {"v1_gate_px", lc.v1.gate_px},
                  {"stall_steps", lc.stall_steps},
                  {"retreat_along", lc.retreat_along},
                  {"max_blind_steps", lc.max_blind_steps},
@@ -320,6 +323,10 @@ static neuroservo::cli::Registration reg{
                      "pfc_plan's retreat_along: direction of a stall retreat (planning.hpp)")
           ->capture_default_str()
           ->check(CLI::IsMember({"s", "both_views"}));
+      av->add_option("--v1-gate-px", opt->gate_px,
+                     "V1's innovation gate gate_px (0: off; default: V1's own), in frame px "
+                     "(regions/visual_cortex.hpp)")
+          ->check(CLI::Range(0.0, 1000.0));
       av->add_option("--v1-hidden-motion", opt->hidden_motion,
                      "How V1 moves a view it cannot see (regions/visual_cortex.hpp): with the "
                      "motion the other camera sees, or at its last image velocity")
