@@ -44,7 +44,7 @@ class CalibrateTest : public ::testing::Test {
   void TearDown() override {
     procs_.clear();
     node_.reset();
-    neuroservo::testing::clean_dds_shm();
+    neuroservo::testing::clean_dds_shm(test_domain());
     fs::remove_all(dir_);
   }
   std::string write(const std::string& name, const std::string& body) {

@@ -41,7 +41,7 @@ class RigGatewayTest : public ::testing::Test {
     readers_command_ = {};
     readers_torque_ = {};
     node_.reset();
-    neuroservo::testing::clean_dds_shm();
+    neuroservo::testing::clean_dds_shm(test_domain());
     fs::remove_all(dir_);
   }
   std::string write(const std::string& name, const std::string& body) {

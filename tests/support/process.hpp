@@ -122,13 +122,36 @@ class Process {
   std::optional<int> status_;
 };
 
-/// Removes Fast DDS shared-memory segments and ports left by processes that no longer exist (a
-/// SIGKILLed service cannot remove its own): `fastdds shm clean` (fastdds-tools) leaves segments
-/// of live participants alone. Our profiles turn data sharing off, so nothing else is left.
-inline void clean_dds_shm() {
-  if (std::system("fastdds shm clean > /dev/null 2>&1") != 0) {
-    // Not fatal: the tool may be missing; leftovers are then only wasted /dev/shm space.
+/// The /dev/shm entries of the shared-memory ports of DDS domain `domain` that still exist. Fast
+/// DDS names a port after its locator port (fastrtps_port<P>, with a sem.fastrtps_port<P>_mutex),
+/// and every port of a domain lies in [7400 + 250·domain, 7400 + 250·(domain + 1)) (the RTPS
+/// default port base and domain gain).
+inline std::vector<std::filesystem::path> dds_shm_ports(int domain) {
+  std::vector<std::filesystem::path> out;
+  std::error_code ec;
+  for (const auto& e : std::filesystem::directory_iterator("/dev/shm", ec)) {
+    std::string name = e.path().filename().string();
+    if (name.rfind("sem.", 0) == 0) name = name.substr(4);
+    if (name.rfind("fastrtps_port", 0) != 0) continue;
+    const std::string digits = name.substr(13, name.find_first_not_of("0123456789", 13) - 13);
+    if (digits.empty()) continue;
+    const int port = std::stoi(digits);
+    if (port >= 7400 + 250 * domain && port < 7400 + 250 * (domain + 1)) out.push_back(e.path());
   }
+  return out;
+}
+
+/// Removes Fast DDS shared memory left by processes that no longer exist (a SIGKILLed service
+/// cannot remove its own). `fastdds shm clean` (fastdds-tools) removes zombie segments but not,
+/// in 2.9, the port files of a killed participant; those of this test's own domain are removed
+/// here. Call it once every process and node of the domain is gone (a test's domain is its own:
+/// test_domain). Our profiles turn data sharing off, so nothing else is left.
+inline void clean_dds_shm(int domain) {
+  if (std::system("fastdds shm clean > /dev/null 2>&1") != 0) {
+    // Not fatal: the tool may be missing; the ports below are removed anyway.
+  }
+  std::error_code ec;
+  for (const auto& p : dds_shm_ports(domain)) std::filesystem::remove(p, ec);
 }
 
 }  // namespace neuroservo::testing

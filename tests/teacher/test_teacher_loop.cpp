@@ -174,7 +174,7 @@ TEST(TeacherLoop, ApproachesGoalWithoutCollision) {
 
   procs.clear();
   observer.reset();
-  neuroservo::testing::clean_dds_shm();
+  neuroservo::testing::clean_dds_shm(test_domain());
   fs::remove_all(dir);
 }
 
