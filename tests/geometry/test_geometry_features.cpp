@@ -138,6 +138,21 @@ TEST(GeometryFeatures, ExactDirectionRecoversAnyAxisWhereEq10IsBiased) {
   EXPECT_GT(worst_eq10, 0.1);  // eq. 10 ignores per-camera foreshortening
 }
 
+TEST(GeometryFeatures, ViewAxisIsTheDirectionACameraCannotSee) {
+  const ImageJacobian J = orthogonal_cameras();  // camera 1 sees x and z, camera 2 y and z
+  for (int c = 0; c < 2; ++c) {
+    const Vector3d w = view_axis(J, c);
+    EXPECT_NEAR(w.norm(), 1.0, 1e-12);
+    EXPECT_NEAR((J.block<2, 3>(2 * c, 0) * w).norm(), 0.0, 1e-12) << "camera " << c;
+  }
+  EXPECT_NEAR(std::abs(view_axis(J, 0).y()), 1.0, 1e-12);
+  EXPECT_NEAR(std::abs(view_axis(J, 1).x()), 1.0, 1e-12);
+  EXPECT_THROW(view_axis(J, 2), std::invalid_argument);
+  ImageJacobian flat = J;
+  flat.row(1) = flat.row(0);  // camera 1's rows parallel
+  EXPECT_THROW(view_axis(flat, 0), std::invalid_argument);
+}
+
 TEST(GeometryFeatures, RankDeficientJacobianIsRejected) {
   ImageJacobian J = orthogonal_cameras();
   J.col(2).setZero();  // no camera sees z

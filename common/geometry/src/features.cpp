@@ -33,6 +33,18 @@ Eigen::Vector3d relative_position(const ImageJacobian& J, const Eigen::Vector4d&
   return decompose(J).solve(u_b - u_a);
 }
 
+Eigen::Vector3d view_axis(const ImageJacobian& J, int camera) {
+  if (camera != 0 && camera != 1)
+    throw std::invalid_argument("view_axis: camera must be 0 or 1, got " + std::to_string(camera));
+  const Eigen::Vector3d w =
+      J.row(2 * camera).transpose().cross(J.row(2 * camera + 1).transpose());
+  const double n = w.norm();
+  if (!(n > 1e-12 * J.row(2 * camera).norm() * J.row(2 * camera + 1).norm()))
+    throw std::invalid_argument("view_axis: camera " + std::to_string(camera) +
+                                "'s rows of cu_J_w are parallel or zero");
+  return w / n;
+}
+
 Eigen::Vector3d axis_direction(const ImageJacobian& J, const Eigen::Vector2d& alpha) {
   const Eigen::Vector3d v = decompose(J).solve(angle_vector(alpha));
   const double n = v.norm();

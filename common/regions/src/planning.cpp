@@ -91,12 +91,10 @@ void PlanningTeacher::set_params(const Params& params) {
   attraction_.emplace(std::move(att));
   predictive_.emplace(std::move(pred));
   {
-    const Eigen::Vector3d w1 = cal_.J_u.row(0).transpose().cross(cal_.J_u.row(1).transpose());
-    const Eigen::Vector3d w2 = cal_.J_u.row(2).transpose().cross(cal_.J_u.row(3).transpose());
-    both_seen_ = w1.cross(w2);
+    both_seen_ = geometry::view_axis(cal_.J_u, 0).cross(geometry::view_axis(cal_.J_u, 1));
     // Parallel view axes (a stereo pair): every direction of their common image plane is seen
     // by both; take camera 1's v.
-    if (both_seen_.norm() < 1e-9 * w1.norm() * w2.norm())
+    if (both_seen_.norm() < 1e-9)
       both_seen_ = cal_.J_u.row(1).transpose();
     both_seen_.normalize();
   }
@@ -209,14 +207,18 @@ control::PlannerOutput PlanningTeacher::step(std::uint64_t k, const Eigen::Matri
   if (retreating_) {
     blind[2] = blind[3] = 0;  // the next stall is counted from the end of this retreat
     out.tau_p1.setZero();
-    // Along the direction both cameras see (n ∝ w1 × w2, their view axes: vertical for two
-    // horizontal cameras), which parts the silhouettes in both views, signed by s = p_b − p_a
-    // (the summary's s̄, else eq. 9 from x_t) so that r does not shrink to first order.
-    Eigen::Vector3d s_dir = geometry::relative_position(cal_.J_u, x.segment<4>(0), x.segment<4>(4));
-    if (summary && summary->members > 0 && !summary->mean.empty() && summary->mean[0].allFinite())
-      s_dir = summary->mean[0];
-    Eigen::Vector3d dir = s_dir.norm() > 0 ? s_dir.normalized() : both_seen_;
-    if (params_.retreat_along == "both_views") dir = (s_dir.dot(both_seen_) >= 0 ? 1.0 : -1.0) * both_seen_;
+    // s = p_b − p_a: the summary's s̄, else eq. 9 from x_t (see Params::retreat_along).
+    const bool have_summary = summary && summary->members > 0 && !summary->mean.empty() &&
+                              summary->mean[0].allFinite();
+    const Eigen::Vector3d s_dir =
+        have_summary ? summary->mean[0]
+                     : geometry::relative_position(cal_.J_u, x.segment<4>(0), x.segment<4>(4));
+    Eigen::Vector3d dir;
+    if (params_.retreat_along == "both_views") {
+      dir = (s_dir.dot(both_seen_) >= 0 ? 1.0 : -1.0) * both_seen_;  // r does not shrink
+    } else {
+      dir = s_dir.norm() > 0 ? Eigen::Vector3d(s_dir.normalized()) : both_seen_;
+    }
     const Eigen::Vector3d away = params_.R_m.inverse() * (params_.retreat_drive * dir);
     out.tau_p1.segment<3>(0) = -away;
     out.tau_p1.segment<3>(3) = away;

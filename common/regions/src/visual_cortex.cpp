@@ -1,5 +1,7 @@
 #include "neuroservo/regions/visual_cortex.hpp"
 
+#include <neuroservo/geometry/features.hpp>
+
 #include <Eigen/Dense>
 #include <cmath>
 #include <stdexcept>
@@ -87,10 +89,7 @@ void VisualCortexTeacher::place_hidden_end_faces(std::array<vision::Features, 2>
     const Eigen::Vector3d g2 = cal_.J_u.block<2, 3>(2, 0).transpose() * Eigen::Vector2d(-ca[3], ca[2]);
     const double L = cal_.length_um[o];
     auto Jof = [&](int c) { return Eigen::Matrix<double, 2, 3>(cal_.J_u.block<2, 3>(2 * c, 0)); };
-    auto view_axis = [&](int c) {
-      const Eigen::Matrix<double, 2, 3> Jc = Jof(c);
-      return Eigen::Vector3d(Jc.row(0).transpose().cross(Jc.row(1).transpose()).normalized());
-    };
+    auto view_axis = [&](int c) { return geometry::view_axis(cal_.J_u, c); };
     // Centre of view c's held end for axis d: the far disc's outline depth along the axis is
     // b = r·|d·w| (w: the view axis, normal to both rows of J_c).
     auto held_centre = [&](int c, const Eigen::Vector3d& d) {

@@ -16,7 +16,7 @@
 ///   stall_steps: 10      retreat when an object is seen by no camera longer (0: never)
 ///   retreat_steps: 10    steps a retreat lasts
 ///   retreat_drive: 500   drive of each object while retreating, in [0, 1e6]
-///   max_retreats: 3      retreats in a row before both objects are seen again
+///   max_retreats: 6      retreats in a row before both objects are seen again
 ///   retreat_along: s     retreat direction: s | both_views (regions/planning.hpp)
 #include <neuroservo/io/runtime.hpp>
 #include <neuroservo/regions/planning.hpp>

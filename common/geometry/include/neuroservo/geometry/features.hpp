@@ -17,6 +17,11 @@ using ImageJacobian = Eigen::Matrix<double, 4, 3>;
 Eigen::Vector3d relative_position(const ImageJacobian& J, const Eigen::Vector4d& u_a,
                                   const Eigen::Vector4d& u_b);
 
+/// Camera `camera`'s (0 or 1) view axis as the Jacobian has it: the unit vector normal to both of
+/// its rows (u and v), J_u × J_v normalised: the one direction of motion that camera cannot see.
+/// Throws std::invalid_argument for another camera index or rows that are parallel or zero.
+Eigen::Vector3d view_axis(const ImageJacobian& J, int camera);
+
 /// Eq. 10: d = J† c / |J† c| with c = [cos α1, sin α1, cos α2, sin α2]; α in rad.
 /// Exact only when the axis is equally foreshortened in both cameras (|J1 d| = |J2 d|): c
 /// discards each camera's foreshortening. Throws std::invalid_argument on a rank-deficient J or
