@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <mutex>
@@ -187,17 +188,24 @@ TEST_F(RigGatewayTest, KillingTheDriverMakesTheGatewayStopTheMotion) {
   ASSERT_TRUE(readers_command_.wait_for_matched(1, 20s)) << logs();
   auto& driver = start("neuroservo-driver",
                        write("drv.yaml", "segments: [{steps: 100000, tau: [300, 0, 0, 0, 0, 0, 0, 0, 0, 0]}]\n"));
-  // Let it drive for a while.
-  for (int i = 0; i < 300; ++i) {
+  // Let it drive for a while: until the gateway itself has commanded 10 drive steps. Counting
+  // the driver's torques is not enough: on a loaded host the gateway's reader may match the
+  // driver later than this observer does, and a gateway that never drove is never armed.
+  const auto drives = [&] {
+    return std::count_if(commands.begin(), commands.end(), [](const auto& tc) {
+      return tc.second.mode() == msg::COMMAND_DRIVE;
+    });
+  };
+  for (int i = 0; i < 1000; ++i) {
     {
       std::lock_guard l(m);
-      if (torque_times.size() >= 10) break;
+      if (drives() >= 10) break;
     }
     std::this_thread::sleep_for(20ms);
   }
   {
     std::lock_guard l(m);
-    ASSERT_GE(torque_times.size(), 10u) << logs();
+    ASSERT_GE(drives(), 10) << torque_times.size() << " torques seen\n" << logs();
   }
   driver.signal(SIGKILL);
   ASSERT_TRUE(driver.wait(5s));
