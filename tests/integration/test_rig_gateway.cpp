@@ -1,6 +1,7 @@
 // Multi-process: rig + gateway + scripted driver as separate processes over loopback, on a DDS
 // domain of this test's own. Checks frame order, the direction commands move the objects, and
-// that killing the driver makes the gateway stop the motion.
+// that killing the driver makes the gateway stop the motion. Each test declares its readers after
+// the state their callbacks fill, so they are destroyed (callbacks stopped) before it is.
 #include <neuroservo/dds/node.hpp>
 #include <neuroservo/msgs/msgs.hpp>
 
@@ -37,10 +38,6 @@ class RigGatewayTest : public ::testing::Test {
   }
   void TearDown() override {
     procs_.clear();  // SIGKILL what is left
-    readers_frames_ = {};
-    readers_truth_ = {};
-    readers_command_ = {};
-    readers_torque_ = {};
     node_.reset();
     neuroservo::testing::clean_dds_shm(test_domain());
     fs::remove_all(dir_);
@@ -66,10 +63,6 @@ class RigGatewayTest : public ::testing::Test {
   std::map<std::string, std::string> env_;
   std::unique_ptr<dds::Node> node_;
   std::vector<std::unique_ptr<Process>> procs_;
-  dds::Reader<msg::CameraPair> readers_frames_;
-  dds::Reader<msg::RigTruth> readers_truth_;
-  dds::Reader<msg::Command> readers_command_;
-  dds::Reader<msg::Torque> readers_torque_;
 };
 
 constexpr const char* kRigLockstep = R"(mode: lockstep
@@ -87,7 +80,7 @@ TEST_F(RigGatewayTest, LockstepFramesInOrderAndCommandsMoveObjectsTheRightWay) {
   std::vector<std::uint64_t> frame_steps;
   std::vector<std::pair<std::uint32_t, std::uint32_t>> sizes;
   std::map<std::uint64_t, msg::RigTruth> truth;
-  readers_frames_ = dds::Reader<msg::CameraPair>(
+  dds::Reader<msg::CameraPair> frames_reader(
       *node_, msg::topic::kFrames, "frames", [&](const msg::CameraPair& f, const dds::SampleMeta&) {
         std::lock_guard l(m);
         frame_steps.push_back(f.header().step());
@@ -95,7 +88,7 @@ TEST_F(RigGatewayTest, LockstepFramesInOrderAndCommandsMoveObjectsTheRightWay) {
         EXPECT_EQ(f.camera1().data().size(), std::size_t(f.camera1().width()) * f.camera1().height());
         EXPECT_EQ(f.camera2().camera(), 2u);
       });
-  readers_truth_ = dds::Reader<msg::RigTruth>(
+  dds::Reader<msg::RigTruth> truth_reader(
       *node_, msg::topic::kTruth, "state", [&](const msg::RigTruth& t, const dds::SampleMeta&) {
         std::lock_guard l(m);
         truth.emplace(t.header().step(), t);
@@ -105,8 +98,8 @@ TEST_F(RigGatewayTest, LockstepFramesInOrderAndCommandsMoveObjectsTheRightWay) {
   start("neuroservo-gateway",
         write("gw.yaml", "deadline_s: 1.0\ninputs: [{name: pfc, topic: pfc/torque}]\n"));
   // The observer must see every step: wait until it is matched with the rig before driving.
-  ASSERT_TRUE(readers_truth_.wait_for_matched(1, 20s)) << logs();
-  ASSERT_TRUE(readers_frames_.wait_for_matched(1, 20s)) << logs();
+  ASSERT_TRUE(truth_reader.wait_for_matched(1, 20s)) << logs();
+  ASSERT_TRUE(frames_reader.wait_for_matched(1, 20s)) << logs();
   auto& driver = start("neuroservo-driver",
                        write("drv.yaml",
                              "segments:\n"
@@ -165,32 +158,27 @@ TEST_F(RigGatewayTest, KillingTheDriverMakesTheGatewayStopTheMotion) {
   constexpr double kPeriod = 0.1, kDeadline = 0.15;
   std::mutex m;
   std::vector<std::pair<std::int64_t, msg::Command>> commands;  // receive time, command
-  std::vector<std::int64_t> torque_times;
   std::vector<msg::RigTruth> truth;
-  readers_command_ = dds::Reader<msg::Command>(
+  dds::Reader<msg::Command> command_reader(
       *node_, msg::topic::kCommand, "control", [&](const msg::Command& c, const dds::SampleMeta& meta) {
         std::lock_guard l(m);
         commands.emplace_back(meta.receive_stamp_ns, c);
       });
-  readers_torque_ = dds::Reader<msg::Torque>(
-      *node_, msg::topic::kPlanTorque, "control", [&](const msg::Torque&, const dds::SampleMeta& meta) {
-        std::lock_guard l(m);
-        torque_times.push_back(meta.receive_stamp_ns);
-      });
-  readers_truth_ = dds::Reader<msg::RigTruth>(
+  dds::Reader<msg::RigTruth> truth_reader(
       *node_, msg::topic::kTruth, "state", [&](const msg::RigTruth& t, const dds::SampleMeta&) {
         std::lock_guard l(m);
         truth.push_back(t);
       });
   start("neuroservo-rig", write("rig.yaml", "mode: realtime\nperiod_s: 0.1\nframes: false\n"));
   start("neuroservo-gateway", write("gw.yaml", "deadline_s: 0.15\ninputs: [{name: pfc, topic: pfc/torque}]\n"));
-  ASSERT_TRUE(readers_truth_.wait_for_matched(1, 20s)) << logs();
-  ASSERT_TRUE(readers_command_.wait_for_matched(1, 20s)) << logs();
+  ASSERT_TRUE(truth_reader.wait_for_matched(1, 20s)) << logs();
+  ASSERT_TRUE(command_reader.wait_for_matched(1, 20s)) << logs();
   auto& driver = start("neuroservo-driver",
                        write("drv.yaml", "segments: [{steps: 100000, tau: [300, 0, 0, 0, 0, 0, 0, 0, 0, 0]}]\n"));
-  // Let it drive for a while: until the gateway itself has commanded 10 drive steps. Counting
-  // the driver's torques is not enough: on a loaded host the gateway's reader may match the
-  // driver later than this observer does, and a gateway that never drove is never armed.
+  // Let it drive for a while: until the gateway itself has commanded 10 drive steps. (Not the
+  // driver's torques as this observer sees them: on a loaded host either reader may match the
+  // driver well after the other, and a gateway that never drove is never armed.) Every time below
+  // is this observer's receive time of the gateway's commands.
   const auto drives = [&] {
     return std::count_if(commands.begin(), commands.end(), [](const auto& tc) {
       return tc.second.mode() == msg::COMMAND_DRIVE;
@@ -205,25 +193,28 @@ TEST_F(RigGatewayTest, KillingTheDriverMakesTheGatewayStopTheMotion) {
   }
   {
     std::lock_guard l(m);
-    ASSERT_GE(drives(), 10) << torque_times.size() << " torques seen\n" << logs();
+    ASSERT_GE(drives(), 10) << logs();
   }
   driver.signal(SIGKILL);
   ASSERT_TRUE(driver.wait(5s));
   std::this_thread::sleep_for(1500ms);
 
   std::lock_guard l(m);
-  const std::int64_t last_torque = torque_times.back();
-  // The first safe stop after the last drive input.
+  // The last drive command (the gateway's answer to the driver's last input), and the first
+  // safe stop after it.
+  std::int64_t last_drive = 0;
+  for (const auto& [t, c] : commands)
+    if (c.mode() == msg::COMMAND_DRIVE) last_drive = t;
   std::optional<std::int64_t> stop_time;
   for (const auto& [t, c] : commands) {
-    if (c.mode() == msg::COMMAND_SAFE_STOP && t >= last_torque) {
+    if (c.mode() == msg::COMMAND_SAFE_STOP && t >= last_drive) {
       stop_time = t;
       for (double v : c.tau()) EXPECT_EQ(v, 0.0);
       break;
     }
   }
   ASSERT_TRUE(stop_time) << "no safe stop after the driver died\n" << logs();
-  const double gap = (*stop_time - last_torque) * 1e-9;
+  const double gap = (*stop_time - last_drive) * 1e-9;
   EXPECT_GT(gap, kDeadline * 0.9);             // not before the deadline
   EXPECT_LT(gap, kDeadline + kPeriod / 2);     // and at once after it
   // The rig applied the stale drive for at most one more control period after the safe stop
@@ -236,7 +227,7 @@ TEST_F(RigGatewayTest, KillingTheDriverMakesTheGatewayStopTheMotion) {
     }
   }
   ASSERT_LT(first_zero, truth.size()) << logs();
-  ASSERT_GT(first_zero, 0u) << truth.size() << " truths, first at " << (truth.front().header().stamp_ns() - *stop_time) * 1e-9 << " s after the stop; torques " << torque_times.size() << ", commands " << commands.size() << "\n" << logs();
+  ASSERT_GT(first_zero, 0u) << truth.size() << " truths, first at " << (truth.front().header().stamp_ns() - *stop_time) * 1e-9 << " s after the stop; commands " << commands.size() << "\n" << logs();
   EXPECT_LE(truth[first_zero].header().stamp_ns() - *stop_time, static_cast<std::int64_t>(kPeriod * 1.5e9));
   for (std::size_t i = first_zero; i < truth.size(); ++i) EXPECT_EQ(truth[i].drive()[0], 0.0);
   const auto& last = truth.back();
