@@ -16,6 +16,8 @@
 #include "neuroservo/evaluation/closed_loop.hpp"
 #include "neuroservo/evaluation/config.hpp"
 #include "neuroservo/evaluation/report.hpp"
+#include "neuroservo/io/config.hpp"
+#include "neuroservo/regions/planning.hpp"
 #include "neuroservo/sim/rig.hpp"
 #include "neuroservo/sim/scenario.hpp"
 #include "neuroservo/sim/truth_distance.hpp"
@@ -30,14 +32,20 @@ namespace {
 const std::string kSource = NEUROSERVO_SOURCE_DIR;
 const std::string kCli = NEUROSERVO_BINARY_DIR "/bin/neuroservo";
 
-/// The teacher deployment's setup, read from its files as `neuroservo eval` reads them (cameras
-/// binned 4x, the shipped calibration and gains, the gateway's axis bounds).
-evaluation::DeploymentConfig deployment() {
-  return evaluation::load_deployment({kSource + "/deploy/config/teacher/rig.yaml",
-                                      kSource + "/deploy/config/calibration.yaml",
-                                      kSource + "/config/control/gains.yaml",
-                                      kSource + "/deploy/config/teacher/gateway.yaml"});
+/// The teacher deployment's files, as `neuroservo eval` reads them from the repository root.
+evaluation::LoopFiles teacher_files() {
+  const std::string t = kSource + "/deploy/config/teacher/";
+  return {.rig = t + "rig.yaml",
+          .calibration = kSource + "/deploy/config/calibration.yaml",
+          .gains = kSource + "/config/control/gains.yaml",
+          .gateway = t + "gateway.yaml",
+          .v1 = t + "v1.yaml",
+          .vh = t + "vh.yaml",
+          .pfc_plan = t + "pfc_plan.yaml"};
 }
+/// The teacher deployment's setup (cameras binned 4x, the shipped calibration and gains, the
+/// gateway's axis bounds, the regions' parameters).
+evaluation::DeploymentConfig deployment() { return evaluation::load_deployment(teacher_files()); }
 evaluation::LoopConfig teacher_config() { return deployment().loop; }
 
 /// The first `n` scenarios of the deployment's seeded sequence, as the rig service plays them.
@@ -170,6 +178,39 @@ TEST(ClosedLoop, BadConfigNamesTheField) {
   }
   EXPECT_THROW(evaluation::controller_from_string("pid"), std::invalid_argument);
   EXPECT_THROW(evaluation::perception_from_string("lidar"), std::invalid_argument);
+}
+
+TEST(ClosedLoop, RegionParametersComeFromTheServicesFilesCheckedAsTheServicesCheckThem) {
+  const fs::path dir = temp_dir("regions");
+  fs::create_directories(dir);
+  evaluation::LoopFiles files = teacher_files();
+  files.pfc_plan = (dir / "pfc_plan.yaml").string();
+  files.v1 = (dir / "v1.yaml").string();
+  files.vh = (dir / "vh.yaml").string();
+  std::ofstream(files.pfc_plan) << "stall_steps: 0\nretreat_along: both_views\nsaturation: joint\n"
+                                   "deadline_s: 0.3\n";
+  std::ofstream(files.v1) << "hidden_motion: velocity\ngate_px: 8\n";
+  std::ofstream(files.vh) << "direction: eq10\n";
+  const evaluation::LoopConfig lc = evaluation::load_deployment(files).loop;
+  EXPECT_EQ(lc.planner.stall_steps, 0);
+  EXPECT_EQ(lc.planner.retreat_along, "both_views");
+  EXPECT_EQ(lc.planner.saturation, "joint");
+  EXPECT_EQ(lc.planner.max_retreats, regions::PlanningTeacher::Params{}.max_retreats);
+  EXPECT_EQ(lc.v1.hidden_motion, "velocity");
+  EXPECT_EQ(lc.v1.gate_px, 8.0);
+  EXPECT_EQ(lc.vh.direction, "eq10");
+  // A typo is rejected naming the file and the key, as neuroservo-pfc_plan rejects it.
+  std::ofstream(files.pfc_plan) << "stall_step: 3\n";
+  try {
+    evaluation::load_deployment(files);
+    FAIL() << "no throw";
+  } catch (const io::ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("stall_step"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("pfc_plan.yaml"), std::string::npos) << e.what();
+  }
+  std::ofstream(files.pfc_plan) << "retreat_along: sideways\n";
+  EXPECT_THROW(evaluation::load_deployment(files), io::ConfigError);
+  fs::remove_all(dir);
 }
 
 TEST(Report, IntrusionIsAveragedOverTheEpisodesWhereEitherIntrudes) {

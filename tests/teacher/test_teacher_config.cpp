@@ -57,6 +57,13 @@ TEST(TeacherConfig, UnknownKeysAndBadValuesAreRejected) {
   r = run("neuroservo-pfc_plan", "calibration: no-such-file.yaml\n");
   EXPECT_EQ(r.code, 2) << r.output;
   EXPECT_NE(r.output.find("calibration"), std::string::npos) << r.output;
+  r = run("neuroservo-v1", "gate_px: -1\n");
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("gate_px"), std::string::npos) << r.output;
+  r = run("neuroservo-pfc_plan", "retreat_along: sideways\n");
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("retreat_along"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("both_views"), std::string::npos) << r.output;
   r = run("neuroservo-pfc_predict", "history: 9\n");
   EXPECT_EQ(r.code, 2) << r.output;
   EXPECT_NE(r.output.find("history"), std::string::npos) << r.output;

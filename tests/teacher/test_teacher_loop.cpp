@@ -134,9 +134,13 @@ TEST(TeacherLoop, ApproachesGoalWithoutCollision) {
   // part, and only the bounds above are checked.
   {
     namespace ev = neuroservo::evaluation;
-    ev::DeploymentConfig dc = ev::load_deployment(
-        {cfg + "rig.yaml", source("deploy/config/calibration.yaml"),
-         source("config/control/gains.yaml"), cfg + "gateway.yaml"});
+    ev::DeploymentConfig dc = ev::load_deployment({.rig = cfg + "rig.yaml",
+                                                   .calibration = source("deploy/config/calibration.yaml"),
+                                                   .gains = source("config/control/gains.yaml"),
+                                                   .gateway = cfg + "gateway.yaml",
+                                                   .v1 = cfg + "v1.yaml",
+                                                   .vh = cfg + "vh.yaml",
+                                                   .pfc_plan = cfg + "pfc_plan.yaml"});
     dc.loop.max_steps = static_cast<int>(truth.rbegin()->first);
     neuroservo::sim::ScenarioSampler sampler(dc.loop.rig, dc.scenario);
     sampler.set_closest_distance(neuroservo::sim::certified_closest_distance());

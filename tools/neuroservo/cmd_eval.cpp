@@ -48,13 +48,14 @@ struct Options {
   int jobs = 0;
   int max_steps = 400;
   evaluation::LoopFiles files;  ///< the deployment's config files (defaults there)
-  std::string saturation = "priority";  ///< as LoopConfig::planner_saturation
-  int max_blind_steps = -1;  ///< −1: LoopConfig's (pfc_plan's) default
-  std::string blind_policy = "observed";  ///< as LoopConfig::blind_policy
-  std::string hidden_motion = "other_view";  ///< as VisualCortexTeacher::Params::hidden_motion
-  double gate_px = -1;  ///< −1: VisualCortexTeacher's default
-  int stall_steps = -1;  ///< −1: LoopConfig's (pfc_plan's) default
-  std::string retreat_along = "s";  ///< as LoopConfig::retreat_along
+  // Overrides of the region files' values; empty / −1: as the file (files.pfc_plan, files.v1).
+  std::string saturation;     ///< PlanningTeacher::Params::saturation
+  int max_blind_steps = -1;   ///< PlanningTeacher::Params::max_blind_steps
+  std::string blind_policy;   ///< PlanningTeacher::Params::blind_policy
+  int stall_steps = -1;       ///< PlanningTeacher::Params::stall_steps
+  std::string retreat_along;  ///< PlanningTeacher::Params::retreat_along
+  std::string hidden_motion;  ///< VisualCortexTeacher::Params::hidden_motion
+  double gate_px = -1;        ///< VisualCortexTeacher::Params::gate_px
   bool traces = true;
   bool force = false;
 };
@@ -99,18 +100,21 @@ int run_avoidance(const Options& o) {
   require_readable(o.files.gateway, "--gateway");
   require_readable(o.files.calibration, "--calibration");
   require_readable(o.files.gains, "--gains");
+  require_readable(o.files.v1, "--v1");
+  require_readable(o.files.vh, "--vh");
+  require_readable(o.files.pfc_plan, "--pfc-plan");
   evaluation::DeploymentConfig dc = evaluation::load_deployment(o.files);
   evaluation::LoopConfig& lc = dc.loop;
   sim::SamplerConfig& sc = dc.scenario;
   sc.seed = o.seed;  // scenario.episode of the rig config is replaced by the episode range
   lc.max_steps = o.max_steps;
-  lc.planner_saturation = o.saturation;
-  if (o.max_blind_steps >= 0) lc.max_blind_steps = o.max_blind_steps;
-  lc.blind_policy = o.blind_policy;
-  lc.v1.hidden_motion = o.hidden_motion;
+  if (!o.saturation.empty()) lc.planner.saturation = o.saturation;
+  if (o.max_blind_steps >= 0) lc.planner.max_blind_steps = o.max_blind_steps;
+  if (!o.blind_policy.empty()) lc.planner.blind_policy = o.blind_policy;
+  if (o.stall_steps >= 0) lc.planner.stall_steps = o.stall_steps;
+  if (!o.retreat_along.empty()) lc.planner.retreat_along = o.retreat_along;
+  if (!o.hidden_motion.empty()) lc.v1.hidden_motion = o.hidden_motion;
   if (o.gate_px >= 0) lc.v1.gate_px = o.gate_px;
-  if (o.stall_steps >= 0) lc.stall_steps = o.stall_steps;
-  lc.retreat_along = o.retreat_along;
   lc.record_trace = o.traces;
   lc.validate();
   const evaluation::Perception perception = evaluation::perception_from_string(o.perception);
@@ -196,6 +200,9 @@ int run_avoidance(const Options& o) {
                  {"calibration_source", lc.calibration.source},
                  {"gains", o.files.gains},
                  {"gateway", o.files.gateway},
+                 {"v1", o.files.v1},
+                 {"vh", o.files.vh},
+                 {"pfc_plan", o.files.pfc_plan},
                  {"s_T_um", lc.s_T},
                  {"tau_max", lc.tau_max},
                  {"period_s", lc.period_s},
@@ -203,13 +210,17 @@ int run_avoidance(const Options& o) {
                  {"goal_tolerance_px", lc.goal_tolerance_px},
                  {"goal_tolerance_rad", lc.goal_tolerance_rad},
                  {"settle_steps", lc.settle_steps},
-                 {"planner_saturation", lc.planner_saturation},
-                 {"blind_policy", lc.blind_policy},
+                 {"planner_saturation", lc.planner.saturation},
+                 {"blind_policy", lc.planner.blind_policy},
                  {"v1_hidden_motion", lc.v1.hidden_motion},
                  {"v1_gate_px", lc.v1.gate_px},
-                 {"stall_steps", lc.stall_steps},
-                 {"retreat_along", lc.retreat_along},
-                 {"max_blind_steps", lc.max_blind_steps},
+                 {"vh_direction", lc.vh.direction},
+                 {"stall_steps", lc.planner.stall_steps},
+                 {"retreat_steps", lc.planner.retreat_steps},
+                 {"retreat_drive", lc.planner.retreat_drive},
+                 {"max_retreats", lc.planner.max_retreats},
+                 {"retreat_along", lc.planner.retreat_along},
+                 {"max_blind_steps", lc.planner.max_blind_steps},
                  {"crossing_fraction", sc.crossing_fraction}};
   int crossing = 0;
   for (const auto& s : scenarios) crossing += s.crossing;
@@ -306,35 +317,43 @@ static neuroservo::cli::Registration reg{
       av->add_option("--gains", opt->files.gains, "Controller gains")->capture_default_str();
       av->add_option("--gateway", opt->files.gateway, "Gateway config (axis_max)")
           ->capture_default_str();
+      av->add_option("--v1", opt->files.v1,
+                     "V1 service config (its region parameters; every region uses --calibration)")
+          ->capture_default_str();
+      av->add_option("--vh", opt->files.vh, "VH service config (its region parameters)")
+          ->capture_default_str();
+      av->add_option("--pfc-plan", opt->files.pfc_plan,
+                     "pfc_plan service config (the planner's parameters; gains from --gains)")
+          ->capture_default_str();
+      // Overrides of single region parameters; without them, the values of the files above.
       av->add_option("--planner-saturation", opt->saturation,
-                     "How pfc_plan bounds attraction + predictive repulsion (eq. 19); see "
-                     "regions/planning.hpp (joint: the paper's sat(tau_p1 + tau_p2))")
-          ->capture_default_str()
+                     "pfc_plan's saturation: how it bounds attraction + predictive repulsion "
+                     "(eq. 19; regions/planning.hpp; joint: the paper's sat(tau_p1 + tau_p2)). "
+                     "Default: the --pfc-plan file's")
           ->check(CLI::IsMember({"priority", "attraction_first", "joint"}));
       av->add_option("--blind-policy", opt->blind_policy,
-                     "pfc_plan's attraction for an object some camera does not see (planning.hpp)")
-          ->capture_default_str()
+                     "pfc_plan's blind_policy: attraction for an object some camera does not see "
+                     "(planning.hpp). Default: the --pfc-plan file's")
           ->check(CLI::IsMember({"observed", "suspend"}));
       av->add_option("--stall-steps", opt->stall_steps,
                      "pfc_plan's stall_steps: retreat when an object is seen by no camera longer "
-                     "(0: never; default: pfc_plan's own)")
+                     "(0: never). Default: the --pfc-plan file's")
           ->check(CLI::Range(0, 10000));
       av->add_option("--retreat-along", opt->retreat_along,
-                     "pfc_plan's retreat_along: direction of a stall retreat (planning.hpp)")
-          ->capture_default_str()
+                     "pfc_plan's retreat_along: direction of a stall retreat (planning.hpp). "
+                     "Default: the --pfc-plan file's")
           ->check(CLI::IsMember({"s", "both_views"}));
+      av->add_option("--max-blind-steps", opt->max_blind_steps,
+                     "pfc_plan's max_blind_steps. Default: the --pfc-plan file's")
+          ->check(CLI::Range(0, 10000));
       av->add_option("--v1-gate-px", opt->gate_px,
-                     "V1's innovation gate gate_px (0: off; default: V1's own), in frame px "
-                     "(regions/visual_cortex.hpp)")
+                     "V1's innovation gate gate_px (0: off), in frame px "
+                     "(regions/visual_cortex.hpp). Default: the --v1 file's")
           ->check(CLI::Range(0.0, 1000.0));
       av->add_option("--v1-hidden-motion", opt->hidden_motion,
-                     "How V1 moves a view it cannot see (regions/visual_cortex.hpp): with the "
-                     "motion the other camera sees, or at its last image velocity")
-          ->capture_default_str()
+                     "V1's hidden_motion: how it moves a view it cannot see "
+                     "(regions/visual_cortex.hpp). Default: the --v1 file's")
           ->check(CLI::IsMember({"other_view", "velocity"}));
-      av->add_option("--max-blind-steps", opt->max_blind_steps,
-                     "pfc_plan's max_blind_steps (default: pfc_plan's own default)")
-          ->check(CLI::Range(0, 10000));
       av->add_flag("!--no-traces", opt->traces, "Do not write the per-step CSV traces");
       av->add_flag("--force", opt->force, "Overwrite an existing DIR/summary.json");
       return [opt, av] {

@@ -57,8 +57,6 @@ void LoopConfig::validate() const {
   require(axis_max.allFinite() && (axis_max.array() > 0).all(), "axis_max", "10 finite values > 0");
   require(members >= 1 && members <= 1000, "members", "in [1, 1000]");
   require(horizon >= 1 && horizon <= 100, "horizon", "in [1, 100]");
-  require(max_blind_steps >= 0 && max_blind_steps <= 10000, "max_blind_steps", "in [0, 10000]");
-  require(stall_steps >= 0 && stall_steps <= 10000, "stall_steps", "in [0, 10000]");
   require(max_steps >= 1, "max_steps", ">= 1");
   require(std::isfinite(goal_tolerance_px) && goal_tolerance_px > 0, "goal_tolerance_px", "> 0 [px]");
   require(std::isfinite(goal_tolerance_rad) && goal_tolerance_rad > 0, "goal_tolerance_rad",
@@ -98,15 +96,10 @@ EpisodeResult run_episode(const LoopConfig& cfg, const sim::Scenario& scenario, 
     p.horizon = cfg.horizon;
     members.emplace_back(p);
   }
-  regions::PlanningTeacher::Params pp;
+  regions::PlanningTeacher::Params pp = cfg.planner;
   pp.gains = cfg.gains;
   pp.s_T = cfg.s_T;
   pp.tau_max = cfg.tau_max;
-  pp.max_blind_steps = cfg.max_blind_steps;
-  pp.saturation = cfg.planner_saturation;
-  pp.blind_policy = cfg.blind_policy;
-  pp.stall_steps = cfg.stall_steps;
-  pp.retreat_along = cfg.retreat_along;
   regions::PlanningTeacher planner(cfg.calibration, pp);
   regions::CerebellumTeacher::Params cp;
   cp.repulsion = cfg.gains.repulsion_params();

@@ -6,6 +6,7 @@
 
 #include <neuroservo/gateway/config.hpp>
 #include <neuroservo/io/config.hpp>
+#include <neuroservo/regions/service_config.hpp>
 #include <neuroservo/rig/config.hpp>
 
 namespace neuroservo::evaluation {
@@ -43,6 +44,16 @@ DeploymentConfig load_deployment(const LoopFiles& files) {
   read_text(files.calibration);
   lc.calibration = regions::load_calibration(files.calibration);
   lc.gains = control::parse_gains(read_text(files.gains), files.gains);
+
+  read_text(files.v1);
+  io::ConfigReader v1_reader = io::ConfigReader::from_file(files.v1);
+  lc.v1 = regions::load_visual_cortex_config(v1_reader).params;
+  read_text(files.vh);
+  io::ConfigReader vh_reader = io::ConfigReader::from_file(files.vh);
+  lc.vh = regions::load_high_visual_cortex_config(vh_reader).params;
+  read_text(files.pfc_plan);
+  io::ConfigReader plan_reader = io::ConfigReader::from_file(files.pfc_plan);
+  lc.planner = regions::load_planning_config(plan_reader).params;
   return out;
 }
 

@@ -45,3 +45,52 @@ control::ControlGains read_gains(io::ConfigReader& cfg) {
 }
 
 }  // namespace neuroservo::regions
+
+namespace neuroservo::regions {
+
+VisualCortexServiceConfig load_visual_cortex_config(io::ConfigReader& cfg) {
+  VisualCortexServiceConfig out;
+  read_backend(cfg);
+  out.calibration = read_calibration(cfg);
+  auto& p = out.params;
+  p.identity_max_mismatch_um =
+      cfg.get_positive("identity_max_mismatch_um", p.identity_max_mismatch_um);
+  p.extractor.smooth_sigma_px = cfg.get_in("smooth_sigma_px", p.extractor.smooth_sigma_px, 0.0, 10.0);
+  p.hidden_motion = cfg.get_choice("hidden_motion", p.hidden_motion, {"other_view", "velocity"});
+  p.gate_px = cfg.get_in("gate_px", p.gate_px, 0.0, 1000.0);
+  p.gate_growth_px = cfg.get_in("gate_growth_px", p.gate_growth_px, 0.0, 1000.0);
+  cfg.finish();
+  return out;
+}
+
+HighVisualCortexServiceConfig load_high_visual_cortex_config(io::ConfigReader& cfg) {
+  HighVisualCortexServiceConfig out;
+  read_backend(cfg);
+  out.calibration = read_calibration(cfg);
+  out.params.direction = cfg.get_choice("direction", out.params.direction, {"exact", "eq10"});
+  cfg.finish();
+  return out;
+}
+
+PlanningServiceConfig load_planning_config(io::ConfigReader& cfg) {
+  PlanningServiceConfig out;
+  read_backend(cfg);
+  out.calibration = read_calibration(cfg);
+  auto& p = out.params;
+  p.gains = read_gains(cfg);
+  p.s_T = p.gains.s_T;
+  p.tau_max = p.gains.tau_max;
+  out.deadline_s = cfg.get_positive("deadline_s", out.deadline_s);
+  p.saturation = cfg.get_choice("saturation", p.saturation, {"priority", "attraction_first", "joint"});
+  p.blind_policy = cfg.get_choice("blind_policy", p.blind_policy, {"observed", "suspend"});
+  p.max_blind_steps = static_cast<int>(cfg.get_in("max_blind_steps", p.max_blind_steps, 0, 10000));
+  p.stall_steps = static_cast<int>(cfg.get_in("stall_steps", p.stall_steps, 0, 10000));
+  p.retreat_steps = static_cast<int>(cfg.get_in("retreat_steps", p.retreat_steps, 1, 10000));
+  p.retreat_drive = cfg.get_in("retreat_drive", p.retreat_drive, 0, 1e6);
+  p.max_retreats = static_cast<int>(cfg.get_in("max_retreats", p.max_retreats, 0, 10000));
+  p.retreat_along = cfg.get_choice("retreat_along", p.retreat_along, {"s", "both_views"});
+  cfg.finish();
+  return out;
+}
+
+}  // namespace neuroservo::regions

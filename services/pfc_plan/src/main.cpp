@@ -5,19 +5,8 @@
 /// step exactly once (the gateway waits for pfc/torque of every step) and a re-published step
 /// again. Until task/goal arrives, the goal is the current state (hold still).
 ///
-/// Config keys (all optional):
-///   backend: teacher
-///   calibration: FILE    relative to this file (default deploy/config/calibration.yaml)
-///   gains: FILE          relative to this file (default config/control/gains.yaml)
-///   deadline_s: 0.2      wait for pfc/prediction of the same step at most this long
-///   saturation: priority   eq. 19 bound: priority | attraction_first | joint (regions/planning.hpp)
-///   blind_policy: observed  attraction of an object a camera does not see: observed | suspend
-///   max_blind_steps: 10  no attraction for an object whose views stay unreliable longer
-///   stall_steps: 10      retreat when an object is seen by no camera longer (0: never)
-///   retreat_steps: 10    steps a retreat lasts
-///   retreat_drive: 500   drive of each object while retreating, in [0, 1e6]
-///   max_retreats: 6      retreats in a row before both objects are seen again
-///   retreat_along: s     retreat direction: s | both_views (regions/planning.hpp)
+/// Config keys: regions::load_planning_config (regions/service_config.hpp), the reader
+/// `neuroservo eval` uses for the same file.
 #include <neuroservo/io/runtime.hpp>
 #include <neuroservo/regions/planning.hpp>
 #include <neuroservo/regions/service_config.hpp>
@@ -40,27 +29,10 @@ int main(int argc, char** argv) {
       "saturated eq. 19): v1/state + task/goal + pfc/prediction -> pfc/torque.",
       argc, argv, nullptr, [](service::Context& ctx) {
         auto& cfg = ctx.config;
-        regions::read_backend(cfg);
-        const regions::Calibration cal = regions::read_calibration(cfg);
-        regions::PlanningTeacher::Params p;
-        p.gains = regions::read_gains(cfg);
-        p.s_T = p.gains.s_T;
-        p.tau_max = p.gains.tau_max;
-        const double deadline_s = cfg.get_positive("deadline_s", 0.2);
-        p.max_blind_steps =
-            static_cast<int>(cfg.get_in("max_blind_steps", p.max_blind_steps, 0, 10000));
-        p.blind_policy = cfg.get_choice("blind_policy", p.blind_policy, {"observed", "suspend"});
-        p.stall_steps = static_cast<int>(cfg.get_in("stall_steps", p.stall_steps, 0, 10000));
-        p.retreat_steps = static_cast<int>(cfg.get_in("retreat_steps", p.retreat_steps, 1, 10000));
-        p.retreat_drive = cfg.get_in("retreat_drive", p.retreat_drive, 0, 1e6);
-        p.max_retreats = static_cast<int>(cfg.get_in("max_retreats", p.max_retreats, 0, 10000));
-        p.retreat_along = cfg.get_choice("retreat_along", p.retreat_along, {"s", "both_views"});
-        p.saturation = cfg.get_choice("saturation", p.saturation,
-                                      {"priority", "attraction_first", "joint"});
-        cfg.finish();
-        regions::PlanningTeacher planner(cal, p);
+        const regions::PlanningServiceConfig pc = regions::load_planning_config(cfg);
+        regions::PlanningTeacher planner(pc.calibration, pc.params);
         const auto deadline = std::chrono::duration_cast<Clock::duration>(
-            std::chrono::duration<double>(deadline_s));
+            std::chrono::duration<double>(pc.deadline_s));
 
         std::mutex mutex;
         std::optional<Vec12> goal;

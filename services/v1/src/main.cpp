@@ -3,13 +3,8 @@
 /// classical feature extraction of common/vision). One output per input step, with the input's
 /// header step; a re-published step is answered again with the same state.
 ///
-/// Config keys (all optional):
-///   backend: teacher          only value for now (snn comes later)
-///   calibration: FILE         relative to this file (default deploy/config/calibration.yaml)
-///   identity_max_mismatch_um: 50
-///   smooth_sigma_px: 1.0      FeatureExtractor pre-smoothing
-///   hidden_motion: other_view how a view it cannot see moves: other_view | velocity
-///                             (regions/visual_cortex.hpp)
+/// Config keys: regions::load_visual_cortex_config (regions/service_config.hpp), the reader
+/// `neuroservo eval` uses for the same file.
 #include <neuroservo/io/runtime.hpp>
 #include <neuroservo/regions/service_config.hpp>
 #include <neuroservo/regions/visual_cortex.hpp>
@@ -43,17 +38,8 @@ int main(int argc, char** argv) {
       "v1/state (x_t, radii, validity).",
       argc, argv, nullptr, [](service::Context& ctx) {
         auto& cfg = ctx.config;
-        regions::read_backend(cfg);
-        const regions::Calibration cal = regions::read_calibration(cfg);
-        regions::VisualCortexTeacher::Params p;
-        p.identity_max_mismatch_um =
-            cfg.get_positive("identity_max_mismatch_um", p.identity_max_mismatch_um);
-        p.extractor.smooth_sigma_px =
-            cfg.get_in("smooth_sigma_px", p.extractor.smooth_sigma_px, 0.0, 10.0);
-        p.hidden_motion =
-            cfg.get_choice("hidden_motion", p.hidden_motion, {"other_view", "velocity"});
-        cfg.finish();
-        regions::VisualCortexTeacher v1(cal, p);
+        const regions::VisualCortexServiceConfig vc = regions::load_visual_cortex_config(cfg);
+        regions::VisualCortexTeacher v1(vc.calibration, vc.params);
 
         dds::Reader<msg::CameraPair> frames(ctx.node(), msg::topic::kFrames, "frames");
         dds::Writer<msg::ObjectState> writer(ctx.node(), msg::topic::kState, "state");

@@ -2,10 +2,8 @@
 /// [r, θ, φ], overlap), with the teacher backend (regions::HighVisualCortexTeacher: eqs. 9–11 with
 /// the certified shortest distance). One output per input step, with the input's header step.
 ///
-/// Config keys (all optional):
-///   backend: teacher
-///   calibration: FILE       relative to this file (default deploy/config/calibration.yaml)
-///   direction: exact        axis from the image angles: exact | eq10 (see high_visual_cortex.hpp)
+/// Config keys: regions::load_high_visual_cortex_config (regions/service_config.hpp), the reader
+/// `neuroservo eval` uses for the same file.
 #include <neuroservo/io/runtime.hpp>
 #include <neuroservo/regions/high_visual_cortex.hpp>
 #include <neuroservo/regions/service_config.hpp>
@@ -21,12 +19,9 @@ int main(int argc, char** argv) {
       "High-level visual cortex (teacher backend: eqs. 9-11): v1/state -> vh/distance.", argc,
       argv, nullptr, [](service::Context& ctx) {
         auto& cfg = ctx.config;
-        regions::read_backend(cfg);
-        const regions::Calibration cal = regions::read_calibration(cfg);
-        regions::HighVisualCortexTeacher::Params p;
-        p.direction = cfg.get_choice("direction", p.direction, {"exact", "eq10"});
-        cfg.finish();
-        const regions::HighVisualCortexTeacher vh(cal, p);
+        const regions::HighVisualCortexServiceConfig hc =
+            regions::load_high_visual_cortex_config(cfg);
+        const regions::HighVisualCortexTeacher vh(hc.calibration, hc.params);
 
         dds::Reader<msg::ObjectState> states(ctx.node(), msg::topic::kState, "state");
         dds::Writer<msg::Distance> writer(ctx.node(), msg::topic::kDistance, "state");

@@ -28,6 +28,7 @@
 #include <neuroservo/gateway/gateway.hpp>
 #include <neuroservo/regions/calibration.hpp>
 #include <neuroservo/regions/high_visual_cortex.hpp>
+#include <neuroservo/regions/planning.hpp>
 #include <neuroservo/regions/visual_cortex.hpp>
 #include <neuroservo/sim/config.hpp>
 #include <neuroservo/sim/scenario.hpp>
@@ -55,13 +56,12 @@ struct LoopConfig {
   gateway::Drive axis_max = gateway::Drive::Constant(1000.0);  ///< gateway per-axis bound
   int members = 3;                    ///< prediction ensemble size, in [1, 1000]
   int horizon = 3;                    ///< q, in [1, 100]
-  int max_blind_steps = 10;           ///< PlanningTeacher::Params::max_blind_steps
-  std::string planner_saturation = "priority";  ///< PlanningTeacher::Params::saturation
-  std::string blind_policy = "observed";         ///< PlanningTeacher::Params::blind_policy
-  int stall_steps = 10;               ///< PlanningTeacher::Params::stall_steps (0: no retreat)
-  std::string retreat_along = "s";    ///< PlanningTeacher::Params::retreat_along
+  /// The regions' parameters, as their services read them (load_deployment: the services' own
+  /// config files). The planner's gains, s_T and tau_max are replaced by `gains`, `s_T` and
+  /// `tau_max` above, as task/goal replaces them in pfc_plan.
   regions::VisualCortexTeacher::Params v1;
   regions::HighVisualCortexTeacher::Params vh;
+  regions::PlanningTeacher::Params planner;
   int max_steps = 400;                ///< steps before an episode is ended, >= 1
   double goal_tolerance_px = 2.0;     ///< every |x_d − x| position entry within [px] > 0
   double goal_tolerance_rad = 0.02;   ///< every angle entry within [rad] > 0

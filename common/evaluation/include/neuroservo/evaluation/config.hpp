@@ -16,6 +16,9 @@ struct LoopFiles {
   std::string calibration = "deploy/config/calibration.yaml";
   std::string gains = "config/control/gains.yaml";
   std::string gateway = "deploy/config/teacher/gateway.yaml";  ///< for axis_max
+  std::string v1 = "deploy/config/teacher/v1.yaml";              ///< V1's parameters
+  std::string vh = "deploy/config/teacher/vh.yaml";              ///< VH's parameters
+  std::string pfc_plan = "deploy/config/teacher/pfc_plan.yaml";  ///< the planner's parameters
 };
 
 struct DeploymentConfig {
@@ -26,9 +29,12 @@ struct DeploymentConfig {
 
 /// Reads the rig service's config with neuroservo-rig's own reader (rig::load_rig_service_config;
 /// rig, scenario, task, period_s and seed are used, the service's mode, steps, frames and
-/// command_timeout_s are checked but not used), the calibration, the gains and the gateway's
-/// axis_max. Throws io::ConfigError naming the file and
-/// key, or std::runtime_error for an unreadable file.
+/// command_timeout_s are checked but not used), the calibration, the gains, the gateway's
+/// axis_max, and the region parameters of the v1, vh and pfc_plan files with those services' own
+/// readers (regions/service_config.hpp; every key is checked). Every region of the loop uses
+/// `calibration`, and the planner `gains`: the calibration and gains keys of the region files are
+/// checked but not used, and pfc_plan's deadline_s has no meaning in lockstep. Throws
+/// io::ConfigError naming the file and key, or std::runtime_error for an unreadable file.
 DeploymentConfig load_deployment(const LoopFiles& files);
 
 }  // namespace neuroservo::evaluation

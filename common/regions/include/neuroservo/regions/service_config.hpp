@@ -1,13 +1,19 @@
 #pragma once
 /// @file service_config.hpp
-/// Config keys every teacher service shares, read with the strict io::ConfigReader: `backend`
-/// (only `teacher` for now), file paths resolved against the config file's folder, and the
-/// calibration and gains files.
+/// The teacher services' config files, read with the strict io::ConfigReader. Each
+/// `load_*_config` reads every key of one service's file (unknown keys and bad values throw
+/// io::ConfigError naming the key and the allowed values) and is used both by that service and by
+/// the in-process loop of `neuroservo eval` (evaluation::load_deployment), so the two configure a
+/// region the same way from the same file. Shared keys: `backend` (only `teacher` for now), file
+/// paths resolved against the config file's folder, the calibration and the gains files.
 #include <string>
 
 #include <neuroservo/control/gains.hpp>
 #include <neuroservo/io/config.hpp>
 #include <neuroservo/regions/calibration.hpp>
+#include <neuroservo/regions/high_visual_cortex.hpp>
+#include <neuroservo/regions/planning.hpp>
+#include <neuroservo/regions/visual_cortex.hpp>
 
 namespace neuroservo::regions {
 
@@ -24,5 +30,52 @@ std::string read_path(io::ConfigReader& cfg, const std::string& key, const std::
 Calibration read_calibration(io::ConfigReader& cfg);
 /// `gains: FILE` (default: config/control/gains.yaml of the source tree).
 control::ControlGains read_gains(io::ConfigReader& cfg);
+
+/// neuroservo-v1's file. Keys (all optional):
+///   backend: teacher
+///   calibration: FILE            relative to the file (default deploy/config/calibration.yaml)
+///   identity_max_mismatch_um: 50 cross-view identity tolerance [µm] > 0
+///   smooth_sigma_px: 1.0         FeatureExtractor pre-smoothing, in [0, 10]
+///   hidden_motion: other_view    how a view it cannot see moves: other_view | velocity
+///   gate_px: 15                  innovation gate (0: off), in [0, 1000] binned px
+///   gate_growth_px: 3            its growth per unseen step, in [0, 1000]
+/// (VisualCortexTeacher::Params says what each does.)
+struct VisualCortexServiceConfig {
+  Calibration calibration;
+  VisualCortexTeacher::Params params;
+};
+VisualCortexServiceConfig load_visual_cortex_config(io::ConfigReader& cfg);
+
+/// neuroservo-vh's file. Keys (all optional):
+///   backend: teacher
+///   calibration: FILE    relative to the file (default deploy/config/calibration.yaml)
+///   direction: exact     axis from the image angles: exact | eq10 (high_visual_cortex.hpp)
+struct HighVisualCortexServiceConfig {
+  Calibration calibration;
+  HighVisualCortexTeacher::Params params;
+};
+HighVisualCortexServiceConfig load_high_visual_cortex_config(io::ConfigReader& cfg);
+
+/// neuroservo-pfc_plan's file. Keys (all optional):
+///   backend: teacher
+///   calibration: FILE      relative to the file (default deploy/config/calibration.yaml)
+///   gains: FILE            relative to the file (default config/control/gains.yaml); its s_T and
+///                          tau_max hold until task/goal replaces them
+///   deadline_s: 0.2        wait for pfc/prediction of the same step at most this long (service)
+///   saturation: priority   eq. 19 bound: priority | attraction_first | joint
+///   blind_policy: observed attraction of an object a camera does not see: observed | suspend
+///   max_blind_steps: 10    no attraction for an object whose views stay unreliable longer
+///   stall_steps: 10        retreat when an object is seen by no camera longer (0: never)
+///   retreat_steps: 10      steps a retreat lasts, >= 1
+///   retreat_drive: 500     drive of each object while retreating, in [0, 1e6]
+///   max_retreats: 6        retreats in a row before both objects are seen again
+///   retreat_along: s       retreat direction: s | both_views
+/// (PlanningTeacher::Params says what each does.)
+struct PlanningServiceConfig {
+  Calibration calibration;
+  PlanningTeacher::Params params;
+  double deadline_s = 0.2;
+};
+PlanningServiceConfig load_planning_config(io::ConfigReader& cfg);
 
 }  // namespace neuroservo::regions
