@@ -41,7 +41,9 @@ evaluation::LoopFiles teacher_files() {
           .gateway = t + "gateway.yaml",
           .v1 = t + "v1.yaml",
           .vh = t + "vh.yaml",
-          .pfc_plan = t + "pfc_plan.yaml"};
+          .pfc_plan = t + "pfc_plan.yaml",
+          .pfc_predict = t + "pfc_predict.yaml",
+          .pfc_summary = t + "pfc_summary.yaml"};
 }
 /// The teacher deployment's setup (cameras binned 4x, the shipped calibration and gains, the
 /// gateway's axis bounds, the regions' parameters).
@@ -168,13 +170,21 @@ TEST(ClosedLoop, TheShippedCalibrationMatchesTheSimulatedTeacherRig) {
 
 TEST(ClosedLoop, BadConfigNamesTheField) {
   auto cfg = teacher_config();
-  cfg.members = 0;
+  cfg.summary.expected_members = 0;
   const sim::Scenario sc = scenarios(cfg, 1)[0];
   try {
     evaluation::run_episode(cfg, sc, 0, Controller::predictive, Perception::features);
     FAIL() << "no throw";
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("members"), std::string::npos) << e.what();
+  }
+  cfg = teacher_config();
+  cfg.predictor.horizon = cfg.summary.horizon + 1;  // the summary would reject every member
+  try {
+    evaluation::run_episode(cfg, sc, 0, Controller::predictive, Perception::features);
+    FAIL() << "no throw";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("horizon"), std::string::npos) << e.what();
   }
   EXPECT_THROW(evaluation::controller_from_string("pid"), std::invalid_argument);
   EXPECT_THROW(evaluation::perception_from_string("lidar"), std::invalid_argument);
@@ -191,6 +201,8 @@ TEST(ClosedLoop, RegionParametersComeFromTheServicesFilesCheckedAsTheServicesChe
                                    "deadline_s: 0.3\n";
   std::ofstream(files.v1) << "hidden_motion: velocity\ngate_px: 8\n";
   std::ofstream(files.vh) << "direction: eq10\n";
+  files.pfc_summary = (dir / "pfc_summary.yaml").string();
+  std::ofstream(files.pfc_summary) << "members: 5\nhorizon: 3\n";
   const evaluation::LoopConfig lc = evaluation::load_deployment(files).loop;
   EXPECT_EQ(lc.planner.stall_steps, 0);
   EXPECT_EQ(lc.planner.retreat_along, "both_views");
@@ -199,6 +211,7 @@ TEST(ClosedLoop, RegionParametersComeFromTheServicesFilesCheckedAsTheServicesChe
   EXPECT_EQ(lc.v1.hidden_motion, "velocity");
   EXPECT_EQ(lc.v1.gate_px, 8.0);
   EXPECT_EQ(lc.vh.direction, "eq10");
+  EXPECT_EQ(lc.summary.expected_members, 5);
   // A typo is rejected naming the file and the key, as neuroservo-pfc_plan rejects it.
   std::ofstream(files.pfc_plan) << "stall_step: 3\n";
   try {

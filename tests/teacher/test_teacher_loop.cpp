@@ -140,7 +140,9 @@ TEST(TeacherLoop, ApproachesGoalWithoutCollision) {
                                                    .gateway = cfg + "gateway.yaml",
                                                    .v1 = cfg + "v1.yaml",
                                                    .vh = cfg + "vh.yaml",
-                                                   .pfc_plan = cfg + "pfc_plan.yaml"});
+                                                   .pfc_plan = cfg + "pfc_plan.yaml",
+                                                   .pfc_predict = cfg + "pfc_predict.yaml",
+                                                   .pfc_summary = cfg + "pfc_summary.yaml"});
     dc.loop.max_steps = static_cast<int>(truth.rbegin()->first);
     neuroservo::sim::ScenarioSampler sampler(dc.loop.rig, dc.scenario);
     sampler.set_closest_distance(neuroservo::sim::certified_closest_distance());

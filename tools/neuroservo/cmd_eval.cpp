@@ -103,6 +103,8 @@ int run_avoidance(const Options& o) {
   require_readable(o.files.v1, "--v1");
   require_readable(o.files.vh, "--vh");
   require_readable(o.files.pfc_plan, "--pfc-plan");
+  require_readable(o.files.pfc_predict, "--pfc-predict");
+  require_readable(o.files.pfc_summary, "--pfc-summary");
   evaluation::DeploymentConfig dc = evaluation::load_deployment(o.files);
   evaluation::LoopConfig& lc = dc.loop;
   sim::SamplerConfig& sc = dc.scenario;
@@ -203,6 +205,10 @@ int run_avoidance(const Options& o) {
                  {"v1", o.files.v1},
                  {"vh", o.files.vh},
                  {"pfc_plan", o.files.pfc_plan},
+                 {"pfc_predict", o.files.pfc_predict},
+                 {"pfc_summary", o.files.pfc_summary},
+                 {"members", lc.summary.expected_members},
+                 {"horizon", lc.summary.horizon},
                  {"s_T_um", lc.s_T},
                  {"tau_max", lc.tau_max},
                  {"period_s", lc.period_s},
@@ -324,6 +330,12 @@ static neuroservo::cli::Registration reg{
           ->capture_default_str();
       av->add_option("--pfc-plan", opt->files.pfc_plan,
                      "pfc_plan service config (the planner's parameters; gains from --gains)")
+          ->capture_default_str();
+      av->add_option("--pfc-predict", opt->files.pfc_predict,
+                     "pfc_predict service config (every member's parameters, with its own index)")
+          ->capture_default_str();
+      av->add_option("--pfc-summary", opt->files.pfc_summary,
+                     "pfc_summary service config (members: the ensemble size; horizon)")
           ->capture_default_str();
       // Overrides of single region parameters; without them, the values of the files above.
       av->add_option("--planner-saturation", opt->saturation,

@@ -55,8 +55,10 @@ void LoopConfig::validate() const {
   require(std::isfinite(s_T) && s_T > 0, "s_T", "finite and > 0 [um]");
   require(std::isfinite(tau_max) && tau_max > 0, "tau_max", "finite and > 0");
   require(axis_max.allFinite() && (axis_max.array() > 0).all(), "axis_max", "10 finite values > 0");
-  require(members >= 1 && members <= 1000, "members", "in [1, 1000]");
-  require(horizon >= 1 && horizon <= 100, "horizon", "in [1, 100]");
+  require(summary.expected_members >= 1 && summary.expected_members <= 1000,
+          "summary.expected_members", "in [1, 1000]");
+  require(predictor.horizon == summary.horizon, "predictor.horizon",
+          "equal to summary.horizon (" + std::to_string(summary.horizon) + ")");
   require(max_steps >= 1, "max_steps", ">= 1");
   require(std::isfinite(goal_tolerance_px) && goal_tolerance_px > 0, "goal_tolerance_px", "> 0 [px]");
   require(std::isfinite(goal_tolerance_rad) && goal_tolerance_rad > 0, "goal_tolerance_rad",
@@ -90,10 +92,9 @@ EpisodeResult run_episode(const LoopConfig& cfg, const sim::Scenario& scenario, 
   }
   const regions::HighVisualCortexTeacher vh(cfg.calibration, cfg.vh);
   std::vector<regions::PredictionMember> members;
-  for (int m = 0; m < cfg.members; ++m) {
-    regions::PredictionMember::Params p;
+  for (int m = 0; m < cfg.summary.expected_members; ++m) {
+    regions::PredictionMember::Params p = cfg.predictor;
     p.member = m;
-    p.horizon = cfg.horizon;
     members.emplace_back(p);
   }
   regions::PlanningTeacher::Params pp = cfg.planner;
@@ -163,7 +164,7 @@ EpisodeResult run_episode(const LoopConfig& cfg, const sim::Scenario& scenario, 
         auto p = m.step(k, d.s, d.valid);
         if (!p.empty()) preds.push_back(std::move(p));
       }
-      summary = regions::PredictionSummary::summarise(k, preds, cfg.horizon);
+      summary = regions::PredictionSummary::summarise(k, preds, cfg.summary.horizon);
       if (summary->members > 0) {
         rec.r_pred = summary->mean[0].norm();
         rec.sigma_pred = summary->sigma[0];

@@ -54,6 +54,12 @@ DeploymentConfig load_deployment(const LoopFiles& files) {
   read_text(files.pfc_plan);
   io::ConfigReader plan_reader = io::ConfigReader::from_file(files.pfc_plan);
   lc.planner = regions::load_planning_config(plan_reader).params;
+  read_text(files.pfc_predict);
+  io::ConfigReader predict_reader = io::ConfigReader::from_file(files.pfc_predict);
+  lc.predictor = regions::load_prediction_member_config(predict_reader);
+  read_text(files.pfc_summary);
+  io::ConfigReader summary_reader = io::ConfigReader::from_file(files.pfc_summary);
+  lc.summary = regions::load_prediction_summary_config(summary_reader);
   return out;
 }
 

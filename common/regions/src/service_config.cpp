@@ -72,6 +72,27 @@ HighVisualCortexServiceConfig load_high_visual_cortex_config(io::ConfigReader& c
   return out;
 }
 
+PredictionMember::Params load_prediction_member_config(io::ConfigReader& cfg) {
+  read_backend(cfg);
+  PredictionMember::Params p;
+  p.member = static_cast<int>(cfg.get_in("member", p.member, 0, 1000));
+  p.horizon = static_cast<int>(cfg.get_in("horizon", p.horizon, 1, 100));
+  p.order = static_cast<int>(cfg.get_in("order", p.order, -1, 2));
+  p.history = static_cast<int>(cfg.get_in("history", p.history, 0, 5));
+  cfg.finish();
+  return p;
+}
+
+PredictionSummary::Params load_prediction_summary_config(io::ConfigReader& cfg) {
+  read_backend(cfg);
+  PredictionSummary::Params p;
+  p.expected_members = static_cast<int>(cfg.get_in("members", p.expected_members, 1, 1000));
+  p.horizon = static_cast<int>(cfg.get_in("horizon", p.horizon, 1, 100));
+  p.deadline_s = cfg.get_positive("deadline_s", p.deadline_s);
+  cfg.finish();
+  return p;
+}
+
 PlanningServiceConfig load_planning_config(io::ConfigReader& cfg) {
   PlanningServiceConfig out;
   read_backend(cfg);

@@ -4,12 +4,8 @@
 /// the last m+1 = 5 distances; the member index selects model order and history). One output per
 /// input step, with the input's header step; an empty prediction means nothing to predict from.
 ///
-/// Config keys (all optional):
-///   backend: teacher
-///   member: 0        member index (the --member option overrides it)
-///   horizon: 3       q
-///   order: -1        0 constant, 1 constant velocity, 2 constant acceleration; -1 from member
-///   history: 0       steps used, 1..5; 0 from member
+/// Config keys: regions::load_prediction_member_config (regions/service_config.hpp), the reader
+/// `neuroservo eval` uses for the same file.
 #include <neuroservo/io/runtime.hpp>
 #include <neuroservo/regions/prediction.hpp>
 #include <neuroservo/regions/service_config.hpp>
@@ -32,13 +28,7 @@ int main(int argc, char** argv) {
       },
       [&](service::Context& ctx) {
         auto& cfg = ctx.config;
-        regions::read_backend(cfg);
-        regions::PredictionMember::Params p;
-        p.member = static_cast<int>(cfg.get_in("member", p.member, 0, 1000));
-        p.horizon = static_cast<int>(cfg.get_in("horizon", p.horizon, 1, 100));
-        p.order = static_cast<int>(cfg.get_in("order", p.order, -1, 2));
-        p.history = static_cast<int>(cfg.get_in("history", p.history, 0, 5));
-        cfg.finish();
+        regions::PredictionMember::Params p = regions::load_prediction_member_config(cfg);
         if (member_override >= 0) p.member = member_override;
         regions::PredictionMember pm(p);
         const std::string source = ctx.source() == "pfc_predict"

@@ -3,11 +3,8 @@
 /// backend (regions::PredictionSummary). A step is answered when all expected members arrived,
 /// or when its deadline passed with at least one; a re-published step gets a new answer.
 ///
-/// Config keys (all optional):
-///   backend: teacher
-///   members: 3        expected ensemble size
-///   horizon: 3        q
-///   deadline_s: 0.1   from the first member of a step; keep it below pfc_plan's deadline
+/// Config keys: regions::load_prediction_summary_config (regions/service_config.hpp), the reader
+/// `neuroservo eval` uses for the same file.
 #include <neuroservo/io/runtime.hpp>
 #include <neuroservo/regions/prediction.hpp>
 #include <neuroservo/regions/service_config.hpp>
@@ -27,12 +24,7 @@ int main(int argc, char** argv) {
       "pfc/prediction/member -> pfc/prediction.",
       argc, argv, nullptr, [](service::Context& ctx) {
         auto& cfg = ctx.config;
-        regions::read_backend(cfg);
-        regions::PredictionSummary::Params p;
-        p.expected_members = static_cast<int>(cfg.get_in("members", p.expected_members, 1, 1000));
-        p.horizon = static_cast<int>(cfg.get_in("horizon", p.horizon, 1, 100));
-        p.deadline_s = cfg.get_positive("deadline_s", p.deadline_s);
-        cfg.finish();
+        const regions::PredictionSummary::Params p = regions::load_prediction_summary_config(cfg);
         regions::PredictionSummary summary(p);
         std::mutex mutex;
         dds::Writer<msg::PredictionSummary> writer(ctx.node(), msg::topic::kPrediction, "state");

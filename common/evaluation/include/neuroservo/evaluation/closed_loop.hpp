@@ -29,6 +29,7 @@
 #include <neuroservo/regions/calibration.hpp>
 #include <neuroservo/regions/high_visual_cortex.hpp>
 #include <neuroservo/regions/planning.hpp>
+#include <neuroservo/regions/prediction.hpp>
 #include <neuroservo/regions/visual_cortex.hpp>
 #include <neuroservo/sim/config.hpp>
 #include <neuroservo/sim/scenario.hpp>
@@ -54,14 +55,17 @@ struct LoopConfig {
   double s_T = 400.0;                 ///< too-close threshold [µm] > 0 (task)
   double tau_max = 2000.0;            ///< drive norm bound > 0 (task; the gateway's too)
   gateway::Drive axis_max = gateway::Drive::Constant(1000.0);  ///< gateway per-axis bound
-  int members = 3;                    ///< prediction ensemble size, in [1, 1000]
-  int horizon = 3;                    ///< q, in [1, 100]
   /// The regions' parameters, as their services read them (load_deployment: the services' own
   /// config files). The planner's gains, s_T and tau_max are replaced by `gains`, `s_T` and
   /// `tau_max` above, as task/goal replaces them in pfc_plan.
   regions::VisualCortexTeacher::Params v1;
   regions::HighVisualCortexTeacher::Params vh;
   regions::PlanningTeacher::Params planner;
+  /// The prediction ensemble: summary.expected_members members, member m running `predictor`
+  /// with index m (as the launch starts pfc_predict --member m); predictor.horizon must equal
+  /// summary.horizon. The summary's deadline has no meaning in lockstep (every member answers).
+  regions::PredictionMember::Params predictor;
+  regions::PredictionSummary::Params summary;
   int max_steps = 400;                ///< steps before an episode is ended, >= 1
   double goal_tolerance_px = 2.0;     ///< every |x_d − x| position entry within [px] > 0
   double goal_tolerance_rad = 0.02;   ///< every angle entry within [rad] > 0

@@ -19,6 +19,8 @@ struct LoopFiles {
   std::string v1 = "deploy/config/teacher/v1.yaml";              ///< V1's parameters
   std::string vh = "deploy/config/teacher/vh.yaml";              ///< VH's parameters
   std::string pfc_plan = "deploy/config/teacher/pfc_plan.yaml";  ///< the planner's parameters
+  std::string pfc_predict = "deploy/config/teacher/pfc_predict.yaml";  ///< each member's
+  std::string pfc_summary = "deploy/config/teacher/pfc_summary.yaml";  ///< ensemble size, q
 };
 
 struct DeploymentConfig {
@@ -30,10 +32,11 @@ struct DeploymentConfig {
 /// Reads the rig service's config with neuroservo-rig's own reader (rig::load_rig_service_config;
 /// rig, scenario, task, period_s and seed are used, the service's mode, steps, frames and
 /// command_timeout_s are checked but not used), the calibration, the gains, the gateway's
-/// axis_max, and the region parameters of the v1, vh and pfc_plan files with those services' own
-/// readers (regions/service_config.hpp; every key is checked). Every region of the loop uses
-/// `calibration`, and the planner `gains`: the calibration and gains keys of the region files are
-/// checked but not used, and pfc_plan's deadline_s has no meaning in lockstep. Throws
+/// axis_max, and the region parameters of the v1, vh, pfc_predict, pfc_summary and pfc_plan
+/// files with those services' own readers (regions/service_config.hpp; every key is checked).
+/// Every region of the loop uses `calibration`, and the planner and the cerebellum `gains`: the
+/// calibration and gains keys of the region files are checked but not used; pfc_predict's member
+/// index is replaced by each member's own; the deadlines have no meaning in lockstep. Throws
 /// io::ConfigError naming the file and key, or std::runtime_error for an unreadable file.
 DeploymentConfig load_deployment(const LoopFiles& files);
 

@@ -13,6 +13,7 @@
 #include <neuroservo/regions/calibration.hpp>
 #include <neuroservo/regions/high_visual_cortex.hpp>
 #include <neuroservo/regions/planning.hpp>
+#include <neuroservo/regions/prediction.hpp>
 #include <neuroservo/regions/visual_cortex.hpp>
 
 namespace neuroservo::regions {
@@ -55,6 +56,21 @@ struct HighVisualCortexServiceConfig {
   HighVisualCortexTeacher::Params params;
 };
 HighVisualCortexServiceConfig load_high_visual_cortex_config(io::ConfigReader& cfg);
+
+/// neuroservo-pfc_predict's file (one process per member). Keys (all optional):
+///   backend: teacher
+///   member: 0        member index (the service's --member option overrides it)
+///   horizon: 3       q, in [1, 100]
+///   order: -1        0 constant, 1 constant velocity, 2 constant acceleration; -1 from member
+///   history: 0       steps used, 1..5; 0 from member
+PredictionMember::Params load_prediction_member_config(io::ConfigReader& cfg);
+
+/// neuroservo-pfc_summary's file. Keys (all optional):
+///   backend: teacher
+///   members: 3        expected ensemble size, in [1, 1000]
+///   horizon: 3        q, in [1, 100]
+///   deadline_s: 0.1   from the first member of a step; keep it below pfc_plan's deadline
+PredictionSummary::Params load_prediction_summary_config(io::ConfigReader& cfg);
 
 /// neuroservo-pfc_plan's file. Keys (all optional):
 ///   backend: teacher
