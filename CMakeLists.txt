@@ -55,7 +55,7 @@ foreach(dir
     sim
     services/common services/rig services/gateway services/driver services/v1 services/vh services/pfc_predict
     services/pfc_summary services/pfc_plan services/cerebellum
-    common/evaluation
+    common/evaluation services/episode_monitor
     tools/neuroservo
     tests bench)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)

@@ -43,7 +43,8 @@ evaluation::LoopFiles teacher_files() {
           .vh = t + "vh.yaml",
           .pfc_plan = t + "pfc_plan.yaml",
           .pfc_predict = t + "pfc_predict.yaml",
-          .pfc_summary = t + "pfc_summary.yaml"};
+          .pfc_summary = t + "pfc_summary.yaml",
+          .episode_monitor = t + "episode_monitor.yaml"};
 }
 /// The teacher deployment's setup (cameras binned 4x, the shipped calibration and gains, the
 /// gateway's axis bounds, the regions' parameters).
@@ -104,8 +105,8 @@ TEST(ClosedLoop, PredictiveTeacherReachesTheGoalOfACrossingEpisodeWithoutCollisi
   const auto r = evaluation::run_episode(cfg, sc, 0, Controller::predictive, Perception::features);
   EXPECT_EQ(r.collision_steps, 0);
   EXPECT_TRUE(r.goal_reached) << "final goal error " << r.goal_error_px << " px";
-  EXPECT_GT(r.goal_error_px_start, 10 * cfg.goal_tolerance_px);  // a real move, not a no-op
-  EXPECT_LE(r.goal_error_px, cfg.goal_tolerance_px);
+  EXPECT_GT(r.goal_error_px_start, 10 * cfg.episode.goal_tolerance_px);  // a real move, not a no-op
+  EXPECT_LE(r.goal_error_px, cfg.episode.goal_tolerance_px);
   EXPECT_EQ(r.safe_stops, 0);
   ASSERT_EQ(static_cast<int>(r.trace.size()), r.steps);
   // Scores agree with the trace they summarise.
@@ -129,7 +130,7 @@ TEST(ClosedLoop, BaselineComesCloserThanThePredictiveControllerOnACrossingEpisod
 
 TEST(ClosedLoop, ASecondRunGivesTheSameTrace) {
   auto cfg = teacher_config();
-  cfg.max_steps = 30;
+  cfg.episode.max_steps = 30;
   const sim::Scenario sc = first_crossing(cfg);
   for (Perception per : {Perception::features, Perception::vision}) {
     const auto a = evaluation::run_episode(cfg, sc, 0, Controller::predictive, per);
@@ -144,7 +145,7 @@ TEST(ClosedLoop, ASecondRunGivesTheSameTrace) {
 
 TEST(ClosedLoop, TheCommandRespectsTheGatewayBounds) {
   auto cfg = teacher_config();
-  cfg.max_steps = 60;
+  cfg.episode.max_steps = 60;
   const sim::Scenario sc = first_crossing(cfg);
   for (Controller c : {Controller::predictive, Controller::baseline}) {
     const auto r = evaluation::run_episode(cfg, sc, 0, c, Perception::features);
@@ -203,6 +204,8 @@ TEST(ClosedLoop, RegionParametersComeFromTheServicesFilesCheckedAsTheServicesChe
   std::ofstream(files.vh) << "direction: eq10\n";
   files.pfc_summary = (dir / "pfc_summary.yaml").string();
   std::ofstream(files.pfc_summary) << "members: 5\nhorizon: 3\n";
+  files.episode_monitor = (dir / "monitor.yaml").string();
+  std::ofstream(files.episode_monitor) << "max_steps: 50\nsettle_steps: 5\nsummary: x.json\n";
   const evaluation::LoopConfig lc = evaluation::load_deployment(files).loop;
   EXPECT_EQ(lc.planner.stall_steps, 0);
   EXPECT_EQ(lc.planner.retreat_along, "both_views");
@@ -212,6 +215,8 @@ TEST(ClosedLoop, RegionParametersComeFromTheServicesFilesCheckedAsTheServicesChe
   EXPECT_EQ(lc.v1.gate_px, 8.0);
   EXPECT_EQ(lc.vh.direction, "eq10");
   EXPECT_EQ(lc.summary.expected_members, 5);
+  EXPECT_EQ(lc.episode.max_steps, 50);
+  EXPECT_EQ(lc.episode.settle_steps, 5);
   // A typo is rejected naming the file and the key, as neuroservo-pfc_plan rejects it.
   std::ofstream(files.pfc_plan) << "stall_step: 3\n";
   try {

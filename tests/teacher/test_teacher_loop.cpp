@@ -142,8 +142,9 @@ TEST(TeacherLoop, ApproachesGoalWithoutCollision) {
                                                    .vh = cfg + "vh.yaml",
                                                    .pfc_plan = cfg + "pfc_plan.yaml",
                                                    .pfc_predict = cfg + "pfc_predict.yaml",
-                                                   .pfc_summary = cfg + "pfc_summary.yaml"});
-    dc.loop.max_steps = static_cast<int>(truth.rbegin()->first);
+                                                   .pfc_summary = cfg + "pfc_summary.yaml",
+                                                   .episode_monitor = cfg + "episode_monitor.yaml"});
+    dc.loop.episode.max_steps = static_cast<int>(truth.rbegin()->first);
     neuroservo::sim::ScenarioSampler sampler(dc.loop.rig, dc.scenario);
     sampler.set_closest_distance(neuroservo::sim::certified_closest_distance());
     neuroservo::sim::Scenario sc;

@@ -46,7 +46,7 @@ struct Options {
   std::string perception = "vision";
   std::vector<std::string> controllers{"predictive", "baseline"};
   int jobs = 0;
-  int max_steps = 400;
+  int max_steps = -1;  ///< −1: the episode monitor file's max_steps
   evaluation::LoopFiles files;  ///< the deployment's config files (defaults there)
   // Overrides of the region files' values; empty / −1: as the file (files.pfc_plan, files.v1).
   std::string saturation;     ///< PlanningTeacher::Params::saturation
@@ -105,11 +105,12 @@ int run_avoidance(const Options& o) {
   require_readable(o.files.pfc_plan, "--pfc-plan");
   require_readable(o.files.pfc_predict, "--pfc-predict");
   require_readable(o.files.pfc_summary, "--pfc-summary");
+  require_readable(o.files.episode_monitor, "--episode-monitor");
   evaluation::DeploymentConfig dc = evaluation::load_deployment(o.files);
   evaluation::LoopConfig& lc = dc.loop;
   sim::SamplerConfig& sc = dc.scenario;
   sc.seed = o.seed;  // scenario.episode of the rig config is replaced by the episode range
-  lc.max_steps = o.max_steps;
+  if (o.max_steps > 0) lc.episode.max_steps = o.max_steps;
   if (!o.saturation.empty()) lc.planner.saturation = o.saturation;
   if (o.max_blind_steps >= 0) lc.planner.max_blind_steps = o.max_blind_steps;
   if (!o.blind_policy.empty()) lc.planner.blind_policy = o.blind_policy;
@@ -146,7 +147,7 @@ int run_avoidance(const Options& o) {
                                              static_cast<int>(items.size())));
   std::cerr << "eval avoidance: " << o.episodes << " episodes (seed " << o.seed << ", from "
             << o.first_episode << ") x " << controllers.size() << " controllers, perception "
-            << o.perception << ", " << jobs << " threads, up to " << o.max_steps
+            << o.perception << ", " << jobs << " threads, up to " << lc.episode.max_steps
             << " steps each\n";
   // Parallelism is over runs; OpenCV's own thread pool inside each run would only oversubscribe.
   if (jobs > 1) cv::setNumThreads(1);
@@ -212,10 +213,11 @@ int run_avoidance(const Options& o) {
                  {"s_T_um", lc.s_T},
                  {"tau_max", lc.tau_max},
                  {"period_s", lc.period_s},
-                 {"max_steps", lc.max_steps},
-                 {"goal_tolerance_px", lc.goal_tolerance_px},
-                 {"goal_tolerance_rad", lc.goal_tolerance_rad},
-                 {"settle_steps", lc.settle_steps},
+                 {"episode_monitor", o.files.episode_monitor},
+                 {"max_steps", lc.episode.max_steps},
+                 {"goal_tolerance_px", lc.episode.goal_tolerance_px},
+                 {"goal_tolerance_rad", lc.episode.goal_tolerance_rad},
+                 {"settle_steps", lc.episode.settle_steps},
                  {"planner_saturation", lc.planner.saturation},
                  {"blind_policy", lc.planner.blind_policy},
                  {"v1_hidden_motion", lc.v1.hidden_motion},
@@ -313,9 +315,13 @@ static neuroservo::cli::Registration reg{
       av->add_option("--jobs,-j", opt->jobs, "Threads (0: one per core)")
           ->capture_default_str()
           ->check(CLI::Range(0, 1024));
-      av->add_option("--max-steps", opt->max_steps, "Steps before an episode is ended")
-          ->capture_default_str()
-          ->check(CLI::Range(1, 1000000));
+      av->add_option("--max-steps", opt->max_steps,
+                     "Steps before an episode is ended. Default: the --episode-monitor file's")
+          ->check(CLI::Range(1, 100000000));
+      av->add_option("--episode-monitor", opt->files.episode_monitor,
+                     "Episode monitor config: when an episode has reached its goal or is ended "
+                     "(the rules of neuroservo-episode-monitor)")
+          ->capture_default_str();
       av->add_option("--rig", opt->files.rig, "Rig service config (rig, scenario, task, period_s)")
           ->capture_default_str();
       av->add_option("--calibration", opt->files.calibration, "Calibration the regions use")

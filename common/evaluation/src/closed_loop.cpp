@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <numbers>
 #include <optional>
 #include <stdexcept>
 
@@ -39,15 +38,6 @@ void require(bool ok, const std::string& field, const std::string& allowed) {
 
 using Vec12 = Eigen::Matrix<double, 12, 1>;
 
-/// Largest position and angle error of x against x_d, as the episode monitor scores it.
-std::pair<double, double> goal_error(const Vec12& x, const Vec12& x_d) {
-  double e_px = 0.0, e_rad = 0.0;
-  for (int i = 0; i < 8; ++i) e_px = std::max(e_px, std::abs(x_d[i] - x[i]));
-  for (int i = 8; i < 12; ++i)
-    e_rad = std::max(e_rad, std::abs(std::remainder(x_d[i] - x[i], 2 * std::numbers::pi)));
-  return {e_px, e_rad};
-}
-
 }  // namespace
 
 void LoopConfig::validate() const {
@@ -59,11 +49,7 @@ void LoopConfig::validate() const {
           "summary.expected_members", "in [1, 1000]");
   require(predictor.horizon == summary.horizon, "predictor.horizon",
           "equal to summary.horizon (" + std::to_string(summary.horizon) + ")");
-  require(max_steps >= 1, "max_steps", ">= 1");
-  require(std::isfinite(goal_tolerance_px) && goal_tolerance_px > 0, "goal_tolerance_px", "> 0 [px]");
-  require(std::isfinite(goal_tolerance_rad) && goal_tolerance_rad > 0, "goal_tolerance_rad",
-          "> 0 [rad]");
-  require(settle_steps >= 1, "settle_steps", ">= 1");
+  episode.validate();
   calibration.validate();
 }
 
@@ -119,7 +105,7 @@ EpisodeResult run_episode(const LoopConfig& cfg, const sim::Scenario& scenario, 
   gateway::Gateway gate(gp);
 
   int in_tol = 0;
-  for (int step = 0; step < cfg.max_steps; ++step) {
+  for (int step = 0; step < cfg.episode.max_steps; ++step) {
     const std::uint64_t k = static_cast<std::uint64_t>(step);
     const sim::Truth t = rig.truth();
     StepRecord rec;
@@ -203,13 +189,11 @@ EpisodeResult run_episode(const LoopConfig& cfg, const sim::Scenario& scenario, 
     if (std::isnan(res.goal_error_px_start)) res.goal_error_px_start = rec.goal_error_px;
     res.goal_error_px = rec.goal_error_px;
     res.goal_error_rad = rec.goal_error_rad;
-    in_tol = (rec.goal_error_px <= cfg.goal_tolerance_px && rec.goal_error_rad <= cfg.goal_tolerance_rad)
-                 ? in_tol + 1
-                 : 0;
+    in_tol = cfg.episode.within_tolerance(rec.goal_error_px, rec.goal_error_rad) ? in_tol + 1 : 0;
     if (cfg.record_trace) res.trace.push_back(rec);
-    if (in_tol >= cfg.settle_steps) {
+    if (in_tol >= cfg.episode.settle_steps) {
       res.goal_reached = true;
-      res.steps_to_goal = step - cfg.settle_steps + 1;
+      res.steps_to_goal = step - cfg.episode.settle_steps + 1;
       break;
     }
     rig.step(cmd->tau, cfg.period_s);

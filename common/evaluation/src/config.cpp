@@ -60,6 +60,9 @@ DeploymentConfig load_deployment(const LoopFiles& files) {
   read_text(files.pfc_summary);
   io::ConfigReader summary_reader = io::ConfigReader::from_file(files.pfc_summary);
   lc.summary = regions::load_prediction_summary_config(summary_reader);
+  read_text(files.episode_monitor);
+  io::ConfigReader monitor_reader = io::ConfigReader::from_file(files.episode_monitor);
+  lc.episode = load_episode_monitor_config(monitor_reader).rules;
   return out;
 }
 

@@ -25,6 +25,7 @@
 #include <vector>
 
 #include <neuroservo/control/gains.hpp>
+#include <neuroservo/evaluation/episode_rules.hpp>
 #include <neuroservo/gateway/gateway.hpp>
 #include <neuroservo/regions/calibration.hpp>
 #include <neuroservo/regions/high_visual_cortex.hpp>
@@ -66,10 +67,7 @@ struct LoopConfig {
   /// summary.horizon. The summary's deadline has no meaning in lockstep (every member answers).
   regions::PredictionMember::Params predictor;
   regions::PredictionSummary::Params summary;
-  int max_steps = 400;                ///< steps before an episode is ended, >= 1
-  double goal_tolerance_px = 2.0;     ///< every |x_d − x| position entry within [px] > 0
-  double goal_tolerance_rad = 0.02;   ///< every angle entry within [rad] > 0
-  int settle_steps = 3;               ///< ... for this many steps in a row, >= 1
+  EpisodeRules episode;               ///< goal and end of an episode, as the episode monitor's
   std::uint64_t render_seed = 1;      ///< sensor noise seed (per step: seed·1000003 + k, as the rig)
   bool record_trace = true;           ///< keep the per-step records
   /// Throws std::invalid_argument naming the bad field and its allowed range.

@@ -21,6 +21,7 @@ struct LoopFiles {
   std::string pfc_plan = "deploy/config/teacher/pfc_plan.yaml";  ///< the planner's parameters
   std::string pfc_predict = "deploy/config/teacher/pfc_predict.yaml";  ///< each member's
   std::string pfc_summary = "deploy/config/teacher/pfc_summary.yaml";  ///< ensemble size, q
+  std::string episode_monitor = "deploy/config/teacher/episode_monitor.yaml";  ///< EpisodeRules
 };
 
 struct DeploymentConfig {
@@ -36,7 +37,8 @@ struct DeploymentConfig {
 /// files with those services' own readers (regions/service_config.hpp; every key is checked).
 /// Every region of the loop uses `calibration`, and the planner and the cerebellum `gains`: the
 /// calibration and gains keys of the region files are checked but not used; pfc_predict's member
-/// index is replaced by each member's own; the deadlines have no meaning in lockstep. Throws
+/// index is replaced by each member's own; the deadlines have no meaning in lockstep. The
+/// episode rules come from the episode monitor's file (its `summary` key is not used). Throws
 /// io::ConfigError naming the file and key, or std::runtime_error for an unreadable file.
 DeploymentConfig load_deployment(const LoopFiles& files);
 

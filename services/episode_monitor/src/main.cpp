@@ -6,12 +6,9 @@
 /// collisions) and exits 0 when the goal was reached without collision, else 1. As the launch's
 /// `main` service, its exit ends the launch.
 ///
-/// Config keys (all optional):
-///   max_steps: 400
-///   goal_tolerance_px: 2.0
-///   goal_tolerance_rad: 0.02
-///   settle_steps: 3
-///   summary: FILE        also write the summary as JSON
+/// Config keys: evaluation::load_episode_monitor_config (evaluation/episode_rules.hpp), the rules
+/// `neuroservo eval` scores with.
+#include <neuroservo/evaluation/episode_rules.hpp>
 #include <neuroservo/io/runtime.hpp>
 #include <neuroservo/service/service.hpp>
 
@@ -23,7 +20,6 @@
 #include <fstream>
 #include <iostream>
 #include <mutex>
-#include <numbers>
 
 using namespace neuroservo;
 
@@ -40,16 +36,11 @@ int main(int argc, char** argv) {
       },
       [&](service::Context& ctx) {
         auto& cfg = ctx.config;
-        const auto max_steps_cfg = cfg.get<long long>("max_steps", 400);
-        if (max_steps_cfg <= 0) cfg.fail("max_steps", "must be > 0");
-        const double tol_px = cfg.get_positive("goal_tolerance_px", 2.0);
-        const double tol_rad = cfg.get_positive("goal_tolerance_rad", 0.02);
-        const auto settle = cfg.get<long long>("settle_steps", 3);
-        if (settle < 1) cfg.fail("settle_steps", "must be >= 1");
-        const auto summary_file = cfg.get<std::string>("summary", "");
-        cfg.finish();
+        const evaluation::EpisodeMonitorConfig mc = evaluation::load_episode_monitor_config(cfg);
+        const evaluation::EpisodeRules& rules = mc.rules;
+        const std::string& summary_file = mc.summary;
         const std::uint64_t max_steps = static_cast<std::uint64_t>(
-            max_steps_override > 0 ? max_steps_override : max_steps_cfg);
+            max_steps_override > 0 ? max_steps_override : rules.max_steps);
 
         std::mutex mutex;
         std::optional<Eigen::Matrix<double, 12, 1>> goal;
@@ -88,16 +79,14 @@ int main(int argc, char** argv) {
             if (t->overlap() || t->r() <= 0.0) ++collisions;
           }
           if (xd) {
-            double e_px = 0.0, e_rad = 0.0;
-            for (int i = 0; i < 8; ++i) e_px = std::max(e_px, std::abs((*xd)[i] - t->x()[i]));
-            for (int i = 8; i < 12; ++i)
-              e_rad = std::max(e_rad, std::abs(std::remainder((*xd)[i] - t->x()[i],
-                                                              2 * std::numbers::pi)));
+            Eigen::Matrix<double, 12, 1> x;
+            for (int i = 0; i < 12; ++i) x[i] = t->x()[i];
+            const auto [e_px, e_rad] = evaluation::goal_error(x, *xd);
             if (std::isnan(err_px0)) err_px0 = e_px;
             err_px = e_px;
             err_rad = e_rad;
-            in_tol = (e_px <= tol_px && e_rad <= tol_rad) ? in_tol + 1 : 0;
-            if (in_tol >= static_cast<std::uint64_t>(settle)) reached = true;
+            in_tol = rules.within_tolerance(e_px, e_rad) ? in_tol + 1 : 0;
+            if (in_tol >= static_cast<std::uint64_t>(rules.settle_steps)) reached = true;
           }
           steps = k - *first;
           if (reached || steps >= max_steps) break;
