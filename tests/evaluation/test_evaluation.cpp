@@ -33,19 +33,7 @@ const std::string kSource = NEUROSERVO_SOURCE_DIR;
 const std::string kCli = NEUROSERVO_BINARY_DIR "/bin/neuroservo";
 
 /// The teacher deployment's files, as `neuroservo eval` reads them from the repository root.
-evaluation::LoopFiles teacher_files() {
-  const std::string t = kSource + "/deploy/config/teacher/";
-  return {.rig = t + "rig.yaml",
-          .calibration = kSource + "/deploy/config/calibration.yaml",
-          .gains = kSource + "/config/control/gains.yaml",
-          .gateway = t + "gateway.yaml",
-          .v1 = t + "v1.yaml",
-          .vh = t + "vh.yaml",
-          .pfc_plan = t + "pfc_plan.yaml",
-          .pfc_predict = t + "pfc_predict.yaml",
-          .pfc_summary = t + "pfc_summary.yaml",
-          .episode_monitor = t + "episode_monitor.yaml"};
-}
+evaluation::LoopFiles teacher_files() { return evaluation::LoopFiles{}.relative_to(kSource); }
 /// The teacher deployment's setup (cameras binned 4x, the shipped calibration and gains, the
 /// gateway's axis bounds, the regions' parameters).
 evaluation::DeploymentConfig deployment() { return evaluation::load_deployment(teacher_files()); }

@@ -134,16 +134,8 @@ TEST(TeacherLoop, ApproachesGoalWithoutCollision) {
   // part, and only the bounds above are checked.
   {
     namespace ev = neuroservo::evaluation;
-    ev::DeploymentConfig dc = ev::load_deployment({.rig = cfg + "rig.yaml",
-                                                   .calibration = source("deploy/config/calibration.yaml"),
-                                                   .gains = source("config/control/gains.yaml"),
-                                                   .gateway = cfg + "gateway.yaml",
-                                                   .v1 = cfg + "v1.yaml",
-                                                   .vh = cfg + "vh.yaml",
-                                                   .pfc_plan = cfg + "pfc_plan.yaml",
-                                                   .pfc_predict = cfg + "pfc_predict.yaml",
-                                                   .pfc_summary = cfg + "pfc_summary.yaml",
-                                                   .episode_monitor = cfg + "episode_monitor.yaml"});
+    // The deployment's own files (deploy/config/teacher), as `neuroservo eval` reads them.
+    ev::DeploymentConfig dc = ev::load_deployment(ev::LoopFiles{}.relative_to(source("")));
     dc.loop.episode.max_steps = static_cast<int>(truth.rbegin()->first);
     neuroservo::sim::ScenarioSampler sampler(dc.loop.rig, dc.scenario);
     sampler.set_closest_distance(neuroservo::sim::certified_closest_distance());

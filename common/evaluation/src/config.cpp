@@ -1,5 +1,6 @@
 #include "neuroservo/evaluation/config.hpp"
 
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
@@ -22,6 +23,15 @@ std::string read_text(const std::string& path) {
 }
 
 }  // namespace
+
+LoopFiles LoopFiles::relative_to(const std::string& dir) const {
+  LoopFiles out = *this;
+  for (std::string* p : {&out.rig, &out.calibration, &out.gains, &out.gateway, &out.v1, &out.vh,
+                         &out.pfc_plan, &out.pfc_predict, &out.pfc_summary, &out.episode_monitor}) {
+    if (!std::filesystem::path(*p).is_absolute()) *p = (std::filesystem::path(dir) / *p).string();
+  }
+  return out;
+}
 
 DeploymentConfig load_deployment(const LoopFiles& files) {
   DeploymentConfig out;

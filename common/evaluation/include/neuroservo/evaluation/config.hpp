@@ -22,6 +22,9 @@ struct LoopFiles {
   std::string pfc_predict = "deploy/config/teacher/pfc_predict.yaml";  ///< each member's
   std::string pfc_summary = "deploy/config/teacher/pfc_summary.yaml";  ///< ensemble size, q
   std::string episode_monitor = "deploy/config/teacher/episode_monitor.yaml";  ///< EpisodeRules
+  /// The same files with every relative path taken from `dir` (absolute ones kept), e.g. the
+  /// defaults of a source tree other than the working directory.
+  LoopFiles relative_to(const std::string& dir) const;
 };
 
 struct DeploymentConfig {
