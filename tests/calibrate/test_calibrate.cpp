@@ -17,7 +17,7 @@
 #include <mutex>
 #include <thread>
 
-#include "../support/process.hpp"
+#include "../support/service_test.hpp"
 
 using neuroservo::testing::bin;
 using neuroservo::testing::Process;
@@ -29,50 +29,17 @@ using namespace std::chrono_literals;
 
 namespace {
 
-int test_domain() { return neuroservo::testing::test_domain(10); }
-
-class CalibrateTest : public ::testing::Test {
+/// `neuroservo calibrate` and the services it talks to, on this case's own domain (suite base 10).
+class CalibrateTest : public neuroservo::testing::ServiceTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() / ("ns-calib-" + std::to_string(getpid()));
-    fs::create_directories(dir_);
-    env_ = {{"NEUROSERVO_DOMAIN_ID", std::to_string(test_domain())},
-            {"NEUROSERVO_DDS_PARTICIPANT", "loopback"}};
-    node_ = std::make_unique<dds::Node>("test-observer", test_domain(),
-                                        dds::NodeOptions{"", "loopback"});
-  }
-  void TearDown() override {
-    procs_.clear();
-    node_.reset();
-    neuroservo::testing::clean_dds_shm(test_domain());
-    fs::remove_all(dir_);
-  }
-  std::string write(const std::string& name, const std::string& body) {
-    const auto p = (dir_ / name).string();
-    std::ofstream(p) << body;
-    return p;
-  }
-  Process& start(std::vector<std::string> argv, const std::string& log) {
-    procs_.push_back(std::make_unique<Process>(std::move(argv), env_, (dir_ / log).string()));
-    return *procs_.back();
-  }
+  CalibrateTest() : ServiceTest(10, "calib") {}
   Process& calibrate(std::vector<std::string> extra) {
     std::vector<std::string> argv = {bin("neuroservo"), "calibrate", "--out", out(), "--base",
                                      source("deploy/config/calibration.yaml")};
     argv.insert(argv.end(), extra.begin(), extra.end());
     return start(argv, "calibrate.log");
   }
-  std::string out() const { return (dir_ / "calibration.yaml").string(); }
-  std::string logs() {
-    std::string s;
-    for (auto& p : procs_) s += "----\n" + p->output();
-    return s;
-  }
-
-  fs::path dir_;
-  std::map<std::string, std::string> env_;
-  std::unique_ptr<dds::Node> node_;
-  std::vector<std::unique_ptr<Process>> procs_;
+  std::string out() const { return (dir() / "calibration.yaml").string(); }
 };
 
 /// Stands where v1 would: publishes `state(k)` for step k, waits for calibrate's Torque of step k,
@@ -115,7 +82,7 @@ msg::ObjectState still_state(bool valid) {
 TEST_F(CalibrateTest, RegressedJacobianMatchesTheSimulatorsExactOne) {
   std::mutex m;
   std::optional<msg::RigTruth> first_truth;
-  dds::Reader<msg::RigTruth> truth(*node_, msg::topic::kTruth, "state",
+  dds::Reader<msg::RigTruth> truth(node(), msg::topic::kTruth, "state",
                                    [&](const msg::RigTruth& t, const dds::SampleMeta&) {
                                      std::lock_guard l(m);
                                      if (!first_truth) first_truth = t;
@@ -171,7 +138,7 @@ TEST_F(CalibrateTest, RegressedJacobianMatchesTheSimulatorsExactOne) {
 
 TEST_F(CalibrateTest, FailsClearlyWhenV1NeverReportsValidFeatures) {
   std::atomic<bool> stop{false};
-  std::thread v1([&] { fake_v1(*node_, stop, [](std::uint64_t) { return still_state(false); }); });
+  std::thread v1([&] { fake_v1(node(), stop, [](std::uint64_t) { return still_state(false); }); });
   auto& cal = calibrate({"--settle-steps", "2", "--timeout-s", "10"});
   const auto done = cal.wait(30s);
   stop = true;
@@ -186,7 +153,7 @@ TEST_F(CalibrateTest, FailsClearlyWhenV1NeverReportsValidFeatures) {
 TEST_F(CalibrateTest, FailsClearlyWhenTheFitIsRankDeficient) {
   // Valid features that never move: J_u regresses to zero, which has no pseudo-inverse.
   std::atomic<bool> stop{false};
-  std::thread v1([&] { fake_v1(*node_, stop, [](std::uint64_t) { return still_state(true); }); });
+  std::thread v1([&] { fake_v1(node(), stop, [](std::uint64_t) { return still_state(true); }); });
   auto& cal = calibrate({"--settle-steps", "2", "--drive-steps", "2", "--timeout-s", "10"});
   const auto done = cal.wait(30s);
   stop = true;
@@ -214,7 +181,7 @@ TEST_F(CalibrateTest, RefusesARunTheGatewaySaturated) {
         "gateway.log");
   std::atomic<bool> stop{false};
   std::thread v1([&] {
-    fake_v1(*node_, stop, [](std::uint64_t) { return still_state(true); }, /*through_gateway=*/true);
+    fake_v1(node(), stop, [](std::uint64_t) { return still_state(true); }, /*through_gateway=*/true);
   });
   auto& cal = calibrate({"--settle-steps", "2", "--timeout-s", "10", "--axes", "0,1,2,3,4,5"});
   const auto done = cal.wait(30s);
@@ -227,7 +194,7 @@ TEST_F(CalibrateTest, RefusesARunTheGatewaySaturated) {
 }
 
 TEST_F(CalibrateTest, ChecksItsOptions) {
-  auto& bad_out = start({bin("neuroservo"), "calibrate", "--out", (dir_ / "no/such/cal.yaml").string(),
+  auto& bad_out = start({bin("neuroservo"), "calibrate", "--out", (dir() / "no/such/cal.yaml").string(),
                          "--base", source("deploy/config/calibration.yaml")},
                         "bad_out.log");
   ASSERT_TRUE(bad_out.wait(20s));

@@ -12,7 +12,7 @@
 #include <fstream>
 #include <mutex>
 
-#include "../support/process.hpp"
+#include "../support/service_test.hpp"
 
 using neuroservo::testing::bin;
 using neuroservo::testing::Process;
@@ -23,46 +23,14 @@ using namespace std::chrono_literals;
 
 namespace {
 
-/// A domain id of this test process's own (tests run as separate processes under ctest).
-int test_domain() { return neuroservo::testing::test_domain(150); }
-
-class RigGatewayTest : public ::testing::Test {
+/// Rig, gateway and driver on this case's own domain (suite base 150).
+class RigGatewayTest : public neuroservo::testing::ServiceTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() / ("ns-it-" + std::to_string(getpid()));
-    fs::create_directories(dir_);
-    env_ = {{"NEUROSERVO_DOMAIN_ID", std::to_string(test_domain())},
-            {"NEUROSERVO_DDS_PARTICIPANT", "loopback"}};
-    node_ = std::make_unique<dds::Node>("test-observer", test_domain(),
-                                        dds::NodeOptions{"", "loopback"});
+  RigGatewayTest() : ServiceTest(150, "it") {}
+  /// Starts service `exe` with `config`, logging at debug level to dir()/<exe>.log.
+  Process& start_service(const std::string& exe, const std::string& config) {
+    return start({bin(exe), "--config", config, "--log-level", "debug"}, exe + ".log");
   }
-  void TearDown() override {
-    procs_.clear();  // SIGKILL what is left
-    node_.reset();
-    neuroservo::testing::clean_dds_shm(test_domain());
-    fs::remove_all(dir_);
-  }
-  std::string write(const std::string& name, const std::string& body) {
-    const auto p = (dir_ / name).string();
-    std::ofstream(p) << body;
-    return p;
-  }
-  Process& start(const std::string& exe, const std::string& config) {
-    procs_.push_back(std::make_unique<Process>(
-        std::vector<std::string>{bin(exe), "--config", config, "--log-level", "debug"}, env_,
-        (dir_ / (exe + ".log")).string()));
-    return *procs_.back();
-  }
-  std::string logs() {
-    std::string s;
-    for (auto& p : procs_) s += "----\n" + p->output();
-    return s;
-  }
-
-  fs::path dir_;
-  std::map<std::string, std::string> env_;
-  std::unique_ptr<dds::Node> node_;
-  std::vector<std::unique_ptr<Process>> procs_;
 };
 
 constexpr const char* kRigLockstep = R"(mode: lockstep
@@ -81,7 +49,7 @@ TEST_F(RigGatewayTest, LockstepFramesInOrderAndCommandsMoveObjectsTheRightWay) {
   std::vector<std::pair<std::uint32_t, std::uint32_t>> sizes;
   std::map<std::uint64_t, msg::RigTruth> truth;
   dds::Reader<msg::CameraPair> frames_reader(
-      *node_, msg::topic::kFrames, "frames", [&](const msg::CameraPair& f, const dds::SampleMeta&) {
+      node(), msg::topic::kFrames, "frames", [&](const msg::CameraPair& f, const dds::SampleMeta&) {
         std::lock_guard l(m);
         frame_steps.push_back(f.header().step());
         sizes.emplace_back(f.camera1().width(), f.camera1().height());
@@ -89,18 +57,18 @@ TEST_F(RigGatewayTest, LockstepFramesInOrderAndCommandsMoveObjectsTheRightWay) {
         EXPECT_EQ(f.camera2().camera(), 2u);
       });
   dds::Reader<msg::RigTruth> truth_reader(
-      *node_, msg::topic::kTruth, "state", [&](const msg::RigTruth& t, const dds::SampleMeta&) {
+      node(), msg::topic::kTruth, "state", [&](const msg::RigTruth& t, const dds::SampleMeta&) {
         std::lock_guard l(m);
         truth.emplace(t.header().step(), t);
       });
 
-  start("neuroservo-rig", write("rig.yaml", kRigLockstep));
-  start("neuroservo-gateway",
+  start_service("neuroservo-rig", write("rig.yaml", kRigLockstep));
+  start_service("neuroservo-gateway",
         write("gw.yaml", "deadline_s: 1.0\ninputs: [{name: pfc, topic: pfc/torque}]\n"));
   // The observer must see every step: wait until it is matched with the rig before driving.
   ASSERT_TRUE(truth_reader.wait_for_matched(1, 20s)) << logs();
   ASSERT_TRUE(frames_reader.wait_for_matched(1, 20s)) << logs();
-  auto& driver = start("neuroservo-driver",
+  auto& driver = start_service("neuroservo-driver",
                        write("drv.yaml",
                              "segments:\n"
                              "  - {steps: 30, tau: [200, 0, 0,  0, 0, 0,  0, 0, 0, 0]}\n"
@@ -160,20 +128,20 @@ TEST_F(RigGatewayTest, KillingTheDriverMakesTheGatewayStopTheMotion) {
   std::vector<std::pair<std::int64_t, msg::Command>> commands;  // receive time, command
   std::vector<msg::RigTruth> truth;
   dds::Reader<msg::Command> command_reader(
-      *node_, msg::topic::kCommand, "control", [&](const msg::Command& c, const dds::SampleMeta& meta) {
+      node(), msg::topic::kCommand, "control", [&](const msg::Command& c, const dds::SampleMeta& meta) {
         std::lock_guard l(m);
         commands.emplace_back(meta.receive_stamp_ns, c);
       });
   dds::Reader<msg::RigTruth> truth_reader(
-      *node_, msg::topic::kTruth, "state", [&](const msg::RigTruth& t, const dds::SampleMeta&) {
+      node(), msg::topic::kTruth, "state", [&](const msg::RigTruth& t, const dds::SampleMeta&) {
         std::lock_guard l(m);
         truth.push_back(t);
       });
-  start("neuroservo-rig", write("rig.yaml", "mode: realtime\nperiod_s: 0.1\nframes: false\n"));
-  start("neuroservo-gateway", write("gw.yaml", "deadline_s: 0.15\ninputs: [{name: pfc, topic: pfc/torque}]\n"));
+  start_service("neuroservo-rig", write("rig.yaml", "mode: realtime\nperiod_s: 0.1\nframes: false\n"));
+  start_service("neuroservo-gateway", write("gw.yaml", "deadline_s: 0.15\ninputs: [{name: pfc, topic: pfc/torque}]\n"));
   ASSERT_TRUE(truth_reader.wait_for_matched(1, 20s)) << logs();
   ASSERT_TRUE(command_reader.wait_for_matched(1, 20s)) << logs();
-  auto& driver = start("neuroservo-driver",
+  auto& driver = start_service("neuroservo-driver",
                        write("drv.yaml", "segments: [{steps: 100000, tau: [300, 0, 0, 0, 0, 0, 0, 0, 0, 0]}]\n"));
   // Let it drive for a while: until the gateway itself has commanded 10 drive steps. (Not the
   // driver's torques as this observer sees them: on a loaded host either reader may match the

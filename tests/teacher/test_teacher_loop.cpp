@@ -18,7 +18,7 @@
 #include <neuroservo/evaluation/config.hpp>
 #include <neuroservo/sim/truth_distance.hpp>
 
-#include "../support/process.hpp"
+#include "../support/service_test.hpp"
 
 using neuroservo::testing::bin;
 using neuroservo::testing::Process;
@@ -30,77 +30,68 @@ using namespace std::chrono_literals;
 
 namespace {
 
-int test_domain() { return neuroservo::testing::test_domain(80); }
+/// The teacher deployment on this case's own domain (suite base 80).
+class TeacherLoop : public neuroservo::testing::ServiceTest {
+ protected:
+  TeacherLoop() : ServiceTest(80, "teacher") {}
+};
 
 /// Enough for the default scenario to reach its goal (it does in 140 steps: README); the monitor
 /// ends the episode there.
 constexpr int kSteps = 220;
 
-TEST(TeacherLoop, ApproachesGoalWithoutCollision) {
-  const fs::path dir = fs::temp_directory_path() / ("ns-teacher-" + std::to_string(getpid()));
-  fs::create_directories(dir);
-  const std::map<std::string, std::string> env = {
-      {"NEUROSERVO_DOMAIN_ID", std::to_string(test_domain())},
-      {"NEUROSERVO_DDS_PARTICIPANT", "loopback"}};
+TEST_F(TeacherLoop, ApproachesGoalWithoutCollision) {
   const std::string cfg = source("deploy/config/teacher/");
-  const std::string summary = (dir / "summary.json").string();
-  {
-    std::ofstream(dir / "monitor.yaml") << "max_steps: " << kSteps << "\nsummary: " << summary
-                                        << "\n";
-  }
-  auto observer = std::make_unique<dds::Node>("test-observer", test_domain(),
-                                              dds::NodeOptions{"", "loopback"});
+  const std::string summary = (dir() / "summary.json").string();
+  const std::string monitor_cfg =
+      write("monitor.yaml", "max_steps: " + std::to_string(kSteps) + "\nsummary: " + summary + "\n");
   std::mutex mutex;
   std::map<std::uint64_t, msg::RigTruth> truth;
   std::optional<msg::Goal> goal;
-  dds::Reader<msg::RigTruth> truth_reader(*observer, msg::topic::kTruth, "state",
+  dds::Reader<msg::RigTruth> truth_reader(node(), msg::topic::kTruth, "state",
                                           [&](const msg::RigTruth& t, const dds::SampleMeta&) {
                                             std::lock_guard lock(mutex);
                                             truth[t.header().step()] = t;
                                           });
-  dds::Reader<msg::Goal> goal_reader(*observer, msg::topic::kGoal, "latched",
+  dds::Reader<msg::Goal> goal_reader(node(), msg::topic::kGoal, "latched",
                                      [&](const msg::Goal& g, const dds::SampleMeta&) {
                                        std::lock_guard lock(mutex);
                                        goal = g;
                                      });
-  std::vector<std::unique_ptr<Process>> procs;
-  auto start = [&](const std::string& exe, std::vector<std::string> args) {
+  int started = 0;
+  auto service = [&](const std::string& exe, std::vector<std::string> args) -> Process& {
     std::vector<std::string> argv{bin(exe)};
     argv.insert(argv.end(), args.begin(), args.end());
-    procs.push_back(std::make_unique<Process>(argv, env, (dir / (exe + std::to_string(procs.size()) +
-                                                                 ".log")).string()));
-    return procs.back().get();
+    return start(argv, exe + std::to_string(started++) + ".log");
   };
-  Process* monitor = start("neuroservo-episode-monitor", {"--config", (dir / "monitor.yaml").string()});
-  start("neuroservo-gateway", {"--config", cfg + "gateway.yaml"});
-  start("neuroservo-v1", {"--config", cfg + "v1.yaml"});
-  start("neuroservo-vh", {"--config", cfg + "vh.yaml"});
+  Process& monitor = service("neuroservo-episode-monitor", {"--config", monitor_cfg});
+  service("neuroservo-gateway", {"--config", cfg + "gateway.yaml"});
+  service("neuroservo-v1", {"--config", cfg + "v1.yaml"});
+  service("neuroservo-vh", {"--config", cfg + "vh.yaml"});
   for (int m = 0; m < 3; ++m)
-    start("neuroservo-pfc_predict", {"--config", cfg + "pfc_predict.yaml", "--member", std::to_string(m)});
-  start("neuroservo-pfc_summary", {"--config", cfg + "pfc_summary.yaml"});
-  start("neuroservo-pfc_plan", {"--config", cfg + "pfc_plan.yaml"});
-  start("neuroservo-cerebellum", {"--config", cfg + "cerebellum.yaml"});
+    service("neuroservo-pfc_predict", {"--config", cfg + "pfc_predict.yaml", "--member", std::to_string(m)});
+  service("neuroservo-pfc_summary", {"--config", cfg + "pfc_summary.yaml"});
+  service("neuroservo-pfc_plan", {"--config", cfg + "pfc_plan.yaml"});
+  service("neuroservo-cerebellum", {"--config", cfg + "cerebellum.yaml"});
   std::this_thread::sleep_for(1s);
   // The rig starts stepping only once pfc_plan, the cerebellum, the monitor and this observer hold
   // the goal, and the monitor and this observer read rig/truth.
-  start("neuroservo-rig",
-        {"--config", cfg + "rig.yaml", "--wait-goal-readers", "4", "--wait-readers", "2"});
+  service("neuroservo-rig",
+          {"--config", cfg + "rig.yaml", "--wait-goal-readers", "4", "--wait-readers", "2"});
 
-  const auto status = monitor->wait(200s);
+  const auto status = monitor.wait(200s);
   // Stop every service (SIGTERM: each logs its totals, pfc_plan how many steps it planned
   // without prediction) and the readers before looking at what they published: a callback
   // blocked on `mutex` would deadlock the reader's destruction.
-  for (auto& p : procs) p->signal(SIGTERM);
-  for (auto& p : procs) p->wait(10s);
-  std::string logs;
-  for (auto& p : procs) logs += "----\n" + p->output();
+  stop_all(SIGTERM, 10s);
+  const std::string all_logs = logs();
   truth_reader = {};
   goal_reader = {};
-  ASSERT_TRUE(status.has_value()) << "episode did not end\n" << logs;
+  ASSERT_TRUE(status.has_value()) << "episode did not end\n" << all_logs;
 
   std::lock_guard lock(mutex);
-  ASSERT_TRUE(goal.has_value()) << logs;
-  ASSERT_GE(truth.size(), 20u) << logs;
+  ASSERT_TRUE(goal.has_value()) << all_logs;
+  ASSERT_GE(truth.size(), 20u) << all_logs;
   auto goal_error = [&](const msg::RigTruth& t) {
     double e = 0;
     for (int i = 0; i < 8; ++i) e = std::max(e, std::abs(goal->x_d()[i] - t.x()[i]));
@@ -114,10 +105,10 @@ TEST(TeacherLoop, ApproachesGoalWithoutCollision) {
     r_min = std::min(r_min, t.r());
   }
   EXPECT_GT(r_min, 0.0);
-  EXPECT_LT(e1, 0.05 * e0) << "max |x_d - x| " << e0 << " -> " << e1 << " px\n" << logs;
+  EXPECT_LT(e1, 0.05 * e0) << "max |x_d - x| " << e0 << " -> " << e1 << " px\n" << all_logs;
 
   std::ifstream in(summary);
-  ASSERT_TRUE(in) << logs;
+  ASSERT_TRUE(in) << all_logs;
   const auto j = nlohmann::json::parse(in);
   EXPECT_EQ(j["collisions"].get<int>(), 0);
   EXPECT_TRUE(j["goal_reached"].get<bool>()) << j.dump();
@@ -147,18 +138,18 @@ TEST(TeacherLoop, ApproachesGoalWithoutCollision) {
     // step planned with prediction and with the goal, and no gateway safe stop (a deadline missed
     // on a loaded host).
     std::string parted;
-    if (logs.find("(0 without prediction") == std::string::npos)
+    if (all_logs.find("(0 without prediction") == std::string::npos)
       parted = "pfc_plan planned some steps without prediction";
-    else if (logs.find("no task/goal yet") != std::string::npos)
+    else if (all_logs.find("no task/goal yet") != std::string::npos)
       parted = "pfc_plan planned some steps without the goal";
-    else if (logs.find("safe stops 0,") == std::string::npos)
+    else if (all_logs.find("safe stops 0,") == std::string::npos)
       parted = "the gateway made safe stops";
     if (parted.empty()) {
       int compared = 0;
       for (const auto& rec : in_process.trace) {
         const auto it = truth.find(rec.k);
         if (it == truth.end()) continue;
-        ASSERT_NEAR(it->second.r(), rec.r, 1e-6) << "step " << rec.k << "\n" << logs;
+        ASSERT_NEAR(it->second.r(), rec.r, 1e-6) << "step " << rec.k << "\n" << all_logs;
         ++compared;
       }
       // Every in-process step (it stops at the goal; the rig may step on until it is stopped)
@@ -170,11 +161,6 @@ TEST(TeacherLoop, ApproachesGoalWithoutCollision) {
       std::cout << parted << " (loaded host): trajectories not compared\n";
     }
   }
-
-  procs.clear();
-  observer.reset();
-  neuroservo::testing::clean_dds_shm(test_domain());
-  fs::remove_all(dir);
 }
 
 }  // namespace
