@@ -31,9 +31,11 @@ struct LaunchFile {
   std::string path;
 };
 
+/// A service that says "started" once its TERM trap is set (so a test that waits for "started"
+/// before sending SIGTERM cannot kill it before the trap exists), then sleeps until TERM.
 const char* kSleeper =
     "    exec: /bin/sh\n"
-    "    args: [-c, \"echo started; trap 'echo got TERM; exit 0' TERM; while true; do sleep 0.05; "
+    "    args: [-c, \"trap 'echo got TERM; exit 0' TERM; echo started; while true; do sleep 0.05; "
     "done\"]\n";
 
 }  // namespace
@@ -90,7 +92,8 @@ TEST(Launch, SigtermStopsEveryServiceCleanly) {
   for (int i = 0; i < 200 && (f.log("one").empty() || f.log("two").empty()); ++i) {
     std::this_thread::sleep_for(20ms);
   }
-  ASSERT_FALSE(f.log("one").empty());
+  ASSERT_NE(f.log("one").find("started"), std::string::npos);
+  ASSERT_NE(f.log("two").find("started"), std::string::npos);
   p.signal(SIGTERM);
   ASSERT_TRUE(p.wait(20s)) << p.output();
   EXPECT_EQ(p.exit_code(), 0) << p.output();
