@@ -27,6 +27,7 @@
 #include <vector>
 
 #include "neuroservo/control/gains.hpp"
+#include "neuroservo/evaluation/exact_calibration.hpp"
 #include "neuroservo/control/saturation.hpp"
 #include "neuroservo/regions/calibration.hpp"
 #include "neuroservo/regions/cerebellum.hpp"
@@ -102,17 +103,7 @@ int main(int argc, char** argv) {
   for (auto& c : rig_cfg.cameras) c.downscale = downscale;
   sim::Rig rig(rig_cfg);
   rig.set_closest_distance(sim::certified_closest_distance());
-  regions::Calibration cal;
-  {
-    const sim::Truth t = rig.truth();
-    cal.J_u = t.J_u;
-    cal.J_alpha = t.J_alpha;
-    for (int o = 0; o < 2; ++o) {
-      cal.radius_um[o] = rig.object(o).radius_um;
-      cal.length_um[o] = rig.object(o).length_um;
-      cal.v0_px[o] = rig.camera(o).principal_point().y();
-    }
-  }
+  regions::Calibration cal = evaluation::exact_calibration(rig);
   if (!cal_file.empty()) cal = regions::load_calibration(cal_file);
   sim::SamplerConfig sc_cfg;
   sc_cfg.seed = seed;

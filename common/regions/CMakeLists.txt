@@ -8,8 +8,3 @@ neuroservo_library(regions
   PRIVATE_DEPS yaml-cpp)
 target_compile_definitions(neuroservo_regions PRIVATE
   NEUROSERVO_REGIONS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-
-# Stand-in calibration from the simulator's exact model (until `neuroservo calibrate` exists).
-add_executable(neuroservo-calibration-from-sim src/calibration_from_sim.cpp)
-target_link_libraries(neuroservo-calibration-from-sim PRIVATE neuroservo::regions neuroservo::sim
-                      CLI11::CLI11 yaml-cpp)

@@ -150,7 +150,7 @@ TEST(Cerebellum, RepulsionIncreasesDistance) {
   p.repulsion = gains().repulsion_params();
   regions::CerebellumTeacher cb(p);
   const double dt = p.repulsion.dt;
-  for (const Eigen::Vector3d s0 : {Eigen::Vector3d(300, 0, 0), Eigen::Vector3d(-50, 120, 80),
+  for (const Eigen::Vector3d& s0 : {Eigen::Vector3d(300, 0, 0), Eigen::Vector3d(-50, 120, 80),
                                    Eigen::Vector3d(0, 0, -10)}) {
     cb.reset();
     Eigen::Vector3d s = s0;

@@ -29,6 +29,7 @@
 #include "command.hpp"
 #include "neuroservo/control/gains.hpp"
 #include "neuroservo/control/saturation.hpp"
+#include "neuroservo/evaluation/exact_calibration.hpp"
 #include "neuroservo/geometry/spherical.hpp"
 #include "neuroservo/regions/calibration.hpp"
 #include "neuroservo/regions/cerebellum.hpp"
@@ -258,16 +259,7 @@ void load_rig(Context& c) {
   e << node;
   c.rig_yaml = e.c_str();
 
-  const sim::Rig rig(c.rig_cfg);
-  const sim::Truth t = rig.truth();
-  c.calibration.J_u = t.J_u;
-  c.calibration.J_alpha = t.J_alpha;
-  for (int o = 0; o < 2; ++o) {
-    c.calibration.radius_um[o] = rig.object(o).radius_um;
-    c.calibration.length_um[o] = rig.object(o).length_um;
-    c.calibration.v0_px[o] = rig.camera(o).principal_point().y();
-  }
-  c.calibration.source = "simulator model (exact)";
+  c.calibration = evaluation::exact_calibration(sim::Rig(c.rig_cfg));
 }
 
 /// Seed of a sub-stream (module, purpose) derived from --seed, so the sets do not share draws and

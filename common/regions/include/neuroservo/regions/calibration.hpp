@@ -3,8 +3,9 @@
 /// What the brain regions know about the rig's optics (SPEC §3 "Image Jacobians"): ᶜᵘJ_w (4×3,
 /// px of the published frames per µm), ᶜᵅJ_w per object (2×2, rad/rad), the objects' radii and
 /// lengths, and each camera's principal-point row (vision::resolve_identities needs it). Written by
-/// `neuroservo calibrate` on a rig, or from the simulator's exact model
-/// (neuroservo-calibration-from-sim) until that exists. YAML via yaml-cpp.
+/// `neuroservo calibrate`, on a real rig as on the simulated one (deploy/config/calibration.yaml is
+/// such a run); evaluation::exact_calibration gives the simulator's exact values for training
+/// labels and benches. YAML via yaml-cpp.
 #include <Eigen/Core>
 #include <array>
 #include <iosfwd>
