@@ -360,6 +360,56 @@ TEST(Planning, PredictedIntrusionPushesApartAndIsDeterministic) {
   EXPECT_THROW(plan.step(5, bad, x, std::nullopt), std::invalid_argument);
 }
 
+TEST(Planning, TangentialAttractionDropsOnlyTheApproachNearTheOther) {
+  sim::Rig rig(rig_config());
+  const Eigen::Vector3d dir = Eigen::Vector3d(1, 2, -0.5).normalized();  // ŝ = (p_b − p_a)/r
+  const Eigen::Vector3d side = dir.cross(Eigen::Vector3d::UnitZ()).normalized();
+  // Goal: a moves toward b along ŝ and sideways, b toward a along −ŝ.
+  sim::Rig at_goal(rig_config());
+  for (int o = 0; o < 2; ++o) {
+    sim::Pose g = rig.pose(o);
+    g.position_um += o == 0 ? Eigen::Vector3d(200 * dir + 150 * side) : Eigen::Vector3d(-200 * dir);
+    at_goal.set_pose(o, g);
+  }
+  const Vec12 x = rig.state_x(), x_d = at_goal.state_x();
+  regions::SummaryOut s;
+  s.step = 0;
+  s.members = 3;
+  s.horizon = 3;
+  s.sigma = {2.0, 5.0, 40.0};
+  auto plan_with = [&](const std::string& mode, double r) {
+    regions::PlanningTeacher::Params p;
+    p.gains = gains();
+    p.boundary_attraction = mode;
+    regions::PlanningTeacher plan(calibration_of(rig), p);
+    s.mean = {dir * r, dir * r, dir * r};
+    return plan.step(0, x, x_d, s);
+  };
+  // Near (r̄ = 450 µm, within s_T + boundary_band_um = 500; no predicted intrusion yet).
+  const auto full = plan_with("full", 450), tan = plan_with("tangential", 450);
+  ASSERT_EQ(full.tau_p2.norm(), 0.0);
+  EXPECT_GT(full.tau_p1.segment<3>(0).dot(dir), 1.0);    // full: a drives toward b
+  EXPECT_LT(full.tau_p1.segment<3>(3).dot(dir), -1.0);   // and b toward a
+  EXPECT_NEAR(tan.tau_p1.segment<3>(0).dot(dir), 0.0, 1e-9);  // tangential: neither does
+  EXPECT_NEAR(tan.tau_p1.segment<3>(3).dot(dir), 0.0, 1e-9);
+  // What is left is the full attraction's part across ŝ, and the rotations as they were.
+  const auto across = [&](const Eigen::Vector3d& v) { return Eigen::Vector3d(v - v.dot(dir) * dir); };
+  EXPECT_LT((tan.tau_p1.segment<3>(0) - across(full.tau_p1.segment<3>(0))).norm(), 1e-9);
+  EXPECT_GT(tan.tau_p1.segment<3>(0).dot(side), 1.0);  // a still slides sideways to its goal
+  EXPECT_LT((tan.tau_p1.segment<3>(3) - across(full.tau_p1.segment<3>(3))).norm(), 1e-9);
+  EXPECT_LT((tan.tau_p1.tail<4>() - full.tau_p1.tail<4>()).norm(), 1e-12);
+  // Far from the other (r̄ = 900 µm): the full attraction.
+  EXPECT_LT((plan_with("tangential", 900).tau_p1 - plan_with("full", 900).tau_p1).norm(), 1e-12);
+  // Bad values are refused.
+  regions::PlanningTeacher::Params p;
+  p.gains = gains();
+  p.boundary_attraction = "sideways";
+  EXPECT_THROW(regions::PlanningTeacher(calibration_of(rig), p), std::invalid_argument);
+  p.boundary_attraction = "tangential";
+  p.boundary_band_um = -1;
+  EXPECT_THROW(regions::PlanningTeacher(calibration_of(rig), p), std::invalid_argument);
+}
+
 // ---------------------------------------------------------------- vh
 TEST(HighVisualCortex, MatchesRigTruthOnExactFeatures) {
   const sim::RigConfig cfg = rig_config();

@@ -36,7 +36,7 @@ class TeacherLoop : public neuroservo::testing::ServiceTest {
   TeacherLoop() : ServiceTest(80, "teacher") {}
 };
 
-/// Enough for the default scenario to reach its goal (it does in 140 steps: README); the monitor
+/// Enough for the default scenario to reach its goal (it does in 103 steps: README); the monitor
 /// ends the episode there.
 constexpr int kSteps = 220;
 

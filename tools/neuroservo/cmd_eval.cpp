@@ -54,6 +54,8 @@ struct Options {
   std::string blind_policy;   ///< PlanningTeacher::Params::blind_policy
   int stall_steps = -1;       ///< PlanningTeacher::Params::stall_steps
   std::string retreat_along;  ///< PlanningTeacher::Params::retreat_along
+  std::string boundary_attraction;  ///< PlanningTeacher::Params::boundary_attraction
+  double boundary_band_um = -1;     ///< PlanningTeacher::Params::boundary_band_um
   std::string hidden_motion;  ///< VisualCortexTeacher::Params::hidden_motion
   double gate_px = -1;        ///< VisualCortexTeacher::Params::gate_px
   bool traces = true;
@@ -116,6 +118,8 @@ int run_avoidance(const Options& o) {
   if (!o.blind_policy.empty()) lc.planner.blind_policy = o.blind_policy;
   if (o.stall_steps >= 0) lc.planner.stall_steps = o.stall_steps;
   if (!o.retreat_along.empty()) lc.planner.retreat_along = o.retreat_along;
+  if (!o.boundary_attraction.empty()) lc.planner.boundary_attraction = o.boundary_attraction;
+  if (o.boundary_band_um >= 0) lc.planner.boundary_band_um = o.boundary_band_um;
   if (!o.hidden_motion.empty()) lc.v1.hidden_motion = o.hidden_motion;
   if (o.gate_px >= 0) lc.v1.gate_px = o.gate_px;
   lc.record_trace = o.traces;
@@ -228,6 +232,8 @@ int run_avoidance(const Options& o) {
                  {"retreat_drive", lc.planner.retreat_drive},
                  {"max_retreats", lc.planner.max_retreats},
                  {"retreat_along", lc.planner.retreat_along},
+                 {"boundary_attraction", lc.planner.boundary_attraction},
+                 {"boundary_band_um", lc.planner.boundary_band_um},
                  {"max_blind_steps", lc.planner.max_blind_steps},
                  {"crossing_fraction", sc.crossing_fraction}};
   int crossing = 0;
@@ -361,6 +367,13 @@ static neuroservo::cli::Registration reg{
                      "pfc_plan's retreat_along: direction of a stall retreat (planning.hpp). "
                      "Default: the --pfc-plan file's")
           ->check(CLI::IsMember({"s", "both_views"}));
+      av->add_option("--boundary-attraction", opt->boundary_attraction,
+                     "pfc_plan's boundary_attraction: the attraction near the other object "
+                     "(planning.hpp). Default: the --pfc-plan file's")
+          ->check(CLI::IsMember({"full", "tangential"}));
+      av->add_option("--boundary-band-um", opt->boundary_band_um,
+                     "pfc_plan's boundary_band_um. Default: the --pfc-plan file's")
+          ->check(CLI::Range(0.0, 1e6));
       av->add_option("--max-blind-steps", opt->max_blind_steps,
                      "pfc_plan's max_blind_steps. Default: the --pfc-plan file's")
           ->check(CLI::Range(0, 10000));

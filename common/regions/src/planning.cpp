@@ -72,6 +72,12 @@ void PlanningTeacher::set_params(const Params& params) {
   if (params.retreat_along != "s" && params.retreat_along != "both_views")
     throw std::invalid_argument("PlanningTeacher::Params.retreat_along must be one of [s, "
                                 "both_views], got '" + params.retreat_along + "'");
+  if (params.boundary_attraction != "full" && params.boundary_attraction != "tangential")
+    throw std::invalid_argument("PlanningTeacher::Params.boundary_attraction must be one of [full, "
+                                "tangential], got '" + params.boundary_attraction + "'");
+  if (!(params.boundary_band_um >= 0) || !std::isfinite(params.boundary_band_um))
+    throw std::invalid_argument("PlanningTeacher::Params.boundary_band_um must be finite and >= 0, "
+                                "got " + std::to_string(params.boundary_band_um));
   if (params.max_retreats < 0 || params.max_retreats > 10000)
     throw std::invalid_argument("PlanningTeacher::Params.max_retreats must be in [0, 10000], got " +
                                 std::to_string(params.max_retreats));
@@ -222,6 +228,28 @@ control::PlannerOutput PlanningTeacher::step(std::uint64_t k, const Eigen::Matri
     const Eigen::Vector3d away = params_.R_m.inverse() * (params_.retreat_drive * dir);
     out.tau_p1.segment<3>(0) = -away;
     out.tau_p1.segment<3>(3) = away;
+  }
+  // Params::boundary_attraction: near the other object, no attraction toward it.
+  if (!retreating_ && params_.boundary_attraction == "tangential" && summary &&
+      summary->members > 0 && !summary->mean.empty() && summary->mean[0].allFinite() &&
+      summary->mean[0].norm() > 0) {
+    bool near = false;
+    for (const auto& m : summary->mean)
+      near = near || (m.allFinite() && m.norm() <= params_.s_T + params_.boundary_band_um);
+    if (near) {
+      // s = p_b − p_a: a approaches b along +ŝ, b approaches a along −ŝ (Cartesian frame).
+      const Eigen::Vector3d s_hat = summary->mean[0].normalized();
+      const Eigen::Matrix3d R_inv = params_.R_m.inverse();
+      for (int o = 0; o < 2; ++o) {
+        const Eigen::Vector3d toward = o == 0 ? s_hat : Eigen::Vector3d(-s_hat);
+        Eigen::Vector3d c = params_.R_m * out.tau_p1.segment<3>(3 * o);
+        const double in = c.dot(toward);
+        if (in > 0) {
+          c -= in * toward;
+          out.tau_p1.segment<3>(3 * o) = R_inv * c;
+        }
+      }
+    }
   }
   blind_by_step_[k] = blind;
   while (blind_by_step_.size() > 8) blind_by_step_.erase(blind_by_step_.begin());

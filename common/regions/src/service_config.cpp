@@ -110,6 +110,9 @@ PlanningServiceConfig load_planning_config(io::ConfigReader& cfg) {
   p.retreat_drive = cfg.get_in("retreat_drive", p.retreat_drive, 0, 1e6);
   p.max_retreats = static_cast<int>(cfg.get_in("max_retreats", p.max_retreats, 0, 10000));
   p.retreat_along = cfg.get_choice("retreat_along", p.retreat_along, {"s", "both_views"});
+  p.boundary_attraction =
+      cfg.get_choice("boundary_attraction", p.boundary_attraction, {"full", "tangential"});
+  p.boundary_band_um = cfg.get_in("boundary_band_um", p.boundary_band_um, 0, 1e6);
   cfg.finish();
   return out;
 }

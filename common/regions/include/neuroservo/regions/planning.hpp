@@ -91,6 +91,19 @@ class PlanningTeacher {
     /// features` (seed 1, 40 episodes) the predictive loop then intruded deeper than the baseline
     /// (mean 253 vs 206 µm); "priority" with the same gains gave 134 µm (docs/evaluation.md).
     std::string saturation = "priority";
+    /// The attraction near the other object:
+    ///  - "full": eq. 16 as it is;
+    ///  - "tangential" (default): while the prediction summary's r̄_{t+j} of some j is within s_T +
+    ///    boundary_band_um, each object's translational attraction loses its component toward
+    ///    the other along s̄_{t+1} (the rest, tangential to the distance, is kept): the objects
+    ///    slide past each other along s_T instead of being driven into it and repelled in turn.
+    /// Why: with "full", the saturated attraction and the predictive repulsion take the whole
+    /// budget in turn, and r runs a limit cycle along s_T. Measured over 80 episodes
+    /// (docs/evaluation.md), "tangential" cut the mean deepest intrusion from 28.5 to 1.5 µm
+    /// (features) and from 31.3 to 4.5 µm (vision), with 18 % fewer steps to the goal.
+    /// boundary_band_um finite and >= 0.
+    std::string boundary_attraction = "tangential";
+    double boundary_band_um = 100.0;
   };
   /// Throws std::invalid_argument naming the bad parameter.
   PlanningTeacher(const Calibration& calibration, const Params& params);

@@ -86,6 +86,8 @@ PredictionSummary::Params load_prediction_summary_config(io::ConfigReader& cfg);
 ///   retreat_drive: 500     drive of each object while retreating, in [0, 1e6]
 ///   max_retreats: 6        retreats in a row before both objects are seen again
 ///   retreat_along: s       retreat direction: s | both_views
+///   boundary_attraction: tangential  attraction near the other object: tangential | full
+///   boundary_band_um: 100  ... within s_T + this of a predicted distance, in [0, 1e6]
 /// (PlanningTeacher::Params says what each does.)
 struct PlanningServiceConfig {
   Calibration calibration;
