@@ -1,6 +1,7 @@
-# Unit tests of neuroservo::regions (the teachers), against the simulated rig in-process.
-if(TARGET neuroservo_regions)
+# Unit tests of neuroservo::regions (the teachers), against the simulated rig in-process (its
+# exact calibration from neuroservo::evaluation).
+if(TARGET neuroservo_evaluation)
   neuroservo_test(test_regions
     SOURCES test_regions.cpp
-    DEPS neuroservo::regions neuroservo::sim yaml-cpp)
+    DEPS neuroservo::regions neuroservo::sim neuroservo::evaluation yaml-cpp)
 endif()

@@ -1,6 +1,7 @@
 // Tests of the teacher regions: signs (repulsion increases r, attraction reduces |x_d − x| on the
 // simulated rig), predictor exactness, summary statistics, gating, re-published steps, vh against
 // the rig's certified truth distance, v1 against the rig's exact features.
+#include <neuroservo/evaluation/exact_calibration.hpp>
 #include <neuroservo/regions/calibration.hpp>
 #include <neuroservo/regions/cerebellum.hpp>
 #include <neuroservo/regions/high_visual_cortex.hpp>
@@ -36,19 +37,7 @@ sim::RigConfig rig_config(double downscale = 4.0) {
   return cfg;
 }
 
-Calibration calibration_of(const sim::Rig& rig) {
-  const sim::Truth t = rig.truth();
-  Calibration c;
-  c.J_u = t.J_u;
-  c.J_alpha = t.J_alpha;
-  for (int o = 0; o < 2; ++o) {
-    c.radius_um[o] = rig.object(o).radius_um;
-    c.length_um[o] = rig.object(o).length_um;
-    c.v0_px[o] = rig.camera(o).principal_point().y();
-  }
-  c.source = "test";
-  return c;
-}
+Calibration calibration_of(const sim::Rig& rig) { return evaluation::exact_calibration(rig, "test"); }
 
 std::string message_of(const std::function<void()>& f) {
   try {

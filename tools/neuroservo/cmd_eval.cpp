@@ -27,6 +27,8 @@
 #include "neuroservo/evaluation/report.hpp"
 #include "neuroservo/io/runtime.hpp"
 #include "neuroservo/regions/calibration.hpp"
+#include "neuroservo/regions/planning.hpp"
+#include "neuroservo/regions/visual_cortex.hpp"
 #include "neuroservo/sim/scenario.hpp"
 #include "neuroservo/sim/truth_distance.hpp"
 #include <opencv2/core.hpp>
@@ -35,6 +37,9 @@ namespace {
 
 using namespace neuroservo;
 namespace fs = std::filesystem;
+
+using Planner = regions::PlanningTeacher::Params;
+using V1 = regions::VisualCortexTeacher::Params;
 
 constexpr const char* kGenerator = "neuroservo eval avoidance 1";
 
@@ -354,11 +359,11 @@ static neuroservo::cli::Registration reg{
                      "pfc_plan's saturation: how it bounds attraction + predictive repulsion "
                      "(eq. 19; regions/planning.hpp; joint: the paper's sat(tau_p1 + tau_p2)). "
                      "Default: the --pfc-plan file's")
-          ->check(CLI::IsMember({"priority", "attraction_first", "joint"}));
+          ->check(CLI::IsMember(Planner::kSaturationValues));
       av->add_option("--blind-policy", opt->blind_policy,
                      "pfc_plan's blind_policy: attraction for an object some camera does not see "
                      "(planning.hpp). Default: the --pfc-plan file's")
-          ->check(CLI::IsMember({"observed", "suspend"}));
+          ->check(CLI::IsMember(Planner::kBlindPolicyValues));
       av->add_option("--stall-steps", opt->stall_steps,
                      "pfc_plan's stall_steps: retreat when an object is seen by no camera longer "
                      "(0: never). Default: the --pfc-plan file's")
@@ -366,11 +371,11 @@ static neuroservo::cli::Registration reg{
       av->add_option("--retreat-along", opt->retreat_along,
                      "pfc_plan's retreat_along: direction of a stall retreat (planning.hpp). "
                      "Default: the --pfc-plan file's")
-          ->check(CLI::IsMember({"s", "both_views"}));
+          ->check(CLI::IsMember(Planner::kRetreatAlongValues));
       av->add_option("--boundary-attraction", opt->boundary_attraction,
                      "pfc_plan's boundary_attraction: the attraction near the other object "
                      "(planning.hpp). Default: the --pfc-plan file's")
-          ->check(CLI::IsMember({"full", "tangential"}));
+          ->check(CLI::IsMember(Planner::kBoundaryAttractionValues));
       av->add_option("--boundary-band-um", opt->boundary_band_um,
                      "pfc_plan's boundary_band_um. Default: the --pfc-plan file's")
           ->check(CLI::Range(0.0, 1e6));
@@ -384,7 +389,7 @@ static neuroservo::cli::Registration reg{
       av->add_option("--v1-hidden-motion", opt->hidden_motion,
                      "V1's hidden_motion: how it moves a view it cannot see "
                      "(regions/visual_cortex.hpp). Default: the --v1 file's")
-          ->check(CLI::IsMember({"other_view", "velocity"}));
+          ->check(CLI::IsMember(V1::kHiddenMotionValues));
       av->add_flag("!--no-traces", opt->traces, "Do not write the per-step CSV traces");
       av->add_flag("--force", opt->force, "Overwrite an existing DIR/summary.json");
       return [opt, av] {

@@ -22,6 +22,11 @@ std::string read_text(const std::string& path) {
   return ss.str();
 }
 
+/// A config file's reader, from one read of the file (std::runtime_error when it cannot be read).
+io::ConfigReader reader_of(const std::string& path) {
+  return io::ConfigReader::from_string(read_text(path), path);
+}
+
 }  // namespace
 
 LoopFiles LoopFiles::relative_to(const std::string& dir) const {
@@ -36,8 +41,7 @@ LoopFiles LoopFiles::relative_to(const std::string& dir) const {
 DeploymentConfig load_deployment(const LoopFiles& files) {
   DeploymentConfig out;
   LoopConfig& lc = out.loop;
-  read_text(files.rig);
-  io::ConfigReader reader = io::ConfigReader::from_file(files.rig);
+  io::ConfigReader reader = reader_of(files.rig);
   const rig::RigServiceConfig rc = rig::load_rig_service_config(reader);
   lc.period_s = rc.period_s;
   lc.render_seed = rc.seed;
@@ -48,30 +52,23 @@ DeploymentConfig load_deployment(const LoopFiles& files) {
   out.scenario.s_T_um = lc.s_T;
   out.episode = rc.episode;
 
-  read_text(files.gateway);
-  io::ConfigReader gateway_reader = io::ConfigReader::from_file(files.gateway);
+  io::ConfigReader gateway_reader = reader_of(files.gateway);
   lc.axis_max = gateway::load_params(gateway_reader).axis_max;  // τ_max comes from the task
   read_text(files.calibration);
   lc.calibration = regions::load_calibration(files.calibration);
   lc.gains = control::parse_gains(read_text(files.gains), files.gains);
 
-  read_text(files.v1);
-  io::ConfigReader v1_reader = io::ConfigReader::from_file(files.v1);
+  io::ConfigReader v1_reader = reader_of(files.v1);
   lc.v1 = regions::load_visual_cortex_config(v1_reader).params;
-  read_text(files.vh);
-  io::ConfigReader vh_reader = io::ConfigReader::from_file(files.vh);
+  io::ConfigReader vh_reader = reader_of(files.vh);
   lc.vh = regions::load_high_visual_cortex_config(vh_reader).params;
-  read_text(files.pfc_plan);
-  io::ConfigReader plan_reader = io::ConfigReader::from_file(files.pfc_plan);
+  io::ConfigReader plan_reader = reader_of(files.pfc_plan);
   lc.planner = regions::load_planning_config(plan_reader).params;
-  read_text(files.pfc_predict);
-  io::ConfigReader predict_reader = io::ConfigReader::from_file(files.pfc_predict);
+  io::ConfigReader predict_reader = reader_of(files.pfc_predict);
   lc.predictor = regions::load_prediction_member_config(predict_reader);
-  read_text(files.pfc_summary);
-  io::ConfigReader summary_reader = io::ConfigReader::from_file(files.pfc_summary);
+  io::ConfigReader summary_reader = reader_of(files.pfc_summary);
   lc.summary = regions::load_prediction_summary_config(summary_reader);
-  read_text(files.episode_monitor);
-  io::ConfigReader monitor_reader = io::ConfigReader::from_file(files.episode_monitor);
+  io::ConfigReader monitor_reader = reader_of(files.episode_monitor);
   lc.episode = load_episode_monitor_config(monitor_reader).rules;
   return out;
 }

@@ -1,5 +1,7 @@
 #include "neuroservo/regions/high_visual_cortex.hpp"
 
+#include "checks.hpp"
+
 #include <neuroservo/geometry/features.hpp>
 
 #include <stdexcept>
@@ -14,9 +16,8 @@ HighVisualCortexTeacher::HighVisualCortexTeacher(const Calibration& calibration,
 }
 
 void HighVisualCortexTeacher::set_params(const Params& params) {
-  if (params.direction != "eq10" && params.direction != "exact")
-    throw std::invalid_argument("HighVisualCortexTeacher::Params.direction must be one of [eq10, "
-                                "exact], got '" + params.direction + "'");
+  detail::require_one_of("HighVisualCortexTeacher::Params.direction", params.direction,
+                         Params::kDirectionValues);
   params.distance.validate();
   params_ = params;
 }

@@ -1,5 +1,7 @@
 #include "neuroservo/regions/planning.hpp"
 
+#include "checks.hpp"
+
 #include <neuroservo/control/saturation.hpp>
 #include <neuroservo/geometry/features.hpp>
 
@@ -47,16 +49,12 @@ void PlanningTeacher::set_params(const Params& params) {
   if (!(params.tau_max > 0) || !std::isfinite(params.tau_max))
     throw std::invalid_argument("PlanningTeacher::Params.tau_max must be finite and > 0, got " +
                                 std::to_string(params.tau_max));
-  if (params.alpha_jacobian != "current" && params.alpha_jacobian != "calibrated")
-    throw std::invalid_argument("PlanningTeacher::Params.alpha_jacobian must be one of [current, "
-                                "calibrated], got '" + params.alpha_jacobian + "'");
-  if (params.saturation != "priority" && params.saturation != "attraction_first" &&
-      params.saturation != "joint")
-    throw std::invalid_argument("PlanningTeacher::Params.saturation must be one of [priority, "
-                                "attraction_first, joint], got '" + params.saturation + "'");
-  if (params.blind_policy != "observed" && params.blind_policy != "suspend")
-    throw std::invalid_argument("PlanningTeacher::Params.blind_policy must be one of [observed, "
-                                "suspend], got '" + params.blind_policy + "'");
+  detail::require_one_of("PlanningTeacher::Params.alpha_jacobian", params.alpha_jacobian,
+                         Params::kAlphaJacobianValues);
+  detail::require_one_of("PlanningTeacher::Params.saturation", params.saturation,
+                         Params::kSaturationValues);
+  detail::require_one_of("PlanningTeacher::Params.blind_policy", params.blind_policy,
+                         Params::kBlindPolicyValues);
   if (params.max_blind_steps < 0 || params.max_blind_steps > 10000)
     throw std::invalid_argument("PlanningTeacher::Params.max_blind_steps must be in [0, 10000], "
                                 "got " + std::to_string(params.max_blind_steps));
@@ -69,12 +67,10 @@ void PlanningTeacher::set_params(const Params& params) {
   if (!(params.retreat_drive >= 0) || !std::isfinite(params.retreat_drive))
     throw std::invalid_argument("PlanningTeacher::Params.retreat_drive must be finite and >= 0, "
                                 "got " + std::to_string(params.retreat_drive));
-  if (params.retreat_along != "s" && params.retreat_along != "both_views")
-    throw std::invalid_argument("PlanningTeacher::Params.retreat_along must be one of [s, "
-                                "both_views], got '" + params.retreat_along + "'");
-  if (params.boundary_attraction != "full" && params.boundary_attraction != "tangential")
-    throw std::invalid_argument("PlanningTeacher::Params.boundary_attraction must be one of [full, "
-                                "tangential], got '" + params.boundary_attraction + "'");
+  detail::require_one_of("PlanningTeacher::Params.retreat_along", params.retreat_along,
+                         Params::kRetreatAlongValues);
+  detail::require_one_of("PlanningTeacher::Params.boundary_attraction", params.boundary_attraction,
+                         Params::kBoundaryAttractionValues);
   if (!(params.boundary_band_um >= 0) || !std::isfinite(params.boundary_band_um))
     throw std::invalid_argument("PlanningTeacher::Params.boundary_band_um must be finite and >= 0, "
                                 "got " + std::to_string(params.boundary_band_um));

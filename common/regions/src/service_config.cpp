@@ -55,8 +55,9 @@ VisualCortexServiceConfig load_visual_cortex_config(io::ConfigReader& cfg) {
   auto& p = out.params;
   p.identity_max_mismatch_um =
       cfg.get_positive("identity_max_mismatch_um", p.identity_max_mismatch_um);
-  p.extractor.smooth_sigma_px = cfg.get_in("smooth_sigma_px", p.extractor.smooth_sigma_px, 0.0, 10.0);
-  p.hidden_motion = cfg.get_choice("hidden_motion", p.hidden_motion, {"other_view", "velocity"});
+  p.extractor.smooth_sigma_px =
+      cfg.get_in("smooth_sigma_px", p.extractor.smooth_sigma_px, 0.0, 10.0);
+  p.hidden_motion = cfg.get_choice("hidden_motion", p.hidden_motion, p.kHiddenMotionValues);
   p.gate_px = cfg.get_in("gate_px", p.gate_px, 0.0, 1000.0);
   p.gate_growth_px = cfg.get_in("gate_growth_px", p.gate_growth_px, 0.0, 1000.0);
   cfg.finish();
@@ -67,7 +68,8 @@ HighVisualCortexServiceConfig load_high_visual_cortex_config(io::ConfigReader& c
   HighVisualCortexServiceConfig out;
   read_backend(cfg);
   out.calibration = read_calibration(cfg);
-  out.params.direction = cfg.get_choice("direction", out.params.direction, {"exact", "eq10"});
+  out.params.direction =
+      cfg.get_choice("direction", out.params.direction, out.params.kDirectionValues);
   cfg.finish();
   return out;
 }
@@ -102,16 +104,16 @@ PlanningServiceConfig load_planning_config(io::ConfigReader& cfg) {
   p.s_T = p.gains.s_T;
   p.tau_max = p.gains.tau_max;
   out.deadline_s = cfg.get_positive("deadline_s", out.deadline_s);
-  p.saturation = cfg.get_choice("saturation", p.saturation, {"priority", "attraction_first", "joint"});
-  p.blind_policy = cfg.get_choice("blind_policy", p.blind_policy, {"observed", "suspend"});
+  p.saturation = cfg.get_choice("saturation", p.saturation, p.kSaturationValues);
+  p.blind_policy = cfg.get_choice("blind_policy", p.blind_policy, p.kBlindPolicyValues);
   p.max_blind_steps = static_cast<int>(cfg.get_in("max_blind_steps", p.max_blind_steps, 0, 10000));
   p.stall_steps = static_cast<int>(cfg.get_in("stall_steps", p.stall_steps, 0, 10000));
   p.retreat_steps = static_cast<int>(cfg.get_in("retreat_steps", p.retreat_steps, 1, 10000));
   p.retreat_drive = cfg.get_in("retreat_drive", p.retreat_drive, 0, 1e6);
   p.max_retreats = static_cast<int>(cfg.get_in("max_retreats", p.max_retreats, 0, 10000));
-  p.retreat_along = cfg.get_choice("retreat_along", p.retreat_along, {"s", "both_views"});
+  p.retreat_along = cfg.get_choice("retreat_along", p.retreat_along, p.kRetreatAlongValues);
   p.boundary_attraction =
-      cfg.get_choice("boundary_attraction", p.boundary_attraction, {"full", "tangential"});
+      cfg.get_choice("boundary_attraction", p.boundary_attraction, p.kBoundaryAttractionValues);
   p.boundary_band_um = cfg.get_in("boundary_band_um", p.boundary_band_um, 0, 1e6);
   cfg.finish();
   return out;

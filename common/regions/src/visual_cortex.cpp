@@ -1,5 +1,7 @@
 #include "neuroservo/regions/visual_cortex.hpp"
 
+#include "checks.hpp"
+
 #include <neuroservo/geometry/features.hpp>
 
 #include <Eigen/Dense>
@@ -32,9 +34,8 @@ void VisualCortexTeacher::set_params(const Params& params) {
   if (!(params.min_line_sin >= 0 && params.min_line_sin <= 1))
     throw std::invalid_argument("VisualCortexTeacher::Params.min_line_sin must be in [0, 1], got " +
                                 std::to_string(params.min_line_sin));
-  if (params.hidden_motion != "other_view" && params.hidden_motion != "velocity")
-    throw std::invalid_argument("VisualCortexTeacher::Params.hidden_motion must be one of "
-                                "[other_view, velocity], got '" + params.hidden_motion + "'");
+  detail::require_one_of("VisualCortexTeacher::Params.hidden_motion", params.hidden_motion,
+                         Params::kHiddenMotionValues);
   if (!(params.identity_max_mismatch_um > 0))
     throw std::invalid_argument(
         "VisualCortexTeacher::Params.identity_max_mismatch_um must be > 0, got " +

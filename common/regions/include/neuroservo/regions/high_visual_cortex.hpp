@@ -5,6 +5,7 @@
 /// distance of common/geometry → s_t, [r, θ, φ], overlap.
 #include <Eigen/Core>
 #include <string>
+#include <vector>
 
 #include <neuroservo/geometry/cylinder.hpp>
 #include <neuroservo/geometry/distance.hpp>
@@ -24,6 +25,8 @@ struct DistanceEstimate {
 class HighVisualCortexTeacher {
  public:
   struct Params {
+    /// The allowed values of direction (the check and the config reader).
+    inline static const std::vector<std::string> kDirectionValues{"eq10", "exact"};
     /// Axis direction: "eq10" (the paper's J†c normalised; exact only when the axis is equally
     /// foreshortened in both views) or "exact" (geometry::axis_direction_exact, falling back to
     /// eq. 10 where the angles do not determine the axis).

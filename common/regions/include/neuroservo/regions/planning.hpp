@@ -22,6 +22,7 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include <neuroservo/control/gains.hpp>
 #include <neuroservo/control/planner.hpp>
@@ -38,6 +39,14 @@ Eigen::Matrix2d alpha_jacobian(const Eigen::Matrix<double, 4, 3>& J_u, const Eig
 class PlanningTeacher {
  public:
   struct Params {
+    /// The allowed values of the string parameters below, in one place: the checks, the config
+    /// reader (service_config.hpp) and `neuroservo eval`'s options use these lists.
+    inline static const std::vector<std::string> kAlphaJacobianValues{"current", "calibrated"};
+    inline static const std::vector<std::string> kBlindPolicyValues{"observed", "suspend"};
+    inline static const std::vector<std::string> kRetreatAlongValues{"s", "both_views"};
+    inline static const std::vector<std::string> kSaturationValues{"priority", "attraction_first",
+                                                                   "joint"};
+    inline static const std::vector<std::string> kBoundaryAttractionValues{"full", "tangential"};
     control::ControlGains gains;  ///< K_ap, K_ai, K_ar, σ₀ (and defaults for s_T, τ_max)
     Eigen::Matrix3d R_m = Eigen::Matrix3d::Identity();  ///< manipulator → Cartesian, invertible
     double s_T = 400.0;       ///< [µm] > 0 (task/goal overrides it)

@@ -16,6 +16,7 @@
 #include <cmath>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include <neuroservo/regions/calibration.hpp>
 #include <neuroservo/vision/features.hpp>
@@ -34,6 +35,8 @@ struct VisualState {
 class VisualCortexTeacher {
  public:
   struct Params {
+    /// The allowed values of hidden_motion (the check, the config reader and eval's option).
+    inline static const std::vector<std::string> kHiddenMotionValues{"other_view", "velocity"};
     /// Extractor settings; expected_radius_px and max_length_px are filled per camera from the
     /// calibration (radius · px/µm, 1.05 · length · px/µm) unless use_known_geometry is false.
     vision::FeatureExtractor::Params extractor;
