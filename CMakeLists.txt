@@ -2,9 +2,11 @@ cmake_minimum_required(VERSION 3.25)
 project(neuroservo VERSION 0.1.0 LANGUAGES CXX C)
 
 # NeuroServo: brain-inspired collision-free visual servoing of two cylinders, as DDS services.
-# Layout: common/<lib> (libraries, public headers under include/neuroservo/<lib>), idl/ (messages,
-# generated at build time), sim/ (rig model), services/<name> (one process each), tools/neuroservo
-# (the CLI), tests/, bench/. See docs/ARCHITECTURE.md.
+# Layout, bottom to top (a layer includes only those below it; tests/layers checks it):
+# common/<lib> (DDS-free libraries, public headers under include/neuroservo/<lib>; common/dds is the
+# only Fast DDS edge) and idl/ (messages, generated at build time); sim/ (the simulated rig);
+# evaluation/ (in-process loops over the simulated rig); services/<name> (one process each);
+# tools/neuroservo (the CLI); tests/, bench/. See docs/ARCHITECTURE.md.
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -51,11 +53,12 @@ endif()
 # Order matters only for dependencies; each folder owns its CMakeLists.txt.
 foreach(dir
     idl
-    common/io common/dds common/snn common/geometry common/control common/vision common/regions
+    common/task common/io common/dds common/snn common/geometry common/control common/vision common/regions
+    common/gateway common/loop
     sim
+    evaluation
     services/common services/rig services/gateway services/driver services/v1 services/vh services/pfc_predict
-    services/pfc_summary services/pfc_plan services/cerebellum
-    common/evaluation services/episode_monitor
+    services/pfc_summary services/pfc_plan services/cerebellum services/episode_monitor
     tools/neuroservo
     tests bench)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)

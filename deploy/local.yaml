@@ -44,8 +44,8 @@ services:
     args: [--config, "${LAUNCH_DIR}/config/teacher/cerebellum.yaml"]
   - name: rig
     exec: neuroservo-rig
-    # Step 0 waits until pfc_plan, the cerebellum and the monitor hold the goal, and the monitor
-    # reads rig/truth.
-    args: [--config, "${LAUNCH_DIR}/config/teacher/rig.yaml", --wait-goal-readers, "3",
+    # Step 0 waits until pfc_plan, the cerebellum, the gateway and the monitor hold the goal, and
+    # the monitor reads rig/truth.
+    args: [--config, "${LAUNCH_DIR}/config/teacher/rig.yaml", --wait-goal-readers, "4",
            --wait-readers, "1"]
     start_delay_s: 1.0

@@ -29,3 +29,11 @@ target_include_directories(neuroservo_msgs PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/in
 target_compile_options(neuroservo_msgs PRIVATE -w)
 target_link_libraries(neuroservo_msgs PUBLIC fastrtps fastcdr neuroservo::dds)
 set_target_properties(neuroservo_msgs PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+# The conversions between messages and the paper's vectors / the regions' values (convert.hpp):
+# the one place a message layout is spelled out.
+add_library(neuroservo_msgs_convert STATIC src/convert.cpp)
+add_library(neuroservo::msgs_convert ALIAS neuroservo_msgs_convert)
+target_link_libraries(neuroservo_msgs_convert PUBLIC neuroservo::msgs neuroservo::regions
+                      neuroservo::task)
+set_target_properties(neuroservo_msgs_convert PROPERTIES POSITION_INDEPENDENT_CODE ON)

@@ -1,5 +1,5 @@
 # neuroservo::sim — the simulated rig: cameras, manipulator axes, ground truth, renderer, scenario
-# sampler. No DDS (the rig service wraps it).
+# sampler, and the rig service's config file (rig_service.hpp). No DDS (the rig service wraps it).
 neuroservo_library(sim
   SOURCES
     src/camera.cpp
@@ -8,4 +8,5 @@ neuroservo_library(sim
     src/rig.cpp
     src/scenario.cpp
     src/truth_distance.cpp
-  DEPS Eigen3::Eigen opencv_core opencv_imgproc yaml-cpp neuroservo::geometry)
+    src/rig_service.cpp
+  DEPS Eigen3::Eigen opencv_core opencv_imgproc yaml-cpp neuroservo::geometry neuroservo::control neuroservo::io neuroservo::task)

@@ -124,9 +124,9 @@ int main(int argc, char** argv) {
           ++why[ob.reason.substr(0, ob.reason.find_first_of("0123456789("))];
           continue;
         }
-        const double du = (ob.uv.x() - truth.x[4 * o + 2 * c]) * ds;
-        const double dv = (ob.uv.y() - truth.x[4 * o + 2 * c + 1]) * ds;
-        const double da = std::remainder(ob.alpha_rad - truth.x[8 + 2 * o + c], 2 * std::numbers::pi);
+        const double du = (ob.uv.x() - truth.x.u(o, c)) * ds;
+        const double dv = (ob.uv.y() - truth.x.v(o, c)) * ds;
+        const double da = std::remainder(ob.alpha_rad - truth.x.alpha(o, c), 2 * std::numbers::pi);
         const double dr = (ob.radius_px - truth.radius_px(o, c)) * ds;
         C.u_all.add(du);
         C.v_all.add(dv);
@@ -192,8 +192,8 @@ int main(int argc, char** argv) {
             vision::Features h;
             for (int o = 0; o < 2; ++o) {
               h.object[o].reliable = true;
-              h.object[o].uv = Eigen::Vector2d(truth.x[4 * o + 2 * c], truth.x[4 * o + 2 * c + 1]);
-              h.object[o].alpha_rad = truth.x[8 + 2 * o + c];
+              h.object[o].uv = Eigen::Vector2d(truth.x.u(o, c), truth.x.v(o, c));
+              h.object[o].alpha_rad = truth.x.alpha(o, c);
             }
             tally(cls[2 + k], reasons[2 + k], truth, fx.extract(img[c], &h), c, ds, i, state,
                   k ? "overlap, hint" : "separated, hint");

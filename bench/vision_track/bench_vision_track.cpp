@@ -2,12 +2,14 @@
 /// trajectories the teacher loop really drives, where the two silhouettes pass each other.
 ///
 /// Per episode (sim::ScenarioSampler, --seed, episodes --first.. in the rig service's order) the
-/// rig is driven in-process like `neuroservo dataset`'s EpisodeRunner: PlanningTeacher +
-/// CerebellumTeacher + PredictionMembers, drive = saturate_norm(τ_p + τ_r). Each step both frames
-/// are rendered (sim::Renderer, --downscale) and V1 runs on them. --perception truth (default)
-/// drives on the exact features and distance, so every V1 result is compared with the truth on
-/// the same trajectory; --perception vision closes the loop through V1 (x and valid flags from
-/// V1, s from regions::HighVisualCortexTeacher on V1's x), to see whether the goal is reached.
+/// declared loop runs in-process (evaluation::InProcessLoop, the loop `neuroservo eval` and
+/// `neuroservo dataset` run: the teacher regions, drive through the gateway's rules).
+/// --perception truth (default) drives on the exact features and distance, and a V1 observer (built
+/// by regions/backends.hpp like any V1) runs on both rendered frames (sim::Renderer,
+/// --downscale), so every V1 result is compared with the truth on the same trajectory;
+/// --perception vision closes the loop through V1 (x and valid flags from V1, s from VH on V1's
+/// x), to see whether the goal is reached. The goal error is the episode rules' (max over the
+/// position entries, loop/episode_rules.hpp).
 ///
 /// Counted per episode: steps with any view invalid, the longest invalid run per view (a1, a2,
 /// b1, b2), gross errors (a view marked valid but > --gross-px full-resolution px or
@@ -27,13 +29,13 @@
 #include <vector>
 
 #include "neuroservo/control/gains.hpp"
+#include "neuroservo/evaluation/closed_loop.hpp"
 #include "neuroservo/evaluation/exact_calibration.hpp"
-#include "neuroservo/control/saturation.hpp"
+#include "neuroservo/gateway/config.hpp"
+#include "neuroservo/io/config.hpp"
+#include "neuroservo/loop/episode_rules.hpp"
+#include "neuroservo/regions/backends.hpp"
 #include "neuroservo/regions/calibration.hpp"
-#include "neuroservo/regions/cerebellum.hpp"
-#include "neuroservo/regions/high_visual_cortex.hpp"
-#include "neuroservo/regions/planning.hpp"
-#include "neuroservo/regions/prediction.hpp"
 #include "neuroservo/regions/visual_cortex.hpp"
 #include "neuroservo/sim/render.hpp"
 #include "neuroservo/sim/rig.hpp"
@@ -64,7 +66,7 @@ struct Stats {
   }
 };
 
-double goal_error_px(const sim::StateX& x, const sim::StateX& xd) { return (x - xd).head<8>().norm(); }
+double goal_error_px(const sim::StateX& x, const sim::StateX& xd) { return loop::goal_error(x, xd).first; }
 
 }  // namespace
 
@@ -72,14 +74,17 @@ int main(int argc, char** argv) {
   CLI::App app{"V1 teacher along teacher-loop trajectories of seeded scenarios"};
   std::uint64_t seed = 1;
   int first = 0, episodes = 10, steps = 300, verbose_episode = -1;
-  double downscale = 4.0, gross_px = 5.0, gross_rad = 0.05, end_face_clear = -1, goal_px = 3.0;
+  double downscale = 4.0, gross_px = 5.0, gross_rad = 0.05, end_face_clear = -1,
+         goal_px = loop::EpisodeRules{}.goal_tolerance_px;
   std::string gains_file = "config/control/gains.yaml", perception = "truth";
+  std::string gateway_file = "deploy/config/teacher/gateway.yaml";
   app.add_option("--seed", seed, "scenario seed (sim::SamplerConfig.seed)");
   app.add_option("--first", first, "first episode index")->check(CLI::NonNegativeNumber);
   app.add_option("-n,--episodes", episodes, "episodes")->check(CLI::PositiveNumber);
   app.add_option("--steps", steps, "control steps per episode")->check(CLI::PositiveNumber);
   app.add_option("--downscale", downscale, "camera downscale (teacher loop: 4)")->check(CLI::Range(1.0, 64.0));
   app.add_option("--gains", gains_file, "control gains YAML");
+  app.add_option("--gateway", gateway_file, "gateway config (its per-axis bound applies)");
   app.add_option("--perception", perception, "truth: drive on exact features; vision: through V1")
       ->check(CLI::IsMember({"truth", "vision"}));
   app.add_option("--end-face-clear", end_face_clear,
@@ -92,7 +97,8 @@ int main(int argc, char** argv) {
   app.add_option("--calibration", cal_file, "calibration YAML the regions use (default: the simulator's exact model)");
   app.add_option("--gross-px", gross_px, "gross error threshold [full-res px]");
   app.add_option("--gross-rad", gross_rad, "gross angle error threshold [rad]");
-  app.add_option("--goal-px", goal_px, "goal reached when |x_d − x|(positions) <= this [frame px]");
+  app.add_option("--goal-px", goal_px,
+                 "goal reached when every position entry of |x_d − x| <= this [frame px]");
   app.add_option("--verbose-episode", verbose_episode, "print every step of this episode");
   std::string dump_dir;
   app.add_option("--dump", dump_dir, "with --verbose-episode: write its frames as PNG here");
@@ -102,8 +108,9 @@ int main(int argc, char** argv) {
   sim::RigConfig rig_cfg;
   for (auto& c : rig_cfg.cameras) c.downscale = downscale;
   sim::Rig rig(rig_cfg);
-  rig.set_closest_distance(sim::certified_closest_distance());
   regions::Calibration cal = evaluation::exact_calibration(rig);
+  io::ConfigReader gateway_reader = io::ConfigReader::from_file(gateway_file);
+  const gateway::Drive axis_max = gateway::load_params(gateway_reader).axis_max;
   if (!cal_file.empty()) cal = regions::load_calibration(cal_file);
   sim::SamplerConfig sc_cfg;
   sc_cfg.seed = seed;
@@ -129,45 +136,50 @@ int main(int argc, char** argv) {
   int reached = 0, collided = 0;
   for (int ep = first; ep < first + episodes; ++ep) {
     const sim::Scenario sc = sampler.sample();
-    rig.reset(sc.goal);
-    const sim::StateX x_d = rig.state_x();
-    rig.reset(sc.start);
-    regions::PlanningTeacher::Params pp;
-    pp.gains = g;
-    pp.s_T = g.s_T;
-    pp.tau_max = g.tau_max;
-    regions::PlanningTeacher planner(cal, pp);
-    regions::CerebellumTeacher::Params cp;
-    cp.repulsion = g.repulsion_params();
-    regions::CerebellumTeacher cerebellum(cp);
-    std::vector<regions::PredictionMember> members;
-    for (int m = 0; m < kMembers; ++m) {
-      regions::PredictionMember::Params mp;
-      mp.member = m;
-      mp.horizon = kHorizon;
-      members.emplace_back(mp);
-    }
-    regions::VisualCortexTeacher::Params v1p;
-    v1p.held_conflict_use_held = held_conflict != 0;
-    v1p.held_agreement_px = held_agree;
-    regions::VisualCortexTeacher v1(cal, v1p);
-    const regions::HighVisualCortexTeacher vh(cal, {});
+    evaluation::LoopConfig lc;
+    lc.rig = rig_cfg;
+    lc.calibration = cal;
+    lc.gains = g;
+    lc.period_s = g.dt;
+    lc.task = {g.s_T, g.tau_max};
+    lc.axis_max = axis_max;
+    lc.v1.held_conflict_use_held = held_conflict != 0;
+    lc.v1.held_agreement_px = held_agree;
+    lc.predictor.horizon = kHorizon;
+    lc.summary.horizon = kHorizon;
+    lc.summary.expected_members = kMembers;
+    lc.render_seed = seed * 1000003ull + ep * 10007ull;  // one noise sequence per episode
+    lc.record_trace = false;
+    const bool vision = perception == "vision";
+    evaluation::InProcessLoop loop(lc, evaluation::Controller::predictive,
+                                   vision ? evaluation::Perception::vision
+                                          : evaluation::Perception::truth);
+    loop.start(sc);
+    const sim::StateX x_d = loop.goal();
+    // With --perception truth, V1 observes the trajectory without steering it.
+    std::unique_ptr<regions::PrimaryVisualCortex> observer;
+    if (!vision) observer = regions::make_primary_visual_cortex({{}, cal, lc.v1});
     Stats st;
     for (int k = 0; k < steps; ++k) {
-      const sim::Truth t = rig.truth();
+      const evaluation::LoopStep& ls = loop.decide();
+      const sim::Truth& t = ls.truth;
       if (!t.x.allFinite()) break;
-      renderer.render(rig, 0, seed * 1000003ull + ep * 10007ull + k, f1);
-      renderer.render(rig, 1, seed * 1000003ull + ep * 10007ull + k, f2);
-      const regions::VisualState vs = v1.step(f1, f2);
+      regions::VisualState vs = ls.seen;
+      if (observer) {
+        const std::uint64_t noise = lc.render_seed * 1000003u + static_cast<std::uint64_t>(k);
+        renderer.render(loop.rig(), 0, noise, f1);
+        renderer.render(loop.rig(), 1, noise, f2);
+        vs = observer->step(static_cast<std::uint64_t>(k), f1, f2);
+      }
+      const auto* v1 = dynamic_cast<const regions::VisualCortexTeacher*>(
+          observer ? observer.get() : loop.v1());
       ++st.steps;
       bool any = false;
       std::string line;
-      for (int i = 0; i < 4; ++i) {
-        const int o = i / 2, c = i % 2;
-        const Eigen::Vector2d uv(vs.x[4 * o + 2 * c], vs.x[4 * o + 2 * c + 1]);
-        const Eigen::Vector2d tuv(t.x[4 * o + 2 * c], t.x[4 * o + 2 * c + 1]);
-        const Eigen::Vector2d ouv(t.x[4 * (1 - o) + 2 * c], t.x[4 * (1 - o) + 2 * c + 1]);
-        const double a = vs.x[8 + 2 * o + c], ta = t.x[8 + 2 * o + c];
+      for (int o = 0; o < task::kObjects; ++o) for (int c = 0; c < task::kCameras; ++c) {
+        const int i = task::view(o, c);
+        const Eigen::Vector2d uv = vs.x.uv(o, c), tuv = t.x.uv(o, c), ouv = t.x.uv(1 - o, c);
+        const double a = vs.x.alpha(o, c), ta = t.x.alpha(o, c);
         const double e_uv = (uv - tuv).norm() * downscale;
         const double e_a = std::abs(std::remainder(a - ta, 2 * M_PI));
         char buf[96];
@@ -204,46 +216,22 @@ int main(int argc, char** argv) {
         std::printf("  k %3d goal %7.2f gap %7.1f%s\n", k, st.final_goal_px,
                     t.closest ? t.closest->r : -1.0, line.c_str());
         for (int c = 0; c < 2; ++c) {
-          const auto& lf = v1.last_features()[c];
+          if (!v1) break;
+          const auto& lf = v1->last_features()[c];
           if (!lf) continue;
           for (int o = 0; o < 2; ++o) {
             const auto& of = lf->object[o];
-            const Eigen::Vector2d tuv(t.x[4 * o + 2 * c], t.x[4 * o + 2 * c + 1]);
+            const Eigen::Vector2d tuv = t.x.uv(o, c);
             std::printf("      cam%d %c: raw (%.1f %.1f %.3f) truth (%.1f %.1f %.3f) %s err %.1f px %.3f rad%s %s\n",
                         c + 1, "ab"[o], of.uv.x(), of.uv.y(), of.alpha_rad, tuv.x(), tuv.y(),
-                        t.x[8 + 2 * o + c], of.reliable ? "reliable" : "unreliable", (of.uv - tuv).norm() * downscale,
-                        std::abs(std::remainder(of.alpha_rad - t.x[8 + 2 * o + c], 2 * M_PI)),
+                        t.x.alpha(o, c), of.reliable ? "reliable" : "unreliable", (of.uv - tuv).norm() * downscale,
+                        std::abs(std::remainder(of.alpha_rad - t.x.alpha(o, c), 2 * M_PI)),
                         lf->identity_ambiguous ? " (ambiguous)" : "", of.reason.c_str());
           }
         }
       }
 
-      // The loop: truth or V1 (+ VH on V1's x).
-      sim::StateX x = t.x;
-      std::array<bool, 4> valid{true, true, true, true};
-      Eigen::Vector3d s = t.closest ? t.closest->s : Eigen::Vector3d::Zero();
-      bool s_valid = t.closest.has_value();
-      if (perception == "vision") {
-        if (!vs.x.allFinite()) {
-          x = x_d;  // nothing seen yet: no attraction (x_d − x = 0)
-          valid = {false, false, false, false};
-        } else {
-          x = vs.x;
-          valid = vs.valid;
-        }
-        const regions::DistanceEstimate est = vh.estimate(vs.x);
-        s_valid = est.valid;
-        s = est.valid ? est.s : Eigen::Vector3d::Zero();
-      }
-      std::vector<std::vector<Eigen::Vector3d>> preds;
-      for (auto& m : members) {
-        auto p = m.step(k, s, s_valid);
-        if (!p.empty()) preds.push_back(std::move(p));
-      }
-      const regions::SummaryOut summary = regions::PredictionSummary::summarise(k, preds, kHorizon);
-      const control::PlannerOutput plan = planner.step(k, x, x_d, summary, valid);
-      const regions::CerebellumOut cereb = cerebellum.step(k, s, s_valid);
-      rig.step(control::saturate_norm(plan.tau_p + cereb.tau, g.tau_max), g.dt);
+      loop.advance();
     }
     reached += st.reached_step >= 0 && st.final_goal_px <= goal_px;
     collided += st.collided;

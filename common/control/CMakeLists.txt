@@ -5,8 +5,6 @@ neuroservo_library(control
           src/predictive.cpp src/planner.cpp src/baseline.cpp src/gains.cpp src/tuning.cpp
   DEPS Eigen3::Eigen
   PRIVATE_DEPS yaml-cpp)
-# The axis model is header-only; use its include path without linking neuroservo::sim.
-target_include_directories(neuroservo_control PUBLIC ${PROJECT_SOURCE_DIR}/sim/include)
 
 # Tuning tool: writes config/control/gains.yaml (see tuning.hpp).
 add_executable(neuroservo_control_tune src/tune_main.cpp)

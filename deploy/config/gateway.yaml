@@ -1,5 +1,4 @@
 # Gateway of the local demo: the scripted driver stands where pfc_plan would.
-tau_max: 2000           # drive norm bound (eq. 19)
 axis_max: [1000, 1000, 1000, 1000, 1000, 1000, 0.5, 0.5, 0.5, 0.5]   # µm/s x6, rad/s x4
 deadline_s: 0.5
 inputs:

@@ -1,9 +1,5 @@
-# The simulated rig service (sim/ wrapped in DDS), and its config reader as a library (the
-# in-process loop of common/evaluation reads the same file).
-if(TARGET neuroservo_sim)
-  neuroservo_library(rig SOURCES src/config.cpp
-    DEPS neuroservo::io neuroservo::sim PRIVATE_DEPS yaml-cpp)
-  add_executable(neuroservo-rig src/main.cpp)
-  target_include_directories(neuroservo-rig PRIVATE src)
-  target_link_libraries(neuroservo-rig PRIVATE neuroservo::rig neuroservo::sim neuroservo::service)
-endif()
+# The simulated rig service: sim/ wrapped in DDS. Its config reader is sim's
+# (sim/rig_service.hpp), which the in-process loop reads the same file with.
+add_executable(neuroservo-rig src/main.cpp)
+target_include_directories(neuroservo-rig PRIVATE src)
+target_link_libraries(neuroservo-rig PRIVATE neuroservo::sim neuroservo::service)

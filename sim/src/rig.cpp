@@ -58,7 +58,7 @@ void Rig::set_pose(int o, const Pose& p) {
       throw std::invalid_argument(s.str());
     }
   }
-  for (int a = 0; a < 5; ++a) axes_[drive_index(o, a)] = AxisState{q[a], 0.0};
+  for (int a = 0; a < 5; ++a) axes_[drive_index(o, a)] = control::AxisState{q[a], 0.0};
 }
 
 void Rig::reset(const std::array<Pose, 2>& poses) {
@@ -105,10 +105,10 @@ void Rig::step(const Drive& tau, double dt) {
     throw std::invalid_argument("Rig::step: dt must be finite and >= 0, got " +
                                 std::to_string(dt));
   }
-  const AxisParams trans{cfg_.axes.translation_time_constant_s};
-  const AxisParams rot{cfg_.axes.rotation_time_constant_s};
+  const control::AxisParams trans{cfg_.axes.translation_time_constant_s};
+  const control::AxisParams rot{cfg_.axes.rotation_time_constant_s};
   for (int i = 0; i < 10; ++i) {
-    AxisState s = step_axis(i < 6 ? trans : rot, axes_[i], tau[i], dt);
+    control::AxisState s = control::step_axis(i < 6 ? trans : rot, axes_[i], tau[i], dt);
     if (s.q < axis_min(i)) {
       s.q = axis_min(i);
       s.v = 0.0;
@@ -128,8 +128,8 @@ StateX Rig::state_x() const {
     const Pose p = pose(o);
     const Eigen::Vector3d d = p.direction();
     for (int c = 0; c < 2; ++c) {
-      x.segment<2>(4 * o + 2 * c) = cams_[c].project(p.position_um);
-      x[8 + 2 * o + c] = cams_[c].alpha(d).value_or(std::numeric_limits<double>::quiet_NaN());
+      x.uv(o, c) = cams_[c].project(p.position_um);
+      x.alpha(o, c) = cams_[c].alpha(d).value_or(std::numeric_limits<double>::quiet_NaN());
     }
   }
   return x;

@@ -5,7 +5,7 @@
 //  - against a scripted fake v1: a clear failure when features are never valid, when the features
 //    do not move (rank-deficient fit), and when no v1/state arrives at all.
 #include <neuroservo/dds/node.hpp>
-#include <neuroservo/msgs/msgs.hpp>
+#include <neuroservo/msgs/convert.hpp>
 #include <neuroservo/regions/calibration.hpp>
 
 #include <gtest/gtest.h>
@@ -17,6 +17,7 @@
 #include <mutex>
 #include <thread>
 
+#include "../support/declared.hpp"
 #include "../support/service_test.hpp"
 
 using neuroservo::testing::bin;
@@ -50,9 +51,9 @@ class CalibrateTest : public neuroservo::testing::ServiceTest {
 void fake_v1(dds::Node& node, std::atomic<bool>& stop,
              const std::function<msg::ObjectState(std::uint64_t)>& state,
              bool through_gateway = false) {
-  dds::Writer<msg::ObjectState> writer(node, msg::topic::kState, "state");
-  dds::Reader<msg::Torque> torque(node, msg::topic::kPlanTorque, "control");
-  dds::Reader<msg::Command> command(node, msg::topic::kCommand, "control");
+  auto writer = neuroservo::testing::stand_in<msg::ObjectState>(node, "calibrate", "state");
+  auto torque = neuroservo::testing::observe<msg::Torque>(node, "calibrate", "torque");
+  auto command = neuroservo::testing::observe<msg::Command>(node, "gateway", "command");
   std::uint64_t k = 0;
   while (!stop) {
     msg::ObjectState s = state(k);
@@ -82,7 +83,7 @@ msg::ObjectState still_state(bool valid) {
 TEST_F(CalibrateTest, RegressedJacobianMatchesTheSimulatorsExactOne) {
   std::mutex m;
   std::optional<msg::RigTruth> first_truth;
-  dds::Reader<msg::RigTruth> truth(node(), msg::topic::kTruth, "state",
+  auto truth = neuroservo::testing::observe<msg::RigTruth>(node(), "rig", "truth",
                                    [&](const msg::RigTruth& t, const dds::SampleMeta&) {
                                      std::lock_guard l(m);
                                      if (!first_truth) first_truth = t;
@@ -175,8 +176,12 @@ TEST_F(CalibrateTest, FailsClearlyWithoutV1) {
 TEST_F(CalibrateTest, RefusesARunTheGatewaySaturated) {
   // 200 um in 5 steps of 0.05 s is 800 um/s, above this gateway's 100 um/s axis limit: the moves
   // did not travel the commanded distance, so no Jacobian may be fitted from them.
+  // The test plays the rig's task/goal (latched), from which the gateway takes τ_max.
+  auto goal = neuroservo::testing::stand_in<msg::Goal>(node(), "gateway", "goal");
+  goal.write(msg::to_goal(neuroservo::task::StateX::Zero(), neuroservo::task::TaskParams{},
+                          msg::make_header(0, "test")));
   start({bin("neuroservo-gateway"), "--config",
-         write("gw.yaml", "tau_max: 2000\naxis_max: [100, 100, 100, 100, 100, 100, 0.5, 0.5, 0.5, "
+         write("gw.yaml", "axis_max: [100, 100, 100, 100, 100, 100, 0.5, 0.5, 0.5, "
                           "0.5]\ndeadline_s: 2.5\ninputs: [{name: pfc, topic: pfc/torque}]\n")},
         "gateway.log");
   std::atomic<bool> stop{false};

@@ -8,10 +8,9 @@
 
 #include "neuroservo/control/gains.hpp"
 #include "neuroservo/control/saturation.hpp"
-#include "neuroservo/sim/dynamics.hpp"
+#include <neuroservo/control/axis.hpp>
 
 using namespace neuroservo::control;
-namespace sim = neuroservo::sim;
 
 namespace {
 /// Minimum distance while a is driven at `speed` µm/s along +x towards b (offset 100 µm in y),
@@ -20,8 +19,8 @@ double min_distance(const ControlGains& g, double speed, bool predictive) {
   RepulsionController rep(g.repulsion_params());
   BaselineSpringDamper base(g.baseline_params());
   const PredictiveRepulsion pred(g.predictive_params());
-  const sim::AxisParams axis;
-  sim::AxisState ax[6];
+  const AxisParams axis;
+  AxisState ax[6];
   ax[3].q = 1500.0;
   ax[4].q = 100.0;
   Eigen::Vector3d s_prev = Eigen::Vector3d::Zero();
@@ -45,7 +44,7 @@ double min_distance(const ControlGains& g, double speed, bool predictive) {
       tau = saturate_norm(tau_p + rep.step(s), g.tau_max);
     }
     s_prev = s;
-    for (int i = 0; i < 6; ++i) ax[i] = sim::step_axis(axis, ax[i], tau(i), g.dt);
+    for (int i = 0; i < 6; ++i) ax[i] = step_axis(axis, ax[i], tau(i), g.dt);
   }
   return r_min;
 }

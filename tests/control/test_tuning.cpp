@@ -11,11 +11,10 @@
 #include "neuroservo/control/gains.hpp"
 #include "neuroservo/control/saturation.hpp"
 #include "neuroservo/control/tuning.hpp"
-#include "neuroservo/sim/dynamics.hpp"
+#include <neuroservo/control/axis.hpp>
 
 using namespace neuroservo::control;
 using neuroservo::control::test::Random;
-namespace sim = neuroservo::sim;
 
 namespace {
 const std::string kGainsPath = std::string(NEUROSERVO_SOURCE_DIR) + "/config/control/gains.yaml";
@@ -24,7 +23,7 @@ const std::string kGainsPath = std::string(NEUROSERVO_SOURCE_DIR) + "/config/con
 Eigen::Matrix3d p_loop_matrix(double K, const ZieglerNicholsOptions& o) {
   auto step = [&](const Eigen::Vector3d& z) {
     const double u = -K * z(0);  // e = −q for the homogeneous part
-    const sim::AxisState n = sim::step_axis(o.axis, {z(0), z(1)}, (u - z(2)) / o.dt, o.dt);
+    const AxisState n = step_axis(o.axis, {z(0), z(1)}, (u - z(2)) / o.dt, o.dt);
     return Eigen::Vector3d(n.q, n.v, u);
   };
   Eigen::Matrix3d A;
@@ -72,8 +71,8 @@ TEST(ZieglerNichols, TunedAttractionConvergesOnAxisModel) {
   J.Jalpha << 1.0, 0.05, -0.04, 1.0;
   AttractionPlanner planner(g.attraction_params(J));
   const Eigen::MatrixXd F = stacked_jacobian(J);
-  sim::AxisParams axis;  // the model the gains were tuned on
-  sim::AxisState ax[kDriveSize];
+  AxisParams axis;  // the model the gains were tuned on
+  AxisState ax[kDriveSize];
   Eigen::VectorXd q_d(kDriveSize);
   q_d << 300, -200, 100, -150, 250, 50, 0.2, -0.1, 0.05, 0.15;
   const Eigen::VectorXd x_d = F * q_d;
@@ -85,7 +84,7 @@ TEST(ZieglerNichols, TunedAttractionConvergesOnAxisModel) {
     const Eigen::VectorXd x = F * q;
     const Eigen::VectorXd tau = planner.step(x, x_d);
     for (int i = 0; i < kDriveSize; ++i) {
-      ax[i] = sim::step_axis(axis, ax[i], tau(i), g.dt);
+      ax[i] = step_axis(axis, ax[i], tau(i), g.dt);
       peak_overshoot = std::max(peak_overshoot, (ax[i].q - q_d(i)) / q_d(i));
     }
   }
@@ -125,14 +124,14 @@ constexpr double kBoundaryTol = 0.5;  // [µm]
 template <typename Controller>
 void expect_clean_exit(const ControlGains& g, Controller make, std::uint64_t seed) {
   Random rnd(seed);
-  sim::AxisParams axis;
+  AxisParams axis;
   for (int trial = 0; trial < 100; ++trial) {
     auto ctrl = make();
     const Eigen::Vector3d d = rnd.unit();
     const Eigen::Vector3d p_a = rnd.vec(1000.0);
     const Eigen::Vector3d p_b = p_a + rnd.uniform(0.0, g.s_T) * d;
     const double closing = rnd.uniform(0.0, 400.0);
-    sim::AxisState ax[6];
+    AxisState ax[6];
     for (int i = 0; i < 3; ++i) {
       ax[i] = {p_a(i), 0.5 * closing * d(i)};
       ax[3 + i] = {p_b(i), -0.5 * closing * d(i)};
@@ -142,7 +141,7 @@ void expect_clean_exit(const ControlGains& g, Controller make, std::uint64_t see
       const Eigen::Vector3d s(ax[3].q - ax[0].q, ax[4].q - ax[1].q, ax[5].q - ax[2].q);
       r.push_back(s.norm());
       const Eigen::VectorXd tau = saturate_norm(ctrl.step(s), g.tau_max);
-      for (int i = 0; i < 6; ++i) ax[i] = sim::step_axis(axis, ax[i], tau(i), g.dt);
+      for (int i = 0; i < 6; ++i) ax[i] = step_axis(axis, ax[i], tau(i), g.dt);
     }
     EXPECT_GE(r.back(), g.s_T - kBoundaryTol) << "trial " << trial;
     bool exited = false;

@@ -29,6 +29,7 @@ namespace {
 
 const std::string kCli = NEUROSERVO_BINARY_DIR "/bin/neuroservo";
 const std::string kGains = NEUROSERVO_SOURCE_DIR "/config/control/gains.yaml";
+const std::string kGateway = NEUROSERVO_SOURCE_DIR "/deploy/config/teacher/gateway.yaml";
 constexpr int kCount = 8;
 
 struct Result {
@@ -62,7 +63,7 @@ const fs::path& sets() {
   static const fs::path dir = [] {
     const fs::path d = temp_dir("sets");
     const Result r = run("--module all --count " + std::to_string(kCount) + " --seed 7 --out " +
-                         d.string() + " --gains " + kGains);
+                         d.string() + " --gains " + kGains + " --gateway " + kGateway);
     EXPECT_EQ(r.rc, 0) << r.output;
     return d;
   }();
@@ -316,7 +317,7 @@ TEST(Dataset, CerebellumStatesAreInsideAndTorquesPushApart) {
 TEST(Dataset, SameSeedGivesIdenticalFiles) {
   const fs::path d = temp_dir("again");
   const Result r = run("--module all --count " + std::to_string(kCount) + " --seed 7 --out " +
-                       d.string() + " --gains " + kGains);
+                       d.string() + " --gains " + kGains + " --gateway " + kGateway);
   ASSERT_EQ(r.rc, 0) << r.output;
   for (const std::string m : {"v1", "vh", "pfc_predict", "plan", "cerebellum"})
     EXPECT_TRUE(slurp(d / (m + ".h5")) == slurp(sets() / (m + ".h5"))) << m;

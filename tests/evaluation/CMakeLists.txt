@@ -1,4 +1,4 @@
-# The in-process closed loop (common/evaluation) and `neuroservo eval avoidance`.
+# The in-process closed loop (evaluation/) and `neuroservo eval avoidance`.
 if(TARGET neuroservo_evaluation)
   neuroservo_test(test_evaluation
     SOURCES test_evaluation.cpp

@@ -101,7 +101,7 @@ TEST(ClosedLoop, PredictiveTeacherReachesTheGoalOfACrossingEpisodeWithoutCollisi
   double r_min = INFINITY;
   for (const auto& s : r.trace) r_min = std::min(r_min, s.r);
   EXPECT_DOUBLE_EQ(r.r_min, r_min);
-  EXPECT_DOUBLE_EQ(r.deepest_intrusion_um, std::max(0.0, cfg.s_T - r_min));
+  EXPECT_DOUBLE_EQ(r.deepest_intrusion_um, std::max(0.0, cfg.task.s_T - r_min));
 }
 
 TEST(ClosedLoop, BaselineComesCloserThanThePredictiveControllerOnACrossingEpisode) {
@@ -109,7 +109,7 @@ TEST(ClosedLoop, BaselineComesCloserThanThePredictiveControllerOnACrossingEpisod
   const sim::Scenario sc = first_crossing(cfg);
   const auto p = evaluation::run_episode(cfg, sc, 0, Controller::predictive, Perception::features);
   const auto b = evaluation::run_episode(cfg, sc, 0, Controller::baseline, Perception::features);
-  EXPECT_LT(b.r_min, cfg.s_T) << "the baseline acts only inside s_T: it must intrude here";
+  EXPECT_LT(b.r_min, cfg.task.s_T) << "the baseline acts only inside s_T: it must intrude here";
   EXPECT_LT(b.r_min, p.r_min);
   // The baseline has no predictive term.
   for (const auto& s : b.trace) ASSERT_EQ(s.tau_predictive, 0.0);
@@ -138,7 +138,7 @@ TEST(ClosedLoop, TheCommandRespectsTheGatewayBounds) {
   for (Controller c : {Controller::predictive, Controller::baseline}) {
     const auto r = evaluation::run_episode(cfg, sc, 0, c, Perception::features);
     for (const auto& s : r.trace) {
-      ASSERT_LE(s.tau.norm(), cfg.tau_max * (1 + 1e-12));
+      ASSERT_LE(s.tau.norm(), cfg.task.tau_max * (1 + 1e-12));
       for (int i = 0; i < 10; ++i) ASSERT_LE(std::abs(s.tau[i]), cfg.axis_max[i] * (1 + 1e-12));
     }
   }

@@ -1,4 +1,5 @@
 // Gateway rules: summing, saturation, NaN guard, deadline safe stop and resumption.
+#include <neuroservo/gateway/config.hpp>
 #include <neuroservo/gateway/gateway.hpp>
 
 #include <gtest/gtest.h>
@@ -166,4 +167,52 @@ TEST(GatewayParams, RejectsBadValuesNamingThem) {
   p.inputs[0].required = false;
   p.inputs[1].required = false;
   expect_msg(p, "required");
+}
+
+TEST(Gateway, WaitsForTheTaskBeforeItDrives) {
+  // A gateway service takes τ_max from task/goal: before the task, every step is a safe stop,
+  // never a drive bounded by a τ_max of its own; after it, the task's τ_max bounds the drive.
+  GatewayParams p = two_inputs(true);
+  p.task_from_goal = true;
+  Gateway gw(p);
+  const auto t = Clock::now();
+  gw.on_input(0, 0, unit(0, 50.0), t);
+  auto out = gw.on_input(1, 0, unit(1, 50.0), t);
+  ASSERT_TRUE(out);
+  EXPECT_EQ(out->mode, Mode::SafeStop);
+  EXPECT_EQ(out->tau.norm(), 0.0);
+  EXPECT_NE(out->reason.find("no task/goal yet"), std::string::npos) << out->reason;
+  neuroservo::task::TaskParams task;
+  task.tau_max = 30.0;
+  gw.set_task(task);
+  gw.on_input(0, 1, unit(0, 50.0), t);
+  out = gw.on_input(1, 1, unit(1, 50.0), t);
+  ASSERT_TRUE(out);
+  EXPECT_EQ(out->mode, Mode::Drive);
+  EXPECT_NEAR(out->tau.norm(), 30.0, 1e-9);  // the task's bound, not the params' 100
+  task.tau_max = -1;
+  EXPECT_THROW(gw.set_task(task), std::invalid_argument);
+}
+
+TEST(Gateway, BoundClampsEachAxisThenTheNorm) {
+  const Bounded b = bound(unit(0, 500.0) + unit(1, 30.0), Drive::Constant(80.0), 50.0);
+  EXPECT_TRUE(b.saturated);
+  // clamp: (80, 30) → saturate to 50 along that direction
+  EXPECT_NEAR(b.tau.norm(), 50.0, 1e-9);
+  EXPECT_NEAR(b.tau[0] / b.tau[1], 80.0 / 30.0, 1e-9);
+}
+
+TEST(GatewayConfig, TauMaxIsTheTasksAndRefusedInTheGatewayFile) {
+  auto cfg = neuroservo::io::ConfigReader::from_string("tau_max: 2000\n", "gateway.yaml");
+  try {
+    load_params(cfg);
+    FAIL() << "tau_max accepted";
+  } catch (const neuroservo::io::ConfigError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("gateway.yaml"), std::string::npos) << m;
+    EXPECT_NE(m.find("'tau_max'"), std::string::npos) << m;
+    EXPECT_NE(m.find("task.tau_max"), std::string::npos) << m;
+  }
+  auto ok = neuroservo::io::ConfigReader::from_string("deadline_s: 1\n", "gateway.yaml");
+  EXPECT_TRUE(load_params(ok).task_from_goal);
 }

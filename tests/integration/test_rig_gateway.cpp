@@ -12,6 +12,7 @@
 #include <fstream>
 #include <mutex>
 
+#include "../support/declared.hpp"
 #include "../support/service_test.hpp"
 
 using neuroservo::testing::bin;
@@ -48,16 +49,16 @@ TEST_F(RigGatewayTest, LockstepFramesInOrderAndCommandsMoveObjectsTheRightWay) {
   std::vector<std::uint64_t> frame_steps;
   std::vector<std::pair<std::uint32_t, std::uint32_t>> sizes;
   std::map<std::uint64_t, msg::RigTruth> truth;
-  dds::Reader<msg::CameraPair> frames_reader(
-      node(), msg::topic::kFrames, "frames", [&](const msg::CameraPair& f, const dds::SampleMeta&) {
+  auto frames_reader = neuroservo::testing::observe<msg::CameraPair>(
+      node(), "rig", "frames", [&](const msg::CameraPair& f, const dds::SampleMeta&) {
         std::lock_guard l(m);
         frame_steps.push_back(f.header().step());
         sizes.emplace_back(f.camera1().width(), f.camera1().height());
         EXPECT_EQ(f.camera1().data().size(), std::size_t(f.camera1().width()) * f.camera1().height());
         EXPECT_EQ(f.camera2().camera(), 2u);
       });
-  dds::Reader<msg::RigTruth> truth_reader(
-      node(), msg::topic::kTruth, "state", [&](const msg::RigTruth& t, const dds::SampleMeta&) {
+  auto truth_reader = neuroservo::testing::observe<msg::RigTruth>(
+      node(), "rig", "truth", [&](const msg::RigTruth& t, const dds::SampleMeta&) {
         std::lock_guard l(m);
         truth.emplace(t.header().step(), t);
       });
@@ -127,13 +128,13 @@ TEST_F(RigGatewayTest, KillingTheDriverMakesTheGatewayStopTheMotion) {
   std::mutex m;
   std::vector<std::pair<std::int64_t, msg::Command>> commands;  // receive time, command
   std::vector<msg::RigTruth> truth;
-  dds::Reader<msg::Command> command_reader(
-      node(), msg::topic::kCommand, "control", [&](const msg::Command& c, const dds::SampleMeta& meta) {
+  auto command_reader = neuroservo::testing::observe<msg::Command>(
+      node(), "gateway", "command", [&](const msg::Command& c, const dds::SampleMeta& meta) {
         std::lock_guard l(m);
         commands.emplace_back(meta.receive_stamp_ns, c);
       });
-  dds::Reader<msg::RigTruth> truth_reader(
-      node(), msg::topic::kTruth, "state", [&](const msg::RigTruth& t, const dds::SampleMeta&) {
+  auto truth_reader = neuroservo::testing::observe<msg::RigTruth>(
+      node(), "rig", "truth", [&](const msg::RigTruth& t, const dds::SampleMeta&) {
         std::lock_guard l(m);
         truth.push_back(t);
       });

@@ -3,6 +3,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <functional>
 
 #include "../support/process.hpp"
 
@@ -142,7 +143,7 @@ TEST(Launch, ShippedLaunchFilesCheckAndNameExistingConfigs) {
   for (const char* name : {"local.yaml", "bringup.yaml", "calibrate.yaml"}) {
     const std::string file = neuroservo::testing::source(std::string("deploy/") + name);
     Process p({bin("neuroservo"), "launch", "--check", file});
-    ASSERT_TRUE(p.wait(10s)) << name;
+    ASSERT_TRUE(p.wait(120s)) << name;
     EXPECT_EQ(p.exit_code(), 0) << name << ": " << p.output();
     std::ifstream in(file);
     const std::string text((std::istreambuf_iterator<char>(in)), {});
@@ -156,4 +157,78 @@ TEST(Launch, ShippedLaunchFilesCheckAndNameExistingConfigs) {
     }
     EXPECT_GT(configs, 0) << name;
   }
+}
+
+namespace {
+
+/// deploy/local.yaml with its configs taken from the source tree, edited by `edit`.
+std::string local_launch(const std::function<void(std::string&)>& edit) {
+  std::ifstream in(neuroservo::testing::source("deploy/local.yaml"));
+  std::string text((std::istreambuf_iterator<char>(in)), {});
+  const std::string dir = "${LAUNCH_DIR}";
+  for (std::size_t at = text.find(dir); at != std::string::npos; at = text.find(dir, at))
+    text.replace(at, dir.size(), neuroservo::testing::source("deploy"));
+  edit(text);
+  return text;
+}
+
+void remove_block(std::string& text, const std::string& first_line) {
+  const std::size_t at = text.find(first_line);
+  ASSERT_NE(at, std::string::npos) << first_line;
+  const std::size_t next = text.find("  - name:", at + first_line.size());
+  text.erase(at, next - at);
+}
+
+}  // namespace
+
+TEST(LaunchCheck, TooFewMembersForTheSummaryAreNamed) {
+  LaunchFile f(local_launch([](std::string& t) { remove_block(t, "  - name: pfc_predict_2\n"); }));
+  Process p({bin("neuroservo"), "launch", "--check", f.path});
+  ASSERT_TRUE(p.wait(120s));
+  EXPECT_EQ(p.exit_code(), 2) << p.output();
+  EXPECT_NE(p.output().find("expects 3 members"), std::string::npos) << p.output();
+  EXPECT_NE(p.output().find("the launch runs 2 pfc_predict services"), std::string::npos)
+      << p.output();
+}
+
+TEST(LaunchCheck, AnInputNobodyWritesIsNamed) {
+  // Without the cerebellum, the gateway's required input cerebellum/torque has no writer.
+  LaunchFile f(local_launch([](std::string& t) { remove_block(t, "  - name: cerebellum\n"); }));
+  Process p({bin("neuroservo"), "launch", "--check", f.path});
+  ASSERT_TRUE(p.wait(120s));
+  EXPECT_EQ(p.exit_code(), 2) << p.output();
+  EXPECT_NE(p.output().find("service 'gateway' reads cerebellum/torque, which no service of this "
+                            "launch writes"),
+            std::string::npos)
+      << p.output();
+}
+
+TEST(LaunchCheck, AServiceConfigThatDoesNotParseIsNamedWithItsKey) {
+  // A region file choosing the snn backend, which the cerebellum does not have yet.
+  LaunchFile f("");
+  const std::string cfg = (f.dir / "cerebellum.yaml").string();
+  std::ofstream(cfg) << "backend: snn\n";
+  std::ofstream(f.path, std::ios::app) << local_launch([&](std::string& t) {
+    const std::string from = neuroservo::testing::source("deploy") + "/config/teacher/cerebellum.yaml";
+    const std::size_t at = t.find(from);
+    ASSERT_NE(at, std::string::npos);
+    t.replace(at, from.size(), cfg);
+  });
+  Process p({bin("neuroservo"), "launch", "--check", f.path});
+  ASSERT_TRUE(p.wait(120s));
+  EXPECT_EQ(p.exit_code(), 2) << p.output();
+  EXPECT_NE(p.output().find(cfg + ": key 'backend': snn: cerebellum has no spiking-network "
+                                  "backend yet"),
+            std::string::npos)
+      << p.output();
+}
+
+TEST(LaunchCheck, AServiceOutsideTheDeclarationIsNamed) {
+  LaunchFile f(std::string("services:\n  - name: worker\n") + kSleeper);
+  Process p({bin("neuroservo"), "launch", "--check", f.path});
+  ASSERT_TRUE(p.wait(60s));
+  EXPECT_EQ(p.exit_code(), 2) << p.output();
+  EXPECT_NE(p.output().find("service 'worker' (/bin/sh): not a node of the loop declaration"),
+            std::string::npos)
+      << p.output();
 }

@@ -5,3 +5,4 @@ if(TARGET neuroservo_evaluation)
     SOURCES test_regions.cpp
     DEPS neuroservo::regions neuroservo::sim neuroservo::evaluation yaml-cpp)
 endif()
+neuroservo_test(test_backends SOURCES test_backends.cpp DEPS neuroservo::regions)

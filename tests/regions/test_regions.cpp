@@ -48,8 +48,8 @@ std::string message_of(const std::function<void()>& f) {
   return "";
 }
 
-regions::PredictionMember::Params member(int m, int horizon = 3, int order = -1, int history = 0) {
-  regions::PredictionMember::Params p;
+regions::PredictionMemberTeacher::Params member(int m, int horizon = 3, int order = -1, int history = 0) {
+  regions::PredictionMemberTeacher::Params p;
   p.member = m;
   p.horizon = horizon;
   p.order = order;
@@ -164,10 +164,10 @@ TEST(Cerebellum, RepublishedStepGetsTheSameAnswer) {
 }
 
 // ---------------------------------------------------------------- prediction members
-TEST(PredictionMember, ExactOnConstantVelocity) {
+TEST(PredictionMemberTeacher, ExactOnConstantVelocity) {
   const Eigen::Vector3d s0(900, -300, 50), v(-40, 12, 3);
   for (int m : {0, 1, 2, 4}) {
-    regions::PredictionMember pm(member(m, 3));
+    regions::PredictionMemberTeacher pm(member(m, 3));
     ASSERT_GE(pm.order(), 1) << m;
     std::vector<Eigen::Vector3d> pred;
     for (std::uint64_t k = 0; k < 6; ++k) pred = pm.step(k, s0 + v * double(k));
@@ -176,17 +176,17 @@ TEST(PredictionMember, ExactOnConstantVelocity) {
       EXPECT_LT((pred[j] - (s0 + v * double(5 + j + 1))).norm(), 1e-9) << "member " << m;
   }
   // The constant model lags, by |v| per step of horizon plus half its history.
-  regions::PredictionMember hold(member(3, 3));
+  regions::PredictionMemberTeacher hold(member(3, 3));
   EXPECT_EQ(hold.order(), 0);
   std::vector<Eigen::Vector3d> pred;
   for (std::uint64_t k = 0; k < 6; ++k) pred = hold.step(k, s0 + v * double(k));
   EXPECT_GT((pred[0] - (s0 + v * 6.0)).norm(), v.norm());
 }
 
-TEST(PredictionMember, MembersDifferOnAcceleratedMotion) {
+TEST(PredictionMemberTeacher, MembersDifferOnAcceleratedMotion) {
   std::vector<std::vector<Eigen::Vector3d>> preds;
   for (int m = 0; m < 5; ++m) {
-    regions::PredictionMember pm(member(m, 3));
+    regions::PredictionMemberTeacher pm(member(m, 3));
     std::vector<Eigen::Vector3d> p;
     for (std::uint64_t k = 0; k < 8; ++k) {
       const double t = double(k);
@@ -201,25 +201,25 @@ TEST(PredictionMember, MembersDifferOnAcceleratedMotion) {
   EXPECT_NEAR(preds[1][2].x(), 1000 - 5 * 100.0, 1e-8);
 }
 
-TEST(PredictionMember, RepublishedStepAndInvalidInput) {
-  regions::PredictionMember pm(member(0, 3));
+TEST(PredictionMemberTeacher, RepublishedStepAndInvalidInput) {
+  regions::PredictionMemberTeacher pm(member(0, 3));
   for (std::uint64_t k = 0; k < 4; ++k) pm.step(k, Eigen::Vector3d(10.0 * k, 0, 0));
   const auto a = pm.step(4, Eigen::Vector3d(40, 0, 0));
   const auto b = pm.step(4, Eigen::Vector3d(40, 0, 0));
   ASSERT_EQ(a.size(), 3u);
   EXPECT_LT((a[0] - b[0]).norm(), 1e-12);
-  regions::PredictionMember empty(member(0, 3));
+  regions::PredictionMemberTeacher empty(member(0, 3));
   EXPECT_TRUE(empty.step(0, Eigen::Vector3d::Zero(), false).empty());
 }
 
-TEST(PredictionMember, ParamsChecked) {
-  EXPECT_NE(message_of([] { (void)regions::PredictionMember(member(0, 0)); }).find("horizon must be >= 1"),
+TEST(PredictionMemberTeacher, ParamsChecked) {
+  EXPECT_NE(message_of([] { (void)regions::PredictionMemberTeacher(member(0, 0)); }).find("horizon must be >= 1"),
             std::string::npos);
-  EXPECT_NE(message_of([] { (void)regions::PredictionMember(member(0, 3, 3)); }).find("order must be one of"),
+  EXPECT_NE(message_of([] { (void)regions::PredictionMemberTeacher(member(0, 3, 3)); }).find("order must be one of"),
             std::string::npos);
-  EXPECT_NE(message_of([] { (void)regions::PredictionMember(member(0, 3, -1, 6)); }).find("history"),
+  EXPECT_NE(message_of([] { (void)regions::PredictionMemberTeacher(member(0, 3, -1, 6)); }).find("history"),
             std::string::npos);
-  EXPECT_NE(message_of([] { (void)regions::PredictionMember(member(-1, 3)); }).find("member must be >= 0"),
+  EXPECT_NE(message_of([] { (void)regions::PredictionMemberTeacher(member(-1, 3)); }).find("member must be >= 0"),
             std::string::npos);
 }
 

@@ -7,7 +7,7 @@ if(TARGET neuroservo-v1)
 endif()
 if(TARGET neuroservo-rig AND TARGET neuroservo-v1)
   neuroservo_test(test_teacher_loop SOURCES test_teacher_loop.cpp
-                  DEPS neuroservo::msgs neuroservo::evaluation neuroservo::sim nlohmann_json::nlohmann_json
+                  DEPS neuroservo::msgs neuroservo::loop neuroservo::evaluation neuroservo::sim nlohmann_json::nlohmann_json
                        Eigen3::Eigen
                   LABELS integration TIMEOUT 300)
   add_dependencies(test_teacher_loop neuroservo-rig neuroservo-gateway neuroservo-v1 neuroservo-vh

@@ -1,6 +1,6 @@
-// The teacher services' strict config: `backend` accepts only [teacher] for now, unknown keys and
-// bad values are rejected with exit code 2 and a message naming the key (no DDS needed: the config
-// is checked before the node is created).
+// The teacher services' strict config: `backend: snn` is refused naming the file and the key until
+// a region has a spiking network, unknown keys and bad values are rejected with exit code 2 and a
+// message naming the key (no DDS needed: the config is checked before the node is created).
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -38,12 +38,30 @@ Result run(const std::string& exe, const std::string& yaml, std::vector<std::str
 const char* kServices[] = {"neuroservo-v1",          "neuroservo-vh",       "neuroservo-pfc_predict",
                            "neuroservo-pfc_summary", "neuroservo-pfc_plan", "neuroservo-cerebellum"};
 
-TEST(TeacherConfig, BackendOtherThanTeacherIsRejected) {
+TEST(TeacherConfig, SnnBackendIsRefusedNamingTheFileAndTheKey) {
   for (const char* exe : kServices) {
     const Result r = run(exe, "backend: snn\n");
     EXPECT_EQ(r.code, 2) << exe << "\n" << r.output;
-    EXPECT_NE(r.output.find("backend"), std::string::npos) << exe << "\n" << r.output;
-    EXPECT_NE(r.output.find("teacher"), std::string::npos) << exe << "\n" << r.output;
+    EXPECT_NE(r.output.find(".yaml: key 'backend': snn: "), std::string::npos) << exe << "\n" << r.output;
+    EXPECT_NE(r.output.find("has no spiking-network backend yet (use backend: teacher)"),
+              std::string::npos)
+        << exe << "\n" << r.output;
+  }
+  // Neither a backend that does not exist at all.
+  const Result r = run("neuroservo-vh", "backend: quantum\n");
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("'backend'"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("snn"), std::string::npos) << r.output;
+}
+
+TEST(TeacherConfig, CheckConfigReadsTheConfigAndExitsBeforeDds) {
+  for (const char* exe : kServices) {
+    const Result ok = run(exe, "backend: teacher\n", {"--check-config"});
+    EXPECT_EQ(ok.code, 0) << exe << "\n" << ok.output;
+    EXPECT_NE(ok.output.find("config ok"), std::string::npos) << exe << "\n" << ok.output;
+    EXPECT_EQ(ok.output.find("up on DDS domain"), std::string::npos) << exe << "\n" << ok.output;
+    const Result bad = run(exe, "backend: snn\n", {"--check-config"});
+    EXPECT_EQ(bad.code, 2) << exe << "\n" << bad.output;
   }
 }
 

@@ -18,6 +18,7 @@
 #include <neuroservo/evaluation/config.hpp>
 #include <neuroservo/sim/truth_distance.hpp>
 
+#include "../support/declared.hpp"
 #include "../support/service_test.hpp"
 
 using neuroservo::testing::bin;
@@ -48,12 +49,12 @@ TEST_F(TeacherLoop, ApproachesGoalWithoutCollision) {
   std::mutex mutex;
   std::map<std::uint64_t, msg::RigTruth> truth;
   std::optional<msg::Goal> goal;
-  dds::Reader<msg::RigTruth> truth_reader(node(), msg::topic::kTruth, "state",
+  auto truth_reader = neuroservo::testing::observe<msg::RigTruth>(node(), "rig", "truth",
                                           [&](const msg::RigTruth& t, const dds::SampleMeta&) {
                                             std::lock_guard lock(mutex);
                                             truth[t.header().step()] = t;
                                           });
-  dds::Reader<msg::Goal> goal_reader(node(), msg::topic::kGoal, "latched",
+  auto goal_reader = neuroservo::testing::observe<msg::Goal>(node(), "rig", "goal",
                                      [&](const msg::Goal& g, const dds::SampleMeta&) {
                                        std::lock_guard lock(mutex);
                                        goal = g;
@@ -74,10 +75,10 @@ TEST_F(TeacherLoop, ApproachesGoalWithoutCollision) {
   service("neuroservo-pfc_plan", {"--config", cfg + "pfc_plan.yaml"});
   service("neuroservo-cerebellum", {"--config", cfg + "cerebellum.yaml"});
   std::this_thread::sleep_for(1s);
-  // The rig starts stepping only once pfc_plan, the cerebellum, the monitor and this observer hold
-  // the goal, and the monitor and this observer read rig/truth.
+  // The rig starts stepping only once pfc_plan, the cerebellum, the gateway, the monitor and this
+  // observer hold the goal, and the monitor and this observer read rig/truth.
   service("neuroservo-rig",
-          {"--config", cfg + "rig.yaml", "--wait-goal-readers", "4", "--wait-readers", "2"});
+          {"--config", cfg + "rig.yaml", "--wait-goal-readers", "5", "--wait-readers", "2"});
 
   const auto status = monitor.wait(200s);
   // Stop every service (SIGTERM: each logs its totals, pfc_plan how many steps it planned

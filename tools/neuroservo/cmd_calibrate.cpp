@@ -16,7 +16,7 @@
 /// v1 already runs with). The radii are measured: v1's radius_px over |∂v/∂z| of each camera.
 #include <neuroservo/dds/node.hpp>
 #include <neuroservo/io/runtime.hpp>
-#include <neuroservo/msgs/msgs.hpp>
+#include <neuroservo/msgs/convert.hpp>
 #include <neuroservo/regions/calibration.hpp>
 #include <neuroservo/service/service.hpp>
 
@@ -40,8 +40,16 @@
 #include <vector>
 
 #include "command.hpp"
+#include "neuroservo/loop/declaration.hpp"
 
 namespace {
+
+/// calibrate's ports in the loop declaration (it stands in pfc_plan's place, watching V1).
+const neuroservo::loop::Binding& port(bool input, std::string_view name) {
+  const auto& d = neuroservo::loop::Declaration::get();
+  return input ? d.input("calibrate", name) : d.output("calibrate", name);
+}
+
 
 namespace dds = neuroservo::dds;
 namespace msg = neuroservo::msg;
@@ -87,8 +95,8 @@ bool valid_for(const msg::ObjectState& s, int object) {
 class Seat {
  public:
   Seat(dds::Node& node, double timeout_s)
-      : writer_(node, msg::topic::kPlanTorque, "control"),
-        reader_(node, msg::topic::kState, "state"),
+      : writer_(node, port(false, "torque").topic, port(false, "torque").qos),
+        reader_(node, port(true, "state").topic, port(true, "state").qos),
         timeout_(std::chrono::duration_cast<std::chrono::milliseconds>(
             std::chrono::duration<double>(timeout_s))) {}
 
@@ -100,10 +108,7 @@ class Seat {
   /// Publishes `tau` for the current step and waits for the next step's state.
   const msg::ObjectState& answer(const std::array<double, 10>& tau) {
     const std::uint64_t k = current().header().step();
-    msg::Torque t;
-    t.header(msg::make_header(k, "calibrate"));
-    for (int i = 0; i < 10; ++i) t.tau()[i] = tau[i];
-    t.active(true);
+    const msg::Torque t = msg::to_torque(msg::to_drive(tau), true, msg::make_header(k, "calibrate"));
     writer_.write(t);
     last_sent_ = t;
     answered_ = k;
@@ -166,13 +171,13 @@ Rest settle(Seat& seat, int object, int steps, int extra) {
                              " steps at rest): check the cameras, the lighting and v1's log");
   }
   Rest r;
-  const Eigen::Vector2d alpha0{window.front().x()[8 + 2 * object],
-                               window.front().x()[9 + 2 * object]};
+  const Eigen::Vector2d alpha0 = msg::to_state(window.front().x()).angles(object);
   for (const auto& s : window) {
-    for (int i = 0; i < 4; ++i) r.u[i] += s.x()[4 * object + i];
-    for (int i = 0; i < 2; ++i) {
-      r.alpha[i] += wrap(s.x()[8 + 2 * object + i] - alpha0[i]);
-      r.radius_px[i] += s.radius_px()[2 * object + i];
+    const neuroservo::task::StateX x = msg::to_state(s.x());
+    r.u += x.positions(object);
+    for (int c = 0; c < neuroservo::task::kCameras; ++c) {
+      r.alpha[c] += wrap(x.alpha(object, c) - alpha0[c]);
+      r.radius_px[c] += s.radius_px()[neuroservo::task::view(object, c)];
     }
   }
   const double n = static_cast<double>(window.size());
@@ -233,7 +238,7 @@ int run_calibration(const Args& a) {
   // A move the gateway saturated (norm or axis limit) did not travel the commanded distance:
   // watch gateway/command and refuse to fit such a run.
   std::atomic<int> saturated{0};
-  dds::Reader<msg::Command> commands(node, msg::topic::kCommand, "control",
+  dds::Reader<msg::Command> commands(node, port(true, "command").topic, port(true, "command").qos,
                                      [&](const msg::Command& c, const dds::SampleMeta&) {
                                        if (c.saturated()) ++saturated;
                                      });

@@ -28,12 +28,13 @@
 
 #include "command.hpp"
 #include "neuroservo/control/gains.hpp"
-#include "neuroservo/control/saturation.hpp"
+#include "neuroservo/evaluation/closed_loop.hpp"
 #include "neuroservo/evaluation/exact_calibration.hpp"
+#include "neuroservo/gateway/config.hpp"
 #include "neuroservo/geometry/spherical.hpp"
+#include "neuroservo/io/config.hpp"
+#include "neuroservo/regions/backends.hpp"
 #include "neuroservo/regions/calibration.hpp"
-#include "neuroservo/regions/cerebellum.hpp"
-#include "neuroservo/regions/high_visual_cortex.hpp"
 #include "neuroservo/regions/planning.hpp"
 #include "neuroservo/regions/prediction.hpp"
 #include "neuroservo/sim/render.hpp"
@@ -208,6 +209,7 @@ struct Options {
   double downscale = 4.0;
   std::string rig_file;
   std::string gains_file = "config/control/gains.yaml";
+  std::string gateway_file = "deploy/config/teacher/gateway.yaml";
 };
 
 /// Everything the generators share: the rig config (and its YAML text), the exact calibration, the
@@ -220,6 +222,16 @@ struct Context {
   sim::ClosestDistanceFn distance = sim::certified_closest_distance();
   std::optional<control::ControlGains> gains;
   std::string gains_yaml;
+
+  /// The gateway's per-axis bound of the teacher loop (--gateway), which every loop applies.
+  const gateway::Drive& need_axis_max() {
+    if (!axis_max) {
+      io::ConfigReader r = io::ConfigReader::from_file(opt.gateway_file);
+      axis_max = gateway::load_params(r).axis_max;
+    }
+    return *axis_max;
+  }
+  std::optional<gateway::Drive> axis_max;
 
   const control::ControlGains& need_gains() {
     if (!gains) {
@@ -378,7 +390,7 @@ void gen_v1(Context& c, const fs::path& path) {
     for (int o = 0; o < 2; ++o)
       for (int cam = 0; cam < 2; ++cam) {
         radius.push_back(t.radius_px(o, cam));
-        const Eigen::Vector2d uv = t.x.segment<2>(4 * o + 2 * cam);
+        const Eigen::Vector2d uv = t.x.uv(o, cam);
         valid.push_back(t.alpha_defined[o][cam] && rig.camera(cam).in_image(uv) ? 1 : 0);
       }
     for (int o = 0; o < 2; ++o) {
@@ -409,7 +421,7 @@ void gen_vh(Context& c, const fs::path& path) {
   rig.set_closest_distance(c.distance);
   // The classical VH pipeline on the same x (eqs. 9–11, exact calibration): the reference an SNN
   // is compared with, stored beside the truth labels.
-  const regions::HighVisualCortexTeacher teacher(c.calibration, {});
+  const auto teacher = regions::make_high_visual_cortex({{}, c.calibration, {}});
   std::vector<double> x, s, sph, pa, pb, ca, cb, Ja, s_teacher;
   std::vector<std::uint8_t> overlap, teacher_valid;
   Progress bar("vh", n);
@@ -422,7 +434,7 @@ void gen_vh(Context& c, const fs::path& path) {
       continue;
     }
     append(x, t.x.transpose());
-    const regions::DistanceEstimate est = teacher.estimate(t.x);
+    const regions::DistanceEstimate est = teacher->step(static_cast<std::uint64_t>(done), t.x);
     append(s_teacher, (est.valid ? est.s : Eigen::Vector3d::Zero()).transpose());
     teacher_valid.push_back(est.valid ? 1 : 0);
     append(s, t.closest->s.transpose());
@@ -485,7 +497,8 @@ struct StepInfo {
   bool inside_prev = false;
 };
 
-/// Runs one episode from a sampled scenario; `on_step` returns false to stop early.
+/// Runs one episode from a sampled scenario on the declared loop (evaluation::InProcessLoop, exact
+/// features and true distances: the labelled state); `on_step` returns false to stop early.
 class EpisodeRunner {
  public:
   EpisodeRunner(Context& c, std::uint64_t salt)
@@ -499,34 +512,32 @@ class EpisodeRunner {
                    s.s_T_um = c.need_gains().s_T;
                    return s;
                  }()),
-        rnd_(sub_seed(c.opt.seed, salt + 100)),
-        rig_(c.rig_cfg) {
+        rnd_(sub_seed(c.opt.seed, salt + 100)) {
     sampler_.set_closest_distance(c.distance);
-    rig_.set_closest_distance(c.distance);
   }
 
   void run(Driver driver, const std::function<bool(const StepInfo&)>& on_step) {
     const control::ControlGains& g = c_.need_gains();
-    regions::PlanningTeacher::Params pp;
-    pp.gains = g;
-    pp.s_T = g.s_T;
-    pp.tau_max = g.tau_max;
-    regions::PlanningTeacher planner(c_.calibration, pp);
-    regions::CerebellumTeacher::Params cp;
-    cp.repulsion = g.repulsion_params();
-    regions::CerebellumTeacher cerebellum(cp);
-    std::vector<regions::PredictionMember> members;
-    for (int m = 0; m < kMembers; ++m) {
-      regions::PredictionMember::Params mp;
-      mp.member = m;
-      mp.horizon = kHorizon;
-      members.emplace_back(mp);
-    }
+    evaluation::LoopConfig lc;
+    lc.rig = c_.rig_cfg;
+    lc.calibration = c_.calibration;
+    lc.gains = g;
+    lc.period_s = g.dt;
+    lc.task = {g.s_T, g.tau_max};
+    lc.axis_max = c_.need_axis_max();
+    lc.predictor.horizon = kHorizon;
+    lc.summary.horizon = kHorizon;
+    lc.summary.expected_members = kMembers;
+    lc.record_trace = false;
+    evaluation::InProcessLoop loop(lc,
+                                   driver == Driver::attraction_cerebellum
+                                       ? evaluation::Controller::attraction_cerebellum
+                                       : evaluation::Controller::predictive,
+                                   evaluation::Perception::truth);
 
     const sim::Scenario sc = sampler_.sample();
-    rig_.reset(sc.goal);
-    const sim::StateX x_d = rig_.state_x();
-    rig_.reset(sc.start);
+    loop.start(sc);
+    const sim::StateX x_d = loop.goal();
 
     // Random smooth drive: per axis a first-order filtered Gaussian rate (time constant 0.5 s),
     // scaled to a few hundred µm/s and a few tenths of rad/s.
@@ -537,7 +548,8 @@ class EpisodeRunner {
     info.x_d = x_d;
     bool have_prev = false;
     for (std::uint64_t k = 0; k < static_cast<std::uint64_t>(kEpisodeSteps); ++k) {
-      const sim::Truth t = rig_.truth();
+      const evaluation::LoopStep& st = loop.decide();
+      const sim::Truth& t = st.truth;
       if (!t.x.allFinite()) return;  // an axis along a view axis: features undefined
       info.k = k;
       info.x_prev = have_prev ? info.x : t.x;
@@ -545,37 +557,27 @@ class EpisodeRunner {
       info.s_prev = info.s;
       info.s_prev_valid = have_prev && info.s_valid;
       info.inside_prev = have_prev && info.cereb.active;
-      info.s_valid = t.closest.has_value();
-      info.s = info.s_valid ? t.closest->s : Eigen::Vector3d::Zero();
-      info.r = info.s_valid ? t.closest->r : 0.0;
-      std::vector<std::vector<Eigen::Vector3d>> preds;
-      for (auto& m : members) {
-        auto p = m.step(k, info.s, info.s_valid);
-        if (!p.empty()) preds.push_back(std::move(p));
-      }
-      info.summary = regions::PredictionSummary::summarise(k, preds, kHorizon);
-      info.plan = planner.step(k, info.x, x_d, info.summary);
-      info.cereb = cerebellum.step(k, info.s, info.s_valid);
+      info.s_valid = st.distance.valid;
+      info.s = info.s_valid ? st.distance.s : Eigen::Vector3d::Zero();
+      info.r = info.s_valid ? st.distance.sph.r : 0.0;
+      info.summary = *st.summary;
+      info.plan = st.plan;
+      info.cereb = st.cerebellum;
       have_prev = true;
       if (!on_step(info)) return;
 
-      sim::Drive tau;
-      switch (driver) {
-        case Driver::teacher:
-          tau = control::saturate_norm(info.plan.tau_p + info.cereb.tau, g.tau_max);
-          break;
-        case Driver::attraction_cerebellum:
-          tau = control::saturate_norm(info.plan.tau_p1 + info.cereb.tau, g.tau_max);
-          break;
-        case Driver::random_smooth:
-          for (int i = 0; i < 10; ++i) {
-            const double scale = i < 6 ? 400.0 : 0.15;
-            rate[i] = a * rate[i] + b * scale * rnd_.normal();
-          }
-          tau = rate;
-          break;
+      // The loop's own command (teacher: sat(τ_p + τ_r); attraction_cerebellum: sat(τ_p1 + τ_r),
+      // each through the gateway's per-axis clamp first), or a random drive in the planner's
+      // place, through the same gateway rules.
+      if (driver == Driver::random_smooth) {
+        for (int i = 0; i < 10; ++i) {
+          const double scale = i < 6 ? 400.0 : 0.15;
+          rate[i] = a * rate[i] + b * scale * rnd_.normal();
+        }
+        loop.advance_with(rate);
+      } else {
+        loop.advance();
       }
-      rig_.step(tau, g.dt);
     }
   }
 
@@ -583,7 +585,6 @@ class EpisodeRunner {
   Context& c_;
   sim::ScenarioSampler sampler_;
   Random rnd_;
-  sim::Rig rig_;
 };
 
 void guard_episodes(long episodes, long n, const char* module) {
@@ -668,7 +669,7 @@ struct StateColumns {
     f.write("s_prev_valid", s_prev_valid, {N}, "", "1 when s_{t−1} exists and was certified");
     f.write("inside_prev", inside_prev, {N}, "", "1 when the cerebellum was active at t−1");
     f.write("pred_mean", mean, {N, kHorizon, 3}, "µm",
-            "ensemble mean s̄ of steps t+1..t+q (regions::PredictionMember 0..2 + summarise)");
+            "ensemble mean s̄ of steps t+1..t+q (regions::PredictionMemberTeacher 0..2 + summarise)");
     f.write("pred_sigma", sigma, {N, kHorizon}, "µm", "ensemble spread σ of steps t+1..t+q");
     f.write("pred_members", members, {N}, "", "members that contributed (0: no prediction yet)");
     f.write("episode", episode, {N}, "", "episode index");
@@ -830,6 +831,9 @@ static neuroservo::cli::Registration reg{
                      "Rig config YAML (its `rig` section, as neuroservo-rig reads it)")
           ->check(CLI::ExistingFile);
       app.add_option("--gains", opt->gains_file, "Teacher gains (pfc_predict, plan, cerebellum)")
+          ->capture_default_str();
+      app.add_option("--gateway", opt->gateway_file,
+                     "Gateway config whose per-axis bound (axis_max) the episode loop applies")
           ->capture_default_str();
       return [opt] { return run(*opt); };
     }};

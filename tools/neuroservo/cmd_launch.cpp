@@ -5,6 +5,7 @@
 #include <iostream>
 
 #include "command.hpp"
+#include "launch_check.hpp"
 #include "launcher.hpp"
 
 namespace {
@@ -36,12 +37,20 @@ neuroservo::cli::Registration reg{
           ->check(CLI::Range(0, 232));
       app.add_option("--log-dir", args->log_dir, "where each service's log goes (overrides the file)");
       app.add_flag("--quiet", args->quiet, "do not echo service output (logs are still kept)");
-      app.add_flag("--check", args->check, "only parse and check the launch file");
+      app.add_flag("--check", args->check,
+                   "only check the launch file against the loop declaration: every port has a "
+                   "writer and a reader, the ensemble size matches pfc_summary's members, and "
+                   "every service's config parses (each service runs with --check-config)");
       return [args]() -> int {
         auto spec = neuroservo::launch::load_launch_file(args->file, args->domain);
         if (!args->log_dir.empty()) spec.log_dir = args->log_dir;
         if (args->check) {
-          std::cout << args->file << ": ok, " << spec.services.size() << " services\n";
+          const auto rep = neuroservo::launch::check_launch(spec, self_dir());
+          for (const auto& n : rep.notes) std::cout << args->file << ": note: " << n << "\n";
+          for (const auto& e : rep.errors) std::cerr << args->file << ": " << e << "\n";
+          if (!rep.ok()) return 2;
+          std::cout << args->file << ": ok, " << spec.services.size()
+                    << " services match the loop declaration\n";
           return 0;
         }
         return neuroservo::launch::run_launch(spec, self_dir(), args->quiet);

@@ -77,7 +77,7 @@ struct EpisodeTrace {
 template <typename Controller>
 double episode_loss(Controller& ctrl, const Episode& ep, const RepulsionTuningOptions& o,
                     EpisodeTrace* trace = nullptr) {
-  sim::AxisState ax[6];
+  AxisState ax[6];
   for (int i = 0; i < 3; ++i) {
     ax[i] = {ep.p_a(i), ep.v_a(i)};
     ax[3 + i] = {ep.p_b(i), ep.v_b(i)};
@@ -92,7 +92,7 @@ double episode_loss(Controller& ctrl, const Episode& ep, const RepulsionTuningOp
     }
     const Eigen::VectorXd tau = saturate_norm(ctrl.step(s), o.tau_max);
     if (r <= o.s_T) loss += (o.s_T - r) * (o.s_T - r) + o.gamma_c * tau.squaredNorm();  // eq. 7
-    for (int i = 0; i < 6; ++i) ax[i] = sim::step_axis(o.axis, ax[i], tau(i), o.dt);
+    for (int i = 0; i < 6; ++i) ax[i] = step_axis(o.axis, ax[i], tau(i), o.dt);
   }
   return loss;
 }
@@ -294,12 +294,12 @@ Eigen::VectorXd p_only_step_response(double K, const ZieglerNicholsOptions& o) {
   detail::check_positive("ZieglerNicholsOptions.dt", o.dt);
   if (o.steps < 16) throw std::invalid_argument("ZieglerNicholsOptions.steps must be >= 16");
   Eigen::VectorXd e(o.steps);
-  sim::AxisState st;
+  AxisState st;
   double u_prev = 0.0;  // positional command before the step: the loop was at rest at 0
   for (int t = 0; t < o.steps; ++t) {
     e(t) = 1.0 - st.q;
     const double u = K * e(t);
-    st = sim::step_axis(o.axis, st, (u - u_prev) / o.dt, o.dt);  // incremental drive
+    st = step_axis(o.axis, st, (u - u_prev) / o.dt, o.dt);  // incremental drive
     u_prev = u;
   }
   return e;

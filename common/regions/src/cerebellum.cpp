@@ -13,6 +13,13 @@ void CerebellumTeacher::set_params(const Params& params) {
   params_ = params;
 }
 
+void CerebellumTeacher::set_task(const task::TaskParams& task) {
+  task.validate("task/goal");
+  Params p = params_;
+  p.repulsion.s_T = task.s_T;
+  set_params(p);
+}
+
 void CerebellumTeacher::reset() {
   controller_.reset();
   last_step_.reset();

@@ -22,7 +22,7 @@ void HighVisualCortexTeacher::set_params(const Params& params) {
   params_ = params;
 }
 
-DistanceEstimate HighVisualCortexTeacher::estimate(const Eigen::Matrix<double, 12, 1>& x) const {
+DistanceEstimate HighVisualCortexTeacher::estimate(const task::StateX& x) const {
   DistanceEstimate out;
   if (!x.allFinite()) {
     out.reason = "state has missing features";

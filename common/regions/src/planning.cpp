@@ -111,14 +111,22 @@ std::vector<control::PredictedDistance> PlanningTeacher::predictions(const Summa
   return out;
 }
 
-control::PlannerOutput PlanningTeacher::step(std::uint64_t k, const Eigen::Matrix<double, 12, 1>& x,
-                                             const Eigen::Matrix<double, 12, 1>& x_d,
+void PlanningTeacher::set_task(const task::TaskParams& task) {
+  task.validate("task/goal");
+  Params p = params_;
+  p.s_T = task.s_T;
+  p.tau_max = task.tau_max;
+  set_params(p);
+}
+
+control::PlannerOutput PlanningTeacher::step(std::uint64_t k, const task::StateX& x,
+                                             const task::StateX& x_d,
                                              const std::optional<SummaryOut>& summary,
-                                             const std::array<bool, 4>& valid) {
+                                             const task::ViewFlags& valid) {
   if (!x.allFinite()) throw std::invalid_argument("PlanningTeacher::step: x_t is not finite");
   if (!x_d.allFinite()) throw std::invalid_argument("PlanningTeacher::step: x_d is not finite");
   x_by_step_.erase(x_by_step_.lower_bound(k), x_by_step_.end());
-  Eigen::Matrix<double, 12, 1> x_prev = x;
+  task::StateX x_prev = x;
   if (k > 0) {
     auto it = x_by_step_.find(k - 1);
     if (it != x_by_step_.end()) x_prev = it->second;
@@ -147,7 +155,7 @@ control::PlannerOutput PlanningTeacher::step(std::uint64_t k, const Eigen::Matri
   for (int o = 0; o < 2; ++o) {
     Eigen::Matrix2d Ja = cal_.J_alpha[o];
     if (params_.alpha_jacobian == "current") {
-      const Eigen::Vector2d al = x.segment<2>(8 + 2 * o);
+      const Eigen::Vector2d al = x.angles(o);
       Eigen::Vector3d d;
       try {
         d = geometry::axis_direction_exact(cal_.J_u, al);
@@ -160,8 +168,8 @@ control::PlannerOutput PlanningTeacher::step(std::uint64_t k, const Eigen::Matri
       for (int i = 0; i < 2; ++i) v[i] = std::remainder(v[i], 2 * M_PI);
       return v;
     };
-    const Eigen::Vector2d e_p = wrap(x_prev.segment<2>(8 + 2 * o) - x.segment<2>(8 + 2 * o));
-    const Eigen::Vector2d e_i = wrap(x_d.segment<2>(8 + 2 * o) - x.segment<2>(8 + 2 * o));
+    const Eigen::Vector2d e_p = wrap(x_prev.angles(o) - x.angles(o));
+    const Eigen::Vector2d e_i = wrap(x_d.angles(o) - x.angles(o));
     const Eigen::Vector2d v = g.K_ap[2 + o] * e_p + g.K_ai[2 + o] * e_i;
     const double l2 = params_.damping * params_.damping;
     const Eigen::Matrix2d JJt = Ja * Ja.transpose() + l2 * Eigen::Matrix2d::Identity();
@@ -174,14 +182,14 @@ control::PlannerOutput PlanningTeacher::step(std::uint64_t k, const Eigen::Matri
     out.tau_p1.segment<2>(6 + 2 * o) = rot;
   }
   for (int o = 0; o < 2; ++o) {
-    const bool seen1 = valid[2 * o], seen2 = valid[2 * o + 1];
+    const bool seen1 = valid[task::view(o, task::kCamera1)];
+    const bool seen2 = valid[task::view(o, task::kCamera2)];
     if (params_.blind_policy == "observed") {
       suspended_[o] = !seen1 && !seen2;
       if (seen1 != seen2) {  // one camera sees o: eq. 16 on its two rows only
         const int c = seen1 ? 0 : 1;
-        const int r = 4 * o + 2 * c;  // u_oc, v_oc in x
-        const Eigen::Vector2d e = g.K_ap[o] * (x_prev.segment<2>(r) - x.segment<2>(r)) +
-                                  g.K_ai[o] * (x_d.segment<2>(r) - x.segment<2>(r));
+        const Eigen::Vector2d e = g.K_ap[o] * (x_prev.uv(o, c) - x.uv(o, c)) +
+                                  g.K_ai[o] * (x_d.uv(o, c) - x.uv(o, c));
         const Eigen::Matrix<double, 2, 3> Jc = cal_.J_u.block<2, 3>(2 * c, 0);
         out.tau_p1.segment<3>(3 * o) = Jc.transpose() * (Jc * Jc.transpose()).ldlt().solve(e);
       }

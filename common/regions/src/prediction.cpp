@@ -8,34 +8,34 @@
 
 namespace neuroservo::regions {
 
-std::pair<int, int> PredictionMember::variant_of(int member) {
+std::pair<int, int> PredictionMemberTeacher::variant_of(int member) {
   static const std::pair<int, int> kVariants[] = {{1, 5}, {2, 5}, {1, 3}, {0, 5}, {2, 4}};
   if (member < 0)
-    throw std::invalid_argument("PredictionMember::Params.member must be >= 0, got " +
+    throw std::invalid_argument("PredictionMemberTeacher::Params.member must be >= 0, got " +
                                 std::to_string(member));
   return kVariants[member % 5];
 }
 
-PredictionMember::PredictionMember() : PredictionMember(Params{}) {}
-PredictionMember::PredictionMember(const Params& params) { set_params(params); }
+PredictionMemberTeacher::PredictionMemberTeacher() : PredictionMemberTeacher(Params{}) {}
+PredictionMemberTeacher::PredictionMemberTeacher(const Params& params) { set_params(params); }
 
-void PredictionMember::set_params(const Params& params) {
+void PredictionMemberTeacher::set_params(const Params& params) {
   const auto [o, h] = variant_of(params.member);
   if (params.horizon < 1)
-    throw std::invalid_argument("PredictionMember::Params.horizon must be >= 1, got " +
+    throw std::invalid_argument("PredictionMemberTeacher::Params.horizon must be >= 1, got " +
                                 std::to_string(params.horizon));
   if (params.order < -1 || params.order > 2)
-    throw std::invalid_argument("PredictionMember::Params.order must be one of [-1 (from member), "
+    throw std::invalid_argument("PredictionMemberTeacher::Params.order must be one of [-1 (from member), "
                                 "0, 1, 2], got " + std::to_string(params.order));
   if (params.history < 0 || params.history > 5)
-    throw std::invalid_argument("PredictionMember::Params.history must be in [0 (from member), 5], "
+    throw std::invalid_argument("PredictionMemberTeacher::Params.history must be in [0 (from member), 5], "
                                 "got " + std::to_string(params.history));
   params_ = params;
   order_ = params.order >= 0 ? params.order : o;
   history_ = params.history > 0 ? params.history : h;
 }
 
-std::vector<Eigen::Vector3d> PredictionMember::step(std::uint64_t k, const Eigen::Vector3d& s,
+std::vector<Eigen::Vector3d> PredictionMemberTeacher::step(std::uint64_t k, const Eigen::Vector3d& s,
                                                     bool valid) {
   past_.erase(past_.lower_bound(k), past_.end());
   if (valid && s.allFinite()) past_[k] = s;
@@ -68,7 +68,11 @@ std::vector<Eigen::Vector3d> PredictionMember::step(std::uint64_t k, const Eigen
 }
 
 PredictionSummary::PredictionSummary() : PredictionSummary(Params{}) {}
-PredictionSummary::PredictionSummary(const Params& params) { set_params(params); }
+PredictionSummary::PredictionSummary(const Params& params,
+                                     std::shared_ptr<PredictionSummariser> summariser)
+    : summariser_(std::move(summariser)) {
+  set_params(params);
+}
 
 void PredictionSummary::set_params(const Params& params) {
   if (params.expected_members < 1)
@@ -106,6 +110,12 @@ SummaryOut PredictionSummary::summarise(std::uint64_t k,
   return out;
 }
 
+PredictionSummaryTeacher::PredictionSummaryTeacher(int horizon) : horizon_(horizon) {
+  if (horizon < 1)
+    throw std::invalid_argument("PredictionSummaryTeacher: horizon must be >= 1, got " +
+                                std::to_string(horizon));
+}
+
 SummaryOut PredictionSummary::finish(std::uint64_t k, Pending& p, bool complete) {
   std::vector<std::vector<Eigen::Vector3d>> preds;
   std::set<int> members;
@@ -113,7 +123,8 @@ SummaryOut PredictionSummary::finish(std::uint64_t k, Pending& p, bool complete)
     preds.push_back(v);
     members.insert(m);
   }
-  SummaryOut out = summarise(k, preds, params_.horizon);
+  SummaryOut out =
+      summariser_ ? summariser_->summarise(k, preds) : summarise(k, preds, params_.horizon);
   out.complete = complete;
   emitted_[k] = std::move(members);
   while (emitted_.size() > 64) emitted_.erase(emitted_.begin());

@@ -10,8 +10,12 @@ namespace neuroservo::regions {
 
 namespace fs = std::filesystem;
 
-std::string read_backend(io::ConfigReader& cfg) {
-  return cfg.get_choice("backend", "teacher", {"teacher"});
+BackendChoice read_backend(io::ConfigReader& cfg) {
+  BackendChoice out;
+  const std::string b = cfg.get_choice("backend", to_string(out.backend), kBackendValues);
+  out.backend = b == "snn" ? Backend::snn : Backend::teacher;
+  out.where = cfg.origin() + ": key '" + cfg.full_key("backend") + "'";
+  return out;
 }
 
 std::string read_path(io::ConfigReader& cfg, const std::string& key, const std::string& fallback) {
@@ -50,7 +54,7 @@ namespace neuroservo::regions {
 
 VisualCortexServiceConfig load_visual_cortex_config(io::ConfigReader& cfg) {
   VisualCortexServiceConfig out;
-  read_backend(cfg);
+  out.backend = read_backend(cfg);
   out.calibration = read_calibration(cfg);
   auto& p = out.params;
   p.identity_max_mismatch_um =
@@ -66,7 +70,7 @@ VisualCortexServiceConfig load_visual_cortex_config(io::ConfigReader& cfg) {
 
 HighVisualCortexServiceConfig load_high_visual_cortex_config(io::ConfigReader& cfg) {
   HighVisualCortexServiceConfig out;
-  read_backend(cfg);
+  out.backend = read_backend(cfg);
   out.calibration = read_calibration(cfg);
   out.params.direction =
       cfg.get_choice("direction", out.params.direction, out.params.kDirectionValues);
@@ -74,30 +78,32 @@ HighVisualCortexServiceConfig load_high_visual_cortex_config(io::ConfigReader& c
   return out;
 }
 
-PredictionMember::Params load_prediction_member_config(io::ConfigReader& cfg) {
-  read_backend(cfg);
-  PredictionMember::Params p;
+PredictionMemberConfig load_prediction_member_config(io::ConfigReader& cfg) {
+  PredictionMemberConfig out;
+  out.backend = read_backend(cfg);
+  PredictionMemberTeacher::Params& p = out.params;
   p.member = static_cast<int>(cfg.get_in("member", p.member, 0, 1000));
   p.horizon = static_cast<int>(cfg.get_in("horizon", p.horizon, 1, 100));
   p.order = static_cast<int>(cfg.get_in("order", p.order, -1, 2));
   p.history = static_cast<int>(cfg.get_in("history", p.history, 0, 5));
   cfg.finish();
-  return p;
+  return out;
 }
 
-PredictionSummary::Params load_prediction_summary_config(io::ConfigReader& cfg) {
-  read_backend(cfg);
-  PredictionSummary::Params p;
+PredictionSummaryConfig load_prediction_summary_config(io::ConfigReader& cfg) {
+  PredictionSummaryConfig out;
+  out.backend = read_backend(cfg);
+  PredictionSummary::Params& p = out.params;
   p.expected_members = static_cast<int>(cfg.get_in("members", p.expected_members, 1, 1000));
   p.horizon = static_cast<int>(cfg.get_in("horizon", p.horizon, 1, 100));
   p.deadline_s = cfg.get_positive("deadline_s", p.deadline_s);
   cfg.finish();
-  return p;
+  return out;
 }
 
 PlanningServiceConfig load_planning_config(io::ConfigReader& cfg) {
   PlanningServiceConfig out;
-  read_backend(cfg);
+  out.backend = read_backend(cfg);
   out.calibration = read_calibration(cfg);
   auto& p = out.params;
   p.gains = read_gains(cfg);
@@ -115,6 +121,14 @@ PlanningServiceConfig load_planning_config(io::ConfigReader& cfg) {
   p.boundary_attraction =
       cfg.get_choice("boundary_attraction", p.boundary_attraction, p.kBoundaryAttractionValues);
   p.boundary_band_um = cfg.get_in("boundary_band_um", p.boundary_band_um, 0, 1e6);
+  cfg.finish();
+  return out;
+}
+
+CerebellumConfig load_cerebellum_config(io::ConfigReader& cfg) {
+  CerebellumConfig out;
+  out.backend = read_backend(cfg);
+  out.gains = read_gains(cfg);
   cfg.finish();
   return out;
 }

@@ -185,8 +185,8 @@ VisualState VisualCortexTeacher::step(const cv::Mat& frame1, const cv::Mat& fram
   for (int o = 0; o < 2; ++o) {
     for (int c = 0; c < 2; ++c) {
       const auto& of = f[c].object[o];
-      meas[2 * o + c] = Eigen::Vector3d(of.uv.x(), of.uv.y(), of.alpha_rad);
-      reliable[2 * o + c] = of.reliable && !f[c].identity_ambiguous;
+      meas[task::view(o, c)] = Eigen::Vector3d(of.uv.x(), of.uv.y(), of.alpha_rad);
+      reliable[task::view(o, c)] = of.reliable && !f[c].identity_ambiguous;
     }
   }
   // hidden_motion "other_view": where view idx would be now, moved as its other view moved since
@@ -237,7 +237,7 @@ VisualState VisualCortexTeacher::step(const cv::Mat& frame1, const cv::Mat& fram
   }
   for (int o = 0; o < 2; ++o) {
     for (int c = 0; c < 2; ++c) {
-      const int idx = 2 * o + c;
+      const int idx = task::view(o, c);
       Track& tr = tracks_[idx];
       ++tr.age;  // now: steps since `last` as of the next call
       if (!tr.last) continue;  // never seen: NaN
@@ -251,24 +251,24 @@ VisualState VisualCortexTeacher::step(const cv::Mat& frame1, const cv::Mat& fram
                static_cast<double>(std::min(tr.age - 1, params_.max_extrapolation_steps));
         }
       }
-      out.x[4 * o + 2 * c] = e[0];
-      out.x[4 * o + 2 * c + 1] = e[1];
-      out.x[8 + 2 * o + c] = std::remainder(e[2], 2 * M_PI);
+      out.x.u(o, c) = e[0];
+      out.x.v(o, c) = e[1];
+      out.x.alpha(o, c) = std::remainder(e[2], 2 * M_PI);
     }
   }
   for (int o = 0; o < 2; ++o) {
     for (int c = 0; c < 2; ++c) {
       const int oc = 1 - c;
-      const int idx = 2 * o + c;
+      const int idx = task::view(o, c);
       if (out.valid[idx]) continue;
       const double* hv = nullptr;  // height from the other view, if that one sees the object
       double v_other = 0.0;
       if (out.valid[2 * o + oc]) {
         // z = (v0_o − v_o)/k_o, v_c = v0_c − k_c z.
-        const double z = (cal_.v0_px[oc] - out.x[4 * o + 2 * oc + 1]) / cal_.px_per_um(oc);
+        const double z = (cal_.v0_px[oc] - out.x.v(o, oc)) / cal_.px_per_um(oc);
         v_other = cal_.v0_px[c] - cal_.px_per_um(c) * z;
         hv = &v_other;
-        out.x[4 * o + 2 * c + 1] = v_other;
+        out.x.v(o, c) = v_other;
       }
       // The body was found but its end face is hidden: its long edges still give α and the axis
       // line exactly (the end-face centre lies on it, whatever hides the face). The estimate is
@@ -277,23 +277,23 @@ VisualState VisualCortexTeacher::step(const cv::Mat& frame1, const cv::Mat& fram
       const auto& of = f[c].object[o];
       const double r_exp = cal_.radius_um[o] * cal_.px_per_um(c);  // a merged band is no axis
       if (f[c].identity_ambiguous || !(std::abs(of.radius_px - r_exp) <= 0.1 * r_exp) ||
-          !std::isfinite(out.x[4 * o + 2 * c]))
+          !std::isfinite(out.x.u(o, c)))
         continue;
       const Eigen::Vector2d dir(std::cos(of.alpha_rad), std::sin(of.alpha_rad));
-      const Eigen::Vector2d e(out.x[4 * o + 2 * c], out.x[4 * o + 2 * c + 1]);
+      const Eigen::Vector2d e(out.x.u(o, c), out.x.v(o, c));
       Eigen::Vector2d q = of.uv + dir * dir.dot(e - of.uv);
       if (hv && std::abs(dir.y()) >= params_.min_line_sin) {
         q = of.uv + dir * ((*hv - of.uv.y()) / dir.y());
       }
-      out.x[4 * o + 2 * c] = q.x();
-      out.x[4 * o + 2 * c + 1] = q.y();
-      out.x[8 + 2 * o + c] = of.alpha_rad;
+      out.x.u(o, c) = q.x();
+      out.x.v(o, c) = q.y();
+      out.x.alpha(o, c) = of.alpha_rad;
     }
   }
   for (int o = 0; o < 2; ++o) {
     for (int c = 0; c < 2; ++c) {
-      const int idx = 2 * o + c;
-      const Eigen::Vector3d e(out.x[4 * o + 2 * c], out.x[4 * o + 2 * c + 1], out.x[8 + 2 * o + c]);
+      const int idx = task::view(o, c);
+      const Eigen::Vector3d e(out.x.u(o, c), out.x.v(o, c), out.x.alpha(o, c));
       if (e.allFinite()) tracks_[idx].published = e;
     }
   }

@@ -23,7 +23,9 @@ int resolve_domain(int requested) {
 }
 
 HealthReporter::HealthReporter(dds::Node& node, std::string source)
-    : source_(std::move(source)), writer_(node, msg::topic::kHealth, "latched") {}
+    : source_(std::move(source)),
+      writer_(node, loop::Declaration::get().topic("health").name,
+              loop::Declaration::get().topic("health").qos) {}
 
 void HealthReporter::report(msg::HealthLevel level, const std::string& message,
                             std::uint64_t step) {
@@ -53,7 +55,13 @@ msg::HealthLevel HealthReporter::level() const {
 Context::Context(std::string service_, CommonOptions options_, io::ConfigReader config_)
     : service(std::move(service_)), options(std::move(options_)), config(std::move(config_)) {}
 
+namespace {
+/// Thrown by Context::node() under --check-config: the body has read its whole config by then.
+struct ConfigChecked {};
+}  // namespace
+
 dds::Node& Context::node() {
+  if (options.check_config) throw ConfigChecked{};
   if (!node_) {
     const int domain = resolve_domain(options.domain);
     node_ = std::make_unique<dds::Node>(
@@ -89,6 +97,9 @@ int run(const std::string& service, const std::string& description, int argc, ch
   app.add_option("--log-level", opt.log_level, "trace, debug, info, warn, error, off")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "off"}))
       ->capture_default_str();
+  app.add_flag("--check-config", opt.check_config,
+               "only read and check the config (and build what it chooses), then exit 0 "
+               "without joining DDS");
   if (add_options) add_options(app);
   try {
     app.parse(argc, argv);
@@ -110,6 +121,10 @@ int run(const std::string& service, const std::string& description, int argc, ch
     const int rc = body(ctx);
     spdlog::info("{} stopped (exit {})", service, rc);
     return rc;
+  } catch (const ConfigChecked&) {
+    std::cout << "neuroservo-" << service << ": config ok"
+              << (opt.config.empty() ? std::string(" (defaults)") : ": " + opt.config) << "\n";
+    return 0;
   } catch (const io::ConfigError& e) {
     std::cerr << "neuroservo-" << service << ": config error: " << e.what() << "\n";
     return 2;

@@ -9,6 +9,7 @@
 ///     - {steps: 40, tau: [100, 0, 0,  0, 0, 0,  0, 0,  0, 0]}   # a moves +x at 100 µm/s
 ///   summary: FILE             # optional: also write the summary as JSON
 #include <neuroservo/io/runtime.hpp>
+#include <neuroservo/msgs/convert.hpp>
 #include <neuroservo/service/service.hpp>
 
 #include <nlohmann/json.hpp>
@@ -49,7 +50,8 @@ int main(int argc, char** argv) {
       "rig/truth), then prints what the objects did and exits.",
       argc, argv, nullptr, [](service::Context& ctx) {
         auto& cfg = ctx.config;
-        const auto topic = cfg.get<std::string>("topic", msg::topic::kPlanTorque);
+        const auto topic =
+            cfg.get<std::string>("topic", loop::Declaration::get().output("driver", "torque").topic);
         const auto summary_file = cfg.get<std::string>("summary", "");
         std::vector<Segment> segments;
         if (auto list = cfg.raw("segments")) {
@@ -77,10 +79,11 @@ int main(int argc, char** argv) {
 
         std::vector<Record> records(segments.size());
         std::uint64_t played = 0;
-        dds::Writer<msg::Torque> writer(ctx.node(), topic, "control");
+        dds::Writer<msg::Torque> writer(ctx.node(), topic,
+                                        loop::Declaration::get().output("driver", "torque").qos);
         std::optional<std::uint64_t> first_step;
         msg::Torque last_sent;
-        dds::Reader<msg::RigTruth> truth(ctx.node(), msg::topic::kTruth, "state");
+        auto truth = service::input<msg::RigTruth>(ctx, "truth");
         spdlog::info("playing {} segments ({} steps) on {}", segments.size(), total, topic);
 
         while (!io::shutdown_requested()) {
@@ -120,10 +123,8 @@ int main(int argc, char** argv) {
             rec.rot_start = rec.rot_end = rot_of(*t);
           }
           if (t->distance_valid()) rec.r_min = std::min(rec.r_min, t->r());
-          msg::Torque out;
-          out.header(msg::make_header(k, ctx.source()));
-          for (int i = 0; i < 10; ++i) out.tau()[i] = segments[seg].tau[i];
-          out.active(true);
+          const msg::Torque out =
+              msg::to_torque(msg::to_drive(segments[seg].tau), true, msg::make_header(k, ctx.source()));
           writer.write(out);
           last_sent = out;
           ++played;

@@ -6,10 +6,11 @@
 /// collisions) and exits 0 when the goal was reached without collision, else 1. As the launch's
 /// `main` service, its exit ends the launch.
 ///
-/// Config keys: evaluation::load_episode_monitor_config (evaluation/episode_rules.hpp), the rules
+/// Config keys: loop::load_episode_monitor_config (loop/episode_rules.hpp), the rules
 /// `neuroservo eval` scores with.
-#include <neuroservo/evaluation/episode_rules.hpp>
+#include <neuroservo/loop/episode_rules.hpp>
 #include <neuroservo/io/runtime.hpp>
+#include <neuroservo/msgs/convert.hpp>
 #include <neuroservo/service/service.hpp>
 
 #include <nlohmann/json.hpp>
@@ -36,24 +37,22 @@ int main(int argc, char** argv) {
       },
       [&](service::Context& ctx) {
         auto& cfg = ctx.config;
-        const evaluation::EpisodeMonitorConfig mc = evaluation::load_episode_monitor_config(cfg);
-        const evaluation::EpisodeRules& rules = mc.rules;
+        const loop::EpisodeMonitorConfig mc = loop::load_episode_monitor_config(cfg);
+        const loop::EpisodeRules& rules = mc.rules;
         const std::string& summary_file = mc.summary;
         const std::uint64_t max_steps = static_cast<std::uint64_t>(
             max_steps_override > 0 ? max_steps_override : rules.max_steps);
 
         std::mutex mutex;
-        std::optional<Eigen::Matrix<double, 12, 1>> goal;
+        std::optional<task::StateX> goal;
         double s_T = 400.0;
-        dds::Reader<msg::Goal> goal_reader(
-            ctx.node(), msg::topic::kGoal, "latched", [&](const msg::Goal& g, const dds::SampleMeta&) {
+        auto goal_reader = service::input<msg::Goal>(
+            ctx, "goal", [&](const msg::Goal& g, const dds::SampleMeta&) {
               std::lock_guard lock(mutex);
-              Eigen::Matrix<double, 12, 1> xd;
-              for (int i = 0; i < 12; ++i) xd[i] = g.x_d()[i];
-              goal = xd;
+              goal = msg::to_state(g.x_d());
               s_T = g.s_T();
             });
-        dds::Reader<msg::RigTruth> truth(ctx.node(), msg::topic::kTruth, "state");
+        auto truth = service::input<msg::RigTruth>(ctx, "truth");
 
         std::optional<std::uint64_t> first, last;
         std::uint64_t steps = 0, inside = 0, collisions = 0, in_tol = 0;
@@ -67,7 +66,7 @@ int main(int argc, char** argv) {
           if (last && k <= *last) continue;  // re-published or stale
           if (!first) first = k;
           last = k;
-          std::optional<Eigen::Matrix<double, 12, 1>> xd;
+          std::optional<task::StateX> xd;
           {
             std::lock_guard lock(mutex);
             xd = goal;
@@ -79,9 +78,7 @@ int main(int argc, char** argv) {
             if (t->overlap() || t->r() <= 0.0) ++collisions;
           }
           if (xd) {
-            Eigen::Matrix<double, 12, 1> x;
-            for (int i = 0; i < 12; ++i) x[i] = t->x()[i];
-            const auto [e_px, e_rad] = evaluation::goal_error(x, *xd);
+            const auto [e_px, e_rad] = loop::goal_error(msg::to_state(t->x()), *xd);
             if (std::isnan(err_px0)) err_px0 = e_px;
             err_px = e_px;
             err_rad = e_rad;

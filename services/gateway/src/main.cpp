@@ -1,8 +1,10 @@
-/// neuroservo-gateway: binds gateway::Gateway to pfc/torque + cerebellum/torque (configurable)
-/// and publishes gateway/command. Config keys: neuroservo/gateway/config.hpp.
+/// neuroservo-gateway: binds gateway::Gateway (common/gateway) to pfc/torque + cerebellum/torque
+/// (configurable) and publishes gateway/command. τ_max is the task's, from task/goal: every step
+/// before it arrived gets a safe stop. Config keys: neuroservo/gateway/config.hpp.
 #include <neuroservo/gateway/config.hpp>
 #include <neuroservo/gateway/gateway.hpp>
 #include <neuroservo/io/runtime.hpp>
+#include <neuroservo/msgs/convert.hpp>
 #include <neuroservo/service/service.hpp>
 
 #include <spdlog/spdlog.h>
@@ -21,12 +23,22 @@ int main(int argc, char** argv) {
       argc, argv, nullptr, [](service::Context& ctx) {
         gateway::Gateway gw(gateway::load_params(ctx.config));
         std::mutex mutex;
-        dds::Writer<msg::Command> command(ctx.node(), msg::topic::kCommand, "control");
+        auto command = service::output<msg::Command>(ctx, "command");
+        auto goal_reader = service::input<msg::Goal>(
+            ctx, "goal", [&](const msg::Goal& g, const dds::SampleMeta&) {
+              std::lock_guard lock(mutex);
+              try {
+                gw.set_task(msg::task_of(g));
+                spdlog::info("task/goal: tau_max {}", g.tau_max());
+              } catch (const std::invalid_argument& e) {
+                ctx.health().report(msg::HEALTH_ERROR, std::string("bad task/goal: ") + e.what());
+              }
+            });
         auto publish = [&](const gateway::CommandOut& out) {
           msg::Command c;
           c.header(msg::make_header(out.step, ctx.source()));
           c.mode(out.mode == gateway::Mode::Drive ? msg::COMMAND_DRIVE : msg::COMMAND_SAFE_STOP);
-          for (int i = 0; i < 10; ++i) c.tau()[i] = out.tau[i];
+          msg::put_drive(out.tau, c.tau());
           c.saturated(out.saturated);
           command.write(c);
           if (out.mode == gateway::Mode::SafeStop) {
@@ -38,10 +50,18 @@ int main(int argc, char** argv) {
         std::vector<dds::Reader<msg::Torque>> readers;
         readers.reserve(gw.params().inputs.size());
         for (std::size_t i = 0; i < gw.params().inputs.size(); ++i) {
-          readers.emplace_back(ctx.node(), gw.params().inputs[i].topic, "control",
+          // An input's topic is the config's; its QoS is the one the loop declares for it.
+          const std::string& topic = gw.params().inputs[i].topic;
+          const loop::Topic* declared = nullptr;
+          for (const auto& t : loop::Declaration::get().topics())
+            if (t.name == topic) declared = &t;
+          if (declared && declared->message != "Torque")
+            throw io::ConfigError(ctx.config.origin() + ": key 'inputs[" + std::to_string(i) +
+                                  "].topic': " + topic + " carries " + declared->message +
+                                  ", not Torque");
+          readers.emplace_back(ctx.node(), topic, declared ? declared->qos : "control",
                                [&, i](const msg::Torque& t, const dds::SampleMeta&) {
-                                 gateway::Drive tau;
-                                 for (int k = 0; k < 10; ++k) tau[k] = t.tau()[k];
+                                 const gateway::Drive tau = msg::to_drive(t.tau());
                                  std::lock_guard lock(mutex);
                                  if (auto out = gw.on_input(i, t.header().step(), tau,
                                                             gateway::Clock::now())) {

@@ -1,5 +1,6 @@
 /// neuroservo-pfc_plan: PFC planning as a service. v1/state + task/goal + pfc/prediction →
-/// pfc/torque (τ_p), with the teacher backend (regions::PlanningTeacher: eqs. 16–19). For each
+/// pfc/torque (τ_p), with the backend its config chooses (regions/backends.hpp; teacher:
+/// eqs. 16–19). For each
 /// state of step k it uses the prediction summary of step k if that arrives within deadline_s,
 /// else plans without prediction (attraction only) and says so in health; so it answers every
 /// step exactly once (the gateway waits for pfc/torque of every step) and a re-published step
@@ -8,8 +9,8 @@
 /// Config keys: regions::load_planning_config (regions/service_config.hpp), the reader
 /// `neuroservo eval` uses for the same file.
 #include <neuroservo/io/runtime.hpp>
-#include <neuroservo/regions/planning.hpp>
-#include <neuroservo/regions/service_config.hpp>
+#include <neuroservo/msgs/convert.hpp>
+#include <neuroservo/regions/backends.hpp>
 #include <neuroservo/service/service.hpp>
 
 #include <spdlog/spdlog.h>
@@ -19,7 +20,6 @@
 #include <thread>
 
 using namespace neuroservo;
-using Vec12 = Eigen::Matrix<double, 12, 1>;
 using Clock = std::chrono::steady_clock;
 
 int main(int argc, char** argv) {
@@ -30,47 +30,44 @@ int main(int argc, char** argv) {
       argc, argv, nullptr, [](service::Context& ctx) {
         auto& cfg = ctx.config;
         const regions::PlanningServiceConfig pc = regions::load_planning_config(cfg);
-        regions::PlanningTeacher planner(pc.calibration, pc.params);
+        const auto planner = regions::make_planning(pc);
         const auto deadline = std::chrono::duration_cast<Clock::duration>(
             std::chrono::duration<double>(pc.deadline_s));
 
         std::mutex mutex;
-        std::optional<Vec12> goal;
+        std::optional<task::StateX> goal;
         struct Pending {
-          Vec12 x;
-          std::array<bool, 4> views{};
+          task::StateX x;
+          task::ViewFlags views{};
           bool valid;
           Clock::time_point until;
         };
         std::map<std::uint64_t, Pending> pending;
         std::map<std::uint64_t, regions::SummaryOut> summaries;
         std::uint64_t planned = 0, without_prediction = 0, invalid = 0;
-        dds::Writer<msg::Torque> writer(ctx.node(), msg::topic::kPlanTorque, "control");
+        auto writer = service::output<msg::Torque>(ctx, "torque");
 
         auto plan = [&](std::uint64_t k, const Pending& st,
                         const regions::SummaryOut* summary) {  // under mutex
-          msg::Torque out;
-          out.header(msg::make_header(k, ctx.source()));
-          for (int i = 0; i < 10; ++i) out.tau()[i] = 0.0;
-          out.active(false);
+          msg::Torque out = msg::to_torque(task::Drive::zero(), false, msg::make_header(k, ctx.source()));
           if (!st.valid) {
             ++invalid;
             ctx.health().report(msg::HEALTH_WARN, "state not finite: zero drive", k);
           } else {
-            const Vec12 x_d = goal ? *goal : st.x;
+            const task::StateX x_d = goal ? *goal : st.x;
             std::optional<regions::SummaryOut> s;
             if (summary) s = *summary;
-            const auto r = planner.step(k, st.x, x_d, s, st.views);
-            for (int i = 0; i < 10; ++i) out.tau()[i] = r.tau_p[i];
-            out.active(true);
+            const auto r = planner->step(k, st.x, x_d, s, st.views);
+            out = msg::to_torque(r.tau_p, true, msg::make_header(k, ctx.source()));
+            const regions::Planning::Status status = planner->status();
             if (!goal) {
               ctx.health().report(msg::HEALTH_WARN, "no task/goal yet: holding still", k);
-            } else if (planner.retreating()) {
+            } else if (status.retreating) {
               ctx.health().report(msg::HEALTH_WARN,
                                   "an object seen by no camera too long: retreating from the "
                                   "other to see them again",
                                   k);
-            } else if (planner.suspended()[0] || planner.suspended()[1]) {
+            } else if (status.suspended[0] || status.suspended[1]) {
               ctx.health().report(msg::HEALTH_WARN,
                                   "object blind too long (v1 views unreliable): attraction "
                                   "suspended",
@@ -88,32 +85,20 @@ int main(int argc, char** argv) {
           ++planned;
         };
 
-        dds::Reader<msg::Goal> goal_reader(
-            ctx.node(), msg::topic::kGoal, "latched", [&](const msg::Goal& g, const dds::SampleMeta&) {
-              Vec12 xd;
-              for (int i = 0; i < 12; ++i) xd[i] = g.x_d()[i];
+        auto goal_reader = service::input<msg::Goal>(
+            ctx, "goal", [&](const msg::Goal& g, const dds::SampleMeta&) {
               std::lock_guard lock(mutex);
-              auto q = planner.params();
-              q.s_T = g.s_T();
-              q.tau_max = g.tau_max();
               try {
-                planner.set_params(q);
-                goal = xd;
+                planner->set_task(msg::task_of(g));
+                goal = msg::to_state(g.x_d());
                 spdlog::info("goal received (s_T {} um, tau_max {})", g.s_T(), g.tau_max());
               } catch (const std::invalid_argument& e) {
                 ctx.health().report(msg::HEALTH_ERROR, std::string("bad task/goal: ") + e.what());
               }
             });
-        dds::Reader<msg::PredictionSummary> summary_reader(
-            ctx.node(), msg::topic::kPrediction, "state",
-            [&](const msg::PredictionSummary& m, const dds::SampleMeta&) {
-              regions::SummaryOut s;
-              s.step = m.header().step();
-              s.members = static_cast<int>(m.members());
-              s.horizon = static_cast<int>(m.horizon());
-              for (std::size_t j = 0; j + 2 < m.mean().size(); j += 3)
-                s.mean.emplace_back(m.mean()[j], m.mean()[j + 1], m.mean()[j + 2]);
-              s.sigma.assign(m.sigma().begin(), m.sigma().end());
+        auto summary_reader = service::input<msg::PredictionSummary>(
+            ctx, "summary", [&](const msg::PredictionSummary& m, const dds::SampleMeta&) {
+              const regions::SummaryOut s = msg::from_message(m);
               std::lock_guard lock(mutex);
               summaries[s.step] = s;
               while (summaries.size() > 32) summaries.erase(summaries.begin());
@@ -123,13 +108,13 @@ int main(int argc, char** argv) {
                 pending.erase(it);
               }
             });
-        dds::Reader<msg::ObjectState> state_reader(
-            ctx.node(), msg::topic::kState, "state",
-            [&](const msg::ObjectState& m, const dds::SampleMeta&) {
+        auto state_reader = service::input<msg::ObjectState>(
+            ctx, "state", [&](const msg::ObjectState& m, const dds::SampleMeta&) {
               Pending st;
-              for (int i = 0; i < 12; ++i) st.x[i] = m.x()[i];
+              const regions::VisualState v = msg::from_message(m);
+              st.x = v.x;
               st.valid = st.x.allFinite();
-              for (int i = 0; i < 4; ++i) st.views[i] = m.valid()[i];
+              st.views = v.valid;
               st.until = Clock::now() + deadline;
               const std::uint64_t k = m.header().step();
               std::lock_guard lock(mutex);

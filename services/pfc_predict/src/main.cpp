@@ -1,14 +1,16 @@
 /// neuroservo-pfc_predict: one member of the PFC prediction ensemble as a service (run one process
 /// per member, on any host). vh/distance → pfc/prediction/member (the next q distance vectors),
-/// with the teacher backend (regions::PredictionMember: a least-squares polynomial predictor over
-/// the last m+1 = 5 distances; the member index selects model order and history). One output per
+/// with the backend its config chooses (regions/backends.hpp; teacher: a least-squares
+/// polynomial predictor over the last m+1 = 5 distances; the member index selects model order
+/// and history). One output per
 /// input step, with the input's header step; an empty prediction means nothing to predict from.
 ///
 /// Config keys: regions::load_prediction_member_config (regions/service_config.hpp), the reader
 /// `neuroservo eval` uses for the same file.
 #include <neuroservo/io/runtime.hpp>
+#include <neuroservo/msgs/convert.hpp>
+#include <neuroservo/regions/backends.hpp>
 #include <neuroservo/regions/prediction.hpp>
-#include <neuroservo/regions/service_config.hpp>
 #include <neuroservo/service/service.hpp>
 
 #include <spdlog/spdlog.h>
@@ -28,33 +30,28 @@ int main(int argc, char** argv) {
       },
       [&](service::Context& ctx) {
         auto& cfg = ctx.config;
-        regions::PredictionMember::Params p = regions::load_prediction_member_config(cfg);
-        if (member_override >= 0) p.member = member_override;
-        regions::PredictionMember pm(p);
+        regions::PredictionMemberConfig mc = regions::load_prediction_member_config(cfg);
+        if (member_override >= 0) mc.params.member = member_override;
+        const auto& p = mc.params;
+        const auto pm = regions::make_predictor(mc);
         const std::string source = ctx.source() == "pfc_predict"
                                        ? "pfc_predict/" + std::to_string(p.member)
                                        : ctx.source();
-        spdlog::info("member {}: order {}, history {}, horizon {}", p.member, pm.order(),
-                     pm.history(), p.horizon);
+        if (const auto* t = dynamic_cast<const regions::PredictionMemberTeacher*>(pm.get()))
+          spdlog::info("member {}: order {}, history {}, horizon {}", p.member, t->order(),
+                       t->history(), p.horizon);
 
-        dds::Reader<msg::Distance> distances(ctx.node(), msg::topic::kDistance, "state");
-        dds::Writer<msg::MemberPrediction> writer(ctx.node(), msg::topic::kMemberPrediction,
-                                                  "state");
+        auto distances = service::input<msg::Distance>(ctx, "distance");
+        auto writer = service::output<msg::MemberPrediction>(ctx, "prediction");
         ctx.health().report(msg::HEALTH_OK, "waiting for vh/distance");
         std::uint64_t answered = 0;
         while (!io::shutdown_requested()) {
           auto d = distances.wait_take(std::chrono::milliseconds(50));
           if (!d) continue;
           const std::uint64_t k = d->header().step();
-          const Eigen::Vector3d s(d->s()[0], d->s()[1], d->s()[2]);
-          const auto pred = pm.step(k, s, d->valid());
-          msg::MemberPrediction out;
-          out.header(msg::make_header(k, source));
-          out.member(static_cast<std::uint32_t>(p.member));
-          out.horizon(static_cast<std::uint32_t>(p.horizon));
-          for (const auto& v : pred)
-            for (int i = 0; i < 3; ++i) out.s().push_back(v[i]);
-          writer.write(out);
+          const regions::DistanceEstimate in = msg::from_message(*d);
+          const auto pred = pm->step(k, in.s, in.valid);
+          writer.write(msg::to_message(pred, p.member, p.horizon, msg::make_header(k, source)));
           ++answered;
           if (pred.empty()) {
             ctx.health().report(msg::HEALTH_WARN, "no valid distance to predict from", k);

@@ -1,13 +1,15 @@
 /// neuroservo-pfc_summary: the PFC prediction summary as a service. pfc/prediction/member →
-/// pfc/prediction (mean and σ per horizon step over the members heard from), with the teacher
-/// backend (regions::PredictionSummary). A step is answered when all expected members arrived,
+/// pfc/prediction (mean and σ per horizon step over the members heard from), with the backend its
+/// config chooses (regions/backends.hpp) summarising the rounds regions::PredictionSummary
+/// collects. A step is answered when all expected members arrived,
 /// or when its deadline passed with at least one; a re-published step gets a new answer.
 ///
 /// Config keys: regions::load_prediction_summary_config (regions/service_config.hpp), the reader
 /// `neuroservo eval` uses for the same file.
 #include <neuroservo/io/runtime.hpp>
+#include <neuroservo/msgs/convert.hpp>
+#include <neuroservo/regions/backends.hpp>
 #include <neuroservo/regions/prediction.hpp>
-#include <neuroservo/regions/service_config.hpp>
 #include <neuroservo/service/service.hpp>
 
 #include <spdlog/spdlog.h>
@@ -24,20 +26,14 @@ int main(int argc, char** argv) {
       "pfc/prediction/member -> pfc/prediction.",
       argc, argv, nullptr, [](service::Context& ctx) {
         auto& cfg = ctx.config;
-        const regions::PredictionSummary::Params p = regions::load_prediction_summary_config(cfg);
-        regions::PredictionSummary summary(p);
+        const regions::PredictionSummaryConfig pc = regions::load_prediction_summary_config(cfg);
+        const regions::PredictionSummary::Params& p = pc.params;
+        regions::PredictionSummary summary(p, regions::make_prediction_summariser(pc));
         std::mutex mutex;
-        dds::Writer<msg::PredictionSummary> writer(ctx.node(), msg::topic::kPrediction, "state");
+        auto writer = service::output<msg::PredictionSummary>(ctx, "summary");
         std::uint64_t complete = 0, partial = 0, rejected = 0;
         auto publish = [&](const regions::SummaryOut& s) {
-          msg::PredictionSummary out;
-          out.header(msg::make_header(s.step, ctx.source()));
-          out.members(static_cast<std::uint32_t>(s.members));
-          out.horizon(static_cast<std::uint32_t>(s.horizon));
-          for (const auto& m : s.mean)
-            for (int i = 0; i < 3; ++i) out.mean().push_back(m[i]);
-          for (double sg : s.sigma) out.sigma().push_back(sg);
-          writer.write(out);
+          writer.write(msg::to_message(s, msg::make_header(s.step, ctx.source())));
           if (s.complete) {
             ++complete;
             ctx.health().report(msg::HEALTH_OK, "all members", s.step);
@@ -49,12 +45,9 @@ int main(int argc, char** argv) {
                                 s.step);
           }
         };
-        dds::Reader<msg::MemberPrediction> members(
-            ctx.node(), msg::topic::kMemberPrediction, "state",
-            [&](const msg::MemberPrediction& m, const dds::SampleMeta&) {
-              std::vector<Eigen::Vector3d> pred;
-              for (std::size_t j = 0; j + 2 < m.s().size(); j += 3)
-                pred.emplace_back(m.s()[j], m.s()[j + 1], m.s()[j + 2]);
+        auto members = service::input<msg::MemberPrediction>(
+            ctx, "members", [&](const msg::MemberPrediction& m, const dds::SampleMeta&) {
+              const std::vector<Eigen::Vector3d> pred = msg::prediction_of(m);
               std::lock_guard lock(mutex);
               try {
                 if (auto s = summary.add(m.header().step(), static_cast<int>(m.member()), pred,

@@ -15,7 +15,8 @@
 ///
 /// Config keys: neuroservo/rig/config.hpp.
 #include <neuroservo/io/runtime.hpp>
-#include <neuroservo/rig/config.hpp>
+#include <neuroservo/msgs/convert.hpp>
+#include <neuroservo/sim/rig_service.hpp>
 #include <neuroservo/service/service.hpp>
 #include <neuroservo/sim/render.hpp>
 #include <neuroservo/sim/rig.hpp>
@@ -59,7 +60,7 @@ int main(int argc, char** argv) {
             ->check(CLI::NonNegativeNumber);
       },
       [&](service::Context& ctx) {
-        rig::RigServiceConfig cfg = rig::load_rig_service_config(ctx.config);
+        sim::RigServiceConfig cfg = sim::load_rig_service_config(ctx.config);
         if (!mode_override.empty()) cfg.mode = mode_override;
         if (steps_override >= 0) cfg.steps = static_cast<std::uint64_t>(steps_override);
         sim::Rig rig(cfg.rig);
@@ -84,16 +85,13 @@ int main(int argc, char** argv) {
           sim::Rig at_goal(cfg.rig);
           at_goal.set_pose(0, goal[0]);
           at_goal.set_pose(1, goal[1]);
-          const sim::StateX xd = at_goal.state_x();
-          for (int i = 0; i < 12; ++i) goal_msg.x_d()[i] = xd[i];
-          goal_msg.s_T(cfg.s_T);
-          goal_msg.tau_max(cfg.tau_max);
+          goal_msg = msg::to_goal(at_goal.state_x(), cfg.task, msg::MessageHeader{});
         }
-        dds::Writer<msg::Goal> goal_writer(ctx.node(), msg::topic::kGoal, "latched");
+        auto goal_writer = service::output<msg::Goal>(ctx, "goal");
 
-        dds::Writer<msg::CameraPair> frames(ctx.node(), msg::topic::kFrames, "frames");
-        dds::Writer<msg::RigTruth> truth(ctx.node(), msg::topic::kTruth, "state");
-        dds::Reader<msg::Command> commands(ctx.node(), msg::topic::kCommand, "control");
+        auto frames = service::output<msg::CameraPair>(ctx, "frames");
+        auto truth = service::output<msg::RigTruth>(ctx, "truth");
+        auto commands = service::input<msg::Command>(ctx, "command");
         const bool lockstep = cfg.mode == "lockstep";
         spdlog::info("mode {}, period {} s, {} steps, seed {}, frames {}x{} + {}x{}", cfg.mode,
                      cfg.period_s, cfg.steps == 0 ? std::string("unlimited") : std::to_string(cfg.steps),
@@ -115,9 +113,7 @@ int main(int argc, char** argv) {
         };
         auto to_drive = [](const msg::Command& c) {
           sim::Drive tau = sim::Drive::Zero();
-          if (c.mode() == msg::COMMAND_DRIVE) {
-            for (int i = 0; i < 10; ++i) tau[i] = c.tau()[i];
-          }
+          if (c.mode() == msg::COMMAND_DRIVE) tau = msg::to_drive(c.tau());
           if (!tau.allFinite()) tau.setZero();  // the gateway never sends this; be safe anyway
           return tau;
         };

@@ -1,6 +1,6 @@
 #pragma once
 /// Conversions between the rig model (sim/) and its messages.
-#include <neuroservo/msgs/msgs.hpp>
+#include <neuroservo/msgs/convert.hpp>
 #include <neuroservo/sim/rig.hpp>
 #include <opencv2/core.hpp>
 
@@ -25,9 +25,9 @@ inline msg::RigTruth to_message(const sim::Truth& t, const sim::Drive& drive,
   m.header(header);
   fill_pose(m.a(), t.pose[0], t.cylinder[0]);
   fill_pose(m.b(), t.pose[1], t.cylinder[1]);
-  for (int i = 0; i < 12; ++i) m.x()[i] = t.x[i];
-  for (int o = 0; o < 2; ++o)
-    for (int c = 0; c < 2; ++c) m.radius_px()[2 * o + c] = t.radius_px(o, c);
+  msg::put_state(t.x, m.x());
+  for (int o = 0; o < task::kObjects; ++o)
+    for (int c = 0; c < task::kCameras; ++c) m.radius_px()[task::view(o, c)] = t.radius_px(o, c);
   for (int r = 0; r < 4; ++r)
     for (int c = 0; c < 3; ++c) m.jacobian_u()[3 * r + c] = t.J_u(r, c);
   for (int r = 0; r < 2; ++r)
@@ -41,7 +41,7 @@ inline msg::RigTruth to_message(const sim::Truth& t, const sim::Drive& drive,
     m.r(t.closest->r);
     m.overlap(t.closest->overlap);
   }
-  for (int i = 0; i < 10; ++i) m.drive()[i] = drive[i];
+  msg::put_drive(drive, m.drive());
   return m;
 }
 

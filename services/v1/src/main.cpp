@@ -1,13 +1,13 @@
 /// neuroservo-v1: the primary visual cortex as a service. rig/frames → v1/state (x_t, radii,
-/// validity per object and camera), with the teacher backend (regions::VisualCortexTeacher: the
-/// classical feature extraction of common/vision). One output per input step, with the input's
-/// header step; a re-published step is answered again with the same state.
+/// validity per object and camera), with the backend its config chooses (regions/backends.hpp;
+/// teacher: the classical feature extraction of common/vision). One output per input step, with
+/// the input's header step; a re-published step is answered again with the same state.
 ///
 /// Config keys: regions::load_visual_cortex_config (regions/service_config.hpp), the reader
 /// `neuroservo eval` uses for the same file.
 #include <neuroservo/io/runtime.hpp>
-#include <neuroservo/regions/service_config.hpp>
-#include <neuroservo/regions/visual_cortex.hpp>
+#include <neuroservo/msgs/convert.hpp>
+#include <neuroservo/regions/backends.hpp>
 #include <neuroservo/service/service.hpp>
 
 #include <spdlog/spdlog.h>
@@ -34,15 +34,14 @@ cv::Mat to_mat(const msg::CameraImage& im) {
 int main(int argc, char** argv) {
   return service::run(
       "v1",
-      "Primary visual cortex (teacher backend: classical feature extraction): rig/frames -> "
+      "Primary visual cortex (backend teacher: classical feature extraction): rig/frames -> "
       "v1/state (x_t, radii, validity).",
       argc, argv, nullptr, [](service::Context& ctx) {
         auto& cfg = ctx.config;
-        const regions::VisualCortexServiceConfig vc = regions::load_visual_cortex_config(cfg);
-        regions::VisualCortexTeacher v1(vc.calibration, vc.params);
+        const auto v1 = regions::make_primary_visual_cortex(regions::load_visual_cortex_config(cfg));
 
-        dds::Reader<msg::CameraPair> frames(ctx.node(), msg::topic::kFrames, "frames");
-        dds::Writer<msg::ObjectState> writer(ctx.node(), msg::topic::kState, "state");
+        auto frames = service::input<msg::CameraPair>(ctx, "frames");
+        auto writer = service::output<msg::ObjectState>(ctx, "state");
         ctx.health().report(msg::HEALTH_OK, "waiting for rig/frames");
         std::optional<std::uint64_t> last_step;
         msg::ObjectState last;
@@ -57,27 +56,18 @@ int main(int argc, char** argv) {
             ++repeated;
             continue;
           }
-          if (last_step && k < *last_step) v1.reset();  // a new episode
           msg::ObjectState out;
-          out.header(msg::make_header(k, ctx.source()));
           try {
-            const regions::VisualState st = v1.step(to_mat(f->camera1()), to_mat(f->camera2()));
-            for (int i = 0; i < 12; ++i) out.x()[i] = st.x[i];
-            for (int i = 0; i < 4; ++i) {
-              out.radius_px()[i] = st.radius_px[i];
-              out.valid()[i] = st.valid[i];
-            }
+            const regions::VisualState st =
+                v1->step(k, to_mat(f->camera1()), to_mat(f->camera2()));  // k < last: new episode
+            out = msg::to_message(st, msg::make_header(k, ctx.source()));
             if (st.all_valid()) {
               ctx.health().report(msg::HEALTH_OK, "all features reliable", k);
             } else {
               ctx.health().report(msg::HEALTH_WARN, "unreliable features (held last)", k);
             }
           } catch (const std::exception& e) {
-            for (int i = 0; i < 12; ++i) out.x()[i] = NAN;
-            for (int i = 0; i < 4; ++i) {
-              out.radius_px()[i] = NAN;
-              out.valid()[i] = false;
-            }
+            out = msg::to_message(regions::VisualState{}, msg::make_header(k, ctx.source()));
             ctx.health().report(msg::HEALTH_ERROR, std::string("bad frame: ") + e.what(), k);
           }
           writer.write(out);

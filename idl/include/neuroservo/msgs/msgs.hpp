@@ -40,19 +40,4 @@ inline MessageHeader make_header(std::uint64_t step, const std::string& source) 
   return h;
 }
 
-/// Topic names of SPEC §5 (without the rt/ prefix, which common/dds adds).
-namespace topic {
-inline constexpr const char* kFrames = "rig/frames";
-inline constexpr const char* kTruth = "rig/truth";
-inline constexpr const char* kState = "v1/state";
-inline constexpr const char* kDistance = "vh/distance";
-inline constexpr const char* kMemberPrediction = "pfc/prediction/member";
-inline constexpr const char* kPrediction = "pfc/prediction";
-inline constexpr const char* kPlanTorque = "pfc/torque";
-inline constexpr const char* kCerebellumTorque = "cerebellum/torque";
-inline constexpr const char* kCommand = "gateway/command";
-inline constexpr const char* kGoal = "task/goal";
-inline constexpr const char* kHealth = "health";
-}  // namespace topic
-
 }  // namespace neuroservo::msg

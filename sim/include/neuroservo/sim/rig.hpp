@@ -22,12 +22,13 @@
 #include "neuroservo/geometry/cylinder.hpp"
 #include "neuroservo/sim/camera.hpp"
 #include "neuroservo/sim/config.hpp"
-#include "neuroservo/sim/dynamics.hpp"
+#include <neuroservo/control/axis.hpp>
+#include <neuroservo/task/vectors.hpp>
 
 namespace neuroservo::sim {
 
-using Drive = Eigen::Matrix<double, 10, 1>;   ///< τ, SPEC order
-using StateX = Eigen::Matrix<double, 12, 1>;  ///< x, SPEC order
+using Drive = task::Drive;    ///< τ, SPEC order (task/vectors.hpp)
+using StateX = task::StateX;  ///< x, SPEC order (task/vectors.hpp)
 
 /// Index of an axis in τ (SPEC order). object 0 = a, 1 = b; axis 0..2 = x, y, z, 3 = yaw, 4 = pitch.
 constexpr int drive_index(int object, int axis) {
@@ -98,7 +99,7 @@ class Rig {
 
   double time_s() const { return time_; }
   std::uint64_t step_count() const { return steps_; }
-  const std::array<AxisState, 10>& axes() const { return axes_; }
+  const std::array<control::AxisState, 10>& axes() const { return axes_; }
 
  private:
   int check_object(int object) const;
@@ -107,7 +108,7 @@ class Rig {
 
   RigConfig cfg_;
   std::array<Camera, 2> cams_;
-  std::array<AxisState, 10> axes_{};
+  std::array<control::AxisState, 10> axes_{};
   double time_ = 0.0;
   std::uint64_t steps_ = 0;
   ClosestDistanceFn closest_;

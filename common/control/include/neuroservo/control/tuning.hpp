@@ -1,6 +1,6 @@
 #pragma once
 /// @file tuning.hpp
-/// Reproducible, seeded gain tuning on the manipulator axis model of sim/dynamics.hpp
+/// Reproducible, seeded gain tuning on the manipulator axis model of control/axis.hpp
 /// (first-order lag + integrator per axis).
 ///  (a) Repulsion K_rs, K_rd (eqs. 13–15) and the baseline's k_s, k_d: minimise Σ_t L_c,
 ///      L_c = (s_T − r_t)² + γ_c τ_rᵀτ_r (eq. 7), summed over the steps with r_t ≤ s_T, over a
@@ -19,7 +19,7 @@
 #include <string>
 
 #include "neuroservo/control/gains.hpp"
-#include "neuroservo/sim/dynamics.hpp"
+#include <neuroservo/control/axis.hpp>
 
 namespace neuroservo::control {
 
@@ -34,7 +34,7 @@ struct RepulsionTuningOptions {
   double epsilon = 800.0;      ///< collision detachment [µm]
   double tau_max = 2000.0;     ///< drive norm bound applied to τ_r as the gateway does
   double max_approach_speed = 400.0;  ///< initial closing speed drawn in [0, this] [µm/s]
-  sim::AxisParams axis;        ///< translation axis model
+  AxisParams axis;        ///< translation axis model
   /// Starting point of the search (isotropic), deliberately not the result: K_rs = k_s0 I [1/s],
   /// K_rd = k_d0 I; the baseline starts from (k_s0, k_d0) too.
   double k_s0 = 1.0;
@@ -79,7 +79,7 @@ ReactionStats reaction_stats(const ControlGains& gains, bool baseline,
                              const RepulsionTuningOptions& options);
 
 struct ZieglerNicholsOptions {
-  sim::AxisParams axis;  ///< the axis model of the tuned block
+  AxisParams axis;  ///< the axis model of the tuned block
   double dt = 0.05;      ///< control period [s]
   int steps = 400;       ///< length of each P-only step response
 };
@@ -101,7 +101,7 @@ ZieglerNicholsResult ziegler_nichols(const ZieglerNicholsOptions& options);
 
 struct TuningOptions {
   RepulsionTuningOptions repulsion;
-  sim::AxisParams rotation_axis;  ///< axis model of the tilt stages (α blocks)
+  AxisParams rotation_axis;  ///< axis model of the tilt stages (α blocks)
   int prediction_steps = 3;       ///< q: K_ar = K_rs / q (see tune_gains)
   double sigma0 = 13.6;           ///< [µm]
 };

@@ -9,15 +9,12 @@
 
 #include <neuroservo/control/repulsion.hpp>
 
+#include <neuroservo/regions/interfaces.hpp>
+
 namespace neuroservo::regions {
 
-struct CerebellumOut {
-  Eigen::Matrix<double, 10, 1> tau = Eigen::Matrix<double, 10, 1>::Zero();  ///< [−τ̃; τ̃; 0₄]
-  Eigen::Vector3d tau_tilde = Eigen::Vector3d::Zero();
-  bool active = false;  ///< r ≤ s_T and the distance was valid
-};
-
-class CerebellumTeacher {
+/// The cerebellum's `teacher` backend.
+class CerebellumTeacher final : public Cerebellum {
  public:
   struct Params {
     control::RepulsionParams repulsion;  ///< gains, s_T, ε, Δt (validated by the controller)
@@ -27,12 +24,13 @@ class CerebellumTeacher {
   explicit CerebellumTeacher(const Params& params);
   void set_params(const Params& params);
   const Params& params() const { return params_; }
-  void reset();
+  void reset() override;
+  void set_task(const task::TaskParams& task) override;
 
   /// Step k from s_t = p_b* − p_a* [µm] (valid = false: zero, inactive, state kept). The same k
   /// again (re-published step) is answered from the state before its first answer, so the
   /// damper's difference quotient is not taken twice.
-  CerebellumOut step(std::uint64_t k, const Eigen::Vector3d& s, bool valid = true);
+  CerebellumOut step(std::uint64_t k, const Eigen::Vector3d& s, bool valid = true) override;
 
  private:
   Params params_;

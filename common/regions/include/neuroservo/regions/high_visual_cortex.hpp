@@ -11,18 +11,12 @@
 #include <neuroservo/geometry/distance.hpp>
 #include <neuroservo/regions/calibration.hpp>
 
+#include <neuroservo/regions/interfaces.hpp>
+
 namespace neuroservo::regions {
 
-struct DistanceEstimate {
-  Eigen::Vector3d s = Eigen::Vector3d::Zero();  ///< p_b* − p_a* [µm]
-  geometry::Spherical sph;                      ///< [r, θ, φ]
-  bool overlap = false;
-  bool valid = false;  ///< false: an input feature was missing or the geometry degenerate
-  std::string reason;  ///< why not valid
-  geometry::Cylinder a, b;  ///< the reconstructed cylinders (a's end face at the origin)
-};
-
-class HighVisualCortexTeacher {
+/// VH's `teacher` backend.
+class HighVisualCortexTeacher final : public HighVisualCortex {
  public:
   struct Params {
     /// The allowed values of direction (the check and the config reader).
@@ -40,7 +34,8 @@ class HighVisualCortexTeacher {
 
   /// x = [u_a; u_b; α_a; α_b]; non-finite entries give valid = false (never a throw: a missing
   /// feature is an ordinary event on a rig).
-  DistanceEstimate estimate(const Eigen::Matrix<double, 12, 1>& x) const;
+  DistanceEstimate estimate(const task::StateX& x) const;
+  DistanceEstimate step(std::uint64_t, const task::StateX& x) override { return estimate(x); }
 
  private:
   Calibration cal_;

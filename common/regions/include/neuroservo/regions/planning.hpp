@@ -27,6 +27,7 @@
 #include <neuroservo/control/gains.hpp>
 #include <neuroservo/control/planner.hpp>
 #include <neuroservo/regions/calibration.hpp>
+#include <neuroservo/regions/interfaces.hpp>
 #include <neuroservo/regions/prediction.hpp>
 
 namespace neuroservo::regions {
@@ -36,7 +37,8 @@ namespace neuroservo::regions {
 /// is not finite or lies along a view axis (α undefined).
 Eigen::Matrix2d alpha_jacobian(const Eigen::Matrix<double, 4, 3>& J_u, const Eigen::Vector3d& d);
 
-class PlanningTeacher {
+/// PFC planning's `teacher` backend.
+class PlanningTeacher final : public Planning {
  public:
   struct Params {
     /// The allowed values of the string parameters below, in one place: the checks, the config
@@ -118,7 +120,7 @@ class PlanningTeacher {
   PlanningTeacher(const Calibration& calibration, const Params& params);
   void set_params(const Params& params);
   const Params& params() const { return params_; }
-  void reset() {
+  void reset() override {
     x_by_step_.clear();
     blind_by_step_.clear();
     retreat_from_.reset();
@@ -129,10 +131,12 @@ class PlanningTeacher {
   /// step k. x_{t−1} is the x given for step k−1 (x_t itself when unknown: no proportional kick).
   /// Calling again with the same k (re-published step) gives the same answer.
   /// `valid`: v1's per-view flags (a1, a2, b1, b2); all true when omitted.
-  control::PlannerOutput step(std::uint64_t k, const Eigen::Matrix<double, 12, 1>& x,
-                              const Eigen::Matrix<double, 12, 1>& x_d,
+  control::PlannerOutput step(std::uint64_t k, const task::StateX& x, const task::StateX& x_d,
                               const std::optional<SummaryOut>& summary,
-                              const std::array<bool, 4>& valid = {true, true, true, true});
+                              const task::ViewFlags& valid = {true, true, true, true}) override;
+  /// s_T and τ_max of the task (the rest of Params kept).
+  void set_task(const task::TaskParams& task) override;
+  Status status() const override { return {suspended_, retreating_}; }
   /// Objects whose attraction was suspended in the last step (blind too long).
   const std::array<bool, 2>& suspended() const { return suspended_; }
   /// Whether the last step retreated from a blind stall (see Params::stall_steps).
@@ -146,7 +150,7 @@ class PlanningTeacher {
   Params params_;
   std::optional<control::AttractionPlanner> attraction_;
   std::optional<control::PredictiveRepulsion> predictive_;
-  std::map<std::uint64_t, Eigen::Matrix<double, 12, 1>> x_by_step_;
+  std::map<std::uint64_t, task::StateX> x_by_step_;
   // Per step: blind-step counters (see step()).
   std::map<std::uint64_t, std::array<int, 5>> blind_by_step_;
   std::array<bool, 2> suspended_{};

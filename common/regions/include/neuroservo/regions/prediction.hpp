@@ -6,11 +6,14 @@
 #include <chrono>
 #include <cstdint>
 #include <map>
+#include <memory>
 #include <optional>
 #include <set>
 #include <utility>
 #include <string>
 #include <vector>
+
+#include <neuroservo/regions/interfaces.hpp>
 
 namespace neuroservo::regions {
 
@@ -20,7 +23,8 @@ namespace neuroservo::regions {
 /// the ensemble grows where the motion departs from the simpler models (acceleration, turns).
 /// The fit is Eigen's column-pivoting QR on the Vandermonde matrix (well-conditioned: times are
 /// 0, −1, …, −4).
-class PredictionMember {
+/// A prediction member's `teacher` backend.
+class PredictionMemberTeacher final : public Predictor {
  public:
   struct Params {
     int member = 0;   ///< index ≥ 0; selects the default variant (variant_of)
@@ -37,36 +41,27 @@ class PredictionMember {
   static std::pair<int, int> variant_of(int member);
 
   /// Throws std::invalid_argument naming the bad parameter and its allowed values.
-  PredictionMember();  ///< default Params
-  explicit PredictionMember(const Params& params);
+  PredictionMemberTeacher();  ///< default Params
+  explicit PredictionMemberTeacher(const Params& params);
   void set_params(const Params& params);
   const Params& params() const { return params_; }
   int order() const { return order_; }
   int history() const { return history_; }
-  void reset() { past_.clear(); }
+  void reset() override { past_.clear(); }
+  int member() const override { return params_.member; }
+  int horizon() const override { return params_.horizon; }
 
   /// Adds the distance s of step k (valid = false: not added) and predicts steps k+1..k+q.
   /// Steps ≥ k already held are dropped first, so a re-published step (or a new episode starting
   /// at a lower step) gives the same answer as the first time. Returns q vectors, or none while
   /// no valid distance is known.
-  std::vector<Eigen::Vector3d> step(std::uint64_t k, const Eigen::Vector3d& s, bool valid = true);
+  std::vector<Eigen::Vector3d> step(std::uint64_t k, const Eigen::Vector3d& s,
+                                    bool valid = true) override;
 
  private:
   Params params_;
   int order_ = 1, history_ = 5;
   std::map<std::uint64_t, Eigen::Vector3d> past_;
-};
-
-/// Ensemble mean and spread of one step.
-struct SummaryOut {
-  std::uint64_t step = 0;
-  int members = 0;  ///< members that contributed a prediction
-  int horizon = 0;
-  std::vector<Eigen::Vector3d> mean;  ///< q
-  /// q: σ_j = sqrt(mean over members of |s_m,j − s̄_j|²), the RMS distance of the members from
-  /// their mean (population form, so one member gives 0). Units µm, like eq. 18's σ.
-  std::vector<double> sigma;
-  bool complete = false;  ///< all expected members arrived (else the deadline passed)
 };
 
 /// Collects member predictions per step; emits a step's summary as soon as all expected members
@@ -83,7 +78,10 @@ class PredictionSummary {
   };
   /// Throws std::invalid_argument naming the bad parameter.
   PredictionSummary();  ///< default Params
-  explicit PredictionSummary(const Params& params);
+  /// `summariser`: the region that turns a round's predictions into the summary (backends.hpp);
+  /// null: the teacher's mean and σ (summarise()).
+  explicit PredictionSummary(const Params& params,
+                             std::shared_ptr<PredictionSummariser> summariser = nullptr);
   void set_params(const Params& params);
   const Params& params() const { return params_; }
 
@@ -105,8 +103,24 @@ class PredictionSummary {
   };
   SummaryOut finish(std::uint64_t k, Pending& p, bool complete);
   Params params_;
+  std::shared_ptr<PredictionSummariser> summariser_;
   std::map<std::uint64_t, Pending> pending_;
   std::map<std::uint64_t, std::set<int>> emitted_;  // members of the last emitted round per step
+};
+
+/// The summary's `teacher` backend: the mean and σ of PredictionSummary::summarise.
+class PredictionSummaryTeacher final : public PredictionSummariser {
+ public:
+  /// horizon: q >= 1 (throws std::invalid_argument otherwise).
+  explicit PredictionSummaryTeacher(int horizon);
+  SummaryOut summarise(std::uint64_t k,
+                       const std::vector<std::vector<Eigen::Vector3d>>& predictions) override {
+    return PredictionSummary::summarise(k, predictions, horizon_);
+  }
+  int horizon() const override { return horizon_; }
+
+ private:
+  int horizon_;
 };
 
 }  // namespace neuroservo::regions

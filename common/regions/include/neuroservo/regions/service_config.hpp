@@ -4,9 +4,11 @@
 /// `load_*_config` reads every key of one service's file (unknown keys and bad values throw
 /// io::ConfigError naming the key and the allowed values) and is used both by that service and by
 /// the in-process loop of `neuroservo eval` (evaluation::load_deployment), so the two configure a
-/// region the same way from the same file. Shared keys: `backend` (only `teacher` for now), file
-/// paths resolved against the config file's folder, the calibration and the gains files.
+/// region the same way from the same file. Shared keys: `backend` (teacher | snn), file
+/// paths resolved against the config file's folder, the calibration and the gains files. What
+/// a config builds is backends.hpp's (the one place regions are constructed).
 #include <string>
+#include <vector>
 
 #include <neuroservo/control/gains.hpp>
 #include <neuroservo/io/config.hpp>
@@ -18,9 +20,22 @@
 
 namespace neuroservo::regions {
 
-/// `backend: teacher` (default). Any other value fails naming `backend` and the allowed values:
-/// the snn backend is not built yet.
-std::string read_backend(io::ConfigReader& cfg);
+/// A region's implementation (interfaces.hpp): the classical `teacher` or its spiking network.
+enum class Backend { teacher, snn };
+/// The allowed values of `backend`, in Backend's order.
+inline const std::vector<std::string> kBackendValues{"teacher", "snn"};
+inline std::string to_string(Backend b) { return b == Backend::snn ? "snn" : "teacher"; }
+
+/// A config file's choice of backend, and where it was made (for the error when it cannot be
+/// built: "FILE: key 'backend'").
+struct BackendChoice {
+  Backend backend = Backend::teacher;
+  std::string where = "<defaults>: key 'backend'";
+};
+
+/// `backend: teacher | snn` (default teacher); another value fails naming the key and the
+/// allowed values. Whether the chosen backend exists is backends.hpp's to say.
+BackendChoice read_backend(io::ConfigReader& cfg);
 
 /// A path key: absolute as given, relative to the config file's folder otherwise (so a deploy
 /// folder can be moved as a whole). `fallback` is relative to the source tree when not absolute.
@@ -42,6 +57,7 @@ control::ControlGains read_gains(io::ConfigReader& cfg);
 ///   gate_growth_px: 3            its growth per unseen step, in [0, 1000]
 /// (VisualCortexTeacher::Params says what each does.)
 struct VisualCortexServiceConfig {
+  BackendChoice backend;
   Calibration calibration;
   VisualCortexTeacher::Params params;
 };
@@ -52,6 +68,7 @@ VisualCortexServiceConfig load_visual_cortex_config(io::ConfigReader& cfg);
 ///   calibration: FILE    relative to the file (default deploy/config/calibration.yaml)
 ///   direction: exact     axis from the image angles: exact | eq10 (high_visual_cortex.hpp)
 struct HighVisualCortexServiceConfig {
+  BackendChoice backend;
   Calibration calibration;
   HighVisualCortexTeacher::Params params;
 };
@@ -63,14 +80,22 @@ HighVisualCortexServiceConfig load_high_visual_cortex_config(io::ConfigReader& c
 ///   horizon: 3       q, in [1, 100]
 ///   order: -1        0 constant, 1 constant velocity, 2 constant acceleration; -1 from member
 ///   history: 0       steps used, 1..5; 0 from member
-PredictionMember::Params load_prediction_member_config(io::ConfigReader& cfg);
+struct PredictionMemberConfig {
+  BackendChoice backend;
+  PredictionMemberTeacher::Params params;
+};
+PredictionMemberConfig load_prediction_member_config(io::ConfigReader& cfg);
 
 /// neuroservo-pfc_summary's file. Keys (all optional):
 ///   backend: teacher
 ///   members: 3        expected ensemble size, in [1, 1000]
 ///   horizon: 3        q, in [1, 100]
 ///   deadline_s: 0.1   from the first member of a step; keep it below pfc_plan's deadline
-PredictionSummary::Params load_prediction_summary_config(io::ConfigReader& cfg);
+struct PredictionSummaryConfig {
+  BackendChoice backend;
+  PredictionSummary::Params params;
+};
+PredictionSummaryConfig load_prediction_summary_config(io::ConfigReader& cfg);
 
 /// neuroservo-pfc_plan's file. Keys (all optional):
 ///   backend: teacher
@@ -90,10 +115,20 @@ PredictionSummary::Params load_prediction_summary_config(io::ConfigReader& cfg);
 ///   boundary_band_um: 100  ... within s_T + this of a predicted distance, in [0, 1e6]
 /// (PlanningTeacher::Params says what each does.)
 struct PlanningServiceConfig {
+  BackendChoice backend;
   Calibration calibration;
   PlanningTeacher::Params params;
   double deadline_s = 0.2;
 };
 PlanningServiceConfig load_planning_config(io::ConfigReader& cfg);
+
+/// neuroservo-cerebellum's file. Keys (all optional):
+///   backend: teacher
+///   gains: FILE     relative to the file (default config/control/gains.yaml)
+struct CerebellumConfig {
+  BackendChoice backend;
+  control::ControlGains gains;
+};
+CerebellumConfig load_cerebellum_config(io::ConfigReader& cfg);
 
 }  // namespace neuroservo::regions

@@ -22,18 +22,14 @@
 #include <neuroservo/vision/features.hpp>
 #include <opencv2/core.hpp>
 
+#include <neuroservo/regions/interfaces.hpp>
+
 namespace neuroservo::regions {
 
-/// x_t = [u_a1, v_a1, u_a2, v_a2, u_b1, v_b1, u_b2, v_b2, α_a1, α_a2, α_b1, α_b2] (px, rad).
-struct VisualState {
-  Eigen::Matrix<double, 12, 1> x = Eigen::Matrix<double, 12, 1>::Constant(NAN);
-  std::array<double, 4> radius_px{NAN, NAN, NAN, NAN};  ///< a cam1, a cam2, b cam1, b cam2
-  std::array<bool, 4> valid{};                          ///< same order: feature reliable now
-  bool all_valid() const { return valid[0] && valid[1] && valid[2] && valid[3]; }
-};
-
-class VisualCortexTeacher {
+/// V1's `teacher` backend.
+class VisualCortexTeacher final : public PrimaryVisualCortex {
  public:
+  using PrimaryVisualCortex::step;
   struct Params {
     /// The allowed values of hidden_motion (the check, the config reader and eval's option).
     inline static const std::vector<std::string> kHiddenMotionValues{"other_view", "velocity"};
@@ -83,7 +79,7 @@ class VisualCortexTeacher {
   void set_params(const Params& params);
   const Params& params() const { return params_; }
   /// Forget tracking and held features (a new episode).
-  void reset();
+  void reset() override;
 
   /// One step from camera 1 and camera 2 frames (CV_8UC1). Throws std::invalid_argument for a
   /// frame of the wrong type or size (see FeatureExtractor::extract).
@@ -91,6 +87,11 @@ class VisualCortexTeacher {
   /// The features of the last step, per camera, as the extractor gave them after identities were
   /// settled (diagnostics).
   const std::array<std::optional<vision::Features>, 2>& last_features() const { return raw_; }
+
+ protected:
+  VisualState compute(const cv::Mat& frame1, const cv::Mat& frame2) override {
+    return step(frame1, frame2);
+  }
 
  private:
   void place_hidden_end_faces(std::array<vision::Features, 2>& f) const;

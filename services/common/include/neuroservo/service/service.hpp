@@ -12,6 +12,7 @@
 /// Exit codes: 0 ok, 1 runtime failure, 2 bad command line or bad config (the message names the
 /// key and the allowed values).
 #include <neuroservo/dds/node.hpp>
+#include <neuroservo/loop/declaration.hpp>
 #include <neuroservo/io/config.hpp>
 #include <neuroservo/msgs/msgs.hpp>
 
@@ -33,6 +34,9 @@ struct CommonOptions {
                                                ///< $NEUROSERVO_DDS_PARTICIPANT)
   std::string instance;                        ///< --name: instance name (default: service name)
   std::string log_level = "info";              ///< --log-level
+  /// --check-config: read and check the config (and build the regions it chooses), then exit 0
+  /// before joining DDS (`neuroservo launch --check` runs every service so).
+  bool check_config = false;
 };
 
 /// Publishes the service's health on the `health` topic when it changes, and logs it.
@@ -76,5 +80,37 @@ int run(const std::string& service, const std::string& description, int argc, ch
 
 /// The DDS domain id to use: `requested` if >= 0, else $NEUROSERVO_DOMAIN_ID, else 0.
 int resolve_domain(int requested);
+
+/// Throws std::logic_error when message type T is not the one the loop declares for `b` (a
+/// service reading a port with the wrong type would never match its writer).
+template <class T>
+const loop::Binding& checked(const loop::Binding& b) {
+  const std::string name = typename dds::TypeSupport<T>::type().getName();
+  const std::string want = "neuroservo::msg::dds_::" + b.message + "_";
+  if (name != want)
+    throw std::logic_error("port '" + b.port + "' (" + b.topic + ") carries " + b.message +
+                           ", not " + name);
+  return b;
+}
+
+/// A reader of this service's input `port`, on the topic and QoS profile the loop declaration
+/// (common/loop) gives it; `node` is the declared node this service runs (default: its kind).
+template <class T>
+dds::Reader<T> input(Context& ctx, std::string_view port,
+                     typename dds::Reader<T>::Callback on_sample = {}, dds::StatusHooks hooks = {},
+                     std::string_view node = {}) {
+  const loop::Binding& b = checked<T>(
+      loop::Declaration::get().input(node.empty() ? std::string_view(ctx.service) : node, port));
+  return dds::Reader<T>(ctx.node(), b.topic, b.qos, std::move(on_sample), std::move(hooks));
+}
+
+/// A writer of this service's output `port`, as declared (see input()).
+template <class T>
+dds::Writer<T> output(Context& ctx, std::string_view port, dds::StatusHooks hooks = {},
+                      std::string_view node = {}) {
+  const loop::Binding& b = checked<T>(
+      loop::Declaration::get().output(node.empty() ? std::string_view(ctx.service) : node, port));
+  return dds::Writer<T>(ctx.node(), b.topic, b.qos, std::move(hooks));
+}
 
 }  // namespace neuroservo::service

@@ -1,0 +1,61 @@
+#include "neuroservo/regions/backends.hpp"
+
+#include <neuroservo/io/config.hpp>
+#include <neuroservo/regions/cerebellum.hpp>
+#include <neuroservo/regions/high_visual_cortex.hpp>
+#include <neuroservo/regions/planning.hpp>
+#include <neuroservo/regions/prediction.hpp>
+#include <neuroservo/regions/visual_cortex.hpp>
+
+namespace neuroservo::regions {
+
+namespace {
+
+/// The snn backend of `region` does not exist yet: say so at the config key that asked for it.
+void require_teacher(const BackendChoice& b, std::string_view region) {
+  if (b.backend == Backend::teacher) return;
+  throw io::ConfigError(b.where + ": snn: " + std::string(region) +
+                        " has no spiking-network backend yet (use backend: teacher)");
+}
+
+}  // namespace
+
+std::unique_ptr<PrimaryVisualCortex> make_primary_visual_cortex(const VisualCortexServiceConfig& c) {
+  require_teacher(c.backend, PrimaryVisualCortex::kName);
+  return std::make_unique<VisualCortexTeacher>(c.calibration, c.params);
+}
+
+std::unique_ptr<HighVisualCortex> make_high_visual_cortex(const HighVisualCortexServiceConfig& c) {
+  require_teacher(c.backend, HighVisualCortex::kName);
+  return std::make_unique<HighVisualCortexTeacher>(c.calibration, c.params);
+}
+
+std::unique_ptr<Predictor> make_predictor(const PredictionMemberConfig& c) {
+  require_teacher(c.backend, Predictor::kName);
+  return std::make_unique<PredictionMemberTeacher>(c.params);
+}
+
+std::unique_ptr<PredictionSummariser> make_prediction_summariser(const PredictionSummaryConfig& c) {
+  require_teacher(c.backend, PredictionSummariser::kName);
+  return std::make_unique<PredictionSummaryTeacher>(c.params.horizon);
+}
+
+std::unique_ptr<Planning> make_planning(const PlanningServiceConfig& c,
+                                        const task::TaskParams& task) {
+  require_teacher(c.backend, Planning::kName);
+  PlanningTeacher::Params p = c.params;
+  p.s_T = task.s_T;
+  p.tau_max = task.tau_max;
+  return std::make_unique<PlanningTeacher>(c.calibration, p);
+}
+
+std::unique_ptr<Cerebellum> make_cerebellum(const CerebellumConfig& c,
+                                            const task::TaskParams& task) {
+  require_teacher(c.backend, Cerebellum::kName);
+  CerebellumTeacher::Params p;
+  p.repulsion = c.gains.repulsion_params();
+  p.repulsion.s_T = task.s_T;
+  return std::make_unique<CerebellumTeacher>(p);
+}
+
+}  // namespace neuroservo::regions

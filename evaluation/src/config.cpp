@@ -1,0 +1,88 @@
+#include "neuroservo/evaluation/config.hpp"
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+#include <neuroservo/gateway/config.hpp>
+#include <neuroservo/io/config.hpp>
+#include <neuroservo/regions/service_config.hpp>
+#include <neuroservo/sim/rig_service.hpp>
+
+namespace neuroservo::evaluation {
+
+namespace {
+
+std::string read_text(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error("cannot read '" + path + "'");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+/// A config file's reader, from one read of the file (std::runtime_error when it cannot be read).
+io::ConfigReader reader_of(const std::string& path) {
+  return io::ConfigReader::from_string(read_text(path), path);
+}
+
+}  // namespace
+
+LoopFiles LoopFiles::relative_to(const std::string& dir) const {
+  LoopFiles out = *this;
+  for (std::string* p : {&out.rig, &out.calibration, &out.gains, &out.gateway, &out.v1, &out.vh,
+                         &out.pfc_plan, &out.pfc_predict, &out.pfc_summary, &out.cerebellum,
+                         &out.episode_monitor}) {
+    if (!std::filesystem::path(*p).is_absolute()) *p = (std::filesystem::path(dir) / *p).string();
+  }
+  return out;
+}
+
+DeploymentConfig load_deployment(const LoopFiles& files) {
+  DeploymentConfig out;
+  LoopConfig& lc = out.loop;
+  io::ConfigReader reader = reader_of(files.rig);
+  const sim::RigServiceConfig rc = sim::load_rig_service_config(reader);
+  lc.period_s = rc.period_s;
+  lc.render_seed = rc.seed;
+  lc.rig = rc.rig;
+  lc.task = rc.task;
+  out.scenario = rc.scenario.value_or(sim::SamplerConfig{});
+  out.scenario.s_T_um = lc.task.s_T;
+  out.episode = rc.episode;
+
+  io::ConfigReader gateway_reader = reader_of(files.gateway);
+  lc.axis_max = gateway::load_params(gateway_reader).axis_max;  // τ_max comes from the task
+  read_text(files.calibration);
+  lc.calibration = regions::load_calibration(files.calibration);
+  lc.gains = control::parse_gains(read_text(files.gains), files.gains);
+
+  io::ConfigReader v1_reader = reader_of(files.v1);
+  const auto v1 = regions::load_visual_cortex_config(v1_reader);
+  lc.v1 = v1.params;
+  lc.backends.v1 = v1.backend;
+  io::ConfigReader vh_reader = reader_of(files.vh);
+  const auto vh = regions::load_high_visual_cortex_config(vh_reader);
+  lc.vh = vh.params;
+  lc.backends.vh = vh.backend;
+  io::ConfigReader plan_reader = reader_of(files.pfc_plan);
+  const auto plan = regions::load_planning_config(plan_reader);
+  lc.planner = plan.params;
+  lc.backends.planner = plan.backend;
+  io::ConfigReader predict_reader = reader_of(files.pfc_predict);
+  const auto member = regions::load_prediction_member_config(predict_reader);
+  lc.predictor = member.params;
+  lc.backends.predictor = member.backend;
+  io::ConfigReader summary_reader = reader_of(files.pfc_summary);
+  const auto summary = regions::load_prediction_summary_config(summary_reader);
+  lc.summary = summary.params;
+  lc.backends.summary = summary.backend;
+  io::ConfigReader cerebellum_reader = reader_of(files.cerebellum);
+  lc.backends.cerebellum = regions::load_cerebellum_config(cerebellum_reader).backend;
+  io::ConfigReader monitor_reader = reader_of(files.episode_monitor);
+  lc.episode = loop::load_episode_monitor_config(monitor_reader).rules;
+  return out;
+}
+
+}  // namespace neuroservo::evaluation

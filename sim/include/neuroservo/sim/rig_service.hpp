@@ -1,0 +1,37 @@
+#pragma once
+/// @file rig_service.hpp
+/// The rig service's config file (deploy/config/*/rig.yaml), read by neuroservo-rig and by the
+/// in-process loop of `neuroservo eval` (evaluation::load_deployment), so both play the same rig,
+/// scenario and task.
+///
+/// Keys: mode, period_s, steps, seed, frames, command_timeout_s, rig (sim/config.hpp), scenario
+/// (sim/scenario.hpp keys plus `episode`: which sample of the seeded sequence), task {s_T, tau_max}.
+#include <cstdint>
+#include <optional>
+#include <string>
+
+#include <neuroservo/io/config.hpp>
+#include <neuroservo/task/task.hpp>
+#include <neuroservo/sim/config.hpp>
+#include <neuroservo/sim/scenario.hpp>
+
+namespace neuroservo::sim {
+
+struct RigServiceConfig {
+  std::string mode = "lockstep";  ///< lockstep | realtime
+  double period_s = 0.05;         ///< simulated (lockstep) or wall (realtime) time per step [s]
+  std::uint64_t steps = 0;        ///< 0: run until stopped
+  std::uint64_t seed = 1;         ///< sensor noise seed
+  bool frames = true;
+  double command_timeout_s = 0.5;
+  RigConfig rig;
+  std::optional<SamplerConfig> scenario;  ///< s_T_um set from the task
+  std::uint64_t episode = 0;
+  /// The task (s_T, τ_max): its one source, published with the goal on task/goal.
+  task::TaskParams task;
+};
+
+/// Reads and checks every key (unknown keys and bad values throw io::ConfigError naming the key).
+RigServiceConfig load_rig_service_config(io::ConfigReader& cfg);
+
+}  // namespace neuroservo::sim
