@@ -48,6 +48,7 @@
 /// background fit is an Eigen QR least-squares; OpenCV does the resizing, blurring and division.
 /// Overlap: when the silhouettes merge so that one band could be one longer or wider object, only
 /// known geometry (expected_radius_px, max_length_px) can tell; set them where the rig knows it.
+/// Each step is a function of its own, for tests: detail/feature_stages.hpp.
 #include <Eigen/Core>
 #include <opencv2/core.hpp>
 
