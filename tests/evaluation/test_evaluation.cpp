@@ -314,3 +314,12 @@ TEST(EvalCli, RejectsBadOptionsNamingThem) {
   EXPECT_NE(r.output.find("--out"), std::string::npos) << r.output;
   fs::remove_all(out);
 }
+
+TEST(ClosedLoop, TheInProcessLoopRunsTheDeclaredNodesInTheDeclaredOrder) {
+  // A node added to the loop declaration (common/loop) fails this until the in-process loop runs
+  // it too: eval, datasets and benches must not drift from the services' wiring.
+  const std::vector<std::string> declared = neuroservo::loop::Declaration::get().step_order();
+  ASSERT_EQ(declared.size(), evaluation::InProcessLoop::kStages.size());
+  for (std::size_t i = 0; i < declared.size(); ++i)
+    EXPECT_EQ(declared[i], evaluation::InProcessLoop::kStages[i]) << "stage " << i;
+}

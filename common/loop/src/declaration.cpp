@@ -1,5 +1,6 @@
 #include "neuroservo/loop/declaration.hpp"
 
+#include <algorithm>
 #include <filesystem>
 #include <stdexcept>
 
@@ -143,6 +144,34 @@ const Binding& Declaration::input(std::string_view node_name, std::string_view p
 const Binding& Declaration::output(std::string_view node_name, std::string_view port) const {
   const Node& n = node(node_name);
   return find_port(n, n.outputs, port, "output");
+}
+
+std::vector<std::string> Declaration::step_order() const {
+  std::vector<const Node*> todo;
+  for (const auto& n : nodes_)
+    if (!n.optional) todo.push_back(&n);
+  std::vector<std::string> order;
+  std::vector<std::string> written;  // topics written by the nodes already ordered
+  auto ready = [&](const Node& n) {
+    if (n.name == "rig") return true;  // its command is the previous step's
+    for (const auto& b : n.inputs) {
+      if (topic(b.topic).qos == "latched") continue;  // a held state, not this step's sample
+      bool has_writer = false;
+      for (const auto* m : todo) has_writer |= m != &n && [&] {
+        for (const auto& o : m->outputs) if (o.topic == b.topic) return true;
+        return false;
+      }();
+      if (has_writer) return false;  // its writer has not run yet
+    }
+    return true;
+  };
+  while (!todo.empty()) {
+    auto it = std::find_if(todo.begin(), todo.end(), [&](const Node* n) { return ready(*n); });
+    if (it == todo.end()) throw std::logic_error("loop declaration: a cycle without the rig");
+    order.push_back((*it)->name);
+    todo.erase(it);
+  }
+  return order;
 }
 
 const Node* Declaration::node_of_executable(std::string_view exe,

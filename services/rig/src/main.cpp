@@ -13,7 +13,8 @@
 /// published on task/goal; without one they start at rig.objects[*].initial and the goal is to
 /// stay there. task/goal also carries s_T and tau_max (`task` section).
 ///
-/// Config keys: neuroservo/rig/config.hpp.
+/// Config keys: sim::load_rig_service_config (sim/rig_service.hpp), the reader `neuroservo eval`
+/// uses for the same file.
 #include <neuroservo/io/runtime.hpp>
 #include <neuroservo/msgs/convert.hpp>
 #include <neuroservo/sim/rig_service.hpp>

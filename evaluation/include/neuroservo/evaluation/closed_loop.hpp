@@ -31,6 +31,7 @@
 #include <vector>
 
 #include <memory>
+#include <string_view>
 #include <optional>
 
 #include <neuroservo/control/baseline.hpp>
@@ -151,6 +152,11 @@ struct LoopStep {
 /// The declared loop in one process (see the file comment). Not thread-safe; one per thread.
 class InProcessLoop {
  public:
+  /// The nodes decide() and advance() run, in their order: loop::Declaration::step_order()
+  /// (tests/evaluation checks that the two agree, so a node added to the declaration must be
+  /// added here too).
+  static constexpr std::array<std::string_view, 8> kStages{
+      "rig", "v1", "vh", "pfc_predict", "pfc_summary", "pfc_plan", "cerebellum", "gateway"};
   /// Throws std::invalid_argument for a bad config, io::ConfigError for a backend that does not
   /// exist.
   InProcessLoop(const LoopConfig& config, Controller controller, Perception perception);

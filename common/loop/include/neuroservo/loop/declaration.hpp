@@ -58,6 +58,11 @@ class Declaration {
   const Node& node(std::string_view name) const;
   const Binding& input(std::string_view node, std::string_view port) const;
   const Binding& output(std::string_view node, std::string_view port) const;
+  /// The order in which one lockstep step runs the loop's nodes (optional ones left out): every
+  /// node after the writers of its per-step inputs, the rig first (its input, the command, is the
+  /// previous step's), ties in declaration order. The in-process loop runs its stages in this
+  /// order (tests/evaluation checks it).
+  std::vector<std::string> step_order() const;
   /// The node run by executable `exe` (a path or a bare name; for the `neuroservo` CLI, its
   /// sub-command `first_arg`), nullptr when none.
   const Node* node_of_executable(std::string_view exe, std::string_view first_arg = {}) const;
