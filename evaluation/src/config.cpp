@@ -58,26 +58,20 @@ DeploymentConfig load_deployment(const LoopFiles& files) {
   lc.calibration = regions::load_calibration(files.calibration);
   lc.gains = control::parse_gains(read_text(files.gains), files.gains);
 
-  io::ConfigReader v1_reader = reader_of(files.v1);
-  const auto v1 = regions::load_visual_cortex_config(v1_reader);
-  lc.v1 = v1.params;
-  lc.backends.v1 = v1.backend;
-  io::ConfigReader vh_reader = reader_of(files.vh);
-  const auto vh = regions::load_high_visual_cortex_config(vh_reader);
-  lc.vh = vh.params;
-  lc.backends.vh = vh.backend;
-  io::ConfigReader plan_reader = reader_of(files.pfc_plan);
-  const auto plan = regions::load_planning_config(plan_reader);
-  lc.planner = plan.params;
-  lc.backends.planner = plan.backend;
-  io::ConfigReader predict_reader = reader_of(files.pfc_predict);
-  const auto member = regions::load_prediction_member_config(predict_reader);
-  lc.predictor = member.params;
-  lc.backends.predictor = member.backend;
-  io::ConfigReader summary_reader = reader_of(files.pfc_summary);
-  const auto summary = regions::load_prediction_summary_config(summary_reader);
-  lc.summary = summary.params;
-  lc.backends.summary = summary.backend;
+  // Each region file with its service's reader: the parameters, and the backend it chose.
+  auto region = [](const std::string& file, auto load, auto& params, regions::BackendChoice& b) {
+    io::ConfigReader r = reader_of(file);
+    const auto c = load(r);
+    params = c.params;
+    b = c.backend;
+  };
+  region(files.v1, regions::load_visual_cortex_config, lc.v1, lc.backends.v1);
+  region(files.vh, regions::load_high_visual_cortex_config, lc.vh, lc.backends.vh);
+  region(files.pfc_plan, regions::load_planning_config, lc.planner, lc.backends.planner);
+  region(files.pfc_predict, regions::load_prediction_member_config, lc.predictor,
+         lc.backends.predictor);
+  region(files.pfc_summary, regions::load_prediction_summary_config, lc.summary,
+         lc.backends.summary);
   io::ConfigReader cerebellum_reader = reader_of(files.cerebellum);
   lc.backends.cerebellum = regions::load_cerebellum_config(cerebellum_reader).backend;
   io::ConfigReader monitor_reader = reader_of(files.episode_monitor);
