@@ -4,6 +4,9 @@ add_executable(neuroservo main.cpp launcher.cpp launch_check.cpp ${NEUROSERVO_CL
 target_include_directories(neuroservo PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_include_directories(neuroservo PRIVATE ${HDF5_INCLUDE_DIRS})
 target_link_libraries(neuroservo PRIVATE ${HDF5_CXX_LIBRARIES} ${HDF5_LIBRARIES})
+# `dataset` deflates v1's frame chunks itself, on its worker threads (cmd_dataset.cpp).
+find_package(ZLIB REQUIRED)
+target_link_libraries(neuroservo PRIVATE ZLIB::ZLIB)
 target_link_libraries(neuroservo PRIVATE neuroservo::io CLI11::CLI11 nlohmann_json::nlohmann_json spdlog::spdlog
                       Threads::Threads)
 # Libraries the sub-commands use are linked where they exist, so a partial tree still builds.

@@ -8,22 +8,29 @@
 /// and no path or clock value is stored, so the same command gives byte-identical files.
 #include <H5Cpp.h>
 #include <yaml-cpp/yaml.h>
+#include <zlib.h>
 
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <condition_variable>
 #include <cstdint>
+#include <exception>
 #include <filesystem>
 #include <fstream>
 #include <functional>
 #include <iostream>
 #include <memory>
+#include <mutex>
 #include <numbers>
 #include <optional>
 #include <random>
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <thread>
+#include <type_traits>
+#include <utility>
 #include <vector>
 
 #include "command.hpp"
@@ -108,12 +115,138 @@ class Progress {
 };
 
 // ---------------------------------------------------------------------------------------------
+// --jobs: items computed on worker threads, consumed in index order
+
+/// Items i = 0, 1, ... < limit are computed on `jobs` threads and handed to `consume(i, result)`
+/// on the calling thread in index order, so a file never depends on which thread computed an item
+/// or when it finished. An item's random draws must therefore come from its index alone
+/// (item_seed) or from `prepare(i)`, which runs in index order, one item at a time, before the
+/// item's `work`. `make_worker()` runs once in each thread and returns that thread's `work(i,
+/// input)` with its own objects (rig, renderer, loop: none is thread-safe). At most 4 × jobs items
+/// are ahead of the consumer, which bounds memory. `consume` returning false stops the run (items
+/// already started are finished and dropped); the first exception in index order is rethrown.
+/// jobs = 1 runs everything on the calling thread, in the order of the sequential generator.
+template <class Prepare, class MakeWorker, class Consume>
+void run_ordered(int jobs, long limit, Prepare prepare, MakeWorker make_worker, Consume consume) {
+  using Input = std::invoke_result_t<Prepare&, long>;
+  using Work = std::invoke_result_t<MakeWorker&>;
+  using Result = std::invoke_result_t<Work&, long, Input&&>;
+  if (jobs <= 1) {
+    Work work = make_worker();
+    for (long i = 0; i < limit; ++i)
+      if (!consume(i, work(i, prepare(i)))) return;
+    return;
+  }
+  struct Slot {
+    bool ready = false;
+    std::optional<Result> result;
+    std::exception_ptr error;
+  };
+  const long window = 4L * jobs;
+  std::vector<Slot> slots(static_cast<std::size_t>(window));  // item i in slots[i % window]
+  std::mutex m, prepare_m;
+  std::condition_variable ready_cv, space_cv;
+  long next = 0, consumed = 0;
+  bool stop = false;
+  std::exception_ptr setup_error;  // a make_worker() that threw: no item of its thread to own it
+
+  auto body = [&] {
+    std::optional<Work> work;
+    try {
+      work.emplace(make_worker());
+    } catch (...) {
+      std::lock_guard lk(m);
+      if (!setup_error) setup_error = std::current_exception();
+      stop = true;
+      ready_cv.notify_all();
+      space_cv.notify_all();
+      return;
+    }
+    for (;;) {
+      long i = 0;
+      std::optional<Input> in;
+      std::exception_ptr error;
+      {
+        // prepare_m is held from claiming i until prepare(i) returns: inputs are drawn in index
+        // order while the other threads keep computing.
+        std::lock_guard plk(prepare_m);
+        {
+          std::unique_lock lk(m);
+          space_cv.wait(lk, [&] { return stop || next >= limit || next < consumed + window; });
+          if (stop || next >= limit) return;
+          i = next++;
+        }
+        try {
+          in.emplace(prepare(i));
+        } catch (...) {
+          error = std::current_exception();
+        }
+      }
+      std::optional<Result> out;
+      if (!error) {
+        try {
+          out.emplace((*work)(i, std::move(*in)));
+        } catch (...) {
+          error = std::current_exception();
+        }
+      }
+      {
+        std::lock_guard lk(m);
+        Slot& s = slots[static_cast<std::size_t>(i % window)];
+        s.result = std::move(out);
+        s.error = error;
+        s.ready = true;
+      }
+      ready_cv.notify_all();
+    }
+  };
+
+  std::vector<std::thread> pool;
+  // Stops and joins the threads on every way out, an exception from consume included.
+  struct Join {
+    std::vector<std::thread>& pool;
+    std::mutex& m;
+    bool& stop;
+    std::condition_variable& space_cv;
+    ~Join() {
+      {
+        std::lock_guard lk(m);
+        stop = true;
+      }
+      space_cv.notify_all();
+      for (auto& t : pool) t.join();
+    }
+  } join{pool, m, stop, space_cv};
+  for (int j = 0; j < jobs; ++j) pool.emplace_back(body);
+
+  for (long i = 0; i < limit; ++i) {
+    Slot s;
+    {
+      std::unique_lock lk(m);
+      Slot& slot = slots[static_cast<std::size_t>(i % window)];
+      ready_cv.wait(lk, [&] { return slot.ready || setup_error; });
+      if (!slot.ready) std::rethrow_exception(setup_error);
+      s = std::move(slot);
+      slot = Slot{};
+      consumed = i + 1;
+    }
+    space_cv.notify_all();
+    if (s.error) std::rethrow_exception(s.error);
+    if (!consume(i, std::move(*s.result))) return;
+  }
+}
+
+/// No per-item input: the item's index is all its draws depend on.
+constexpr auto no_input = [](long) { return 0; };
+
+// ---------------------------------------------------------------------------------------------
 // HDF5 output
 
 /// One output file; datasets are written whole (or per sample for frames) with fixed,
 /// time-stamp-free property lists.
 class H5Out {
  public:
+  static constexpr int kDeflateLevel = 4;  ///< gzip level of every chunked dataset
   explicit H5Out(const fs::path& path) : file_(path.string(), H5F_ACC_TRUNC, fcpl()) {}
   H5::H5File& file() { return file_; }
 
@@ -153,7 +286,7 @@ class H5Out {
     if (!chunk.empty()) {
       p.setChunk(static_cast<int>(chunk.size()), chunk.data());
       p.setShuffle();
-      p.setDeflate(4);
+      p.setDeflate(kDeflateLevel);
     }
     return p;
   }
@@ -210,12 +343,14 @@ struct Options {
   std::string rig_file;
   std::string gains_file = "config/control/gains.yaml";
   std::string gateway_file = "deploy/config/teacher/gateway.yaml";
+  int jobs = 0;  ///< worker threads, 0 = one per core
 };
 
 /// Everything the generators share: the rig config (and its YAML text), the exact calibration, the
 /// certified distance hook and, for the control sets, the gains.
 struct Context {
   Options opt;
+  int jobs = 1;  ///< --jobs resolved (0 → one per core)
   sim::RigConfig rig_cfg;
   std::string rig_yaml;
   regions::Calibration calibration;
@@ -343,13 +478,95 @@ void base_attrs(H5Out& f, const Context& c, const std::string& module, long coun
 // ---------------------------------------------------------------------------------------------
 // v1 and vh: independent states
 
+/// One v1 sample as a worker leaves it: the frames' chunk already deflated, so the writer thread
+/// only stores bytes.
+/// HDF5's deflate filter on one chunk (H5Zdeflate: compress2 at the dataset's level), run on a
+/// worker so that compression, half of v1's cost, runs on every core; the shuffle filter before it
+/// leaves 1-byte elements as they are. The bytes are those HDF5 would have written.
+std::vector<std::uint8_t> deflate_chunk(const std::vector<std::uint8_t>& raw, int level) {
+  uLongf size = compressBound(static_cast<uLong>(raw.size()));
+  std::vector<std::uint8_t> out(size);
+  if (compress2(out.data(), &size, raw.data(), static_cast<uLong>(raw.size()), level) != Z_OK)
+    throw std::runtime_error("v1: zlib compress2 failed");
+  out.resize(size);
+  return out;
+}
+
+/// v1's `frames`, one chunk per frame, stored with the bytes of the sequential generator, which
+/// wrote each sample with H5Dwrite through HDF5's chunk cache. Chunks deflated on the workers are
+/// stored raw (H5Dwrite_chunk) in the order that cache stored them: it (the library's default size
+/// and slots) held the last `cached_` frames until `frames` closed, after the other datasets. When
+/// every frame fits in it, the frames go through H5Dwrite as before (the chunk index is created
+/// at the first H5Dwrite; at most 1 MiB is then deflated on this thread).
+class FrameWriter {
+ public:
+  FrameWriter(H5::DataSet& frames, long n, int H, int W) : frames_(frames), n_(n), H_(H), W_(W) {
+    const H5::DSetAccPropList dapl = frames.getAccessPlist();
+    std::size_t slots = 0, bytes = 0;
+    double w0 = 0.0;
+    dapl.getChunkCache(slots, bytes, w0);
+    const std::size_t frame_bytes = static_cast<std::size_t>(H) * W;
+    cached_ = std::min<long>({2 * n, static_cast<long>(slots), static_cast<long>(bytes / frame_bytes)});
+  }
+  /// Whether the workers hand over deflated chunks (else raw frames).
+  bool deflated() const { return cached_ < 2 * n_; }
+
+  /// Sample i's frames (camera 1, camera 2), in sample order.
+  void add(long i, std::array<std::vector<std::uint8_t>, 2>& frame) {
+    if (!deflated()) {
+      const hsize_t start[4] = {static_cast<hsize_t>(i), 0, 0, 0};
+      const hsize_t cnt[4] = {1, 2, static_cast<hsize_t>(H_), static_cast<hsize_t>(W_)};
+      H5::DataSpace sel = frames_.getSpace();
+      sel.selectHyperslab(H5S_SELECT_SET, cnt, start);
+      H5::DataSpace mem(4, cnt);
+      std::vector<std::uint8_t> both = std::move(frame[0]);
+      both.insert(both.end(), frame[1].begin(), frame[1].end());
+      frames_.write(both.data(), H5::PredType::NATIVE_UINT8, mem, sel);
+      return;
+    }
+    for (int cam = 0; cam < 2; ++cam) {
+      if (2 * i + cam < 2 * n_ - cached_) write_chunk(2 * i + cam, frame[cam]);
+      else last_.push_back(std::move(frame[cam]));
+    }
+  }
+  /// After the other datasets, before `frames` closes.
+  void finish() {
+    if (!deflated()) return;
+    for (long j = 0; j < static_cast<long>(last_.size()); ++j)
+      write_chunk(2 * n_ - cached_ + j, last_[static_cast<std::size_t>(j)]);
+    last_.clear();
+  }
+
+ private:
+  void write_chunk(long k, const std::vector<std::uint8_t>& chunk) {  // k = 2·sample + camera
+    const hsize_t offset[4] = {static_cast<hsize_t>(k / 2), static_cast<hsize_t>(k % 2), 0, 0};
+    if (H5Dwrite_chunk(frames_.getId(), H5P_DEFAULT, 0, offset, chunk.size(), chunk.data()) < 0)
+      throw std::runtime_error("v1: HDF5 could not write frame " + std::to_string(k % 2) +
+                               " of sample " + std::to_string(k / 2));
+  }
+  H5::DataSet& frames_;
+  long n_;
+  int H_, W_;
+  long cached_ = 0;
+  std::vector<std::vector<std::uint8_t>> last_;  // the cache's last frames, in sample order
+};
+
+/// One v1 sample as a worker leaves it.
+struct V1Sample {
+  std::array<std::vector<std::uint8_t>, 2> frame;  ///< per camera [v, u]; deflated or raw
+  sim::Truth truth;
+  std::array<std::uint8_t, 4> valid{};
+  std::uint64_t noise_seed = 0;
+};
+
 void gen_v1(Context& c, const fs::path& path) {
   const long n = c.opt.count;
+  // The states are one sequential stream, drawn in sample order by run_ordered's prepare (the
+  // sampler is a few % of a v1 sample's cost); rendering, noise and compression run on workers.
   PoseSampler poses(c, 1);
-  sim::Rig rig(c.rig_cfg);
-  sim::Renderer renderer(c.rig_cfg.render);
-  const int W = rig.camera(0).width(), H = rig.camera(0).height();
-  if (rig.camera(1).width() != W || rig.camera(1).height() != H)
+  const sim::Rig probe(c.rig_cfg);
+  const int W = probe.camera(0).width(), H = probe.camera(0).height();
+  if (probe.camera(1).width() != W || probe.camera(1).height() != H)
     throw std::runtime_error("v1: both cameras must have the same image size (rig config)");
 
   H5Out f(path);
@@ -363,44 +580,56 @@ void gen_v1(Context& c, const fs::path& path) {
       "frames", H5::PredType::STD_U8LE, fspace, H5Out::dcpl({1, 1, static_cast<hsize_t>(H), static_cast<hsize_t>(W)}));
   H5Out::attr(frames, "doc", "grey frames [sample, camera (0 = camera 1, 1 = camera 2), row v, column u]");
   H5Out::attr(frames, "unit", "DN");
+  FrameWriter writer(frames, n, H, W);
+  const bool deflate = writer.deflated();
 
   std::vector<double> x, radius, poses_out;
   std::vector<std::uint8_t> valid;
   std::vector<std::int64_t> noise_seed;
   Progress bar("v1", n);
-  std::vector<std::uint8_t> buf(static_cast<std::size_t>(2) * H * W);
-  for (long i = 0; i < n; ++i) {
-    rig.reset(poses.next());
-    const sim::Truth t = rig.truth();
-    const std::uint64_t fs_seed = sub_seed(c.opt.seed, 1000 + static_cast<std::uint64_t>(i));
-    for (int cam = 0; cam < 2; ++cam) {
-      cv::Mat img = renderer.render(rig, cam, fs_seed);
-      for (int r = 0; r < H; ++r)
-        std::copy(img.ptr<std::uint8_t>(r), img.ptr<std::uint8_t>(r) + W,
-                  buf.begin() + (static_cast<std::size_t>(cam) * H + r) * W);
-    }
-    const hsize_t start[4] = {static_cast<hsize_t>(i), 0, 0, 0};
-    const hsize_t cnt[4] = {1, 2, static_cast<hsize_t>(H), static_cast<hsize_t>(W)};
-    H5::DataSpace sel(4, fdims.data());
-    sel.selectHyperslab(H5S_SELECT_SET, cnt, start);
-    H5::DataSpace mem(4, cnt);
-    frames.write(buf.data(), H5::PredType::NATIVE_UINT8, mem, sel);
-
-    append(x, t.x.transpose());
-    for (int o = 0; o < 2; ++o)
-      for (int cam = 0; cam < 2; ++cam) {
-        radius.push_back(t.radius_px(o, cam));
-        const Eigen::Vector2d uv = t.x.uv(o, cam);
-        valid.push_back(t.alpha_defined[o][cam] && rig.camera(cam).in_image(uv) ? 1 : 0);
-      }
-    for (int o = 0; o < 2; ++o) {
-      append(poses_out, t.pose[o].position_um.transpose());
-      poses_out.push_back(t.pose[o].yaw_rad);
-      poses_out.push_back(t.pose[o].pitch_rad);
-    }
-    noise_seed.push_back(static_cast<std::int64_t>(fs_seed));
-    bar.update(i + 1);
-  }
+  run_ordered(
+      c.jobs, n, [&](long) { return poses.next(); },
+      [&] {
+        return [&c, W, H, deflate, rig = sim::Rig(c.rig_cfg),
+                renderer = sim::Renderer(c.rig_cfg.render)](long i,
+                                                            std::array<sim::Pose, 2> pose) mutable {
+          rig.reset(pose);
+          V1Sample out;
+          out.truth = rig.truth();
+          out.noise_seed = sub_seed(c.opt.seed, 1000 + static_cast<std::uint64_t>(i));
+          std::vector<std::uint8_t> buf(static_cast<std::size_t>(H) * W);
+          for (int cam = 0; cam < 2; ++cam) {
+            const cv::Mat img = renderer.render(rig, cam, out.noise_seed);
+            for (int r = 0; r < H; ++r)
+              std::copy(img.ptr<std::uint8_t>(r), img.ptr<std::uint8_t>(r) + W,
+                        buf.begin() + static_cast<std::size_t>(r) * W);
+            out.frame[cam] = deflate ? deflate_chunk(buf, H5Out::kDeflateLevel) : buf;
+          }
+          for (int o = 0; o < 2; ++o)
+            for (int cam = 0; cam < 2; ++cam) {
+              const Eigen::Vector2d uv = out.truth.x.uv(o, cam);
+              out.valid[2 * o + cam] =
+                  out.truth.alpha_defined[o][cam] && rig.camera(cam).in_image(uv) ? 1 : 0;
+            }
+          return out;
+        };
+      },
+      [&](long i, V1Sample s) {
+        writer.add(i, s.frame);
+        const sim::Truth& t = s.truth;
+        append(x, t.x.transpose());
+        for (int o = 0; o < 2; ++o)
+          for (int cam = 0; cam < 2; ++cam) radius.push_back(t.radius_px(o, cam));
+        valid.insert(valid.end(), s.valid.begin(), s.valid.end());
+        for (int o = 0; o < 2; ++o) {
+          append(poses_out, t.pose[o].position_um.transpose());
+          poses_out.push_back(t.pose[o].yaw_rad);
+          poses_out.push_back(t.pose[o].pitch_rad);
+        }
+        noise_seed.push_back(static_cast<std::int64_t>(s.noise_seed));
+        bar.update(i + 1);
+        return true;
+      });
   bar.finish();
   const hsize_t N = static_cast<hsize_t>(n);
   f.write("x", x, {N, 12}, "px, rad",
@@ -412,6 +641,7 @@ void gen_v1(Context& c, const fs::path& path) {
           "[a1, a2, b1, b2]");
   f.write("pose", poses_out, {N, 2, 5}, "µm, rad", "true pose per object [x, y, z, yaw, pitch]");
   f.write("noise_seed", noise_seed, {N}, "", "seed given to sim::Renderer::render for the sample");
+  writer.finish();
 }
 
 void gen_vh(Context& c, const fs::path& path) {
@@ -779,6 +1009,9 @@ int run(const Options& opt) {
     H5::Exception::dontPrint();
     Context c;
     c.opt = opt;
+    c.jobs = opt.jobs > 0 ? opt.jobs : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+    // Parallelism is over samples; OpenCV's own pool inside each render would only oversubscribe.
+    if (c.jobs > 1) cv::setNumThreads(1);
     load_rig(c);
     // Fail before any work when a control set needs gains that cannot be read.
     for (const auto& m : modules)
@@ -832,6 +1065,10 @@ static neuroservo::cli::Registration reg{
           ->check(CLI::ExistingFile);
       app.add_option("--gains", opt->gains_file, "Teacher gains (pfc_predict, plan, cerebellum)")
           ->capture_default_str();
+      app.add_option("--jobs,-j", opt->jobs,
+                     "Threads (0: one per core); the files are the same for every value")
+          ->capture_default_str()
+          ->check(CLI::Range(0, 1024));
       app.add_option("--gateway", opt->gateway_file,
                      "Gateway config whose per-axis bound (axis_max) the episode loop applies")
           ->capture_default_str();
