@@ -5,6 +5,7 @@
 #include <H5Cpp.h>
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <array>
 #include <cstdio>
 #include <cstdlib>
@@ -12,6 +13,7 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <neuroservo/control/gains.hpp>
@@ -331,6 +333,35 @@ TEST(Dataset, SameSeedGivesIdenticalFiles) {
   EXPECT_FALSE(std::equal(sa.begin(), sa.end(), sb.begin()));
   fs::remove_all(d);
   fs::remove_all(e);
+}
+
+TEST(Dataset, FilesDoNotDependOnTheThreadCount) {
+  // Counts large enough that the episode sets span several episodes (and vh skips states), so
+  // items finish out of order on 3 threads; v1's samples are one item each.
+  const std::vector<std::pair<std::string, int>> sets = {
+      {"v1", 5}, {"vh", 40}, {"pfc_predict", 60}, {"plan", 70}, {"cerebellum", 50}};
+  const fs::path d1 = temp_dir("jobs1"), d3 = temp_dir("jobs3");
+  for (const auto& [m, count] : sets) {
+    SCOPED_TRACE(m);
+    const std::string args = "--module " + m + " --count " + std::to_string(count) +
+                             " --seed 5 --gains " + kGains + " --gateway " + kGateway + " --out ";
+    const Result r1 = run(args + d1.string() + " --jobs 1");
+    ASSERT_EQ(r1.rc, 0) << r1.output;
+    const Result r3 = run(args + d3.string() + " --jobs 3");
+    ASSERT_EQ(r3.rc, 0) << r3.output;
+    EXPECT_TRUE(slurp(d1 / (m + ".h5")) == slurp(d3 / (m + ".h5")));
+    // The progress bar counts samples in order on every thread count.
+    const std::string end = std::to_string(count) + "/" + std::to_string(count);
+    EXPECT_NE(r3.output.find("\r" + m + " ["), std::string::npos) << r3.output;
+    EXPECT_NE(r3.output.find(end), std::string::npos) << r3.output;
+    if (m == "pfc_predict" || m == "plan" || m == "cerebellum") {
+      H5::H5File f((d3 / (m + ".h5")).string(), H5F_ACC_RDONLY);
+      const auto ep = read(f, "episode").v;
+      EXPECT_GE(*std::max_element(ep.begin(), ep.end()), 2.0);
+    }
+  }
+  fs::remove_all(d1);
+  fs::remove_all(d3);
 }
 
 TEST(Dataset, ProgressBarOnStderr) {

@@ -20,6 +20,7 @@
 #include <fstream>
 #include <functional>
 #include <iostream>
+#include <limits>
 #include <memory>
 #include <mutex>
 #include <numbers>
@@ -425,20 +426,26 @@ double margin_px(const Context& c) { return 160.0 / c.opt.downscale; }
 /// The sampler's end-face clearance, held likewise at its default's 10 px at downscale 4.
 double end_face_clear_px(const Context& c) { return 40.0 / c.opt.downscale; }
 
+/// Seed of item `index` (a vh candidate state, an episode) of sub-stream `salt`: each item draws
+/// from its own stream, so items can be made on any thread, in any order, with the same result.
+std::uint64_t item_seed(std::uint64_t seed, std::uint64_t salt, std::uint64_t index) {
+  return sub_seed(sub_seed(seed, salt), index);
+}
+
 /// A random state of a sampled scenario: both poses at the same progress u ∈ [0, 1] along the
 /// scenario's straight path (so crossing scenarios give near, touching and overlapping pairs).
 struct PoseSampler {
   sim::ScenarioSampler scenarios;
   Random rnd;
-  PoseSampler(const Context& c, std::uint64_t salt)
+  PoseSampler(const Context& c, std::uint64_t scenario_seed, std::uint64_t progress_seed)
       : scenarios(c.rig_cfg, [&] {
           sim::SamplerConfig s;
-          s.seed = sub_seed(c.opt.seed, salt);
+          s.seed = scenario_seed;
           s.image_margin_px = margin_px(c);
           s.end_face_clear_px = end_face_clear_px(c);
           return s;
         }()),
-        rnd(sub_seed(c.opt.seed, salt + 100)) {
+        rnd(progress_seed) {
     scenarios.set_closest_distance(c.distance);
   }
   std::array<sim::Pose, 2> next() {
@@ -563,7 +570,7 @@ void gen_v1(Context& c, const fs::path& path) {
   const long n = c.opt.count;
   // The states are one sequential stream, drawn in sample order by run_ordered's prepare (the
   // sampler is a few % of a v1 sample's cost); rendering, noise and compression run on workers.
-  PoseSampler poses(c, 1);
+  PoseSampler poses(c, sub_seed(c.opt.seed, 1), sub_seed(c.opt.seed, 101));
   const sim::Rig probe(c.rig_cfg);
   const int W = probe.camera(0).width(), H = probe.camera(0).height();
   if (probe.camera(1).width() != W || probe.camera(1).height() != H)
@@ -644,43 +651,65 @@ void gen_v1(Context& c, const fs::path& path) {
   writer.finish();
 }
 
+/// One labelled vh state.
+struct VhSample {
+  sim::Truth truth;
+  regions::DistanceEstimate teacher;
+};
+
 void gen_vh(Context& c, const fs::path& path) {
   const long n = c.opt.count;
-  PoseSampler poses(c, 2);
-  sim::Rig rig(c.rig_cfg);
-  rig.set_closest_distance(c.distance);
-  // The classical VH pipeline on the same x (eqs. 9–11, exact calibration): the reference an SNN
-  // is compared with, stored beside the truth labels.
-  const auto teacher = regions::make_high_visual_cortex({{}, c.calibration, {}});
   std::vector<double> x, s, sph, pa, pb, ca, cb, Ja, s_teacher;
   std::vector<std::uint8_t> overlap, teacher_valid;
   Progress bar("vh", n);
   long done = 0, skipped = 0;
-  while (done < n) {
-    rig.reset(poses.next());
-    const sim::Truth t = rig.truth();
-    if (!t.closest || !t.x.allFinite()) {  // uncertified distance or undefined α: not a label
-      if (++skipped > 100 * n + 1000) throw std::runtime_error("vh: too many unusable states");
-      continue;
-    }
-    append(x, t.x.transpose());
-    const regions::DistanceEstimate est = teacher->step(static_cast<std::uint64_t>(done), t.x);
-    append(s_teacher, (est.valid ? est.s : Eigen::Vector3d::Zero()).transpose());
-    teacher_valid.push_back(est.valid ? 1 : 0);
-    append(s, t.closest->s.transpose());
-    const geometry::Spherical sp = geometry::to_spherical(t.closest->s);
-    sph.insert(sph.end(), {t.closest->r, sp.theta, sp.phi});
-    overlap.push_back(t.closest->overlap ? 1 : 0);
-    append(pa, t.closest->pa.transpose());
-    append(pb, t.closest->pb.transpose());
-    for (int o = 0; o < 2; ++o) {
-      auto& out = o == 0 ? ca : cb;
-      append(out, t.cylinder[o].p.transpose());
-      append(out, t.cylinder[o].d.transpose());
-      append(Ja, t.J_alpha[o]);
-    }
-    bar.update(++done);
-  }
+  // Candidate j is a state of its own scenario stream (item_seed): the sampler is nearly all of
+  // vh's cost, so it runs on the workers too; candidates without a label are skipped in order.
+  run_ordered(
+      c.jobs, std::numeric_limits<long>::max(), no_input,
+      [&] {
+        sim::Rig rig(c.rig_cfg);
+        rig.set_closest_distance(c.distance);
+        // The classical VH pipeline on the same x (eqs. 9–11, exact calibration): the reference an
+        // SNN is compared with, stored beside the truth labels. Stateless: any thread may run it.
+        std::shared_ptr<regions::HighVisualCortex> teacher =
+            regions::make_high_visual_cortex({{}, c.calibration, {}});
+        return [&c, rig = std::move(rig), teacher = std::move(teacher)](long j, int) mutable -> std::optional<VhSample> {
+          PoseSampler poses(c, item_seed(c.opt.seed, 2, j), item_seed(c.opt.seed, 102, j));
+          rig.reset(poses.next());
+          VhSample out;
+          out.truth = rig.truth();
+          // An uncertified distance or an undefined α is not a label.
+          if (!out.truth.closest || !out.truth.x.allFinite()) return std::nullopt;
+          out.teacher = teacher->step(static_cast<std::uint64_t>(j), out.truth.x);
+          return out;
+        };
+      },
+      [&](long, std::optional<VhSample> sample) {
+        if (!sample) {
+          if (++skipped > 100 * n + 1000) throw std::runtime_error("vh: too many unusable states");
+          return true;
+        }
+        const sim::Truth& t = sample->truth;
+        const regions::DistanceEstimate& est = sample->teacher;
+        append(x, t.x.transpose());
+        append(s_teacher, (est.valid ? est.s : Eigen::Vector3d::Zero()).transpose());
+        teacher_valid.push_back(est.valid ? 1 : 0);
+        append(s, t.closest->s.transpose());
+        const geometry::Spherical sp = geometry::to_spherical(t.closest->s);
+        sph.insert(sph.end(), {t.closest->r, sp.theta, sp.phi});
+        overlap.push_back(t.closest->overlap ? 1 : 0);
+        append(pa, t.closest->pa.transpose());
+        append(pb, t.closest->pb.transpose());
+        for (int o = 0; o < 2; ++o) {
+          auto& out = o == 0 ? ca : cb;
+          append(out, t.cylinder[o].p.transpose());
+          append(out, t.cylinder[o].d.transpose());
+          append(Ja, t.J_alpha[o]);
+        }
+        bar.update(++done);
+        return done < n;
+      });
   bar.finish();
   H5Out f(path);
   base_attrs(f, c, "vh", n,
@@ -727,52 +756,51 @@ struct StepInfo {
   bool inside_prev = false;
 };
 
-/// Runs one episode from a sampled scenario on the declared loop (evaluation::InProcessLoop, exact
-/// features and true distances: the labelled state); `on_step` returns false to stop early.
+/// Runs episodes on the declared loop (evaluation::InProcessLoop, exact features and true
+/// distances: the labelled state). Episode e draws its scenario and its random drive from its own
+/// streams (item_seed), so any thread may run it; `on_step` returns false to stop early. Built on
+/// the calling thread (gains and gateway read there) and then only read: one runner serves every
+/// thread, each running its episodes on its own loop.
 class EpisodeRunner {
  public:
-  EpisodeRunner(Context& c, std::uint64_t salt)
-      : c_(c),
-        sampler_(c.rig_cfg,
-                 [&] {
-                   sim::SamplerConfig s;
-                   s.seed = sub_seed(c.opt.seed, salt);
-                   s.image_margin_px = margin_px(c);
-                   s.end_face_clear_px = end_face_clear_px(c);
-                   s.s_T_um = c.need_gains().s_T;
-                   return s;
-                 }()),
-        rnd_(sub_seed(c.opt.seed, salt + 100)) {
-    sampler_.set_closest_distance(c.distance);
+  EpisodeRunner(Context& c, std::uint64_t salt) : c_(c), salt_(salt) {
+    const control::ControlGains& g = c.need_gains();
+    sampler_.image_margin_px = margin_px(c);
+    sampler_.end_face_clear_px = end_face_clear_px(c);
+    sampler_.s_T_um = g.s_T;
+    lc_.rig = c.rig_cfg;
+    lc_.calibration = c.calibration;
+    lc_.gains = g;
+    lc_.period_s = g.dt;
+    lc_.task = {g.s_T, g.tau_max};
+    lc_.axis_max = c.need_axis_max();
+    lc_.predictor.horizon = kHorizon;
+    lc_.summary.horizon = kHorizon;
+    lc_.summary.expected_members = kMembers;
+    lc_.record_trace = false;
   }
 
-  void run(Driver driver, const std::function<bool(const StepInfo&)>& on_step) {
-    const control::ControlGains& g = c_.need_gains();
-    evaluation::LoopConfig lc;
-    lc.rig = c_.rig_cfg;
-    lc.calibration = c_.calibration;
-    lc.gains = g;
-    lc.period_s = g.dt;
-    lc.task = {g.s_T, g.tau_max};
-    lc.axis_max = c_.need_axis_max();
-    lc.predictor.horizon = kHorizon;
-    lc.summary.horizon = kHorizon;
-    lc.summary.expected_members = kMembers;
-    lc.record_trace = false;
-    evaluation::InProcessLoop loop(lc,
+  void run(long episode, Driver driver, const std::function<bool(const StepInfo&)>& on_step) const {
+    const double dt = lc_.period_s;
+    sim::SamplerConfig sc_cfg = sampler_;
+    sc_cfg.seed = item_seed(c_.opt.seed, salt_, static_cast<std::uint64_t>(episode));
+    sim::ScenarioSampler sampler(c_.rig_cfg, sc_cfg);
+    sampler.set_closest_distance(c_.distance);
+    Random rnd(item_seed(c_.opt.seed, salt_ + 100, static_cast<std::uint64_t>(episode)));
+    evaluation::InProcessLoop loop(lc_,
                                    driver == Driver::attraction_cerebellum
                                        ? evaluation::Controller::attraction_cerebellum
                                        : evaluation::Controller::predictive,
                                    evaluation::Perception::truth);
 
-    const sim::Scenario sc = sampler_.sample();
+    const sim::Scenario sc = sampler.sample();
     loop.start(sc);
     const sim::StateX x_d = loop.goal();
 
     // Random smooth drive: per axis a first-order filtered Gaussian rate (time constant 0.5 s),
     // scaled to a few hundred µm/s and a few tenths of rad/s.
     sim::Drive rate = sim::Drive::Zero();
-    const double a = std::exp(-g.dt / 0.5), b = std::sqrt(1.0 - a * a);
+    const double a = std::exp(-dt / 0.5), b = std::sqrt(1.0 - a * a);
 
     StepInfo info;
     info.x_d = x_d;
@@ -802,7 +830,7 @@ class EpisodeRunner {
       if (driver == Driver::random_smooth) {
         for (int i = 0; i < 10; ++i) {
           const double scale = i < 6 ? 400.0 : 0.15;
-          rate[i] = a * rate[i] + b * scale * rnd_.normal();
+          rate[i] = a * rate[i] + b * scale * rnd.normal();
         }
         loop.advance_with(rate);
       } else {
@@ -812,9 +840,10 @@ class EpisodeRunner {
   }
 
  private:
-  Context& c_;
-  sim::ScenarioSampler sampler_;
-  Random rnd_;
+  const Context& c_;
+  std::uint64_t salt_;
+  sim::SamplerConfig sampler_;  ///< seed set per episode
+  evaluation::LoopConfig lc_;
 };
 
 void guard_episodes(long episodes, long n, const char* module) {
@@ -822,35 +851,61 @@ void guard_episodes(long episodes, long n, const char* module) {
     throw std::runtime_error(std::string(module) + ": episodes yield too few samples");
 }
 
+/// One pfc_predict window: s_{t−4} … s_t and s_{t+1} … s_{t+3}, row-major.
+struct PredictWindow {
+  std::int64_t t = 0;
+  std::array<double, kHistory * 3> history{};
+  std::array<double, kHorizon * 3> next{};
+};
+
 void gen_pfc_predict(Context& c, const fs::path& path) {
   const long n = c.opt.count;
-  EpisodeRunner runner(c, 3);
+  const EpisodeRunner runner(c, 3);
   std::vector<double> hist, next;
   std::vector<std::int64_t> episode, step;
   std::vector<std::uint8_t> driver;
   Progress bar("pfc_predict", n);
   long done = 0;
-  for (long e = 0; done < n; ++e) {
-    guard_episodes(e, n, "pfc_predict");
-    const Driver d = e % 2 == 0 ? Driver::teacher : Driver::random_smooth;
-    std::vector<std::optional<Eigen::Vector3d>> s;
-    runner.run(d, [&](const StepInfo& i) {
-      s.push_back(i.s_valid ? std::optional(i.s) : std::nullopt);
-      return true;
-    });
-    const int T = static_cast<int>(s.size());
-    for (int t = kHistory - 1; t + kHorizon < T && done < n; t += kPredictStride) {
-      bool ok = true;
-      for (int j = t - kHistory + 1; j <= t + kHorizon; ++j) ok = ok && s[j].has_value();
-      if (!ok) continue;
-      for (int j = t - kHistory + 1; j <= t; ++j) append(hist, s[j]->transpose());
-      for (int j = t + 1; j <= t + kHorizon; ++j) append(next, s[j]->transpose());
-      episode.push_back(e);
-      step.push_back(t);
-      driver.push_back(static_cast<std::uint8_t>(d));
-      bar.update(++done);
-    }
-  }
+  const auto driver_of = [](long e) { return e % 2 == 0 ? Driver::teacher : Driver::random_smooth; };
+  run_ordered(
+      c.jobs, std::numeric_limits<long>::max(), no_input,
+      [&] {
+        return [&](long e, int) {
+          std::vector<std::optional<Eigen::Vector3d>> s;
+          runner.run(e, driver_of(e), [&](const StepInfo& i) {
+            s.push_back(i.s_valid ? std::optional(i.s) : std::nullopt);
+            return true;
+          });
+          std::vector<PredictWindow> out;
+          const int T = static_cast<int>(s.size());
+          for (int t = kHistory - 1; t + kHorizon < T; t += kPredictStride) {
+            bool ok = true;
+            for (int j = t - kHistory + 1; j <= t + kHorizon; ++j) ok = ok && s[j].has_value();
+            if (!ok) continue;
+            PredictWindow w;
+            w.t = t;
+            for (int j = 0; j < kHistory; ++j)
+              for (int a = 0; a < 3; ++a) w.history[3 * j + a] = (*s[t - kHistory + 1 + j])[a];
+            for (int j = 0; j < kHorizon; ++j)
+              for (int a = 0; a < 3; ++a) w.next[3 * j + a] = (*s[t + 1 + j])[a];
+            out.push_back(w);
+          }
+          return out;
+        };
+      },
+      [&](long e, std::vector<PredictWindow> windows) {
+        guard_episodes(e, n, "pfc_predict");
+        for (const PredictWindow& w : windows) {
+          if (done >= n) break;
+          hist.insert(hist.end(), w.history.begin(), w.history.end());
+          next.insert(next.end(), w.next.begin(), w.next.end());
+          episode.push_back(e);
+          step.push_back(w.t);
+          driver.push_back(static_cast<std::uint8_t>(driver_of(e)));
+          bar.update(++done);
+        }
+        return done < n;
+      });
   bar.finish();
   H5Out f(path);
   base_attrs(f, c, "pfc_predict", n,
@@ -910,25 +965,37 @@ struct StateColumns {
 
 void gen_plan(Context& c, const fs::path& path) {
   const long n = c.opt.count;
-  EpisodeRunner runner(c, 4);
+  const EpisodeRunner runner(c, 4);
   StateColumns cols;
   std::vector<double> p1, p2, p;
   Progress bar("plan", n);
   long done = 0;
-  for (long e = 0; done < n; ++e) {
-    guard_episodes(e, n, "plan");
-    const Driver d = e % 2 == 0 ? Driver::teacher : Driver::random_smooth;
-    runner.run(d, [&](const StepInfo& i) {
-      if (done >= n) return false;
-      if (i.k % kPlanStride != 0) return true;
-      cols.add(i, e, d);
-      append(p1, i.plan.tau_p1.transpose());
-      append(p2, i.plan.tau_p2.transpose());
-      append(p, i.plan.tau_p.transpose());
-      bar.update(++done);
-      return true;
-    });
-  }
+  const auto driver_of = [](long e) { return e % 2 == 0 ? Driver::teacher : Driver::random_smooth; };
+  run_ordered(
+      c.jobs, std::numeric_limits<long>::max(), no_input,
+      [&] {
+        return [&](long e, int) {
+          std::vector<StepInfo> out;
+          runner.run(e, driver_of(e), [&](const StepInfo& i) {
+            if (static_cast<long>(out.size()) >= n) return false;  // more than the set needs
+            if (i.k % kPlanStride == 0) out.push_back(i);
+            return true;
+          });
+          return out;
+        };
+      },
+      [&](long e, std::vector<StepInfo> steps) {
+        guard_episodes(e, n, "plan");
+        for (const StepInfo& i : steps) {
+          if (done >= n) break;
+          cols.add(i, e, driver_of(e));
+          append(p1, i.plan.tau_p1.transpose());
+          append(p2, i.plan.tau_p2.transpose());
+          append(p, i.plan.tau_p.transpose());
+          bar.update(++done);
+        }
+        return done < n;
+      });
   bar.finish();
   H5Out f(path);
   base_attrs(f, c, "plan", n,
@@ -945,28 +1012,40 @@ void gen_plan(Context& c, const fs::path& path) {
 
 void gen_cerebellum(Context& c, const fs::path& path) {
   const long n = c.opt.count;
-  EpisodeRunner runner(c, 5);
+  const EpisodeRunner runner(c, 5);
   StateColumns cols;
   std::vector<double> tau, tau_tilde;
   Progress bar("cerebellum", n);
   long done = 0;
-  for (long e = 0; done < n; ++e) {
-    guard_episodes(e, n, "cerebellum");
-    const Driver d = Driver::attraction_cerebellum;
-    int taken = 0;
-    runner.run(d, [&](const StepInfo& i) {
-      if (done >= n || taken >= kCerebellumPerEpisode) return false;
-      if (!i.cereb.active) return true;  // only states inside s_T carry a reaction to learn
-      ++taken;
-      cols.add(i, e, d);
-      append(tau, i.cereb.tau.transpose());
-      append(tau_tilde, i.cereb.tau_tilde.transpose());
-      bar.update(++done);
-      // The rig has no contact physics: once the pair overlaps it can stay inside the other
-      // object for many steps. One contact sample (eq. 15) per episode is kept, then it ends.
-      return i.r > 0.0;
-    });
-  }
+  const Driver d = Driver::attraction_cerebellum;
+  run_ordered(
+      c.jobs, std::numeric_limits<long>::max(), no_input,
+      [&] {
+        return [&](long e, int) {
+          std::vector<StepInfo> out;
+          runner.run(e, d, [&](const StepInfo& i) {
+            if (static_cast<long>(out.size()) >= std::min<long>(n, kCerebellumPerEpisode))
+              return false;
+            if (!i.cereb.active) return true;  // only states inside s_T carry a reaction to learn
+            out.push_back(i);
+            // The rig has no contact physics: once the pair overlaps it can stay inside the other
+            // object for many steps. One contact sample (eq. 15) per episode is kept, then it ends.
+            return i.r > 0.0;
+          });
+          return out;
+        };
+      },
+      [&](long e, std::vector<StepInfo> steps) {
+        guard_episodes(e, n, "cerebellum");
+        for (const StepInfo& i : steps) {
+          if (done >= n) break;
+          cols.add(i, e, d);
+          append(tau, i.cereb.tau.transpose());
+          append(tau_tilde, i.cereb.tau_tilde.transpose());
+          bar.update(++done);
+        }
+        return done < n;
+      });
   bar.finish();
   H5Out f(path);
   base_attrs(f, c, "cerebellum", n,
