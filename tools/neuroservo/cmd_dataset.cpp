@@ -6,6 +6,8 @@
 /// reals by hand ((x >> 11)·2⁻⁵³, Box–Muller for normals) because std::*_distribution differs
 /// between standard libraries; HDF5 object time stamps are switched off (H5Pset_obj_track_times),
 /// and no path or clock value is stored, so the same command gives byte-identical files.
+/// --jobs threads change nothing in them (run_ordered): workers compute samples or episodes whose
+/// draws depend on their index only, and the calling thread writes them in index order.
 #include <H5Cpp.h>
 #include <yaml-cpp/yaml.h>
 #include <zlib.h>
@@ -485,8 +487,6 @@ void base_attrs(H5Out& f, const Context& c, const std::string& module, long coun
 // ---------------------------------------------------------------------------------------------
 // v1 and vh: independent states
 
-/// One v1 sample as a worker leaves it: the frames' chunk already deflated, so the writer thread
-/// only stores bytes.
 /// HDF5's deflate filter on one chunk (H5Zdeflate: compress2 at the dataset's level), run on a
 /// worker so that compression, half of v1's cost, runs on every core; the shuffle filter before it
 /// leaves 1-byte elements as they are. The bytes are those HDF5 would have written.
@@ -513,7 +513,8 @@ class FrameWriter {
     double w0 = 0.0;
     dapl.getChunkCache(slots, bytes, w0);
     const std::size_t frame_bytes = static_cast<std::size_t>(H) * W;
-    cached_ = std::min<long>({2 * n, static_cast<long>(slots), static_cast<long>(bytes / frame_bytes)});
+    cached_ = std::min<long>(
+        {2 * n, static_cast<long>(slots), static_cast<long>(bytes / frame_bytes)});
   }
   /// Whether the workers hand over deflated chunks (else raw frames).
   bool deflated() const { return cached_ < 2 * n_; }
@@ -674,7 +675,8 @@ void gen_vh(Context& c, const fs::path& path) {
         // SNN is compared with, stored beside the truth labels. Stateless: any thread may run it.
         std::shared_ptr<regions::HighVisualCortex> teacher =
             regions::make_high_visual_cortex({{}, c.calibration, {}});
-        return [&c, rig = std::move(rig), teacher = std::move(teacher)](long j, int) mutable -> std::optional<VhSample> {
+        return [&c, rig = std::move(rig), teacher = std::move(teacher)](
+                   long j, int) mutable -> std::optional<VhSample> {
           PoseSampler poses(c, item_seed(c.opt.seed, 2, j), item_seed(c.opt.seed, 102, j));
           rig.reset(poses.next());
           VhSample out;
@@ -740,6 +742,11 @@ constexpr const char* kDriverLegend =
     "0 = teacher loop: sat(τ_p + τ_r); 1 = random smooth drive (first-order filtered Gaussian "
     "rates); 2 = attraction + cerebellum only: sat(τ_p1 + τ_r) (no prediction, so crossing "
     "episodes enter s_T)";
+
+/// pfc_predict's and plan's episodes: teacher-driven and randomly driven in turn.
+Driver alternating_driver(long episode) {
+  return episode % 2 == 0 ? Driver::teacher : Driver::random_smooth;
+}
 
 /// Everything known at one control step of an episode.
 struct StepInfo {
@@ -866,13 +873,12 @@ void gen_pfc_predict(Context& c, const fs::path& path) {
   std::vector<std::uint8_t> driver;
   Progress bar("pfc_predict", n);
   long done = 0;
-  const auto driver_of = [](long e) { return e % 2 == 0 ? Driver::teacher : Driver::random_smooth; };
   run_ordered(
       c.jobs, std::numeric_limits<long>::max(), no_input,
       [&] {
         return [&](long e, int) {
           std::vector<std::optional<Eigen::Vector3d>> s;
-          runner.run(e, driver_of(e), [&](const StepInfo& i) {
+          runner.run(e, alternating_driver(e), [&](const StepInfo& i) {
             s.push_back(i.s_valid ? std::optional(i.s) : std::nullopt);
             return true;
           });
@@ -901,7 +907,7 @@ void gen_pfc_predict(Context& c, const fs::path& path) {
           next.insert(next.end(), w.next.begin(), w.next.end());
           episode.push_back(e);
           step.push_back(w.t);
-          driver.push_back(static_cast<std::uint8_t>(driver_of(e)));
+          driver.push_back(static_cast<std::uint8_t>(alternating_driver(e)));
           bar.update(++done);
         }
         return done < n;
@@ -970,13 +976,12 @@ void gen_plan(Context& c, const fs::path& path) {
   std::vector<double> p1, p2, p;
   Progress bar("plan", n);
   long done = 0;
-  const auto driver_of = [](long e) { return e % 2 == 0 ? Driver::teacher : Driver::random_smooth; };
   run_ordered(
       c.jobs, std::numeric_limits<long>::max(), no_input,
       [&] {
         return [&](long e, int) {
           std::vector<StepInfo> out;
-          runner.run(e, driver_of(e), [&](const StepInfo& i) {
+          runner.run(e, alternating_driver(e), [&](const StepInfo& i) {
             if (static_cast<long>(out.size()) >= n) return false;  // more than the set needs
             if (i.k % kPlanStride == 0) out.push_back(i);
             return true;
@@ -988,7 +993,7 @@ void gen_plan(Context& c, const fs::path& path) {
         guard_episodes(e, n, "plan");
         for (const StepInfo& i : steps) {
           if (done >= n) break;
-          cols.add(i, e, driver_of(e));
+          cols.add(i, e, alternating_driver(e));
           append(p1, i.plan.tau_p1.transpose());
           append(p2, i.plan.tau_p2.transpose());
           append(p, i.plan.tau_p.transpose());
@@ -1088,7 +1093,8 @@ int run(const Options& opt) {
     H5::Exception::dontPrint();
     Context c;
     c.opt = opt;
-    c.jobs = opt.jobs > 0 ? opt.jobs : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+    c.jobs = opt.jobs > 0 ? opt.jobs
+                          : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
     // Parallelism is over samples; OpenCV's own pool inside each render would only oversubscribe.
     if (c.jobs > 1) cv::setNumThreads(1);
     load_rig(c);
