@@ -125,9 +125,10 @@ class Progress {
 /// or when it finished. An item's random draws must therefore come from its index alone
 /// (item_seed) or from `prepare(i)`, which runs in index order, one item at a time, before the
 /// item's `work`. `make_worker()` runs once in each thread and returns that thread's `work(i,
-/// input)` with its own objects (rig, renderer, loop: none is thread-safe). At most 4 × jobs items
-/// are ahead of the consumer, which bounds memory. `consume` returning false stops the run (items
-/// already started are finished and dropped); the first exception in index order is rethrown.
+/// input)` with its own objects (rig, renderer, loop: none is thread-safe). At most 2 × jobs items
+/// are ahead of the consumer: enough to keep every thread busy, few to drop when the set is full,
+/// and a bound on memory. `consume` returning false stops the run (items already started are
+/// finished and dropped); the first exception in index order is rethrown.
 /// jobs = 1 runs everything on the calling thread, in the order of the sequential generator.
 template <class Prepare, class MakeWorker, class Consume>
 void run_ordered(int jobs, long limit, Prepare prepare, MakeWorker make_worker, Consume consume) {
@@ -145,7 +146,7 @@ void run_ordered(int jobs, long limit, Prepare prepare, MakeWorker make_worker, 
     std::optional<Result> result;
     std::exception_ptr error;
   };
-  const long window = 4L * jobs;
+  const long window = 2L * jobs;
   std::vector<Slot> slots(static_cast<std::size_t>(window));  // item i in slots[i % window]
   std::mutex m, prepare_m;
   std::condition_variable ready_cv, space_cv;
