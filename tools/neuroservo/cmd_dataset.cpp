@@ -6,24 +6,34 @@
 /// reals by hand ((x >> 11)·2⁻⁵³, Box–Muller for normals) because std::*_distribution differs
 /// between standard libraries; HDF5 object time stamps are switched off (H5Pset_obj_track_times),
 /// and no path or clock value is stored, so the same command gives byte-identical files.
+/// --jobs threads change nothing in them (run_ordered): workers compute samples or episodes whose
+/// draws depend on their index only, and the calling thread writes them in index order.
 #include <H5Cpp.h>
 #include <yaml-cpp/yaml.h>
+#include <zlib.h>
 
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <condition_variable>
 #include <cstdint>
+#include <exception>
 #include <filesystem>
 #include <fstream>
 #include <functional>
 #include <iostream>
+#include <limits>
 #include <memory>
+#include <mutex>
 #include <numbers>
 #include <optional>
 #include <random>
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <thread>
+#include <type_traits>
+#include <utility>
 #include <vector>
 
 #include "command.hpp"
@@ -108,12 +118,139 @@ class Progress {
 };
 
 // ---------------------------------------------------------------------------------------------
+// --jobs: items computed on worker threads, consumed in index order
+
+/// Items i = 0, 1, ... < limit are computed on `jobs` threads and handed to `consume(i, result)`
+/// on the calling thread in index order, so a file never depends on which thread computed an item
+/// or when it finished. An item's random draws must therefore come from its index alone
+/// (item_seed) or from `prepare(i)`, which runs in index order, one item at a time, before the
+/// item's `work`. `make_worker()` runs once in each thread and returns that thread's `work(i,
+/// input)` with its own objects (rig, renderer, loop: none is thread-safe). At most 2 × jobs items
+/// are ahead of the consumer: enough to keep every thread busy, few to drop when the set is full,
+/// and a bound on memory. `consume` returning false stops the run (items already started are
+/// finished and dropped); the first exception in index order is rethrown.
+/// jobs = 1 runs everything on the calling thread, in the order of the sequential generator.
+template <class Prepare, class MakeWorker, class Consume>
+void run_ordered(int jobs, long limit, Prepare prepare, MakeWorker make_worker, Consume consume) {
+  using Input = std::invoke_result_t<Prepare&, long>;
+  using Work = std::invoke_result_t<MakeWorker&>;
+  using Result = std::invoke_result_t<Work&, long, Input&&>;
+  if (jobs <= 1) {
+    Work work = make_worker();
+    for (long i = 0; i < limit; ++i)
+      if (!consume(i, work(i, prepare(i)))) return;
+    return;
+  }
+  struct Slot {
+    bool ready = false;
+    std::optional<Result> result;
+    std::exception_ptr error;
+  };
+  const long window = 2L * jobs;
+  std::vector<Slot> slots(static_cast<std::size_t>(window));  // item i in slots[i % window]
+  std::mutex m, prepare_m;
+  std::condition_variable ready_cv, space_cv;
+  long next = 0, consumed = 0;
+  bool stop = false;
+  std::exception_ptr setup_error;  // a make_worker() that threw: no item of its thread to own it
+
+  auto body = [&] {
+    std::optional<Work> work;
+    try {
+      work.emplace(make_worker());
+    } catch (...) {
+      std::lock_guard lk(m);
+      if (!setup_error) setup_error = std::current_exception();
+      stop = true;
+      ready_cv.notify_all();
+      space_cv.notify_all();
+      return;
+    }
+    for (;;) {
+      long i = 0;
+      std::optional<Input> in;
+      std::exception_ptr error;
+      {
+        // prepare_m is held from claiming i until prepare(i) returns: inputs are drawn in index
+        // order while the other threads keep computing.
+        std::lock_guard plk(prepare_m);
+        {
+          std::unique_lock lk(m);
+          space_cv.wait(lk, [&] { return stop || next >= limit || next < consumed + window; });
+          if (stop || next >= limit) return;
+          i = next++;
+        }
+        try {
+          in.emplace(prepare(i));
+        } catch (...) {
+          error = std::current_exception();
+        }
+      }
+      std::optional<Result> out;
+      if (!error) {
+        try {
+          out.emplace((*work)(i, std::move(*in)));
+        } catch (...) {
+          error = std::current_exception();
+        }
+      }
+      {
+        std::lock_guard lk(m);
+        Slot& s = slots[static_cast<std::size_t>(i % window)];
+        s.result = std::move(out);
+        s.error = error;
+        s.ready = true;
+      }
+      ready_cv.notify_all();
+    }
+  };
+
+  std::vector<std::thread> pool;
+  // Stops and joins the threads on every way out, an exception from consume included.
+  struct Join {
+    std::vector<std::thread>& pool;
+    std::mutex& m;
+    bool& stop;
+    std::condition_variable& space_cv;
+    ~Join() {
+      {
+        std::lock_guard lk(m);
+        stop = true;
+      }
+      space_cv.notify_all();
+      for (auto& t : pool) t.join();
+    }
+  } join{pool, m, stop, space_cv};
+  for (int j = 0; j < jobs; ++j) pool.emplace_back(body);
+
+  for (long i = 0; i < limit; ++i) {
+    Slot s;
+    {
+      std::unique_lock lk(m);
+      Slot& slot = slots[static_cast<std::size_t>(i % window)];
+      ready_cv.wait(lk, [&] { return slot.ready || setup_error; });
+      if (!slot.ready) std::rethrow_exception(setup_error);
+      s = std::move(slot);
+      slot = Slot{};
+      consumed = i + 1;
+    }
+    space_cv.notify_all();
+    if (s.error) std::rethrow_exception(s.error);
+    if (!consume(i, std::move(*s.result))) return;
+  }
+}
+
+/// No per-item input: the item's index is all its draws depend on.
+constexpr auto no_input = [](long) { return 0; };
+
+// ---------------------------------------------------------------------------------------------
 // HDF5 output
 
 /// One output file; datasets are written whole (or per sample for frames) with fixed,
 /// time-stamp-free property lists.
 class H5Out {
  public:
+  static constexpr int kDeflateLevel = 4;  ///< gzip level of every chunked dataset
   explicit H5Out(const fs::path& path) : file_(path.string(), H5F_ACC_TRUNC, fcpl()) {}
   H5::H5File& file() { return file_; }
 
@@ -153,7 +290,7 @@ class H5Out {
     if (!chunk.empty()) {
       p.setChunk(static_cast<int>(chunk.size()), chunk.data());
       p.setShuffle();
-      p.setDeflate(4);
+      p.setDeflate(kDeflateLevel);
     }
     return p;
   }
@@ -210,12 +347,14 @@ struct Options {
   std::string rig_file;
   std::string gains_file = "config/control/gains.yaml";
   std::string gateway_file = "deploy/config/teacher/gateway.yaml";
+  int jobs = 0;  ///< worker threads, 0 = one per core
 };
 
 /// Everything the generators share: the rig config (and its YAML text), the exact calibration, the
 /// certified distance hook and, for the control sets, the gains.
 struct Context {
   Options opt;
+  int jobs = 1;  ///< --jobs resolved (0 → one per core)
   sim::RigConfig rig_cfg;
   std::string rig_yaml;
   regions::Calibration calibration;
@@ -290,20 +429,26 @@ double margin_px(const Context& c) { return 160.0 / c.opt.downscale; }
 /// The sampler's end-face clearance, held likewise at its default's 10 px at downscale 4.
 double end_face_clear_px(const Context& c) { return 40.0 / c.opt.downscale; }
 
+/// Seed of item `index` (a vh candidate state, an episode) of sub-stream `salt`: each item draws
+/// from its own stream, so items can be made on any thread, in any order, with the same result.
+std::uint64_t item_seed(std::uint64_t seed, std::uint64_t salt, std::uint64_t index) {
+  return sub_seed(sub_seed(seed, salt), index);
+}
+
 /// A random state of a sampled scenario: both poses at the same progress u ∈ [0, 1] along the
 /// scenario's straight path (so crossing scenarios give near, touching and overlapping pairs).
 struct PoseSampler {
   sim::ScenarioSampler scenarios;
   Random rnd;
-  PoseSampler(const Context& c, std::uint64_t salt)
+  PoseSampler(const Context& c, std::uint64_t scenario_seed, std::uint64_t progress_seed)
       : scenarios(c.rig_cfg, [&] {
           sim::SamplerConfig s;
-          s.seed = sub_seed(c.opt.seed, salt);
+          s.seed = scenario_seed;
           s.image_margin_px = margin_px(c);
           s.end_face_clear_px = end_face_clear_px(c);
           return s;
         }()),
-        rnd(sub_seed(c.opt.seed, salt + 100)) {
+        rnd(progress_seed) {
     scenarios.set_closest_distance(c.distance);
   }
   std::array<sim::Pose, 2> next() {
@@ -343,13 +488,94 @@ void base_attrs(H5Out& f, const Context& c, const std::string& module, long coun
 // ---------------------------------------------------------------------------------------------
 // v1 and vh: independent states
 
+/// HDF5's deflate filter on one chunk (H5Zdeflate: compress2 at the dataset's level), run on a
+/// worker so that compression, half of v1's cost, runs on every core; the shuffle filter before it
+/// leaves 1-byte elements as they are. The bytes are those HDF5 would have written.
+std::vector<std::uint8_t> deflate_chunk(const std::vector<std::uint8_t>& raw, int level) {
+  uLongf size = compressBound(static_cast<uLong>(raw.size()));
+  std::vector<std::uint8_t> out(size);
+  if (compress2(out.data(), &size, raw.data(), static_cast<uLong>(raw.size()), level) != Z_OK)
+    throw std::runtime_error("v1: zlib compress2 failed");
+  out.resize(size);
+  return out;
+}
+
+/// v1's `frames`, one chunk per frame, stored with the bytes of the sequential generator, which
+/// wrote each sample with H5Dwrite through HDF5's chunk cache. Chunks deflated on the workers are
+/// stored raw (H5Dwrite_chunk) in the order that cache stored them: it (the library's default size
+/// and slots) held the last `cached_` frames until `frames` closed, after the other datasets. When
+/// every frame fits in it, the frames go through H5Dwrite as before (the chunk index is created
+/// at the first H5Dwrite; at most 1 MiB is then deflated on this thread).
+class FrameWriter {
+ public:
+  FrameWriter(H5::DataSet& frames, long n, int H, int W) : frames_(frames), n_(n), H_(H), W_(W) {
+    const H5::DSetAccPropList dapl = frames.getAccessPlist();
+    std::size_t slots = 0, bytes = 0;
+    double w0 = 0.0;
+    dapl.getChunkCache(slots, bytes, w0);
+    const std::size_t frame_bytes = static_cast<std::size_t>(H) * W;
+    cached_ = std::min<long>(
+        {2 * n, static_cast<long>(slots), static_cast<long>(bytes / frame_bytes)});
+  }
+  /// Whether the workers hand over deflated chunks (else raw frames).
+  bool deflated() const { return cached_ < 2 * n_; }
+
+  /// Sample i's frames (camera 1, camera 2), in sample order.
+  void add(long i, std::array<std::vector<std::uint8_t>, 2>& frame) {
+    if (!deflated()) {
+      const hsize_t start[4] = {static_cast<hsize_t>(i), 0, 0, 0};
+      const hsize_t cnt[4] = {1, 2, static_cast<hsize_t>(H_), static_cast<hsize_t>(W_)};
+      H5::DataSpace sel = frames_.getSpace();
+      sel.selectHyperslab(H5S_SELECT_SET, cnt, start);
+      H5::DataSpace mem(4, cnt);
+      std::vector<std::uint8_t> both = std::move(frame[0]);
+      both.insert(both.end(), frame[1].begin(), frame[1].end());
+      frames_.write(both.data(), H5::PredType::NATIVE_UINT8, mem, sel);
+      return;
+    }
+    for (int cam = 0; cam < 2; ++cam) {
+      if (2 * i + cam < 2 * n_ - cached_) write_chunk(2 * i + cam, frame[cam]);
+      else last_.push_back(std::move(frame[cam]));
+    }
+  }
+  /// After the other datasets, before `frames` closes.
+  void finish() {
+    if (!deflated()) return;
+    for (long j = 0; j < static_cast<long>(last_.size()); ++j)
+      write_chunk(2 * n_ - cached_ + j, last_[static_cast<std::size_t>(j)]);
+    last_.clear();
+  }
+
+ private:
+  void write_chunk(long k, const std::vector<std::uint8_t>& chunk) {  // k = 2·sample + camera
+    const hsize_t offset[4] = {static_cast<hsize_t>(k / 2), static_cast<hsize_t>(k % 2), 0, 0};
+    if (H5Dwrite_chunk(frames_.getId(), H5P_DEFAULT, 0, offset, chunk.size(), chunk.data()) < 0)
+      throw std::runtime_error("v1: HDF5 could not write frame " + std::to_string(k % 2) +
+                               " of sample " + std::to_string(k / 2));
+  }
+  H5::DataSet& frames_;
+  long n_;
+  int H_, W_;
+  long cached_ = 0;
+  std::vector<std::vector<std::uint8_t>> last_;  // the cache's last frames, in sample order
+};
+
+/// One v1 sample as a worker leaves it.
+struct V1Sample {
+  std::array<std::vector<std::uint8_t>, 2> frame;  ///< per camera [v, u]; deflated or raw
+  sim::Truth truth;
+  std::array<std::uint8_t, 4> valid{};
+  std::uint64_t noise_seed = 0;
+};
+
 void gen_v1(Context& c, const fs::path& path) {
   const long n = c.opt.count;
-  PoseSampler poses(c, 1);
-  sim::Rig rig(c.rig_cfg);
-  sim::Renderer renderer(c.rig_cfg.render);
-  const int W = rig.camera(0).width(), H = rig.camera(0).height();
-  if (rig.camera(1).width() != W || rig.camera(1).height() != H)
+  // The states are one sequential stream, drawn in sample order by run_ordered's prepare (the
+  // sampler is a few % of a v1 sample's cost); rendering, noise and compression run on workers.
+  PoseSampler poses(c, sub_seed(c.opt.seed, 1), sub_seed(c.opt.seed, 101));
+  const sim::Rig probe(c.rig_cfg);
+  const int W = probe.camera(0).width(), H = probe.camera(0).height();
+  if (probe.camera(1).width() != W || probe.camera(1).height() != H)
     throw std::runtime_error("v1: both cameras must have the same image size (rig config)");
 
   H5Out f(path);
@@ -363,44 +589,56 @@ void gen_v1(Context& c, const fs::path& path) {
       "frames", H5::PredType::STD_U8LE, fspace, H5Out::dcpl({1, 1, static_cast<hsize_t>(H), static_cast<hsize_t>(W)}));
   H5Out::attr(frames, "doc", "grey frames [sample, camera (0 = camera 1, 1 = camera 2), row v, column u]");
   H5Out::attr(frames, "unit", "DN");
+  FrameWriter writer(frames, n, H, W);
+  const bool deflate = writer.deflated();
 
   std::vector<double> x, radius, poses_out;
   std::vector<std::uint8_t> valid;
   std::vector<std::int64_t> noise_seed;
   Progress bar("v1", n);
-  std::vector<std::uint8_t> buf(static_cast<std::size_t>(2) * H * W);
-  for (long i = 0; i < n; ++i) {
-    rig.reset(poses.next());
-    const sim::Truth t = rig.truth();
-    const std::uint64_t fs_seed = sub_seed(c.opt.seed, 1000 + static_cast<std::uint64_t>(i));
-    for (int cam = 0; cam < 2; ++cam) {
-      cv::Mat img = renderer.render(rig, cam, fs_seed);
-      for (int r = 0; r < H; ++r)
-        std::copy(img.ptr<std::uint8_t>(r), img.ptr<std::uint8_t>(r) + W,
-                  buf.begin() + (static_cast<std::size_t>(cam) * H + r) * W);
-    }
-    const hsize_t start[4] = {static_cast<hsize_t>(i), 0, 0, 0};
-    const hsize_t cnt[4] = {1, 2, static_cast<hsize_t>(H), static_cast<hsize_t>(W)};
-    H5::DataSpace sel(4, fdims.data());
-    sel.selectHyperslab(H5S_SELECT_SET, cnt, start);
-    H5::DataSpace mem(4, cnt);
-    frames.write(buf.data(), H5::PredType::NATIVE_UINT8, mem, sel);
-
-    append(x, t.x.transpose());
-    for (int o = 0; o < 2; ++o)
-      for (int cam = 0; cam < 2; ++cam) {
-        radius.push_back(t.radius_px(o, cam));
-        const Eigen::Vector2d uv = t.x.uv(o, cam);
-        valid.push_back(t.alpha_defined[o][cam] && rig.camera(cam).in_image(uv) ? 1 : 0);
-      }
-    for (int o = 0; o < 2; ++o) {
-      append(poses_out, t.pose[o].position_um.transpose());
-      poses_out.push_back(t.pose[o].yaw_rad);
-      poses_out.push_back(t.pose[o].pitch_rad);
-    }
-    noise_seed.push_back(static_cast<std::int64_t>(fs_seed));
-    bar.update(i + 1);
-  }
+  run_ordered(
+      c.jobs, n, [&](long) { return poses.next(); },
+      [&] {
+        return [&c, W, H, deflate, rig = sim::Rig(c.rig_cfg),
+                renderer = sim::Renderer(c.rig_cfg.render)](long i,
+                                                            std::array<sim::Pose, 2> pose) mutable {
+          rig.reset(pose);
+          V1Sample out;
+          out.truth = rig.truth();
+          out.noise_seed = sub_seed(c.opt.seed, 1000 + static_cast<std::uint64_t>(i));
+          std::vector<std::uint8_t> buf(static_cast<std::size_t>(H) * W);
+          for (int cam = 0; cam < 2; ++cam) {
+            const cv::Mat img = renderer.render(rig, cam, out.noise_seed);
+            for (int r = 0; r < H; ++r)
+              std::copy(img.ptr<std::uint8_t>(r), img.ptr<std::uint8_t>(r) + W,
+                        buf.begin() + static_cast<std::size_t>(r) * W);
+            out.frame[cam] = deflate ? deflate_chunk(buf, H5Out::kDeflateLevel) : buf;
+          }
+          for (int o = 0; o < 2; ++o)
+            for (int cam = 0; cam < 2; ++cam) {
+              const Eigen::Vector2d uv = out.truth.x.uv(o, cam);
+              out.valid[2 * o + cam] =
+                  out.truth.alpha_defined[o][cam] && rig.camera(cam).in_image(uv) ? 1 : 0;
+            }
+          return out;
+        };
+      },
+      [&](long i, V1Sample s) {
+        writer.add(i, s.frame);
+        const sim::Truth& t = s.truth;
+        append(x, t.x.transpose());
+        for (int o = 0; o < 2; ++o)
+          for (int cam = 0; cam < 2; ++cam) radius.push_back(t.radius_px(o, cam));
+        valid.insert(valid.end(), s.valid.begin(), s.valid.end());
+        for (int o = 0; o < 2; ++o) {
+          append(poses_out, t.pose[o].position_um.transpose());
+          poses_out.push_back(t.pose[o].yaw_rad);
+          poses_out.push_back(t.pose[o].pitch_rad);
+        }
+        noise_seed.push_back(static_cast<std::int64_t>(s.noise_seed));
+        bar.update(i + 1);
+        return true;
+      });
   bar.finish();
   const hsize_t N = static_cast<hsize_t>(n);
   f.write("x", x, {N, 12}, "px, rad",
@@ -412,45 +650,69 @@ void gen_v1(Context& c, const fs::path& path) {
           "[a1, a2, b1, b2]");
   f.write("pose", poses_out, {N, 2, 5}, "µm, rad", "true pose per object [x, y, z, yaw, pitch]");
   f.write("noise_seed", noise_seed, {N}, "", "seed given to sim::Renderer::render for the sample");
+  writer.finish();
 }
+
+/// One labelled vh state.
+struct VhSample {
+  sim::Truth truth;
+  regions::DistanceEstimate teacher;
+};
 
 void gen_vh(Context& c, const fs::path& path) {
   const long n = c.opt.count;
-  PoseSampler poses(c, 2);
-  sim::Rig rig(c.rig_cfg);
-  rig.set_closest_distance(c.distance);
-  // The classical VH pipeline on the same x (eqs. 9–11, exact calibration): the reference an SNN
-  // is compared with, stored beside the truth labels.
-  const auto teacher = regions::make_high_visual_cortex({{}, c.calibration, {}});
   std::vector<double> x, s, sph, pa, pb, ca, cb, Ja, s_teacher;
   std::vector<std::uint8_t> overlap, teacher_valid;
   Progress bar("vh", n);
   long done = 0, skipped = 0;
-  while (done < n) {
-    rig.reset(poses.next());
-    const sim::Truth t = rig.truth();
-    if (!t.closest || !t.x.allFinite()) {  // uncertified distance or undefined α: not a label
-      if (++skipped > 100 * n + 1000) throw std::runtime_error("vh: too many unusable states");
-      continue;
-    }
-    append(x, t.x.transpose());
-    const regions::DistanceEstimate est = teacher->step(static_cast<std::uint64_t>(done), t.x);
-    append(s_teacher, (est.valid ? est.s : Eigen::Vector3d::Zero()).transpose());
-    teacher_valid.push_back(est.valid ? 1 : 0);
-    append(s, t.closest->s.transpose());
-    const geometry::Spherical sp = geometry::to_spherical(t.closest->s);
-    sph.insert(sph.end(), {t.closest->r, sp.theta, sp.phi});
-    overlap.push_back(t.closest->overlap ? 1 : 0);
-    append(pa, t.closest->pa.transpose());
-    append(pb, t.closest->pb.transpose());
-    for (int o = 0; o < 2; ++o) {
-      auto& out = o == 0 ? ca : cb;
-      append(out, t.cylinder[o].p.transpose());
-      append(out, t.cylinder[o].d.transpose());
-      append(Ja, t.J_alpha[o]);
-    }
-    bar.update(++done);
-  }
+  // Candidate j is a state of its own scenario stream (item_seed): the sampler is nearly all of
+  // vh's cost, so it runs on the workers too; candidates without a label are skipped in order.
+  run_ordered(
+      c.jobs, std::numeric_limits<long>::max(), no_input,
+      [&] {
+        sim::Rig rig(c.rig_cfg);
+        rig.set_closest_distance(c.distance);
+        // The classical VH pipeline on the same x (eqs. 9–11, exact calibration): the reference an
+        // SNN is compared with, stored beside the truth labels. Stateless: any thread may run it.
+        std::shared_ptr<regions::HighVisualCortex> teacher =
+            regions::make_high_visual_cortex({{}, c.calibration, {}});
+        return [&c, rig = std::move(rig), teacher = std::move(teacher)](
+                   long j, int) mutable -> std::optional<VhSample> {
+          PoseSampler poses(c, item_seed(c.opt.seed, 2, j), item_seed(c.opt.seed, 102, j));
+          rig.reset(poses.next());
+          VhSample out;
+          out.truth = rig.truth();
+          // An uncertified distance or an undefined α is not a label.
+          if (!out.truth.closest || !out.truth.x.allFinite()) return std::nullopt;
+          out.teacher = teacher->step(static_cast<std::uint64_t>(j), out.truth.x);
+          return out;
+        };
+      },
+      [&](long, std::optional<VhSample> sample) {
+        if (!sample) {
+          if (++skipped > 100 * n + 1000) throw std::runtime_error("vh: too many unusable states");
+          return true;
+        }
+        const sim::Truth& t = sample->truth;
+        const regions::DistanceEstimate& est = sample->teacher;
+        append(x, t.x.transpose());
+        append(s_teacher, (est.valid ? est.s : Eigen::Vector3d::Zero()).transpose());
+        teacher_valid.push_back(est.valid ? 1 : 0);
+        append(s, t.closest->s.transpose());
+        const geometry::Spherical sp = geometry::to_spherical(t.closest->s);
+        sph.insert(sph.end(), {t.closest->r, sp.theta, sp.phi});
+        overlap.push_back(t.closest->overlap ? 1 : 0);
+        append(pa, t.closest->pa.transpose());
+        append(pb, t.closest->pb.transpose());
+        for (int o = 0; o < 2; ++o) {
+          auto& out = o == 0 ? ca : cb;
+          append(out, t.cylinder[o].p.transpose());
+          append(out, t.cylinder[o].d.transpose());
+          append(Ja, t.J_alpha[o]);
+        }
+        bar.update(++done);
+        return done < n;
+      });
   bar.finish();
   H5Out f(path);
   base_attrs(f, c, "vh", n,
@@ -482,6 +744,11 @@ constexpr const char* kDriverLegend =
     "rates); 2 = attraction + cerebellum only: sat(τ_p1 + τ_r) (no prediction, so crossing "
     "episodes enter s_T)";
 
+/// pfc_predict's and plan's episodes: teacher-driven and randomly driven in turn.
+Driver alternating_driver(long episode) {
+  return episode % 2 == 0 ? Driver::teacher : Driver::random_smooth;
+}
+
 /// Everything known at one control step of an episode.
 struct StepInfo {
   std::uint64_t k = 0;
@@ -497,52 +764,51 @@ struct StepInfo {
   bool inside_prev = false;
 };
 
-/// Runs one episode from a sampled scenario on the declared loop (evaluation::InProcessLoop, exact
-/// features and true distances: the labelled state); `on_step` returns false to stop early.
+/// Runs episodes on the declared loop (evaluation::InProcessLoop, exact features and true
+/// distances: the labelled state). Episode e draws its scenario and its random drive from its own
+/// streams (item_seed), so any thread may run it; `on_step` returns false to stop early. Built on
+/// the calling thread (gains and gateway read there) and then only read: one runner serves every
+/// thread, each running its episodes on its own loop.
 class EpisodeRunner {
  public:
-  EpisodeRunner(Context& c, std::uint64_t salt)
-      : c_(c),
-        sampler_(c.rig_cfg,
-                 [&] {
-                   sim::SamplerConfig s;
-                   s.seed = sub_seed(c.opt.seed, salt);
-                   s.image_margin_px = margin_px(c);
-                   s.end_face_clear_px = end_face_clear_px(c);
-                   s.s_T_um = c.need_gains().s_T;
-                   return s;
-                 }()),
-        rnd_(sub_seed(c.opt.seed, salt + 100)) {
-    sampler_.set_closest_distance(c.distance);
+  EpisodeRunner(Context& c, std::uint64_t salt) : c_(c), salt_(salt) {
+    const control::ControlGains& g = c.need_gains();
+    sampler_.image_margin_px = margin_px(c);
+    sampler_.end_face_clear_px = end_face_clear_px(c);
+    sampler_.s_T_um = g.s_T;
+    lc_.rig = c.rig_cfg;
+    lc_.calibration = c.calibration;
+    lc_.gains = g;
+    lc_.period_s = g.dt;
+    lc_.task = {g.s_T, g.tau_max};
+    lc_.axis_max = c.need_axis_max();
+    lc_.predictor.horizon = kHorizon;
+    lc_.summary.horizon = kHorizon;
+    lc_.summary.expected_members = kMembers;
+    lc_.record_trace = false;
   }
 
-  void run(Driver driver, const std::function<bool(const StepInfo&)>& on_step) {
-    const control::ControlGains& g = c_.need_gains();
-    evaluation::LoopConfig lc;
-    lc.rig = c_.rig_cfg;
-    lc.calibration = c_.calibration;
-    lc.gains = g;
-    lc.period_s = g.dt;
-    lc.task = {g.s_T, g.tau_max};
-    lc.axis_max = c_.need_axis_max();
-    lc.predictor.horizon = kHorizon;
-    lc.summary.horizon = kHorizon;
-    lc.summary.expected_members = kMembers;
-    lc.record_trace = false;
-    evaluation::InProcessLoop loop(lc,
+  void run(long episode, Driver driver, const std::function<bool(const StepInfo&)>& on_step) const {
+    const double dt = lc_.period_s;
+    sim::SamplerConfig sc_cfg = sampler_;
+    sc_cfg.seed = item_seed(c_.opt.seed, salt_, static_cast<std::uint64_t>(episode));
+    sim::ScenarioSampler sampler(c_.rig_cfg, sc_cfg);
+    sampler.set_closest_distance(c_.distance);
+    Random rnd(item_seed(c_.opt.seed, salt_ + 100, static_cast<std::uint64_t>(episode)));
+    evaluation::InProcessLoop loop(lc_,
                                    driver == Driver::attraction_cerebellum
                                        ? evaluation::Controller::attraction_cerebellum
                                        : evaluation::Controller::predictive,
                                    evaluation::Perception::truth);
 
-    const sim::Scenario sc = sampler_.sample();
+    const sim::Scenario sc = sampler.sample();
     loop.start(sc);
     const sim::StateX x_d = loop.goal();
 
     // Random smooth drive: per axis a first-order filtered Gaussian rate (time constant 0.5 s),
     // scaled to a few hundred µm/s and a few tenths of rad/s.
     sim::Drive rate = sim::Drive::Zero();
-    const double a = std::exp(-g.dt / 0.5), b = std::sqrt(1.0 - a * a);
+    const double a = std::exp(-dt / 0.5), b = std::sqrt(1.0 - a * a);
 
     StepInfo info;
     info.x_d = x_d;
@@ -572,7 +838,7 @@ class EpisodeRunner {
       if (driver == Driver::random_smooth) {
         for (int i = 0; i < 10; ++i) {
           const double scale = i < 6 ? 400.0 : 0.15;
-          rate[i] = a * rate[i] + b * scale * rnd_.normal();
+          rate[i] = a * rate[i] + b * scale * rnd.normal();
         }
         loop.advance_with(rate);
       } else {
@@ -582,9 +848,10 @@ class EpisodeRunner {
   }
 
  private:
-  Context& c_;
-  sim::ScenarioSampler sampler_;
-  Random rnd_;
+  const Context& c_;
+  std::uint64_t salt_;
+  sim::SamplerConfig sampler_;  ///< seed set per episode
+  evaluation::LoopConfig lc_;
 };
 
 void guard_episodes(long episodes, long n, const char* module) {
@@ -592,35 +859,60 @@ void guard_episodes(long episodes, long n, const char* module) {
     throw std::runtime_error(std::string(module) + ": episodes yield too few samples");
 }
 
+/// One pfc_predict window: s_{t−4} … s_t and s_{t+1} … s_{t+3}, row-major.
+struct PredictWindow {
+  std::int64_t t = 0;
+  std::array<double, kHistory * 3> history{};
+  std::array<double, kHorizon * 3> next{};
+};
+
 void gen_pfc_predict(Context& c, const fs::path& path) {
   const long n = c.opt.count;
-  EpisodeRunner runner(c, 3);
+  const EpisodeRunner runner(c, 3);
   std::vector<double> hist, next;
   std::vector<std::int64_t> episode, step;
   std::vector<std::uint8_t> driver;
   Progress bar("pfc_predict", n);
   long done = 0;
-  for (long e = 0; done < n; ++e) {
-    guard_episodes(e, n, "pfc_predict");
-    const Driver d = e % 2 == 0 ? Driver::teacher : Driver::random_smooth;
-    std::vector<std::optional<Eigen::Vector3d>> s;
-    runner.run(d, [&](const StepInfo& i) {
-      s.push_back(i.s_valid ? std::optional(i.s) : std::nullopt);
-      return true;
-    });
-    const int T = static_cast<int>(s.size());
-    for (int t = kHistory - 1; t + kHorizon < T && done < n; t += kPredictStride) {
-      bool ok = true;
-      for (int j = t - kHistory + 1; j <= t + kHorizon; ++j) ok = ok && s[j].has_value();
-      if (!ok) continue;
-      for (int j = t - kHistory + 1; j <= t; ++j) append(hist, s[j]->transpose());
-      for (int j = t + 1; j <= t + kHorizon; ++j) append(next, s[j]->transpose());
-      episode.push_back(e);
-      step.push_back(t);
-      driver.push_back(static_cast<std::uint8_t>(d));
-      bar.update(++done);
-    }
-  }
+  run_ordered(
+      c.jobs, std::numeric_limits<long>::max(), no_input,
+      [&] {
+        return [&](long e, int) {
+          std::vector<std::optional<Eigen::Vector3d>> s;
+          runner.run(e, alternating_driver(e), [&](const StepInfo& i) {
+            s.push_back(i.s_valid ? std::optional(i.s) : std::nullopt);
+            return true;
+          });
+          std::vector<PredictWindow> out;
+          const int T = static_cast<int>(s.size());
+          for (int t = kHistory - 1; t + kHorizon < T; t += kPredictStride) {
+            bool ok = true;
+            for (int j = t - kHistory + 1; j <= t + kHorizon; ++j) ok = ok && s[j].has_value();
+            if (!ok) continue;
+            PredictWindow w;
+            w.t = t;
+            for (int j = 0; j < kHistory; ++j)
+              for (int a = 0; a < 3; ++a) w.history[3 * j + a] = (*s[t - kHistory + 1 + j])[a];
+            for (int j = 0; j < kHorizon; ++j)
+              for (int a = 0; a < 3; ++a) w.next[3 * j + a] = (*s[t + 1 + j])[a];
+            out.push_back(w);
+          }
+          return out;
+        };
+      },
+      [&](long e, std::vector<PredictWindow> windows) {
+        guard_episodes(e, n, "pfc_predict");
+        for (const PredictWindow& w : windows) {
+          if (done >= n) break;
+          hist.insert(hist.end(), w.history.begin(), w.history.end());
+          next.insert(next.end(), w.next.begin(), w.next.end());
+          episode.push_back(e);
+          step.push_back(w.t);
+          driver.push_back(static_cast<std::uint8_t>(alternating_driver(e)));
+          bar.update(++done);
+        }
+        return done < n;
+      });
   bar.finish();
   H5Out f(path);
   base_attrs(f, c, "pfc_predict", n,
@@ -680,25 +972,36 @@ struct StateColumns {
 
 void gen_plan(Context& c, const fs::path& path) {
   const long n = c.opt.count;
-  EpisodeRunner runner(c, 4);
+  const EpisodeRunner runner(c, 4);
   StateColumns cols;
   std::vector<double> p1, p2, p;
   Progress bar("plan", n);
   long done = 0;
-  for (long e = 0; done < n; ++e) {
-    guard_episodes(e, n, "plan");
-    const Driver d = e % 2 == 0 ? Driver::teacher : Driver::random_smooth;
-    runner.run(d, [&](const StepInfo& i) {
-      if (done >= n) return false;
-      if (i.k % kPlanStride != 0) return true;
-      cols.add(i, e, d);
-      append(p1, i.plan.tau_p1.transpose());
-      append(p2, i.plan.tau_p2.transpose());
-      append(p, i.plan.tau_p.transpose());
-      bar.update(++done);
-      return true;
-    });
-  }
+  run_ordered(
+      c.jobs, std::numeric_limits<long>::max(), no_input,
+      [&] {
+        return [&](long e, int) {
+          std::vector<StepInfo> out;
+          runner.run(e, alternating_driver(e), [&](const StepInfo& i) {
+            if (static_cast<long>(out.size()) >= n) return false;  // more than the set needs
+            if (i.k % kPlanStride == 0) out.push_back(i);
+            return true;
+          });
+          return out;
+        };
+      },
+      [&](long e, std::vector<StepInfo> steps) {
+        guard_episodes(e, n, "plan");
+        for (const StepInfo& i : steps) {
+          if (done >= n) break;
+          cols.add(i, e, alternating_driver(e));
+          append(p1, i.plan.tau_p1.transpose());
+          append(p2, i.plan.tau_p2.transpose());
+          append(p, i.plan.tau_p.transpose());
+          bar.update(++done);
+        }
+        return done < n;
+      });
   bar.finish();
   H5Out f(path);
   base_attrs(f, c, "plan", n,
@@ -715,28 +1018,40 @@ void gen_plan(Context& c, const fs::path& path) {
 
 void gen_cerebellum(Context& c, const fs::path& path) {
   const long n = c.opt.count;
-  EpisodeRunner runner(c, 5);
+  const EpisodeRunner runner(c, 5);
   StateColumns cols;
   std::vector<double> tau, tau_tilde;
   Progress bar("cerebellum", n);
   long done = 0;
-  for (long e = 0; done < n; ++e) {
-    guard_episodes(e, n, "cerebellum");
-    const Driver d = Driver::attraction_cerebellum;
-    int taken = 0;
-    runner.run(d, [&](const StepInfo& i) {
-      if (done >= n || taken >= kCerebellumPerEpisode) return false;
-      if (!i.cereb.active) return true;  // only states inside s_T carry a reaction to learn
-      ++taken;
-      cols.add(i, e, d);
-      append(tau, i.cereb.tau.transpose());
-      append(tau_tilde, i.cereb.tau_tilde.transpose());
-      bar.update(++done);
-      // The rig has no contact physics: once the pair overlaps it can stay inside the other
-      // object for many steps. One contact sample (eq. 15) per episode is kept, then it ends.
-      return i.r > 0.0;
-    });
-  }
+  const Driver d = Driver::attraction_cerebellum;
+  run_ordered(
+      c.jobs, std::numeric_limits<long>::max(), no_input,
+      [&] {
+        return [&](long e, int) {
+          std::vector<StepInfo> out;
+          runner.run(e, d, [&](const StepInfo& i) {
+            if (static_cast<long>(out.size()) >= std::min<long>(n, kCerebellumPerEpisode))
+              return false;
+            if (!i.cereb.active) return true;  // only states inside s_T carry a reaction to learn
+            out.push_back(i);
+            // The rig has no contact physics: once the pair overlaps it can stay inside the other
+            // object for many steps. One contact sample (eq. 15) per episode is kept, then it ends.
+            return i.r > 0.0;
+          });
+          return out;
+        };
+      },
+      [&](long e, std::vector<StepInfo> steps) {
+        guard_episodes(e, n, "cerebellum");
+        for (const StepInfo& i : steps) {
+          if (done >= n) break;
+          cols.add(i, e, d);
+          append(tau, i.cereb.tau.transpose());
+          append(tau_tilde, i.cereb.tau_tilde.transpose());
+          bar.update(++done);
+        }
+        return done < n;
+      });
   bar.finish();
   H5Out f(path);
   base_attrs(f, c, "cerebellum", n,
@@ -779,6 +1094,10 @@ int run(const Options& opt) {
     H5::Exception::dontPrint();
     Context c;
     c.opt = opt;
+    c.jobs = opt.jobs > 0 ? opt.jobs
+                          : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+    // Parallelism is over samples; OpenCV's own pool inside each render would only oversubscribe.
+    if (c.jobs > 1) cv::setNumThreads(1);
     load_rig(c);
     // Fail before any work when a control set needs gains that cannot be read.
     for (const auto& m : modules)
@@ -832,6 +1151,10 @@ static neuroservo::cli::Registration reg{
           ->check(CLI::ExistingFile);
       app.add_option("--gains", opt->gains_file, "Teacher gains (pfc_predict, plan, cerebellum)")
           ->capture_default_str();
+      app.add_option("--jobs,-j", opt->jobs,
+                     "Threads (0: one per core); the files are the same for every value")
+          ->capture_default_str()
+          ->check(CLI::Range(0, 1024));
       app.add_option("--gateway", opt->gateway_file,
                      "Gateway config whose per-axis bound (axis_max) the episode loop applies")
           ->capture_default_str();
