@@ -40,6 +40,7 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(FCL REQUIRED IMPORTED_TARGET fcl)  # cross-checks of common/geometry
 
 include(cmake/NeuroservoHelpers.cmake)
+include(cmake/NeuroservoInstall.cmake)
 
 if(NEUROSERVO_BUILD_TESTS)
   enable_testing()
@@ -65,3 +66,7 @@ foreach(dir
     add_subdirectory(${dir})
   endif()
 endforeach()
+
+# `cmake --install build/release --prefix P`: P/bin/neuroservo and neuroservo-*, and the home
+# P/share/neuroservo (cmake/NeuroservoInstall.cmake).
+neuroservo_install()
