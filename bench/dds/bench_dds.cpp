@@ -8,6 +8,7 @@
 /// XML profiles (participant "loopback", writer/reader profile "control") and the same listener
 /// style, so the ratio shows what common/dds costs.
 #include <neuroservo/dds/node.hpp>
+#include <neuroservo/io/home.hpp>
 #include <neuroservo/msgs/msgs.hpp>
 
 #include <fastdds/dds/domain/DomainParticipant.hpp>
@@ -301,7 +302,7 @@ int main(int argc, char** argv) {
   std::signal(SIGTERM, [](int) { g_stop = true; });
   CLI::App app{"bench_dds: inter-process transport of NeuroServo's DDS layer beside raw Fast DDS"};
   int domain = 199;
-  std::string impl = "neuroservo", profiles = std::string(NEUROSERVO_SOURCE_DIR) + "/deploy/fastdds/profiles.xml";
+  std::string impl = "neuroservo", profiles = neuroservo::io::resolve_data("deploy/fastdds/profiles.xml");
   double seconds = 10, fps = 15, rate = 200;
   int count = 2000, width = 2448, height = 2050;
   std::string topic = "bench/frames";

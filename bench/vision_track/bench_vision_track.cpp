@@ -33,6 +33,7 @@
 #include "neuroservo/evaluation/exact_calibration.hpp"
 #include "neuroservo/gateway/config.hpp"
 #include "neuroservo/io/config.hpp"
+#include "neuroservo/io/home.hpp"
 #include "neuroservo/loop/episode_rules.hpp"
 #include "neuroservo/regions/backends.hpp"
 #include "neuroservo/regions/calibration.hpp"
@@ -76,15 +77,16 @@ int main(int argc, char** argv) {
   int first = 0, episodes = 10, steps = 300, verbose_episode = -1;
   double downscale = 4.0, gross_px = 5.0, gross_rad = 0.05, end_face_clear = -1,
          goal_px = loop::EpisodeRules{}.goal_tolerance_px;
-  std::string gains_file = "config/control/gains.yaml", perception = "truth";
-  std::string gateway_file = "deploy/config/teacher/gateway.yaml";
+  std::string gains_file = io::resolve_data("config/control/gains.yaml"), perception = "truth";
+  std::string gateway_file = io::resolve_data("deploy/config/teacher/gateway.yaml");
   app.add_option("--seed", seed, "scenario seed (sim::SamplerConfig.seed)");
   app.add_option("--first", first, "first episode index")->check(CLI::NonNegativeNumber);
   app.add_option("-n,--episodes", episodes, "episodes")->check(CLI::PositiveNumber);
   app.add_option("--steps", steps, "control steps per episode")->check(CLI::PositiveNumber);
   app.add_option("--downscale", downscale, "camera downscale (teacher loop: 4)")->check(CLI::Range(1.0, 64.0));
-  app.add_option("--gains", gains_file, "control gains YAML");
-  app.add_option("--gateway", gateway_file, "gateway config (its per-axis bound applies)");
+  app.add_option("--gains", gains_file, "control gains YAML")->capture_default_str();
+  app.add_option("--gateway", gateway_file, "gateway config (its per-axis bound applies)")
+      ->capture_default_str();
   app.add_option("--perception", perception, "truth: drive on exact features; vision: through V1")
       ->check(CLI::IsMember({"truth", "vision"}));
   app.add_option("--end-face-clear", end_face_clear,

@@ -8,5 +8,3 @@ neuroservo_library(regions
           src/interfaces.cpp src/backends.cpp
   DEPS Eigen3::Eigen neuroservo::task neuroservo::control neuroservo::geometry neuroservo::vision neuroservo::io
   PRIVATE_DEPS yaml-cpp)
-target_compile_definitions(neuroservo_regions PRIVATE
-  NEUROSERVO_REGIONS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

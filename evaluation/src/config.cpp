@@ -7,6 +7,7 @@
 
 #include <neuroservo/gateway/config.hpp>
 #include <neuroservo/io/config.hpp>
+#include <neuroservo/io/home.hpp>
 #include <neuroservo/regions/service_config.hpp>
 #include <neuroservo/sim/rig_service.hpp>
 
@@ -29,13 +30,34 @@ io::ConfigReader reader_of(const std::string& path) {
 
 }  // namespace
 
-LoopFiles LoopFiles::relative_to(const std::string& dir) const {
-  LoopFiles out = *this;
-  for (std::string* p : {&out.rig, &out.calibration, &out.gains, &out.gateway, &out.v1, &out.vh,
-                         &out.pfc_plan, &out.pfc_predict, &out.pfc_summary, &out.cerebellum,
-                         &out.episode_monitor}) {
-    if (!std::filesystem::path(*p).is_absolute()) *p = (std::filesystem::path(dir) / *p).string();
-  }
+namespace {
+/// Calls fn(member, path in the home's layout) for every file of `f`.
+template <class Fn>
+void for_each_file(LoopFiles& f, Fn&& fn) {
+  fn(f.rig, "deploy/config/teacher/rig.yaml");
+  fn(f.calibration, "deploy/config/calibration.yaml");
+  fn(f.gains, "config/control/gains.yaml");
+  fn(f.gateway, "deploy/config/teacher/gateway.yaml");
+  fn(f.v1, "deploy/config/teacher/v1.yaml");
+  fn(f.vh, "deploy/config/teacher/vh.yaml");
+  fn(f.pfc_plan, "deploy/config/teacher/pfc_plan.yaml");
+  fn(f.pfc_predict, "deploy/config/teacher/pfc_predict.yaml");
+  fn(f.pfc_summary, "deploy/config/teacher/pfc_summary.yaml");
+  fn(f.cerebellum, "deploy/config/teacher/cerebellum.yaml");
+  fn(f.episode_monitor, "deploy/config/teacher/episode_monitor.yaml");
+}
+}  // namespace
+
+LoopFiles::LoopFiles() {
+  const io::Home home = io::home();
+  for_each_file(*this, [&](std::string& p, const char* rel) { p = io::resolve_data(rel, home); });
+}
+
+LoopFiles LoopFiles::under(const std::string& dir) {
+  LoopFiles out;
+  for_each_file(out, [&](std::string& p, const char* rel) {
+    p = (std::filesystem::path(dir) / rel).string();
+  });
   return out;
 }
 

@@ -32,8 +32,8 @@ namespace {
 const std::string kSource = NEUROSERVO_SOURCE_DIR;
 const std::string kCli = NEUROSERVO_BINARY_DIR "/bin/neuroservo";
 
-/// The teacher deployment's files, as `neuroservo eval` reads them from the repository root.
-evaluation::LoopFiles teacher_files() { return evaluation::LoopFiles{}.relative_to(kSource); }
+/// The teacher deployment's files, the source tree's (`neuroservo eval`'s defaults in a build tree).
+evaluation::LoopFiles teacher_files() { return evaluation::LoopFiles::under(kSource); }
 /// The teacher deployment's setup (cameras binned 4x, the shipped calibration and gains, the
 /// gateway's axis bounds, the regions' parameters).
 evaluation::DeploymentConfig deployment() { return evaluation::load_deployment(teacher_files()); }

@@ -127,7 +127,7 @@ TEST_F(TeacherLoop, ApproachesGoalWithoutCollision) {
   {
     namespace ev = neuroservo::evaluation;
     // The deployment's own files (deploy/config/teacher), as `neuroservo eval` reads them.
-    ev::DeploymentConfig dc = ev::load_deployment(ev::LoopFiles{}.relative_to(source("")));
+    ev::DeploymentConfig dc = ev::load_deployment(ev::LoopFiles::under(source("")));
     dc.loop.episode.max_steps = static_cast<int>(truth.rbegin()->first);
     neuroservo::sim::ScenarioSampler sampler(dc.loop.rig, dc.scenario);
     sampler.set_closest_distance(neuroservo::sim::certified_closest_distance());

@@ -33,6 +33,7 @@
 #include "neuroservo/gateway/config.hpp"
 #include "neuroservo/geometry/spherical.hpp"
 #include "neuroservo/io/config.hpp"
+#include "neuroservo/io/home.hpp"
 #include "neuroservo/regions/backends.hpp"
 #include "neuroservo/regions/calibration.hpp"
 #include "neuroservo/regions/planning.hpp"
@@ -201,6 +202,10 @@ void append(std::vector<double>& out, const M& m) {
 // ---------------------------------------------------------------------------------------------
 // Generation context
 
+/// The defaults of --gains and --gateway, in the neuroservo home's layout.
+constexpr const char* kGainsDefault = "config/control/gains.yaml";
+constexpr const char* kGatewayDefault = "deploy/config/teacher/gateway.yaml";
+
 struct Options {
   std::string module = "all";
   long count = 500;
@@ -208,9 +213,18 @@ struct Options {
   std::string out = ".";
   double downscale = 4.0;
   std::string rig_file;
-  std::string gains_file = "config/control/gains.yaml";
-  std::string gateway_file = "deploy/config/teacher/gateway.yaml";
+  std::string gains_file = io::resolve_data(kGainsDefault);
+  std::string gateway_file = io::resolve_data(kGatewayDefault);
 };
+
+/// `what` about a file option, saying for a default where it was looked for.
+std::string file_error(const std::string& option, const std::string& path, const char* fallback,
+                       const std::string& what) {
+  return option + ": " + what +
+         (path == io::resolve_data(fallback)
+              ? " (" + io::default_hint("pass " + option + " FILE") + ")"
+              : "");
+}
 
 /// Everything the generators share: the rig config (and its YAML text), the exact calibration, the
 /// certified distance hook and, for the control sets, the gains.
@@ -226,6 +240,9 @@ struct Context {
   /// The gateway's per-axis bound of the teacher loop (--gateway), which every loop applies.
   const gateway::Drive& need_axis_max() {
     if (!axis_max) {
+      if (!std::ifstream(opt.gateway_file))
+        throw std::runtime_error(file_error("--gateway", opt.gateway_file, kGatewayDefault,
+                                            "cannot read '" + opt.gateway_file + "'"));
       io::ConfigReader r = io::ConfigReader::from_file(opt.gateway_file);
       axis_max = gateway::load_params(r).axis_max;
     }
@@ -237,8 +254,8 @@ struct Context {
     if (!gains) {
       std::ifstream in(opt.gains_file);
       if (!in)
-        throw std::runtime_error("--gains: cannot read '" + opt.gains_file +
-                                 "' (run from the repository root or pass --gains FILE)");
+        throw std::runtime_error(file_error("--gains", opt.gains_file, kGainsDefault,
+                                            "cannot read '" + opt.gains_file + "'"));
       std::stringstream ss;
       ss << in.rdbuf();
       gains_yaml = ss.str();

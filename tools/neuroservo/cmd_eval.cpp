@@ -25,6 +25,7 @@
 #include "neuroservo/evaluation/closed_loop.hpp"
 #include "neuroservo/evaluation/config.hpp"
 #include "neuroservo/evaluation/report.hpp"
+#include "neuroservo/io/home.hpp"
 #include "neuroservo/io/runtime.hpp"
 #include "neuroservo/regions/calibration.hpp"
 #include "neuroservo/regions/planning.hpp"
@@ -52,7 +53,7 @@ struct Options {
   std::vector<std::string> controllers{"predictive", "baseline"};
   int jobs = 0;
   int max_steps = -1;  ///< −1: the episode monitor file's max_steps
-  evaluation::LoopFiles files;  ///< the deployment's config files (defaults there)
+  evaluation::LoopFiles files;  ///< the deployment's config files (defaults: the home's)
   // Overrides of the region files' values; empty / −1: as the file (files.pfc_plan, files.v1).
   std::string saturation;     ///< PlanningTeacher::Params::saturation
   int max_blind_steps = -1;   ///< PlanningTeacher::Params::max_blind_steps
@@ -67,11 +68,14 @@ struct Options {
   bool force = false;
 };
 
-/// Names the option of a file that cannot be read (load_deployment only knows the path).
-void require_readable(const std::string& path, const std::string& option) {
-  if (!std::ifstream(path))
-    throw std::runtime_error(option + ": cannot read '" + path +
-                             "' (run from the repository root or pass " + option + " FILE)");
+/// Names the option of a file that cannot be read (load_deployment only knows the path) and, for
+/// a default (`fallback`, the home's), where it was looked for.
+void require_readable(const std::string& path, const std::string& fallback,
+                      const std::string& option) {
+  if (std::ifstream(path)) return;
+  throw std::runtime_error(
+      option + ": cannot read '" + path + "'" +
+      (path == fallback ? " (" + io::default_hint("pass " + option + " FILE") + ")" : ""));
 }
 
 class Progress {
@@ -103,16 +107,17 @@ int run_avoidance(const Options& o) {
   if (fs::exists(out / "summary.json") && !o.force)
     throw std::runtime_error("--out: '" + (out / "summary.json").string() +
                              "' exists; pass --force to overwrite it or choose another --out");
-  require_readable(o.files.rig, "--rig");
-  require_readable(o.files.gateway, "--gateway");
-  require_readable(o.files.calibration, "--calibration");
-  require_readable(o.files.gains, "--gains");
-  require_readable(o.files.v1, "--v1");
-  require_readable(o.files.vh, "--vh");
-  require_readable(o.files.pfc_plan, "--pfc-plan");
-  require_readable(o.files.pfc_predict, "--pfc-predict");
-  require_readable(o.files.pfc_summary, "--pfc-summary");
-  require_readable(o.files.episode_monitor, "--episode-monitor");
+  const evaluation::LoopFiles home;  // the defaults
+  require_readable(o.files.rig, home.rig, "--rig");
+  require_readable(o.files.gateway, home.gateway, "--gateway");
+  require_readable(o.files.calibration, home.calibration, "--calibration");
+  require_readable(o.files.gains, home.gains, "--gains");
+  require_readable(o.files.v1, home.v1, "--v1");
+  require_readable(o.files.vh, home.vh, "--vh");
+  require_readable(o.files.pfc_plan, home.pfc_plan, "--pfc-plan");
+  require_readable(o.files.pfc_predict, home.pfc_predict, "--pfc-predict");
+  require_readable(o.files.pfc_summary, home.pfc_summary, "--pfc-summary");
+  require_readable(o.files.episode_monitor, home.episode_monitor, "--episode-monitor");
   evaluation::DeploymentConfig dc = evaluation::load_deployment(o.files);
   evaluation::LoopConfig& lc = dc.loop;
   sim::SamplerConfig& sc = dc.scenario;
@@ -303,7 +308,10 @@ static neuroservo::cli::Registration reg{
           "avoidance",
           "Seeded lockstep episodes, each run with the predictive controller and with the "
           "baseline (spring-damper acting only inside s_T); writes DIR/summary.json and per-step "
-          "CSV traces (docs/evaluation.md). Plot with tools/plot/fig11.py DIR.");
+          "CSV traces (docs/evaluation.md). Plot with " +
+              io::resolve_data("plot/fig11.py") +
+              " DIR. The config files default to those of the neuroservo home " +
+              io::home().describe() + ".");
       av->add_option("--episodes", opt->episodes, "Episodes (scenarios) to run")
           ->capture_default_str()
           ->check(CLI::Range(1, 1000000));

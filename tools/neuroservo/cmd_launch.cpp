@@ -7,13 +7,14 @@
 #include "command.hpp"
 #include "launch_check.hpp"
 #include "launcher.hpp"
+#include "neuroservo/io/home.hpp"
 
 namespace {
 
+/// Where bare service names are looked for first: the folder of this neuroservo binary.
 std::string self_dir() {
-  std::error_code ec;
-  auto p = std::filesystem::read_symlink("/proc/self/exe", ec);
-  return ec ? std::string(".") : p.parent_path().string();
+  const auto exe = neuroservo::io::executable_path();
+  return exe.empty() ? std::string(".") : exe.parent_path().string();
 }
 
 struct LaunchArgs {
@@ -30,7 +31,8 @@ neuroservo::cli::Registration reg{
     "stops them all",
     [](CLI::App& app) {
       auto args = std::make_shared<LaunchArgs>();
-      app.add_option("file", args->file, "launch file (YAML), e.g. deploy/local.yaml")
+      app.add_option("file", args->file,
+                     "launch file (YAML), e.g. " + neuroservo::io::resolve_data("deploy/local.yaml"))
           ->required()
           ->check(CLI::ExistingFile);
       app.add_option("--domain", args->domain, "DDS domain id for all services (overrides the file)")

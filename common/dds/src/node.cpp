@@ -12,16 +12,14 @@
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
 
+#include <neuroservo/io/home.hpp>
+
 #include <cstdlib>
 #include <filesystem>
 #include <map>
 #include <set>
 #include <stdexcept>
 #include <thread>
-
-#ifndef NEUROSERVO_DEFAULT_PROFILES
-#define NEUROSERVO_DEFAULT_PROFILES ""
-#endif
 
 namespace fdds = eprosima::fastdds::dds;
 
@@ -46,10 +44,17 @@ std::string resolve_profiles(const std::string& requested) {
   if (path.empty()) {
     if (const char* env = std::getenv("NEUROSERVO_DDS_PROFILES"); env && *env) path = env;
   }
-  if (path.empty()) path = NEUROSERVO_DEFAULT_PROFILES;
+  if (!path.empty()) {
+    if (!std::filesystem::exists(path))
+      throw std::runtime_error("DDS profiles file not found: '" + path +
+                               "' (set --dds-profiles or NEUROSERVO_DDS_PROFILES)");
+    return path;
+  }
+  path = io::resolve_data("deploy/fastdds/profiles.xml");
   if (!std::filesystem::exists(path)) {
-    throw std::runtime_error("DDS profiles file not found: '" + path +
-                             "' (set --dds-profiles or NEUROSERVO_DDS_PROFILES)");
+    throw std::runtime_error(
+        "DDS profiles file not found: '" + path + "' (" +
+        io::default_hint("pass --dds-profiles FILE or set NEUROSERVO_DDS_PROFILES") + ")");
   }
   return path;
 }

@@ -2,9 +2,7 @@
 
 #include <filesystem>
 
-#ifndef NEUROSERVO_REGIONS_SOURCE_DIR
-#define NEUROSERVO_REGIONS_SOURCE_DIR "."
-#endif
+#include <neuroservo/io/home.hpp>
 
 namespace neuroservo::regions {
 
@@ -19,10 +17,7 @@ BackendChoice read_backend(io::ConfigReader& cfg) {
 }
 
 std::string read_path(io::ConfigReader& cfg, const std::string& key, const std::string& fallback) {
-  if (!cfg.has(key)) {
-    const fs::path f(fallback);
-    return f.is_absolute() ? f.string() : (fs::path(NEUROSERVO_REGIONS_SOURCE_DIR) / f).string();
-  }
+  if (!cfg.has(key)) return io::resolve_data(fallback);
   const fs::path p(cfg.get<std::string>(key, ""));
   if (p.empty()) cfg.fail(key, "must be a file path, got an empty string");
   if (p.is_absolute()) return p.string();
@@ -30,21 +25,32 @@ std::string read_path(io::ConfigReader& cfg, const std::string& key, const std::
   return (base / p).lexically_normal().string();
 }
 
+namespace {
+/// The error of a path key's file, saying where a default came from and how to choose another.
+[[noreturn]] void fail_path(io::ConfigReader& cfg, const std::string& key, bool given,
+                            const std::string& what) {
+  if (given) cfg.fail(key, what);
+  cfg.fail(key, what + " (" + io::default_hint("set the key '" + key + "'") + ")");
+}
+}  // namespace
+
 Calibration read_calibration(io::ConfigReader& cfg) {
+  const bool given = cfg.has("calibration");
   const std::string path = read_path(cfg, "calibration", "deploy/config/calibration.yaml");
   try {
     return load_calibration(path);
   } catch (const std::exception& e) {
-    cfg.fail("calibration", e.what());
+    fail_path(cfg, "calibration", given, e.what());
   }
 }
 
 control::ControlGains read_gains(io::ConfigReader& cfg) {
+  const bool given = cfg.has("gains");
   const std::string path = read_path(cfg, "gains", "config/control/gains.yaml");
   try {
     return control::load_gains(path);
   } catch (const std::exception& e) {
-    cfg.fail("gains", e.what());
+    fail_path(cfg, "gains", given, e.what());
   }
 }
 

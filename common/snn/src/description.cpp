@@ -7,15 +7,13 @@
 #include <sstream>
 #include <stdexcept>
 
-#ifndef NEUROSERVO_SNN_PRESETS_DIR
-#define NEUROSERVO_SNN_PRESETS_DIR "common/snn/presets"
-#endif
+#include <neuroservo/io/home.hpp>
 
 namespace neuroservo::snn {
 
 using nlohmann::json;
 
-std::string presets_dir() { return NEUROSERVO_SNN_PRESETS_DIR; }
+std::string presets_dir() { return io::resolve_data("presets"); }
 
 const char* to_string(LayerType t) {
   switch (t) {

@@ -1,5 +1,6 @@
 #include "neuroservo/service/service.hpp"
 
+#include <neuroservo/io/home.hpp>
 #include <neuroservo/io/runtime.hpp>
 
 #include <spdlog/spdlog.h>
@@ -87,8 +88,9 @@ int run(const std::string& service, const std::string& description, int argc, ch
   app.add_option("--domain", opt.domain,
                  "DDS domain id [0, 232] (default: $NEUROSERVO_DOMAIN_ID, else 0)");
   app.add_option("--dds-profiles", opt.profiles,
-                 "Fast DDS XML profiles (default: $NEUROSERVO_DDS_PROFILES, else "
-                 "deploy/fastdds/profiles.xml of the source tree)");
+                 "Fast DDS XML profiles (default: $NEUROSERVO_DDS_PROFILES, else " +
+                     io::resolve_data("deploy/fastdds/profiles.xml") +
+                     " of the neuroservo home; $NEUROSERVO_HOME sets another home)");
   app.add_option("--dds-participant", opt.participant_profile,
                  "participant profile: neuroservo (all interfaces) or loopback (127.0.0.1 only); "
                  "default $NEUROSERVO_DDS_PARTICIPANT, else neuroservo");

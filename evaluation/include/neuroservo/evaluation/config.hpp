@@ -10,22 +10,27 @@
 
 namespace neuroservo::evaluation {
 
-/// Paths (relative ones are taken as given, i.e. from the working directory).
+/// A deployment's config files. Default-constructed: the neuroservo home's (io::home(): the source
+/// tree for an executable of a build tree, share/neuroservo for an installed one), which
+/// `neuroservo eval` reads unless told otherwise. A path the user gives replaces one as given (a
+/// relative one is taken from the working directory).
 struct LoopFiles {
-  std::string rig = "deploy/config/teacher/rig.yaml";  ///< rig service config
-  std::string calibration = "deploy/config/calibration.yaml";
-  std::string gains = "config/control/gains.yaml";
-  std::string gateway = "deploy/config/teacher/gateway.yaml";  ///< for axis_max
-  std::string v1 = "deploy/config/teacher/v1.yaml";              ///< V1's parameters
-  std::string vh = "deploy/config/teacher/vh.yaml";              ///< VH's parameters
-  std::string pfc_plan = "deploy/config/teacher/pfc_plan.yaml";  ///< the planner's parameters
-  std::string pfc_predict = "deploy/config/teacher/pfc_predict.yaml";  ///< each member's
-  std::string pfc_summary = "deploy/config/teacher/pfc_summary.yaml";  ///< ensemble size, q
-  std::string cerebellum = "deploy/config/teacher/cerebellum.yaml";    ///< its backend
-  std::string episode_monitor = "deploy/config/teacher/episode_monitor.yaml";  ///< EpisodeRules
-  /// The same files with every relative path taken from `dir` (absolute ones kept), e.g. the
-  /// defaults of a source tree other than the working directory.
-  LoopFiles relative_to(const std::string& dir) const;
+  std::string rig;              ///< rig service config (deploy/config/teacher/rig.yaml)
+  std::string calibration;      ///< deploy/config/calibration.yaml
+  std::string gains;            ///< config/control/gains.yaml
+  std::string gateway;          ///< for axis_max (deploy/config/teacher/gateway.yaml)
+  std::string v1;               ///< V1's parameters (deploy/config/teacher/v1.yaml)
+  std::string vh;               ///< VH's parameters (.../vh.yaml)
+  std::string pfc_plan;         ///< the planner's parameters (.../pfc_plan.yaml)
+  std::string pfc_predict;      ///< each member's (.../pfc_predict.yaml)
+  std::string pfc_summary;      ///< ensemble size, q (.../pfc_summary.yaml)
+  std::string cerebellum;       ///< its backend (.../cerebellum.yaml)
+  std::string episode_monitor;  ///< EpisodeRules (.../episode_monitor.yaml)
+
+  LoopFiles();
+  /// The same files in the tree at `dir` (a source tree, or a folder laid out like
+  /// share/neuroservo), whatever the home: the tests take the source tree's.
+  static LoopFiles under(const std::string& dir);
 };
 
 struct DeploymentConfig {

@@ -35,8 +35,8 @@ struct TypeSupport;
 
 /// Where the QoS profiles come from and which participant profile to use.
 struct NodeOptions {
-  /// XML profiles file. Empty: $NEUROSERVO_DDS_PROFILES, else the file installed with the source
-  /// tree (deploy/fastdds/profiles.xml).
+  /// XML profiles file. Empty: $NEUROSERVO_DDS_PROFILES, else deploy/fastdds/profiles.xml of the
+  /// neuroservo home (io::home(): the source tree of a build, share/neuroservo of an install).
   std::string profiles_file;
   /// Participant profile in that file. "loopback" restricts traffic to 127.0.0.1 and shared memory.
   std::string participant_profile = "neuroservo";

@@ -38,13 +38,15 @@ struct BackendChoice {
 BackendChoice read_backend(io::ConfigReader& cfg);
 
 /// A path key: absolute as given, relative to the config file's folder otherwise (so a deploy
-/// folder can be moved as a whole). `fallback` is relative to the source tree when not absolute.
+/// folder can be moved as a whole). `fallback`, used when the key is absent, is a path of the
+/// neuroservo home's layout (io::resolve_data: the source tree of a build, share/neuroservo of an
+/// install, or $NEUROSERVO_HOME).
 std::string read_path(io::ConfigReader& cfg, const std::string& key, const std::string& fallback);
 
-/// `calibration: FILE` (default: deploy/config/calibration.yaml of the source tree); errors of the
-/// file become io::ConfigError naming the key.
+/// `calibration: FILE` (default: deploy/config/calibration.yaml of the neuroservo home); errors of
+/// the file become io::ConfigError naming the key (and, for the default, the home).
 Calibration read_calibration(io::ConfigReader& cfg);
-/// `gains: FILE` (default: config/control/gains.yaml of the source tree).
+/// `gains: FILE` (default: config/control/gains.yaml of the neuroservo home).
 control::ControlGains read_gains(io::ConfigReader& cfg);
 
 /// neuroservo-v1's file. Keys (all optional):

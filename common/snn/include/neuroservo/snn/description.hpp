@@ -76,7 +76,8 @@ struct NetworkDesc {
 NetworkDesc parse_description(const nlohmann::json& j);
 NetworkDesc load_description(const std::string& path);  ///< .yaml / .yml / .json
 nlohmann::json yaml_to_json(const std::string& yaml_text);
-/// Directory of the shipped presets (compiled in), e.g. presets_dir() + "/cerebellum_compact.yaml".
+/// Directory of the shipped presets: presets/ of the neuroservo home (io::home(); common/snn/presets
+/// in a source tree), e.g. presets_dir() + "/cerebellum_compact.yaml".
 std::string presets_dir();
 
 /// Dense cost of a layer in the cost model of eqs. 5-6 (operations per window of T steps):
