@@ -2,7 +2,7 @@
 # predictive repulsion, saturation, baseline) and their gain tuning. Plain C++ on Eigen.
 neuroservo_library(control
   SOURCES src/saturation.cpp src/drive.cpp src/repulsion.cpp src/attraction.cpp
-          src/predictive.cpp src/planner.cpp src/baseline.cpp src/gains.cpp src/tuning.cpp
+          src/predictive.cpp src/baseline.cpp src/gains.cpp src/tuning.cpp
   DEPS Eigen3::Eigen
   PRIVATE_DEPS yaml-cpp)
 

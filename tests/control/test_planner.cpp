@@ -6,7 +6,6 @@
 
 #include "helpers.hpp"
 #include "neuroservo/control/attraction.hpp"
-#include "neuroservo/control/planner.hpp"
 #include "neuroservo/control/predictive.hpp"
 
 using namespace neuroservo::control;
@@ -188,29 +187,4 @@ TEST(Attraction, RejectsBadShapesNamingThem) {
     EXPECT_NE(std::string(e.what()).find("K_ap must be 12x12"), std::string::npos);
   }
   EXPECT_THROW(AttractionParams::block_diagonal({1.0, -1.0, 1.0, 1.0}), std::invalid_argument);
-}
-
-TEST(Planner, SumsAndSaturates) {
-  Random rnd(24);
-  PlannerParams pp;
-  pp.attraction.jacobians = random_jacobians(rnd);
-  pp.tau_max = 50.0;
-  Planner planner(pp);
-  Eigen::VectorXd x = Eigen::VectorXd::Zero(12), x_d = Eigen::VectorXd::Zero(12);
-  x_d(0) = 1000.0;  // far goal: a large attraction
-  const PlannerOutput out = planner.step(x, x_d, {{100.0, Eigen::Vector3d::UnitX(), 0.0}});
-  EXPECT_NEAR(out.tau_p.norm(), 50.0, 1e-9);
-  const Eigen::VectorXd sum = out.tau_p1 + out.tau_p2;
-  EXPECT_GT(sum.norm(), 50.0);
-  EXPECT_NEAR(out.tau_p.normalized().dot(sum.normalized()), 1.0, 1e-12);
-  EXPECT_TRUE(out.tau_p2.isApprox(PredictiveRepulsion(pp.predictive)
-                                      .drive({{100.0, Eigen::Vector3d::UnitX(), 0.0}})));
-  // Small goal error: not saturated, τ_p = τ_p1 + τ_p2 exactly.
-  planner.reset();
-  x_d(0) = 1e-3;
-  const PlannerOutput small = planner.step(x, x_d, {});
-  EXPECT_TRUE(small.tau_p.isApprox(small.tau_p1));
-  EXPECT_LT(small.tau_p.norm(), 50.0);
-  pp.tau_max = 0.0;
-  EXPECT_THROW(Planner{pp}, std::invalid_argument);
 }

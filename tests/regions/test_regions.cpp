@@ -349,6 +349,63 @@ TEST(Planning, PredictedIntrusionPushesApartAndIsDeterministic) {
   EXPECT_THROW(plan.step(5, bad, x, std::nullopt), std::invalid_argument);
 }
 
+// Eq. 19 on the planner that runs, in each of its saturation modes: |τ_p| <= τ_max, τ_p2 is
+// eq. 17's drive of the summary's predictions, "joint" is sat(τ_p1 + τ_p2) (the paper's),
+// "priority" keeps τ_p2 whole and gives τ_p1 what is left, and below the bound τ_p = τ_p1 + τ_p2.
+TEST(Planning, EquationNineteenBoundsTheSumInEverySaturationMode) {
+  sim::Rig rig(rig_config());
+  const Calibration cal = calibration_of(rig);
+  sim::Rig at_goal(rig_config());  // a far goal: an attraction far above τ_max
+  for (int o = 0; o < 2; ++o) {
+    sim::Pose g = rig.pose(o);
+    g.position_um += Eigen::Vector3d(o ? -600 : 500, 400, o ? 300 : -200);
+    at_goal.set_pose(o, g);
+  }
+  const Vec12 x = rig.state_x(), x_far = at_goal.state_x();
+  regions::SummaryOut s;
+  s.step = 0;
+  s.members = 3;
+  s.horizon = 3;
+  const Eigen::Vector3d dir = Eigen::Vector3d(1, 2, -0.5).normalized();
+  s.mean = {dir * 450, dir * 390, dir * 380};  // a predicted intrusion of 10 and 20 µm
+  s.sigma = {2.0, 5.0, 40.0};
+  regions::PlanningTeacher::Params p;
+  p.gains = gains();
+  control::PredictiveParams pp = p.gains.predictive_params(p.R_m);
+  pp.s_T = p.s_T;
+  const Eigen::VectorXd tau_p2 =
+      control::PredictiveRepulsion(pp).drive(regions::PlanningTeacher::predictions(s));
+  ASSERT_GT(tau_p2.norm(), 0.0);
+  p.tau_max = 2.0 * tau_p2.norm();  // τ_p2 fits, τ_p1 + τ_p2 does not
+  for (const std::string& mode : regions::PlanningTeacher::Params::kSaturationValues) {
+    p.saturation = mode;
+    regions::PlanningTeacher plan(cal, p);
+    const auto out = plan.step(0, x, x_far, s);
+    EXPECT_TRUE(out.tau_p2.isApprox(tau_p2)) << mode;
+    ASSERT_GT((out.tau_p1 + out.tau_p2).norm(), 2.0 * p.tau_max) << mode;
+    EXPECT_LE(out.tau_p.norm(), p.tau_max * (1 + 1e-12)) << mode;
+    if (mode == "joint") {
+      EXPECT_NEAR(out.tau_p.norm(), p.tau_max, 1e-9 * p.tau_max);
+      EXPECT_NEAR(out.tau_p.normalized().dot((out.tau_p1 + out.tau_p2).normalized()), 1.0, 1e-12);
+    }
+    if (mode == "priority") {
+      const Eigen::VectorXd rest = out.tau_p - out.tau_p2;
+      EXPECT_NEAR(rest.norm(), p.tau_max - tau_p2.norm(), 1e-9 * p.tau_max);
+      EXPECT_NEAR(rest.normalized().dot(out.tau_p1.normalized()), 1.0, 1e-12);
+    }
+    // Half a pixel from the goal, nothing predicted: below the bound, τ_p = τ_p1 + τ_p2 = τ_p1.
+    Vec12 x_near = x;
+    x_near.head<8>().array() += 0.5;
+    const auto small = plan.step(1, x, x_near, std::nullopt);
+    EXPECT_GT(small.tau_p1.norm(), 0.0) << mode;
+    EXPECT_EQ(small.tau_p2.norm(), 0.0) << mode;
+    EXPECT_LT(small.tau_p.norm(), p.tau_max) << mode;
+    EXPECT_TRUE(small.tau_p.isApprox(small.tau_p1 + small.tau_p2)) << mode;
+  }
+  p.tau_max = 0.0;
+  EXPECT_THROW(regions::PlanningTeacher(cal, p), std::invalid_argument);
+}
+
 TEST(Planning, TangentialAttractionDropsOnlyTheApproachNearTheOther) {
   sim::Rig rig(rig_config());
   const Eigen::Vector3d dir = Eigen::Vector3d(1, 2, -0.5).normalized();  // ŝ = (p_b − p_a)/r

@@ -38,15 +38,6 @@ PredictiveParams ControlGains::predictive_params(const Eigen::Matrix3d& R_m) con
   return p;
 }
 
-PlannerParams ControlGains::planner_params(const ImageJacobians& J,
-                                           const Eigen::Matrix3d& R_m) const {
-  PlannerParams p;
-  p.attraction = attraction_params(J);
-  p.predictive = predictive_params(R_m);
-  p.tau_max = tau_max;
-  return p;
-}
-
 BaselineParams ControlGains::baseline_params(const Eigen::Matrix3d& R_m) const {
   BaselineParams p;
   p.k_s = baseline_k_s;

@@ -85,11 +85,11 @@ void PlanningTeacher::set_params(const Params& params) {
   control::ImageJacobians J;
   J.Ju = cal_.J_u;
   J.Jalpha = Eigen::Matrix2d::Identity();
-  control::PlannerParams pp = params.gains.planner_params(J, params.R_m);
-  pp.predictive.s_T = params.s_T;
-  pp.tau_max = params.tau_max;
-  control::AttractionPlanner att(pp.attraction);  // validates gains (names the field)
-  control::PredictiveRepulsion pred(pp.predictive);
+  control::PredictiveParams pp = params.gains.predictive_params(params.R_m);
+  pp.s_T = params.s_T;
+  // Both validate the gains (naming the field) before anything changes.
+  control::AttractionPlanner att(params.gains.attraction_params(J));
+  control::PredictiveRepulsion pred(pp);
   attraction_.emplace(std::move(att));
   predictive_.emplace(std::move(pred));
   {

@@ -10,7 +10,6 @@
 
 #include "neuroservo/control/attraction.hpp"
 #include "neuroservo/control/baseline.hpp"
-#include "neuroservo/control/planner.hpp"
 #include "neuroservo/control/predictive.hpp"
 #include "neuroservo/control/repulsion.hpp"
 
@@ -37,8 +36,6 @@ struct ControlGains {
   RepulsionParams repulsion_params(const Eigen::Matrix3d& R_m = Eigen::Matrix3d::Identity()) const;
   AttractionParams attraction_params(const ImageJacobians& J) const;
   PredictiveParams predictive_params(const Eigen::Matrix3d& R_m = Eigen::Matrix3d::Identity()) const;
-  PlannerParams planner_params(const ImageJacobians& J,
-                               const Eigen::Matrix3d& R_m = Eigen::Matrix3d::Identity()) const;
   BaselineParams baseline_params(const Eigen::Matrix3d& R_m = Eigen::Matrix3d::Identity()) const;
 };
 

@@ -18,7 +18,7 @@
 #include <string_view>
 #include <vector>
 
-#include <neuroservo/control/planner.hpp>
+#include <neuroservo/control/planner_output.hpp>
 #include <neuroservo/task/task.hpp>
 #include <neuroservo/task/vectors.hpp>
 #include <opencv2/core.hpp>

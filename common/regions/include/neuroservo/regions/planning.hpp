@@ -25,7 +25,7 @@
 #include <vector>
 
 #include <neuroservo/control/gains.hpp>
-#include <neuroservo/control/planner.hpp>
+#include <neuroservo/control/planner_output.hpp>
 #include <neuroservo/regions/calibration.hpp>
 #include <neuroservo/regions/interfaces.hpp>
 #include <neuroservo/regions/prediction.hpp>
