@@ -2,10 +2,7 @@
 # predictive repulsion, saturation, baseline) and their gain tuning. Plain C++ on Eigen.
 neuroservo_library(control
   SOURCES src/saturation.cpp src/drive.cpp src/repulsion.cpp src/attraction.cpp
-          src/predictive.cpp src/baseline.cpp src/gains.cpp src/tuning.cpp
+          src/predictive.cpp src/baseline.cpp src/gains.cpp src/gains_update.cpp
+          src/tuning.cpp
   DEPS Eigen3::Eigen
   PRIVATE_DEPS yaml-cpp)
-
-# Tuning tool: writes config/control/gains.yaml (see tuning.hpp).
-add_executable(neuroservo_control_tune src/tune_main.cpp)
-target_link_libraries(neuroservo_control_tune PRIVATE neuroservo::control CLI11::CLI11)

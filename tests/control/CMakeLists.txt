@@ -4,3 +4,4 @@ neuroservo_test(test_control_repulsion SOURCES test_repulsion.cpp DEPS neuroserv
 neuroservo_test(test_control_planner SOURCES test_planner.cpp DEPS neuroservo::control)
 neuroservo_test(test_control_tuning SOURCES test_tuning.cpp DEPS neuroservo::control)
 neuroservo_test(test_control_comparison SOURCES test_comparison.cpp DEPS neuroservo::control)
+neuroservo_test(test_control_gains_update SOURCES test_gains_update.cpp DEPS neuroservo::control)

@@ -5,7 +5,6 @@
 #include <functional>
 #include <numeric>
 #include <random>
-#include <sstream>
 #include <stdexcept>
 #include <vector>
 
@@ -256,9 +255,7 @@ ReactionStats reaction_stats(const ControlGains& g, bool baseline,
                              const RepulsionTuningOptions& options) {
   RepulsionTuningOptions o = options;
   o.dt = g.dt;
-  o.s_T = g.s_T;
   o.epsilon = g.epsilon;
-  o.tau_max = g.tau_max;
   check_options(o);
   ReactionStats st;
   st.episodes = o.episodes;
@@ -269,10 +266,10 @@ ReactionStats reaction_stats(const ControlGains& g, bool baseline,
     EpisodeTrace tr;
     double loss = 0.0;
     if (baseline) {
-      BaselineSpringDamper c(g.baseline_params());
+      BaselineSpringDamper c(baseline_params_for(g.baseline_k_s, g.baseline_k_d, o));
       loss = episode_loss(c, ep, o, &tr);
     } else {
-      RepulsionController c(g.repulsion_params());
+      RepulsionController c(repulsion_params_for(g.K_rs, g.K_rd, o));
       loss = episode_loss(c, ep, o, &tr);
     }
     st.mean_loss += loss / o.episodes;
@@ -351,70 +348,6 @@ ZieglerNicholsResult ziegler_nichols(const ZieglerNicholsOptions& o) {
   r.K_ap = r.K_p / o.dt;  // incremental form (eq. 16): τ Δt = K_p Δe + K_p Δt/T_i e
   r.K_ai = r.K_p / r.T_i;
   return r;
-}
-
-std::string TuningReport::header(const std::string& command) const {
-  std::ostringstream h;
-  h.precision(6);
-  h << "Teacher-controller gains (SPEC section 3), produced by neuroservo::control::tune_gains\n"
-    << "command: " << command << "\n"
-    << "seed: " << seed << "\n"
-    << "episodes: " << options.repulsion.episodes << " random intrusions x "
-    << options.repulsion.steps << " steps of " << options.repulsion.dt
-    << " s, gamma_c = " << options.repulsion.gamma_c << " s^2, axis time constant "
-    << options.repulsion.axis.time_constant_s << " s (rotation " << options.rotation_axis.time_constant_s
-    << " s), tau_max = " << options.repulsion.tau_max << "\n"
-    << "repulsion (eqs. 13-15): Nelder-Mead on log-gains, mean sum_t L_c per episode (eq. 7) "
-    << repulsion.loss_initial << " -> " << repulsion.loss << " (" << repulsion.evaluations
-    << " evaluations)\n"
-    << "baseline (ref. [6]): same episodes, " << baseline.loss_initial << " -> " << baseline.loss
-    << " (" << baseline.evaluations << " evaluations)\n"
-    << "attraction (eq. 16), Ziegler-Nichols PI on the axis model: translation K_u = "
-    << translation.K_u << ", T_u = " << translation.T_u << " s; rotation K_u = " << rotation.K_u
-    << ", T_u = " << rotation.T_u << " s\n"
-    << "predictive (eq. 17): K_ar = K_rs / q, not tuned\n";
-  auto check = [&](const char* name, const ReactionStats& s) {
-    h << "check, " << name << ", " << s.episodes << " fresh intrusions (seed " << seed + 1
-      << "): mean sum_t L_c " << s.mean_loss << ", steps to r >= s_T - 0.5 um mean "
-      << s.mean_exit_steps << " max " << s.max_exit_steps << ", final r [" << s.final_r_min
-      << ", " << s.final_r_max << "] um\n";
-  };
-  check("repulsion", repulsion_check);
-  check("baseline", baseline_check);
-  std::string out = h.str();
-  out.pop_back();
-  return out;
-}
-
-TuningReport tune_gains(const TuningOptions& o) {
-  if (o.prediction_steps < 1) throw std::invalid_argument("TuningOptions.prediction_steps must be >= 1");
-  detail::check_positive("TuningOptions.sigma0", o.sigma0);
-  TuningReport rep;
-  rep.seed = o.repulsion.seed;
-  rep.options = o;
-  rep.repulsion = tune_repulsion(o.repulsion);
-  rep.baseline = tune_baseline(o.repulsion);
-  rep.translation = ziegler_nichols({o.repulsion.axis, o.repulsion.dt, 400});
-  rep.rotation = ziegler_nichols({o.rotation_axis, o.repulsion.dt, 400});
-  ControlGains& g = rep.gains;
-  g.dt = o.repulsion.dt;
-  g.s_T = o.repulsion.s_T;
-  g.tau_max = o.repulsion.tau_max;
-  g.K_rs = rep.repulsion.K_rs;
-  g.K_rd = rep.repulsion.K_rd;
-  g.epsilon = o.repulsion.epsilon;
-  g.K_ap = {rep.translation.K_ap, rep.translation.K_ap, rep.rotation.K_ap, rep.rotation.K_ap};
-  g.K_ai = {rep.translation.K_ai, rep.translation.K_ai, rep.rotation.K_ai, rep.rotation.K_ai};
-  g.K_ar = rep.repulsion.K_rs / static_cast<double>(o.prediction_steps);
-  g.sigma0 = o.sigma0;
-  g.baseline_k_s = rep.baseline.k_s;
-  g.baseline_k_d = rep.baseline.k_d;
-  RepulsionTuningOptions fresh = o.repulsion;
-  fresh.seed = o.repulsion.seed + 1;
-  fresh.episodes = 1000;
-  rep.repulsion_check = reaction_stats(g, false, fresh);
-  rep.baseline_check = reaction_stats(g, true, fresh);
-  return rep;
 }
 
 }  // namespace neuroservo::control

@@ -14,6 +14,8 @@
 ///      ultimate gain K_u; T_u is the mean period of that oscillation. ZN's PI rule gives
 ///      K_p = 0.45 K_u, T_i = T_u/1.2; in the incremental form of eq. 16 (rate drive, integrating
 ///      stage) that is K_ap = K_p/Δt, K_ai = K_p/T_i.
+/// `neuroservo tune` (tools/neuroservo/cmd_tune.cpp) runs these as its repulsion, baseline and
+/// attraction stages; K_ar (eq. 17) is its predictive stage, a closed-loop sweep.
 #include <Eigen/Core>
 #include <cstdint>
 #include <string>
@@ -30,9 +32,9 @@ struct RepulsionTuningOptions {
   int max_evaluations = 400;   ///< Nelder–Mead budget (loss evaluations) per tuned controller
   double gamma_c = 0.01;       ///< γ_c [s²]: torque weight of eq. 7 (µm² vs (µm/s)²)
   double dt = 0.05;            ///< control period [s]
-  double s_T = 400.0;          ///< [µm]
+  double s_T = 400.0;          ///< [µm], the task's
   double epsilon = 800.0;      ///< collision detachment [µm]
-  double tau_max = 2000.0;     ///< drive norm bound applied to τ_r as the gateway does
+  double tau_max = 2000.0;     ///< drive norm bound applied to τ_r as the gateway does (the task's)
   double max_approach_speed = 400.0;  ///< initial closing speed drawn in [0, this] [µm/s]
   AxisParams axis;        ///< translation axis model
   /// Starting point of the search (isotropic), deliberately not the result: K_rs = k_s0 I [1/s],
@@ -74,7 +76,8 @@ struct ReactionStats {
 };
 
 /// Runs the repulsion controller (baseline = false) or the baseline on `options.episodes`
-/// intrusions drawn with `options.seed`.
+/// intrusions drawn with `options.seed`: the gains, dt and ε from `gains`, s_T and τ_max from
+/// `options` (the task's: they are not the gains').
 ReactionStats reaction_stats(const ControlGains& gains, bool baseline,
                              const RepulsionTuningOptions& options);
 
@@ -98,29 +101,5 @@ struct ZieglerNicholsResult {
 Eigen::VectorXd p_only_step_response(double K, const ZieglerNicholsOptions& options);
 
 ZieglerNicholsResult ziegler_nichols(const ZieglerNicholsOptions& options);
-
-struct TuningOptions {
-  RepulsionTuningOptions repulsion;
-  AxisParams rotation_axis;  ///< axis model of the tilt stages (α blocks)
-  int prediction_steps = 3;       ///< q: K_ar = K_rs / q (see tune_gains)
-  double sigma0 = 13.6;           ///< [µm]
-};
-
-struct TuningReport {
-  ControlGains gains;
-  RepulsionTuningResult repulsion;
-  BaselineTuningResult baseline;
-  ZieglerNicholsResult translation, rotation;
-  ReactionStats repulsion_check, baseline_check;  ///< on 1000 fresh episodes, seed + 1
-  /// Comment lines for the YAML header: seed, the function, the losses reached.
-  std::string header(const std::string& command) const;
-  std::uint64_t seed = 0;
-  TuningOptions options;  ///< what produced it
-};
-
-/// Tunes everything: (a) repulsion and baseline, (b) ZN for the translation blocks (u_a, u_b) and
-/// the rotation blocks (α_a, α_b). K_ar is not tuned: K_ar = K_rs/q, so q fully confident
-/// predictions of the same intrusion push as hard as the reaction spring would.
-TuningReport tune_gains(const TuningOptions& options);
 
 }  // namespace neuroservo::control
