@@ -187,8 +187,10 @@ TEST(Gains, ShippedFileLoadsAndSaysHowItWasMade) {
   EXPECT_GT(g.K_rs.trace(), 0.0);
   std::ifstream in(kGainsPath);
   std::string all((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  EXPECT_NE(all.find("# seed:"), std::string::npos);
-  EXPECT_NE(all.find("tune_gains"), std::string::npos);
+  for (const char* stage : {"repulsion", "baseline", "attraction", "predictive"}) {
+    const std::string command = std::string("\n# ") + stage + ": neuroservo tune " + stage;
+    EXPECT_NE(all.find(command), std::string::npos) << stage;
+  }
 }
 
 TEST(Gains, ErrorsNameTheBadKey) {
