@@ -351,7 +351,8 @@ TEST(Planning, PredictedIntrusionPushesApartAndIsDeterministic) {
 
 // Eq. 19 on the planner that runs, in each of its saturation modes: |τ_p| <= τ_max, τ_p2 is
 // eq. 17's drive of the summary's predictions, "joint" is sat(τ_p1 + τ_p2) (the paper's),
-// "priority" keeps τ_p2 whole and gives τ_p1 what is left, and below the bound τ_p = τ_p1 + τ_p2.
+// "priority" keeps τ_p2 whole and gives τ_p1 what is left, and below the bound
+// τ_p = τ_p1 + τ_p2.
 TEST(Planning, EquationNineteenBoundsTheSumInEverySaturationMode) {
   sim::Rig rig(rig_config());
   const Calibration cal = calibration_of(rig);
