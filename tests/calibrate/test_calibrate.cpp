@@ -184,6 +184,10 @@ TEST_F(CalibrateTest, RefusesARunTheGatewaySaturated) {
          write("gw.yaml", "axis_max: [100, 100, 100, 100, 100, 100, 0.5, 0.5, 0.5, "
                           "0.5]\ndeadline_s: 2.5\ninputs: [{name: pfc, topic: pfc/torque}]\n")},
         "gateway.log");
+  // As the rig does (--wait-goal-readers), start stepping only once the gateway holds the task:
+  // before it, the gateway safe-stops every step.
+  ASSERT_TRUE(goal.wait_for_matched(1, std::chrono::seconds(30))) << logs();
+  ASSERT_TRUE(goal.wait_for_acknowledgments(std::chrono::seconds(30))) << logs();
   std::atomic<bool> stop{false};
   std::thread v1([&] {
     fake_v1(node(), stop, [](std::uint64_t) { return still_state(true); }, /*through_gateway=*/true);
