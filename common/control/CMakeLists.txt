@@ -3,7 +3,7 @@
 neuroservo_library(control
   SOURCES src/saturation.cpp src/drive.cpp src/repulsion.cpp src/attraction.cpp
           src/predictive.cpp src/planner.cpp src/baseline.cpp src/gains.cpp src/tuning.cpp
-  DEPS Eigen3::Eigen
+  DEPS Eigen3::Eigen neuroservo::io
   PRIVATE_DEPS yaml-cpp)
 # The axis model is header-only; use its include path without linking neuroservo::sim.
 target_include_directories(neuroservo_control PUBLIC ${PROJECT_SOURCE_DIR}/sim/include)

@@ -5,13 +5,21 @@
 
 namespace neuroservo::control {
 
+const io::Table<PlannerParams>& PlannerParams::table() {
+  static const io::Table<PlannerParams> t{
+      "PlannerParams",
+      {{&PlannerParams::tau_max, {"tau_max", io::positive(), "",
+                                  "drive norm bound (eq. 19; µm/s and rad/s mixed)"}}}};
+  return t;
+}
+
 Planner::Planner(const PlannerParams& params)
     : params_(params), attraction_(params.attraction), predictive_(params.predictive) {
-  detail::check_positive("PlannerParams.tau_max", params.tau_max);
+  PlannerParams::table().check(params);
 }
 
 void Planner::set_params(const PlannerParams& p) {
-  detail::check_positive("PlannerParams.tau_max", p.tau_max);
+  PlannerParams::table().check(p);
   const AttractionPlanner check(p.attraction);  // validate both before changing anything
   const PredictiveRepulsion r(p.predictive);
   attraction_.set_params(p.attraction);  // keeps x_{t−1} across a parameter change

@@ -15,6 +15,9 @@ struct PlannerParams {
   AttractionParams attraction;
   PredictiveParams predictive;
   double tau_max = 2000.0;  ///< drive norm bound τ_max > 0 (µm/s and rad/s mixed, as eq. 19)
+
+  /// tau_max declared once (the check and the gains file's reader).
+  static const io::Table<PlannerParams>& table();
 };
 
 /// Both parts of one planner step, before and after saturation (training labels need them).
