@@ -8,4 +8,4 @@ neuroservo_library(sim
     src/rig.cpp
     src/scenario.cpp
     src/truth_distance.cpp
-  DEPS Eigen3::Eigen opencv_core opencv_imgproc yaml-cpp neuroservo::geometry)
+  DEPS Eigen3::Eigen opencv_core opencv_imgproc neuroservo::io neuroservo::geometry)

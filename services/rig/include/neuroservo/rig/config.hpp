@@ -10,7 +10,7 @@
 #include <optional>
 #include <string>
 
-#include <neuroservo/io/config.hpp>
+#include <neuroservo/io/param.hpp>
 #include <neuroservo/sim/config.hpp>
 #include <neuroservo/sim/scenario.hpp>
 
@@ -28,6 +28,10 @@ struct RigServiceConfig {
   std::uint64_t episode = 0;
   double s_T = 400.0;
   double tau_max = 2000.0;
+
+  /// The file's own keys (mode ... command_timeout_s, scenario.episode, task.*), declared once;
+  /// `rig` and `scenario` read with sim's tables.
+  static const io::Table<RigServiceConfig>& table();
 };
 
 /// Reads and checks every key (unknown keys and bad values throw io::ConfigError naming the key).
