@@ -3,7 +3,7 @@
 find_package(ZLIB REQUIRED)
 neuroservo_library(snn
   SOURCES src/coding.cpp src/description.cpp src/network.cpp src/trainer.cpp src/model_file.cpp
-  DEPS Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads
+  DEPS Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads neuroservo::io
   PRIVATE_DEPS yaml-cpp ZLIB::ZLIB)
 target_compile_definitions(neuroservo_snn PRIVATE
   NEUROSERVO_SNN_PRESETS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/presets")
