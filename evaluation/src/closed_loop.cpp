@@ -92,7 +92,8 @@ void InProcessLoop::make_regions() {
   regions::PlanningServiceConfig pc{b.planner, cfg_.calibration, cfg_.planner};
   pc.params.gains = cfg_.gains;
   planner_ = regions::make_planning(pc, cfg_.task);
-  cerebellum_ = regions::make_cerebellum({b.cerebellum, cfg_.gains}, cfg_.task);
+  cerebellum_ =
+      regions::make_cerebellum({b.cerebellum, cfg_.gains, b.cerebellum_model}, cfg_.task);
   control::BaselineParams bp = cfg_.gains.baseline_params();
   bp.s_T = cfg_.task.s_T;
   bp.dt = cfg_.period_s;

@@ -95,7 +95,9 @@ DeploymentConfig load_deployment(const LoopFiles& files) {
   region(files.pfc_summary, regions::load_prediction_summary_config, lc.summary,
          lc.backends.summary);
   io::ConfigReader cerebellum_reader = reader_of(files.cerebellum);
-  lc.backends.cerebellum = regions::load_cerebellum_config(cerebellum_reader).backend;
+  const regions::CerebellumConfig cc = regions::load_cerebellum_config(cerebellum_reader);
+  lc.backends.cerebellum = cc.backend;
+  lc.backends.cerebellum_model = cc.model;
   io::ConfigReader monitor_reader = reader_of(files.episode_monitor);
   lc.episode = loop::load_episode_monitor_config(monitor_reader).rules;
   return out;

@@ -204,7 +204,7 @@ TEST(LaunchCheck, AnInputNobodyWritesIsNamed) {
 }
 
 TEST(LaunchCheck, AServiceConfigThatDoesNotParseIsNamedWithItsKey) {
-  // A region file choosing the snn backend, which the cerebellum does not have yet.
+  // A region file choosing the snn backend without the model file it needs.
   LaunchFile f("");
   const std::string cfg = (f.dir / "cerebellum.yaml").string();
   std::ofstream(cfg) << "backend: snn\n";
@@ -217,8 +217,7 @@ TEST(LaunchCheck, AServiceConfigThatDoesNotParseIsNamedWithItsKey) {
   Process p({bin("neuroservo"), "launch", "--check", f.path});
   ASSERT_TRUE(p.wait(120s));
   EXPECT_EQ(p.exit_code(), 2) << p.output();
-  EXPECT_NE(p.output().find(cfg + ": key 'backend': snn: cerebellum has no spiking-network "
-                                  "backend yet"),
+  EXPECT_NE(p.output().find(cfg + ": key 'model' is required with backend: snn"),
             std::string::npos)
       << p.output();
 }

@@ -30,11 +30,11 @@ std::string config_error(const std::function<void()>& f) {
 }  // namespace
 
 TEST(Backends, SnnIsRefusedNamingTheFileAndTheKeyUntilItExists) {
-  auto r = yaml("backend: snn\n", "deploy/x/cerebellum.yaml");
-  const regions::CerebellumConfig c = regions::load_cerebellum_config(r);
+  auto r = yaml("backend: snn\n", "deploy/x/pfc_plan.yaml");
+  const regions::PlanningServiceConfig c = regions::load_planning_config(r);
   EXPECT_EQ(c.backend.backend, regions::Backend::snn);
-  const std::string m = config_error([&] { regions::make_cerebellum(c); });
-  EXPECT_NE(m.find("deploy/x/cerebellum.yaml: key 'backend': snn: cerebellum has no "
+  const std::string m = config_error([&] { regions::make_planning(c); });
+  EXPECT_NE(m.find("deploy/x/pfc_plan.yaml: key 'backend': snn: pfc_plan has no "
                    "spiking-network backend yet (use backend: teacher)"),
             std::string::npos)
       << m;

@@ -3,3 +3,4 @@ neuroservo_test(test_snn_network SOURCES test_snn_network.cpp DEPS neuroservo::s
 neuroservo_test(test_snn_gradients SOURCES test_snn_gradients.cpp DEPS neuroservo::snn)
 neuroservo_test(test_snn_model SOURCES test_snn_model.cpp DEPS neuroservo::snn)
 neuroservo_test(test_snn_learning SOURCES test_snn_learning.cpp DEPS neuroservo::snn)
+neuroservo_test(test_snn_fit SOURCES test_snn_fit.cpp DEPS neuroservo::snn)

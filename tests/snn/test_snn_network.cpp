@@ -74,7 +74,7 @@ TEST(SnnDescription, PresetsAreData) {
     const char* file;
     long in, out;
   };
-  for (auto p : {P{"cerebellum_compact", 150, 96}, P{"cerebellum_paper", 910, 540},
+  for (auto p : {P{"cerebellum_compact", 210, 96}, P{"cerebellum_paper", 910, 540},
                  P{"pfc_predict_compact", 200, 120}, P{"pfc_predict_paper", 3250, 650}}) {
     const auto d = load_description(presets_dir() + "/" + p.file + ".yaml");
     EXPECT_EQ(d.layers[0].neurons(), p.in) << p.file;

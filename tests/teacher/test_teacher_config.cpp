@@ -35,8 +35,9 @@ Result run(const std::string& exe, const std::string& yaml, std::vector<std::str
   return r;
 }
 
-const char* kServices[] = {"neuroservo-v1",          "neuroservo-vh",       "neuroservo-pfc_predict",
-                           "neuroservo-pfc_summary", "neuroservo-pfc_plan", "neuroservo-cerebellum"};
+// The regions without a spiking-network backend yet (the cerebellum has one: test below).
+const char* kServices[] = {"neuroservo-v1", "neuroservo-vh", "neuroservo-pfc_predict",
+                           "neuroservo-pfc_summary", "neuroservo-pfc_plan"};
 
 TEST(TeacherConfig, SnnBackendIsRefusedNamingTheFileAndTheKey) {
   for (const char* exe : kServices) {
@@ -47,6 +48,11 @@ TEST(TeacherConfig, SnnBackendIsRefusedNamingTheFileAndTheKey) {
               std::string::npos)
         << exe << "\n" << r.output;
   }
+  // The cerebellum's snn backend needs its model file.
+  const Result c = run("neuroservo-cerebellum", "backend: snn\n");
+  EXPECT_EQ(c.code, 2) << c.output;
+  EXPECT_NE(c.output.find(".yaml: key 'model' is required with backend: snn"), std::string::npos)
+      << c.output;
   // Neither a backend that does not exist at all.
   const Result r = run("neuroservo-vh", "backend: quantum\n");
   EXPECT_EQ(r.code, 2) << r.output;

@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "command.hpp"
+#include "eval_control.hpp"
 #include "neuroservo/control/gains.hpp"
 #include "neuroservo/evaluation/closed_loop.hpp"
 #include "neuroservo/evaluation/config.hpp"
@@ -400,7 +401,11 @@ static neuroservo::cli::Registration reg{
           ->check(CLI::IsMember(V1::kHiddenMotionValues));
       av->add_flag("!--no-traces", opt->traces, "Do not write the per-step CSV traces");
       av->add_flag("--force", opt->force, "Overwrite an existing DIR/summary.json");
-      return [opt, av] {
+      auto control_opt = std::make_shared<neuroservo::cli::EvalControlOptions>();
+      CLI::App* control = nullptr;
+      neuroservo::cli::add_eval_control(app, control_opt, &control);
+      return [opt, av, control_opt, control] {
+        if (control->parsed()) return neuroservo::cli::run_eval_control(*control_opt);
         if (!av->parsed()) return 2;
         return run_avoidance(*opt);
       };

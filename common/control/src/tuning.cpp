@@ -350,4 +350,11 @@ ZieglerNicholsResult ziegler_nichols(const ZieglerNicholsOptions& o) {
   return r;
 }
 
+std::vector<IntrusionEpisode> random_intrusions(const RepulsionTuningOptions& options) {
+  check_options(options);
+  std::vector<IntrusionEpisode> out;
+  for (const Episode& e : make_episodes(options)) out.push_back({e.p_a, e.p_b, e.v_a, e.v_b});
+  return out;
+}
+
 }  // namespace neuroservo::control

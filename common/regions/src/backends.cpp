@@ -1,5 +1,7 @@
 #include "neuroservo/regions/backends.hpp"
 
+#include "neuroservo/regions/cerebellum_snn.hpp"
+
 #include <neuroservo/io/config.hpp>
 #include <neuroservo/regions/cerebellum.hpp>
 #include <neuroservo/regions/high_visual_cortex.hpp>
@@ -51,7 +53,16 @@ std::unique_ptr<Planning> make_planning(const PlanningServiceConfig& c,
 
 std::unique_ptr<Cerebellum> make_cerebellum(const CerebellumConfig& c,
                                             const task::TaskParams& task) {
-  require_teacher(c.backend, Cerebellum::kName);
+  if (c.backend.backend == Backend::snn) {
+    std::unique_ptr<CerebellumSnn> snn;
+    try {
+      snn = std::make_unique<CerebellumSnn>(c.model.path);
+    } catch (const std::exception& e) {
+      throw io::ConfigError(c.model.where + ": " + e.what());
+    }
+    snn->set_task(task);  // refuses a task the model's gate was not trained for
+    return snn;
+  }
   CerebellumTeacher::Params p;
   p.repulsion = c.gains.repulsion_params();
   p.repulsion.s_T = task.s_T;

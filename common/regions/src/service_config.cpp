@@ -25,6 +25,20 @@ std::string read_path(io::ConfigReader& cfg, const std::string& key, const std::
   return (base / p).lexically_normal().string();
 }
 
+ModelChoice read_model(io::ConfigReader& cfg, const BackendChoice& backend,
+                       const std::string& train_command) {
+  ModelChoice out;
+  out.where = cfg.origin() + ": key '" + cfg.full_key("model") + "'";
+  if (backend.backend == Backend::teacher) {
+    if (cfg.has("model")) cfg.fail("model", "is used only with backend: snn (backend is teacher)");
+    return out;
+  }
+  if (!cfg.has("model"))
+    cfg.fail("model", "is required with backend: snn (a model file made by `" + train_command + "`)");
+  out.path = read_path(cfg, "model", "");
+  return out;
+}
+
 namespace {
 /// The error of a path key's file, saying where a default came from and how to choose another.
 [[noreturn]] void fail_path(io::ConfigReader& cfg, const std::string& key, bool given,
@@ -135,6 +149,7 @@ CerebellumConfig load_cerebellum_config(io::ConfigReader& cfg) {
   CerebellumConfig out;
   out.backend = read_backend(cfg);
   out.gains = read_gains(cfg);
+  out.model = read_model(cfg, out.backend, "neuroservo train cerebellum");
   cfg.finish();
   return out;
 }

@@ -7,19 +7,22 @@ T: 50
 seed: 1
 defaults: {k_r: 0.2, v_th: 0.5, surrogate: rectangular, surrogate_width: 1.0}
 input:
-  size: 150
+  size: 210
   coding:
-    - {name: s_r, lo: 0, hi: 2000, neurons: 40}
+    - {name: s_r, lo: 0, hi: 500, neurons: 100}
     - {name: s_theta, lo: -3.141592653589793, hi: 3.141592653589793, neurons: 20}
     - {name: s_phi, lo: 0, hi: 3.141592653589793, neurons: 20}
     - {name: s_T, lo: 0, hi: 1000, neurons: 10}
-    - {name: s_prev_x, lo: -1000, hi: 1000, neurons: 20}
-    - {name: s_prev_y, lo: -1000, hi: 1000, neurons: 20}
-    - {name: s_prev_z, lo: -1000, hi: 1000, neurons: 20}
+    - {name: s_prev_x, lo: -500, hi: 500, neurons: 20}
+    - {name: s_prev_y, lo: -500, hi: 500, neurons: 20}
+    - {name: s_prev_z, lo: -500, hi: 500, neurons: 20}
 layers:
   # Comparison neuron: no leak, fires while the r population spikes faster than it does at
-  # r = s_T = 400 um (8 spikes a step), and then silences the whole block.
-  - {name: gate, type: gate, size: 1, k_r: 0.0, bias: false, from: [{layer: input, slice: [0, 40], constant: 0.0625, trainable: false}], inhibits: [mf, gc, pc, dcn], strength: 10.0}
+  # r = s_T = 400 um (80 spikes a step: r/5 um), and then silences the whole block. r is coded on
+  # [0, 500] um (beyond clamps, so the gate stays on) with 100 neurons, so the gate goes from off to
+  # on within 5 um below s_T (one spike a step); 2000 um on 40 neurons left it half on at 375 um,
+  # silencing a third of the intrusion states the block must react to.
+  - {name: gate, type: gate, size: 1, k_r: 0.0, bias: false, from: [{layer: input, slice: [0, 100], constant: 0.00625, trainable: false}], inhibits: [mf, gc, pc, dcn], strength: 10.0}
   - {name: mf, type: dense, size: 64, from: input}
   - {name: gc, type: dense, size: 256, from: mf}
   - {name: pc, type: dense, size: 96, from: gc}
@@ -30,11 +33,20 @@ layers:
       - {layer: mf, sign: excitatory, init_gain: 1.0}
       - {layer: pc, sign: inhibitory, init_gain: 0.6}
 output:
+  # Push-pull: each axis of tau~ and of s~_t is the difference of a positive and a negative
+  # population (value = plus - minus), so a block silenced by the gate decodes to zero. s~_t is
+  # the block's own memory, fed back as s_prev at the next step while it stays active (SPEC §4).
   layer: dcn
   coding:
-    - {name: tau_x, lo: -100, hi: 100, neurons: 16}
-    - {name: tau_y, lo: -100, hi: 100, neurons: 16}
-    - {name: tau_z, lo: -100, hi: 100, neurons: 16}
-    - {name: s_tilde_x, lo: -1000, hi: 1000, neurons: 16}
-    - {name: s_tilde_y, lo: -1000, hi: 1000, neurons: 16}
-    - {name: s_tilde_z, lo: -1000, hi: 1000, neurons: 16}
+    - {name: tau_x_plus, lo: 0, hi: 2500, neurons: 12}
+    - {name: tau_x_minus, lo: 0, hi: 2500, neurons: 12}
+    - {name: tau_y_plus, lo: 0, hi: 2500, neurons: 12}
+    - {name: tau_y_minus, lo: 0, hi: 2500, neurons: 12}
+    - {name: tau_z_plus, lo: 0, hi: 2500, neurons: 12}
+    - {name: tau_z_minus, lo: 0, hi: 2500, neurons: 12}
+    - {name: s_tilde_x_plus, lo: 0, hi: 500, neurons: 4}
+    - {name: s_tilde_x_minus, lo: 0, hi: 500, neurons: 4}
+    - {name: s_tilde_y_plus, lo: 0, hi: 500, neurons: 4}
+    - {name: s_tilde_y_minus, lo: 0, hi: 500, neurons: 4}
+    - {name: s_tilde_z_plus, lo: 0, hi: 500, neurons: 4}
+    - {name: s_tilde_z_minus, lo: 0, hi: 500, neurons: 4}

@@ -41,7 +41,8 @@ void save_model(const std::string& path, const Network& net, const Provenance& p
                      {"dataset_hash", prov.dataset_hash},
                      {"epochs", prov.epochs},
                      {"created_utc", prov.created_utc.empty() ? now_utc() : prov.created_utc},
-                     {"notes", prov.notes}};
+                     {"notes", prov.notes},
+                     {"metrics", prov.metrics}};
   h["parameters"] = net.parameters().size();
   h["fixed"] = net.fixed_weights().size();
   h["scalar"] = "float32";
@@ -129,6 +130,7 @@ Model load_model(const std::string& path, const std::string& expected_module) {
   prov.epochs = pj.value("epochs", 0L);
   prov.created_utc = pj.value("created_utc", "");
   prov.notes = pj.value("notes", "");
+  prov.metrics = pj.value("metrics", json::object());
   return Model{std::move(net), prov};
 }
 

@@ -58,6 +58,16 @@ void Adam::step(Vector& p, const Vector& g) {
   p.array() -= (lr_ * (m_.array() / c1) / ((v_.array() / c2).sqrt() + eps_)).cast<Scalar>();
 }
 
+void Adam::set_state(const Eigen::VectorXd& m, const Eigen::VectorXd& v, long steps) {
+  if (m.size() != m_.size() || v.size() != v_.size() || steps < 0)
+    throw std::invalid_argument("Adam::set_state: state does not fit the optimiser (" +
+                                std::to_string(m.size()) + " moments for " +
+                                std::to_string(m_.size()) + " parameters)");
+  m_ = m;
+  v_ = v;
+  t_ = steps;
+}
+
 Trainer::Trainer(Network& net, TrainOptions opt)
     : net_(net),
       opt_((opt.validate(), opt)),
@@ -67,6 +77,16 @@ Trainer::Trainer(Network& net, TrainOptions opt)
 }
 
 Trainer::~Trainer() = default;
+
+Trainer::State Trainer::state() const {
+  return {adam_.first_moment(), adam_.second_moment(), adam_.steps(), shuffle_state_, epochs_};
+}
+
+void Trainer::set_state(const State& s) {
+  adam_.set_state(s.adam_m, s.adam_v, s.adam_steps);
+  shuffle_state_ = s.shuffle_state;
+  epochs_ = s.epochs;
+}
 
 double Trainer::train_batch(const Dataset& data, const std::vector<size_t>& idx) {
   if (idx.empty()) throw std::invalid_argument("train_batch: empty batch");

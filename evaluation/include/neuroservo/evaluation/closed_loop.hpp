@@ -73,6 +73,7 @@ struct LoopConfig {
   /// Each region's backend, as its config file chose it.
   struct Backends {
     regions::BackendChoice v1, vh, predictor, summary, planner, cerebellum;
+    regions::ModelChoice cerebellum_model;  ///< the snn backend's model file (empty: teacher)
   } backends;
   /// The regions' parameters, as their services read them (load_deployment: the services' own
   /// config files). Every region uses `calibration`, the planner and the cerebellum `gains`, and

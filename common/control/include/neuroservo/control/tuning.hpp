@@ -19,6 +19,7 @@
 #include <Eigen/Core>
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "neuroservo/control/gains.hpp"
 #include <neuroservo/control/axis.hpp>
@@ -101,5 +102,16 @@ struct ZieglerNicholsResult {
 Eigen::VectorXd p_only_step_response(double K, const ZieglerNicholsOptions& options);
 
 ZieglerNicholsResult ziegler_nichols(const ZieglerNicholsOptions& options);
+
+/// One random intrusion of the repulsion stage's kind: two points inside s_T of each other
+/// (r₀ uniform in [0.02, 1] s_T, direction uniform), closing at up to max_approach_speed with a
+/// tangential drift. Public so that the cerebellum's evaluation runs any backend on the same
+/// kind of episode the gains were tuned on.
+struct IntrusionEpisode {
+  Eigen::Vector3d p_a, p_b;  ///< [µm]
+  Eigen::Vector3d v_a, v_b;  ///< initial axis velocities [µm/s]
+};
+/// `options.episodes` intrusions drawn with `options.seed` (options.s_T, max_approach_speed).
+std::vector<IntrusionEpisode> random_intrusions(const RepulsionTuningOptions& options);
 
 }  // namespace neuroservo::control

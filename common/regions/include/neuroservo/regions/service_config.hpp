@@ -124,12 +124,24 @@ struct PlanningServiceConfig {
 };
 PlanningServiceConfig load_planning_config(io::ConfigReader& cfg);
 
+/// A region's `model: FILE` (relative to the config file): required with `backend: snn`, refused
+/// with `backend: teacher` (it would be silently unused). `where` names the file and key, for
+/// errors of the model file itself.
+struct ModelChoice {
+  std::string path;  ///< empty with backend: teacher
+  std::string where;
+};
+ModelChoice read_model(io::ConfigReader& cfg, const BackendChoice& backend,
+                       const std::string& train_command);
+
 /// neuroservo-cerebellum's file. Keys (all optional):
-///   backend: teacher
-///   gains: FILE     relative to the file (default config/control/gains.yaml)
+///   backend: teacher   teacher | snn
+///   gains: FILE        relative to the file (default config/control/gains.yaml); the teacher's
+///   model: FILE        the snn backend's network (neuroservo train cerebellum); snn only
 struct CerebellumConfig {
   BackendChoice backend;
   control::ControlGains gains;
+  ModelChoice model;
 };
 CerebellumConfig load_cerebellum_config(io::ConfigReader& cfg);
 

@@ -18,6 +18,9 @@ struct Provenance {
   long epochs = 0;
   std::string created_utc;   ///< filled on save when empty
   std::string notes;
+  /// What the run measured, e.g. the final validation errors per output in physical units and
+  /// the training command; free-form JSON object (empty: none).
+  nlohmann::json metrics = nlohmann::json::object();
 };
 
 struct Model {

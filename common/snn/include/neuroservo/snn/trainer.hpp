@@ -40,6 +40,11 @@ class Adam {
   Adam(long n, double lr, double beta1, double beta2, double eps);
   void step(Vector& params, const Vector& grad);
   long steps() const { return t_; }
+  /// Moments and step count, for checkpoints (a resumed run continues bit for bit).
+  const Eigen::VectorXd& first_moment() const { return m_; }
+  const Eigen::VectorXd& second_moment() const { return v_; }
+  /// Throws std::invalid_argument when the sizes do not fit this optimiser.
+  void set_state(const Eigen::VectorXd& m, const Eigen::VectorXd& v, long steps);
 
  private:
   Eigen::VectorXd m_, v_;
@@ -59,6 +64,17 @@ class Trainer {
   double evaluate(const Dataset& data);
   const TrainOptions& options() const { return opt_; }
   long epochs_done() const { return epochs_; }
+
+  /// Everything a run remembers between epochs besides the network's parameters: restoring it
+  /// (with the parameters) makes a resumed run identical to an uninterrupted one.
+  struct State {
+    Eigen::VectorXd adam_m, adam_v;
+    long adam_steps = 0;
+    std::uint64_t shuffle_state = 0;
+    long epochs = 0;
+  };
+  State state() const;
+  void set_state(const State& s);
 
  private:
   Network& net_;

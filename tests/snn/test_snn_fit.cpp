@@ -1,0 +1,128 @@
+// snn::fit (fit.hpp): a resumed run gives the network an uninterrupted run gives, a checkpoint of
+// another run is refused naming what differs, and early stopping keeps the best epoch.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <random>
+
+#include "neuroservo/snn/fit.hpp"
+#include "snn_test_util.hpp"
+
+using namespace neuroservo::snn;
+using namespace snn_test;
+namespace fs = std::filesystem;
+
+namespace {
+
+NetworkDesc small() {
+  return desc_from_yaml(R"(
+T: 10
+seed: 4
+input: {size: 20, coding: [{name: x, lo: 0, hi: 1, neurons: 10}, {name: y, lo: 0, hi: 1, neurons: 10}]}
+layers:
+  - {name: h, type: dense, size: 24}
+  - {name: out, type: dense, size: 10}
+output: {layer: out, coding: [{name: f, lo: 0, hi: 2, neurons: 10}]}
+)");
+}
+
+Dataset make(const Network& net, int n, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(0, 1);
+  Dataset d;
+  for (int i = 0; i < n; ++i) {
+    const double x = u(rng), y = u(rng);
+    d.inputs.push_back(net.encode_input({x, y}));
+    d.targets.push_back(Vector::Constant(1, Scalar(x + y)));
+  }
+  return d;
+}
+
+struct TempFile {
+  fs::path p = fs::temp_directory_path() /
+               ("ns_fit_" + std::to_string(::getpid()) + "_" +
+                ::testing::UnitTest::GetInstance()->current_test_info()->name() + ".ckpt");
+  ~TempFile() {
+    fs::remove(p);
+    fs::remove(p.string() + ".tmp");
+  }
+};
+
+}  // namespace
+
+TEST(SnnFit, AResumedRunGivesTheUninterruptedRunsNetwork) {
+  Network a(small());
+  const Dataset train = make(a, 96, 1), val = make(a, 32, 2);
+  TrainOptions o;
+  o.epochs = 4;
+  o.batch_size = 16;
+  o.learning_rate = 5e-3;
+  FitOptions f;
+  f.patience = 0;
+  const FitResult whole = fit(a, train, val, o, f);
+  EXPECT_EQ(whole.epochs_run, 4);
+
+  TempFile ck;
+  Network b(small());
+  TrainOptions first = o;
+  first.epochs = 2;  // "killed" after two epochs
+  f.checkpoint = ck.p.string();
+  fit(b, train, val, first, f);
+  Network c(small());  // a fresh process: only the checkpoint survives
+  f.resume = true;
+  std::vector<long> seen;
+  const FitResult resumed = fit(c, train, val, o, f, [&](const EpochReport& e) { seen.push_back(e.epoch); });
+  EXPECT_EQ(resumed.epochs_run, 4);
+  EXPECT_EQ(seen, (std::vector<long>{1, 2, 3, 4}));  // the history is replayed, then two new epochs
+  EXPECT_EQ(resumed.best_epoch, whole.best_epoch);
+  ASSERT_EQ(c.parameters().size(), a.parameters().size());
+  EXPECT_TRUE(c.parameters() == a.parameters()) << "resumed parameters differ";
+}
+
+TEST(SnnFit, ACheckpointOfAnotherRunIsRefusedNamingWhatDiffers) {
+  TempFile ck;
+  Network a(small());
+  const Dataset train = make(a, 48, 1), val = make(a, 16, 2);
+  TrainOptions o;
+  o.epochs = 1;
+  FitOptions f;
+  f.checkpoint = ck.p.string();
+  fit(a, train, val, o, f);
+  f.resume = true;
+  o.epochs = 2;
+  o.learning_rate = 2e-3;  // another run
+  Network b(small());
+  try {
+    fit(b, train, val, o, f);
+    FAIL() << "no error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("learning_rate"), std::string::npos) << e.what();
+  }
+  o.learning_rate = TrainOptions{}.learning_rate;
+  const Dataset other = make(a, 48, 9);
+  try {
+    fit(b, other, val, o, f);
+    FAIL() << "no error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("train_hash"), std::string::npos) << e.what();
+  }
+  f.checkpoint = (ck.p.string() + ".missing");
+  EXPECT_THROW(fit(b, train, val, o, f), std::runtime_error);
+}
+
+TEST(SnnFit, EarlyStoppingKeepsTheBestEpochsParameters) {
+  Network a(small());
+  const Dataset train = make(a, 64, 1), val = make(a, 32, 2);
+  TrainOptions o;
+  o.epochs = 200;
+  o.learning_rate = 0.5;  // far too large: the validation loss soon stops improving
+  FitOptions f;
+  f.patience = 2;
+  const FitResult r = fit(a, train, val, o, f);
+  EXPECT_TRUE(r.stopped_early);
+  EXPECT_LT(r.epochs_run, 200);
+  EXPECT_EQ(r.epochs_run - r.best_epoch, 2);
+  // The network holds the best epoch's parameters: its validation loss is the best one.
+  Trainer t(a, o);
+  EXPECT_NEAR(t.evaluate(val), r.best_val_loss, 1e-9);
+}

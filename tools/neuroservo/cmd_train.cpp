@@ -1,0 +1,320 @@
+/// @file cmd_train.cpp
+/// `neuroservo train MODULE`: STBP training of a region's spiking network on a `neuroservo
+/// dataset` file. Every module shares the run (snn::fit: epochs, early stopping on a held-out
+/// split of whole episodes, a checkpoint after every epoch, --resume, determinism for a seed
+/// whatever --jobs) and the model file's provenance; a module adapter says how dataset columns
+/// become the network's input values and targets, and how decoded outputs become errors in
+/// physical units. Modules with an adapter today: cerebellum.
+#include <CLI/CLI.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <thread>
+
+#include "command.hpp"
+#include "h5_read.hpp"
+#include <neuroservo/regions/cerebellum_snn.hpp>
+#include <neuroservo/snn/description.hpp>
+#include <neuroservo/snn/fit.hpp>
+#include <neuroservo/snn/model_file.hpp>
+
+namespace {
+
+namespace fs = std::filesystem;
+using namespace neuroservo;
+using nlohmann::json;
+
+/// A data set in the network's coding, with the episode of every sample (for the split).
+struct ModuleData {
+  std::vector<std::vector<double>> inputs, targets;
+  std::vector<long> episode;
+  json facts = json::object();  ///< what the model's provenance must carry (e.g. s_T_um)
+};
+
+/// Errors in physical units from decoded outputs and targets (same order as the coding).
+using ErrorFn = std::map<std::string, double> (*)(const std::vector<double>& decoded,
+                                                  const std::vector<double>& target);
+
+struct Adapter {
+  std::string module;
+  std::string dataset_module;  ///< the `module` attribute the data file must have
+  std::string what_labels;     ///< for --help and the provenance notes
+  ModuleData (*load)(const cli::h5::In& f, const snn::NetworkDesc& desc);
+  ErrorFn errors;
+  std::string units;  ///< of the errors, for the progress lines
+};
+
+// ---- cerebellum -----------------------------------------------------------------------------
+
+ModuleData load_cerebellum(const cli::h5::In& f, const snn::NetworkDesc& desc) {
+  const cli::h5::Array s = f.read("s", 3), s_prev = f.read("s_prev", 3),
+                       inside = f.read("inside_prev", 1), tau = f.read("tau_tilde", 3),
+                       ep = f.read("episode", 1);
+  const double s_T = f.attr_double("s_T_um");
+  ModuleData d;
+  d.facts["s_T_um"] = s_T;
+  const std::size_t n = s.rows();
+  for (std::size_t i = 0; i < n; ++i) {
+    const Eigen::Vector3d st(s.at(i, 0), s.at(i, 1), s.at(i, 2));
+    const Eigen::Vector3d sp(s_prev.at(i, 0), s_prev.at(i, 1), s_prev.at(i, 2));
+    const Eigen::Vector3d tt(tau.at(i, 0), tau.at(i, 1), tau.at(i, 2));
+    const Eigen::Vector3d mem =
+        regions::CerebellumCoding::memory_input(inside.at(i) != 0.0, sp, st, s_T);
+    d.inputs.push_back(regions::CerebellumCoding::inputs(desc, st, s_T, mem));
+    // s̃_t = r d_s = s_t inside the region (0 at contact, where s_t = 0 too).
+    d.targets.push_back(regions::CerebellumCoding::targets(tt, st));
+    d.episode.push_back(long(ep.at(i)));
+  }
+  return d;
+}
+
+std::map<std::string, double> cerebellum_errors(const std::vector<double>& out,
+                                                const std::vector<double>& target) {
+  const auto a = regions::CerebellumCoding::decode(out);
+  const auto b = regions::CerebellumCoding::decode(target);
+  std::map<std::string, double> e;
+  const char* ax = "xyz";
+  for (int i = 0; i < 3; ++i) {
+    e[std::string("tau_tilde_") + ax[i]] = a.tau_tilde(i) - b.tau_tilde(i);
+    e[std::string("s_tilde_") + ax[i]] = a.s_tilde(i) - b.s_tilde(i);
+  }
+  e["tau_tilde_norm"] = (a.tau_tilde - b.tau_tilde).norm();
+  return e;
+}
+
+const std::vector<Adapter>& adapters() {
+  static const std::vector<Adapter> a = {
+      {"cerebellum", "cerebellum",
+       "targets: the teacher's tau~_r (CerebellumTeacher, eqs. 13-15) and s~_t = s_t; inputs "
+       "(those the preset codes): s_t as [r, theta, phi] and Cartesian, s_T, and the memory "
+       "s~_{t-1} (s_{t-1} while inside, s_T d_s on entry); from cerebellum.h5 (s, s_prev, "
+       "inside_prev, tau_tilde, s_T_um)",
+       &load_cerebellum, &cerebellum_errors, "tau~ um/s, s~ um"}};
+  return a;
+}
+
+// ---- the run ----------------------------------------------------------------------------------
+
+struct Options {
+  std::string module;
+  std::string preset = "compact";
+  std::string data, out;
+  int epochs = 40, batch = 32, jobs = 0, patience = 5;
+  double lr = 1e-3, val_split = 0.1;
+  std::uint64_t seed = 1;
+  bool resume = false;
+};
+
+/// mean and std of each named error over a data set.
+json error_summary(const snn::Network& net, const snn::Dataset& d, const Adapter& ad) {
+  auto ws = net.make_workspace();
+  std::map<std::string, std::pair<double, double>> acc;  // sum, sum of squares
+  const size_t B = 256;
+  for (size_t b = 0; b < d.size(); b += B) {
+    const size_t e = std::min(d.size(), b + B);
+    const snn::Matrix counts = net.forward_counts(d.inputs, b, e, *ws);
+    for (size_t i = b; i < e; ++i) {
+      const snn::Vector c = counts.col(long(i - b));
+      const std::vector<double> out = net.decode_output(c);
+      std::vector<double> tg(d.targets[i].data(), d.targets[i].data() + d.targets[i].size());
+      for (const auto& [k, v] : ad.errors(out, tg)) {
+        acc[k].first += v;
+        acc[k].second += v * v;
+      }
+    }
+  }
+  json j = json::object();
+  const double n = double(d.size());
+  for (const auto& [k, s] : acc) {
+    const double mean = s.first / n;
+    j[k] = {{"mean", mean}, {"std", std::sqrt(std::max(0.0, s.second / n - mean * mean))},
+            {"rms", std::sqrt(s.second / n)}};
+  }
+  return j;
+}
+
+std::string brief(const json& errs) {
+  std::string s;
+  char buf[96];
+  for (const char* k : {"tau_tilde_norm", "s_tilde_x"}) {
+    if (!errs.contains(k)) continue;
+    std::snprintf(buf, sizeof buf, "%s%s rms %.2f", s.empty() ? "" : ", ", k,
+                  errs[k]["rms"].get<double>());
+    s += buf;
+  }
+  return s;
+}
+
+snn::Dataset to_dataset(const snn::Network& net, const ModuleData& md,
+                        const std::vector<size_t>& idx) {
+  snn::Dataset d;
+  for (size_t i : idx) {
+    d.inputs.push_back(net.encode_input(md.inputs[i]));
+    snn::Vector t(long(md.targets[i].size()));
+    for (size_t j = 0; j < md.targets[i].size(); ++j) t[long(j)] = snn::Scalar(md.targets[i][j]);
+    d.targets.push_back(std::move(t));
+  }
+  return d;
+}
+
+int run(const Options& o, const std::string& command_line) {
+  const Adapter* ad = nullptr;
+  for (const Adapter& a : adapters())
+    if (a.module == o.module) ad = &a;
+  if (!ad) throw std::runtime_error("train: no module '" + o.module + "'");
+  const std::string desc_path = (o.preset == "compact" || o.preset == "paper")
+                                    ? snn::presets_dir() + "/" + o.module + "_" + o.preset + ".yaml"
+                                    : o.preset;
+  snn::NetworkDesc desc = snn::load_description(desc_path);
+  if (desc.module != o.module)
+    throw std::runtime_error("--preset '" + desc_path + "' describes module '" + desc.module +
+                             "', not '" + o.module + "'");
+  if (o.module == "cerebellum") regions::CerebellumCoding::check(desc, desc_path);
+
+  const cli::h5::In f(o.data);
+  const std::string dm = f.attr_string("module");
+  if (dm != ad->dataset_module)
+    throw std::runtime_error("--data '" + o.data + "' is a '" + dm + "' dataset; train " +
+                             o.module + " needs a '" + ad->dataset_module +
+                             "' one (neuroservo dataset --module " + ad->dataset_module + ")");
+  const ModuleData md = ad->load(f, desc);
+  if (md.inputs.empty()) throw std::runtime_error("--data '" + o.data + "' has no samples");
+
+  // Held out by whole episodes (samples of one episode are correlated): the last episodes.
+  std::vector<long> eps = md.episode;
+  std::sort(eps.begin(), eps.end());
+  eps.erase(std::unique(eps.begin(), eps.end()), eps.end());
+  const size_t n_val_eps = std::max<size_t>(1, size_t(std::llround(o.val_split * double(eps.size()))));
+  if (n_val_eps >= eps.size())
+    throw std::runtime_error("--val-split " + std::to_string(o.val_split) + " leaves no training "
+                             "episodes (" + std::to_string(eps.size()) + " episodes in the data)");
+  const long first_val = eps[eps.size() - n_val_eps];
+  std::vector<size_t> tr, va;
+  for (size_t i = 0; i < md.episode.size(); ++i) (md.episode[i] >= first_val ? va : tr).push_back(i);
+
+  snn::Network net(desc);
+  const snn::Dataset train = to_dataset(net, md, tr), val = to_dataset(net, md, va);
+  snn::TrainOptions topt;
+  topt.epochs = o.epochs;
+  topt.batch_size = o.batch;
+  topt.learning_rate = o.lr;
+  topt.seed = o.seed;
+  topt.threads = o.jobs > 0 ? o.jobs : int(std::max(1u, std::thread::hardware_concurrency()));
+  topt.chunks = 2;  // fixed: the result depends on the seed, never on --jobs
+  snn::FitOptions fopt;
+  fopt.patience = o.patience;
+  fopt.checkpoint = o.out + ".ckpt";
+  fopt.resume = o.resume;
+  std::cerr << "train " << o.module << ": " << desc.name << " (" << net.parameters().size()
+            << " trainable parameters, T = " << desc.steps << "), " << train.size()
+            << " training / " << val.size() << " validation samples (" << n_val_eps << " of "
+            << eps.size() << " episodes held out), " << topt.threads << " threads\n";
+  const auto t0 = std::chrono::steady_clock::now();
+  snn::Network probe(desc);  // decoded errors of each epoch's parameters
+  const snn::FitResult res = snn::fit(net, train, val, topt, fopt, [&](const snn::EpochReport& e) {
+    std::string errs;
+    if (e.seconds > 0) {
+      // Only live epochs: the network holds their parameters now (replayed ones do not).
+      probe.set_parameters(net.parameters());
+      errs = "  val " + brief(error_summary(probe, val, *ad));
+    }
+    std::fprintf(stderr, "epoch %3ld/%d  loss train %.6f  val %.6f%s%s  %.1f s\n", e.epoch,
+                 o.epochs, e.train_loss, e.val_loss, errs.c_str(), e.best ? "  (best)" : "",
+                 e.seconds);
+  });
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+
+  snn::Provenance prov;
+  prov.preset = desc.preset;
+  prov.seed = o.seed;
+  prov.dataset_hash = snn::dataset_hash(train);
+  prov.epochs = res.best_epoch;
+  prov.notes = command_line + " | " + ad->what_labels;
+  prov.metrics = md.facts;
+  prov.metrics["validation_errors"] = error_summary(net, val, *ad);
+  prov.metrics["validation_loss"] = res.best_val_loss;
+  prov.metrics["error_units"] = ad->units;
+  prov.metrics["epochs_run"] = res.epochs_run;
+  prov.metrics["stopped_early"] = res.stopped_early;
+  prov.metrics["train_samples"] = train.size();
+  prov.metrics["val_samples"] = val.size();
+  prov.metrics["data"] = {{"file", fs::path(o.data).filename().string()},
+                          {"generator", f.attr_string("generator")},
+                          {"seed", f.attr_double("seed")}};
+  prov.metrics["train_wall_s_this_run"] = wall;
+  prov.metrics["threads"] = topt.threads;
+  snn::save_model(o.out, net, prov);
+  std::cerr << "best epoch " << res.best_epoch << " of " << res.epochs_run
+            << (res.stopped_early ? " (stopped early)" : "") << "; validation "
+            << brief(prov.metrics["validation_errors"]) << "\nwrote " << o.out << " (checkpoint "
+            << fopt.checkpoint << ")\n";
+  return 0;
+}
+
+std::string joined_args(const CLI::App& app) {
+  std::string s = "neuroservo train";
+  for (const CLI::Option* opt : app.get_options()) {
+    if (opt->count() == 0 || opt->get_name() == "--help") continue;
+    s += " " + (opt->get_name().rfind("-", 0) == 0 ? opt->get_name() : std::string());
+    for (const std::string& r : opt->results()) s += " " + r;
+  }
+  return s;
+}
+
+const neuroservo::cli::Registration reg{
+    "train", "Train a region's spiking network (STBP) on a neuroservo dataset file",
+    [](CLI::App& app) {
+      auto o = std::make_shared<Options>();
+      std::vector<std::string> modules;
+      std::string help_modules;
+      for (const Adapter& a : adapters()) {
+        modules.push_back(a.module);
+        help_modules += "\n  " + a.module + ": " + a.what_labels;
+      }
+      app.footer("Modules:" + help_modules +
+                 "\nA checkpoint OUT.ckpt is written after every epoch; --resume continues it and "
+                 "gives the model an uninterrupted run gives. The result depends on --seed, never "
+                 "on --jobs.");
+      app.add_option("module", o->module, "Region to train")
+          ->required()
+          ->check(CLI::IsMember(modules));
+      app.add_option("--preset", o->preset,
+                     "compact | paper (presets/<module>_<preset>.yaml) or a description file")
+          ->capture_default_str();
+      app.add_option("--data", o->data, "Training set (neuroservo dataset --module ...)")
+          ->required()
+          ->check(CLI::ExistingFile);
+      app.add_option("--out", o->out, "Model file to write")->required();
+      app.add_option("--epochs", o->epochs, "Most epochs")->capture_default_str()->check(CLI::Range(1, 100000));
+      app.add_option("--batch", o->batch, "Minibatch size")->capture_default_str()->check(CLI::Range(1, 65536));
+      app.add_option("--lr", o->lr, "Adam learning rate")->capture_default_str()->check(CLI::PositiveNumber);
+      app.add_option("--seed", o->seed, "Shuffling seed")->capture_default_str();
+      app.add_option("--val-split", o->val_split,
+                     "Share of the data's episodes held out for validation and early stopping")
+          ->capture_default_str()
+          ->check(CLI::Range(0.01, 0.9));
+      app.add_option("--patience", o->patience,
+                     "Stop after this many epochs without a better validation loss (0: never)")
+          ->capture_default_str()
+          ->check(CLI::Range(0, 100000));
+      app.add_option("-j,--jobs", o->jobs, "Threads (0: one per core)")
+          ->capture_default_str()
+          ->check(CLI::Range(0, 64));
+      app.add_flag("--resume", o->resume, "Continue from OUT.ckpt");
+      return [o, &app] {
+        try {
+          return run(*o, joined_args(app));
+        } catch (const std::exception& e) {
+          std::cerr << "neuroservo train: " << e.what() << "\n";
+          return 2;
+        }
+      };
+    }};
+
+}  // namespace
