@@ -1,7 +1,7 @@
 # The neuroservo home and `cmake --install` (docs/ARCHITECTURE.md, "The neuroservo home"):
 #   <prefix>/bin                    neuroservo and every neuroservo-* service
 #   <prefix>/share/neuroservo/      the home: the files the CLI and the services read by default
-#     deploy/  config/  presets/  plot/
+#     deploy/  config/  presets/  plot/  models/
 # An executable finds the home from its own folder (common/io's home.hpp), so the same layout
 # serves an install and $NEUROSERVO_HOME; a build tree uses its source tree instead.
 include(GNUInstallDirs)
@@ -11,7 +11,8 @@ set(NEUROSERVO_HOME_LAYOUT
   "deploy=deploy"                 # launch files, service configs, deploy/fastdds/profiles.xml
   "config=config"                 # default configs (config/control/gains.yaml)
   "presets=common/snn/presets"    # network descriptions of the SNN presets
-  "plot=tools/plot")              # plotting scripts (fig11.py)
+  "plot=tools/plot"               # plotting scripts (fig11.py)
+  "models=models")                # trained SNN models (scripts/train-models rebuilds them)
 set(NEUROSERVO_INSTALL_HOME "${CMAKE_INSTALL_DATADIR}/neuroservo")
 # The home seen from bin/ (relative, so that `cmake --install --prefix P` may move it).
 file(RELATIVE_PATH NEUROSERVO_HOME_FROM_BIN "${CMAKE_INSTALL_FULL_BINDIR}"

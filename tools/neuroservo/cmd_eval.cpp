@@ -363,6 +363,9 @@ static neuroservo::cli::Registration reg{
       av->add_option("--pfc-summary", opt->files.pfc_summary,
                      "pfc_summary service config (members: the ensemble size; horizon)")
           ->capture_default_str();
+      av->add_option("--cerebellum", opt->files.cerebellum,
+                     "cerebellum service config (its backend: teacher, or snn with its model)")
+          ->capture_default_str();
       // Overrides of single region parameters; without them, the values of the files above.
       av->add_option("--planner-saturation", opt->saturation,
                      "pfc_plan's saturation: how it bounds attraction + predictive repulsion "

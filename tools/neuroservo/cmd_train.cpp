@@ -109,6 +109,7 @@ struct Options {
   double lr = 1e-3, val_split = 0.1;
   std::uint64_t seed = 1;
   bool resume = false;
+  std::string recipe;  ///< how the model is rebuilt (provenance), e.g. scripts/train-models
 };
 
 /// mean and std of each named error over a data set.
@@ -249,6 +250,7 @@ int run(const Options& o, const std::string& command_line) {
                           {"seed", f.attr_double("seed")}};
   prov.metrics["train_wall_s_this_run"] = wall;
   prov.metrics["threads"] = topt.threads;
+  if (!o.recipe.empty()) prov.metrics["rebuild"] = o.recipe;
   snn::save_model(o.out, net, prov);
   std::cerr << "best epoch " << res.best_epoch << " of " << res.epochs_run
             << (res.stopped_early ? " (stopped early)" : "") << "; validation "
@@ -307,6 +309,9 @@ const neuroservo::cli::Registration reg{
           ->capture_default_str()
           ->check(CLI::Range(0, 64));
       app.add_flag("--resume", o->resume, "Continue from OUT.ckpt");
+      app.add_option("--recipe", o->recipe,
+                     "The command that rebuilds this model, recorded in its provenance "
+                     "(scripts/train-models passes itself)");
       return [o, &app] {
         try {
           return run(*o, joined_args(app));

@@ -1,0 +1,167 @@
+// `neuroservo train cerebellum` and `neuroservo eval control --module cerebellum`, run as a user
+// runs them: on a tiny generated set and a tiny network. The model loads as the snn backend and
+// carries its provenance; wrong data and wrong presets give errors naming what is wrong.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <neuroservo/regions/cerebellum_snn.hpp>
+#include <neuroservo/snn/model_file.hpp>
+
+namespace fs = std::filesystem;
+using namespace neuroservo;
+
+namespace {
+
+const std::string kCli = NEUROSERVO_BINARY_DIR "/bin/neuroservo";
+
+struct Result {
+  int rc = -1;
+  std::string output;
+};
+
+Result run(const std::string& args) {
+  const std::string cmd = kCli + " " + args + " 2>&1";
+  Result r;
+  FILE* p = popen(cmd.c_str(), "r");
+  if (!p) return r;
+  char buf[4096];
+  std::size_t n;
+  while ((n = fread(buf, 1, sizeof buf, p)) > 0) r.output.append(buf, n);
+  const int status = pclose(p);
+  r.rc = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+// T = 10 and small layers: a few seconds per epoch at most on a loaded machine.
+const char* kTiny = R"(
+name: cerebellum_cli_tiny
+module: cerebellum
+preset: custom
+T: 10
+seed: 5
+input:
+  size: 120
+  coding:
+    - {name: s_r, lo: 0, hi: 500, neurons: 50}
+    - {name: s_theta, lo: -3.141592653589793, hi: 3.141592653589793, neurons: 10}
+    - {name: s_phi, lo: 0, hi: 3.141592653589793, neurons: 10}
+    - {name: s_T, lo: 0, hi: 1000, neurons: 20}
+    - {name: s_prev_x, lo: -500, hi: 500, neurons: 10}
+    - {name: s_prev_y, lo: -500, hi: 500, neurons: 10}
+    - {name: s_prev_z, lo: -500, hi: 500, neurons: 10}
+layers:
+  - {name: gate, type: gate, size: 1, k_r: 0.0, bias: false, from: [{layer: input, slice: [0, 50], constant: 0.0125, trainable: false}], inhibits: [mf, dcn], strength: 10.0}
+  - {name: mf, type: dense, size: 32, from: input}
+  - {name: dcn, type: dense, size: 24, from: mf}
+output:
+  layer: dcn
+  coding:
+    - {name: tau_x_plus, lo: 0, hi: 2500, neurons: 2}
+    - {name: tau_x_minus, lo: 0, hi: 2500, neurons: 2}
+    - {name: tau_y_plus, lo: 0, hi: 2500, neurons: 2}
+    - {name: tau_y_minus, lo: 0, hi: 2500, neurons: 2}
+    - {name: tau_z_plus, lo: 0, hi: 2500, neurons: 2}
+    - {name: tau_z_minus, lo: 0, hi: 2500, neurons: 2}
+    - {name: s_tilde_x_plus, lo: 0, hi: 500, neurons: 2}
+    - {name: s_tilde_x_minus, lo: 0, hi: 500, neurons: 2}
+    - {name: s_tilde_y_plus, lo: 0, hi: 500, neurons: 2}
+    - {name: s_tilde_y_minus, lo: 0, hi: 500, neurons: 2}
+    - {name: s_tilde_z_plus, lo: 0, hi: 500, neurons: 2}
+    - {name: s_tilde_z_minus, lo: 0, hi: 500, neurons: 2}
+)";
+
+class TrainCli : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new fs::path(fs::temp_directory_path() /
+                        ("neuroservo_test_train_" + std::to_string(::getpid())));
+    fs::create_directories(*dir_);
+    std::ofstream(*dir_ / "tiny.yaml") << kTiny;
+    const Result a = run("dataset --module cerebellum --count 120 --seed 3 --out " + dir_->string());
+    ASSERT_EQ(a.rc, 0) << a.output;
+    const Result b = run("dataset --module vh --count 8 --seed 3 --out " + dir_->string());
+    ASSERT_EQ(b.rc, 0) << b.output;
+  }
+  static void TearDownTestSuite() {
+    fs::remove_all(*dir_);
+    delete dir_;
+  }
+  static std::string p(const std::string& name) { return (*dir_ / name).string(); }
+  static fs::path* dir_;
+};
+fs::path* TrainCli::dir_ = nullptr;
+
+}  // namespace
+
+TEST_F(TrainCli, TrainsAModelTheSnnBackendLoadsWithItsProvenance) {
+  const Result r = run("train cerebellum --preset " + p("tiny.yaml") + " --data " +
+                       p("cerebellum.h5") + " --out " + p("cb.nsm") +
+                       " --epochs 2 --patience 0 --val-split 0.2 --recipe 'test recipe'");
+  ASSERT_EQ(r.rc, 0) << r.output;
+  EXPECT_NE(r.output.find("epoch   1/2"), std::string::npos) << r.output;  // progress per epoch
+  EXPECT_NE(r.output.find("tau_tilde_norm rms"), std::string::npos) << r.output;  // in µm/s
+  EXPECT_TRUE(fs::exists(p("cb.nsm.ckpt")));
+  const snn::Model m = snn::load_model(p("cb.nsm"), "cerebellum");
+  EXPECT_EQ(m.provenance.preset, "custom");
+  EXPECT_EQ(m.provenance.seed, 1u);
+  EXPECT_FALSE(m.provenance.dataset_hash.empty());
+  EXPECT_EQ(m.provenance.metrics.at("s_T_um").get<double>(), 400.0);
+  EXPECT_EQ(m.provenance.metrics.at("rebuild").get<std::string>(), "test recipe");
+  EXPECT_EQ(m.provenance.metrics.at("epochs_run").get<long>(), 2);
+  EXPECT_TRUE(m.provenance.metrics.at("validation_errors").contains("tau_tilde_x"));
+  EXPECT_NE(m.provenance.notes.find("neuroservo train"), std::string::npos);
+  regions::CerebellumSnn backend(p("cb.nsm"));  // the snn backend takes it
+  EXPECT_EQ(backend.s_T(), 400.0);
+
+  // --resume with more epochs continues the checkpoint (its first two epochs replayed).
+  const Result more = run("train cerebellum --preset " + p("tiny.yaml") + " --data " +
+                          p("cerebellum.h5") + " --out " + p("cb.nsm") +
+                          " --epochs 3 --patience 0 --val-split 0.2 --resume");
+  ASSERT_EQ(more.rc, 0) << more.output;
+  EXPECT_NE(more.output.find("epoch   3/3"), std::string::npos) << more.output;
+  EXPECT_EQ(snn::load_model(p("cb.nsm")).provenance.metrics.at("epochs_run").get<long>(), 3);
+
+  // eval control runs it against the teacher and writes its JSON.
+  const Result e = run("eval control --module cerebellum --model " + p("cb.nsm") + " --out " +
+                       p("evc") + " --episodes 5 --no-plot");
+  ASSERT_EQ(e.rc, 0) << e.output;
+  std::ifstream f(p("evc/control_cerebellum.json"));
+  const nlohmann::json j = nlohmann::json::parse(f);
+  EXPECT_EQ(j.at("snn").at("episodes").get<int>(), 5);
+  EXPECT_EQ(j.at("teacher").at("exited").get<int>(), 5);  // the teacher always leaves s_T
+  EXPECT_GT(j.at("snn").at("compared_steps").get<long>(), 0);
+  EXPECT_TRUE(fs::exists(p("evc/cerebellum_paths.csv")));
+}
+
+TEST_F(TrainCli, DataOfAnotherModuleIsRefusedNamingBoth) {
+  const Result r = run("train cerebellum --preset " + p("tiny.yaml") + " --data " + p("vh.h5") +
+                       " --out " + p("x.nsm"));
+  EXPECT_EQ(r.rc, 2) << r.output;
+  EXPECT_NE(r.output.find("is a 'vh' dataset; train cerebellum needs a 'cerebellum' one"),
+            std::string::npos)
+      << r.output;
+  EXPECT_FALSE(fs::exists(p("x.nsm")));
+}
+
+TEST_F(TrainCli, APresetOfAnotherModuleIsRefused) {
+  const Result r = run("train cerebellum --preset " +
+                       std::string(NEUROSERVO_SOURCE_DIR "/common/snn/presets/pfc_predict_compact.yaml") +
+                       " --data " + p("cerebellum.h5") + " --out " + p("y.nsm"));
+  EXPECT_EQ(r.rc, 2) << r.output;
+  EXPECT_NE(r.output.find("describes module 'pfc_predict', not 'cerebellum'"), std::string::npos)
+      << r.output;
+}
+
+TEST_F(TrainCli, ResumeWithoutACheckpointSaysSo) {
+  const Result r = run("train cerebellum --preset " + p("tiny.yaml") + " --data " +
+                       p("cerebellum.h5") + " --out " + p("none.nsm") + " --resume");
+  EXPECT_EQ(r.rc, 2) << r.output;
+  EXPECT_NE(r.output.find("cannot open (nothing to resume)"), std::string::npos) << r.output;
+}
