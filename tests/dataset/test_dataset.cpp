@@ -352,8 +352,7 @@ TEST(Dataset, FilesDoNotDependOnTheThreadCount) {
     EXPECT_TRUE(slurp(d1 / (m + ".h5")) == slurp(d3 / (m + ".h5")));
     // The progress bar counts samples in order on every thread count.
     const std::string end = std::to_string(count) + "/" + std::to_string(count);
-    EXPECT_NE(r3.output.find("\r" + m + " ["), std::string::npos) << r3.output;
-    EXPECT_NE(r3.output.find(end), std::string::npos) << r3.output;
+    EXPECT_NE(r3.output.find(m + ": " + end + "\n"), std::string::npos) << r3.output;
     if (m == "pfc_predict" || m == "plan" || m == "cerebellum") {
       H5::H5File f((d3 / (m + ".h5")).string(), H5F_ACC_RDONLY);
       const auto ep = read(f, "episode").v;
@@ -364,12 +363,15 @@ TEST(Dataset, FilesDoNotDependOnTheThreadCount) {
   fs::remove_all(d3);
 }
 
-TEST(Dataset, ProgressBarOnStderr) {
+TEST(Dataset, ProgressOnStderrIsALineEveryTenPercentInALog) {
+  // stderr is a pipe here, as in a log file: lines, not a bar redrawn with \r.
   const fs::path d = temp_dir("bar");
-  const Result r = run("--module vh --count 3 --out " + d.string());
+  const Result r = run("--module vh --count 40 --out " + d.string());
   ASSERT_EQ(r.rc, 0) << r.output;
-  EXPECT_NE(r.output.find("\rvh ["), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("3/3"), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find('\r'), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("vh: 0/40\nvh: 4/40\n"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("vh: 40/40\n"), std::string::npos) << r.output;
+  EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 12) << r.output;  // 11 + "wrote"
   fs::remove_all(d);
 }
 

@@ -12,6 +12,8 @@
 #include <yaml-cpp/yaml.h>
 #include <zlib.h>
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -99,12 +101,20 @@ class Progress {
   Progress(std::string label, long total) : label_(std::move(label)), total_(total) { draw(0); }
   void update(long done) {
     const long pct = total_ > 0 ? done * 100 / total_ : 100;
-    if (pct != last_pct_ || done == total_) draw(done);
+    // A log file (not a terminal) gets a line every 10 %, not a redrawn bar every 1 %.
+    if (tty_ ? pct != last_pct_ : pct / 10 != last_pct_ / 10) draw(done);
   }
-  void finish() { std::cerr << "\n"; }
+  void finish() {
+    if (tty_) std::cerr << "\n";
+  }
 
  private:
   void draw(long done) {
+    if (!tty_) {
+      last_pct_ = total_ > 0 ? done * 100 / total_ : 100;
+      std::cerr << label_ << ": " << done << "/" << total_ << "\n";
+      return;
+    }
     constexpr int width = 30;
     last_pct_ = total_ > 0 ? done * 100 / total_ : 100;
     const int fill = total_ > 0 ? static_cast<int>(width * done / total_) : width;
@@ -116,6 +126,7 @@ class Progress {
   std::string label_;
   long total_;
   long last_pct_ = -1;
+  bool tty_ = isatty(STDERR_FILENO) != 0;
 };
 
 // ---------------------------------------------------------------------------------------------
