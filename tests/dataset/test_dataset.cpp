@@ -314,6 +314,17 @@ TEST(Dataset, CerebellumStatesAreInsideAndTorquesPushApart) {
     ctl.step(si);
     EXPECT_LT((ctl.last_tau_tilde() - vec3(tt, i)).norm(), 1e-6) << i;
   }
+  // Half of the set (--cerebellum-intrusions 0.5) comes from random intrusions on the axis model
+  // (driver 3), after the loop episodes' samples, with no image features.
+  const Array drv = read(f, "driver"), x = read(f, "x"), ep = read(f, "episode");
+  int intrusions = 0;
+  for (int i = 0; i < kCount; ++i) {
+    if (drv(i) != 3) continue;
+    ++intrusions;
+    EXPECT_GT(ep(i), ep(0)) << i;
+    for (int j = 0; j < 12; ++j) EXPECT_EQ(x(i, j), 0.0) << i;
+  }
+  EXPECT_EQ(intrusions, kCount / 2);
 }
 
 TEST(Dataset, SameSeedGivesIdenticalFiles) {

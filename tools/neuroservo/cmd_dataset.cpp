@@ -40,6 +40,8 @@
 
 #include "command.hpp"
 #include "neuroservo/control/gains.hpp"
+#include "neuroservo/evaluation/cerebellum_reaction.hpp"
+#include "neuroservo/regions/cerebellum.hpp"
 #include "neuroservo/evaluation/closed_loop.hpp"
 #include "neuroservo/evaluation/exact_calibration.hpp"
 #include "neuroservo/gateway/config.hpp"
@@ -364,6 +366,10 @@ struct Options {
   std::string gains_file = io::resolve_data(kGainsDefault);
   std::string gateway_file = io::resolve_data(kGatewayDefault);
   int jobs = 0;  ///< worker threads, 0 = one per core
+  /// Share of cerebellum.h5 drawn from random intrusions on the axis model (driver 3), the rest
+  /// from loop episodes: the loop enters s_T at its boundary, so alone it never shows the deep
+  /// entries and fast approaches the cerebellum must also answer.
+  double cerebellum_intrusions = 0.5;
 };
 
 /// `what` about a file option, saying for a default where it was looked for.
@@ -766,11 +772,17 @@ void gen_vh(Context& c, const fs::path& path) {
 // ---------------------------------------------------------------------------------------------
 // Episodes: pfc_predict, plan, cerebellum
 
-enum class Driver : std::uint8_t { teacher = 0, random_smooth = 1, attraction_cerebellum = 2 };
+enum class Driver : std::uint8_t {
+  teacher = 0,
+  random_smooth = 1,
+  attraction_cerebellum = 2,
+  random_intrusion = 3
+};
 constexpr const char* kDriverLegend =
     "0 = teacher loop: sat(τ_p + τ_r); 1 = random smooth drive (first-order filtered Gaussian "
     "rates); 2 = attraction + cerebellum only: sat(τ_p1 + τ_r) (no prediction, so crossing "
-    "episodes enter s_T)";
+    "episodes enter s_T); 3 = random intrusion on the manipulator axis model, the cerebellum "
+    "teacher reacting (control::random_intrusions; no rig: x, x_prev, x_d and pred_* are 0)";
 
 /// pfc_predict's and plan's episodes: teacher-driven and randomly driven in turn.
 Driver alternating_driver(long episode) {
@@ -1044,14 +1056,65 @@ void gen_plan(Context& c, const fs::path& path) {
   f.write("tau_p", p, {N, 10}, "µm/s, rad/s", "τ_p = sat(τ_p1 + τ_p2, τ_max) (eq. 19)");
 }
 
+/// The cerebellum teacher's inside steps on random intrusions (control::random_intrusions, seeded
+/// from the set's seed; the kind the repulsion gains were tuned on): the pair starts anywhere in
+/// s_T, closing at up to 400 µm/s, and the teacher drives it out on the axis model, its drive
+/// bounded to τ_max as the gateway bounds it. Episodes are numbered from `first_episode`.
+std::vector<std::pair<long, StepInfo>> intrusion_steps(const Context& c, long n,
+                                                        long first_episode) {
+  const control::ControlGains& g = *c.gains;
+  regions::CerebellumTeacher::Params tp;
+  tp.repulsion = g.repulsion_params();
+  tp.repulsion.s_T = g.s_T;
+  evaluation::ReactionOptions ro;
+  ro.dt = g.dt;
+  ro.tau_max = g.tau_max;
+  std::vector<std::pair<long, StepInfo>> out;
+  for (std::uint64_t round = 0; static_cast<long>(out.size()) < n; ++round) {
+    control::RepulsionTuningOptions io;
+    io.seed = item_seed(c.opt.seed, 6, round);
+    io.episodes = 256;
+    io.s_T = g.s_T;
+    io.dt = g.dt;
+    io.tau_max = g.tau_max;
+    const auto eps = control::random_intrusions(io);
+    for (std::size_t e = 0; e < eps.size() && static_cast<long>(out.size()) < n; ++e) {
+      regions::CerebellumTeacher driver(tp), labeller(tp);
+      const auto path = evaluation::run_reaction(driver, nullptr, eps[e], g.s_T, ro);
+      bool inside_prev = false;
+      for (std::size_t t = 0; t + 1 < path.s.size() && static_cast<long>(out.size()) < n; ++t) {
+        StepInfo i;
+        i.x.setZero();  // no rig: no image features
+        i.x_prev.setZero();
+        i.x_d.setZero();
+        i.k = t;
+        i.s = path.s[t];
+        i.r = i.s.norm();
+        i.s_valid = true;
+        i.cereb = labeller.step(t, i.s, true);
+        i.s_prev = t > 0 ? path.s[t - 1] : Eigen::Vector3d::Zero();
+        i.s_prev_valid = t > 0;
+        i.inside_prev = inside_prev;
+        inside_prev = i.cereb.active;
+        if (!i.cereb.active) continue;
+        out.emplace_back(first_episode + static_cast<long>(round * eps.size() + e), i);
+      }
+    }
+  }
+  return out;
+}
+
 void gen_cerebellum(Context& c, const fs::path& path) {
-  const long n = c.opt.count;
+  const long n_all = c.opt.count;
+  const long n_intrusions = std::lround(c.opt.cerebellum_intrusions * double(n_all));
+  const long n = n_all - n_intrusions;
   const EpisodeRunner runner(c, 5);
   StateColumns cols;
   std::vector<double> tau, tau_tilde;
-  Progress bar("cerebellum", n);
+  Progress bar("cerebellum", n_all);
   long done = 0;
   const Driver d = Driver::attraction_cerebellum;
+  if (n > 0)
   run_ordered(
       c.jobs, std::numeric_limits<long>::max(), no_input,
       [&] {
@@ -1080,15 +1143,26 @@ void gen_cerebellum(Context& c, const fs::path& path) {
         }
         return done < n;
       });
+  // Loop episodes are numbered 0, 1, ...; the intrusions after the last of them.
+  long last_episode = -1;
+  for (long e : cols.episode) last_episode = std::max(last_episode, e);
+  for (const auto& [e, i] : intrusion_steps(c, n_intrusions, last_episode + 1)) {
+    cols.add(i, e, Driver::random_intrusion);
+    append(tau, i.cereb.tau.transpose());
+    append(tau_tilde, i.cereb.tau_tilde.transpose());
+    bar.update(++done);
+  }
   bar.finish();
   H5Out f(path);
-  base_attrs(f, c, "cerebellum", n,
+  base_attrs(f, c, "cerebellum", n_all,
              "regions::CerebellumTeacher (eqs. 13-15, gains from gains_yaml) on the true s_t "
-             "along episodes driven as in `driver`; only steps with r <= s_T");
+             "along episodes driven as in `driver` (loop episodes, then random intrusions on the "
+             "axis model); only steps with r <= s_T");
+  H5Out::attr(f.file(), "intrusion_share", {c.opt.cerebellum_intrusions}, {1});
   H5Out::attr(f.file(), "gains_yaml", c.gains_yaml);
   H5Out::attr(f.file(), "dt_s", {c.gains->dt}, {1});
   H5Out::attr(f.file(), "s_T_um", {c.gains->s_T}, {1});
-  const hsize_t N = static_cast<hsize_t>(n);
+  const hsize_t N = static_cast<hsize_t>(n_all);
   cols.write(f, N);
   f.write("tau_r", tau, {N, 10}, "µm/s", "τ_r = [−τ̃; τ̃; 0₄] (eq. 13)");
   f.write("tau_tilde", tau_tilde, {N, 3}, "µm/s", "τ̃_r, the cerebellum's 3-axis output");
@@ -1179,6 +1253,11 @@ static neuroservo::cli::Registration reg{
           ->check(CLI::ExistingFile);
       app.add_option("--gains", opt->gains_file, "Teacher gains (pfc_predict, plan, cerebellum)")
           ->capture_default_str();
+      app.add_option("--cerebellum-intrusions", opt->cerebellum_intrusions,
+                     "Share of cerebellum.h5 from random intrusions on the axis model (driver 3); "
+                     "the rest from loop episodes (driver 2)")
+          ->capture_default_str()
+          ->check(CLI::Range(0.0, 1.0));
       app.add_option("--jobs,-j", opt->jobs,
                      "Threads (0: one per core); the files are the same for every value")
           ->capture_default_str()

@@ -14,6 +14,7 @@
 #include <filesystem>
 #include <iostream>
 #include <map>
+#include <set>
 #include <nlohmann/json.hpp>
 #include <thread>
 
@@ -187,17 +188,23 @@ int run(const Options& o, const std::string& command_line) {
   const ModuleData md = ad->load(f, desc);
   if (md.inputs.empty()) throw std::runtime_error("--data '" + o.data + "' has no samples");
 
-  // Held out by whole episodes (samples of one episode are correlated): the last episodes.
+  // Held out by whole episodes (samples of one episode are correlated), spread over the data's
+  // episode order (a set may hold parts of several kinds one after the other): of the episodes in
+  // order, every (1/val_split)-th.
   std::vector<long> eps = md.episode;
   std::sort(eps.begin(), eps.end());
   eps.erase(std::unique(eps.begin(), eps.end()), eps.end());
-  const size_t n_val_eps = std::max<size_t>(1, size_t(std::llround(o.val_split * double(eps.size()))));
-  if (n_val_eps >= eps.size())
-    throw std::runtime_error("--val-split " + std::to_string(o.val_split) + " leaves no training "
-                             "episodes (" + std::to_string(eps.size()) + " episodes in the data)");
-  const long first_val = eps[eps.size() - n_val_eps];
+  const double stride = 1.0 / o.val_split;
+  std::set<long> held_out;
+  for (double x = stride - 1.0; x < double(eps.size()); x += stride) held_out.insert(eps[size_t(x)]);
+  const size_t n_val_eps = held_out.size();
+  if (n_val_eps == 0 || n_val_eps >= eps.size())
+    throw std::runtime_error("--val-split " + std::to_string(o.val_split) + " leaves no " +
+                             (n_val_eps == 0 ? "validation" : "training") + " episodes (" +
+                             std::to_string(eps.size()) + " episodes in the data)");
   std::vector<size_t> tr, va;
-  for (size_t i = 0; i < md.episode.size(); ++i) (md.episode[i] >= first_val ? va : tr).push_back(i);
+  for (size_t i = 0; i < md.episode.size(); ++i)
+    (held_out.count(md.episode[i]) ? va : tr).push_back(i);
 
   snn::Network net(desc);
   const snn::Dataset train = to_dataset(net, md, tr), val = to_dataset(net, md, va);
