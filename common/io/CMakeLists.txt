@@ -1,5 +1,6 @@
-# common/io: configuration (strict YAML), logging, process signals, the neuroservo home.
-neuroservo_library(io SOURCES src/config.cpp src/runtime.cpp src/home.cpp DEPS yaml-cpp spdlog::spdlog)
+# common/io: configuration (strict YAML, parameter declarations), logging, process signals, the neuroservo home.
+neuroservo_library(io SOURCES src/config.cpp src/param.cpp src/runtime.cpp src/home.cpp
+                   DEPS yaml-cpp spdlog::spdlog Eigen3::Eigen)
 
 # What home.cpp knows of this build (only it includes the file): the source tree and bin/ folder,
 # which make an executable of this build tree take its defaults from the source tree; the
