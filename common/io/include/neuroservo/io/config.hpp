@@ -214,26 +214,36 @@ std::optional<T> scalar_as(const YAML::Node& n) {
 std::string not_a_number(const YAML::Node& n, bool integer);
 }  // namespace detail
 
+namespace detail {
+/// A scalar as a number of type E (type errors name the key; a whole number beyond an integer
+/// type's limits is reported against `range`). Does not check `range` otherwise.
+template <class E>
+E parse_number(const ConfigReader& cfg, const std::string& key, const YAML::Node& n,
+               const Range& range) {
+  const auto x = scalar_as<E>(n);
+  if (!x) {
+    if constexpr (std::is_integral_v<E>) {
+      if (const auto d = scalar_as<double>(n);
+          d && (*d < static_cast<double>(std::numeric_limits<E>::min()) ||
+                *d > static_cast<double>(std::numeric_limits<E>::max())))
+        cfg.fail(key, range.violation(*d, true));
+    }
+    cfg.fail(key, not_a_number(n, std::is_integral_v<E>));
+  }
+  return *x;
+}
+}  // namespace detail
+
 template <class T>
 T ConfigReader::get(const std::string& key, const T& fallback, const Range& range) {
   static_assert(std::is_arithmetic_v<T> && !std::is_same_v<T, bool>);
   auto v = lookup(key);
   if (!v) return fallback;
-  const auto x = detail::scalar_as<T>(*v);
-  if (!x) {
-    if constexpr (std::is_integral_v<T>) {
-      // A whole number beyond T's limits is an integer out of range: say which are allowed.
-      if (const auto d = detail::scalar_as<double>(*v);
-          d && (*d < static_cast<double>(std::numeric_limits<T>::min()) ||
-                *d > static_cast<double>(std::numeric_limits<T>::max())))
-        fail(key, range.violation(*d, true));
-    }
-    fail(key, detail::not_a_number(*v, std::is_integral_v<T>));
+  const T x = detail::parse_number<T>(*this, key, *v, range);
+  if (!range.contains(static_cast<double>(x))) {
+    fail(key, range.violation(static_cast<double>(x), std::is_integral_v<T>));
   }
-  if (!range.contains(static_cast<double>(*x))) {
-    fail(key, range.violation(static_cast<double>(*x), std::is_integral_v<T>));
-  }
-  return *x;
+  return x;
 }
 
 }  // namespace neuroservo::io

@@ -187,15 +187,15 @@ std::string value_text(const T& v, const Spec<T>& s) {
 /// "must be one of [a, b], got 'v'".
 std::string not_one_of(const std::vector<std::string>& choices, const std::string& got);
 
+/// One scalar entry; a whole number beyond an integer type's limits is reported against `range`.
 template <class E>
-E parse_entry(const ConfigReader& cfg, const std::string& key, const YAML::Node& n) {
+E parse_entry(const ConfigReader& cfg, const std::string& key, const YAML::Node& n,
+              const Range& range) {
   if constexpr (std::is_same_v<E, std::string>) {
     if (!n.IsScalar()) cfg.fail(key, "must be a name, got '" + YAML::Dump(n) + "'");
     return n.Scalar();
   } else {
-    const auto x = scalar_as<E>(n);
-    if (!x) cfg.fail(key, not_a_number(n, std::is_integral_v<E>));
-    return *x;
+    return parse_number<E>(cfg, key, n, range);
   }
 }
 
@@ -220,7 +220,7 @@ T parse(const ConfigReader& cfg, const std::string& key, const YAML::Node& n, co
       return v;
     }
   } else if constexpr (is_number_v<T>) {
-    return parse_entry<T>(cfg, key, n);
+    return parse_entry<T>(cfg, key, n, s.range);
   } else if constexpr (is_eigen_fixed<T>::value) {
     using E = typename T::Scalar;
     constexpr int R = T::RowsAtCompileTime, C = T::ColsAtCompileTime;
@@ -229,20 +229,19 @@ T parse(const ConfigReader& cfg, const std::string& key, const YAML::Node& n, co
     if constexpr (R == 1 || C == 1) {
       if (!n.IsSequence() || n.size() != std::size_t(R * C)) cfg.fail(key, shape);
       for (int i = 0; i < R * C; ++i)
-        m(i) = parse_entry<E>(cfg, key + index_suffix(i), n[i]);
+        m(i) = parse_entry<E>(cfg, key + index_suffix(i), n[i], s.range);
     } else {
       if (!n.IsSequence() || n.size() != std::size_t(R)) cfg.fail(key, shape);
       if (s.diagonal && R == C && n[0].IsScalar()) {
         m.setZero();
         for (int i = 0; i < R; ++i)
-          m(i, i) = parse_entry<E>(cfg, key + index_suffix(i), n[i]);
+          m(i, i) = parse_entry<E>(cfg, key + index_suffix(i), n[i], s.range);
         return m;
       }
       for (int i = 0; i < R; ++i) {
         if (!n[i].IsSequence() || n[i].size() != std::size_t(C)) cfg.fail(key, shape);
         for (int j = 0; j < C; ++j) {
-          m(i, j) = parse_entry<E>(
-              cfg, key + index_suffix(i, j), n[i][j]);
+          m(i, j) = parse_entry<E>(cfg, key + index_suffix(i, j), n[i][j], s.range);
         }
       }
     }
@@ -257,7 +256,7 @@ T parse(const ConfigReader& cfg, const std::string& key, const YAML::Node& n, co
       a.resize(n.size());
     }
     for (std::size_t i = 0; i < a.size(); ++i)
-      a[i] = parse_entry<E>(cfg, key + index_suffix(i), n[i]);
+      a[i] = parse_entry<E>(cfg, key + index_suffix(i), n[i], s.range);
     return a;
   }
 }
@@ -359,6 +358,12 @@ T require(ConfigReader& cfg, const Spec<T>& spec) {
   return detail::read_value(cfg, spec, *n);
 }
 
+/// Documents a key whose value is parsed by hand (cfg.raw()), e.g. one that is a name or a list.
+template <class T>
+void document(ConfigReader& cfg, const Spec<T>& spec, const T& fallback) {
+  cfg.document(detail::key_doc(spec, cfg.full_key(spec.key), &fallback));
+}
+
 /// The class-side check of one value: throws ParamError "<owner>.<key> must be ..., got ...".
 template <class T>
 void check(const T& v, const Spec<T>& spec, const std::string& owner) {
@@ -374,6 +379,11 @@ void check(const T& v, const Spec<T>& spec, const std::string& owner) {
 /// Marks a Param that the class checks but no config file sets (Table::read and docs skip it).
 struct CheckOnly {};
 inline constexpr CheckOnly check_only{};
+
+/// The field's name in the class's check messages where it differs from the file's key.
+struct FieldName {
+  std::string name;
+};
 
 /// One parameter of Params struct S: a spec bound to a field (a member pointer, or a callable
 /// S& -> T& for a nested field), optionally in a sub-section of the file.
@@ -391,6 +401,11 @@ class Param {
   Param(CheckOnly, M field, Spec<value_of<M>> spec) : Param(std::move(field), std::move(spec)) {
     config_key_ = false;
   }
+  /// A file key named otherwise in the struct: the check says "<Owner>.<field.name>".
+  template <class M>
+  Param(M field, Spec<value_of<M>> spec, FieldName name)
+      : impl_(std::make_shared<Typed<value_of<M>, M>>(std::move(field), std::move(spec),
+                                                      std::move(name.name))) {}
 
   const std::string& key() const { return impl_->key(); }
   const std::string& section() const { return section_; }
@@ -426,7 +441,9 @@ class Param {
   };
   template <class T, class M>
   struct Typed final : Impl {
-    Typed(M f, Spec<T> s) : field(std::move(f)), sp(std::move(s)) {}
+    Typed(M f, Spec<T> s, std::string field_name = {})
+        : field(std::move(f)), sp(std::move(s)),
+          check_sp(field_name.empty() ? sp : sp.renamed(std::move(field_name), sp.doc)) {}
     T& at(S& s) const { return std::invoke(field, s); }
     const T& at(const S& s) const { return std::invoke(field, const_cast<S&>(s)); }
     const std::string& key() const override { return sp.key; }
@@ -435,7 +452,7 @@ class Param {
       v = required ? io::require(cfg, sp) : io::read(cfg, sp, static_cast<const T&>(v));
     }
     void check(const S& s, const std::string& owner) const override {
-      io::check(at(s), sp, owner);
+      io::check(at(s), check_sp, owner);
     }
     KeyDoc doc(const S& defaults) const override {
       return detail::key_doc(sp, sp.key, &at(defaults));
@@ -445,6 +462,7 @@ class Param {
     }
     M field;
     Spec<T> sp;
+    Spec<T> check_sp;  ///< sp under the field's name
   };
   std::shared_ptr<const Impl> impl_;
   std::string section_;
