@@ -201,8 +201,9 @@ TEST(Gains, ErrorsNameTheBadKey) {
     try {
       parse_gains(text, "gains.yaml");
       FAIL() << "accepted: " << key;
-    } catch (const std::invalid_argument& e) {
-      EXPECT_NE(std::string(e.what()).find("gains.yaml: " + key), std::string::npos) << e.what();
+    } catch (const neuroservo::io::ConfigError& e) {
+      EXPECT_NE(std::string(e.what()).find("gains.yaml: key '" + key + "'"), std::string::npos)
+          << e.what();
     }
   };
   auto replace = [&](const std::string& from, const std::string& to) {
@@ -214,11 +215,80 @@ TEST(Gains, ErrorsNameTheBadKey) {
   expect_key(replace("epsilon:", "epsilonx:"), "repulsion.epsilon");
   expect_key(replace("K_ap: [4, 4, 4, 4]", "K_ap: [4, 4, 4]"), "attraction.K_ap");
   expect_key(replace("sigma0: 13.6", "sigma0: abc"), "predictive.sigma0");
-  expect_key(replace("sigma0: 13.6", "sigma0: -1"), "predictive");
-  expect_key(replace("k_s: 4", "k_s: 0"), "baseline");
+  expect_key(replace("sigma0: 13.6", "sigma0: -1"), "predictive.sigma0");
+  expect_key(replace("k_s: 4", "k_s: 0"), "baseline.k_s");
   expect_key(replace("tau_max: 2000", "tau_max: -5"), "tau_max");
-  expect_key(replace("- [4, 0, 0]", "- [-4, 0, 0]"), "repulsion");
+  expect_key(replace("- [4, 0, 0]", "- [-4, 0, 0]"), "repulsion.K_rs");
   EXPECT_THROW(load_gains("/nonexistent/gains.yaml"), std::runtime_error);
+}
+
+TEST(Gains, ErrorsNameTheRangeAndUnknownKeys) {
+  std::ostringstream out;
+  write_gains_yaml(out, ControlGains{}, "");
+  const std::string good = out.str();
+  auto error_of = [](const std::string& text) {
+    try {
+      parse_gains(text, "gains.yaml");
+    } catch (const neuroservo::io::ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  std::string bad = good;
+  bad.replace(bad.find("sigma0: 13.6"), 12, "sigma0: -1");
+  EXPECT_EQ(error_of(bad), "gains.yaml: key 'predictive.sigma0' must be > 0 and finite, got -1");
+  bad = good;
+  bad.replace(bad.find("k_d: 0.2"), 8, "k_d: -0.5");
+  EXPECT_EQ(error_of(bad), "gains.yaml: key 'baseline.k_d' must be >= 0 and finite, got -0.5");
+  bad = good;
+  bad.replace(bad.find("- [4, 0, 0]"), 11, "- [-4, 0, 0]");
+  EXPECT_EQ(error_of(bad),
+            "gains.yaml: key 'repulsion.K_rs' must be finite with a positive definite symmetric part");
+  EXPECT_NE(error_of(good + "colour: blue\n").find("unknown key(s) 'colour'; allowed keys: dt, s_T"),
+            std::string::npos);
+  EXPECT_NE(error_of(good + "baseline_extra: 1\n").find("'baseline_extra'"), std::string::npos);
+  bad = good;
+  bad.replace(bad.find("repulsion:"), 10, "repulsion:\n  K_rx: 1");
+  EXPECT_NE(error_of(bad).find("unknown key(s) 'repulsion.K_rx'"), std::string::npos) << error_of(bad);
+}
+
+// One declaration, two users: the gains file's keys are bound to the controllers' own
+// declarations, and the controller refuses what the reader refuses, with the same range.
+TEST(Gains, FileKeysUseTheControllersDeclarations) {
+  const auto& file = ControlGains::table();
+  EXPECT_EQ(file.spec<double>("sigma0").range.text(), PredictiveParams::table().spec<double>("sigma0").range.text());
+  EXPECT_EQ(file.spec<double>("epsilon").range.text(), RepulsionParams::table().spec<double>("epsilon").range.text());
+  EXPECT_EQ(file.spec<double>("k_d").range.text(), BaselineParams::table().spec<double>("k_d").range.text());
+  EXPECT_EQ(file.spec<Eigen::Matrix3d>("K_rd").rule.text,
+            RepulsionParams::table().spec<Eigen::Matrix3d>("K_rd").rule.text);
+  for (const double k_d : {-0.5, std::nan(""), 0.0, 3.0}) {
+    BaselineParams p;
+    p.k_d = k_d;
+    bool class_ok = true;
+    try {
+      BaselineSpringDamper c(p);
+    } catch (const std::invalid_argument& e) {
+      class_ok = false;
+      EXPECT_NE(std::string(e.what()).find("BaselineParams.k_d must be >= 0 and finite"), std::string::npos)
+          << e.what();
+    }
+    ControlGains g;
+    g.baseline_k_d = k_d;
+    std::ostringstream out;
+    write_gains_yaml(out, g, "");
+    bool file_ok = true;
+    try {
+      parse_gains(out.str(), "gains.yaml");
+    } catch (const neuroservo::io::ConfigError& e) {
+      file_ok = false;
+      EXPECT_NE(std::string(e.what()).find("key 'baseline.k_d' must be >= 0 and finite"), std::string::npos)
+          << e.what();
+    }
+    EXPECT_EQ(class_ok, file_ok) << "k_d " << k_d;
+  }
+  RepulsionParams r;
+  r.epsilon = 0;
+  EXPECT_THROW(RepulsionController{r}, neuroservo::io::ParamError);
 }
 
 TEST(Tuning, ReactionStatsOfShippedGainsLeaveEveryIntrusion) {

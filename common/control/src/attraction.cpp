@@ -8,12 +8,15 @@
 
 namespace neuroservo::control {
 
+const io::Spec<std::array<double, 4>>& AttractionParams::block_gains_spec() {
+  static const io::Spec<std::array<double, 4>> s{
+      "block_gains", io::non_negative(), "1/s", "one gain per block [u_a, u_b, alpha_a, alpha_b]"};
+  return s;
+}
+
 Eigen::MatrixXd AttractionParams::block_diagonal(const std::array<double, 4>& k) {
-  static const char* names[4] = {"u_a", "u_b", "alpha_a", "alpha_b"};
   Eigen::VectorXd d(kStateSize);
-  for (int b = 0; b < 4; ++b) {
-    detail::check_non_negative(std::string("AttractionParams block gain ") + names[b], k[b]);
-  }
+  io::check(k, block_gains_spec(), "AttractionParams");
   d << Eigen::VectorXd::Constant(4, k[0]), Eigen::VectorXd::Constant(4, k[1]),
       Eigen::VectorXd::Constant(2, k[2]), Eigen::VectorXd::Constant(2, k[3]);
   return d.asDiagonal();

@@ -8,14 +8,22 @@
 
 namespace neuroservo::control {
 
+const io::Table<BaselineParams>& BaselineParams::table() {
+  using P = BaselineParams;
+  static const io::Table<P> t{
+      "BaselineParams",
+      {{&P::k_s, {"k_s", io::positive(), "1/s", "spring along the normal (ref. [6])"}},
+       {&P::k_d, {"k_d", io::non_negative(), "-", "damper on the distance rate (ref. [6])"}},
+       {&P::s_T, {"s_T", io::positive(), "µm", "region thickness"}},
+       {&P::dt, {"dt", io::positive(), "s", "control period"}}}};
+  return t;
+}
+
 BaselineSpringDamper::BaselineSpringDamper(const BaselineParams& params) { set_params(params); }
 
 void BaselineSpringDamper::set_params(const BaselineParams& p) {
-  detail::check_positive("BaselineParams.k_s", p.k_s);
-  detail::check_non_negative("BaselineParams.k_d", p.k_d);
+  BaselineParams::table().check(p);
   detail::check_invertible("BaselineParams.R_m", p.R_m);
-  detail::check_positive("BaselineParams.s_T", p.s_T);
-  detail::check_positive("BaselineParams.dt", p.dt);
   params_ = p;
   R_m_pinv_ = detail::pinv3(p.R_m);
 }

@@ -8,6 +8,8 @@
 #include <stdexcept>
 #include <string>
 
+#include <neuroservo/io/param.hpp>
+
 namespace neuroservo::control::detail {
 
 inline void check_positive(const std::string& name, double v) {
@@ -43,6 +45,20 @@ inline void check_positive_semidefinite(const std::string& name, const Eigen::Ma
     throw std::invalid_argument(name +
                                 " must be finite with a positive semidefinite symmetric part");
   }
+}
+
+/// The same two conditions as declaration rules (io::Spec::rule) of 3×3 gains.
+inline bool is_positive_definite(const Eigen::Matrix3d& m) {
+  return m.allFinite() && min_sym_eigenvalue(m) > 0.0;
+}
+inline bool is_positive_semidefinite(const Eigen::Matrix3d& m) {
+  return m.allFinite() && min_sym_eigenvalue(m) >= -1e-12 * (1.0 + m.norm());
+}
+inline io::Rule<Eigen::Matrix3d> positive_definite_rule() {
+  return {"be finite with a positive definite symmetric part", &is_positive_definite};
+}
+inline io::Rule<Eigen::Matrix3d> positive_semidefinite_rule() {
+  return {"be finite with a positive semidefinite symmetric part", &is_positive_semidefinite};
 }
 
 inline void check_invertible(const std::string& name, const Eigen::MatrixXd& m) {

@@ -2,8 +2,6 @@
 
 #include <yaml-cpp/yaml.h>
 
-#include "checks.hpp"
-
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
@@ -48,114 +46,43 @@ BaselineParams ControlGains::baseline_params(const Eigen::Matrix3d& R_m) const {
   return p;
 }
 
-namespace {
-
-struct Reader {
-  std::string source;
-
-  [[noreturn]] void fail(const std::string& key, const std::string& what) const {
-    throw std::invalid_argument(source + ": " + key + ": " + what);
-  }
-  YAML::Node child(const YAML::Node& parent, const std::string& section,
-                   const std::string& key) const {
-    const std::string full = section.empty() ? key : section + "." + key;
-    if (!parent.IsMap()) fail(section.empty() ? "<root>" : section, "must be a map");
-    YAML::Node n = parent[key];
-    if (!n) fail(full, "missing");
-    return n;
-  }
-  double number(const YAML::Node& n, const std::string& key) const {
-    if (!n.IsScalar()) fail(key, "must be a number");
-    try {
-      return n.as<double>();
-    } catch (const YAML::Exception&) {
-      fail(key, "must be a number, got '" + n.Scalar() + "'");
-    }
-  }
-  double scalar(const YAML::Node& parent, const std::string& section, const std::string& key) const {
-    return number(child(parent, section, key), section.empty() ? key : section + "." + key);
-  }
-  /// 3×3 as a list of 3 rows of 3 numbers, or a list of 3 numbers for a diagonal.
-  Eigen::Matrix3d matrix3(const YAML::Node& parent, const std::string& section,
-                          const std::string& key) const {
-    const std::string full = section + "." + key;
-    const YAML::Node n = child(parent, section, key);
-    const std::string shape = "must be 3 numbers (diagonal) or 3 rows of 3 numbers";
-    if (!n.IsSequence() || n.size() != 3) fail(full, shape);
-    Eigen::Matrix3d m = Eigen::Matrix3d::Zero();
-    if (n[0].IsScalar()) {
-      for (int i = 0; i < 3; ++i) m(i, i) = number(n[i], full + "[" + std::to_string(i) + "]");
-      return m;
-    }
-    for (int i = 0; i < 3; ++i) {
-      if (!n[i].IsSequence() || n[i].size() != 3) fail(full, shape);
-      for (int j = 0; j < 3; ++j) {
-        m(i, j) = number(n[i][j], full + "[" + std::to_string(i) + "][" + std::to_string(j) + "]");
-      }
-    }
-    return m;
-  }
-  std::array<double, 4> blocks(const YAML::Node& parent, const std::string& section,
-                               const std::string& key) const {
-    const std::string full = section + "." + key;
-    const YAML::Node n = child(parent, section, key);
-    if (!n.IsSequence() || n.size() != 4) {
-      fail(full, "must be 4 numbers, one per block [u_a, u_b, alpha_a, alpha_b]");
-    }
-    std::array<double, 4> a{};
-    for (int i = 0; i < 4; ++i) a[i] = number(n[i], full + "[" + std::to_string(i) + "]");
-    return a;
-  }
-};
-
-/// Runs a Params check and re-throws its message prefixed with the file and YAML key.
-template <typename F>
-void check_as(const Reader& rd, const std::string& key, F&& f) {
-  try {
-    f();
-  } catch (const std::invalid_argument& e) {
-    rd.fail(key, e.what());
-  }
+const io::Table<ControlGains>& ControlGains::table() {
+  using G = ControlGains;
+  const auto& rep = RepulsionParams::table();
+  const auto& pre = PredictiveParams::table();
+  const auto& base = BaselineParams::table();
+  const auto& blocks = AttractionParams::block_gains_spec();
+  static const io::Table<G> t{
+      "ControlGains",
+      {{&G::dt, rep.spec<double>("dt")},
+       {&G::s_T, rep.spec<double>("s_T")},
+       {&G::tau_max, io::Spec<double>("tau_max", io::positive(), "", "drive norm bound")},
+       {&G::K_rs, rep.spec<Eigen::Matrix3d>("K_rs"), "repulsion"},
+       {&G::K_rd, rep.spec<Eigen::Matrix3d>("K_rd"), "repulsion"},
+       {&G::epsilon, rep.spec<double>("epsilon"), "repulsion"},
+       {&G::K_ap, blocks.renamed("K_ap", "proportional gain per block [u_a, u_b, alpha_a, alpha_b] "
+                                         "on x_{t-1} - x_t (eq. 16)"),
+        "attraction"},
+       {&G::K_ai, blocks.renamed("K_ai", "integral gain per block [u_a, u_b, alpha_a, alpha_b] "
+                                         "on x_d - x_t (eq. 16)"),
+        "attraction"},
+       {&G::K_ar, pre.spec<Eigen::Matrix3d>("K_ar"), "predictive"},
+       {&G::sigma0, pre.spec<double>("sigma0"), "predictive"},
+       {&G::baseline_k_s, base.spec<double>("k_s"), "baseline"},
+       {&G::baseline_k_d, base.spec<double>("k_d"), "baseline"}}};
+  return t;
 }
 
-}  // namespace
+ControlGains parse_gains(io::ConfigReader& cfg) {
+  ControlGains g;
+  ControlGains::table().read(cfg, g, /*required=*/true);
+  cfg.finish();
+  return g;
+}
 
 ControlGains parse_gains(const std::string& yaml_text, const std::string& source) {
-  Reader rd{source};
-  YAML::Node root;
-  try {
-    root = YAML::Load(yaml_text);
-  } catch (const YAML::Exception& e) {
-    throw std::invalid_argument(source + ": not valid YAML: " + e.what());
-  }
-  ControlGains g;
-  g.dt = rd.scalar(root, "", "dt");
-  g.s_T = rd.scalar(root, "", "s_T");
-  g.tau_max = rd.scalar(root, "", "tau_max");
-  const YAML::Node rep = rd.child(root, "", "repulsion");
-  g.K_rs = rd.matrix3(rep, "repulsion", "K_rs");
-  g.K_rd = rd.matrix3(rep, "repulsion", "K_rd");
-  g.epsilon = rd.scalar(rep, "repulsion", "epsilon");
-  const YAML::Node att = rd.child(root, "", "attraction");
-  g.K_ap = rd.blocks(att, "attraction", "K_ap");
-  g.K_ai = rd.blocks(att, "attraction", "K_ai");
-  const YAML::Node pre = rd.child(root, "", "predictive");
-  g.K_ar = rd.matrix3(pre, "predictive", "K_ar");
-  g.sigma0 = rd.scalar(pre, "predictive", "sigma0");
-  const YAML::Node base = rd.child(root, "", "baseline");
-  g.baseline_k_s = rd.scalar(base, "baseline", "k_s");
-  g.baseline_k_d = rd.scalar(base, "baseline", "k_d");
-
-  // Validate through the controllers' own checks, naming the YAML key.
-  check_as(rd, "dt", [&] { detail::check_positive("dt", g.dt); });
-  check_as(rd, "s_T", [&] { detail::check_positive("s_T", g.s_T); });
-  check_as(rd, "tau_max", [&] { detail::check_positive("tau_max", g.tau_max); });
-  check_as(rd, "repulsion", [&] { RepulsionController c(g.repulsion_params()); });
-  check_as(rd, "predictive", [&] { PredictiveRepulsion c(g.predictive_params()); });
-  check_as(rd, "baseline", [&] { BaselineSpringDamper c(g.baseline_params()); });
-  check_as(rd, "attraction.K_ap", [&] { AttractionParams::block_diagonal(g.K_ap); });
-  check_as(rd, "attraction.K_ai", [&] { AttractionParams::block_diagonal(g.K_ai); });
-  return g;
+  auto cfg = io::ConfigReader::from_string(yaml_text, source);
+  return parse_gains(cfg);
 }
 
 ControlGains load_gains(const std::string& path) {

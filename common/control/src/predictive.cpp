@@ -24,7 +24,7 @@ PredictedDistance PredictedDistance::from_spherical(double r, double theta, doub
 }
 
 double prediction_confidence(double sigma, double sigma0) {
-  detail::check_positive("PredictiveParams.sigma0", sigma0);
+  io::check(sigma0, PredictiveParams::table().spec<double>("sigma0"), "PredictiveParams");
   if (!(sigma >= 0.0)) {  // also rejects NaN
     throw std::invalid_argument("prediction sigma must be >= 0, got " + std::to_string(sigma));
   }
@@ -34,13 +34,23 @@ double prediction_confidence(double sigma, double sigma0) {
   return std::min(std::erf(sigma0 / (sigma * M_SQRT2)) / std::erf(M_SQRT1_2), 1.0);
 }
 
+const io::Table<PredictiveParams>& PredictiveParams::table() {
+  using P = PredictiveParams;
+  static const io::Table<P> t{
+      "PredictiveParams",
+      {{&P::K_ar, {"K_ar", io::finite(), "1/s", "spring on each predicted intrusion (eq. 17)",
+                   detail::positive_definite_rule(), true}},
+       {&P::s_T, {"s_T", io::positive(), "µm", "region thickness"}},
+       {&P::sigma0, {"sigma0", io::positive(), "µm",
+                     "prediction std that is fully trusted (eq. 18)"}}}};
+  return t;
+}
+
 PredictiveRepulsion::PredictiveRepulsion(const PredictiveParams& params) { set_params(params); }
 
 void PredictiveRepulsion::set_params(const PredictiveParams& p) {
-  detail::check_positive_definite("PredictiveParams.K_ar", p.K_ar);
+  PredictiveParams::table().check(p);
   detail::check_invertible("PredictiveParams.R_m", p.R_m);
-  detail::check_positive("PredictiveParams.s_T", p.s_T);
-  detail::check_positive("PredictiveParams.sigma0", p.sigma0);
   params_ = p;
   R_m_pinv_ = detail::pinv3(p.R_m);
 }

@@ -8,15 +8,25 @@
 
 namespace neuroservo::control {
 
+const io::Table<RepulsionParams>& RepulsionParams::table() {
+  using P = RepulsionParams;
+  static const io::Table<P> t{
+      "RepulsionParams",
+      {{&P::K_rs, {"K_rs", io::finite(), "1/s", "spring on s_T d_s - s~ (eq. 13)",
+                   detail::positive_definite_rule(), true}},
+       {&P::K_rd, {"K_rd", io::finite(), "-", "damper on the rate of s~ (eq. 13)",
+                   detail::positive_semidefinite_rule(), true}},
+       {&P::s_T, {"s_T", io::positive(), "µm", "region thickness: acts while r <= s_T"}},
+       {&P::epsilon, {"epsilon", io::positive(), "µm", "collision-detachment target at r = 0 (eq. 15)"}},
+       {&P::dt, {"dt", io::positive(), "s", "control period"}}}};
+  return t;
+}
+
 RepulsionController::RepulsionController(const RepulsionParams& params) { set_params(params); }
 
 void RepulsionController::set_params(const RepulsionParams& p) {
-  detail::check_positive_definite("RepulsionParams.K_rs", p.K_rs);
-  detail::check_positive_semidefinite("RepulsionParams.K_rd", p.K_rd);
+  RepulsionParams::table().check(p);
   detail::check_invertible("RepulsionParams.R_m", p.R_m);
-  detail::check_positive("RepulsionParams.s_T", p.s_T);
-  detail::check_positive("RepulsionParams.epsilon", p.epsilon);
-  detail::check_positive("RepulsionParams.dt", p.dt);
   if (!p.fallback_direction.allFinite() || !(p.fallback_direction.norm() > 0.0)) {
     throw std::invalid_argument("RepulsionParams.fallback_direction must be finite and non-zero");
   }

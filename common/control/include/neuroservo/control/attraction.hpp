@@ -9,6 +9,8 @@
 #include <array>
 #include <optional>
 
+#include <neuroservo/io/param.hpp>
+
 #include "neuroservo/control/drive.hpp"
 
 namespace neuroservo::control {
@@ -23,6 +25,9 @@ struct AttractionParams {
   /// Diagonal gains with one scalar per block [u_a, u_b, α_a, α_b] (the default layout: the
   /// blocks are decoupled by ᶜJ_w†, so one scalar per block is what tuning produces).
   static Eigen::MatrixXd block_diagonal(const std::array<double, 4>& per_block);
+  /// What block_diagonal takes, declared once: each block gain finite and >= 0 [1/s]. Its check
+  /// and the gains file's attraction.K_ap and K_ai (gains.hpp) use it.
+  static const io::Spec<std::array<double, 4>>& block_gains_spec();
 };
 
 struct AttractionState {

@@ -12,6 +12,8 @@
 #include <Eigen/Core>
 #include <optional>
 
+#include <neuroservo/io/param.hpp>
+
 namespace neuroservo::control {
 
 struct BaselineParams {
@@ -20,6 +22,9 @@ struct BaselineParams {
   Eigen::Matrix3d R_m = Eigen::Matrix3d::Identity();  ///< manipulator → Cartesian, invertible
   double s_T = 400.0;  ///< [µm] > 0
   double dt = 0.05;    ///< [s] > 0
+
+  /// k_s, k_d, s_T, dt declared once (the check and the gains file's reader).
+  static const io::Table<BaselineParams>& table();
 };
 
 struct BaselineState {

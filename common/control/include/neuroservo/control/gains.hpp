@@ -37,11 +37,19 @@ struct ControlGains {
   AttractionParams attraction_params(const ImageJacobians& J) const;
   PredictiveParams predictive_params(const Eigen::Matrix3d& R_m = Eigen::Matrix3d::Identity()) const;
   BaselineParams baseline_params(const Eigen::Matrix3d& R_m = Eigen::Matrix3d::Identity()) const;
+
+  /// The file's keys (dt, s_T, tau_max, repulsion.*, attraction.*, predictive.*, baseline.*), each
+  /// bound to the declaration of the controller parameter it becomes (RepulsionParams::table()
+  /// etc.): one range per parameter, for the controllers' checks and for this file.
+  static const io::Table<ControlGains>& table();
 };
 
-/// Reads gains from YAML text; `source` names the file in error messages. Every key is required.
-/// Throws std::invalid_argument naming the bad key (e.g. "gains.yaml: repulsion.K_rs: ...") when a
-/// key is missing, has the wrong shape or fails the controller's own parameter checks.
+/// Reads a gains file through io::ConfigReader: every key is required, unknown keys are
+/// rejected, and each value is checked against the controllers' own declarations (table()), so an
+/// error names the file, the full key and the allowed range, e.g. "gains.yaml: key
+/// 'predictive.sigma0' must be > 0 and finite, got -1" (io::ConfigError).
+ControlGains parse_gains(io::ConfigReader& cfg);
+/// The same from YAML text; `source` names the file in error messages.
 ControlGains parse_gains(const std::string& yaml_text, const std::string& source = "<string>");
 /// Reads a gains file (throws std::runtime_error if it cannot be read, else as parse_gains).
 ControlGains load_gains(const std::string& path);

@@ -8,6 +8,8 @@
 #include <Eigen/Core>
 #include <vector>
 
+#include <neuroservo/io/param.hpp>
+
 namespace neuroservo::control {
 
 /// One predicted step: mean distance r̄ [µm] ≥ 0, its unit direction d̄_s, std σ [µm] ≥ 0.
@@ -30,6 +32,9 @@ struct PredictiveParams {
   /// σ₀ [µm] > 0: the std at which a prediction is fully trusted (γ = 1 for σ ≤ σ₀). Default: the
   /// paper's prediction error std, 13.6 µm (SPEC §6).
   double sigma0 = 13.6;
+
+  /// K_ar, s_T, sigma0 declared once (the check and the gains file's reader).
+  static const io::Table<PredictiveParams>& table();
 };
 
 /// Eq. 18. σ = 0 gives 1; σ = ∞ gives 0. Throws std::invalid_argument for σ < 0 / NaN or

@@ -5,6 +5,8 @@
 /// Params can drive many controllers and the state can be inspected, saved or reset.
 #include <Eigen/Core>
 
+#include <neuroservo/io/param.hpp>
+
 namespace neuroservo::control {
 
 /// Defaults are plausible starting values only; the tuned gains live in
@@ -30,6 +32,10 @@ struct RepulsionParams {
   /// Direction used at r = 0 when no earlier direction is known (a start in contact); unit norm
   /// after normalisation, must be non-zero.
   Eigen::Vector3d fallback_direction = Eigen::Vector3d::UnitZ();
+
+  /// Range, unit and doc of K_rs, K_rd, s_T, epsilon and dt, declared once: the controller's
+  /// check and the gains file's reader (gains.hpp) use them.
+  static const io::Table<RepulsionParams>& table();
 };
 
 /// Everything the controller remembers between steps (eq. 14's s̃_{t−1} and eq. 15's d_{s,t−1}).
