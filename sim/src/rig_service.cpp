@@ -1,44 +1,39 @@
 #include "neuroservo/sim/rig_service.hpp"
 
-#include <yaml-cpp/yaml.h>
-
 namespace neuroservo::sim {
+
+const io::Table<RigServiceConfig>& RigServiceConfig::table() {
+  using C = RigServiceConfig;
+  const auto& task = task::TaskParams::table();
+  static const io::Table<C> t{
+      "RigServiceConfig",
+      {{&C::mode, {"mode", {"lockstep", "realtime"},
+                   "lockstep: one step per command; realtime: on the clock"}},
+       {&C::period_s, {"period_s", io::positive(), "s",
+                       "simulated (lockstep) or wall (realtime) time per step"}},
+       {&C::steps, {"steps", io::non_negative(), "", "steps to run (0: until stopped)"}},
+       {&C::seed, {"seed", io::non_negative(), "", "sensor noise seed"}},
+       {&C::frames, {"frames", "publish rendered frames"}},
+       {&C::command_timeout_s, {"command_timeout_s", io::positive(), "s",
+                                "re-publish a step whose command did not arrive within this"}},
+       {[](C& c) -> double& { return c.task.s_T; }, task.spec<double>("s_T"), "task"},
+       {[](C& c) -> double& { return c.task.tau_max; }, task.spec<double>("tau_max"), "task"}}};
+  return t;
+}
 
 RigServiceConfig load_rig_service_config(io::ConfigReader& cfg) {
   RigServiceConfig c;
-  c.mode = cfg.get_choice("mode", c.mode, {"lockstep", "realtime"});
-  c.period_s = cfg.get_positive("period_s", c.period_s);
-  const auto steps = cfg.get<long long>("steps", 0);
-  if (steps < 0) cfg.fail("steps", "must be >= 0 (0: run until stopped), got " + std::to_string(steps));
-  c.steps = static_cast<std::uint64_t>(steps);
-  c.seed = cfg.get<std::uint64_t>("seed", c.seed);
-  c.frames = cfg.get<bool>("frames", c.frames);
-  c.command_timeout_s = cfg.get_positive("command_timeout_s", c.command_timeout_s);
-  if (auto node = cfg.raw("rig")) {
-    try {
-      c.rig = from_yaml(*node);
-    } catch (const std::invalid_argument& e) {
-      throw io::ConfigError(cfg.origin() + ": key 'rig': " + e.what());
-    }
+  RigServiceConfig::table().read(cfg, c);
+  auto rig = cfg.section("rig");
+  c.rig = read_rig_config(rig);
+  const bool has_scenario = cfg.has("scenario");
+  auto scenario = cfg.section("scenario");
+  if (has_scenario) {
+    static const io::Spec<std::uint64_t> kEpisode{"episode", io::non_negative(), "",
+                                                  "which sample of the seeded sequence"};
+    c.episode = io::read(scenario, kEpisode, c.episode);
+    c.scenario = read_sampler_config(scenario);
   }
-  if (auto node = cfg.raw("scenario")) {
-    YAML::Node copy = YAML::Clone(*node);
-    if (copy.IsMap() && copy["episode"]) {
-      const long long e = copy["episode"].as<long long>();
-      if (e < 0) cfg.fail("scenario.episode", "must be >= 0, got " + std::to_string(e));
-      c.episode = static_cast<std::uint64_t>(e);
-      copy.remove("episode");
-    }
-    try {
-      c.scenario = sampler_from_yaml(copy);
-    } catch (const std::invalid_argument& e) {
-      throw io::ConfigError(cfg.origin() + ": key 'scenario': " + e.what());
-    }
-  }
-  auto task = cfg.section("task");
-  c.task.s_T = task.get_positive("s_T", c.task.s_T);
-  c.task.tau_max = task.get_positive("tau_max", c.task.tau_max);
-  task.finish();
   if (c.scenario) c.scenario->s_T_um = c.task.s_T;
   cfg.finish();
   return c;

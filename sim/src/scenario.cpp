@@ -1,7 +1,5 @@
 #include "neuroservo/sim/scenario.hpp"
 
-#include <yaml-cpp/yaml.h>
-
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -120,107 +118,52 @@ void disc_outline(const Camera& cam, const Eigen::Vector3d& c, const Eigen::Vect
 
 }  // namespace
 
-void validate(const SamplerConfig& c, const std::string& n) {
-  auto fail = [&](const std::string& f, const std::string& what, double got) {
-    throw std::invalid_argument(n + "." + f + " must be " + what + ", got " + num(got));
-  };
-  if (!(c.image_margin_px >= 0) || !std::isfinite(c.image_margin_px)) {
-    fail("image_margin_px", ">= 0 and finite", c.image_margin_px);
-  }
-  if (!(c.min_clearance_um >= 0) || !std::isfinite(c.min_clearance_um)) {
-    fail("min_clearance_um", ">= 0 and finite", c.min_clearance_um);
-  }
-  if (!(c.s_T_um > 0) || !std::isfinite(c.s_T_um)) fail("s_T_um", "> 0 and finite", c.s_T_um);
-  if (!(c.crossing_fraction >= 0 && c.crossing_fraction <= 1)) {
-    fail("crossing_fraction", "in [0, 1]", c.crossing_fraction);
-  }
-  for (int i = 0; i < 2; ++i) {
-    if (!std::isfinite(c.yaw_center_rad[i])) {
-      fail("yaw_center_rad[" + std::to_string(i) + "]", "finite", c.yaw_center_rad[i]);
-    }
-  }
-  if (!(c.yaw_spread_rad >= 0) || !std::isfinite(c.yaw_spread_rad)) {
-    fail("yaw_spread_rad", ">= 0 and finite", c.yaw_spread_rad);
-  }
-  if (!(c.pitch_min_rad <= c.pitch_max_rad) || !std::isfinite(c.pitch_min_rad) ||
-      !std::isfinite(c.pitch_max_rad)) {
-    fail("pitch_min_rad", "finite and <= pitch_max_rad (" + num(c.pitch_max_rad) + ")",
-         c.pitch_min_rad);
-  }
-  for (int i = 0; i < 3; ++i) {
-    if (!(c.workspace_half_extent_um[i] > 0) || !std::isfinite(c.workspace_half_extent_um[i])) {
-      fail("workspace_half_extent_um[" + std::to_string(i) + "]", "> 0 and finite",
-           c.workspace_half_extent_um[i]);
-    }
-  }
-  if (!(c.min_travel_um >= 0) || !std::isfinite(c.min_travel_um)) {
-    fail("min_travel_um", ">= 0 and finite", c.min_travel_um);
-  }
-  if (!(c.end_face_clear_px >= 0) || !std::isfinite(c.end_face_clear_px)) {
-    fail("end_face_clear_px", ">= 0 and finite (0 = off)", c.end_face_clear_px);
-  }
-  if (c.path_samples < 2 || c.path_samples > 100000) {
-    fail("path_samples", "in [2, 100000]", c.path_samples);
-  }
-  if (c.max_attempts < 1) fail("max_attempts", ">= 1", c.max_attempts);
+const io::Table<SamplerConfig>& SamplerConfig::table() {
+  using S = SamplerConfig;
+  static const io::Table<S> t{
+      "SamplerConfig",
+      {{&S::seed, {"seed", io::non_negative(), "", "same seed, same sequence of scenarios"}},
+       {&S::image_margin_px, {"image_margin_px", io::non_negative(), "px",
+                              "silhouettes keep this far inside both images"}},
+       {&S::min_clearance_um, {"min_clearance_um", io::non_negative(), "µm",
+                               "smallest gap between the objects at start and goal"}},
+       {&S::s_T_um, {"s_T_um", io::positive(), "µm", "too-close threshold s_T (the task's)"}},
+       {&S::crossing_fraction, {"crossing_fraction", io::in(0, 1), "",
+                                "fraction of episodes built to cross"}},
+       {&S::yaw_center_rad, {"yaw_center_rad", io::finite(), "rad",
+                             "centre of a's and b's yaw draws [a, b]"}},
+       {&S::yaw_spread_rad, {"yaw_spread_rad", io::non_negative(), "rad",
+                             "yaw drawn in centre ± spread"}},
+       {&S::pitch_min_rad, {"pitch_min_rad", io::finite(), "rad",
+                            "pitch draws, lower limit (within the pitch travel)"}},
+       {&S::pitch_max_rad, {"pitch_max_rad", io::finite(), "rad",
+                            "pitch draws, upper limit (within the pitch travel)"}},
+       {&S::workspace_half_extent_um, {"workspace_half_extent_um", io::positive(), "µm",
+                                       "end-face centres are drawn in this box [x, y, z]"}},
+       {&S::min_travel_um, {"min_travel_um", io::non_negative(), "µm",
+                            "smallest |goal - start| of each end face"}},
+       {&S::end_face_clear_px, {"end_face_clear_px", io::non_negative(), "px",
+                                "end disc to the other silhouette at start and goal (0: off)"}},
+       {&S::path_samples, {"path_samples", io::in(2, 100000), "", "points checked along a path"}},
+       {&S::max_attempts, {"max_attempts", io::at_least(1), "",
+                           "tries per scenario before giving up"}}}};
+  return t;
 }
 
-SamplerConfig sampler_from_yaml(const YAML::Node& node) {
-  SamplerConfig c;
-  if (!node || node.IsNull()) return c;
-  static const char* const keys[] = {"seed",          "image_margin_px",          "min_clearance_um",
-                                     "s_T_um",        "crossing_fraction",        "yaw_center_rad",
-                                     "yaw_spread_rad", "pitch_min_rad",           "pitch_max_rad",
-                                     "workspace_half_extent_um", "min_travel_um", "path_samples",
-                                     "max_attempts", "end_face_clear_px"};
-  if (!node.IsMap()) throw std::invalid_argument("sampler config must be a map");
-  for (const auto& kv : node) {
-    const auto key = kv.first.as<std::string>();
-    bool ok = false;
-    std::string list;
-    for (const char* k : keys) {
-      ok = ok || key == k;
-      list += (list.empty() ? "" : ", ") + std::string(k);
-    }
-    if (!ok) throw std::invalid_argument("unknown key '" + key + "'; allowed keys: " + list);
+void validate(const SamplerConfig& c, const std::string& n) {
+  SamplerConfig::table().check(c, n);
+  if (!(c.pitch_min_rad <= c.pitch_max_rad)) {
+    throw io::ParamError(io::join_key(n, "pitch_min_rad"),
+                         "must be <= pitch_max_rad (" + num(c.pitch_max_rad) + "), got " +
+                             num(c.pitch_min_rad));
   }
-  auto get = [&](const char* key, auto& out, const char* type) {
-    if (!node[key]) return;
-    try {
-      out = node[key].as<std::decay_t<decltype(out)>>();
-    } catch (const YAML::Exception&) {
-      throw std::invalid_argument(std::string(key) + " must be " + type);
-    }
-  };
-  auto get_seq = [&](const char* key, double* out, std::size_t n) {
-    const YAML::Node v = node[key];
-    if (!v) return;
-    const std::string what = std::string(key) + " must be a sequence of " + std::to_string(n) +
-                             " numbers";
-    if (!v.IsSequence() || v.size() != n) throw std::invalid_argument(what);
-    for (std::size_t i = 0; i < n; ++i) {
-      try {
-        out[i] = v[i].as<double>();
-      } catch (const YAML::Exception&) {
-        throw std::invalid_argument(what);
-      }
-    }
-  };
-  get("seed", c.seed, "an unsigned integer");
-  get("image_margin_px", c.image_margin_px, "a number");
-  get("min_clearance_um", c.min_clearance_um, "a number");
-  get("s_T_um", c.s_T_um, "a number");
-  get("crossing_fraction", c.crossing_fraction, "a number");
-  get_seq("yaw_center_rad", c.yaw_center_rad.data(), 2);
-  get("yaw_spread_rad", c.yaw_spread_rad, "a number");
-  get("pitch_min_rad", c.pitch_min_rad, "a number");
-  get("pitch_max_rad", c.pitch_max_rad, "a number");
-  get_seq("workspace_half_extent_um", c.workspace_half_extent_um.data(), 3);
-  get("min_travel_um", c.min_travel_um, "a number");
-  get("end_face_clear_px", c.end_face_clear_px, "a number");
-  get("path_samples", c.path_samples, "an integer");
-  get("max_attempts", c.max_attempts, "an integer");
-  validate(c, "sampler");
+}
+
+SamplerConfig read_sampler_config(io::ConfigReader& cfg) {
+  SamplerConfig c;
+  SamplerConfig::table().read(cfg, c);
+  cfg.finish();
+  cfg.check([&](const std::string& owner) { validate(c, owner); });
   return c;
 }
 

@@ -29,6 +29,12 @@ using namespace neuroservo;
 
 namespace {
 
+/// A file's stored rig config, read as neuroservo-rig reads its `rig` section.
+sim::RigConfig rig_config_of(const std::string& yaml) {
+  io::ConfigReader cfg(YAML::Load(yaml), "rig_config");
+  return sim::read_rig_config(cfg);
+}
+
 const std::string kCli = NEUROSERVO_BINARY_DIR "/bin/neuroservo";
 const std::string kGains = NEUROSERVO_SOURCE_DIR "/config/control/gains.yaml";
 const std::string kGateway = NEUROSERVO_SOURCE_DIR "/deploy/config/teacher/gateway.yaml";
@@ -138,7 +144,7 @@ TEST(Dataset, EveryFileCarriesTheCommonAttributes) {
     f.openAttribute("count").read(H5::PredType::NATIVE_INT64, &count);
     EXPECT_EQ(count, kCount);
     // The stored rig config rebuilds the rig: the cameras are binned as --downscale (default 4).
-    const sim::RigConfig cfg = sim::from_yaml(YAML::Load(str_attr(f, "rig_config")));
+    const sim::RigConfig cfg = rig_config_of(str_attr(f, "rig_config"));
     EXPECT_DOUBLE_EQ(cfg.cameras[0].downscale, 4.0);
     EXPECT_DOUBLE_EQ(cfg.cameras[1].downscale, 4.0);
   }
@@ -146,7 +152,7 @@ TEST(Dataset, EveryFileCarriesTheCommonAttributes) {
 
 TEST(Dataset, V1FramesAndFeatures) {
   H5::H5File f((sets() / "v1.h5").string(), H5F_ACC_RDONLY);
-  const sim::RigConfig cfg = sim::from_yaml(YAML::Load(str_attr(f, "rig_config")));
+  const sim::RigConfig cfg = rig_config_of(str_attr(f, "rig_config"));
   const sim::Rig rig(cfg);
   H5::DataSet frames = f.openDataSet("frames");
   std::vector<hsize_t> fd(4);
@@ -245,7 +251,7 @@ TEST(Dataset, PlanTorquesMatchAFreshPlanningTeacher) {
   const Array mean = read(f, "pred_mean"), sig = read(f, "pred_sigma"), mem = read(f, "pred_members");
   const Array tau = read(f, "tau_p");
   ASSERT_EQ(tau.dims, dims({static_cast<hsize_t>(kCount), 10}));
-  const sim::RigConfig cfg = sim::from_yaml(YAML::Load(str_attr(f, "rig_config")));
+  const sim::RigConfig cfg = rig_config_of(str_attr(f, "rig_config"));
   const sim::Rig rig(cfg);
   const sim::Truth t = rig.truth();
   regions::Calibration cal;
@@ -408,7 +414,7 @@ TEST(Dataset, DownscaleSetsTheFrameSizeAndTheStoredRigConfig) {
   ASSERT_EQ(r.rc, 0) << r.output;
   EXPECT_FALSE(fs::exists(d / "v1.h5.part"));
   H5::H5File f((d / "v1.h5").string(), H5F_ACC_RDONLY);
-  const sim::RigConfig cfg = sim::from_yaml(YAML::Load(str_attr(f, "rig_config")));
+  const sim::RigConfig cfg = rig_config_of(str_attr(f, "rig_config"));
   EXPECT_DOUBLE_EQ(cfg.cameras[0].downscale, 8.0);
   const sim::Rig rig(cfg);
   std::vector<hsize_t> fd(4);

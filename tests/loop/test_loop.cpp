@@ -101,7 +101,7 @@ TEST(TaskParams, BadValuesNameTheField) {
     t.validate("rig.yaml: task");
     FAIL();
   } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("rig.yaml: task.tau_max: must be finite and > 0"),
+    EXPECT_NE(std::string(e.what()).find("rig.yaml: task.tau_max must be > 0 and finite, got 0"),
               std::string::npos)
         << e.what();
   }

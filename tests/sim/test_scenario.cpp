@@ -114,26 +114,33 @@ TEST(SimScenario, ConfigChecked) {
   EXPECT_THROW(s.sample(), std::runtime_error);
 }
 
+namespace {
+SamplerConfig sampler_from_yaml(const std::string& yaml) {
+  auto cfg = neuroservo::io::ConfigReader::from_string(yaml, "scenario.yaml");
+  return read_sampler_config(cfg);
+}
+}  // namespace
+
 TEST(SimScenario, ConfigFromYaml) {
-  const SamplerConfig c = sampler_from_yaml(
-      YAML::Load("{seed: 99, crossing_fraction: 0.5, workspace_half_extent_um: [1, 2, 3]}"));
+  const SamplerConfig c =
+      sampler_from_yaml("{seed: 99, crossing_fraction: 0.5, workspace_half_extent_um: [1, 2, 3]}");
   EXPECT_EQ(c.seed, 99u);
   EXPECT_EQ(c.crossing_fraction, 0.5);
   EXPECT_EQ(c.workspace_half_extent_um.z(), 3.0);
   EXPECT_EQ(c.min_clearance_um, 500.0);  // default kept
   auto error_of = [](const char* y) {
     try {
-      sampler_from_yaml(YAML::Load(y));
-    } catch (const std::invalid_argument& e) {
+      sampler_from_yaml(y);
+    } catch (const neuroservo::io::ConfigError& e) {
       return std::string(e.what());
     }
     return std::string();
   };
-  EXPECT_NE(error_of("{seeds: 1}").find("unknown key 'seeds'; allowed keys: seed,"),
+  EXPECT_NE(error_of("{seeds: 1}").find("unknown key(s) 'seeds'; allowed keys: seed,"),
             std::string::npos);
-  EXPECT_NE(error_of("{path_samples: 1}").find("sampler.path_samples must be in [2, 100000]"),
+  EXPECT_NE(error_of("{path_samples: 1}").find("scenario.yaml: key 'path_samples' must be in [2, 100000]"),
             std::string::npos);
-  EXPECT_NE(error_of("{yaw_center_rad: [1]}").find("yaw_center_rad must be a sequence of 2"),
+  EXPECT_NE(error_of("{yaw_center_rad: [1]}").find("key 'yaw_center_rad' must be a list of 2 numbers"),
             std::string::npos);
 }
 
@@ -183,13 +190,13 @@ TEST(SimScenario, StartAndGoalEndFacesClearOfTheOtherSilhouette) {
 }
 
 TEST(SimScenario, EndFaceClearFromYamlAndChecked) {
-  EXPECT_EQ(sampler_from_yaml(YAML::Load("{end_face_clear_px: 0}")).end_face_clear_px, 0.0);
-  EXPECT_EQ(sampler_from_yaml(YAML::Load("{end_face_clear_px: 12.5}")).end_face_clear_px, 12.5);
+  EXPECT_EQ(sampler_from_yaml("{end_face_clear_px: 0}").end_face_clear_px, 0.0);
+  EXPECT_EQ(sampler_from_yaml("{end_face_clear_px: 12.5}").end_face_clear_px, 12.5);
   try {
-    sampler_from_yaml(YAML::Load("{end_face_clear_px: -1}"));
+    sampler_from_yaml("{end_face_clear_px: -1}");
     FAIL();
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("sampler.end_face_clear_px must be >= 0"), std::string::npos)
+  } catch (const neuroservo::io::ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("key 'end_face_clear_px' must be >= 0"), std::string::npos)
         << e.what();
   }
 }

@@ -406,11 +406,13 @@ struct Context {
 
 /// Rig config: the `rig` section of --rig (as neuroservo-rig reads it; the whole file if it has
 /// none), with every camera's downscale set to --downscale. The YAML stored in each file is the
-/// node that was parsed, so sim::from_yaml of that text rebuilds the same config.
+/// node that was parsed, so sim::read_rig_config of that text rebuilds the same config.
 void load_rig(Context& c) {
   YAML::Node node(YAML::NodeType::Map);
+  std::string section;  // key path of the rig section in --rig, for error messages
   if (!c.opt.rig_file.empty()) {
     const YAML::Node root = YAML::LoadFile(c.opt.rig_file);
+    section = root["rig"] ? "rig" : "";
     node = root["rig"] ? YAML::Clone(root["rig"]) : YAML::Clone(root);
   }
   if (!node["cameras"]) {
@@ -422,7 +424,8 @@ void load_rig(Context& c) {
     node["cameras"] = cams;
   }
   for (std::size_t i = 0; i < node["cameras"].size(); ++i) node["cameras"][i]["downscale"] = c.opt.downscale;
-  c.rig_cfg = sim::from_yaml(node);
+  io::ConfigReader reader(node, c.opt.rig_file.empty() ? "<defaults>" : c.opt.rig_file, section);
+  c.rig_cfg = sim::read_rig_config(reader);
   YAML::Emitter e;
   e << node;
   c.rig_yaml = e.c_str();

@@ -1,21 +1,16 @@
 #include "neuroservo/task/task.hpp"
 
-#include <cmath>
-#include <sstream>
-#include <stdexcept>
-
 namespace neuroservo::task {
 
-void TaskParams::validate(const std::string& where) const {
-  auto check = [&](const char* name, double v) {
-    if (!std::isfinite(v) || !(v > 0)) {
-      std::ostringstream os;
-      os << where << "." << name << ": must be finite and > 0, got " << v;
-      throw std::invalid_argument(os.str());
-    }
-  };
-  check("s_T", s_T);
-  check("tau_max", tau_max);
+const io::Table<TaskParams>& TaskParams::table() {
+  using T = TaskParams;
+  static const io::Table<T> t{
+      "task",
+      {{&T::s_T, {"s_T", io::positive(), "µm", "too-close threshold: the pair is too close when r <= s_T"}},
+       {&T::tau_max, {"tau_max", io::positive(), "", "bound of the drive norm (eq. 19)"}}}};
+  return t;
 }
+
+void TaskParams::validate(const std::string& where) const { table().check(*this, where); }
 
 }  // namespace neuroservo::task

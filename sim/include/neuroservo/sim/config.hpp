@@ -1,18 +1,17 @@
 #pragma once
 /// @file config.hpp
 /// Every parameter of the simulated rig (cameras, objects, manipulator axes, renderer), with its
-/// default and allowed range. Loaded from YAML with `from_yaml`; validated by `validate` (called by
-/// the constructors of Camera and Rig as well), which throws std::invalid_argument naming the
-/// parameter and the allowed values.
+/// default; each struct's table() declares every field's range, unit and doc once (io/param.hpp).
+/// Read from a config section with `read_rig_config`; validated by `validate` (called by the
+/// constructors of Camera and Rig as well), which throws std::invalid_argument (io::ParamError)
+/// naming the parameter and the allowed values. Both use the tables.
 #include <Eigen/Core>
 #include <array>
 #include <numbers>
 #include <optional>
 #include <string>
 
-namespace YAML {
-class Node;
-}
+#include <neuroservo/io/param.hpp>
 
 namespace neuroservo::sim {
 
@@ -48,6 +47,8 @@ struct CameraConfig {
   /// blur σ stays under one sensor pixel; it grows linearly with |depth − focal plane| beyond.
   /// Default 1000 µm (a low-NA zoom lens at M = 0.7 holds a few hundred µm to a few mm).
   double depth_of_field_um = 1000.0;
+
+  static const io::Table<CameraConfig>& table();  ///< every field's range, unit, doc
 };
 
 /// Which end of an object its manipulator holds. SPEC §1: the axis d points from the free end face
@@ -74,7 +75,9 @@ struct ObjectConfig {
   double radius_um = 492.5;   ///< R > 0 [µm] (paper: diameter 985 µm)
   double length_um = 6000.0;  ///< L > 0 [µm]; infinity = the paper's semi-infinite model
   HeldEnd held = HeldEnd::far_end;  ///< end_face requires a finite length
-  Pose initial;                     ///< pose at construction / reset
+  Pose initial;                     ///< pose at construction / reset (section `initial`)
+
+  static const io::Table<ObjectConfig>& table();  ///< every field's range, unit, doc
 };
 
 /// The ten manipulator axes (SPEC order of τ: a trans xyz, b trans xyz, a yaw/pitch, b yaw/pitch).
@@ -88,6 +91,8 @@ struct AxesConfig {
   double yaw_max_rad = std::numbers::pi;
   double pitch_min_rad = -1.4;  ///< pitch travel, within [−π/2, π/2], min < max
   double pitch_max_rad = 1.4;
+
+  static const io::Table<AxesConfig>& table();  ///< every field's range, unit, doc
 };
 
 /// Look of the rendered frames (render.hpp). Grey levels in DN of the 8-bit output.
@@ -111,6 +116,8 @@ struct RenderConfig {
   double psf_sigma_px = 0.5;
   /// Number of blur levels a body's depth range is split into, integer in [1, 16].
   int max_blur_levels = 6;
+
+  static const io::Table<RenderConfig>& table();  ///< every field's range, unit, doc
 };
 
 /// Everything the simulated rig needs. Index 0 = camera "1" / object "a", index 1 = camera "2" /
@@ -126,26 +133,26 @@ struct RigConfig {
   static std::array<ObjectConfig, 2> default_objects();
 };
 
-/// Validators: throw std::invalid_argument("<name>.<field> must be ..., got ...").
+/// Validators: each field against its table() declaration, then what relates fields (min < max,
+/// the initial pose within the travel, ...); throw io::ParamError (std::invalid_argument)
+/// "<name>.<field> must be ..., got ...".
 void validate(const CameraConfig& c, const std::string& name = "CameraConfig");
 void validate(const ObjectConfig& o, const AxesConfig& axes, const std::string& name = "ObjectConfig");
 void validate(const AxesConfig& a, const std::string& name = "AxesConfig");
 void validate(const RenderConfig& r, const std::string& name = "RenderConfig");
-void validate(const RigConfig& r);
+/// `prefix`: key path of the rig section, prepended to the names ("axes", "cameras[0]", ...).
+void validate(const RigConfig& r, const std::string& prefix = "");
 
-/// Reads a RigConfig from YAML. Every key is optional (missing keys keep their defaults); unknown
-/// keys, wrong types and out-of-range values throw std::invalid_argument naming the key path
-/// (e.g. "cameras[1].magnification") and the allowed keys or values. Layout:
-///   cameras: [ {view_azimuth_rad, magnification, pixel_pitch_um, sensor_width_px,
-///               sensor_height_px, downscale, look_at_um: [x,y,z], principal_point_px: [u,v],
-///               focal_offset_um, depth_of_field_um}, {...} ]      (exactly two)
+/// Reads a RigConfig from a config section (every key optional: missing keys keep their
+/// defaults) and finishes it: unknown keys, wrong types and out-of-range values throw
+/// io::ConfigError naming the file, the key path (e.g. "rig.cameras[1].magnification") and the
+/// allowed keys or values. Layout:
+///   cameras: [ {CameraConfig keys}, {...} ]                              (exactly two)
 ///   objects: [ {radius_um, length_um (.inf allowed), held: far_end|end_face,
 ///               initial: {position_um: [x,y,z], yaw_rad, pitch_rad}}, {...} ]  (exactly two)
-///   axes:    {translation_time_constant_s, rotation_time_constant_s, translation_min_um: [..],
-///             translation_max_um: [..], yaw_min_rad, yaw_max_rad, pitch_min_rad, pitch_max_rad}
-///   render:  {supersample, background_dn, vignetting, gradient: [gx, gy], body_transmission,
-///             end_face_transmission, draw_end_faces, noise_sigma_dn, psf_sigma_px,
-///             max_blur_levels}
-RigConfig from_yaml(const YAML::Node& node);
+///   axes:    {AxesConfig keys}
+///   render:  {RenderConfig keys}
+/// (the tables above list each key with its range; io::format_docs prints them).
+RigConfig read_rig_config(io::ConfigReader& cfg);
 
 }  // namespace neuroservo::sim

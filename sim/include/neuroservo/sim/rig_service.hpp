@@ -10,7 +10,7 @@
 #include <optional>
 #include <string>
 
-#include <neuroservo/io/config.hpp>
+#include <neuroservo/io/param.hpp>
 #include <neuroservo/task/task.hpp>
 #include <neuroservo/sim/config.hpp>
 #include <neuroservo/sim/scenario.hpp>
@@ -29,6 +29,10 @@ struct RigServiceConfig {
   std::uint64_t episode = 0;
   /// The task (s_T, τ_max): its one source, published with the goal on task/goal.
   task::TaskParams task;
+
+  /// The file's own keys (mode ... command_timeout_s, task.*), declared once (task.* by
+  /// task::TaskParams::table()); `rig` and `scenario` read with sim's tables.
+  static const io::Table<RigServiceConfig>& table();
 };
 
 /// Reads and checks every key (unknown keys and bad values throw io::ConfigError naming the key).

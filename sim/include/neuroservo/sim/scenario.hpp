@@ -64,15 +64,19 @@ struct SamplerConfig {
   double end_face_clear_px = 10.0;
   int path_samples = 64;         ///< points checked along a path, in [2, 100000]
   int max_attempts = 200000;     ///< tries per scenario before throwing std::runtime_error, >= 1
+
+  static const io::Table<SamplerConfig>& table();  ///< every field's range, unit, doc
 };
 
-/// Throws std::invalid_argument naming the bad field.
+/// Each field against its table() declaration, then pitch_min_rad <= pitch_max_rad; throws
+/// io::ParamError (std::invalid_argument) naming the bad field.
 void validate(const SamplerConfig& c, const std::string& name = "SamplerConfig");
 
-/// Reads a SamplerConfig from a YAML map whose keys are the field names above (all optional;
-/// yaw_center_rad: [a, b], workspace_half_extent_um: [x, y, z]). Unknown keys, wrong types and
-/// bad values throw std::invalid_argument naming the key and the allowed keys or values.
-SamplerConfig sampler_from_yaml(const YAML::Node& node);
+/// Reads a SamplerConfig from a config section whose keys are the field names above (all
+/// optional; yaw_center_rad: [a, b], workspace_half_extent_um: [x, y, z]) and finishes it.
+/// Unknown keys, wrong types and bad values throw io::ConfigError naming the file, the key and the
+/// allowed keys or values.
+SamplerConfig read_sampler_config(io::ConfigReader& cfg);
 
 struct Scenario {
   std::array<Pose, 2> start;  ///< [object]
