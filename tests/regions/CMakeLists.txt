@@ -2,7 +2,7 @@
 # exact calibration from neuroservo::evaluation).
 if(TARGET neuroservo_evaluation)
   neuroservo_test(test_regions
-    SOURCES test_regions.cpp
+    SOURCES test_regions.cpp test_service_config.cpp
     DEPS neuroservo::regions neuroservo::sim neuroservo::evaluation yaml-cpp)
 endif()
 neuroservo_test(test_backends SOURCES test_backends.cpp DEPS neuroservo::regions)

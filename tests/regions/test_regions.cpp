@@ -101,20 +101,37 @@ TEST(Calibration, ErrorsNameTheKey) {
   };
   for (const char* key : {"J_u", "J_alpha_a", "J_alpha_b", "radius_um", "length_um", "v0_px"}) {
     const auto m = message_of([&] { regions::parse_calibration(without(key), "cal.yaml"); });
-    EXPECT_NE(m.find(std::string("cal.yaml: ") + key + ": is required"), std::string::npos) << m;
+    EXPECT_NE(m.find(std::string("cal.yaml: key '") + key + "' is required"), std::string::npos) << m;
   }
   YAML::Node n = YAML::Load(good);
   n["J_alpha_b"] = YAML::Load("[[1, 0]]");
   auto m = message_of([&] { regions::parse_calibration(YAML::Dump(n), "cal.yaml"); });
-  EXPECT_NE(m.find("J_alpha_b: must be 2 rows of 2 numbers"), std::string::npos) << m;
+  EXPECT_NE(m.find("cal.yaml: key 'J_alpha_b' must be 2 rows of 2 numbers"), std::string::npos) << m;
   n = YAML::Load(good);
   n["J_u"] = YAML::Load("[[1, 0, 0], [0, 0, -1], [1, 0, 0], [0, 0, -1]]");  // rank 2
   m = message_of([&] { regions::parse_calibration(YAML::Dump(n), "cal.yaml"); });
-  EXPECT_NE(m.find("J_u must have rank 3"), std::string::npos) << m;
+  EXPECT_NE(m.find("cal.yaml: key 'J_u' must have rank 3"), std::string::npos) << m;
   n = YAML::Load(good);
   n["colour"] = "blue";
   m = message_of([&] { regions::parse_calibration(YAML::Dump(n), "cal.yaml"); });
-  EXPECT_NE(m.find("colour: unknown key"), std::string::npos) << m;
+  EXPECT_NE(m.find("cal.yaml: unknown key(s) 'colour'"), std::string::npos) << m;
+}
+
+TEST(Calibration, BadValuesNameTheKeyAndTheRange) {
+  const sim::Rig rig(rig_config());
+  std::ostringstream os;
+  regions::write_calibration(os, calibration_of(rig), "");
+  YAML::Node n = YAML::Load(os.str());
+  n["radius_um"] = YAML::Load("[492.5, -1]");
+  auto m = message_of([&] { regions::parse_calibration(YAML::Dump(n), "cal.yaml"); });
+  EXPECT_EQ(m, "cal.yaml: key 'radius_um[1]' must be > 0 and finite, got -1");
+  // The class's check refuses the same value with the same declaration.
+  Calibration c = calibration_of(rig);
+  c.radius_um[1] = -1;
+  EXPECT_EQ(message_of([&] { c.validate(); }), "Calibration.radius_um[1] must be > 0 and finite, got -1");
+  n = YAML::Load(os.str());
+  n["length_um"] = YAML::Load("[.inf, 6000]");  // semi-infinite is allowed
+  EXPECT_TRUE(std::isinf(regions::parse_calibration(YAML::Dump(n), "cal.yaml").length_um[0]));
 }
 
 TEST(Calibration, ShippedFileLoads) {
@@ -213,13 +230,13 @@ TEST(PredictionMemberTeacher, RepublishedStepAndInvalidInput) {
 }
 
 TEST(PredictionMemberTeacher, ParamsChecked) {
-  EXPECT_NE(message_of([] { (void)regions::PredictionMemberTeacher(member(0, 0)); }).find("horizon must be >= 1"),
+  EXPECT_NE(message_of([] { (void)regions::PredictionMemberTeacher(member(0, 0)); }).find("horizon must be in [1, 100], got 0"),
             std::string::npos);
-  EXPECT_NE(message_of([] { (void)regions::PredictionMemberTeacher(member(0, 3, 3)); }).find("order must be one of"),
+  EXPECT_NE(message_of([] { (void)regions::PredictionMemberTeacher(member(0, 3, 3)); }).find("order must be in [-1, 2], got 3"),
             std::string::npos);
   EXPECT_NE(message_of([] { (void)regions::PredictionMemberTeacher(member(0, 3, -1, 6)); }).find("history"),
             std::string::npos);
-  EXPECT_NE(message_of([] { (void)regions::PredictionMemberTeacher(member(-1, 3)); }).find("member must be >= 0"),
+  EXPECT_NE(message_of([] { (void)regions::PredictionMemberTeacher(member(-1, 3)); }).find("member must be in [0, 1000], got -1"),
             std::string::npos);
 }
 

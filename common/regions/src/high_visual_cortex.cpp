@@ -15,9 +15,16 @@ HighVisualCortexTeacher::HighVisualCortexTeacher(const Calibration& calibration,
   set_params(params);
 }
 
+const io::Table<HighVisualCortexTeacher::Params>& HighVisualCortexTeacher::Params::table() {
+  static const io::Table<Params> t{
+      "HighVisualCortexTeacher::Params",
+      {{&Params::direction, {"direction", Params::kDirectionValues,
+                             "axis from the image angles: eq10 (the paper's) or exact"}}}};
+  return t;
+}
+
 void HighVisualCortexTeacher::set_params(const Params& params) {
-  detail::require_one_of("HighVisualCortexTeacher::Params.direction", params.direction,
-                         Params::kDirectionValues);
+  Params::table().check(params);
   params.distance.validate();
   params_ = params;
 }

@@ -42,44 +42,39 @@ PlanningTeacher::PlanningTeacher(const Calibration& calibration, const Params& p
   set_params(params);
 }
 
+const io::Table<PlanningTeacher::Params>& PlanningTeacher::Params::table() {
+  using P = Params;
+  const io::Range steps = io::in(0, 10000);
+  const auto& task = task::TaskParams::table();
+  static const io::Table<P> t{
+      "PlanningTeacher::Params",
+      {{&P::saturation, {"saturation", P::kSaturationValues, "how eq. 19 bounds tau_p1 + tau_p2"}},
+       {&P::blind_policy, {"blind_policy", P::kBlindPolicyValues,
+                           "attraction of an object a camera does not see"}},
+       {&P::max_blind_steps, {"max_blind_steps", steps, "",
+                              "no attraction for an object unreliable longer"}},
+       {&P::stall_steps, {"stall_steps", steps, "",
+                          "retreat when an object is seen by no camera longer (0: never)"}},
+       {&P::retreat_steps, {"retreat_steps", io::in(1, 10000), "", "steps a retreat lasts"}},
+       {&P::retreat_drive, {"retreat_drive", io::in(0, 1e6), "", "drive of each object while retreating"}},
+       {&P::max_retreats, {"max_retreats", steps, "",
+                           "retreats in a row before both objects are seen again"}},
+       {&P::retreat_along, {"retreat_along", P::kRetreatAlongValues, "retreat direction"}},
+       {&P::boundary_attraction, {"boundary_attraction", P::kBoundaryAttractionValues,
+                                  "attraction near the other object"}},
+       {&P::boundary_band_um, {"boundary_band_um", io::in(0, 1e6), "µm",
+                               "near: within s_T + this of a predicted distance"}},
+       {io::check_only, &P::s_T, task.spec<double>("s_T")},  // set from task/goal
+       {io::check_only, &P::tau_max, task.spec<double>("tau_max")},
+       {io::check_only, &P::alpha_jacobian, {"alpha_jacobian", P::kAlphaJacobianValues,
+                                             "which angle Jacobian eq. 16 uses"}},
+       {io::check_only, &P::damping, {"damping", io::in(0, 10), "rad/rad",
+                                      "damped inverse of the angle Jacobian"}}}};
+  return t;
+}
+
 void PlanningTeacher::set_params(const Params& params) {
-  if (!(params.s_T > 0) || !std::isfinite(params.s_T))
-    throw std::invalid_argument("PlanningTeacher::Params.s_T must be finite and > 0, got " +
-                                std::to_string(params.s_T));
-  if (!(params.tau_max > 0) || !std::isfinite(params.tau_max))
-    throw std::invalid_argument("PlanningTeacher::Params.tau_max must be finite and > 0, got " +
-                                std::to_string(params.tau_max));
-  detail::require_one_of("PlanningTeacher::Params.alpha_jacobian", params.alpha_jacobian,
-                         Params::kAlphaJacobianValues);
-  detail::require_one_of("PlanningTeacher::Params.saturation", params.saturation,
-                         Params::kSaturationValues);
-  detail::require_one_of("PlanningTeacher::Params.blind_policy", params.blind_policy,
-                         Params::kBlindPolicyValues);
-  if (params.max_blind_steps < 0 || params.max_blind_steps > 10000)
-    throw std::invalid_argument("PlanningTeacher::Params.max_blind_steps must be in [0, 10000], "
-                                "got " + std::to_string(params.max_blind_steps));
-  if (params.stall_steps < 0 || params.stall_steps > 10000)
-    throw std::invalid_argument("PlanningTeacher::Params.stall_steps must be in [0, 10000], got " +
-                                std::to_string(params.stall_steps));
-  if (params.retreat_steps < 1 || params.retreat_steps > 10000)
-    throw std::invalid_argument("PlanningTeacher::Params.retreat_steps must be in [1, 10000], "
-                                "got " + std::to_string(params.retreat_steps));
-  if (!(params.retreat_drive >= 0) || !std::isfinite(params.retreat_drive))
-    throw std::invalid_argument("PlanningTeacher::Params.retreat_drive must be finite and >= 0, "
-                                "got " + std::to_string(params.retreat_drive));
-  detail::require_one_of("PlanningTeacher::Params.retreat_along", params.retreat_along,
-                         Params::kRetreatAlongValues);
-  detail::require_one_of("PlanningTeacher::Params.boundary_attraction", params.boundary_attraction,
-                         Params::kBoundaryAttractionValues);
-  if (!(params.boundary_band_um >= 0) || !std::isfinite(params.boundary_band_um))
-    throw std::invalid_argument("PlanningTeacher::Params.boundary_band_um must be finite and >= 0, "
-                                "got " + std::to_string(params.boundary_band_um));
-  if (params.max_retreats < 0 || params.max_retreats > 10000)
-    throw std::invalid_argument("PlanningTeacher::Params.max_retreats must be in [0, 10000], got " +
-                                std::to_string(params.max_retreats));
-  if (!(params.damping >= 0 && params.damping <= 10))
-    throw std::invalid_argument("PlanningTeacher::Params.damping must be in [0, 10], got " +
-                                std::to_string(params.damping));
+  Params::table().check(params);
   // The translation rows of eq. 16 depend on ᶜᵘJ_w only; the rotation block the library would
   // use is replaced in step(), so any rank-2 ᶜᵅJ_w does for its construction.
   control::ImageJacobians J;

@@ -16,20 +16,24 @@ std::pair<int, int> PredictionMemberTeacher::variant_of(int member) {
   return kVariants[member % 5];
 }
 
+const io::Table<PredictionMemberTeacher::Params>& PredictionMemberTeacher::Params::table() {
+  static const io::Table<Params> t{
+      "PredictionMemberTeacher::Params",
+      {{&Params::member, {"member", io::in(0, 1000), "",
+                          "member index (the service's --member option overrides it)"}},
+       {&Params::horizon, {"horizon", io::in(1, 100), "", "q, the steps predicted"}},
+       {&Params::order, {"order", io::in(-1, 2), "",
+                         "0 constant, 1 constant velocity, 2 constant acceleration; -1 from member"}},
+       {&Params::history, {"history", io::in(0, 5), "", "steps used; 0 from member"}}}};
+  return t;
+}
+
 PredictionMemberTeacher::PredictionMemberTeacher() : PredictionMemberTeacher(Params{}) {}
 PredictionMemberTeacher::PredictionMemberTeacher(const Params& params) { set_params(params); }
 
 void PredictionMemberTeacher::set_params(const Params& params) {
+  Params::table().check(params);
   const auto [o, h] = variant_of(params.member);
-  if (params.horizon < 1)
-    throw std::invalid_argument("PredictionMemberTeacher::Params.horizon must be >= 1, got " +
-                                std::to_string(params.horizon));
-  if (params.order < -1 || params.order > 2)
-    throw std::invalid_argument("PredictionMemberTeacher::Params.order must be one of [-1 (from member), "
-                                "0, 1, 2], got " + std::to_string(params.order));
-  if (params.history < 0 || params.history > 5)
-    throw std::invalid_argument("PredictionMemberTeacher::Params.history must be in [0 (from member), 5], "
-                                "got " + std::to_string(params.history));
   params_ = params;
   order_ = params.order >= 0 ? params.order : o;
   history_ = params.history > 0 ? params.history : h;
@@ -74,16 +78,19 @@ PredictionSummary::PredictionSummary(const Params& params,
   set_params(params);
 }
 
+const io::Table<PredictionSummary::Params>& PredictionSummary::Params::table() {
+  static const io::Table<Params> t{
+      "PredictionSummary::Params",
+      {{&Params::expected_members, {"members", io::in(1, 1000), "", "expected ensemble size"},
+        io::FieldName{"expected_members"}},
+       {&Params::horizon, {"horizon", io::in(1, 100), "", "q (members with another are rejected)"}},
+       {&Params::deadline_s, {"deadline_s", io::positive(), "s",
+                              "from the first member of a step; keep it below pfc_plan's"}}}};
+  return t;
+}
+
 void PredictionSummary::set_params(const Params& params) {
-  if (params.expected_members < 1)
-    throw std::invalid_argument("PredictionSummary::Params.expected_members must be >= 1, got " +
-                                std::to_string(params.expected_members));
-  if (!(params.deadline_s > 0) || !std::isfinite(params.deadline_s))
-    throw std::invalid_argument("PredictionSummary::Params.deadline_s must be finite and > 0, got " +
-                                std::to_string(params.deadline_s));
-  if (params.horizon < 1)
-    throw std::invalid_argument("PredictionSummary::Params.horizon must be >= 1, got " +
-                                std::to_string(params.horizon));
+  Params::table().check(params);
   params_ = params;
 }
 

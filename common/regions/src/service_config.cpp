@@ -9,17 +9,20 @@ namespace neuroservo::regions {
 namespace fs = std::filesystem;
 
 BackendChoice read_backend(io::ConfigReader& cfg) {
+  static const io::Spec<Backend> kBackend{"backend", kBackendValues,
+                                          "which implementation runs the region (backends.hpp)"};
   BackendChoice out;
-  const std::string b = cfg.get_choice("backend", to_string(out.backend), kBackendValues);
-  out.backend = b == "snn" ? Backend::snn : Backend::teacher;
+  out.backend = io::read(cfg, kBackend, out.backend);
   out.where = cfg.origin() + ": key '" + cfg.full_key("backend") + "'";
   return out;
 }
 
-std::string read_path(io::ConfigReader& cfg, const std::string& key, const std::string& fallback) {
-  if (!cfg.has(key)) return io::resolve_data(fallback);
-  const fs::path p(cfg.get<std::string>(key, ""));
-  if (p.empty()) cfg.fail(key, "must be a file path, got an empty string");
+std::string read_path(io::ConfigReader& cfg, const io::Spec<std::string>& spec,
+                      const std::string& fallback) {
+  const std::string given = io::read(cfg, spec, std::string());
+  if (!cfg.has(spec.key)) return io::resolve_data(fallback);
+  const fs::path p(given);
+  if (p.empty()) cfg.fail(spec.key, "must be a file path, got an empty string");
   if (p.is_absolute()) return p.string();
   const fs::path base = fs::path(cfg.origin()).parent_path();
   return (base / p).lexically_normal().string();
@@ -36,7 +39,9 @@ namespace {
 
 Calibration read_calibration(io::ConfigReader& cfg) {
   const bool given = cfg.has("calibration");
-  const std::string path = read_path(cfg, "calibration", "deploy/config/calibration.yaml");
+  static const io::Spec<std::string> kCalibration{
+      "calibration", "calibration file, relative to this file (default deploy/config/calibration.yaml)"};
+  const std::string path = read_path(cfg, kCalibration, "deploy/config/calibration.yaml");
   try {
     return load_calibration(path);
   } catch (const std::exception& e) {
@@ -46,7 +51,9 @@ Calibration read_calibration(io::ConfigReader& cfg) {
 
 control::ControlGains read_gains(io::ConfigReader& cfg) {
   const bool given = cfg.has("gains");
-  const std::string path = read_path(cfg, "gains", "config/control/gains.yaml");
+  static const io::Spec<std::string> kGains{
+      "gains", "controller gains file, relative to this file (default config/control/gains.yaml)"};
+  const std::string path = read_path(cfg, kGains, "config/control/gains.yaml");
   try {
     return control::load_gains(path);
   } catch (const std::exception& e) {
@@ -58,18 +65,14 @@ control::ControlGains read_gains(io::ConfigReader& cfg) {
 
 namespace neuroservo::regions {
 
+// Each reader reads its region's Params with the class's own declarations (Params::table()), so
+// the file and set_params accept the same values and the error names the file's key.
+
 VisualCortexServiceConfig load_visual_cortex_config(io::ConfigReader& cfg) {
   VisualCortexServiceConfig out;
   out.backend = read_backend(cfg);
   out.calibration = read_calibration(cfg);
-  auto& p = out.params;
-  p.identity_max_mismatch_um =
-      cfg.get_positive("identity_max_mismatch_um", p.identity_max_mismatch_um);
-  p.extractor.smooth_sigma_px =
-      cfg.get_in("smooth_sigma_px", p.extractor.smooth_sigma_px, 0.0, 10.0);
-  p.hidden_motion = cfg.get_choice("hidden_motion", p.hidden_motion, p.kHiddenMotionValues);
-  p.gate_px = cfg.get_in("gate_px", p.gate_px, 0.0, 1000.0);
-  p.gate_growth_px = cfg.get_in("gate_growth_px", p.gate_growth_px, 0.0, 1000.0);
+  VisualCortexTeacher::Params::table().read(cfg, out.params);
   cfg.finish();
   return out;
 }
@@ -78,8 +81,7 @@ HighVisualCortexServiceConfig load_high_visual_cortex_config(io::ConfigReader& c
   HighVisualCortexServiceConfig out;
   out.backend = read_backend(cfg);
   out.calibration = read_calibration(cfg);
-  out.params.direction =
-      cfg.get_choice("direction", out.params.direction, out.params.kDirectionValues);
+  HighVisualCortexTeacher::Params::table().read(cfg, out.params);
   cfg.finish();
   return out;
 }
@@ -87,11 +89,7 @@ HighVisualCortexServiceConfig load_high_visual_cortex_config(io::ConfigReader& c
 PredictionMemberConfig load_prediction_member_config(io::ConfigReader& cfg) {
   PredictionMemberConfig out;
   out.backend = read_backend(cfg);
-  PredictionMemberTeacher::Params& p = out.params;
-  p.member = static_cast<int>(cfg.get_in("member", p.member, 0, 1000));
-  p.horizon = static_cast<int>(cfg.get_in("horizon", p.horizon, 1, 100));
-  p.order = static_cast<int>(cfg.get_in("order", p.order, -1, 2));
-  p.history = static_cast<int>(cfg.get_in("history", p.history, 0, 5));
+  PredictionMemberTeacher::Params::table().read(cfg, out.params);
   cfg.finish();
   return out;
 }
@@ -99,10 +97,7 @@ PredictionMemberConfig load_prediction_member_config(io::ConfigReader& cfg) {
 PredictionSummaryConfig load_prediction_summary_config(io::ConfigReader& cfg) {
   PredictionSummaryConfig out;
   out.backend = read_backend(cfg);
-  PredictionSummary::Params& p = out.params;
-  p.expected_members = static_cast<int>(cfg.get_in("members", p.expected_members, 1, 1000));
-  p.horizon = static_cast<int>(cfg.get_in("horizon", p.horizon, 1, 100));
-  p.deadline_s = cfg.get_positive("deadline_s", p.deadline_s);
+  PredictionSummary::Params::table().read(cfg, out.params);
   cfg.finish();
   return out;
 }
@@ -115,18 +110,10 @@ PlanningServiceConfig load_planning_config(io::ConfigReader& cfg) {
   p.gains = read_gains(cfg);
   p.s_T = p.gains.s_T;
   p.tau_max = p.gains.tau_max;
-  out.deadline_s = cfg.get_positive("deadline_s", out.deadline_s);
-  p.saturation = cfg.get_choice("saturation", p.saturation, p.kSaturationValues);
-  p.blind_policy = cfg.get_choice("blind_policy", p.blind_policy, p.kBlindPolicyValues);
-  p.max_blind_steps = static_cast<int>(cfg.get_in("max_blind_steps", p.max_blind_steps, 0, 10000));
-  p.stall_steps = static_cast<int>(cfg.get_in("stall_steps", p.stall_steps, 0, 10000));
-  p.retreat_steps = static_cast<int>(cfg.get_in("retreat_steps", p.retreat_steps, 1, 10000));
-  p.retreat_drive = cfg.get_in("retreat_drive", p.retreat_drive, 0, 1e6);
-  p.max_retreats = static_cast<int>(cfg.get_in("max_retreats", p.max_retreats, 0, 10000));
-  p.retreat_along = cfg.get_choice("retreat_along", p.retreat_along, p.kRetreatAlongValues);
-  p.boundary_attraction =
-      cfg.get_choice("boundary_attraction", p.boundary_attraction, p.kBoundaryAttractionValues);
-  p.boundary_band_um = cfg.get_in("boundary_band_um", p.boundary_band_um, 0, 1e6);
+  static const io::Spec<double> kDeadline{"deadline_s", io::positive(), "s",
+                                          "wait for pfc/prediction of the same step at most this long"};
+  out.deadline_s = io::read(cfg, kDeadline, out.deadline_s);
+  PlanningTeacher::Params::table().read(cfg, p);
   cfg.finish();
   return out;
 }

@@ -17,29 +17,31 @@ VisualCortexTeacher::VisualCortexTeacher(const Calibration& calibration, const P
   set_params(params);
 }
 
+const io::Table<VisualCortexTeacher::Params>& VisualCortexTeacher::Params::table() {
+  using P = Params;
+  static const io::Table<P> t{
+      "VisualCortexTeacher::Params",
+      {{&P::identity_max_mismatch_um, {"identity_max_mismatch_um", io::positive(), "µm",
+                                       "cross-view identity tolerance"}},
+       // The extractor checks it again (vision::FeatureExtractor): its own declaration.
+       {[](P& p) -> double& { return p.extractor.smooth_sigma_px; },
+        {"smooth_sigma_px", io::in(0, 10), "px", "FeatureExtractor pre-smoothing"}},
+       {&P::hidden_motion, {"hidden_motion", P::kHiddenMotionValues,
+                            "how a view it cannot see moves"}},
+       {&P::gate_px, {"gate_px", io::in(0, 1000), "px", "innovation gate (0: off)"}},
+       {&P::gate_growth_px, {"gate_growth_px", io::in(0, 1000), "px",
+                             "the gate's growth per unseen step"}},
+       {io::check_only, &P::max_extrapolation_steps,
+        {"max_extrapolation_steps", io::in(0, 1000), "", "velocity extrapolation before a hold"}},
+       {io::check_only, &P::min_line_sin,
+        {"min_line_sin", io::in(0, 1), "", "axis line steep enough to fix u"}},
+       {io::check_only, &P::held_agreement_px,
+        {"held_agreement_px", io::non_negative(), "px", "seen vs placed end face (0: unchecked)"}}}};
+  return t;
+}
+
 void VisualCortexTeacher::set_params(const Params& params) {
-  if (params.max_extrapolation_steps < 0 || params.max_extrapolation_steps > 1000)
-    throw std::invalid_argument(
-        "VisualCortexTeacher::Params.max_extrapolation_steps must be in [0, 1000], got " +
-        std::to_string(params.max_extrapolation_steps));
-  if (!(params.gate_px >= 0) || !(params.gate_growth_px >= 0) ||
-      !std::isfinite(params.gate_px + params.gate_growth_px))
-    throw std::invalid_argument("VisualCortexTeacher::Params.gate_px and gate_growth_px must be "
-                                "finite and >= 0, got " + std::to_string(params.gate_px) + ", " +
-                                std::to_string(params.gate_growth_px));
-  if (!(params.held_agreement_px >= 0) || !std::isfinite(params.held_agreement_px))
-    throw std::invalid_argument(
-        "VisualCortexTeacher::Params.held_agreement_px must be finite and >= 0, got " +
-        std::to_string(params.held_agreement_px));
-  if (!(params.min_line_sin >= 0 && params.min_line_sin <= 1))
-    throw std::invalid_argument("VisualCortexTeacher::Params.min_line_sin must be in [0, 1], got " +
-                                std::to_string(params.min_line_sin));
-  detail::require_one_of("VisualCortexTeacher::Params.hidden_motion", params.hidden_motion,
-                         Params::kHiddenMotionValues);
-  if (!(params.identity_max_mismatch_um > 0))
-    throw std::invalid_argument(
-        "VisualCortexTeacher::Params.identity_max_mismatch_um must be > 0, got " +
-        std::to_string(params.identity_max_mismatch_um));
+  Params::table().check(params);
   std::array<vision::FeatureExtractor, 2> ex;
   for (int c = 0; c < 2; ++c) {
     vision::FeatureExtractor::Params p = params.extractor;

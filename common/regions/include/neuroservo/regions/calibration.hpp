@@ -12,6 +12,7 @@
 #include <string>
 
 #include <neuroservo/control/drive.hpp>
+#include <neuroservo/io/param.hpp>
 
 namespace neuroservo::regions {
 
@@ -26,9 +27,13 @@ struct Calibration {
   std::array<double, 2> v0_px{0.0, 0.0};  ///< principal-point row per camera [px], finite
   std::string source;  ///< provenance (free text), e.g. "simulator model (exact)"
 
-  /// Throws std::invalid_argument naming the field (J_u must be finite with rank 3: eqs. 9, 10
-  /// and 16 need its pseudo-inverse; each J_alpha finite, rank 1 allowed, see planning.hpp).
-  void validate() const;
+  /// Throws std::invalid_argument (io::ParamError) naming the field: each against table(), then
+  /// J_u's v rows must depend on z. (J_u must be finite with rank 3: eqs. 9, 10 and 16 need its
+  /// pseudo-inverse; each J_alpha finite, rank 1 allowed, see planning.hpp.)
+  void validate(const std::string& owner = "Calibration") const;
+  /// J_u, J_alpha_a, J_alpha_b, radius_um, length_um, v0_px declared once: validate and the
+  /// calibration file's reader use them.
+  static const io::Table<Calibration>& table();
   /// Px per µm of camera i (0 or 1), from the rows of J_u: |∂(u_i, v_i)/∂p| / √2 is not exact for
   /// an oblique view, so this takes |∂v_i/∂z| (both cameras look horizontally: v measures height).
   double px_per_um(int camera) const;
@@ -36,10 +41,12 @@ struct Calibration {
   control::ImageJacobians jacobians(int object) const;
 };
 
-/// Parses a calibration YAML document. Keys (all required except source):
+/// Reads a calibration file through io::ConfigReader. Keys (all required except source):
 ///   J_u: 4 rows of 3; J_alpha_a, J_alpha_b: 2 rows of 2; radius_um: [a, b]; length_um: [a, b];
 ///   v0_px: [cam1, cam2]; source: text.
-/// Throws std::invalid_argument "<origin>: <key>: <what is wrong>".
+/// Throws io::ConfigError "<origin>: key '<key>' <what is wrong>" (unknown keys too).
+Calibration parse_calibration(io::ConfigReader& cfg);
+/// The same from YAML text; `origin` names the file in messages.
 Calibration parse_calibration(const std::string& yaml_text, const std::string& origin = "<string>");
 /// Reads a file (std::runtime_error if unreadable, else as parse_calibration).
 Calibration load_calibration(const std::string& path);

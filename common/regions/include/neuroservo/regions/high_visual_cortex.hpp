@@ -26,6 +26,8 @@ class HighVisualCortexTeacher final : public HighVisualCortex {
     /// eq. 10 where the angles do not determine the axis).
     std::string direction = "exact";
     geometry::DistanceOptions distance;  ///< eq. 11 solver options (validated)
+    /// direction declared once: set_params and vh's config file use it.
+    static const io::Table<Params>& table();
   };
   /// Throws std::invalid_argument naming the bad parameter or calibration field.
   HighVisualCortexTeacher(const Calibration& calibration, const Params& params);

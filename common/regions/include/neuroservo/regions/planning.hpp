@@ -115,6 +115,9 @@ class PlanningTeacher final : public Planning {
     /// boundary_band_um finite and >= 0.
     std::string boundary_attraction = "tangential";
     double boundary_band_um = 100.0;
+    /// Every range and list of values above declared once: set_params, pfc_plan's config file
+    /// and neuroservo eval's options use it.
+    static const io::Table<Params>& table();
   };
   /// Throws std::invalid_argument naming the bad parameter.
   PlanningTeacher(const Calibration& calibration, const Params& params);

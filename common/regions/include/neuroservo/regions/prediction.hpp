@@ -14,6 +14,7 @@
 #include <vector>
 
 #include <neuroservo/regions/interfaces.hpp>
+#include <neuroservo/io/param.hpp>
 
 namespace neuroservo::regions {
 
@@ -27,14 +28,16 @@ namespace neuroservo::regions {
 class PredictionMemberTeacher final : public Predictor {
  public:
   struct Params {
-    int member = 0;   ///< index ≥ 0; selects the default variant (variant_of)
-    int horizon = 3;  ///< q ≥ 1
+    int member = 0;   ///< index; selects the default variant (variant_of)
+    int horizon = 3;  ///< q, the steps predicted
     /// Polynomial order: 0 constant, 1 constant velocity, 2 constant acceleration;
     /// −1 (default): from the member index.
     int order = -1;
     /// Steps used, in [1, 5] (m + 1 = 5 at most); 0 (default): from the member index. The fit
     /// uses min(order, available − 1) while fewer steps are known.
     int history = 0;
+    /// Every range above declared once: set_params and pfc_predict's config file use it.
+    static const io::Table<Params>& table();
   };
   /// The default variant of member index k: (order, history) cycles through
   /// (1, 5), (2, 5), (1, 3), (0, 5), (2, 4).
@@ -72,9 +75,11 @@ class PredictionSummary {
  public:
   using Clock = std::chrono::steady_clock;
   struct Params {
-    int expected_members = 3;  ///< ≥ 1
-    double deadline_s = 0.1;   ///< > 0, finite
-    int horizon = 3;           ///< q ≥ 1; members with another horizon are rejected
+    int expected_members = 3;  ///< ensemble size (the file's key: members)
+    double deadline_s = 0.1;   ///< from the first member of a step [s]
+    int horizon = 3;           ///< q; members with another horizon are rejected
+    /// Every range above declared once: set_params and pfc_summary's config file use it.
+    static const io::Table<Params>& table();
   };
   /// Throws std::invalid_argument naming the bad parameter.
   PredictionSummary();  ///< default Params

@@ -11,7 +11,7 @@
 #include <vector>
 
 #include <neuroservo/control/gains.hpp>
-#include <neuroservo/io/config.hpp>
+#include <neuroservo/io/param.hpp>
 #include <neuroservo/regions/calibration.hpp>
 #include <neuroservo/regions/high_visual_cortex.hpp>
 #include <neuroservo/regions/planning.hpp>
@@ -40,8 +40,9 @@ BackendChoice read_backend(io::ConfigReader& cfg);
 /// A path key: absolute as given, relative to the config file's folder otherwise (so a deploy
 /// folder can be moved as a whole). `fallback`, used when the key is absent, is a path of the
 /// neuroservo home's layout (io::resolve_data: the source tree of a build, share/neuroservo of an
-/// install, or $NEUROSERVO_HOME).
-std::string read_path(io::ConfigReader& cfg, const std::string& key, const std::string& fallback);
+/// install, or $NEUROSERVO_HOME). `spec` documents the key.
+std::string read_path(io::ConfigReader& cfg, const io::Spec<std::string>& spec,
+                      const std::string& fallback);
 
 /// `calibration: FILE` (default: deploy/config/calibration.yaml of the neuroservo home); errors of
 /// the file become io::ConfigError naming the key (and, for the default, the home).
@@ -49,15 +50,12 @@ Calibration read_calibration(io::ConfigReader& cfg);
 /// `gains: FILE` (default: config/control/gains.yaml of the neuroservo home).
 control::ControlGains read_gains(io::ConfigReader& cfg);
 
-/// neuroservo-v1's file. Keys (all optional):
-///   backend: teacher
-///   calibration: FILE            relative to the file (default deploy/config/calibration.yaml)
-///   identity_max_mismatch_um: 50 cross-view identity tolerance [µm] > 0
-///   smooth_sigma_px: 1.0         FeatureExtractor pre-smoothing, in [0, 10]
-///   hidden_motion: other_view    how a view it cannot see moves: other_view | velocity
-///   gate_px: 15                  innovation gate (0: off), in [0, 1000] binned px
-///   gate_growth_px: 3            its growth per unseen step, in [0, 1000]
-/// (VisualCortexTeacher::Params says what each does.)
+// Each file's region keys are its Params' config keys, read with Params::table(): the table gives
+// each key's range, unit and doc (io::format_docs(table().docs()) prints them).
+
+/// neuroservo-v1's file. Keys (all optional): backend, calibration (relative to the file, default
+/// deploy/config/calibration.yaml), and VisualCortexTeacher::Params::table()'s:
+/// identity_max_mismatch_um, smooth_sigma_px, hidden_motion, gate_px, gate_growth_px.
 struct VisualCortexServiceConfig {
   BackendChoice backend;
   Calibration calibration;
@@ -65,10 +63,8 @@ struct VisualCortexServiceConfig {
 };
 VisualCortexServiceConfig load_visual_cortex_config(io::ConfigReader& cfg);
 
-/// neuroservo-vh's file. Keys (all optional):
-///   backend: teacher
-///   calibration: FILE    relative to the file (default deploy/config/calibration.yaml)
-///   direction: exact     axis from the image angles: exact | eq10 (high_visual_cortex.hpp)
+/// neuroservo-vh's file. Keys (all optional): backend, calibration, and
+/// HighVisualCortexTeacher::Params::table()'s: direction.
 struct HighVisualCortexServiceConfig {
   BackendChoice backend;
   Calibration calibration;
@@ -76,46 +72,29 @@ struct HighVisualCortexServiceConfig {
 };
 HighVisualCortexServiceConfig load_high_visual_cortex_config(io::ConfigReader& cfg);
 
-/// neuroservo-pfc_predict's file (one process per member). Keys (all optional):
-///   backend: teacher
-///   member: 0        member index (the service's --member option overrides it)
-///   horizon: 3       q, in [1, 100]
-///   order: -1        0 constant, 1 constant velocity, 2 constant acceleration; -1 from member
-///   history: 0       steps used, 1..5; 0 from member
+/// neuroservo-pfc_predict's file (one process per member). Keys (all optional): backend, and
+/// PredictionMemberTeacher::Params::table()'s: member (the service's --member option overrides
+/// it), horizon, order, history.
 struct PredictionMemberConfig {
   BackendChoice backend;
   PredictionMemberTeacher::Params params;
 };
 PredictionMemberConfig load_prediction_member_config(io::ConfigReader& cfg);
 
-/// neuroservo-pfc_summary's file. Keys (all optional):
-///   backend: teacher
-///   members: 3        expected ensemble size, in [1, 1000]
-///   horizon: 3        q, in [1, 100]
-///   deadline_s: 0.1   from the first member of a step; keep it below pfc_plan's deadline
+/// neuroservo-pfc_summary's file. Keys (all optional): backend, and
+/// PredictionSummary::Params::table()'s: members, horizon, deadline_s (keep it below pfc_plan's).
 struct PredictionSummaryConfig {
   BackendChoice backend;
   PredictionSummary::Params params;
 };
 PredictionSummaryConfig load_prediction_summary_config(io::ConfigReader& cfg);
 
-/// neuroservo-pfc_plan's file. Keys (all optional):
-///   backend: teacher
-///   calibration: FILE      relative to the file (default deploy/config/calibration.yaml)
-///   gains: FILE            relative to the file (default config/control/gains.yaml); its s_T and
-///                          tau_max hold until task/goal replaces them
-///   deadline_s: 0.2        wait for pfc/prediction of the same step at most this long (service)
-///   saturation: priority   eq. 19 bound: priority | attraction_first | joint
-///   blind_policy: observed attraction of an object a camera does not see: observed | suspend
-///   max_blind_steps: 10    no attraction for an object whose views stay unreliable longer
-///   stall_steps: 10        retreat when an object is seen by no camera longer (0: never)
-///   retreat_steps: 10      steps a retreat lasts, >= 1
-///   retreat_drive: 500     drive of each object while retreating, in [0, 1e6]
-///   max_retreats: 6        retreats in a row before both objects are seen again
-///   retreat_along: s       retreat direction: s | both_views
-///   boundary_attraction: tangential  attraction near the other object: tangential | full
-///   boundary_band_um: 100  ... within s_T + this of a predicted distance, in [0, 1e6]
-/// (PlanningTeacher::Params says what each does.)
+/// neuroservo-pfc_plan's file. Keys (all optional): backend, calibration, gains (relative to the
+/// file, default config/control/gains.yaml; its s_T and tau_max hold until task/goal replaces
+/// them), deadline_s (wait for pfc/prediction of the same step at most this long, > 0; the
+/// service's), and PlanningTeacher::Params::table()'s: saturation, blind_policy,
+/// max_blind_steps, stall_steps, retreat_steps, retreat_drive, max_retreats, retreat_along,
+/// boundary_attraction, boundary_band_um (PlanningTeacher::Params says what each does).
 struct PlanningServiceConfig {
   BackendChoice backend;
   Calibration calibration;

@@ -72,6 +72,8 @@ class VisualCortexTeacher final : public PrimaryVisualCortex {
     /// is used (held_conflict_use_held) or the view is unreliable.
     double held_agreement_px = 1.5;
     bool held_conflict_use_held = false;
+    /// Every range above declared once: set_params and v1's config file use it.
+    static const io::Table<Params>& table();
   };
 
   /// Throws std::invalid_argument naming the bad parameter (also for a bad calibration).

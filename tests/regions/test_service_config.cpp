@@ -1,0 +1,129 @@
+// The teacher services' files: each key read with its region Params' own declaration, so a bad
+// value names the file, the key and the same range the class's set_params enforces.
+#include <neuroservo/regions/service_config.hpp>
+
+#include <gtest/gtest.h>
+
+#include <functional>
+#include <string>
+
+using namespace neuroservo;
+
+namespace {
+
+const std::string kCalibration =
+    std::string(NEUROSERVO_SOURCE_DIR) + "/deploy/config/calibration.yaml";
+const std::string kGains = std::string(NEUROSERVO_SOURCE_DIR) + "/config/control/gains.yaml";
+
+std::string error_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const io::ConfigError& e) {
+    return e.what();
+  } catch (const std::invalid_argument& e) {
+    return std::string("invalid_argument: ") + e.what();
+  }
+  return "";
+}
+
+template <class F>
+auto load(F loader, const std::string& yaml, const std::string& file) {
+  auto cfg = io::ConfigReader::from_string(yaml, file);
+  return loader(cfg);
+}
+
+std::string set_params_error(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const io::ParamError& e) {
+    return e.problem();
+  }
+  return "";
+}
+
+}  // namespace
+
+TEST(ServiceConfig, V1BadValueAndUnknownKey) {
+  const std::string cal = "calibration: " + kCalibration + "\n";
+  const auto ok = load(regions::load_visual_cortex_config, cal + "gate_px: 8\n", "v1.yaml");
+  EXPECT_EQ(ok.params.gate_px, 8.0);
+  EXPECT_EQ(error_of([&] { load(regions::load_visual_cortex_config, cal + "gate_px: 2000\n", "v1.yaml"); }),
+            "v1.yaml: key 'gate_px' must be in [0, 1000], got 2000");
+  EXPECT_EQ(error_of([&] { load(regions::load_visual_cortex_config, cal + "hidden_motion: frozen\n", "v1.yaml"); }),
+            "v1.yaml: key 'hidden_motion' must be one of [other_view, velocity], got 'frozen'");
+  EXPECT_NE(error_of([&] { load(regions::load_visual_cortex_config, cal + "gate: 3\n", "v1.yaml"); })
+                .find("v1.yaml: unknown key(s) 'gate'; allowed keys: backend, calibration, "
+                      "identity_max_mismatch_um"),
+            std::string::npos);
+  // min_line_sin is checked by the class but is no key of the file.
+  EXPECT_NE(error_of([&] { load(regions::load_visual_cortex_config, cal + "min_line_sin: 0.5\n", "v1.yaml"); })
+                .find("unknown key(s) 'min_line_sin'"),
+            std::string::npos);
+  // The class refuses what the file refuses, with the same range.
+  regions::VisualCortexTeacher::Params p;
+  p.gate_px = 2000;
+  EXPECT_EQ(set_params_error([&] { regions::VisualCortexTeacher::Params::table().check(p); }),
+            "must be in [0, 1000], got 2000");
+  const auto cal_obj = regions::load_calibration(kCalibration);
+  EXPECT_THROW(regions::VisualCortexTeacher(cal_obj, p), io::ParamError);
+}
+
+TEST(ServiceConfig, VhBadValueAndUnknownKey) {
+  const std::string cal = "calibration: " + kCalibration + "\n";
+  EXPECT_EQ(error_of([&] { load(regions::load_high_visual_cortex_config, cal + "direction: guess\n", "vh.yaml"); }),
+            "vh.yaml: key 'direction' must be one of [eq10, exact], got 'guess'");
+  EXPECT_NE(error_of([&] { load(regions::load_high_visual_cortex_config, cal + "directions: exact\n", "vh.yaml"); })
+                .find("unknown key(s) 'directions'"),
+            std::string::npos);
+}
+
+TEST(ServiceConfig, PfcPredictAndSummaryBadValuesAndUnknownKeys) {
+  EXPECT_EQ(error_of([] { load(regions::load_prediction_member_config, "horizon: 101\n", "pfc_predict.yaml"); }),
+            "pfc_predict.yaml: key 'horizon' must be in [1, 100], got 101");
+  EXPECT_EQ(error_of([] { load(regions::load_prediction_member_config, "order: 1.5\n", "pfc_predict.yaml"); }),
+            "pfc_predict.yaml: key 'order' must be an integer, got '1.5'");
+  EXPECT_NE(error_of([] { load(regions::load_prediction_member_config, "horizn: 3\n", "pfc_predict.yaml"); })
+                .find("unknown key(s) 'horizn'"),
+            std::string::npos);
+  EXPECT_EQ(error_of([] { load(regions::load_prediction_summary_config, "members: 0\n", "pfc_summary.yaml"); }),
+            "pfc_summary.yaml: key 'members' must be in [1, 1000], got 0");
+  EXPECT_EQ(error_of([] { load(regions::load_prediction_summary_config, "deadline_s: 0\n", "pfc_summary.yaml"); }),
+            "pfc_summary.yaml: key 'deadline_s' must be > 0 and finite, got 0");
+  EXPECT_NE(error_of([] { load(regions::load_prediction_summary_config, "member: 3\n", "pfc_summary.yaml"); })
+                .find("unknown key(s) 'member'"),
+            std::string::npos);
+  regions::PredictionSummary::Params s;
+  s.expected_members = 0;
+  EXPECT_EQ(set_params_error([&] { regions::PredictionSummary{s}; }), "must be in [1, 1000], got 0");
+  const auto m = load(regions::load_prediction_member_config, "member: 2\nhistory: 4\n", "pfc_predict.yaml");
+  EXPECT_EQ(m.params.member, 2);
+  EXPECT_EQ(m.params.history, 4);
+}
+
+TEST(ServiceConfig, PfcPlanBadValueAndUnknownKey) {
+  const std::string files = "calibration: " + kCalibration + "\ngains: " + kGains + "\n";
+  const auto ok = load(regions::load_planning_config, files + "stall_steps: 0\ndeadline_s: 0.3\n", "pfc_plan.yaml");
+  EXPECT_EQ(ok.params.stall_steps, 0);
+  EXPECT_EQ(ok.deadline_s, 0.3);
+  EXPECT_EQ(error_of([&] { load(regions::load_planning_config, files + "retreat_steps: 0\n", "pfc_plan.yaml"); }),
+            "pfc_plan.yaml: key 'retreat_steps' must be in [1, 10000], got 0");
+  EXPECT_EQ(error_of([&] { load(regions::load_planning_config, files + "saturation: clip\n", "pfc_plan.yaml"); }),
+            "pfc_plan.yaml: key 'saturation' must be one of [priority, attraction_first, joint], got 'clip'");
+  EXPECT_EQ(error_of([&] { load(regions::load_planning_config, files + "backend: spiking\n", "pfc_plan.yaml"); }),
+            "pfc_plan.yaml: key 'backend' must be one of [teacher, snn], got 'spiking'");
+  EXPECT_NE(error_of([&] { load(regions::load_planning_config, files + "stall_step: 3\n", "pfc_plan.yaml"); })
+                .find("unknown key(s) 'stall_step'"),
+            std::string::npos);
+  // An error of the gains file names both files and the gains file's key.
+  const auto bad_gains = error_of([&] {
+    load(regions::load_planning_config, "calibration: " + kCalibration + "\ngains: /nonexistent.yaml\n",
+         "pfc_plan.yaml");
+  });
+  EXPECT_NE(bad_gains.find("pfc_plan.yaml: key 'gains'"), std::string::npos) << bad_gains;
+  // One declaration: the file's range is the one PlanningTeacher::set_params enforces.
+  const auto& spec = regions::PlanningTeacher::Params::table().spec<int>("retreat_steps");
+  regions::PlanningTeacher::Params p = ok.params;
+  p.retreat_steps = 0;
+  EXPECT_EQ(set_params_error([&] { regions::PlanningTeacher(ok.calibration, p); }),
+            spec.range.violation(0, true));
+}
