@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <set>
+
 #include "neuroservo/snn/network.hpp"
 #include "snn_test_util.hpp"
 
@@ -10,7 +12,7 @@ namespace {
 std::string error_of(const std::string& yaml) {
   try {
     desc_from_yaml(yaml);
-  } catch (const std::invalid_argument& e) {
+  } catch (const neuroservo::io::ConfigError& e) {
     return e.what();
   }
   return "";
@@ -31,10 +33,77 @@ std::string one_neuron(double w) {
 }
 }  // namespace
 
+/// Key paths of a YAML document that hold values (lists of maps descended; a plain value in a
+/// list belongs to the list's key).
+static void leaf_keys(const YAML::Node& n, const std::string& path, std::set<std::string>& out) {
+  if (n.IsMap()) {
+    for (const auto& kv : n)
+      leaf_keys(kv.second, neuroservo::io::join_key(path, kv.first.as<std::string>()), out);
+  } else if (n.IsSequence()) {
+    bool plain = n.size() == 0;
+    for (std::size_t i = 0; i < n.size(); ++i) {
+      if (n[i].IsMap()) leaf_keys(n[i], path + neuroservo::io::index_suffix(i), out);
+      else plain = true;
+    }
+    if (plain) out.insert(path);
+  } else {
+    out.insert(path);
+  }
+}
+
+TEST(SnnDescription, ShippedPresetsLoadAndUnknownKeysAreRejected) {
+  for (const char* name : {"cerebellum_compact", "cerebellum_paper", "pfc_predict_compact",
+                           "pfc_predict_paper"}) {
+    const std::string path = presets_dir() + "/" + name + ".yaml";
+    EXPECT_NO_THROW(load_description(path)) << path;
+    // Every key of the preset is declared with a doc.
+    auto cfg = neuroservo::io::ConfigReader::from_file(path);
+    parse_description(cfg);
+    std::set<std::string> keys;
+    leaf_keys(cfg.node(), "", keys);
+    for (const auto& k : keys) {
+      const auto it = cfg.documented().find(k);
+      ASSERT_NE(it, cfg.documented().end()) << path << ": key '" << k << "' is not declared";
+      EXPECT_FALSE(it->second.doc.empty()) << path << ": " << k;
+    }
+  }
+  const auto e = error_of("input: {size: 2}\nlayers: [{name: a, size: 2}]\n"
+                          "output: {layer: a, coding: [{lo: 0, hi: 1, neurons: 2}]}\nlayer: x\n");
+  EXPECT_NE(e.find("unknown key(s) 'layer'; allowed keys: name, module, preset, T, seed"),
+            std::string::npos)
+      << e;
+  EXPECT_NE(error_of("input: {size: 2}\nlayers: [{name: a, size: 2, from: [{layer: input, sine: free}]}]\n"
+                     "output: {layer: a, coding: [{lo: 0, hi: 1, neurons: 2}]}")
+                .find("unknown key(s) 'layers[0].from[0].sine'"),
+            std::string::npos);
+}
+
+// One declaration, two users: a layer's LIF keys are read with LifParams::table(), the range
+// LifParams::validate (which Network applies) enforces.
+TEST(SnnDescription, LifRangesAreTheClassChecks) {
+  const auto& k_r = LifParams::table().spec<Scalar>("k_r");
+  EXPECT_NE(error_of("input: {size: 2}\ndefaults: {k_r: 1}\nlayers: [{name: a, size: 2}]\n"
+                     "output: {layer: a, coding: [{lo: 0, hi: 1, neurons: 2}]}")
+                .find("key 'defaults.k_r' " + k_r.range.violation(1)),
+            std::string::npos);
+  LifParams p;
+  p.k_r = 1;
+  try {
+    p.validate("layer 'a'");
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_EQ(std::string(e.what()), "layer 'a': k_r " + k_r.range.violation(1));
+  }
+  EXPECT_NE(error_of("input: {size: 2}\nlayers: [{name: a, size: 2, surrogate: gauss}]\n"
+                     "output: {layer: a, coding: [{lo: 0, hi: 1, neurons: 2}]}")
+                .find("key 'layers[0].surrogate' must be one of [rectangular, sigmoid], got 'gauss'"),
+            std::string::npos);
+}
+
 TEST(SnnDescription, ErrorsNameTheProblem) {
   EXPECT_NE(error_of("input: {size: 2}\nlayers: [{name: a, type: dense, size: 2, sise: 3}]\n"
                      "output: {layer: a, coding: [{lo: 0, hi: 1, neurons: 2}]}")
-                .find("unknown field 'sise'"),
+                .find("unknown key(s) 'layers[0].sise'"),
             std::string::npos);
   EXPECT_NE(error_of("input: {size: 2}\nlayers: [{name: a, type: dense, size: 2, from: b}]\n"
                      "output: {layer: a, coding: [{lo: 0, hi: 1, neurons: 2}]}")
@@ -42,15 +111,15 @@ TEST(SnnDescription, ErrorsNameTheProblem) {
             std::string::npos);
   EXPECT_NE(error_of("input: {size: 2}\nlayers: [{name: a, type: dense, size: 2}]\n"
                      "output: {layer: a, coding: [{lo: 0, hi: 1, neurons: 3}]}")
-                .find("coding uses 3 neurons but layer 'a' has 2"),
+                .find("key 'output.coding' uses 3 neurons but layer 'a' has 2"),
             std::string::npos);
   EXPECT_NE(error_of("input: {size: 2}\nlayers: [{name: a, type: densse, size: 2}]\n"
                      "output: {layer: a, coding: [{lo: 0, hi: 1, neurons: 2}]}")
-                .find("is not one of dense, conv2d, avgpool2d, lsm, gate"),
+                .find("key 'layers[0].type' must be one of [dense, conv2d, avgpool2d, lsm, gate], got 'densse'"),
             std::string::npos);
   EXPECT_NE(error_of("input: {size: 2}\nlayers: [{name: a, type: dense, size: 2, k_r: 1.5}]\n"
                      "output: {layer: a, coding: [{lo: 0, hi: 1, neurons: 2}]}")
-                .find("layers[0] 'a': k_r = 1.5"),
+                .find("key 'layers[0].k_r' must be in [0, 1), got 1.5"),
             std::string::npos);
   EXPECT_NE(error_of("input: {size: 2}\nlayers:\n - {name: a, type: dense, size: 2}\n"
                      " - {name: g, type: gate, size: 1, from: input, inhibits: [a]}\n"
@@ -65,7 +134,7 @@ TEST(SnnDescription, ErrorsNameTheProblem) {
   EXPECT_NE(error_of("input: {size: 2}\nlayers: [{name: a, type: dense, size: 2, "
                      "from: [{layer: input, sign: positive}]}]\n"
                      "output: {layer: a, coding: [{lo: 0, hi: 1, neurons: 2}]}")
-                .find("not one of free, excitatory, inhibitory"),
+                .find("key 'layers[0].from[0].sign' must be one of [free, excitatory, inhibitory]"),
             std::string::npos);
 }
 

@@ -11,21 +11,36 @@ Scalar Surrogate::derivative(Scalar x) const {
   return slope * s * (1.0f - s);
 }
 
+const io::Table<LifParams>& LifParams::table() {
+  using P = LifParams;
+  static const io::Table<P> t{
+      "LifParams",
+      {{&P::k_r, {"k_r", io::in(0, 1, false, true), "", "leak factor (eq. 2)"}},
+       {&P::v_th, {"v_th", io::positive(), "", "firing threshold"}},
+       {[](P& p) -> SurrogateKind& { return p.surrogate.kind; },
+        {"surrogate", {"rectangular", "sigmoid"}, "surrogate derivative of the spike for STBP"}},
+       {[](P& p) -> Scalar& { return p.surrogate.width; },
+        {"surrogate_width", io::positive(), "", "a of the rectangular window"}},
+       {[](P& p) -> Scalar& { return p.surrogate.slope; },
+        {"surrogate_slope", io::positive(), "", "slope of the sigmoid"}}}};
+  return t;
+}
+
 SurrogateKind Surrogate::parse_kind(const std::string& name) {
-  if (name == "rectangular") return SurrogateKind::rectangular;
-  if (name == "sigmoid") return SurrogateKind::sigmoid;
-  throw std::invalid_argument("surrogate: '" + name + "' is not one of rectangular, sigmoid");
+  const auto& names = LifParams::table().spec<SurrogateKind>("surrogate").choices;
+  for (std::size_t i = 0; i < names.size(); ++i)
+    if (names[i] == name) return static_cast<SurrogateKind>(i);
+  std::string list;
+  for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
+  throw std::invalid_argument("surrogate: '" + name + "' is not one of " + list);
 }
 
 void LifParams::validate(const std::string& where) const {
-  if (!(k_r >= 0 && k_r < 1))
-    throw std::invalid_argument(where + ": k_r = " + std::to_string(k_r) + " must be in [0, 1)");
-  if (!(v_th > 0))
-    throw std::invalid_argument(where + ": v_th = " + std::to_string(v_th) + " must be > 0");
-  if (!(surrogate.width > 0))
-    throw std::invalid_argument(where + ": surrogate_width must be > 0");
-  if (!(surrogate.slope > 0))
-    throw std::invalid_argument(where + ": surrogate_slope must be > 0");
+  try {
+    table().check(*this, "");
+  } catch (const io::ParamError& e) {
+    throw std::invalid_argument(where + ": " + e.key() + " " + e.problem());
+  }
 }
 
 PopulationCoder::PopulationCoder(double lo, double hi, int neurons, int steps)

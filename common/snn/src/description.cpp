@@ -3,6 +3,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <fstream>
+#include <iomanip>
 #include <set>
 #include <sstream>
 #include <stdexcept>
@@ -27,67 +28,96 @@ const char* to_string(LayerType t) {
   return "?";
 }
 
+const io::Table<CodingDesc>& CodingDesc::table() {
+  using C = CodingDesc;
+  static const io::Table<C> t{
+      "CodingDesc",
+      {{&C::name, {"name", "value name (default v<index>)"}},
+       {&C::lo, {"lo", io::finite(), "", "lower end of the coded range"}},
+       {&C::hi, {"hi", io::finite(), "", "upper end of the coded range, > lo"}},
+       {&C::neurons, {"neurons", io::at_least(1), "", "neurons coding the value"}}}};
+  return t;
+}
+
+const io::Table<ConnectionDesc>& ConnectionDesc::table() {
+  using C = ConnectionDesc;
+  static const io::Table<C> t{
+      "ConnectionDesc",
+      {{&C::from, {"layer", "source: the input or an earlier layer"}},
+       {&C::sign, {"sign", {"free", "excitatory", "inhibitory"},
+                   "sign constraint: W = +|theta| (excitatory) or -|theta| (inhibitory)"}},
+       {&C::trainable, {"trainable", "the weights learn"}},
+       {&C::constant, {"constant", io::finite(), "", "every weight starts at this (not random)"}},
+       {&C::init_gain, {"init_gain", io::finite(), "",
+                        "random init: uniform, variance gain^2 / fan_in"}}}};
+  return t;
+}
+
 namespace {
 
-[[noreturn]] void fail(const std::string& where, const std::string& what) {
-  throw std::invalid_argument("network description: " + where + ": " + what);
-}
+// The description's other keys, each declared once (range, doc); a layer's LIF keys are
+// LifParams::table()'s.
+const io::Spec<std::string> kName{"name", "network name"};
+const io::Spec<std::string> kModule{"module", "the brain module it serves (default: name)"};
+const io::Spec<std::string> kPreset{"preset", "compact | paper | custom"};
+const io::Spec<int> kSteps{"T", io::at_least(1), "steps", "time steps per window"};
+const io::Spec<std::uint64_t> kSeed{"seed", io::non_negative(), "", "weight-initialisation seed"};
+const io::Spec<double> kInitGain{"init_gain", io::finite(), "",
+                                 "random init: uniform, variance gain^2 / fan_in"};
+const io::Spec<int> kSize{"size", io::at_least(1), "neurons", "population size"};
+const io::Spec<std::vector<int>> kShape{
+    "shape", io::at_least(1), "", "input image shape [C, H, W]",
+    {"have 3 entries [C, H, W]", [](const std::vector<int>& v) { return v.size() == 3; }}};
+const io::Spec<std::string> kLayerName{"name", "layer name, unique (required)"};
+const io::Spec<std::string> kType{"type", {"dense", "conv2d", "avgpool2d", "lsm", "gate"},
+                                  "layer type"};
+const io::Spec<bool> kBias{"bias", "the layer has a bias (default: true except lsm)"};
+const io::Spec<double> kBiasInit{"bias_init", io::finite(), "", "initial bias"};
+const io::Spec<std::vector<int>> kSlice{
+    "slice", io::finite(), "", "source neurons [begin, end)",
+    {"be [begin, end)", [](const std::vector<int>& v) { return v.size() == 2; }}};
+const io::Spec<std::vector<std::string>> kInhibits{"inhibits", "gate: the later layers it silences"};
+const io::Spec<double> kStrength{"strength", io::positive(), "", "gate: inhibition strength"};
+const io::Spec<int> kChannels{"channels", io::at_least(1), "", "conv2d: output channels"};
+const io::Spec<int> kKernel{"kernel", io::at_least(1), "px", "conv2d / avgpool2d: kernel size"};
+const io::Spec<int> kStride{"stride", io::at_least(1), "px",
+                            "conv2d (default 1) / avgpool2d (default kernel): stride"};
+const io::Spec<int> kPadding{"padding", io::non_negative(), "px", "conv2d: zero padding"};
+const io::Spec<std::vector<int>> kGrid{
+    "grid", io::at_least(1), "", "lsm: reservoir grid [X, Y, Z]",
+    {"have 3 entries [X, Y, Z]", [](const std::vector<int>& v) { return v.size() == 3; }}};
+const io::Spec<double> kLambda{"lambda", io::positive(), "grid units", "lsm: connection length scale"};
+const io::Spec<double> kInhibitoryFraction{"inhibitory_fraction", io::in(0, 1), "",
+                                           "lsm: fraction of inhibitory neurons"};
+const io::Spec<double> kRecurrentGain{"recurrent_gain", io::finite(), "", "lsm: recurrent weight scale"};
+const io::Spec<double> kInputGain{"input_gain", io::finite(), "", "lsm: input weight scale"};
+const io::Spec<std::string> kOutputLayer{"layer", "output layer (default: the last)"};
+const io::Spec<std::string> kFrom{"from",
+                                  "sources: a layer name, or a list of names and {layer, slice, "
+                                  "sign, trainable, constant, init_gain} maps"};
 
-void check_keys(const json& j, const std::string& where, const std::set<std::string>& allowed) {
-  if (!j.is_object()) fail(where, "must be a mapping");
-  for (auto it = j.begin(); it != j.end(); ++it)
-    if (!allowed.count(it.key())) {
-      std::string list;
-      for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
-      fail(where, "unknown field '" + it.key() + "' (allowed: " + list + ")");
-    }
-}
-
-template <class T>
-T get(const json& j, const char* key, T def, const std::string& where) {
-  if (!j.contains(key)) return def;
-  try {
-    return j.at(key).get<T>();
-  } catch (const json::exception&) {
-    fail(where, std::string("field '") + key + "' has the wrong type");
-  }
-}
-
-int positive(const json& j, const char* key, int def, const std::string& where) {
-  const int v = get<int>(j, key, def, where);
-  if (v < 1) fail(where, std::string(key) + " = " + std::to_string(v) + " must be >= 1");
-  return v;
-}
-
-std::vector<CodingDesc> parse_coding(const json& j, const std::string& where) {
-  std::vector<CodingDesc> out;
-  if (!j.is_array()) fail(where, "coding must be a list");
-  for (size_t i = 0; i < j.size(); ++i) {
-    const std::string w = where + ".coding[" + std::to_string(i) + "]";
-    check_keys(j[i], w, {"name", "lo", "hi", "neurons"});
-    CodingDesc c;
-    c.name = get<std::string>(j[i], "name", "v" + std::to_string(i), w);
-    c.lo = get<double>(j[i], "lo", 0, w);
-    c.hi = get<double>(j[i], "hi", 1, w);
-    c.neurons = positive(j[i], "neurons", 1, w);
-    if (!(c.hi > c.lo)) fail(w, "needs hi > lo");
-    out.push_back(c);
-  }
-  return out;
-}
-
-Sign parse_sign(const std::string& s, const std::string& where) {
-  if (s == "free") return Sign::free;
-  if (s == "excitatory") return Sign::excitatory;
-  if (s == "inhibitory") return Sign::inhibitory;
-  fail(where, "sign '" + s + "' is not one of free, excitatory, inhibitory");
-}
-
-LayerType parse_type(const std::string& s, const std::string& where) {
+LayerType type_of(const std::string& s) {
   for (LayerType t : {LayerType::dense, LayerType::conv2d, LayerType::avgpool2d, LayerType::lsm,
                       LayerType::gate})
     if (s == to_string(t)) return t;
-  fail(where, "type '" + s + "' is not one of dense, conv2d, avgpool2d, lsm, gate");
+  return LayerType::dense;  // unreachable: kType's choices are these names
+}
+
+std::vector<CodingDesc> parse_coding(io::ConfigReader& parent) {
+  std::vector<CodingDesc> out;
+  auto list = parent.list("coding");
+  for (std::size_t i = 0; i < list.size(); ++i) {
+    CodingDesc c;
+    c.name = std::string(1, 'v');
+    c.name += std::to_string(i);
+    CodingDesc::table().read(list[i], c);
+    if (!(c.hi > c.lo))
+      list[i].fail("hi", "must be > lo (" + io::format_number(c.lo) + "), got " +
+                             io::format_number(c.hi));
+    list[i].finish();
+    out.push_back(c);
+  }
+  return out;
 }
 
 json yaml_node_to_json(const YAML::Node& n) {
@@ -128,6 +158,33 @@ json yaml_node_to_json(const YAML::Node& n) {
   return nullptr;
 }
 
+/// The inverse of yaml_node_to_json, so a stored (JSON) description is read like a file.
+YAML::Node json_to_yaml(const json& j) {
+  switch (j.type()) {
+    case json::value_t::object: {
+      YAML::Node n(YAML::NodeType::Map);
+      for (auto it = j.begin(); it != j.end(); ++it) n[it.key()] = json_to_yaml(it.value());
+      return n;
+    }
+    case json::value_t::array: {
+      YAML::Node n(YAML::NodeType::Sequence);
+      for (const auto& e : j) n.push_back(json_to_yaml(e));
+      return n;
+    }
+    case json::value_t::string: return YAML::Node(j.get<std::string>());
+    case json::value_t::boolean: return YAML::Node(j.get<bool>() ? "true" : "false");
+    case json::value_t::number_integer: return YAML::Node(std::to_string(j.get<long long>()));
+    case json::value_t::number_unsigned:
+      return YAML::Node(std::to_string(j.get<unsigned long long>()));
+    case json::value_t::number_float: {
+      std::ostringstream os;
+      os << std::setprecision(17) << j.get<double>();
+      return YAML::Node(os.str());
+    }
+    default: return YAML::Node(YAML::NodeType::Null);
+  }
+}
+
 }  // namespace
 
 json yaml_to_json(const std::string& text) {
@@ -144,200 +201,165 @@ int NetworkDesc::index_of(const std::string& layer) const {
   throw std::invalid_argument("network description: no layer named '" + layer + "'");
 }
 
-NetworkDesc parse_description(const json& j) {
+NetworkDesc parse_description(io::ConfigReader& cfg) {
   NetworkDesc d;
-  d.source = j;
-  check_keys(j, "network", {"name", "module", "preset", "T", "seed", "input", "defaults", "layers",
-                            "output"});
-  d.name = get<std::string>(j, "name", "network", "network");
-  d.module = get<std::string>(j, "module", d.name, "network");
-  d.preset = get<std::string>(j, "preset", "custom", "network");
-  d.steps = positive(j, "T", 50, "network");
-  d.seed = get<std::uint64_t>(j, "seed", 1, "network");
+  d.name = io::read(cfg, kName, std::string("network"));
+  d.module = io::read(cfg, kModule, d.name);
+  d.preset = io::read(cfg, kPreset, std::string("custom"));
+  d.steps = io::read(cfg, kSteps, d.steps);
+  d.seed = io::read(cfg, kSeed, d.seed);
 
   LifParams defaults;
   double default_gain = 1.0;
-  if (j.contains("defaults")) {
-    const json& dj = j["defaults"];
-    check_keys(dj, "defaults", {"k_r", "v_th", "surrogate", "surrogate_width", "surrogate_slope",
-                                "init_gain"});
-    defaults.k_r = get<float>(dj, "k_r", defaults.k_r, "defaults");
-    defaults.v_th = get<float>(dj, "v_th", defaults.v_th, "defaults");
-    defaults.surrogate.kind =
-        Surrogate::parse_kind(get<std::string>(dj, "surrogate", "rectangular", "defaults"));
-    defaults.surrogate.width = get<float>(dj, "surrogate_width", 1.0f, "defaults");
-    defaults.surrogate.slope = get<float>(dj, "surrogate_slope", 4.0f, "defaults");
-    default_gain = get<double>(dj, "init_gain", 1.0, "defaults");
-    defaults.validate("defaults");
+  {
+    auto dc = cfg.section("defaults");
+    LifParams::table().read(dc, defaults);
+    default_gain = io::read(dc, kInitGain, default_gain);
+    dc.finish();
   }
 
-  if (!j.contains("input")) fail("network", "missing 'input'");
-  const json& ij = j["input"];
-  check_keys(ij, "input", {"size", "shape", "coding"});
+  auto ic = cfg.section("input", /*optional=*/false);
   LayerDesc in;
   in.name = "input";
   in.type = LayerType::input;
-  if (ij.contains("shape")) {
-    in.shape = get<std::vector<int>>(ij, "shape", {}, "input");
-    if (in.shape.size() != 3 || in.shape[0] < 1 || in.shape[1] < 1 || in.shape[2] < 1)
-      fail("input", "shape must be [C, H, W] with positive entries");
-  } else {
-    in.shape = {positive(ij, "size", 1, "input"), 1, 1};
-  }
-  if (ij.contains("coding")) {
-    d.input_coding = parse_coding(ij["coding"], "input");
+  const int size = io::read(ic, kSize, 1);
+  in.shape = io::read(ic, kShape, std::vector<int>{size, 1, 1});
+  if (ic.has("coding")) {
+    d.input_coding = parse_coding(ic);
     long n = 0;
     for (const auto& c : d.input_coding) n += c.neurons;
     if (n != in.neurons())
-      fail("input", "coding uses " + std::to_string(n) + " neurons but the input has " +
-                        std::to_string(in.neurons()));
+      ic.fail("coding", "uses " + std::to_string(n) + " neurons but the input has " +
+                            std::to_string(in.neurons()));
   }
+  ic.finish();
   d.input_shape = in.shape;
   d.layers.push_back(in);
 
-  if (!j.contains("layers") || !j["layers"].is_array() || j["layers"].empty())
-    fail("network", "'layers' must be a non-empty list");
+  auto layers = cfg.list("layers", /*optional=*/false);
+  if (layers.empty()) cfg.fail("layers", "must be a non-empty list");
   std::set<std::string> names{"input"};
-  for (size_t li = 0; li < j["layers"].size(); ++li) {
-    const json& lj = j["layers"][li];
-    std::string where = "layers[" + std::to_string(li) + "]";
+  for (auto& lc : layers) {
     LayerDesc L;
-    L.name = get<std::string>(lj, "name", "", where);
-    if (L.name.empty()) fail(where, "missing 'name'");
-    where += " '" + L.name + "'";
-    if (names.count(L.name)) fail(where, "duplicate layer name");
-    L.type = parse_type(get<std::string>(lj, "type", "dense", where), where);
-    std::set<std::string> keys{"name", "type", "from", "k_r", "v_th", "surrogate",
-                               "surrogate_width", "surrogate_slope", "bias", "bias_init",
-                               "init_gain"};
-    switch (L.type) {
-      case LayerType::dense: keys.insert("size"); break;
-      case LayerType::gate: keys.insert({"size", "inhibits", "strength"}); break;
-      case LayerType::conv2d: keys.insert({"channels", "kernel", "stride", "padding"}); break;
-      case LayerType::avgpool2d: keys = {"name", "type", "from", "kernel", "stride"}; break;
-      case LayerType::lsm:
-        keys.insert({"grid", "lambda", "inhibitory_fraction", "recurrent_gain", "input_gain",
-                     "seed"});
-        break;
-      default: break;
-    }
-    check_keys(lj, where, keys);
+    L.name = io::read(lc, kLayerName, std::string());
+    if (L.name.empty()) lc.fail("name", "is required");
+    if (names.count(L.name)) lc.fail("name", "'" + L.name + "' is a duplicate layer name");
+    L.type = type_of(io::read(lc, kType, std::string("dense")));
     L.lif = defaults;
-    L.lif.k_r = get<float>(lj, "k_r", defaults.k_r, where);
-    L.lif.v_th = get<float>(lj, "v_th", defaults.v_th, where);
-    if (lj.contains("surrogate"))
-      L.lif.surrogate.kind = Surrogate::parse_kind(get<std::string>(lj, "surrogate", "", where));
-    L.lif.surrogate.width = get<float>(lj, "surrogate_width", defaults.surrogate.width, where);
-    L.lif.surrogate.slope = get<float>(lj, "surrogate_slope", defaults.surrogate.slope, where);
-    L.lif.validate(where);
-    L.bias = get<bool>(lj, "bias", L.type != LayerType::lsm, where);
-    L.bias_init = get<double>(lj, "bias_init", 0.0, where);
-    const double gain = get<double>(lj, "init_gain", default_gain, where);
+    double gain = default_gain;
+    if (L.type != LayerType::avgpool2d) {  // pooling has no neurons of its own
+      LifParams::table().read(lc, L.lif);
+      L.bias = io::read(lc, kBias, L.type != LayerType::lsm);
+      L.bias_init = io::read(lc, kBiasInit, L.bias_init);
+      gain = io::read(lc, kInitGain, gain);
+    }
 
-    // Sources: default is the previous layer.
-    json fj = lj.contains("from") ? lj["from"] : json(d.layers.back().name);
-    if (!fj.is_array()) fj = json::array({fj});
-    for (size_t ci = 0; ci < fj.size(); ++ci) {
-      const std::string cw = where + ".from[" + std::to_string(ci) + "]";
+    // Sources: default is the previous layer; a name, or a list of names and {layer, ...} maps.
+    std::vector<YAML::Node> entries;
+    io::document(lc, kFrom, d.layers.back().name);
+    if (const auto fn = lc.raw("from")) {
+      if (fn->IsSequence()) {
+        for (const auto& e : *fn) entries.push_back(e);
+      } else {
+        entries.push_back(*fn);
+      }
+    } else {
+      entries.push_back(YAML::Node(d.layers.back().name));
+    }
+    for (std::size_t ci = 0; ci < entries.size(); ++ci) {
+      const std::string ck = "from" + io::index_suffix(ci);
       ConnectionDesc c;
       c.init_gain = gain;
-      if (fj[ci].is_string()) {
-        c.from = fj[ci].get<std::string>();
+      if (entries[ci].IsScalar()) {
+        c.from = entries[ci].Scalar();
       } else {
-        check_keys(fj[ci], cw, {"layer", "slice", "sign", "trainable", "constant", "init_gain"});
-        c.from = get<std::string>(fj[ci], "layer", "", cw);
-        if (fj[ci].contains("slice")) {
-          auto s = get<std::vector<int>>(fj[ci], "slice", {}, cw);
-          if (s.size() != 2) fail(cw, "slice must be [begin, end)");
+        if (!entries[ci].IsMap()) lc.fail(ck, "must be a layer name or a map {layer, ...}");
+        auto fc = lc.nested(entries[ci], ck);
+        const auto& t = ConnectionDesc::table();
+        c.from = io::read(fc, t.spec<std::string>("layer"), std::string());
+        if (const auto s = io::read(fc, kSlice, std::vector<int>{}); !s.empty()) {
           c.slice_begin = s[0];
           c.slice_end = s[1];
         }
-        c.sign = parse_sign(get<std::string>(fj[ci], "sign", "free", cw), cw);
-        c.trainable = get<bool>(fj[ci], "trainable", true, cw);
-        if (fj[ci].contains("constant")) {
-          c.has_constant = true;
-          c.constant = get<double>(fj[ci], "constant", 0, cw);
-        }
-        c.init_gain = get<double>(fj[ci], "init_gain", gain, cw);
+        c.sign = io::read(fc, t.spec<Sign>("sign"), c.sign);
+        c.trainable = io::read(fc, t.spec<bool>("trainable"), c.trainable);
+        c.has_constant = fc.has("constant");
+        c.constant = io::read(fc, t.spec<double>("constant"), c.constant);
+        c.init_gain = io::read(fc, t.spec<double>("init_gain"), c.init_gain);
+        fc.finish();
       }
       if (!names.count(c.from))
-        fail(cw, "source '" + c.from + "' is not the input or an earlier layer");
+        lc.fail(ck, "source '" + c.from + "' is not the input or an earlier layer");
       const LayerDesc& src = d.layers[d.index_of(c.from)];
       if (c.slice_end < 0) c.slice_end = int(src.neurons());
       if (c.slice_begin < 0 || c.slice_begin >= c.slice_end || c.slice_end > src.neurons())
-        fail(cw, "slice [" + std::to_string(c.slice_begin) + ", " + std::to_string(c.slice_end) +
-                     ") is outside the source's " + std::to_string(src.neurons()) + " neurons");
+        lc.fail(ck, "slice [" + std::to_string(c.slice_begin) + ", " + std::to_string(c.slice_end) +
+                        ") is outside the source's " + std::to_string(src.neurons()) + " neurons");
       if (c.has_constant && c.sign != Sign::free)
-        fail(cw, "a constant connection cannot also be sign-constrained");
+        lc.fail(ck, "a constant connection cannot also be sign-constrained");
       L.from.push_back(c);
     }
-    if (L.from.empty()) fail(where, "needs at least one source in 'from'");
+    if (L.from.empty()) lc.fail("from", "needs at least one source");
 
     const auto& src0 = d.layers[d.index_of(L.from[0].from)];
     auto single_spatial_source = [&] {
-      if (L.from.size() != 1) fail(where, "takes exactly one source");
+      if (L.from.size() != 1) lc.fail("from", "takes exactly one source for this layer type");
       const auto& c = L.from[0];
       if (c.slice_begin != 0 || c.slice_end != src0.neurons() || c.sign != Sign::free ||
           c.has_constant)
-        fail(where, "its source cannot have slice, sign or constant");
+        lc.fail("from", "cannot have slice, sign or constant for this layer type");
     };
     switch (L.type) {
       case LayerType::dense:
       case LayerType::gate:
-        L.size = positive(lj, "size", 1, where);
+        L.size = io::read(lc, kSize, 1);
         L.shape = {L.size, 1, 1};
         if (L.type == LayerType::gate) {
-          L.inhibits = get<std::vector<std::string>>(lj, "inhibits", {}, where);
-          if (L.inhibits.empty()) fail(where, "a gate must name the layers it inhibits");
-          L.strength = get<double>(lj, "strength", 10.0, where);
-          if (!(L.strength > 0)) fail(where, "strength must be > 0");
+          L.inhibits = io::read(lc, kInhibits, L.inhibits);
+          if (L.inhibits.empty()) lc.fail("inhibits", "must name the layers the gate inhibits");
+          L.strength = io::read(lc, kStrength, L.strength);
         }
         break;
       case LayerType::conv2d: {
         single_spatial_source();
-        L.channels = positive(lj, "channels", 1, where);
-        L.kernel = positive(lj, "kernel", 3, where);
-        L.stride = positive(lj, "stride", 1, where);
-        L.padding = get<int>(lj, "padding", 0, where);
-        if (L.padding < 0) fail(where, "padding must be >= 0");
+        L.channels = io::read(lc, kChannels, 1);
+        L.kernel = io::read(lc, kKernel, 3);
+        L.stride = io::read(lc, kStride, 1);
+        L.padding = io::read(lc, kPadding, 0);
+        if (src0.shape[1] + 2 * L.padding < L.kernel || src0.shape[2] + 2 * L.padding < L.kernel)
+          lc.fail("kernel", "is larger than the padded input");
         const int ho = (src0.shape[1] + 2 * L.padding - L.kernel) / L.stride + 1;
         const int wo = (src0.shape[2] + 2 * L.padding - L.kernel) / L.stride + 1;
-        if (src0.shape[1] + 2 * L.padding < L.kernel || src0.shape[2] + 2 * L.padding < L.kernel)
-          fail(where, "kernel is larger than the padded input");
         L.shape = {L.channels, ho, wo};
         break;
       }
       case LayerType::avgpool2d: {
         single_spatial_source();
-        L.kernel = positive(lj, "kernel", 2, where);
-        L.stride = positive(lj, "stride", L.kernel, where);
+        L.kernel = io::read(lc, kKernel, 2);
+        L.stride = io::read(lc, kStride, L.kernel);
         if (src0.shape[1] < L.kernel || src0.shape[2] < L.kernel)
-          fail(where, "kernel is larger than the input");
+          lc.fail("kernel", "is larger than the input");
         L.shape = {src0.shape[0], (src0.shape[1] - L.kernel) / L.stride + 1,
                    (src0.shape[2] - L.kernel) / L.stride + 1};
         L.bias = false;
         break;
       }
       case LayerType::lsm: {
-        L.grid = get<std::vector<int>>(lj, "grid", {}, where);
-        if (L.grid.size() != 3 || L.grid[0] < 1 || L.grid[1] < 1 || L.grid[2] < 1)
-          fail(where, "grid must be [X, Y, Z] with positive entries");
-        L.lambda = get<double>(lj, "lambda", 2.0, where);
-        if (!(L.lambda > 0)) fail(where, "lambda must be > 0");
-        L.inhibitory_fraction = get<double>(lj, "inhibitory_fraction", 0.2, where);
-        if (!(L.inhibitory_fraction >= 0 && L.inhibitory_fraction <= 1))
-          fail(where, "inhibitory_fraction must be in [0, 1]");
-        L.recurrent_gain = get<double>(lj, "recurrent_gain", 1.0, where);
-        L.input_gain = get<double>(lj, "input_gain", 1.0, where);
-        L.seed = get<std::uint64_t>(lj, "seed", 1, where);
+        L.grid = io::require(lc, kGrid);
+        L.lambda = io::read(lc, kLambda, L.lambda);
+        L.inhibitory_fraction = io::read(lc, kInhibitoryFraction, L.inhibitory_fraction);
+        L.recurrent_gain = io::read(lc, kRecurrentGain, L.recurrent_gain);
+        L.input_gain = io::read(lc, kInputGain, L.input_gain);
+        L.seed = io::read(lc, kSeed, L.seed);
         L.shape = {L.grid[0] * L.grid[1] * L.grid[2], 1, 1};
         for (auto& c : L.from)
           if (c.sign != Sign::free || c.has_constant)
-            fail(where, "LSM input weights are random and fixed: no sign or constant");
+            lc.fail("from", "LSM input weights are random and fixed: no sign or constant");
         break;
       }
       default: break;
     }
+    lc.finish();
     names.insert(L.name);
     d.layers.push_back(L);
   }
@@ -347,28 +369,34 @@ NetworkDesc parse_description(const json& j) {
       int k = -1;
       for (size_t m = 0; m < d.layers.size(); ++m)
         if (d.layers[m].name == t) k = int(m);
-      if (k <= int(i))
-        fail("layer '" + d.layers[i].name + "'",
-             "inhibits '" + t + "', which must be a later layer");
+      const std::string key = "layers" + io::index_suffix(i - 1) + ".inhibits";  // [0] is input
+      if (k <= int(i)) cfg.fail(key, "names '" + t + "', which must be a later layer");
       if (d.layers[k].type == LayerType::avgpool2d)
-        fail("layer '" + d.layers[i].name + "'", "cannot inhibit a pooling layer");
+        cfg.fail(key, "names '" + t + "': a gate cannot inhibit a pooling layer");
     }
 
-  if (!j.contains("output")) fail("network", "missing 'output'");
-  const json& oj = j["output"];
-  check_keys(oj, "output", {"layer", "coding"});
-  d.output = get<std::string>(oj, "layer", d.layers.back().name, "output");
-  if (!names.count(d.output)) fail("output", "no layer named '" + d.output + "'");
-  if (!oj.contains("coding")) fail("output", "missing 'coding' (the loss is on decoded values)");
-  d.output_coding = parse_coding(oj["coding"], "output");
+  auto oc = cfg.section("output", /*optional=*/false);
+  d.output = io::read(oc, kOutputLayer, d.layers.back().name);
+  if (!names.count(d.output)) oc.fail("layer", "names no layer: '" + d.output + "'");
+  if (!oc.has("coding")) oc.fail("coding", "is required (the loss is on decoded values)");
+  d.output_coding = parse_coding(oc);
   long n = 0;
   for (const auto& c : d.output_coding) n += c.neurons;
   const auto& ol = d.output_layer();
   if (ol.type == LayerType::avgpool2d || ol.type == LayerType::input)
-    fail("output", "the output layer must be a spiking layer");
+    oc.fail("layer", "must be a spiking layer, got '" + d.output + "'");
   if (n != ol.neurons())
-    fail("output", "coding uses " + std::to_string(n) + " neurons but layer '" + d.output +
-                       "' has " + std::to_string(ol.neurons()));
+    oc.fail("coding", "uses " + std::to_string(n) + " neurons but layer '" + d.output + "' has " +
+                          std::to_string(ol.neurons()));
+  oc.finish();
+  cfg.finish();
+  return d;
+}
+
+NetworkDesc parse_description(const json& j, const std::string& origin) {
+  io::ConfigReader cfg(json_to_yaml(j), origin);
+  NetworkDesc d = parse_description(cfg);
+  d.source = j;
   return d;
 }
 
@@ -378,11 +406,13 @@ NetworkDesc load_description(const std::string& path) {
   std::stringstream ss;
   ss << f.rdbuf();
   const bool is_json = path.size() >= 5 && path.substr(path.size() - 5) == ".json";
+  json source;
   try {
-    return parse_description(is_json ? json::parse(ss.str()) : yaml_to_json(ss.str()));
+    source = is_json ? json::parse(ss.str()) : yaml_to_json(ss.str());
   } catch (const json::exception& e) {
     throw std::invalid_argument("network description: '" + path + "': " + e.what());
   }
+  return parse_description(source, path);
 }
 
 double cost_model(const NetworkDesc& d, int li) {

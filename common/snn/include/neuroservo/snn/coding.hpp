@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include <neuroservo/io/param.hpp>
+
 namespace neuroservo::snn {
 
 using Scalar = float;  // float32 throughout: what the peers (PyTorch) use, half the bandwidth.
@@ -33,7 +35,11 @@ struct LifParams {
   Scalar k_r = 0.2f;   ///< leak factor in [0, 1)
   Scalar v_th = 0.5f;  ///< threshold, > 0
   Surrogate surrogate;
-  void validate(const std::string& where) const;  ///< throws std::invalid_argument naming it
+  /// Throws std::invalid_argument "<where>: <field> must be ..., got ..." (against table()).
+  void validate(const std::string& where) const;
+  /// k_r, v_th, surrogate, surrogate_width, surrogate_slope declared once: validate and the
+  /// network description's reader (defaults and every layer) use them.
+  static const io::Table<LifParams>& table();
 };
 
 /// Population uniform coder of one value v in [lo, hi] with N neurons over T steps:

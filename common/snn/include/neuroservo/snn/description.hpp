@@ -18,6 +18,7 @@ struct CodingDesc {
   std::string name;
   double lo = 0, hi = 1;
   int neurons = 1;
+  static const io::Table<CodingDesc>& table();  ///< name, lo, hi, neurons declared once
 };
 
 /// A connection into a layer from an earlier layer (or the input).
@@ -29,6 +30,8 @@ struct ConnectionDesc {
   bool has_constant = false;            ///< init every weight to `constant` instead of randomly
   double constant = 0;
   double init_gain = 1.0;               ///< random init: uniform, variance gain^2 / fan_in
+  /// layer, sign, trainable, constant, init_gain of a `from` entry, declared once.
+  static const io::Table<ConnectionDesc>& table();
 };
 
 struct LayerDesc {
@@ -72,8 +75,13 @@ struct NetworkDesc {
   const LayerDesc& output_layer() const { return layers[index_of(output)]; }
 };
 
-/// Parses and validates a description (shapes are inferred; errors name the layer and field).
-NetworkDesc parse_description(const nlohmann::json& j);
+/// Parses and validates a description through io::ConfigReader (shapes are inferred; unknown keys
+/// are rejected; errors are io::ConfigError naming the origin and the full key path, e.g.
+/// "cerebellum.yaml: key 'layers[2].k_r' must be in [0, 1), got 1.5"). `source` is not set.
+NetworkDesc parse_description(io::ConfigReader& cfg);
+/// The same from JSON (e.g. a model file's stored description); `source` = j.
+NetworkDesc parse_description(const nlohmann::json& j,
+                              const std::string& origin = "network description");
 NetworkDesc load_description(const std::string& path);  ///< .yaml / .yml / .json
 nlohmann::json yaml_to_json(const std::string& yaml_text);
 /// Directory of the shipped presets: presets/ of the neuroservo home (io::home(); common/snn/presets
