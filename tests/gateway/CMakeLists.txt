@@ -1,1 +1,1 @@
-neuroservo_test(test_gateway SOURCES test_gateway.cpp DEPS neuroservo::gateway)
+neuroservo_test(test_gateway SOURCES test_gateway.cpp test_gateway_config.cpp DEPS neuroservo::gateway)

@@ -8,22 +8,40 @@
 
 namespace neuroservo::gateway {
 
-void GatewayParams::validate() const {
-  auto bad = [](const std::string& what) { throw std::invalid_argument("gateway: " + what); };
-  if (!(tau_max > 0.0) || !std::isfinite(tau_max)) bad("tau_max must be a finite number > 0");
-  for (int i = 0; i < axis_max.size(); ++i) {
-    if (!(axis_max[i] > 0.0) || !std::isfinite(axis_max[i])) {
-      bad("axis_max[" + std::to_string(i) + "] must be a finite number > 0");
-    }
-  }
-  if (!(deadline_s > 0.0) || !std::isfinite(deadline_s)) bad("deadline_s must be a finite number > 0");
-  if (inputs.empty()) bad("inputs must list at least one input");
+const io::Table<InputSpec>& InputSpec::table() {
+  static const io::Table<InputSpec> t{
+      "InputSpec",
+      {{&InputSpec::name, {"name", "input name, e.g. pfc (required)"}},
+       {&InputSpec::topic, {"topic", "drive topic, e.g. pfc/torque (required)"}},
+       {&InputSpec::required, {"required", "a command waits for it; its silence triggers the safe stop"}}}};
+  return t;
+}
+
+const io::Table<GatewayParams>& GatewayParams::table() {
+  using P = GatewayParams;
+  static const io::Table<P> t{
+      "GatewayParams",
+      {{io::check_only, &P::tau_max, task::TaskParams::table().spec<double>("tau_max")},
+       {[](P& p) -> Drive::Base& { return p.axis_max; },
+        {"axis_max", io::positive(), "µm/s x6, rad/s x4", "per-axis bound"}},
+       {&P::deadline_s, {"deadline_s", io::positive(), "s",
+                         "a required input silent this long triggers a safe stop"}}}};
+  return t;
+}
+
+void GatewayParams::validate(const std::string& owner) const {
+  table().check(*this, owner);
+  const std::string key = io::join_key(owner, "inputs");
+  if (inputs.empty()) throw io::ParamError(key, "must list at least one input");
   bool any_required = false;
-  for (const auto& in : inputs) {
-    if (in.name.empty() || in.topic.empty()) bad("every input needs a name and a topic");
+  for (std::size_t i = 0; i < inputs.size(); ++i) {
+    const auto& in = inputs[i];
+    if (in.name.empty() || in.topic.empty())
+      throw io::ParamError(key + "[" + std::to_string(i) + "]", "needs a name and a topic");
     any_required |= in.required;
   }
-  if (!any_required) bad("at least one input must be required (it paces the commands)");
+  if (!any_required)
+    throw io::ParamError(key, "must have at least one required input (it paces the commands)");
 }
 
 Gateway::Gateway(GatewayParams params) : params_(std::move(params)) {

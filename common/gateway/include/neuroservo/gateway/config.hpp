@@ -11,8 +11,8 @@
 
 namespace neuroservo::gateway {
 
-/// Reads and validates every key (unknown keys and bad values throw io::ConfigError naming the
-/// key; GatewayParams::validate's std::invalid_argument for inconsistent values).
+/// Reads and validates every key with GatewayParams' and InputSpec's declarations (unknown keys,
+/// bad and inconsistent values throw io::ConfigError naming the file and the key).
 GatewayParams load_params(io::ConfigReader& cfg);
 
 }  // namespace neuroservo::gateway

@@ -24,6 +24,8 @@
 #include <string>
 #include <vector>
 
+#include <neuroservo/io/param.hpp>
+
 namespace neuroservo::gateway {
 
 using Clock = std::chrono::steady_clock;
@@ -33,6 +35,8 @@ struct InputSpec {
   std::string name;      ///< e.g. "pfc", "cerebellum"
   std::string topic;     ///< e.g. "pfc/torque"
   bool required = true;  ///< a command waits for it; its silence triggers the safe stop
+
+  static const io::Table<InputSpec>& table();  ///< name, topic, required declared once
 };
 
 struct GatewayParams {
@@ -45,8 +49,10 @@ struct GatewayParams {
   double deadline_s = 0.5;                   ///< input deadline [s], > 0
   std::vector<InputSpec> inputs{{"pfc", "pfc/torque", true},
                                 {"cerebellum", "cerebellum/torque", false}};
-  /// Throws std::invalid_argument naming the parameter and the allowed values.
-  void validate() const;
+  /// Throws std::invalid_argument (io::ParamError) naming the parameter and the allowed values.
+  void validate(const std::string& owner = "GatewayParams") const;
+  /// tau_max, axis_max, deadline_s declared once: validate and the config reader use them.
+  static const io::Table<GatewayParams>& table();
 };
 
 enum class Mode { Drive, SafeStop };
