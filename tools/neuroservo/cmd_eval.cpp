@@ -27,6 +27,7 @@
 #include "neuroservo/evaluation/report.hpp"
 #include "neuroservo/io/home.hpp"
 #include "neuroservo/io/runtime.hpp"
+#include "neuroservo/loop/episode_rules.hpp"
 #include "neuroservo/regions/calibration.hpp"
 #include "neuroservo/regions/planning.hpp"
 #include "neuroservo/regions/visual_cortex.hpp"
@@ -297,6 +298,19 @@ int run_avoidance(const Options& o) {
   return 0;
 }
 
+/// The check of an option that overrides a file key: the range that key's declaration gives (one
+/// range for the file, the class's check and the option).
+template <class P>
+CLI::Range int_range(const neuroservo::io::Table<P>& t, const std::string& key) {
+  const auto& r = t.template spec<int>(key).range;
+  return CLI::Range(static_cast<int>(r.lo), static_cast<int>(r.hi));
+}
+template <class P>
+CLI::Range real_range(const neuroservo::io::Table<P>& t, const std::string& key) {
+  const auto& r = t.template spec<double>(key).range;
+  return CLI::Range(r.lo, r.hi);
+}
+
 }  // namespace
 
 static neuroservo::cli::Registration reg{
@@ -336,7 +350,7 @@ static neuroservo::cli::Registration reg{
           ->check(CLI::Range(0, 1024));
       av->add_option("--max-steps", opt->max_steps,
                      "Steps before an episode is ended. Default: the --episode-monitor file's")
-          ->check(CLI::Range(1, 100000000));
+          ->check(int_range(loop::EpisodeRules::table(), "max_steps"));
       av->add_option("--episode-monitor", opt->files.episode_monitor,
                      "Episode monitor config: when an episode has reached its goal or is ended "
                      "(the rules of neuroservo-episode-monitor)")
@@ -375,7 +389,7 @@ static neuroservo::cli::Registration reg{
       av->add_option("--stall-steps", opt->stall_steps,
                      "pfc_plan's stall_steps: retreat when an object is seen by no camera longer "
                      "(0: never). Default: the --pfc-plan file's")
-          ->check(CLI::Range(0, 10000));
+          ->check(int_range(Planner::table(), "stall_steps"));
       av->add_option("--retreat-along", opt->retreat_along,
                      "pfc_plan's retreat_along: direction of a stall retreat (planning.hpp). "
                      "Default: the --pfc-plan file's")
@@ -386,14 +400,14 @@ static neuroservo::cli::Registration reg{
           ->check(CLI::IsMember(Planner::kBoundaryAttractionValues));
       av->add_option("--boundary-band-um", opt->boundary_band_um,
                      "pfc_plan's boundary_band_um. Default: the --pfc-plan file's")
-          ->check(CLI::Range(0.0, 1e6));
+          ->check(real_range(Planner::table(), "boundary_band_um"));
       av->add_option("--max-blind-steps", opt->max_blind_steps,
                      "pfc_plan's max_blind_steps. Default: the --pfc-plan file's")
-          ->check(CLI::Range(0, 10000));
+          ->check(int_range(Planner::table(), "max_blind_steps"));
       av->add_option("--v1-gate-px", opt->gate_px,
                      "V1's innovation gate gate_px (0: off), in frame px "
                      "(regions/visual_cortex.hpp). Default: the --v1 file's")
-          ->check(CLI::Range(0.0, 1000.0));
+          ->check(real_range(V1::table(), "gate_px"));
       av->add_option("--v1-hidden-motion", opt->hidden_motion,
                      "V1's hidden_motion: how it moves a view it cannot see "
                      "(regions/visual_cortex.hpp). Default: the --v1 file's")

@@ -70,7 +70,7 @@ LaunchSpec load_launch_file(const std::string& file, int override_domain) {
   const std::string launch_dir = fs::absolute(fs::path(file)).parent_path().string();
   if (cfg.has("domain_id") || override_domain >= 0) {
     const int d = override_domain >= 0 ? override_domain
-                                       : static_cast<int>(cfg.get_in("domain_id", 0, 0, 232));
+                                       : cfg.get<int>("domain_id", 0, io::in(0, 232));
     if (override_domain >= 0) cfg.raw("domain_id");
     spec.env["NEUROSERVO_DOMAIN_ID"] = std::to_string(d);
   }
@@ -88,13 +88,12 @@ LaunchSpec load_launch_file(const std::string& file, int override_domain) {
   spec.log_dir = substitute(cfg.get<std::string>("log_dir", ""), "${LAUNCH_DIR}", launch_dir);
   if (spec.log_dir.empty()) spec.log_dir = "runs/" + spec.name + "-" + timestamp() + "/logs";
   spec.stop_timeout_s = cfg.get_positive("stop_timeout_s", spec.stop_timeout_s);
-  auto list = cfg.raw("services");
-  if (!list || !list->IsSequence() || list->size() == 0) {
+  if (!cfg.has("services") || !cfg.node()["services"].IsSequence() ||
+      cfg.node()["services"].size() == 0) {
     cfg.fail("services", "must be a non-empty list of services");
   }
   std::set<std::string> names;
-  for (std::size_t i = 0; i < list->size(); ++i) {
-    io::ConfigReader s((*list)[i], file, "services[" + std::to_string(i) + "]");
+  for (auto& s : cfg.list("services")) {
     ServiceSpec svc;
     svc.name = s.require<std::string>("name");
     if (svc.name.empty() || !names.insert(svc.name).second) {
@@ -107,7 +106,7 @@ LaunchSpec load_launch_file(const std::string& file, int override_domain) {
     svc.required = s.get<bool>("required", true);
     const auto r = s.get_choice("restart", "never", {"never", "on-failure", "always"});
     svc.restart = r == "never" ? Restart::Never : r == "always" ? Restart::Always : Restart::OnFailure;
-    svc.max_restarts = static_cast<int>(s.get_in("max_restarts", 3, 0, 1000));
+    svc.max_restarts = s.get<int>("max_restarts", 3, io::in(0, 1000));
     svc.restart_delay_s = s.get_in("restart_delay_s", 0.5, 0.0, 3600.0);
     svc.main = s.get<bool>("main", false);
     svc.start_delay_s = s.get_in("start_delay_s", 0.0, 0.0, 3600.0);

@@ -7,16 +7,21 @@
 
 namespace neuroservo::loop {
 
-void EpisodeRules::validate() const {
-  const auto require = [](bool ok, const std::string& field, const std::string& allowed) {
-    if (!ok) throw std::invalid_argument("EpisodeRules." + field + ": must be " + allowed);
-  };
-  require(max_steps >= 1 && max_steps <= 100000000, "max_steps", "in [1, 1e8]");
-  require(std::isfinite(goal_tolerance_px) && goal_tolerance_px > 0, "goal_tolerance_px", "> 0 [px]");
-  require(std::isfinite(goal_tolerance_rad) && goal_tolerance_rad > 0, "goal_tolerance_rad",
-          "> 0 [rad]");
-  require(settle_steps >= 1 && settle_steps <= 1000000, "settle_steps", "in [1, 1e6]");
+const io::Table<EpisodeRules>& EpisodeRules::table() {
+  using R = EpisodeRules;
+  static const io::Table<R> t{
+      "EpisodeRules",
+      {{&R::max_steps, {"max_steps", io::in(1, 1e8), "", "steps before an episode is ended"}},
+       {&R::goal_tolerance_px, {"goal_tolerance_px", io::positive(), "px",
+                                "goal reached: every image-position entry of x_d - x within this"}},
+       {&R::goal_tolerance_rad, {"goal_tolerance_rad", io::positive(), "rad",
+                                 "... and every angle entry within this"}},
+       {&R::settle_steps, {"settle_steps", io::in(1, 1e6), "",
+                           "... for this many steps in a row"}}}};
+  return t;
 }
+
+void EpisodeRules::validate() const { table().check(*this); }
 
 std::pair<double, double> goal_error(const task::StateX& x,
                                      const task::StateX& x_d) {
@@ -29,12 +34,10 @@ std::pair<double, double> goal_error(const task::StateX& x,
 
 EpisodeMonitorConfig load_episode_monitor_config(io::ConfigReader& cfg) {
   EpisodeMonitorConfig out;
-  EpisodeRules& r = out.rules;
-  r.max_steps = static_cast<int>(cfg.get_in("max_steps", r.max_steps, 1, 1e8));
-  r.goal_tolerance_px = cfg.get_positive("goal_tolerance_px", r.goal_tolerance_px);
-  r.goal_tolerance_rad = cfg.get_positive("goal_tolerance_rad", r.goal_tolerance_rad);
-  r.settle_steps = static_cast<int>(cfg.get_in("settle_steps", r.settle_steps, 1, 1e6));
-  out.summary = cfg.get<std::string>("summary", "");
+  EpisodeRules::table().read(cfg, out.rules);
+  static const io::Spec<std::string> kSummary{
+      "summary", "the monitor also writes its summary as JSON there (not used by eval)"};
+  out.summary = io::read(cfg, kSummary, out.summary);
   cfg.finish();
   return out;
 }

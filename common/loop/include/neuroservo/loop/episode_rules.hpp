@@ -7,7 +7,7 @@
 #include <string>
 #include <utility>
 
-#include <neuroservo/io/config.hpp>
+#include <neuroservo/io/param.hpp>
 #include <neuroservo/task/vectors.hpp>
 
 namespace neuroservo::loop {
@@ -17,8 +17,10 @@ struct EpisodeRules {
   double goal_tolerance_px = 2.0;    ///< every |x_d − x| position entry within [px] > 0
   double goal_tolerance_rad = 0.02;  ///< every angle entry within [rad] > 0
   int settle_steps = 3;              ///< ... for this many steps in a row, in [1, 1e6]
-  /// Throws std::invalid_argument naming the bad field and its allowed range.
+  /// Throws std::invalid_argument (io::ParamError) naming the bad field and its allowed range.
   void validate() const;
+  /// Each field's range declared once (validate and the episode monitor's file use it).
+  static const io::Table<EpisodeRules>& table();
   bool within_tolerance(double error_px, double error_rad) const {
     return error_px <= goal_tolerance_px && error_rad <= goal_tolerance_rad;
   }
@@ -29,11 +31,8 @@ struct EpisodeRules {
 std::pair<double, double> goal_error(const task::StateX& x,
                                      const task::StateX& x_d);
 
-/// neuroservo-episode-monitor's file. Keys (all optional):
-///   max_steps: 400
-///   goal_tolerance_px: 2.0
-///   goal_tolerance_rad: 0.02
-///   settle_steps: 3
+/// neuroservo-episode-monitor's file. Keys (all optional): EpisodeRules::table()'s (max_steps,
+/// goal_tolerance_px, goal_tolerance_rad, settle_steps), and
 ///   summary: FILE        the monitor also writes its summary as JSON there (not used by eval)
 struct EpisodeMonitorConfig {
   EpisodeRules rules;
