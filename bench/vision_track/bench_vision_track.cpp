@@ -40,6 +40,7 @@
 #include "neuroservo/regions/visual_cortex.hpp"
 #include "neuroservo/sim/render.hpp"
 #include "neuroservo/sim/rig.hpp"
+#include "neuroservo/sim/rig_service.hpp"
 #include "neuroservo/sim/scenario.hpp"
 #include "neuroservo/sim/truth_distance.hpp"
 
@@ -79,12 +80,15 @@ int main(int argc, char** argv) {
          goal_px = loop::EpisodeRules{}.goal_tolerance_px;
   std::string gains_file = io::resolve_data("config/control/gains.yaml"), perception = "truth";
   std::string gateway_file = io::resolve_data("deploy/config/teacher/gateway.yaml");
+  std::string rig_file = io::resolve_data("deploy/config/teacher/rig.yaml");
   app.add_option("--seed", seed, "scenario seed (sim::SamplerConfig.seed)");
   app.add_option("--first", first, "first episode index")->check(CLI::NonNegativeNumber);
   app.add_option("-n,--episodes", episodes, "episodes")->check(CLI::PositiveNumber);
   app.add_option("--steps", steps, "control steps per episode")->check(CLI::PositiveNumber);
   app.add_option("--downscale", downscale, "camera downscale (teacher loop: 4)")->check(CLI::Range(1.0, 64.0));
   app.add_option("--gains", gains_file, "control gains YAML")->capture_default_str();
+  app.add_option("--rig", rig_file, "rig service config whose task (s_T, tau_max) the loop uses")
+      ->capture_default_str();
   app.add_option("--gateway", gateway_file, "gateway config (its per-axis bound applies)")
       ->capture_default_str();
   app.add_option("--perception", perception, "truth: drive on exact features; vision: through V1")
@@ -107,6 +111,8 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
 
   const control::ControlGains g = control::load_gains(gains_file);
+  io::ConfigReader rig_reader = io::ConfigReader::from_file(rig_file);
+  const task::TaskParams task = sim::load_rig_service_config(rig_reader).task;
   sim::RigConfig rig_cfg;
   for (auto& c : rig_cfg.cameras) c.downscale = downscale;
   sim::Rig rig(rig_cfg);
@@ -116,7 +122,7 @@ int main(int argc, char** argv) {
   if (!cal_file.empty()) cal = regions::load_calibration(cal_file);
   sim::SamplerConfig sc_cfg;
   sc_cfg.seed = seed;
-  sc_cfg.s_T_um = g.s_T;
+  sc_cfg.s_T_um = task.s_T;
   sc_cfg.image_margin_px = 160.0 / downscale;
   if (end_face_clear >= 0) sc_cfg.end_face_clear_px = end_face_clear;
   sim::ScenarioSampler sampler(rig_cfg, sc_cfg);
@@ -143,7 +149,7 @@ int main(int argc, char** argv) {
     lc.calibration = cal;
     lc.gains = g;
     lc.period_s = g.dt;
-    lc.task = {g.s_T, g.tau_max};
+    lc.task = task;
     lc.axis_max = axis_max;
     lc.v1.held_conflict_use_held = held_conflict != 0;
     lc.v1.held_agreement_px = held_agree;

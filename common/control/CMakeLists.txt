@@ -4,5 +4,5 @@ neuroservo_library(control
   SOURCES src/saturation.cpp src/drive.cpp src/repulsion.cpp src/attraction.cpp
           src/predictive.cpp src/baseline.cpp src/gains.cpp src/gains_update.cpp
           src/tuning.cpp
-  DEPS Eigen3::Eigen neuroservo::io
+  DEPS Eigen3::Eigen neuroservo::io neuroservo::task
   PRIVATE_DEPS yaml-cpp)

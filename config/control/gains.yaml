@@ -2,7 +2,9 @@
 # `neuroservo tune` (repulsion, baseline, attraction, predictive), which rewrites only the keys it
 # owns and its own '# <stage>:' lines below, so no stage undoes another; the first of a stage's
 # lines is the command that made its part (common/control/README.md). The other keys are set by
-# hand; the stages read dt and repulsion.epsilon from here.
+# hand; the stages read dt and repulsion.epsilon from here. s_T and tau_max are not set here:
+# they are the task's (the rig config's `task:`, published on task/goal); the provenance lines
+# record the values a stage was tuned with.
 # repulsion: neuroservo tune repulsion --seed 1 --episodes 256 --evaluations 400 --s-T 400 --tau-max 2000
 # repulsion: episodes: 256 random intrusions (seed 1) x 60 steps of 0.05 s, gamma_c = 0.01 s^2, axis time constant 0.05 s, s_T = 400 um, tau_max = 2000, epsilon = 800 um
 # repulsion: K_rs, K_rd (eqs. 13-15): Nelder-Mead on log-gains, mean sum_t L_c per episode (eq. 7) 249403 -> 132556 (402 evaluations)
@@ -25,8 +27,6 @@
 # predictive:   k 80: ratio 0.199 (43.9 vs 220.2 um over 88 episodes), collisions 0, goals 100/100 (baseline 100), mean steps to goal 115.9 (baseline 84.2)
 # predictive:   k 160: ratio 0.170 (37.4 vs 220.2 um over 88 episodes), collisions 0, goals 100/100 (baseline 100), mean steps to goal 118.5 (baseline 84.2)
 dt: 0.05  # control period [s]
-s_T: 400  # region thickness [um]
-tau_max: 2000  # drive norm bound
 repulsion:
   K_rs:
     - [3.948894997, 0, 0]

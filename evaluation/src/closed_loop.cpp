@@ -93,8 +93,7 @@ void InProcessLoop::make_regions() {
   pc.params.gains = cfg_.gains;
   planner_ = regions::make_planning(pc, cfg_.task);
   cerebellum_ = regions::make_cerebellum({b.cerebellum, cfg_.gains}, cfg_.task);
-  control::BaselineParams bp = cfg_.gains.baseline_params();
-  bp.s_T = cfg_.task.s_T;
+  control::BaselineParams bp = cfg_.gains.baseline_params(cfg_.task);
   bp.dt = cfg_.period_s;
   baseline_.emplace(bp);
   gateway::GatewayParams gp;

@@ -4,7 +4,7 @@ namespace neuroservo::sim {
 
 const io::Table<RigServiceConfig>& RigServiceConfig::table() {
   using C = RigServiceConfig;
-  const auto& task = task::TaskParams::table();
+  const auto& task_table = task::TaskParams::table();
   static const io::Table<C> t{
       "RigServiceConfig",
       {{&C::mode, {"mode", {"lockstep", "realtime"},
@@ -16,8 +16,8 @@ const io::Table<RigServiceConfig>& RigServiceConfig::table() {
        {&C::frames, {"frames", "publish rendered frames"}},
        {&C::command_timeout_s, {"command_timeout_s", io::positive(), "s",
                                 "re-publish a step whose command did not arrive within this"}},
-       {[](C& c) -> double& { return c.task.s_T; }, task.spec<double>("s_T"), "task"},
-       {[](C& c) -> double& { return c.task.tau_max; }, task.spec<double>("tau_max"), "task"}}};
+       {[](C& c) -> double& { return c.task.s_T; }, task_table.spec<double>("s_T"), "task"},
+       {[](C& c) -> double& { return c.task.tau_max; }, task_table.spec<double>("tau_max"), "task"}}};
   return t;
 }
 

@@ -15,10 +15,11 @@ using namespace neuroservo::control;
 namespace {
 /// Minimum distance while a is driven at `speed` µm/s along +x towards b (offset 100 µm in y),
 /// as a persistent attraction would; the gateway saturates the sum as SPEC §3 says.
-double min_distance(const ControlGains& g, double speed, bool predictive) {
-  RepulsionController rep(g.repulsion_params());
-  BaselineSpringDamper base(g.baseline_params());
-  const PredictiveRepulsion pred(g.predictive_params());
+double min_distance(const ControlGains& g, const neuroservo::task::TaskParams& task, double speed,
+                    bool predictive) {
+  RepulsionController rep(g.repulsion_params(task));
+  BaselineSpringDamper base(g.baseline_params(task));
+  const PredictiveRepulsion pred(g.predictive_params(task));
   const AxisParams axis;
   AxisState ax[6];
   ax[3].q = 1500.0;
@@ -32,7 +33,7 @@ double min_distance(const ControlGains& g, double speed, bool predictive) {
     attraction(0) = speed;
     Eigen::VectorXd tau;
     if (!predictive) {
-      tau = saturate_norm(attraction + base.step(s), g.tau_max);
+      tau = saturate_norm(attraction + base.step(s), task.tau_max);
     } else {
       std::vector<PredictedDistance> preds;
       if (t > 0) {
@@ -40,8 +41,8 @@ double min_distance(const ControlGains& g, double speed, bool predictive) {
           preds.push_back(PredictedDistance::from_vector(s + j * (s - s_prev), 0.0));
         }
       }
-      const Eigen::VectorXd tau_p = saturate_norm(attraction + pred.drive(preds), g.tau_max);
-      tau = saturate_norm(tau_p + rep.step(s), g.tau_max);
+      const Eigen::VectorXd tau_p = saturate_norm(attraction + pred.drive(preds), task.tau_max);
+      tau = saturate_norm(tau_p + rep.step(s), task.tau_max);
     }
     s_prev = s;
     for (int i = 0; i < 6; ++i) ax[i] = step_axis(axis, ax[i], tau(i), g.dt);
@@ -53,12 +54,13 @@ double min_distance(const ControlGains& g, double speed, bool predictive) {
 TEST(Comparison, PredictiveSystemIntrudesLessThanBaseline) {
   const ControlGains g =
       load_gains(std::string(NEUROSERVO_SOURCE_DIR) + "/config/control/gains.yaml");
+  const neuroservo::task::TaskParams task;  // the teacher rig's task (s_T 400 um, tau_max 2000)
   for (double speed : {200.0, 400.0, 800.0}) {
-    const double base = min_distance(g, speed, false);
-    const double ours = min_distance(g, speed, true);
+    const double base = min_distance(g, task, speed, false);
+    const double ours = min_distance(g, task, speed, true);
     std::cout << "speed " << speed << " um/s: min r baseline " << base << " um, predictive "
               << ours << " um\n";
-    EXPECT_LT(base, g.s_T) << speed;  // the scenario does intrude
+    EXPECT_LT(base, task.s_T) << speed;  // the scenario does intrude
     EXPECT_GT(ours, base) << "speed " << speed << ": baseline " << base << " ours " << ours;
   }
 }

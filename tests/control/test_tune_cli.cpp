@@ -88,13 +88,13 @@ TEST(TuneCli, BadOptionsAreRefusedNamingThemAndLeaveTheFile) {
   expect_refused("cerebellum" + out, "cerebellum");
   expect_refused("", "name a stage: repulsion, baseline, attraction, predictive or all");
   expect_refused("predictive --episodes 2 --k 5 --target-ratio 1e-9" + out, "no k of --k met");
-  // A gains file that does not parse: the key named, nothing written.
+  // A gains file that does not parse: a config error (exit 2), the key named, nothing written.
   GainsCopy broken("broken");
   std::string text = broken.text();
   text.replace(text.find("sigma0: 13.6"), 12, "sigma0: abc");
   std::ofstream(broken.path()) << text;
   const auto r = run_cli("tune attraction --out " + broken.path());
-  EXPECT_EQ(r.rc, 1);
+  EXPECT_EQ(r.rc, 2);
   EXPECT_NE(r.output.find("predictive.sigma0"), std::string::npos) << r.output;
   EXPECT_EQ(broken.text(), text);
 }

@@ -122,14 +122,15 @@ TEST(Tuning, DeterministicForSeedAndImprovesLoss) {
 // r → s_T), so the end is checked to within kBoundaryTol.
 constexpr double kBoundaryTol = 0.5;  // [µm]
 template <typename Controller>
-void expect_clean_exit(const ControlGains& g, Controller make, std::uint64_t seed) {
+void expect_clean_exit(const ControlGains& g, const neuroservo::task::TaskParams& task,
+                       Controller make, std::uint64_t seed) {
   Random rnd(seed);
   AxisParams axis;
   for (int trial = 0; trial < 100; ++trial) {
     auto ctrl = make();
     const Eigen::Vector3d d = rnd.unit();
     const Eigen::Vector3d p_a = rnd.vec(1000.0);
-    const Eigen::Vector3d p_b = p_a + rnd.uniform(0.0, g.s_T) * d;
+    const Eigen::Vector3d p_b = p_a + rnd.uniform(0.0, task.s_T) * d;
     const double closing = rnd.uniform(0.0, 400.0);
     AxisState ax[6];
     for (int i = 0; i < 3; ++i) {
@@ -140,14 +141,14 @@ void expect_clean_exit(const ControlGains& g, Controller make, std::uint64_t see
     for (int t = 0; t < 80; ++t) {
       const Eigen::Vector3d s(ax[3].q - ax[0].q, ax[4].q - ax[1].q, ax[5].q - ax[2].q);
       r.push_back(s.norm());
-      const Eigen::VectorXd tau = saturate_norm(ctrl.step(s), g.tau_max);
+      const Eigen::VectorXd tau = saturate_norm(ctrl.step(s), task.tau_max);
       for (int i = 0; i < 6; ++i) ax[i] = step_axis(axis, ax[i], tau(i), g.dt);
     }
-    EXPECT_GE(r.back(), g.s_T - kBoundaryTol) << "trial " << trial;
+    EXPECT_GE(r.back(), task.s_T - kBoundaryTol) << "trial " << trial;
     bool exited = false;
     int reentries = 0, turns = 0;
     for (std::size_t t = 1; t < r.size(); ++t) {
-      if (r[t] > g.s_T - kBoundaryTol) exited = true;
+      if (r[t] > task.s_T - kBoundaryTol) exited = true;
       else if (exited) ++reentries;
       if (t + 1 < r.size() && (r[t] - r[t - 1]) * (r[t + 1] - r[t]) < 0.0) ++turns;
     }
@@ -158,12 +159,14 @@ void expect_clean_exit(const ControlGains& g, Controller make, std::uint64_t see
 
 TEST(ClosedLoop, TunedRepulsionLeavesRegionWithoutOscillation) {
   const ControlGains g = load_gains(kGainsPath);
-  expect_clean_exit(g, [&] { return RepulsionController(g.repulsion_params()); }, 31);
+  const neuroservo::task::TaskParams task;
+  expect_clean_exit(g, task, [&] { return RepulsionController(g.repulsion_params(task)); }, 31);
 }
 
 TEST(ClosedLoop, TunedBaselineLeavesRegionWithoutOscillation) {
   const ControlGains g = load_gains(kGainsPath);
-  expect_clean_exit(g, [&] { return BaselineSpringDamper(g.baseline_params()); }, 32);
+  const neuroservo::task::TaskParams task;
+  expect_clean_exit(g, task, [&] { return BaselineSpringDamper(g.baseline_params(task)); }, 32);
 }
 
 TEST(Gains, YamlRoundTripAndHeader) {
@@ -179,7 +182,8 @@ TEST(Gains, YamlRoundTripAndHeader) {
   EXPECT_TRUE(h.K_rd.isApprox(g.K_rd));
   EXPECT_EQ(h.K_ap, g.K_ap);
   EXPECT_DOUBLE_EQ(h.baseline_k_d, 0.125);
-  EXPECT_DOUBLE_EQ(h.tau_max, g.tau_max);
+  EXPECT_EQ(out.str().find("s_T"), std::string::npos);  // the task's, not the gains file's
+  EXPECT_EQ(out.str().find("tau_max"), std::string::npos);
 }
 
 TEST(Gains, ShippedFileLoadsAndSaysHowItWasMade) {
@@ -217,7 +221,7 @@ TEST(Gains, ErrorsNameTheBadKey) {
   expect_key(replace("sigma0: 13.6", "sigma0: abc"), "predictive.sigma0");
   expect_key(replace("sigma0: 13.6", "sigma0: -1"), "predictive.sigma0");
   expect_key(replace("k_s: 4", "k_s: 0"), "baseline.k_s");
-  expect_key(replace("tau_max: 2000", "tau_max: -5"), "tau_max");
+  expect_key(replace("dt: 0.05", "dt: -5"), "dt");
   expect_key(replace("- [4, 0, 0]", "- [-4, 0, 0]"), "repulsion.K_rs");
   EXPECT_THROW(load_gains("/nonexistent/gains.yaml"), std::runtime_error);
 }
@@ -244,12 +248,29 @@ TEST(Gains, ErrorsNameTheRangeAndUnknownKeys) {
   bad.replace(bad.find("- [4, 0, 0]"), 11, "- [-4, 0, 0]");
   EXPECT_EQ(error_of(bad),
             "gains.yaml: key 'repulsion.K_rs' must be finite with a positive definite symmetric part");
-  EXPECT_NE(error_of(good + "colour: blue\n").find("unknown key(s) 'colour'; allowed keys: dt, s_T"),
+  EXPECT_NE(error_of(good + "colour: blue\n").find("unknown key(s) 'colour'; allowed keys: dt, repulsion"),
             std::string::npos);
   EXPECT_NE(error_of(good + "baseline_extra: 1\n").find("'baseline_extra'"), std::string::npos);
   bad = good;
   bad.replace(bad.find("repulsion:"), 10, "repulsion:\n  K_rx: 1");
   EXPECT_NE(error_of(bad).find("unknown key(s) 'repulsion.K_rx'"), std::string::npos) << error_of(bad);
+}
+
+// One source per task parameter: a gains file that still carries s_T or tau_max is refused,
+// naming the file, the key and where the value belongs.
+TEST(Gains, StaleTaskKeysAreRefusedNamingTheFileAndTheTask) {
+  std::ostringstream out;
+  write_gains_yaml(out, ControlGains{}, "");
+  for (const std::string key : {"s_T", "tau_max"}) {
+    try {
+      parse_gains(key + ": 400\n" + out.str(), "gains.yaml");
+      FAIL() << key << " accepted";
+    } catch (const neuroservo::io::ConfigError& e) {
+      EXPECT_EQ(std::string(e.what()),
+                "gains.yaml: key '" + key + "' is the task's, not the gains file's: set task." + key +
+                    " in the rig's config (rig.yaml `task:`; every loop takes it from task/goal)");
+    }
+  }
 }
 
 // One declaration, two users: the gains file's keys are bound to the controllers' own
@@ -300,7 +321,7 @@ TEST(Tuning, ReactionStatsOfShippedGainsLeaveEveryIntrusion) {
     const ReactionStats st = reaction_stats(g, baseline, o);
     EXPECT_EQ(st.episodes, 50);
     EXPECT_GE(st.max_exit_steps, 0) << "baseline " << baseline;  // every episode left
-    EXPECT_GE(st.final_r_min, g.s_T - 0.5);
+    EXPECT_GE(st.final_r_min, o.s_T - 0.5);
     EXPECT_GT(st.mean_loss, 0.0);
   }
 }

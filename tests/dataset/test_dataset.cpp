@@ -263,10 +263,11 @@ TEST(Dataset, PlanTorquesMatchAFreshPlanningTeacher) {
     cal.v0_px[o] = rig.camera(o).principal_point().y();
   }
   const control::ControlGains g = control::parse_gains(str_attr(f, "gains_yaml"));
+  const task::TaskParams task;  // the sets here are made without --rig: the default task
   regions::PlanningTeacher::Params pp;
   pp.gains = g;
-  pp.s_T = g.s_T;
-  pp.tau_max = g.tau_max;
+  pp.s_T = task.s_T;
+  pp.tau_max = task.tau_max;
   int checked = 0;
   for (int i = 0; i < kCount; ++i) {
     if (st(i) < 1) continue;
@@ -286,7 +287,7 @@ TEST(Dataset, PlanTorquesMatchAFreshPlanningTeacher) {
       }
     const control::PlannerOutput out = teacher.step(k, xi, xdi, sum);
     for (int j = 0; j < 10; ++j) EXPECT_NEAR(out.tau_p[j], tau(i, j), 1e-6 * (1 + std::abs(tau(i, j))));
-    EXPECT_LE(out.tau_p.norm(), g.tau_max * (1 + 1e-9));
+    EXPECT_LE(out.tau_p.norm(), task.tau_max * (1 + 1e-9));
     ++checked;
   }
   EXPECT_GT(checked, 0);
@@ -299,9 +300,11 @@ TEST(Dataset, CerebellumStatesAreInsideAndTorquesPushApart) {
   ASSERT_EQ(tt.dims, dims({static_cast<hsize_t>(kCount), 3}));
   ASSERT_EQ(tr.dims, dims({static_cast<hsize_t>(kCount), 10}));
   const control::ControlGains g = control::parse_gains(str_attr(f, "gains_yaml"));
+  task::TaskParams task;  // the file records the task's s_T it was made with
+  f.openAttribute("s_T_um").read(H5::PredType::NATIVE_DOUBLE, &task.s_T);
   for (int i = 0; i < kCount; ++i) {
     const Eigen::Vector3d si = vec3(s, i);
-    EXPECT_LE(si.norm(), g.s_T + 1e-9) << i;
+    EXPECT_LE(si.norm(), task.s_T + 1e-9) << i;
     // τ_r = [−τ̃; τ̃; 0₄], and with never_attract τ̃ never points b towards a.
     for (int j = 0; j < 3; ++j) {
       EXPECT_DOUBLE_EQ(tr(i, j), -tt(i, j));
@@ -312,7 +315,7 @@ TEST(Dataset, CerebellumStatesAreInsideAndTorquesPushApart) {
     }
     // Independent recomputation from (s_{t−1}, s_t): the controller's state after s_{t−1} is
     // determined by s_{t−1} alone when it was inside with r > 0, or irrelevant on entry.
-    control::RepulsionController ctl(g.repulsion_params());
+    control::RepulsionController ctl(g.repulsion_params(task));
     if (in(i) != 0) {
       if (vec3(sp, i).norm() == 0) continue;  // detachment direction from further back
       ctl.step(vec3(sp, i));

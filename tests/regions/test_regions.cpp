@@ -153,7 +153,7 @@ TEST(Cerebellum, GatedOffOutsideTheRegion) {
 
 TEST(Cerebellum, RepulsionIncreasesDistance) {
   regions::CerebellumTeacher::Params p;
-  p.repulsion = gains().repulsion_params();
+  p.repulsion = gains().repulsion_params(task::TaskParams{});
   regions::CerebellumTeacher cb(p);
   const double dt = p.repulsion.dt;
   for (const Eigen::Vector3d& s0 : {Eigen::Vector3d(300, 0, 0), Eigen::Vector3d(-50, 120, 80),
@@ -389,8 +389,7 @@ TEST(Planning, EquationNineteenBoundsTheSumInEverySaturationMode) {
   s.sigma = {2.0, 5.0, 40.0};
   regions::PlanningTeacher::Params p;
   p.gains = gains();
-  control::PredictiveParams pp = p.gains.predictive_params(p.R_m);
-  pp.s_T = p.s_T;
+  control::PredictiveParams pp = p.gains.predictive_params({p.s_T, p.tau_max}, p.R_m);
   const Eigen::VectorXd tau_p2 =
       control::PredictiveRepulsion(pp).drive(regions::PlanningTeacher::predictions(s));
   ASSERT_GT(tau_p2.norm(), 0.0);

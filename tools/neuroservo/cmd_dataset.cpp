@@ -52,6 +52,7 @@
 #include "neuroservo/sim/rig.hpp"
 #include "neuroservo/sim/scenario.hpp"
 #include "neuroservo/sim/truth_distance.hpp"
+#include "neuroservo/task/task.hpp"
 
 namespace {
 
@@ -371,6 +372,9 @@ struct Context {
   int jobs = 1;  ///< --jobs resolved (0 → one per core)
   sim::RigConfig rig_cfg;
   std::string rig_yaml;
+  /// s_T and τ_max of the episodes: --rig's `task` section (defaults when absent), as
+  /// neuroservo-rig reads it and publishes it on task/goal.
+  task::TaskParams task;
   regions::Calibration calibration;
   sim::ClosestDistanceFn distance = sim::certified_closest_distance();
   std::optional<control::ControlGains> gains;
@@ -414,6 +418,11 @@ void load_rig(Context& c) {
     const YAML::Node root = YAML::LoadFile(c.opt.rig_file);
     section = root["rig"] ? "rig" : "";
     node = root["rig"] ? YAML::Clone(root["rig"]) : YAML::Clone(root);
+    if (root["task"]) {
+      io::ConfigReader task_cfg(root["task"], c.opt.rig_file, "task");
+      task::TaskParams::table().read(task_cfg, c.task);
+      task_cfg.finish();
+    }
   }
   if (!node["cameras"]) {
     YAML::Node cams(YAML::NodeType::Sequence);
@@ -795,12 +804,12 @@ class EpisodeRunner {
     const control::ControlGains& g = c.need_gains();
     sampler_.image_margin_px = margin_px(c);
     sampler_.end_face_clear_px = end_face_clear_px(c);
-    sampler_.s_T_um = g.s_T;
+    sampler_.s_T_um = c.task.s_T;
     lc_.rig = c.rig_cfg;
     lc_.calibration = c.calibration;
     lc_.gains = g;
     lc_.period_s = g.dt;
-    lc_.task = {g.s_T, g.tau_max};
+    lc_.task = c.task;
     lc_.axis_max = c.need_axis_max();
     lc_.predictor.horizon = kHorizon;
     lc_.summary.horizon = kHorizon;
@@ -1079,7 +1088,7 @@ void gen_cerebellum(Context& c, const fs::path& path) {
              "along episodes driven as in `driver`; only steps with r <= s_T");
   H5Out::attr(f.file(), "gains_yaml", c.gains_yaml);
   H5Out::attr(f.file(), "dt_s", {c.gains->dt}, {1});
-  H5Out::attr(f.file(), "s_T_um", {c.gains->s_T}, {1});
+  H5Out::attr(f.file(), "s_T_um", {c.task.s_T}, {1});
   const hsize_t N = static_cast<hsize_t>(n);
   cols.write(f, N);
   f.write("tau_r", tau, {N, 10}, "µm/s", "τ_r = [−τ̃; τ̃; 0₄] (eq. 13)");
@@ -1167,7 +1176,8 @@ static neuroservo::cli::Registration reg{
           ->capture_default_str()
           ->check(CLI::Range(1.0, 64.0));
       app.add_option("--rig", opt->rig_file,
-                     "Rig config YAML (its `rig` section, as neuroservo-rig reads it)")
+                     "Rig config YAML (its `rig` section, as neuroservo-rig reads it; its `task` "
+                     "section gives s_T and tau_max, default 400 um and 2000)")
           ->check(CLI::ExistingFile);
       app.add_option("--gains", opt->gains_file, "Teacher gains (pfc_predict, plan, cerebellum)")
           ->capture_default_str();

@@ -8,12 +8,13 @@
 
 namespace neuroservo::control {
 
-RepulsionParams ControlGains::repulsion_params(const Eigen::Matrix3d& R_m) const {
+RepulsionParams ControlGains::repulsion_params(const task::TaskParams& task,
+                                               const Eigen::Matrix3d& R_m) const {
   RepulsionParams p;
   p.K_rs = K_rs;
   p.K_rd = K_rd;
   p.R_m = R_m;
-  p.s_T = s_T;
+  p.s_T = task.s_T;
   p.epsilon = epsilon;
   p.dt = dt;
   return p;
@@ -27,21 +28,23 @@ AttractionParams ControlGains::attraction_params(const ImageJacobians& J) const 
   return p;
 }
 
-PredictiveParams ControlGains::predictive_params(const Eigen::Matrix3d& R_m) const {
+PredictiveParams ControlGains::predictive_params(const task::TaskParams& task,
+                                                 const Eigen::Matrix3d& R_m) const {
   PredictiveParams p;
   p.K_ar = K_ar;
   p.R_m = R_m;
-  p.s_T = s_T;
+  p.s_T = task.s_T;
   p.sigma0 = sigma0;
   return p;
 }
 
-BaselineParams ControlGains::baseline_params(const Eigen::Matrix3d& R_m) const {
+BaselineParams ControlGains::baseline_params(const task::TaskParams& task,
+                                             const Eigen::Matrix3d& R_m) const {
   BaselineParams p;
   p.k_s = baseline_k_s;
   p.k_d = baseline_k_d;
   p.R_m = R_m;
-  p.s_T = s_T;
+  p.s_T = task.s_T;
   p.dt = dt;
   return p;
 }
@@ -55,8 +58,6 @@ const io::Table<ControlGains>& ControlGains::table() {
   static const io::Table<G> t{
       "ControlGains",
       {{&G::dt, rep.spec<double>("dt")},
-       {&G::s_T, rep.spec<double>("s_T")},
-       {&G::tau_max, io::Spec<double>("tau_max", io::positive(), "", "drive norm bound")},
        {&G::K_rs, rep.spec<Eigen::Matrix3d>("K_rs"), "repulsion"},
        {&G::K_rd, rep.spec<Eigen::Matrix3d>("K_rd"), "repulsion"},
        {&G::epsilon, rep.spec<double>("epsilon"), "repulsion"},
@@ -74,6 +75,13 @@ const io::Table<ControlGains>& ControlGains::table() {
 }
 
 ControlGains parse_gains(io::ConfigReader& cfg) {
+  // One source per task parameter: a stale copy here would silently disagree with the task.
+  for (const char* key : {"s_T", "tau_max"}) {
+    if (cfg.has(key))
+      cfg.fail(key, std::string("is the task's, not the gains file's: set task.") + key +
+                        " in the rig's config (rig.yaml `task:`; every loop takes it from "
+                        "task/goal)");
+  }
   ControlGains g;
   ControlGains::table().read(cfg, g, /*required=*/true);
   cfg.finish();
@@ -115,8 +123,6 @@ void write_gains_yaml(std::ostream& out, const ControlGains& g, const std::strin
   e.SetDoublePrecision(10);
   e << YAML::BeginMap;
   e << YAML::Key << "dt" << YAML::Value << g.dt << YAML::Comment("control period [s]");
-  e << YAML::Key << "s_T" << YAML::Value << g.s_T << YAML::Comment("region thickness [um]");
-  e << YAML::Key << "tau_max" << YAML::Value << g.tau_max << YAML::Comment("drive norm bound");
   e << YAML::Key << "repulsion" << YAML::Value << YAML::BeginMap;
   e << YAML::Key << "K_rs" << YAML::Value;
   emit_matrix(e, g.K_rs);

@@ -53,8 +53,7 @@ std::unique_ptr<Cerebellum> make_cerebellum(const CerebellumConfig& c,
                                             const task::TaskParams& task) {
   require_teacher(c.backend, Cerebellum::kName);
   CerebellumTeacher::Params p;
-  p.repulsion = c.gains.repulsion_params();
-  p.repulsion.s_T = task.s_T;
+  p.repulsion = c.gains.repulsion_params(task);
   return std::make_unique<CerebellumTeacher>(p);
 }
 

@@ -45,7 +45,7 @@ PlanningTeacher::PlanningTeacher(const Calibration& calibration, const Params& p
 const io::Table<PlanningTeacher::Params>& PlanningTeacher::Params::table() {
   using P = Params;
   const io::Range steps = io::in(0, 10000);
-  const auto& task = task::TaskParams::table();
+  const auto& task_table = task::TaskParams::table();
   static const io::Table<P> t{
       "PlanningTeacher::Params",
       {{&P::saturation, {"saturation", P::kSaturationValues, "how eq. 19 bounds tau_p1 + tau_p2"}},
@@ -64,8 +64,8 @@ const io::Table<PlanningTeacher::Params>& PlanningTeacher::Params::table() {
                                   "attraction near the other object"}},
        {&P::boundary_band_um, {"boundary_band_um", io::in(0, 1e6), "µm",
                                "near: within s_T + this of a predicted distance"}},
-       {io::check_only, &P::s_T, task.spec<double>("s_T")},  // set from task/goal
-       {io::check_only, &P::tau_max, task.spec<double>("tau_max")},
+       {io::check_only, &P::s_T, task_table.spec<double>("s_T")},  // set from task/goal
+       {io::check_only, &P::tau_max, task_table.spec<double>("tau_max")},
        {io::check_only, &P::alpha_jacobian, {"alpha_jacobian", P::kAlphaJacobianValues,
                                              "which angle Jacobian eq. 16 uses"}},
        {io::check_only, &P::damping, {"damping", io::in(0, 10), "rad/rad",
@@ -80,8 +80,7 @@ void PlanningTeacher::set_params(const Params& params) {
   control::ImageJacobians J;
   J.Ju = cal_.J_u;
   J.Jalpha = Eigen::Matrix2d::Identity();
-  control::PredictiveParams pp = params.gains.predictive_params(params.R_m);
-  pp.s_T = params.s_T;
+  control::PredictiveParams pp = params.gains.predictive_params({params.s_T, params.tau_max}, params.R_m);
   // Both validate the gains (naming the field) before anything changes.
   control::AttractionPlanner att(params.gains.attraction_params(J));
   control::PredictiveRepulsion pred(pp);

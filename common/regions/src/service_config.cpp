@@ -108,8 +108,6 @@ PlanningServiceConfig load_planning_config(io::ConfigReader& cfg) {
   out.calibration = read_calibration(cfg);
   auto& p = out.params;
   p.gains = read_gains(cfg);
-  p.s_T = p.gains.s_T;
-  p.tau_max = p.gains.tau_max;
   static const io::Spec<double> kDeadline{"deadline_s", io::positive(), "s",
                                           "wait for pfc/prediction of the same step at most this long"};
   out.deadline_s = io::read(cfg, kDeadline, out.deadline_s);

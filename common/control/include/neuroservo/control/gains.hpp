@@ -2,7 +2,8 @@
 /// @file gains.hpp
 /// The tuned gains of every teacher controller in one record, as stored in
 /// config/control/gains.yaml, and its YAML reader/writer (yaml-cpp). Geometry that belongs to the
-/// rig (R_m, the image Jacobians) is not stored here; it is passed in when building Params.
+/// rig (R_m, the image Jacobians) and the task (s_T, τ_max: task::TaskParams, the rig config's
+/// `task:` published on task/goal) are not stored here; they are passed in when building Params.
 #include <Eigen/Core>
 #include <array>
 #include <iosfwd>
@@ -12,13 +13,12 @@
 #include "neuroservo/control/baseline.hpp"
 #include "neuroservo/control/predictive.hpp"
 #include "neuroservo/control/repulsion.hpp"
+#include "neuroservo/task/task.hpp"
 
 namespace neuroservo::control {
 
 struct ControlGains {
-  double dt = 0.05;         ///< control period [s]
-  double s_T = 400.0;       ///< region thickness [µm]
-  double tau_max = 2000.0;  ///< drive norm bound
+  double dt = 0.05;  ///< control period [s]
   // Repulsion (eqs. 13–15)
   Eigen::Matrix3d K_rs = Eigen::Matrix3d::Identity() * 4.0;
   Eigen::Matrix3d K_rd = Eigen::Matrix3d::Identity() * 0.2;
@@ -33,12 +33,16 @@ struct ControlGains {
   double baseline_k_s = 4.0;
   double baseline_k_d = 0.2;
 
-  RepulsionParams repulsion_params(const Eigen::Matrix3d& R_m = Eigen::Matrix3d::Identity()) const;
+  /// The controllers' Params: these gains with the task's s_T (which no gains file carries).
+  RepulsionParams repulsion_params(const task::TaskParams& task,
+                                   const Eigen::Matrix3d& R_m = Eigen::Matrix3d::Identity()) const;
   AttractionParams attraction_params(const ImageJacobians& J) const;
-  PredictiveParams predictive_params(const Eigen::Matrix3d& R_m = Eigen::Matrix3d::Identity()) const;
-  BaselineParams baseline_params(const Eigen::Matrix3d& R_m = Eigen::Matrix3d::Identity()) const;
+  PredictiveParams predictive_params(const task::TaskParams& task,
+                                     const Eigen::Matrix3d& R_m = Eigen::Matrix3d::Identity()) const;
+  BaselineParams baseline_params(const task::TaskParams& task,
+                                 const Eigen::Matrix3d& R_m = Eigen::Matrix3d::Identity()) const;
 
-  /// The file's keys (dt, s_T, tau_max, repulsion.*, attraction.*, predictive.*, baseline.*), each
+  /// The file's keys (dt, repulsion.*, attraction.*, predictive.*, baseline.*), each
   /// bound to the declaration of the controller parameter it becomes (RepulsionParams::table()
   /// etc.): one range per parameter, for the controllers' checks and for this file.
   static const io::Table<ControlGains>& table();
@@ -47,7 +51,8 @@ struct ControlGains {
 /// Reads a gains file through io::ConfigReader: every key is required, unknown keys are
 /// rejected, and each value is checked against the controllers' own declarations (table()), so an
 /// error names the file, the full key and the allowed range, e.g. "gains.yaml: key
-/// 'predictive.sigma0' must be > 0 and finite, got -1" (io::ConfigError).
+/// 'predictive.sigma0' must be > 0 and finite, got -1" (io::ConfigError). A file that still sets
+/// s_T or tau_max is refused naming the key: they are the task's (rig.yaml `task:`).
 ControlGains parse_gains(io::ConfigReader& cfg);
 /// The same from YAML text; `source` names the file in error messages.
 ControlGains parse_gains(const std::string& yaml_text, const std::string& source = "<string>");

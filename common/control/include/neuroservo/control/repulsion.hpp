@@ -10,7 +10,7 @@
 namespace neuroservo::control {
 
 /// Defaults are plausible starting values only; the tuned gains live in
-/// config/control/gains.yaml (load_gains(...).repulsion_params()).
+/// config/control/gains.yaml (load_gains(...).repulsion_params(task)).
 struct RepulsionParams {
   /// Spring K_rs [1/s] (Cartesian µm → µm/s). Symmetric part positive definite, so the spring
   /// always pushes the pair apart.

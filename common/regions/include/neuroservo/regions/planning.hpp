@@ -49,10 +49,10 @@ class PlanningTeacher final : public Planning {
     inline static const std::vector<std::string> kSaturationValues{"priority", "attraction_first",
                                                                    "joint"};
     inline static const std::vector<std::string> kBoundaryAttractionValues{"full", "tangential"};
-    control::ControlGains gains;  ///< K_ap, K_ai, K_ar, σ₀ (and defaults for s_T, τ_max)
+    control::ControlGains gains;  ///< K_ap, K_ai, K_ar, σ₀
     Eigen::Matrix3d R_m = Eigen::Matrix3d::Identity();  ///< manipulator → Cartesian, invertible
-    double s_T = 400.0;       ///< [µm] > 0 (task/goal overrides it)
-    double tau_max = 2000.0;  ///< > 0 (task/goal overrides it)
+    double s_T = 400.0;       ///< [µm] > 0, the task's (make_planning, task/goal set it)
+    double tau_max = 2000.0;  ///< > 0, the task's (make_planning, task/goal set it)
     std::string alpha_jacobian = "current";  ///< "current" or "calibrated" (see file comment)
     double damping = 0.1;  ///< λ of the damped inverse of ᶜᵅJ_w [rad/rad], in [0, 10]
     /// An object with a view unreliable for more than this many steps in a row gets no

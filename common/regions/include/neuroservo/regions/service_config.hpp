@@ -90,8 +90,8 @@ struct PredictionSummaryConfig {
 PredictionSummaryConfig load_prediction_summary_config(io::ConfigReader& cfg);
 
 /// neuroservo-pfc_plan's file. Keys (all optional): backend, calibration, gains (relative to the
-/// file, default config/control/gains.yaml; its s_T and tau_max hold until task/goal replaces
-/// them), deadline_s (wait for pfc/prediction of the same step at most this long, > 0; the
+/// file, default config/control/gains.yaml; s_T and tau_max are the task's: make_planning and
+/// task/goal set them), deadline_s (wait for pfc/prediction of the same step at most this long, > 0; the
 /// service's), and PlanningTeacher::Params::table()'s: saturation, blind_policy,
 /// max_blind_steps, stall_steps, retreat_steps, retreat_drive, max_retreats, retreat_along,
 /// boundary_attraction, boundary_band_um (PlanningTeacher::Params says what each does).
