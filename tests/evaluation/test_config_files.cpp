@@ -8,6 +8,8 @@
 
 #include <gtest/gtest.h>
 
+#include "../support/config_error.hpp"
+
 #include <filesystem>
 #include <functional>
 #include <map>
@@ -18,20 +20,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-template <class F>
-auto load(F loader, const std::string& yaml, const std::string& file) {
-  auto cfg = io::ConfigReader::from_string(yaml, file);
-  return loader(cfg);
-}
-
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const io::ConfigError& e) {
-    return e.what();
-  }
-  return "";
-}
+using test::load;
+const auto error_of = test::config_error;
 
 /// Every key path of a YAML document that holds a value (maps and lists of maps are descended;
 /// a list of plain values, or a plain value in a list, belongs to the list's key).

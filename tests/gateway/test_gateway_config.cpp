@@ -3,22 +3,18 @@
 
 #include <gtest/gtest.h>
 
+#include "../support/config_error.hpp"
+
 #include <functional>
 
 using namespace neuroservo;
 
 namespace {
 gateway::GatewayParams load(const std::string& yaml) {
-  auto cfg = io::ConfigReader::from_string(yaml, "gateway.yaml");
-  return gateway::load_params(cfg);
+  return test::load(gateway::load_params, yaml, "gateway.yaml");
 }
 std::string error_of(const std::string& yaml) {
-  try {
-    load(yaml);
-  } catch (const io::ConfigError& e) {
-    return e.what();
-  }
-  return "";
+  return test::config_error([&] { load(yaml); });
 }
 }  // namespace
 

@@ -1,6 +1,8 @@
 // One declaration, three users: the class's check, the config reader and the key docs agree.
 #include <neuroservo/io/param.hpp>
 
+#include "../support/config_error.hpp"
+
 #include <gtest/gtest.h>
 
 #include <functional>
@@ -41,12 +43,7 @@ struct Params {
 };
 
 std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const std::exception& e) {
-    return e.what();
-  }
-  return "";
+  return neuroservo::test::error_message<std::exception>(f);
 }
 
 Params read(const std::string& yaml, const std::string& origin = "p.yaml") {

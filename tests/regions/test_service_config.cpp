@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include "../support/config_error.hpp"
+
 #include <functional>
 #include <string>
 
@@ -15,22 +17,9 @@ const std::string kCalibration =
     std::string(NEUROSERVO_SOURCE_DIR) + "/deploy/config/calibration.yaml";
 const std::string kGains = std::string(NEUROSERVO_SOURCE_DIR) + "/config/control/gains.yaml";
 
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const io::ConfigError& e) {
-    return e.what();
-  } catch (const std::invalid_argument& e) {
-    return std::string("invalid_argument: ") + e.what();
-  }
-  return "";
-}
+const auto error_of = test::config_error;
 
-template <class F>
-auto load(F loader, const std::string& yaml, const std::string& file) {
-  auto cfg = io::ConfigReader::from_string(yaml, file);
-  return loader(cfg);
-}
+using test::load;
 
 std::string set_params_error(const std::function<void()>& f) {
   try {

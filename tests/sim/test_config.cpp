@@ -4,22 +4,17 @@
 #include <functional>
 
 #include "neuroservo/sim/config.hpp"
+#include "../support/config_error.hpp"
 
 using namespace neuroservo::sim;
 namespace io = neuroservo::io;
 
 namespace {
 RigConfig from_yaml(const std::string& yaml) {
-  auto cfg = io::ConfigReader::from_string(yaml, "rig.yaml");
-  return read_rig_config(cfg);
+  return neuroservo::test::load(read_rig_config, yaml, "rig.yaml");
 }
 std::string error_of(const std::string& yaml) {
-  try {
-    from_yaml(yaml);
-  } catch (const io::ConfigError& e) {
-    return e.what();
-  }
-  return "";
+  return neuroservo::test::config_error([&] { from_yaml(yaml); });
 }
 }  // namespace
 
