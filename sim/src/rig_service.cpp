@@ -29,6 +29,10 @@ RigServiceConfig load_rig_service_config(io::ConfigReader& cfg) {
   const bool has_scenario = cfg.has("scenario");
   auto scenario = cfg.section("scenario");
   if (has_scenario) {
+    // One source per task parameter: the scenario's s_T_um is the task's, set below.
+    if (scenario.has("s_T_um"))
+      scenario.fail("s_T_um", "is the task's, not the scenario's: set task.s_T (the scenarios "
+                              "take it from there)");
     static const io::Spec<std::uint64_t> kEpisode{"episode", io::non_negative(), "",
                                                   "which sample of the seeded sequence"};
     c.episode = io::read(scenario, kEpisode, c.episode);

@@ -1,5 +1,7 @@
 #include "neuroservo/sim/scenario.hpp"
 
+#include <neuroservo/task/task.hpp>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -127,7 +129,8 @@ const io::Table<SamplerConfig>& SamplerConfig::table() {
                               "silhouettes keep this far inside both images"}},
        {&S::min_clearance_um, {"min_clearance_um", io::non_negative(), "µm",
                                "smallest gap between the objects at start and goal"}},
-       {&S::s_T_um, {"s_T_um", io::positive(), "µm", "too-close threshold s_T (the task's)"}},
+       {&S::s_T_um, task::TaskParams::table().spec<double>("s_T").renamed(
+                        "s_T_um", "too-close threshold s_T (the task's)")},
        {&S::crossing_fraction, {"crossing_fraction", io::in(0, 1), "",
                                 "fraction of episodes built to cross"}},
        {&S::yaw_center_rad, {"yaw_center_rad", io::finite(), "rad",

@@ -66,6 +66,9 @@ TEST(RigServiceConfig, BadValuesAndUnknownKeysNameTheFullKey) {
   EXPECT_NE(error_of([] { load(sim::load_rig_service_config, "scenario: {seeds: 1}\n", "rig.yaml"); })
                 .find("unknown key(s) 'scenario.seeds'; allowed keys: episode, seed,"),
             std::string::npos);
+  EXPECT_EQ(error_of([] { load(sim::load_rig_service_config, "scenario: {s_T_um: 300}\n", "rig.yaml"); }),
+            "rig.yaml: key 'scenario.s_T_um' is the task's, not the scenario's: set task.s_T (the "
+            "scenarios take it from there)");
   EXPECT_NE(error_of([] { load(sim::load_rig_service_config, "task: {tau: 1}\n", "rig.yaml"); })
                 .find("unknown key(s) 'task.tau'"),
             std::string::npos);

@@ -45,7 +45,7 @@ struct SamplerConfig {
   /// Smallest gap between the objects at start and goal [µm], >= 0. Default 500 µm, above the
   /// default s_T, so that no episode starts or ends inside the too-close region.
   double min_clearance_um = 500.0;
-  double s_T_um = 400.0;  ///< too-close threshold s_T [µm], > 0 (paper: 400 µm)
+  double s_T_um = 400.0;  ///< too-close threshold s_T [µm], the task's (rig.yaml task.s_T sets it)
   /// Fraction of episodes built to cross (intrude without avoidance), in [0, 1].
   double crossing_fraction = 0.8;
   /// Yaw of a's and b's axis is drawn in centre ± spread [rad]. Defaults: holders on opposite
