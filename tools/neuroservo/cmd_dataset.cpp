@@ -56,6 +56,7 @@
 #include "neuroservo/sim/rig.hpp"
 #include "neuroservo/sim/scenario.hpp"
 #include "neuroservo/sim/truth_distance.hpp"
+#include "neuroservo/task/task.hpp"
 
 namespace {
 
@@ -388,6 +389,9 @@ struct Context {
   int jobs = 1;  ///< --jobs resolved (0 → one per core)
   sim::RigConfig rig_cfg;
   std::string rig_yaml;
+  /// s_T and τ_max of the episodes: --rig's `task` section (defaults when absent), as
+  /// neuroservo-rig reads it and publishes it on task/goal.
+  task::TaskParams task;
   regions::Calibration calibration;
   sim::ClosestDistanceFn distance = sim::certified_closest_distance();
   std::optional<control::ControlGains> gains;
@@ -423,12 +427,19 @@ struct Context {
 
 /// Rig config: the `rig` section of --rig (as neuroservo-rig reads it; the whole file if it has
 /// none), with every camera's downscale set to --downscale. The YAML stored in each file is the
-/// node that was parsed, so sim::from_yaml of that text rebuilds the same config.
+/// node that was parsed, so sim::read_rig_config of that text rebuilds the same config.
 void load_rig(Context& c) {
   YAML::Node node(YAML::NodeType::Map);
+  std::string section;  // key path of the rig section in --rig, for error messages
   if (!c.opt.rig_file.empty()) {
     const YAML::Node root = YAML::LoadFile(c.opt.rig_file);
+    section = root["rig"] ? "rig" : "";
     node = root["rig"] ? YAML::Clone(root["rig"]) : YAML::Clone(root);
+    if (root["task"]) {
+      io::ConfigReader task_cfg(root["task"], c.opt.rig_file, "task");
+      task::TaskParams::table().read(task_cfg, c.task);
+      task_cfg.finish();
+    }
   }
   if (!node["cameras"]) {
     YAML::Node cams(YAML::NodeType::Sequence);
@@ -439,7 +450,8 @@ void load_rig(Context& c) {
     node["cameras"] = cams;
   }
   for (std::size_t i = 0; i < node["cameras"].size(); ++i) node["cameras"][i]["downscale"] = c.opt.downscale;
-  c.rig_cfg = sim::from_yaml(node);
+  io::ConfigReader reader(node, c.opt.rig_file.empty() ? "<defaults>" : c.opt.rig_file, section);
+  c.rig_cfg = sim::read_rig_config(reader);
   YAML::Emitter e;
   e << node;
   c.rig_yaml = e.c_str();
@@ -815,12 +827,12 @@ class EpisodeRunner {
     const control::ControlGains& g = c.need_gains();
     sampler_.image_margin_px = margin_px(c);
     sampler_.end_face_clear_px = end_face_clear_px(c);
-    sampler_.s_T_um = g.s_T;
+    sampler_.s_T_um = c.task.s_T;
     lc_.rig = c.rig_cfg;
     lc_.calibration = c.calibration;
     lc_.gains = g;
     lc_.period_s = g.dt;
-    lc_.task = {g.s_T, g.tau_max};
+    lc_.task = c.task;
     lc_.axis_max = c.need_axis_max();
     lc_.predictor.horizon = kHorizon;
     lc_.summary.horizon = kHorizon;
@@ -1063,24 +1075,24 @@ void gen_plan(Context& c, const fs::path& path) {
 std::vector<std::pair<long, StepInfo>> intrusion_steps(const Context& c, long n,
                                                         long first_episode) {
   const control::ControlGains& g = *c.gains;
+  const task::TaskParams& task = c.task;
   regions::CerebellumTeacher::Params tp;
-  tp.repulsion = g.repulsion_params();
-  tp.repulsion.s_T = g.s_T;
+  tp.repulsion = g.repulsion_params(task);
   evaluation::ReactionOptions ro;
   ro.dt = g.dt;
-  ro.tau_max = g.tau_max;
+  ro.tau_max = task.tau_max;
   std::vector<std::pair<long, StepInfo>> out;
   for (std::uint64_t round = 0; static_cast<long>(out.size()) < n; ++round) {
     control::RepulsionTuningOptions io;
     io.seed = item_seed(c.opt.seed, 6, round);
     io.episodes = 256;
-    io.s_T = g.s_T;
+    io.s_T = task.s_T;
     io.dt = g.dt;
-    io.tau_max = g.tau_max;
+    io.tau_max = task.tau_max;
     const auto eps = control::random_intrusions(io);
     for (std::size_t e = 0; e < eps.size() && static_cast<long>(out.size()) < n; ++e) {
       regions::CerebellumTeacher driver(tp), labeller(tp);
-      const auto path = evaluation::run_reaction(driver, nullptr, eps[e], g.s_T, ro);
+      const auto path = evaluation::run_reaction(driver, nullptr, eps[e], task.s_T, ro);
       bool inside_prev = false;
       for (std::size_t t = 0; t + 1 < path.s.size() && static_cast<long>(out.size()) < n; ++t) {
         StepInfo i;
@@ -1161,7 +1173,7 @@ void gen_cerebellum(Context& c, const fs::path& path) {
   H5Out::attr(f.file(), "intrusion_share", {c.opt.cerebellum_intrusions}, {1});
   H5Out::attr(f.file(), "gains_yaml", c.gains_yaml);
   H5Out::attr(f.file(), "dt_s", {c.gains->dt}, {1});
-  H5Out::attr(f.file(), "s_T_um", {c.gains->s_T}, {1});
+  H5Out::attr(f.file(), "s_T_um", {c.task.s_T}, {1});
   const hsize_t N = static_cast<hsize_t>(n_all);
   cols.write(f, N);
   f.write("tau_r", tau, {N, 10}, "µm/s", "τ_r = [−τ̃; τ̃; 0₄] (eq. 13)");
@@ -1249,7 +1261,8 @@ static neuroservo::cli::Registration reg{
           ->capture_default_str()
           ->check(CLI::Range(1.0, 64.0));
       app.add_option("--rig", opt->rig_file,
-                     "Rig config YAML (its `rig` section, as neuroservo-rig reads it)")
+                     "Rig config YAML (its `rig` section, as neuroservo-rig reads it; its `task` "
+                     "section gives s_T and tau_max, default 400 um and 2000)")
           ->check(CLI::ExistingFile);
       app.add_option("--gains", opt->gains_file, "Teacher gains (pfc_predict, plan, cerebellum)")
           ->capture_default_str();

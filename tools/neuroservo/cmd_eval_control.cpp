@@ -50,8 +50,7 @@ int run_cerebellum(const EvalControlOptions& o) {
   regions::CerebellumSnn snn(o.model);
   const control::ControlGains gains = control::load_gains(o.gains);
   regions::CerebellumTeacher::Params tp;
-  tp.repulsion = gains.repulsion_params();
-  tp.repulsion.s_T = snn.s_T();
+  tp.repulsion = gains.repulsion_params({snn.s_T(), o.tau_max});
   regions::CerebellumTeacher teacher(tp), shadow(tp);
 
   control::RepulsionTuningOptions io;
