@@ -55,7 +55,7 @@ endif()
 foreach(dir
     idl
     common/task common/io common/dds common/snn common/geometry common/control common/vision common/regions
-    common/gateway common/loop
+    common/gateway common/loop common/mcap
     sim
     evaluation
     services/common services/rig services/gateway services/driver services/v1 services/vh services/pfc_predict

@@ -1,0 +1,1 @@
+neuroservo_test(test_mcap SOURCES test_mcap.cpp DEPS neuroservo::mcap)
