@@ -37,3 +37,20 @@ add_library(neuroservo::msgs_convert ALIAS neuroservo_msgs_convert)
 target_link_libraries(neuroservo_msgs_convert PUBLIC neuroservo::msgs neuroservo::regions
                       neuroservo::task)
 set_target_properties(neuroservo_msgs_convert PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+# Each message type's MCAP schema (omgidl), generated from the same IDL files at build time
+# (omgidl_schemas.cmake): <neuroservo/msgs/schemas.hpp>. DDS-free; `neuroservo record` uses it.
+set(SCHEMA_CPP ${CMAKE_CURRENT_BINARY_DIR}/generated/omgidl_schemas.cpp)
+string(REPLACE ";" "|" IDL_PATH_ARG "${IDL_PATHS}")  # one argument (the script splits it)
+add_custom_command(
+  OUTPUT ${SCHEMA_CPP}
+  COMMAND ${CMAKE_COMMAND} -DIDL_FILES=${IDL_PATH_ARG} -DOUT_CPP=${SCHEMA_CPP}
+          -DOUT_DIR=${CMAKE_CURRENT_BINARY_DIR}/generated/omgidl
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/omgidl_schemas.cmake
+  DEPENDS ${IDL_PATHS} ${CMAKE_CURRENT_SOURCE_DIR}/omgidl_schemas.cmake
+  COMMENT "omgidl: generating the MCAP schemas of the message types"
+  VERBATIM)
+add_library(neuroservo_msgs_schemas STATIC ${SCHEMA_CPP})
+add_library(neuroservo::msgs_schemas ALIAS neuroservo_msgs_schemas)
+target_include_directories(neuroservo_msgs_schemas PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+set_target_properties(neuroservo_msgs_schemas PROPERTIES POSITION_INDEPENDENT_CODE ON)
