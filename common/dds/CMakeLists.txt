@@ -1,4 +1,4 @@
 # common/dds: the RAII layer over Fast DDS 2.9 (the only code that includes Fast DDS headers).
 # Its default profiles are deploy/fastdds/profiles.xml of the neuroservo home (common/io).
-neuroservo_library(dds SOURCES src/node.cpp DEPS fastrtps fastcdr Threads::Threads
+neuroservo_library(dds SOURCES src/node.cpp src/raw.cpp DEPS fastrtps fastcdr Threads::Threads
                    PRIVATE_DEPS neuroservo::io)

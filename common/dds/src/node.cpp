@@ -192,6 +192,9 @@ struct ReaderListener : fdds::DataReaderListener {
   void on_liveliness_changed(fdds::DataReader*, const fdds::LivelinessChangedStatus& s) override {
     if (hooks.liveliness_changed) hooks.liveliness_changed(s.alive_count, s.not_alive_count);
   }
+  void on_sample_lost(fdds::DataReader*, const fdds::SampleLostStatus& s) override {
+    if (hooks.sample_lost) hooks.sample_lost(s.total_count);
+  }
   StatusHooks hooks;
   std::function<void(ReaderCore&)> on_data;
   std::atomic<ReaderCore*> core{nullptr};
@@ -274,13 +277,14 @@ std::shared_ptr<detail::WriterCore> Node::make_writer(const std::string& topic_n
 
 std::shared_ptr<detail::ReaderCore> Node::make_reader(
     const std::string& topic_name, fdds::TopicDataType* type, const std::string& profile,
-    StatusHooks hooks, std::function<void(detail::ReaderCore&)> on_data) {
+    StatusHooks hooks, std::function<void(detail::ReaderCore&)> on_data, bool keep_all) {
   fdds::Topic* t = topic(topic_name, type);
   fdds::DataReaderQos qos;
   if (subscriber_->get_datareader_qos_from_profile(profile, qos) != ReturnCode_t::RETCODE_OK) {
     throw std::runtime_error("no data_reader profile '" + profile + "' in " + profiles_file_ +
                              " (topic " + topic_name + ")");
   }
+  if (keep_all) qos.history().kind = fdds::KEEP_ALL_HISTORY_QOS;
   // The listener is attached only after the core exists, so no callback sees a half-built reader.
   auto listener = std::make_unique<detail::ReaderListener>(std::move(hooks), std::move(on_data));
   fdds::DataReader* r = subscriber_->create_datareader(t, qos, nullptr, fdds::StatusMask::none());

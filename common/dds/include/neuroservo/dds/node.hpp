@@ -54,6 +54,7 @@ struct StatusHooks {
   std::function<void()> liveliness_lost;               ///< writer: own liveliness lost
   std::function<void(int alive, int not_alive)> liveliness_changed;  ///< reader
   std::function<void(int matched)> matched_changed;    ///< current number of matched peers
+  std::function<void(int total)> sample_lost;  ///< reader: samples lost so far (DDS's total_count)
 };
 
 /// Topic name as it goes on the wire: "rig/frames" -> "rt/rig/frames".
@@ -84,10 +85,12 @@ class Node {
   std::shared_ptr<detail::WriterCore> make_writer(const std::string& topic,
                                                   eprosima::fastdds::dds::TopicDataType* type,
                                                   const std::string& profile, StatusHooks hooks);
+  /// `keep_all`: the profile's history widened to KEEP_ALL (a recorder drops nothing it was
+  /// delivered; reliability and durability stay the profile's, so it matches the same writers).
   std::shared_ptr<detail::ReaderCore> make_reader(
       const std::string& topic, eprosima::fastdds::dds::TopicDataType* type,
       const std::string& profile, StatusHooks hooks,
-      std::function<void(detail::ReaderCore&)> on_data);
+      std::function<void(detail::ReaderCore&)> on_data, bool keep_all = false);
 
  private:
   eprosima::fastdds::dds::Topic* topic(const std::string& topic,
