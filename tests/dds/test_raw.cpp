@@ -7,6 +7,7 @@
 #include <fastdds/rtps/common/SerializedPayload.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <mutex>
 #include <thread>
 
@@ -75,7 +76,7 @@ TEST(DdsRaw, RawReaderKeepsTheTypedWritersBytesWithTheEncapsulationHeader) {
   std::vector<std::vector<std::uint8_t>> sent;
   for (std::uint64_t k = 0; k < 4; ++k) {
     // Full-resolution-sized images, beyond any preallocated payload.
-    const auto p = frames(k, k == 2 ? 2448 : 64, k == 2 ? 2050 : 48);
+    const auto p = frames(k, k == 2 ? 2448 : 63, k == 2 ? 2050 : 47);  // odd sizes: padded
     sent.push_back(serialized(p));
     ASSERT_TRUE(w.write(p));
   }
@@ -85,7 +86,12 @@ TEST(DdsRaw, RawReaderKeepsTheTypedWritersBytesWithTheEncapsulationHeader) {
   }));
   std::lock_guard lock(m);
   for (std::size_t i = 0; i < sent.size(); ++i) {
-    EXPECT_EQ(got[i], sent[i]) << i;
+    // As delivered: the serializer's bytes, then any zero padding RTPS added to end the payload
+    // on a 4-byte boundary.
+    ASSERT_GE(got[i].size(), sent[i].size()) << i;
+    ASSERT_LE(got[i].size(), (sent[i].size() + 3) / 4 * 4) << i;
+    EXPECT_TRUE(std::equal(sent[i].begin(), sent[i].end(), got[i].begin())) << i;
+    EXPECT_TRUE(std::all_of(got[i].begin() + sent[i].size(), got[i].end(), [](auto b) { return b == 0; }));
     ASSERT_GE(got[i].size(), 4u);
     EXPECT_EQ(got[i][0], 0x00);  // CDR_LE encapsulation
     EXPECT_EQ(got[i][1], 0x01);

@@ -10,7 +10,7 @@ target_link_libraries(neuroservo PRIVATE ZLIB::ZLIB)
 target_link_libraries(neuroservo PRIVATE neuroservo::io CLI11::CLI11 nlohmann_json::nlohmann_json spdlog::spdlog
                       Threads::Threads)
 # Libraries the sub-commands use are linked where they exist, so a partial tree still builds.
-foreach(lib task io dds msgs msgs_convert service geometry control vision regions gateway loop sim snn
+foreach(lib task io dds mcap msgs msgs_convert msgs_schemas service geometry control vision regions gateway loop sim snn
     evaluation)
   if(TARGET neuroservo_${lib})
     target_link_libraries(neuroservo PRIVATE neuroservo::${lib})

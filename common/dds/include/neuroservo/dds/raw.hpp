@@ -19,7 +19,9 @@
 
 namespace neuroservo::dds {
 
-/// One sample's serialized payload, the encapsulation header first.
+/// One sample's serialized payload, the encapsulation header first. As delivered: RTPS may end a
+/// payload on a 4-byte boundary, so a received payload can carry up to 3 zero bytes after what
+/// the type's serializer wrote (CDR decoders ignore them).
 struct RawSample {
   std::vector<std::uint8_t> bytes;
 };
