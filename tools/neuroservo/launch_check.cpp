@@ -115,6 +115,8 @@ CheckReport check_launch(const LaunchSpec& spec, const std::string& self_dir) {
         }
       }
     }
+    // A recorder records what runs: none of its inputs needs a writer.
+    if (node->name == "record") l.optional.insert(l.inputs.begin(), l.inputs.end());
     for (const auto& t : l.inputs) readers[t].push_back(svc.name);
     for (const auto& b : node->outputs) writers[b.topic].push_back(svc.name);
     if (node->member) members.push_back(&svc);

@@ -107,6 +107,15 @@ Declaration::Declaration() : topics_(make_topics()) {
   // Calibration (deploy/calibrate.yaml): `neuroservo calibrate` in pfc_plan's place, watching V1.
   other("calibrate", "neuroservo calibrate", {{"state", "v1/state"}, {"command", "gateway/command"}},
         {{"torque", "pfc/torque"}}, true);
+  // Recordings (MCAP): `neuroservo record` reads every topic it is given (launch --check takes
+  // them all as optional: a recorder records what runs); `neuroservo replay` stands in the rig's
+  // place, publishing a recording's frames, truth and goal (deploy/record.yaml, replay.yaml).
+  std::vector<PortTopic> every;
+  for (const auto& t : topics_) every.push_back({t.name, t.name});
+  other("record", "neuroservo record", every, {}, true);
+  other("replay", "neuroservo replay", {},
+        {{"frames", "rig/frames", false}, {"truth", "rig/truth", false}, {"goal", "task/goal", false}},
+        true);
 }
 
 const Declaration& Declaration::get() {

@@ -1,0 +1,52 @@
+# The demo (deploy/local.yaml) recorded as it runs: the same services, plus `neuroservo record`
+# writing every topic of the loop to runs/demo.mcap (relative to where you launch; MCAP, zstd,
+# readable by standard MCAP tools; `neuroservo info runs/demo.mcap` summarises it). The rig waits
+# for the recorder too (one more goal reader and rig/truth reader than the demo), so the recording
+# starts at step 0; when the episode monitor ends the launch, the recorder is stopped with SIGTERM
+# and closes the file.
+#   build/release/bin/neuroservo launch deploy/record.yaml
+# Replay it into the perception and prediction services: deploy/replay.yaml.
+stop_timeout_s: 5
+services:
+  - name: record
+    exec: neuroservo
+    args: [record, -o, runs/demo.mcap]
+  - name: episode_monitor
+    exec: neuroservo-episode-monitor
+    args: [--config, "${LAUNCH_DIR}/config/teacher/episode_monitor.yaml"]
+    main: true
+  - name: gateway
+    exec: neuroservo-gateway
+    args: [--config, "${LAUNCH_DIR}/config/teacher/gateway.yaml"]
+    restart: on-failure
+  - name: v1
+    exec: neuroservo-v1
+    args: [--config, "${LAUNCH_DIR}/config/teacher/v1.yaml"]
+  - name: vh
+    exec: neuroservo-vh
+    args: [--config, "${LAUNCH_DIR}/config/teacher/vh.yaml"]
+  - name: pfc_predict_0
+    exec: neuroservo-pfc_predict
+    args: [--config, "${LAUNCH_DIR}/config/teacher/pfc_predict.yaml", --member, "0"]
+  - name: pfc_predict_1
+    exec: neuroservo-pfc_predict
+    args: [--config, "${LAUNCH_DIR}/config/teacher/pfc_predict.yaml", --member, "1"]
+  - name: pfc_predict_2
+    exec: neuroservo-pfc_predict
+    args: [--config, "${LAUNCH_DIR}/config/teacher/pfc_predict.yaml", --member, "2"]
+  - name: pfc_summary
+    exec: neuroservo-pfc_summary
+    args: [--config, "${LAUNCH_DIR}/config/teacher/pfc_summary.yaml"]
+  - name: pfc_plan
+    exec: neuroservo-pfc_plan
+    args: [--config, "${LAUNCH_DIR}/config/teacher/pfc_plan.yaml"]
+  - name: cerebellum
+    exec: neuroservo-cerebellum
+    args: [--config, "${LAUNCH_DIR}/config/teacher/cerebellum.yaml"]
+  - name: rig
+    exec: neuroservo-rig
+    # Step 0 waits until pfc_plan, the cerebellum, the gateway, the monitor and the recorder hold
+    # the goal, and the monitor and the recorder read rig/truth.
+    args: [--config, "${LAUNCH_DIR}/config/teacher/rig.yaml", --wait-goal-readers, "5",
+           --wait-readers, "2"]
+    start_delay_s: 1.0

@@ -1,0 +1,38 @@
+# The perception and prediction services on a recording, with no rig and no gateway: `neuroservo
+# replay` publishes the rig/frames of runs/demo.mcap (deploy/record.yaml writes it; relative to
+# where you launch) in lockstep: step k+1 once v1, vh and pfc_summary have answered step k, so the
+# services see every frame, as they would behind the lockstep rig. v1 -> vh -> the ensemble ->
+# pfc_summary run with their teacher configs (swap a config's backend to run a network on the same
+# frames), and `neuroservo record` keeps what they publish in runs/replay.mcap. The launch ends
+# when the replay has published its last step and every reader has acknowledged it.
+#   build/release/bin/neuroservo launch deploy/replay.yaml
+stop_timeout_s: 5
+services:
+  - name: record
+    exec: neuroservo
+    args: [record, -o, runs/replay.mcap, --topics, v1/state, vh/distance, pfc/prediction/member,
+           pfc/prediction]
+  - name: v1
+    exec: neuroservo-v1
+    args: [--config, "${LAUNCH_DIR}/config/teacher/v1.yaml"]
+  - name: vh
+    exec: neuroservo-vh
+    args: [--config, "${LAUNCH_DIR}/config/teacher/vh.yaml"]
+  - name: pfc_predict_0
+    exec: neuroservo-pfc_predict
+    args: [--config, "${LAUNCH_DIR}/config/teacher/pfc_predict.yaml", --member, "0"]
+  - name: pfc_predict_1
+    exec: neuroservo-pfc_predict
+    args: [--config, "${LAUNCH_DIR}/config/teacher/pfc_predict.yaml", --member, "1"]
+  - name: pfc_predict_2
+    exec: neuroservo-pfc_predict
+    args: [--config, "${LAUNCH_DIR}/config/teacher/pfc_predict.yaml", --member, "2"]
+  - name: pfc_summary
+    exec: neuroservo-pfc_summary
+    args: [--config, "${LAUNCH_DIR}/config/teacher/pfc_summary.yaml"]
+  - name: replay
+    exec: neuroservo
+    args: [replay, runs/demo.mcap, --step, --topics, rig/frames, --answer, v1/state, vh/distance,
+           pfc/prediction]
+    main: true
+    start_delay_s: 1.0
