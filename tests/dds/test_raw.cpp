@@ -67,7 +67,7 @@ TEST(DdsRaw, RawReaderKeepsTheTypedWritersBytesWithTheEncapsulationHeader) {
   std::vector<std::vector<std::uint8_t>> got;
   dds::Writer<msg::CameraPair> w(a, "rig/frames", "frames");
   dds::RawReader r(b, "rig/frames", type_name("CameraPair"), "frames",
-                   [&](const dds::RawSample& s, const dds::SampleMeta& meta) {
+                   [&](dds::RawSample& s, const dds::SampleMeta& meta) {
                      EXPECT_GT(meta.receive_stamp_ns, 0);
                      std::lock_guard lock(m);
                      got.push_back(s.bytes);
@@ -121,9 +121,9 @@ TEST(DdsRaw, ATypeNameOtherThanTheWritersDoesNotMatch) {
   dds::Node a("a", domain(), opts()), b("b", domain(), opts()), c("c", domain(), opts());
   dds::Writer<msg::Command> w(a, "gateway/command", "control");
   dds::RawReader wrong(c, "gateway/command", "neuroservo::msg::dds_::Torque_", "control",
-                       [](const dds::RawSample&, const dds::SampleMeta&) {});
+                       [](dds::RawSample&, const dds::SampleMeta&) {});
   dds::RawReader right(b, "gateway/command", type_name("Command"), "control",
-                       [](const dds::RawSample&, const dds::SampleMeta&) {});
+                       [](dds::RawSample&, const dds::SampleMeta&) {});
   ASSERT_TRUE(right.wait_for_matched(1, 10s));
   EXPECT_EQ(wrong.matched(), 0);
 }

@@ -1,6 +1,6 @@
-// `neuroservo replay` as a process: a loop recorded live (rig, gateway, scripted driver, teacher
-// v1 and vh) is replayed, rig/frames only and in lockstep, into fresh v1 -> vh, and the distances
-// vh publishes equal the recorded vh/distance step for step. Corrupt and foreign files are errors
+// `neuroservo replay` as a process: the teacher loop recorded live is replayed, rig/frames only and
+// in lockstep, into fresh v1 -> vh, and the distances vh publishes equal the recorded vh/distance
+// step for step. Corrupt and foreign files are errors
 // naming the record and offset.
 #include <neuroservo/dds/node.hpp>
 #include <neuroservo/mcap/reader.hpp>
@@ -59,37 +59,30 @@ TEST_F(Replay, RecordedFramesReplayedIntoV1AndVhGiveTheRecordedDistances) {
   const std::string cfg = source("deploy/config/");
   const std::string file = (dir() / "loop.mcap").string();
   std::mutex mutex;
-  std::map<std::uint64_t, msg::Distance> live;
-  std::uint64_t last_truth = 0;
   {
-    // --- Record the loop.
-    auto truth = testing::observe<msg::RigTruth>(node(), "rig", "truth",
-                                                 [&](const msg::RigTruth& t, const dds::SampleMeta&) {
-                                                   std::lock_guard lock(mutex);
-                                                   last_truth = std::max(last_truth, t.header().step());
-                                                 });
-    auto distances = testing::observe<msg::Distance>(node(), "vh", "distance",
-                                                     [&](const msg::Distance& d, const dds::SampleMeta&) {
-                                                       std::lock_guard lock(mutex);
-                                                       live[d.header().step()] = d;
-                                                     });
+    // --- Record the teacher loop (deploy/record.yaml's services, a short episode): every region
+    // is in the lockstep chain, so every recorded frame has its recorded vh/distance.
+    const std::string monitor_cfg = write("monitor.yaml", "max_steps: 60\n");
     auto& recorder = service("neuroservo", {"record", "-o", file, "--topics", "rig/frames", "rig/truth",
                                             "task/goal", "v1/state", "vh/distance"});
-    service("neuroservo-v1", {"--config", cfg + "teacher/v1.yaml"});
-    service("neuroservo-vh", {"--config", cfg + "teacher/vh.yaml"});
-    ASSERT_TRUE(distances.wait_for_matched(1, 30s)) << logs();
     ASSERT_TRUE(eventually([&] { return recorder.output().find("record: recording") != std::string::npos; }, 30s))
         << logs();
-    auto& driver = service("neuroservo-driver", {"--config", cfg + "driver.yaml"});
-    service("neuroservo-gateway", {"--config", cfg + "gateway.yaml"});
-    // Step 0 waits for the truth readers: the driver, the recorder and this observer.
-    service("neuroservo-rig", {"--config", cfg + "rig.yaml", "--wait-readers", "3"});
-    ASSERT_TRUE(driver.wait(120s).has_value()) << logs();
-    // v1 and vh follow the rig asynchronously: wait until vh answered the rig's last step.
-    eventually([&] {
-      std::lock_guard lock(mutex);
-      return !live.empty() && live.rbegin()->first >= last_truth;
-    }, 30s);
+    auto& monitor = service("neuroservo-episode-monitor", {"--config", monitor_cfg});
+    service("neuroservo-gateway", {"--config", cfg + "teacher/gateway.yaml"});
+    service("neuroservo-v1", {"--config", cfg + "teacher/v1.yaml"});
+    service("neuroservo-vh", {"--config", cfg + "teacher/vh.yaml"});
+    for (int m = 0; m < 3; ++m) {
+      service("neuroservo-pfc_predict",
+              {"--config", cfg + "teacher/pfc_predict.yaml", "--member", std::to_string(m)});
+    }
+    service("neuroservo-pfc_summary", {"--config", cfg + "teacher/pfc_summary.yaml"});
+    service("neuroservo-pfc_plan", {"--config", cfg + "teacher/pfc_plan.yaml"});
+    service("neuroservo-cerebellum", {"--config", cfg + "teacher/cerebellum.yaml"});
+    // Step 0 waits until pfc_plan, the cerebellum, the gateway, the monitor and the recorder hold
+    // the goal, and the monitor and the recorder read rig/truth (as in deploy/record.yaml).
+    service("neuroservo-rig", {"--config", cfg + "teacher/rig.yaml", "--wait-goal-readers", "5",
+                               "--wait-readers", "2"});
+    ASSERT_TRUE(monitor.wait(240s).has_value()) << logs();
     recorder.signal(SIGINT);
     ASSERT_TRUE(recorder.wait(30s).has_value()) << logs();
     ASSERT_EQ(recorder.exit_code(), 0) << logs();
@@ -108,8 +101,9 @@ TEST_F(Replay, RecordedFramesReplayedIntoV1AndVhGiveTheRecordedDistances) {
       if (c.topic == "rig/frames") ++recorded_frames;
     });
   }
-  ASSERT_GE(recorded_frames, 100u) << logs();
-  ASSERT_GE(recorded.size(), recorded_frames * 9 / 10) << logs();
+  ASSERT_GE(recorded_frames, 50u) << logs();
+  // The recorder stopped while the loop still ran: the last frames may lack their distance.
+  ASSERT_GE(recorded.size() + 3, recorded_frames) << logs();
 
   // --- Replay rig/frames alone, lockstep, into fresh v1 -> vh (no rig, no gateway).
   std::map<std::uint64_t, msg::Distance> replayed;

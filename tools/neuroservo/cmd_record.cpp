@@ -121,10 +121,11 @@ int run_record(const Args& a) {
     hooks.sample_lost = [lost_count](int total) { lost_count->store(static_cast<std::uint64_t>(total)); };
     const auto& schema = neuroservo::msgs::omgidl_schema(topics[i].message);
     readers.emplace_back(node, topics[i].name, std::string(schema.type_name), topics[i].qos,
-                         [&queue, channel, count](const dds::RawSample& s, const dds::SampleMeta& m) {
+                         [&queue, channel, count](dds::RawSample& s, const dds::SampleMeta& m) {
                            ++*count;
                            queue.push({channel, static_cast<std::uint64_t>(m.receive_stamp_ns),
-                                       static_cast<std::uint64_t>(m.source_stamp_ns), s.bytes});
+                                       static_cast<std::uint64_t>(m.source_stamp_ns),
+                                       std::move(s.bytes)});
                          },
                          hooks, /*keep_all=*/true);
   }

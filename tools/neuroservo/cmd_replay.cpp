@@ -217,7 +217,7 @@ int run_replay(const Args& a) {
       answers.expect(t);
       answer_readers.emplace_back(
           node, t, std::string(neuroservo::msgs::omgidl_schema(topic.message).type_name), topic.qos,
-          [&answers, t](const dds::RawSample& s, const dds::SampleMeta&) {
+          [&answers, t](dds::RawSample& s, const dds::SampleMeta&) {
             if (s.bytes.size() < 12) return;
             mcap::MessageView m;
             m.data = reinterpret_cast<const std::byte*>(s.bytes.data());

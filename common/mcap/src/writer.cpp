@@ -3,11 +3,14 @@
 #include "records.hpp"
 
 #include <fcntl.h>
+#include <sys/uio.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <cerrno>
 #include <cstring>
+#include <climits>
+#include <initializer_list>
 #include <tuple>
 
 namespace neuroservo::mcap {
@@ -33,18 +36,30 @@ struct Writer::Impl {
   std::map<std::uint16_t, std::vector<std::pair<std::uint64_t, std::uint64_t>>> index;
   std::uint64_t chunk_start = 0, chunk_end = 0;
   bool chunk_has_messages = false;
-  std::vector<std::byte> scratch, compressed;
+  std::vector<std::byte> scratch, compressed, indexes;
 
   ~Impl() {
     if (fd >= 0) ::close(fd);
   }
 
   void write_out(const std::vector<std::byte>& bytes, bool data_section) {
+    write_out({{bytes.data(), bytes.size()}}, data_section);
+  }
+  /// Writes the pieces in order with as few system calls as the kernel allows (one, normally).
+  void write_out(std::initializer_list<std::pair<const std::byte*, std::size_t>> pieces,
+                 bool data_section) {
     if (failed) throw std::runtime_error("mcap: " + path + ": an earlier write failed");
-    const std::byte* p = bytes.data();
-    std::size_t left = bytes.size();
-    while (left > 0) {
-      const ssize_t n = ::write(fd, p, left);
+    std::vector<iovec> iov;
+    std::size_t total = 0;
+    for (const auto& [p, n] : pieces) {
+      if (n == 0) continue;
+      iov.push_back({const_cast<std::byte*>(p), n});
+      total += n;
+      if (data_section) data_crc = detail::crc32(data_crc, p, n);
+    }
+    std::size_t first = 0;
+    while (first < iov.size()) {
+      const ssize_t n = ::writev(fd, iov.data() + first, static_cast<int>(std::min<std::size_t>(iov.size() - first, IOV_MAX)));
       if (n < 0 && errno == EINTR) continue;
       if (n <= 0) {
         failed = true;
@@ -52,11 +67,15 @@ struct Writer::Impl {
         throw std::runtime_error("mcap: cannot write " + path + ": " + std::strerror(err) +
                                  " (the file is left without a footer: not closed)");
       }
-      p += n;
-      left -= static_cast<std::size_t>(n);
+      // Skip what was written, possibly part of a piece.
+      std::size_t done = static_cast<std::size_t>(n);
+      while (first < iov.size() && done >= iov[first].iov_len) done -= iov[first++].iov_len;
+      if (first < iov.size()) {
+        iov[first].iov_base = static_cast<char*>(iov[first].iov_base) + done;
+        iov[first].iov_len -= done;
+      }
     }
-    if (data_section) data_crc = detail::crc32(data_crc, bytes.data(), bytes.size());
-    offset += bytes.size();
+    offset += total;
   }
 
   static void encode(Encoder& e, const Schema& s) {
@@ -84,47 +103,57 @@ struct Writer::Impl {
 
   void flush_chunk() {
     if (records.empty()) return;
-    detail::compress(options.compression, options.zstd_level, records.data(), records.size(),
-                     compressed);
-    const std::string compression =
-        options.compression == Compression::none ? "" : to_string(options.compression);
+    // Uncompressed chunks are written from the records themselves, not a copy.
+    const bool raw = options.compression == Compression::none;
+    if (!raw) {
+      detail::compress(options.compression, options.zstd_level, records.data(), records.size(),
+                       compressed);
+    }
+    const std::byte* body = raw ? records.data() : compressed.data();
+    const std::size_t body_size = raw ? records.size() : compressed.size();
+    const std::string compression = raw ? "" : to_string(options.compression);
+    // The Chunk record's fields up to its records, then the records, then the message indexes.
     scratch.clear();
     Encoder e(scratch);
-    const auto at = e.begin_record(detail::kChunk);
+    e.u8(detail::kChunk);
+    const std::size_t len_at = scratch.size();
+    e.u64(0);
     e.u64(chunk_has_messages ? chunk_start : 0);
     e.u64(chunk_has_messages ? chunk_end : 0);
     e.u64(records.size());
     e.u32(detail::crc32(0, records.data(), records.size()));
     e.str(compression);
-    e.u64(compressed.size());
-    e.raw(compressed.data(), compressed.size());
-    e.end_record(at);
+    e.u64(body_size);
+    e.patch_u64(len_at, scratch.size() - detail::kRecordPrefix + body_size);
+    const std::uint64_t chunk_length = scratch.size() + body_size;
     ChunkIndex ci;
     ci.message_start_time = chunk_has_messages ? chunk_start : 0;
     ci.message_end_time = chunk_has_messages ? chunk_end : 0;
     ci.chunk_start_offset = offset;
-    ci.chunk_length = scratch.size();
+    ci.chunk_length = chunk_length;
     ci.compression = compression;
-    ci.compressed_size = compressed.size();
+    ci.compressed_size = body_size;
     ci.uncompressed_size = records.size();
-    const std::size_t indexes_at = scratch.size();
+    indexes.clear();
+    Encoder ie(indexes);
     for (auto& [channel, entries] : index) {
       std::stable_sort(entries.begin(), entries.end(),
                        [](const auto& a, const auto& b) { return a.first < b.first; });
-      ci.message_index_offsets[channel] = offset + scratch.size();
-      const auto mi = e.begin_record(detail::kMessageIndex);
-      e.u16(channel);
-      const auto arr = e.begin_u32_length();
+      ci.message_index_offsets[channel] = offset + chunk_length + indexes.size();
+      const auto mi = ie.begin_record(detail::kMessageIndex);
+      ie.u16(channel);
+      const auto arr = ie.begin_u32_length();
       for (const auto& [t, o] : entries) {
-        e.u64(t);
-        e.u64(o);
+        ie.u64(t);
+        ie.u64(o);
       }
-      e.end_u32_length(arr);
-      e.end_record(mi);
+      ie.end_u32_length(arr);
+      ie.end_record(mi);
     }
-    ci.message_index_length = scratch.size() - indexes_at;
+    ci.message_index_length = indexes.size();
     // One write for the chunk and its indexes: a kill leaves whole chunks or a torn last record.
-    write_out(scratch, true);
+    write_out({{scratch.data(), scratch.size()}, {body, body_size}, {indexes.data(), indexes.size()}},
+              true);
     chunk_indexes.push_back(std::move(ci));
     ++stats.chunk_count;
     records.clear();

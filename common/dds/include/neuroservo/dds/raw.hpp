@@ -28,7 +28,9 @@ struct RawSample {
 
 class RawReader {
  public:
-  using Callback = std::function<void(const RawSample&, const SampleMeta&)>;
+  /// The sample is the callback's to keep: it may move the bytes out (a recorder does, so a
+  /// full-resolution frame is not copied again on the DDS thread).
+  using Callback = std::function<void(RawSample&, const SampleMeta&)>;
   RawReader() = default;
   /// Reads `topic` of type `type_name` with the data_reader profile `profile`. `keep_all` widens
   /// the profile's history to KEEP_ALL (a recorder: nothing delivered is dropped on its side).
