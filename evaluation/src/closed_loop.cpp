@@ -84,7 +84,7 @@ void InProcessLoop::make_regions() {
   vh_ = regions::make_high_visual_cortex({b.vh, cfg_.calibration, cfg_.vh});
   members_.clear();
   for (int m = 0; m < cfg_.summary.expected_members; ++m) {
-    regions::PredictionMemberConfig mc{b.predictor, cfg_.predictor};
+    regions::PredictionMemberConfig mc{b.predictor, cfg_.predictor, b.predictor_model};
     mc.params.member = m;  // as the launch starts pfc_predict --member m
     members_.push_back(regions::make_predictor(mc));
   }

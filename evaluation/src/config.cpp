@@ -90,8 +90,11 @@ DeploymentConfig load_deployment(const LoopFiles& files) {
   region(files.v1, regions::load_visual_cortex_config, lc.v1, lc.backends.v1);
   region(files.vh, regions::load_high_visual_cortex_config, lc.vh, lc.backends.vh);
   region(files.pfc_plan, regions::load_planning_config, lc.planner, lc.backends.planner);
-  region(files.pfc_predict, regions::load_prediction_member_config, lc.predictor,
-         lc.backends.predictor);
+  io::ConfigReader predict_reader = reader_of(files.pfc_predict);
+  const regions::PredictionMemberConfig pmc = regions::load_prediction_member_config(predict_reader);
+  lc.predictor = pmc.params;
+  lc.backends.predictor = pmc.backend;
+  lc.backends.predictor_model = pmc.model;
   region(files.pfc_summary, regions::load_prediction_summary_config, lc.summary,
          lc.backends.summary);
   io::ConfigReader cerebellum_reader = reader_of(files.cerebellum);

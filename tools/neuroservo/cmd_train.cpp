@@ -4,7 +4,7 @@
 /// split of whole episodes, a checkpoint after every epoch, --resume, determinism for a seed
 /// whatever --jobs) and the model file's provenance; a module adapter says how dataset columns
 /// become the network's input values and targets, and how decoded outputs become errors in
-/// physical units. Modules with an adapter today: cerebellum.
+/// physical units. Modules with an adapter today: cerebellum, pfc_predict.
 #include <CLI/CLI.hpp>
 
 #include <algorithm>
@@ -20,6 +20,7 @@
 #include "command.hpp"
 #include "h5_read.hpp"
 #include <neuroservo/regions/cerebellum_snn.hpp>
+#include <neuroservo/regions/prediction_snn.hpp>
 #include <neuroservo/snn/description.hpp>
 #include <neuroservo/snn/fit.hpp>
 #include <neuroservo/snn/model_file.hpp>
@@ -48,6 +49,7 @@ struct Adapter {
   ModuleData (*load)(const cli::h5::In& f, const snn::NetworkDesc& desc);
   ErrorFn errors;
   std::string units;  ///< of the errors, for the progress lines
+  std::vector<std::string> brief;  ///< the errors a progress line shows
 };
 
 // ---- cerebellum -----------------------------------------------------------------------------
@@ -88,6 +90,47 @@ std::map<std::string, double> cerebellum_errors(const std::vector<double>& out,
   return e;
 }
 
+// ---- pfc_predict ----------------------------------------------------------------------------
+
+ModuleData load_pfc_predict(const cli::h5::In& f, const snn::NetworkDesc& desc) {
+  constexpr int H = regions::PfcPredictCoding::kHistory;
+  const cli::h5::Array hist = f.read("history", H * 3), ep = f.read("episode", 1);
+  const cli::h5::Array next = f.read("next");
+  const int q = regions::PfcPredictCoding::horizon(desc);
+  if (next.row_size() < std::size_t(3 * q))
+    throw std::runtime_error("'" + f.path() + "': 'next' holds " +
+                             std::to_string(next.row_size() / 3) + " steps, the network predicts " +
+                             std::to_string(q));
+  ModuleData d;
+  d.facts["horizon"] = q;
+  for (std::size_t i = 0; i < hist.rows(); ++i) {
+    std::array<Eigen::Vector3d, H> h;
+    for (int k = 0; k < H; ++k)
+      h[k] = Eigen::Vector3d(hist.at(i, 3 * k), hist.at(i, 3 * k + 1), hist.at(i, 3 * k + 2));
+    std::vector<Eigen::Vector3d> nx;
+    for (int j = 0; j < q; ++j)
+      nx.emplace_back(next.at(i, 3 * j), next.at(i, 3 * j + 1), next.at(i, 3 * j + 2));
+    d.inputs.push_back(regions::PfcPredictCoding::inputs(desc, h));
+    d.targets.push_back(regions::PfcPredictCoding::targets(h[H - 1], nx));
+    d.episode.push_back(long(ep.at(i)));
+  }
+  return d;
+}
+
+std::map<std::string, double> pfc_predict_errors(const std::vector<double>& out,
+                                                 const std::vector<double>& target) {
+  std::map<std::string, double> e;
+  for (size_t j = 0; j < out.size() / 3; ++j) {
+    Eigen::Vector3d v;
+    for (int a = 0; a < 3; ++a) {
+      v(a) = out[3 * j + a] - target[3 * j + a];
+      e[regions::PfcPredictCoding::output_name(int(j), a)] = v(a);
+    }
+    e["p" + std::to_string(j + 1) + "_norm"] = v.norm();
+  }
+  return e;
+}
+
 const std::vector<Adapter>& adapters() {
   static const std::vector<Adapter> a = {
       {"cerebellum", "cerebellum",
@@ -95,7 +138,13 @@ const std::vector<Adapter>& adapters() {
        "(those the preset codes): s_t as [r, theta, phi] and Cartesian, s_T, and the memory "
        "s~_{t-1} (s_{t-1} while inside, s_T d_s on entry); from cerebellum.h5 (s, s_prev, "
        "inside_prev, tau_tilde, s_T_um)",
-       &load_cerebellum, &cerebellum_errors, "tau~ um/s, s~ um"}};
+       &load_cerebellum, &cerebellum_errors, "tau~ um/s, s~ um", {"tau_tilde_norm", "s_tilde_x"}},
+      {"pfc_predict", "pfc_predict",
+       "targets: the true next distances s_{t+j} - s_t (j = 1..q, Cartesian; rig truth, not a "
+       "teacher member); inputs (those the preset codes): the changes s_t - s_{t-k} (k = 1..4) "
+       "and s_t; from pfc_predict.h5 (history, next); --member i picks the member's LSM seed and "
+       "structure",
+       &load_pfc_predict, &pfc_predict_errors, "um", {"p1_norm", "p1_x", "p3_norm"}}};
   return a;
 }
 
@@ -106,6 +155,7 @@ struct Options {
   std::string preset = "compact";
   std::string data, out;
   int epochs = 40, batch = 32, jobs = 0, patience = 5;
+  int member = -1;  ///< pfc_predict: the ensemble member (-1: not given, member 0)
   double lr = 1e-3, val_split = 0.1;
   std::uint64_t seed = 1;
   bool resume = false;
@@ -140,12 +190,12 @@ json error_summary(const snn::Network& net, const snn::Dataset& d, const Adapter
   return j;
 }
 
-std::string brief(const json& errs) {
+std::string brief(const json& errs, const Adapter& ad) {
   std::string s;
   char buf[96];
-  for (const char* k : {"tau_tilde_norm", "s_tilde_x"}) {
+  for (const std::string& k : ad.brief) {
     if (!errs.contains(k)) continue;
-    std::snprintf(buf, sizeof buf, "%s%s rms %.2f", s.empty() ? "" : ", ", k,
+    std::snprintf(buf, sizeof buf, "%s%s rms %.2f", s.empty() ? "" : ", ", k.c_str(),
                   errs[k]["rms"].get<double>());
     s += buf;
   }
@@ -177,6 +227,17 @@ int run(const Options& o, const std::string& command_line) {
     throw std::runtime_error("--preset '" + desc_path + "' describes module '" + desc.module +
                              "', not '" + o.module + "'");
   if (o.module == "cerebellum") regions::CerebellumCoding::check(desc, desc_path);
+  if (o.member >= 0 && o.module != "pfc_predict")
+    throw std::runtime_error("--member is for pfc_predict (an ensemble member), not " + o.module);
+  json member_facts;
+  if (o.module == "pfc_predict") {
+    regions::PfcPredictCoding::check(desc, desc_path);
+    const int member = std::max(0, o.member);
+    const auto v = regions::PfcPredictCoding::variant(desc, member);
+    desc = regions::PfcPredictCoding::member_description(desc, member);
+    member_facts = {{"member", member}, {"lsm_seed", v.lsm_seed}, {"lsm_lambda", v.lambda},
+                    {"init_seed", v.init_seed}};
+  }
 
   const cli::h5::In f(o.data);
   const std::string dm = f.attr_string("module");
@@ -223,7 +284,7 @@ int run(const Options& o, const std::string& command_line) {
     if (e.seconds > 0) {
       // Only live epochs: the network holds their parameters now (replayed ones do not).
       probe.set_parameters(net.parameters());
-      errs = "  val " + brief(error_summary(probe, val, *ad));
+      errs = "  val " + brief(error_summary(probe, val, *ad), *ad);
     }
     std::fprintf(stderr, "epoch %3ld/%d  loss train %.6f  val %.6f%s%s  %.1f s\n", e.epoch,
                  o.epochs, e.train_loss, e.val_loss, errs.c_str(), e.best ? "  (best)" : "",
@@ -238,6 +299,7 @@ int run(const Options& o, const std::string& command_line) {
   prov.epochs = res.best_epoch;
   prov.notes = command_line + " | " + ad->what_labels;
   prov.metrics = md.facts;
+  if (!member_facts.is_null()) prov.metrics.update(member_facts);
   prov.metrics["validation_errors"] = error_summary(net, val, *ad);
   prov.metrics["validation_loss"] = res.best_val_loss;
   prov.metrics["error_units"] = ad->units;
@@ -254,7 +316,7 @@ int run(const Options& o, const std::string& command_line) {
   snn::save_model(o.out, net, prov);
   std::cerr << "best epoch " << res.best_epoch << " of " << res.epochs_run
             << (res.stopped_early ? " (stopped early)" : "") << "; validation "
-            << brief(prov.metrics["validation_errors"]) << "\nwrote " << o.out << " (checkpoint "
+            << brief(prov.metrics["validation_errors"], *ad) << "\nwrote " << o.out << " (checkpoint "
             << fopt.checkpoint << ")\n";
   return 0;
 }
@@ -309,6 +371,9 @@ const neuroservo::cli::Registration reg{
           ->capture_default_str()
           ->check(CLI::Range(0, 64));
       app.add_flag("--resume", o->resume, "Continue from OUT.ckpt");
+      app.add_option("--member", o->member,
+                     "pfc_predict: the ensemble member i (its LSM seed and structure; default 0)")
+          ->check(CLI::Range(0, 1000));
       app.add_option("--recipe", o->recipe,
                      "The command that rebuilds this model, recorded in its provenance "
                      "(scripts/train-models passes itself)");

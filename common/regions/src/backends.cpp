@@ -1,6 +1,7 @@
 #include "neuroservo/regions/backends.hpp"
 
 #include "neuroservo/regions/cerebellum_snn.hpp"
+#include "neuroservo/regions/prediction_snn.hpp"
 
 #include <neuroservo/io/config.hpp>
 #include <neuroservo/regions/cerebellum.hpp>
@@ -33,7 +34,17 @@ std::unique_ptr<HighVisualCortex> make_high_visual_cortex(const HighVisualCortex
 }
 
 std::unique_ptr<Predictor> make_predictor(const PredictionMemberConfig& c) {
-  require_teacher(c.backend, Predictor::kName);
+  if (c.backend.backend == Backend::snn) {
+    std::string path = c.model.path;
+    const std::string tag = "{member}";
+    for (auto at = path.find(tag); at != std::string::npos; at = path.find(tag, at))
+      path.replace(at, tag.size(), std::to_string(c.params.member));
+    try {
+      return std::make_unique<PredictionMemberSnn>(path, c.params.member, c.params.horizon);
+    } catch (const std::exception& e) {
+      throw io::ConfigError(c.model.where + ": " + e.what());
+    }
+  }
   return std::make_unique<PredictionMemberTeacher>(c.params);
 }
 

@@ -106,6 +106,7 @@ PredictionMemberConfig load_prediction_member_config(io::ConfigReader& cfg) {
   p.horizon = static_cast<int>(cfg.get_in("horizon", p.horizon, 1, 100));
   p.order = static_cast<int>(cfg.get_in("order", p.order, -1, 2));
   p.history = static_cast<int>(cfg.get_in("history", p.history, 0, 5));
+  out.model = read_model(cfg, out.backend, "neuroservo train pfc_predict --member i");
   cfg.finish();
   return out;
 }

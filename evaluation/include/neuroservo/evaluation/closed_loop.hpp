@@ -74,6 +74,8 @@ struct LoopConfig {
   struct Backends {
     regions::BackendChoice v1, vh, predictor, summary, planner, cerebellum;
     regions::ModelChoice cerebellum_model;  ///< the snn backend's model file (empty: teacher)
+    /// The members' model file ("{member}" replaced by the member index; empty: teacher).
+    regions::ModelChoice predictor_model;
   } backends;
   /// The regions' parameters, as their services read them (load_deployment: the services' own
   /// config files). Every region uses `calibration`, the planner and the cerebellum `gains`, and

@@ -76,15 +76,29 @@ struct HighVisualCortexServiceConfig {
 };
 HighVisualCortexServiceConfig load_high_visual_cortex_config(io::ConfigReader& cfg);
 
+/// A region's `model: FILE` (relative to the config file): required with `backend: snn`, refused
+/// with `backend: teacher` (it would be silently unused). `where` names the file and key, for
+/// errors of the model file itself.
+struct ModelChoice {
+  std::string path;  ///< empty with backend: teacher
+  std::string where;
+};
+ModelChoice read_model(io::ConfigReader& cfg, const BackendChoice& backend,
+                       const std::string& train_command);
+
 /// neuroservo-pfc_predict's file (one process per member). Keys (all optional):
-///   backend: teacher
+///   backend: teacher   teacher | snn
 ///   member: 0        member index (the service's --member option overrides it)
 ///   horizon: 3       q, in [1, 100]
-///   order: -1        0 constant, 1 constant velocity, 2 constant acceleration; -1 from member
-///   history: 0       steps used, 1..5; 0 from member
+///   order: -1        teacher: 0 constant, 1 constant velocity, 2 constant acceleration; -1 from member
+///   history: 0       teacher: steps used, 1..5; 0 from member
+///   model: FILE      snn only: the member's network (neuroservo train pfc_predict --member i);
+///                    "{member}" in it is replaced by the member index, so one file serves the
+///                    whole ensemble (e.g. models/pfc_predict_compact_m{member}.nsm)
 struct PredictionMemberConfig {
   BackendChoice backend;
   PredictionMemberTeacher::Params params;
+  ModelChoice model;
 };
 PredictionMemberConfig load_prediction_member_config(io::ConfigReader& cfg);
 
@@ -123,16 +137,6 @@ struct PlanningServiceConfig {
   double deadline_s = 0.2;
 };
 PlanningServiceConfig load_planning_config(io::ConfigReader& cfg);
-
-/// A region's `model: FILE` (relative to the config file): required with `backend: snn`, refused
-/// with `backend: teacher` (it would be silently unused). `where` names the file and key, for
-/// errors of the model file itself.
-struct ModelChoice {
-  std::string path;  ///< empty with backend: teacher
-  std::string where;
-};
-ModelChoice read_model(io::ConfigReader& cfg, const BackendChoice& backend,
-                       const std::string& train_command);
 
 /// neuroservo-cerebellum's file. Keys (all optional):
 ///   backend: teacher   teacher | snn
