@@ -88,7 +88,7 @@ snn::Dataset to_dataset(const snn::Network& net, const std::vector<Window>& v) {
   snn::Dataset d;
   for (const Window& w : v) {
     d.inputs.push_back(net.encode_input(PfcPredictCoding::inputs(net.description(), w.history)));
-    const auto t = PfcPredictCoding::targets(w.history[4], w.next);
+    const auto t = PfcPredictCoding::targets(net.description(), w.history[4], w.next);
     snn::Vector tv(long(t.size()));
     for (size_t j = 0; j < t.size(); ++j) tv[long(j)] = snn::Scalar(t[j]);
     d.targets.push_back(tv);

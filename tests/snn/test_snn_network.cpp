@@ -73,13 +73,14 @@ TEST(SnnDescription, PresetsAreData) {
   struct P {
     const char* file;
     long in, out;
+    int T;
   };
-  for (auto p : {P{"cerebellum_compact", 210, 96}, P{"cerebellum_paper", 910, 540},
-                 P{"pfc_predict_compact", 200, 120}, P{"pfc_predict_paper", 3250, 650}}) {
+  for (auto p : {P{"cerebellum_compact", 210, 96, 50}, P{"cerebellum_paper", 910, 540, 50},
+                 P{"pfc_predict_compact", 192, 144, 20}, P{"pfc_predict_paper", 3240, 648, 50}}) {
     const auto d = load_description(presets_dir() + "/" + p.file + ".yaml");
     EXPECT_EQ(d.layers[0].neurons(), p.in) << p.file;
     EXPECT_EQ(d.output_layer().neurons(), p.out) << p.file;
-    EXPECT_EQ(d.steps, 50);
+    EXPECT_EQ(d.steps, p.T) << p.file;
   }
   const auto d = load_description(presets_dir() + "/cerebellum_paper.yaml");
   EXPECT_EQ(d.layers[d.index_of("gc")].neurons(), 1500);

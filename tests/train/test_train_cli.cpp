@@ -77,6 +77,39 @@ output:
     - {name: s_tilde_z_minus, lo: 0, hi: 500, neurons: 2}
 )";
 
+/// A tiny prediction member: the one-step change as a push-pull pair, LSM 2x2x2, q = 3 (T = 8).
+const char* kTinyPredict = R"(
+name: pfc_predict_cli_tiny
+module: pfc_predict
+preset: custom
+T: 8
+seed: 5
+input:
+  size: 24
+  coding:
+    - {name: d1_x_plus, lo: 0, hi: 100, neurons: 4}
+    - {name: d1_x_minus, lo: 0, hi: 100, neurons: 4}
+    - {name: d1_y_plus, lo: 0, hi: 100, neurons: 4}
+    - {name: d1_y_minus, lo: 0, hi: 100, neurons: 4}
+    - {name: d1_z_plus, lo: 0, hi: 100, neurons: 4}
+    - {name: d1_z_minus, lo: 0, hi: 100, neurons: 4}
+layers:
+  - {name: lsm, type: lsm, grid: [2, 2, 2], from: input, input_gain: 1.5, seed: 2}
+  - {name: out, type: dense, size: 18, from: lsm}
+output:
+  layer: out
+  coding:
+    - {name: p1_x, lo: -100, hi: 100, neurons: 2}
+    - {name: p1_y, lo: -100, hi: 100, neurons: 2}
+    - {name: p1_z, lo: -100, hi: 100, neurons: 2}
+    - {name: p2_x, lo: -200, hi: 200, neurons: 2}
+    - {name: p2_y, lo: -200, hi: 200, neurons: 2}
+    - {name: p2_z, lo: -200, hi: 200, neurons: 2}
+    - {name: p3_x, lo: -300, hi: 300, neurons: 2}
+    - {name: p3_y, lo: -300, hi: 300, neurons: 2}
+    - {name: p3_z, lo: -300, hi: 300, neurons: 2}
+)";
+
 class TrainCli : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
@@ -84,10 +117,13 @@ class TrainCli : public ::testing::Test {
                         ("neuroservo_test_train_" + std::to_string(::getpid())));
     fs::create_directories(*dir_);
     std::ofstream(*dir_ / "tiny.yaml") << kTiny;
+    std::ofstream(*dir_ / "tiny_predict.yaml") << kTinyPredict;
     const Result a = run("dataset --module cerebellum --count 120 --seed 3 --out " + dir_->string());
     ASSERT_EQ(a.rc, 0) << a.output;
     const Result b = run("dataset --module vh --count 8 --seed 3 --out " + dir_->string());
     ASSERT_EQ(b.rc, 0) << b.output;
+    const Result c = run("dataset --module pfc_predict --count 200 --seed 3 --out " + dir_->string());
+    ASSERT_EQ(c.rc, 0) << c.output;
   }
   static void TearDownTestSuite() {
     fs::remove_all(*dir_);
@@ -164,4 +200,39 @@ TEST_F(TrainCli, ResumeWithoutACheckpointSaysSo) {
                        p("cerebellum.h5") + " --out " + p("none.nsm") + " --resume");
   EXPECT_EQ(r.rc, 2) << r.output;
   EXPECT_NE(r.output.find("cannot open (nothing to resume)"), std::string::npos) << r.output;
+}
+
+TEST_F(TrainCli, TrainsPredictionMembersThatDifferAndEvaluatesThemAgainstTheTeachers) {
+  for (int m : {0, 1}) {
+    const std::string out = p("m" + std::to_string(m) + ".nsm");
+    const Result r = run("train pfc_predict --preset " + p("tiny_predict.yaml") + " --member " +
+                         std::to_string(m) + " --data " + p("pfc_predict.h5") + " --out " + out +
+                         " --epochs 1 --patience 0 --val-split 0.2");
+    ASSERT_EQ(r.rc, 0) << r.output;
+    EXPECT_NE(r.output.find("p1_norm rms"), std::string::npos) << r.output;  // in µm
+    const snn::Model model = snn::load_model(out, "pfc_predict");
+    EXPECT_EQ(model.provenance.metrics["member"].get<int>(), m);
+    EXPECT_EQ(model.provenance.metrics["horizon"].get<int>(), 3);
+  }
+  const auto a = snn::load_model(p("m0.nsm"), "pfc_predict").provenance.metrics;
+  const auto b = snn::load_model(p("m1.nsm"), "pfc_predict").provenance.metrics;
+  EXPECT_NE(a["lsm_seed"], b["lsm_seed"]);  // members differ in LSM seed and structure
+  EXPECT_NE(a["lsm_lambda"], b["lsm_lambda"]);
+  const Result e = run("eval control --module pfc_predict --model " + p("m0.nsm") + " --model " +
+                       p("m1.nsm") + " --data " + p("pfc_predict.h5") + " --out " + p("evp") +
+                       " --no-plot");
+  ASSERT_EQ(e.rc, 0) << e.output;
+  std::ifstream f(p("evp/control_pfc_predict.json"));
+  const nlohmann::json j = nlohmann::json::parse(f);
+  for (const char* k : {"snn_member_0", "snn_member_1", "snn_mean", "teacher_member_0",
+                        "teacher_mean", "hold_last"}) {
+    ASSERT_TRUE(j["predictors"].contains(k)) << k;
+    EXPECT_EQ(j["predictors"][k].size(), 3u) << k;  // one entry a horizon step
+    EXPECT_TRUE(j["predictors"][k][0]["r_error_std_um"].is_number()) << k;
+  }
+  // --member is an ensemble's: another module refuses it.
+  const Result bad = run("train cerebellum --preset " + p("tiny.yaml") + " --member 1 --data " +
+                         p("cerebellum.h5") + " --out " + p("z.nsm"));
+  EXPECT_EQ(bad.rc, 2) << bad.output;
+  EXPECT_NE(bad.output.find("--member is for pfc_predict"), std::string::npos) << bad.output;
 }

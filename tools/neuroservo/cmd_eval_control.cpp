@@ -6,6 +6,7 @@
 /// on the SNN's path for the decoded torque error. Writes DIR/control_cerebellum.json,
 /// DIR/cerebellum_paths.csv and, with python3-matplotlib, DIR/fig8.png (tools/plot/fig8.py).
 #include "eval_control.hpp"
+#include "h5_read.hpp"
 
 #include <chrono>
 #include <cstdlib>
@@ -19,6 +20,9 @@
 #include <neuroservo/io/home.hpp>
 #include <neuroservo/regions/cerebellum.hpp>
 #include <neuroservo/regions/cerebellum_snn.hpp>
+#include <neuroservo/regions/prediction.hpp>
+#include <neuroservo/regions/prediction_snn.hpp>
+#include <neuroservo/snn/model_file.hpp>
 #include <neuroservo/snn/network.hpp>
 
 namespace neuroservo::cli {
@@ -164,6 +168,197 @@ int run_cerebellum(const EvalControlOptions& o) {
   return 0;
 }
 
+/// Error statistics of one predictor, per horizon step: r̂ − r (the paper's figure), the vector
+/// error per axis, and a histogram of r̂ − r for Fig. 9.
+struct PredictionErrors {
+  static constexpr double kBin = 2.0, kRange = 100.0;  // µm: histogram of r̂ − r on ±100
+  struct Step {
+    double n = 0, r_sum = 0, r_sq = 0, v_sq = 0;
+    Eigen::Vector3d a_sum = Eigen::Vector3d::Zero(), a_sq = Eigen::Vector3d::Zero();
+    std::vector<long> hist = std::vector<long>(std::size_t(2 * kRange / kBin) + 2, 0);
+  };
+  std::vector<Step> steps;
+  explicit PredictionErrors(int q) : steps(std::size_t(q)) {}
+  void add(const std::vector<Eigen::Vector3d>& pred, const std::vector<Eigen::Vector3d>& truth) {
+    for (std::size_t j = 0; j < steps.size(); ++j) {
+      Step& s = steps[j];
+      const double e = pred[j].norm() - truth[j].norm();
+      const Eigen::Vector3d v = pred[j] - truth[j];
+      s.n += 1;
+      s.r_sum += e;
+      s.r_sq += e * e;
+      s.v_sq += v.squaredNorm();
+      s.a_sum += v;
+      s.a_sq += v.cwiseProduct(v);
+      // bins: [0] below −range, then 2·range/bin bins, [last] above.
+      const long b = e < -kRange ? 0 : e >= kRange ? long(s.hist.size()) - 1
+                                                   : 1 + long((e + kRange) / kBin);
+      ++s.hist[std::size_t(b)];
+    }
+  }
+  json to_json() const {
+    json a = json::array();
+    for (std::size_t j = 0; j < steps.size(); ++j) {
+      const Step& s = steps[j];
+      const double m = s.r_sum / s.n;
+      const Eigen::Vector3d am = s.a_sum / s.n;
+      const Eigen::Vector3d as = (s.a_sq / s.n - am.cwiseProduct(am)).cwiseMax(0.0).cwiseSqrt();
+      a.push_back({{"step", j + 1},
+                   {"r_error_mean_um", m},
+                   {"r_error_std_um", std::sqrt(std::max(0.0, s.r_sq / s.n - m * m))},
+                   {"vector_error_rms_um", std::sqrt(s.v_sq / s.n)},
+                   {"axis_error_mean_um", {am.x(), am.y(), am.z()}},
+                   {"axis_error_std_um", {as.x(), as.y(), as.z()}},
+                   {"r_error_histogram", s.hist}});
+    }
+    return a;
+  }
+};
+
+int run_pfc_predict(const EvalControlOptions& o) {
+  if (o.data.empty()) throw std::runtime_error("--module pfc_predict needs --data (a test set)");
+  const fs::path out(o.out);
+  fs::create_directories(out);
+  constexpr int H = regions::PfcPredictCoding::kHistory;
+  const h5::In f(o.data);
+  if (f.attr_string("module") != "pfc_predict")
+    throw std::runtime_error("--data '" + o.data + "' is a '" + f.attr_string("module") +
+                             "' dataset, not pfc_predict");
+  const h5::Array hist = f.read("history", H * 3), next = f.read("next");
+  std::vector<std::unique_ptr<regions::PredictionMemberSnn>> members;
+  json member_info = json::array();
+  int q = 0;
+  for (std::size_t i = 0; i < o.models.size(); ++i) {
+    const snn::Model m = snn::load_model(o.models[i], "pfc_predict");
+    const json& mt = m.provenance.metrics;
+    const int member = mt.contains("member") ? mt["member"].get<int>() : int(i);
+    const int mq = regions::PfcPredictCoding::horizon(m.network.description());
+    if (q != 0 && mq != q)
+      throw std::runtime_error("--model '" + o.models[i] + "' predicts " + std::to_string(mq) +
+                               " steps, the first model " + std::to_string(q));
+    q = mq;
+    members.push_back(std::make_unique<regions::PredictionMemberSnn>(o.models[i], member, q));
+    member_info.push_back({{"model", o.models[i]}, {"member", member},
+                           {"preset", m.provenance.preset}, {"T", m.network.steps()},
+                           {"metrics", mt}});
+  }
+  if (next.row_size() < std::size_t(3 * q))
+    throw std::runtime_error("--data '" + o.data + "': 'next' holds fewer than q = " +
+                             std::to_string(q) + " steps");
+  std::vector<regions::PredictionMemberTeacher> teachers;
+  for (int m = 0; m < 5; ++m) {
+    regions::PredictionMemberTeacher::Params p;
+    p.member = m;
+    p.horizon = q;
+    teachers.emplace_back(p);
+  }
+  std::vector<PredictionErrors> snn_e(members.size(), PredictionErrors(q)),
+      teacher_e(teachers.size(), PredictionErrors(q));
+  PredictionErrors mean_e(q), teacher_mean_e(q), hold_e(q);
+  const std::size_t n = o.count > 0 ? std::min<std::size_t>(std::size_t(o.count), hist.rows())
+                                    : hist.rows();
+  double infer_s = 0;
+  long infer_n = 0;
+  std::vector<snn::LayerStats> acc;
+  for (std::size_t i = 0; i < n; ++i) {
+    std::array<Eigen::Vector3d, H> h;
+    for (int k = 0; k < H; ++k)
+      h[k] = Eigen::Vector3d(hist.at(i, 3 * k), hist.at(i, 3 * k + 1), hist.at(i, 3 * k + 2));
+    std::vector<Eigen::Vector3d> truth;
+    for (int j = 0; j < q; ++j)
+      truth.emplace_back(next.at(i, 3 * j), next.at(i, 3 * j + 1), next.at(i, 3 * j + 2));
+    auto run = [&](regions::Predictor& p, bool timed) {
+      p.reset();
+      std::vector<Eigen::Vector3d> pred;
+      for (int k = 0; k < H; ++k) {
+        const auto t0 = std::chrono::steady_clock::now();
+        pred = p.step(std::uint64_t(k), h[k], true);
+        if (timed && k == H - 1) {
+          infer_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+          ++infer_n;
+        }
+      }
+      return pred;
+    };
+    std::vector<Eigen::Vector3d> mean(std::size_t(q), Eigen::Vector3d::Zero()),
+        tmean(std::size_t(q), Eigen::Vector3d::Zero());
+    for (std::size_t m = 0; m < members.size(); ++m) {
+      const auto p = run(*members[m], true);
+      snn_e[m].add(p, truth);
+      for (int j = 0; j < q; ++j) mean[j] += p[j] / double(members.size());
+      if (m == 0) {
+        const auto& st = members[m]->last_stats();
+        if (acc.empty()) acc = st;
+        else
+          for (std::size_t l = 0; l < acc.size(); ++l) {
+            acc[l].spikes += st[l].spikes;
+            acc[l].firing_rate += st[l].firing_rate;
+            acc[l].synops += st[l].synops;
+            acc[l].cost_model += st[l].cost_model;
+          }
+      }
+    }
+    if (!members.empty()) mean_e.add(mean, truth);
+    for (std::size_t m = 0; m < teachers.size(); ++m) {
+      const auto p = run(teachers[m], false);
+      teacher_e[m].add(p, truth);
+      for (int j = 0; j < q; ++j) tmean[j] += p[j] / double(teachers.size());
+    }
+    teacher_mean_e.add(tmean, truth);
+    hold_e.add(std::vector<Eigen::Vector3d>(std::size_t(q), h[H - 1]), truth);
+  }
+  json layers = json::array();
+  for (const auto& l : acc)
+    layers.push_back({{"layer", l.name},
+                      {"neurons", l.neurons},
+                      {"firing_rate", l.firing_rate / double(n)},
+                      {"synops_per_window", double(l.synops) / double(n)},
+                      {"cost_model_per_window", l.cost_model / double(n)}});
+  json j;
+  j["module"] = "pfc_predict";
+  j["data"] = {{"file", o.data}, {"seed", f.attr_double("seed")}, {"sequences", n},
+               {"generator", f.attr_string("generator")}};
+  j["horizon"] = q;
+  j["members"] = member_info;
+  j["error_definition"] = "r_error = |s^_{t+j}| - |s_{t+j}| (um); vector error s^_{t+j} - s_{t+j}";
+  j["histogram"] = {{"bin_um", PredictionErrors::kBin}, {"range_um", PredictionErrors::kRange},
+                    {"layout", "[below -range, bins of bin_um from -range, at or above range]"}};
+  json pred = json::object();
+  for (std::size_t m = 0; m < members.size(); ++m)
+    pred["snn_member_" + std::to_string(member_info[m]["member"].get<int>())] = snn_e[m].to_json();
+  if (members.size() > 1) pred["snn_mean"] = mean_e.to_json();
+  for (std::size_t m = 0; m < teachers.size(); ++m)
+    pred["teacher_member_" + std::to_string(m)] = teacher_e[m].to_json();
+  pred["teacher_mean"] = teacher_mean_e.to_json();
+  pred["hold_last"] = hold_e.to_json();
+  j["predictors"] = pred;
+  j["snn_layers_member_0"] = layers;
+  j["snn_step_ms_1_core"] = infer_n ? 1e3 * infer_s / double(infer_n) : 0.0;
+  {
+    std::ofstream fo(out / "control_pfc_predict.json");
+    fo << j.dump(1) << "\n";
+  }
+  std::printf("pfc_predict, %zu test sequences (%s, seed %.0f), error of r = |s| (mean / std um):\n",
+              n, o.data.c_str(), f.attr_double("seed"));
+  for (const auto& [name, v] : pred.items()) {
+    std::printf("  %-18s", name.c_str());
+    for (const auto& s : v)
+      std::printf("  t+%d %6.2f / %6.2f", s["step"].get<int>(), s["r_error_mean_um"].get<double>(),
+                  s["r_error_std_um"].get<double>());
+    std::printf("  (vector rms t+1 %.2f)\n", v[0]["vector_error_rms_um"].get<double>());
+  }
+  std::printf("  snn batch-1 step %.3f ms (1 core)\n", j["snn_step_ms_1_core"].get<double>());
+  if (o.plot) {
+    const std::string cmd = "/usr/bin/python3 '" + io::resolve_data("plot/fig9.py") + "' '" +
+                            out.string() + "'";
+    if (std::system(cmd.c_str()) != 0)
+      std::cerr << "eval control: the figure was not drawn (" << cmd
+                << " failed; python3-matplotlib installed?)\n";
+  }
+  std::cout << "  wrote " << (out / "control_pfc_predict.json").string() << "\n";
+  return 0;
+}
+
 }  // namespace
 
 void add_eval_control(CLI::App& eval, std::shared_ptr<EvalControlOptions> o,
@@ -173,11 +368,23 @@ void add_eval_control(CLI::App& eval, std::shared_ptr<EvalControlOptions> o,
       "A control region's spiking network against its teacher, in-process with exact distances. "
       "cerebellum: random intrusions driven by the SNN and by the teacher (Fig. 8), exit share, "
       "depth, decoded torque error; writes DIR/control_cerebellum.json, cerebellum_paths.csv, "
-      "fig8.png");
-  c->add_option("--module", o->module, "Region")->required()->check(CLI::IsMember({"cerebellum"}));
-  c->add_option("--model", o->model, "Model file (neuroservo train MODULE)")
+      "fig8.png. pfc_predict: the members given (and their mean) on a test set, beside the "
+      "teacher members and holding the last value (Fig. 9): error per horizon step; writes "
+      "DIR/control_pfc_predict.json, fig9.png");
+  c->add_option("--module", o->module, "Region")
+      ->required()
+      ->check(CLI::IsMember({"cerebellum", "pfc_predict"}));
+  c->add_option("--model", o->models,
+                "Model file (neuroservo train MODULE); pfc_predict: one a member, repeatable")
       ->required()
       ->check(CLI::ExistingFile);
+  c->add_option("--data", o->data,
+                "pfc_predict: test set (neuroservo dataset --module pfc_predict with a seed "
+                "never used for training)")
+      ->check(CLI::ExistingFile);
+  c->add_option("--count", o->count, "pfc_predict: sequences of --data used (0: all)")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 100000000));
   c->add_option("--out", o->out, "Output directory")->required();
   c->add_option("--episodes", o->episodes, "Random intrusion states")
       ->capture_default_str()
@@ -197,7 +404,13 @@ void add_eval_control(CLI::App& eval, std::shared_ptr<EvalControlOptions> o,
 
 int run_eval_control(const EvalControlOptions& o) {
   try {
-    if (o.module == "cerebellum") return run_cerebellum(o);
+    EvalControlOptions opt = o;
+    opt.model = o.models.empty() ? std::string() : o.models.front();
+    if (o.module == "cerebellum") {
+      if (o.models.size() != 1) throw std::runtime_error("--module cerebellum takes one --model");
+      return run_cerebellum(opt);
+    }
+    if (o.module == "pfc_predict") return run_pfc_predict(opt);
     std::cerr << "eval control: no module '" << o.module << "'\n";
     return 2;
   } catch (const std::exception& e) {

@@ -39,7 +39,8 @@ struct ModuleData {
 };
 
 /// Errors in physical units from decoded outputs and targets (same order as the coding).
-using ErrorFn = std::map<std::string, double> (*)(const std::vector<double>& decoded,
+using ErrorFn = std::map<std::string, double> (*)(const snn::NetworkDesc& desc,
+                                                  const std::vector<double>& decoded,
                                                   const std::vector<double>& target);
 
 struct Adapter {
@@ -76,7 +77,8 @@ ModuleData load_cerebellum(const cli::h5::In& f, const snn::NetworkDesc& desc) {
   return d;
 }
 
-std::map<std::string, double> cerebellum_errors(const std::vector<double>& out,
+std::map<std::string, double> cerebellum_errors(const snn::NetworkDesc&,
+                                                const std::vector<double>& out,
                                                 const std::vector<double>& target) {
   const auto a = regions::CerebellumCoding::decode(out);
   const auto b = regions::CerebellumCoding::decode(target);
@@ -111,14 +113,17 @@ ModuleData load_pfc_predict(const cli::h5::In& f, const snn::NetworkDesc& desc) 
     for (int j = 0; j < q; ++j)
       nx.emplace_back(next.at(i, 3 * j), next.at(i, 3 * j + 1), next.at(i, 3 * j + 2));
     d.inputs.push_back(regions::PfcPredictCoding::inputs(desc, h));
-    d.targets.push_back(regions::PfcPredictCoding::targets(h[H - 1], nx));
+    d.targets.push_back(regions::PfcPredictCoding::targets(desc, h[H - 1], nx));
     d.episode.push_back(long(ep.at(i)));
   }
   return d;
 }
 
-std::map<std::string, double> pfc_predict_errors(const std::vector<double>& out,
-                                                 const std::vector<double>& target) {
+std::map<std::string, double> pfc_predict_errors(const snn::NetworkDesc& desc,
+                                                 const std::vector<double>& decoded,
+                                                 const std::vector<double>& targets) {
+  const auto out = regions::PfcPredictCoding::changes(desc, decoded);
+  const auto target = regions::PfcPredictCoding::changes(desc, targets);
   std::map<std::string, double> e;
   for (size_t j = 0; j < out.size() / 3; ++j) {
     Eigen::Vector3d v;
@@ -174,7 +179,7 @@ json error_summary(const snn::Network& net, const snn::Dataset& d, const Adapter
       const snn::Vector c = counts.col(long(i - b));
       const std::vector<double> out = net.decode_output(c);
       std::vector<double> tg(d.targets[i].data(), d.targets[i].data() + d.targets[i].size());
-      for (const auto& [k, v] : ad.errors(out, tg)) {
+      for (const auto& [k, v] : ad.errors(net.description(), out, tg)) {
         acc[k].first += v;
         acc[k].second += v * v;
       }

@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include <neuroservo/io/home.hpp>
 #include <neuroservo/task/task.hpp>
@@ -14,6 +15,9 @@ namespace neuroservo::cli {
 
 struct EvalControlOptions {
   std::string module, model, out;
+  std::vector<std::string> models;  ///< every --model given (pfc_predict: one a member)
+  std::string data;                 ///< pfc_predict: the test set (neuroservo dataset)
+  int count = 0;                    ///< pfc_predict: sequences used (0: all)
   int episodes = 1000;
   int steps = 20;
   std::uint64_t seed = 2;  ///< not the tuning's seed 1

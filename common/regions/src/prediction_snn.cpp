@@ -36,20 +36,43 @@ std::vector<double> PfcPredictCoding::inputs(const snn::NetworkDesc& d,
   return v;
 }
 
-std::vector<double> PfcPredictCoding::targets(const Eigen::Vector3d& s_t,
+bool PfcPredictCoding::push_pull_outputs(const snn::NetworkDesc& d) {
+  return !d.output_coding.empty() && d.output_coding[0].name == output_name(0, 0) + "_plus";
+}
+
+std::vector<double> PfcPredictCoding::targets(const snn::NetworkDesc& d, const Eigen::Vector3d& s_t,
                                               const std::vector<Eigen::Vector3d>& next) {
+  const bool pp = push_pull_outputs(d);
   std::vector<double> t;
-  t.reserve(3 * next.size());
+  t.reserve((pp ? 6 : 3) * next.size());
   for (const Eigen::Vector3d& n : next)
-    for (int a = 0; a < 3; ++a) t.push_back(n(a) - s_t(a));
+    for (int a = 0; a < 3; ++a) {
+      const double v = n(a) - s_t(a);
+      if (pp) {
+        t.push_back(std::max(v, 0.0));
+        t.push_back(std::max(-v, 0.0));
+      } else {
+        t.push_back(v);
+      }
+    }
   return t;
 }
 
-std::vector<Eigen::Vector3d> PfcPredictCoding::decode(const std::vector<double>& o,
+std::vector<double> PfcPredictCoding::changes(const snn::NetworkDesc& d,
+                                              const std::vector<double>& o) {
+  if (!push_pull_outputs(d)) return o;
+  std::vector<double> v(o.size() / 2);
+  for (size_t i = 0; i < v.size(); ++i) v[i] = o[2 * i] - o[2 * i + 1];
+  return v;
+}
+
+std::vector<Eigen::Vector3d> PfcPredictCoding::decode(const snn::NetworkDesc& d,
+                                                      const std::vector<double>& outputs,
                                                       const Eigen::Vector3d& s_t) {
+  const std::vector<double> o = changes(d, outputs);
   if (o.empty() || o.size() % 3 != 0)
     throw std::invalid_argument("PfcPredictCoding::decode: " + std::to_string(o.size()) +
-                                " outputs, expected 3 a predicted step");
+                                " changes, expected 3 a predicted step");
   std::vector<Eigen::Vector3d> p;
   for (size_t j = 0; j < o.size() / 3; ++j)
     p.emplace_back(s_t + Eigen::Vector3d(o[3 * j], o[3 * j + 1], o[3 * j + 2]));
@@ -57,7 +80,7 @@ std::vector<Eigen::Vector3d> PfcPredictCoding::decode(const std::vector<double>&
 }
 
 int PfcPredictCoding::horizon(const snn::NetworkDesc& d) {
-  return static_cast<int>(d.output_coding.size() / 3);
+  return static_cast<int>(d.output_coding.size() / (push_pull_outputs(d) ? 6 : 3));
 }
 
 namespace {
@@ -83,15 +106,20 @@ void PfcPredictCoding::check(const snn::NetworkDesc& d, const std::string& where
     }
   if (d.input_coding.empty()) throw std::runtime_error(where + ": has no input coding");
   const auto& out = d.output_coding;
-  bool ok = !out.empty() && out.size() % 3 == 0;
-  for (size_t i = 0; ok && i < out.size(); ++i)
-    ok = out[i].name == output_name(int(i / 3), int(i % 3));
+  const bool pp = push_pull_outputs(d);
+  const size_t per = pp ? 6 : 3;
+  bool ok = !out.empty() && out.size() % per == 0;
+  for (size_t i = 0; ok && i < out.size(); ++i) {
+    const std::string base = output_name(int(i / per), int((i % per) / (pp ? 2 : 1)));
+    ok = out[i].name == (pp ? base + (i % 2 == 0 ? "_plus" : "_minus") : base);
+  }
   if (!ok) {
     std::string got;
     for (const auto& c : out) got += (got.empty() ? "" : ", ") + c.name;
     throw std::runtime_error(where + ": not a pfc_predict network of this build: its output "
                              "coding is [" + got + "], expected p1_x, p1_y, p1_z, ..., pq_z "
-                             "(the changes s_{t+j} - s_t)");
+                             "(the changes s_{t+j} - s_t), or each as a pair p1_x_plus, "
+                             "p1_x_minus, ...");
   }
   bool lsm = false;
   for (const auto& l : d.layers) lsm = lsm || l.type == snn::LayerType::lsm;
@@ -192,7 +220,7 @@ std::vector<Eigen::Vector3d> PredictionMemberSnn::step(std::uint64_t k, const Ei
   if (past_.empty()) return {};
   const auto h = fill_history(past_, k);
   session_->run(net_->encode_input(PfcPredictCoding::inputs(net_->description(), h)));
-  return PfcPredictCoding::decode(session_->decoded(), h[H - 1]);
+  return PfcPredictCoding::decode(net_->description(), session_->decoded(), h[H - 1]);
 }
 
 }  // namespace neuroservo::regions

@@ -1,44 +1,64 @@
-# PFC prediction member: the last 5 distance vectors -> LSM (random, fixed, 20 % inhibitory) -> FC stack -> predicted distance vector(s).
-# Generated sizes follow SPEC §4 (compact preset); see docs/snn.md for the format.
-# Compact: q = 3 predicted steps.
+# PFC prediction member: the last 5 distance vectors -> LSM (random, fixed, 20 % inhibitory) ->
+# trained FC readout -> the next q = 3 distance vectors (SPEC §4; docs/snn.md, "The prediction
+# member"). The coding is relative and Cartesian (regions/prediction_snn.hpp, PfcPredictCoding):
+#   inputs  d_k = s_t - s_{t-k}, k = 1..4, each axis as a push-pull pair (plus = max(d, 0),
+#           minus = max(-d, 0), so no motion is silence), on [0, 100 k] um;
+#   outputs s_{t+j} - s_t, j = 1..3, each axis on [-100 j, 100 j] um; the backend adds s_t.
+# Ranges from the data: on `neuroservo dataset --module pfc_predict --count 20000 --seed 201`
+# |s_t - s_{t-k}| has its 99.9th percentile at 102, 200, 300, 399 um for k = 1..4 and
+# |s_{t+j} - s_t| at 105, 202, 300 um (larger values are clamped). The former absolute coding
+# ([r, theta, phi], r on [0, 2000] um with 20 neurons: 2 um a spike at T = 50 for a state that
+# spans 0..5800 um and a one-step change of std 20-31 um an axis) is what this replaces.
+# Members differ in LSM seed and lambda (neuroservo train pfc_predict --member i).
+# Compact: LSM 5x5x5 -> 256 -> 128 -> 9 x 16, T = 20 (measured against T = 50 and a 7x7x7
+# LSM, docs/snn.md), input_gain 1.5 (3.0 measured worse).
 name: pfc_predict_compact
 module: pfc_predict
 preset: compact
-T: 50
+T: 20
 seed: 1
 defaults: {k_r: 0.2, v_th: 0.5, surrogate: rectangular, surrogate_width: 1.0}
 input:
-  size: 200
+  size: 192
   coding:
-    - {name: s0_r, lo: 0, hi: 2000, neurons: 20}
-    - {name: s0_theta, lo: -3.141592653589793, hi: 3.141592653589793, neurons: 10}
-    - {name: s0_phi, lo: 0, hi: 3.141592653589793, neurons: 10}
-    - {name: s1_r, lo: 0, hi: 2000, neurons: 20}
-    - {name: s1_theta, lo: -3.141592653589793, hi: 3.141592653589793, neurons: 10}
-    - {name: s1_phi, lo: 0, hi: 3.141592653589793, neurons: 10}
-    - {name: s2_r, lo: 0, hi: 2000, neurons: 20}
-    - {name: s2_theta, lo: -3.141592653589793, hi: 3.141592653589793, neurons: 10}
-    - {name: s2_phi, lo: 0, hi: 3.141592653589793, neurons: 10}
-    - {name: s3_r, lo: 0, hi: 2000, neurons: 20}
-    - {name: s3_theta, lo: -3.141592653589793, hi: 3.141592653589793, neurons: 10}
-    - {name: s3_phi, lo: 0, hi: 3.141592653589793, neurons: 10}
-    - {name: s4_r, lo: 0, hi: 2000, neurons: 20}
-    - {name: s4_theta, lo: -3.141592653589793, hi: 3.141592653589793, neurons: 10}
-    - {name: s4_phi, lo: 0, hi: 3.141592653589793, neurons: 10}
+    - {name: d1_x_plus, lo: 0, hi: 100, neurons: 8}
+    - {name: d1_x_minus, lo: 0, hi: 100, neurons: 8}
+    - {name: d1_y_plus, lo: 0, hi: 100, neurons: 8}
+    - {name: d1_y_minus, lo: 0, hi: 100, neurons: 8}
+    - {name: d1_z_plus, lo: 0, hi: 100, neurons: 8}
+    - {name: d1_z_minus, lo: 0, hi: 100, neurons: 8}
+    - {name: d2_x_plus, lo: 0, hi: 200, neurons: 8}
+    - {name: d2_x_minus, lo: 0, hi: 200, neurons: 8}
+    - {name: d2_y_plus, lo: 0, hi: 200, neurons: 8}
+    - {name: d2_y_minus, lo: 0, hi: 200, neurons: 8}
+    - {name: d2_z_plus, lo: 0, hi: 200, neurons: 8}
+    - {name: d2_z_minus, lo: 0, hi: 200, neurons: 8}
+    - {name: d3_x_plus, lo: 0, hi: 300, neurons: 8}
+    - {name: d3_x_minus, lo: 0, hi: 300, neurons: 8}
+    - {name: d3_y_plus, lo: 0, hi: 300, neurons: 8}
+    - {name: d3_y_minus, lo: 0, hi: 300, neurons: 8}
+    - {name: d3_z_plus, lo: 0, hi: 300, neurons: 8}
+    - {name: d3_z_minus, lo: 0, hi: 300, neurons: 8}
+    - {name: d4_x_plus, lo: 0, hi: 400, neurons: 8}
+    - {name: d4_x_minus, lo: 0, hi: 400, neurons: 8}
+    - {name: d4_y_plus, lo: 0, hi: 400, neurons: 8}
+    - {name: d4_y_minus, lo: 0, hi: 400, neurons: 8}
+    - {name: d4_z_plus, lo: 0, hi: 400, neurons: 8}
+    - {name: d4_z_minus, lo: 0, hi: 400, neurons: 8}
 layers:
-  - {name: lsm, type: lsm, grid: [5, 5, 5], from: input, lambda: 2.0, inhibitory_fraction: 0.2, input_gain: 3.0, recurrent_gain: 1.0, seed: 1}
+  - {name: lsm, type: lsm, grid: [5, 5, 5], from: input, lambda: 2.0, inhibitory_fraction: 0.2, input_gain: 1.5, recurrent_gain: 1.0, seed: 1}
   - {name: fc1, type: dense, size: 256, from: lsm}
   - {name: fc2, type: dense, size: 128, from: fc1}
-  - {name: out, type: dense, size: 120, from: fc2}
+  - {name: out, type: dense, size: 144, from: fc2}
 output:
   layer: out
   coding:
-    - {name: p1_r, lo: 0, hi: 2000, neurons: 20}
-    - {name: p1_theta, lo: -3.141592653589793, hi: 3.141592653589793, neurons: 10}
-    - {name: p1_phi, lo: 0, hi: 3.141592653589793, neurons: 10}
-    - {name: p2_r, lo: 0, hi: 2000, neurons: 20}
-    - {name: p2_theta, lo: -3.141592653589793, hi: 3.141592653589793, neurons: 10}
-    - {name: p2_phi, lo: 0, hi: 3.141592653589793, neurons: 10}
-    - {name: p3_r, lo: 0, hi: 2000, neurons: 20}
-    - {name: p3_theta, lo: -3.141592653589793, hi: 3.141592653589793, neurons: 10}
-    - {name: p3_phi, lo: 0, hi: 3.141592653589793, neurons: 10}
+    - {name: p1_x, lo: -100, hi: 100, neurons: 16}
+    - {name: p1_y, lo: -100, hi: 100, neurons: 16}
+    - {name: p1_z, lo: -100, hi: 100, neurons: 16}
+    - {name: p2_x, lo: -200, hi: 200, neurons: 16}
+    - {name: p2_y, lo: -200, hi: 200, neurons: 16}
+    - {name: p2_z, lo: -200, hi: 200, neurons: 16}
+    - {name: p3_x, lo: -300, hi: 300, neurons: 16}
+    - {name: p3_y, lo: -300, hi: 300, neurons: 16}
+    - {name: p3_z, lo: -300, hi: 300, neurons: 16}

@@ -1,6 +1,18 @@
-# PFC prediction member: the last 5 distance vectors -> LSM (random, fixed, 20 % inhibitory) -> FC stack -> predicted distance vector(s).
-# Generated sizes follow SPEC §4 (paper preset); see docs/snn.md for the format.
-# Paper: FC 2000, 2000, 1000 and an output group of 650 (one predicted step: 400 r + 125 theta + 125 phi).
+# PFC prediction member: the last 5 distance vectors -> LSM (random, fixed, 20 % inhibitory) ->
+# trained FC readout -> the next q = 3 distance vectors (SPEC §4; docs/snn.md, "The prediction
+# member"). The coding is relative and Cartesian (regions/prediction_snn.hpp, PfcPredictCoding):
+#   inputs  d_k = s_t - s_{t-k}, k = 1..4, each axis as a push-pull pair (plus = max(d, 0),
+#           minus = max(-d, 0), so no motion is silence), on [0, 100 k] um;
+#   outputs s_{t+j} - s_t, j = 1..3, each axis on [-100 j, 100 j] um; the backend adds s_t.
+# Ranges from the data: on `neuroservo dataset --module pfc_predict --count 20000 --seed 201`
+# |s_t - s_{t-k}| has its 99.9th percentile at 102, 200, 300, 399 um for k = 1..4 and
+# |s_{t+j} - s_t| at 105, 202, 300 um (larger values are clamped). The former absolute coding
+# ([r, theta, phi], r on [0, 2000] um with 20 neurons: 2 um a spike at T = 50 for a state that
+# spans 0..5800 um and a one-step change of std 20-31 um an axis) is what this replaces.
+# Members differ in LSM seed and lambda (neuroservo train pfc_predict --member i).
+# Paper sizes: about 3250 input neurons (24 populations of 135 = 3240), LSM 7x7x7, FC 2000, 2000,
+# 1000, about 650 outputs (9 populations of 72 = 648: q = 3 steps, where the paper's 650 fit one),
+# T = 50. Not trained here (4-20 samples/s on 2 cores, docs/snn.md).
 name: pfc_predict_paper
 module: pfc_predict
 preset: paper
@@ -8,32 +20,47 @@ T: 50
 seed: 1
 defaults: {k_r: 0.2, v_th: 0.5, surrogate: rectangular, surrogate_width: 1.0}
 input:
-  size: 3250
+  size: 3240
   coding:
-    - {name: s0_r, lo: 0, hi: 10000, neurons: 400}
-    - {name: s0_theta, lo: -3.141592653589793, hi: 3.141592653589793, neurons: 125}
-    - {name: s0_phi, lo: 0, hi: 3.141592653589793, neurons: 125}
-    - {name: s1_r, lo: 0, hi: 10000, neurons: 400}
-    - {name: s1_theta, lo: -3.141592653589793, hi: 3.141592653589793, neurons: 125}
-    - {name: s1_phi, lo: 0, hi: 3.141592653589793, neurons: 125}
-    - {name: s2_r, lo: 0, hi: 10000, neurons: 400}
-    - {name: s2_theta, lo: -3.141592653589793, hi: 3.141592653589793, neurons: 125}
-    - {name: s2_phi, lo: 0, hi: 3.141592653589793, neurons: 125}
-    - {name: s3_r, lo: 0, hi: 10000, neurons: 400}
-    - {name: s3_theta, lo: -3.141592653589793, hi: 3.141592653589793, neurons: 125}
-    - {name: s3_phi, lo: 0, hi: 3.141592653589793, neurons: 125}
-    - {name: s4_r, lo: 0, hi: 10000, neurons: 400}
-    - {name: s4_theta, lo: -3.141592653589793, hi: 3.141592653589793, neurons: 125}
-    - {name: s4_phi, lo: 0, hi: 3.141592653589793, neurons: 125}
+    - {name: d1_x_plus, lo: 0, hi: 100, neurons: 135}
+    - {name: d1_x_minus, lo: 0, hi: 100, neurons: 135}
+    - {name: d1_y_plus, lo: 0, hi: 100, neurons: 135}
+    - {name: d1_y_minus, lo: 0, hi: 100, neurons: 135}
+    - {name: d1_z_plus, lo: 0, hi: 100, neurons: 135}
+    - {name: d1_z_minus, lo: 0, hi: 100, neurons: 135}
+    - {name: d2_x_plus, lo: 0, hi: 200, neurons: 135}
+    - {name: d2_x_minus, lo: 0, hi: 200, neurons: 135}
+    - {name: d2_y_plus, lo: 0, hi: 200, neurons: 135}
+    - {name: d2_y_minus, lo: 0, hi: 200, neurons: 135}
+    - {name: d2_z_plus, lo: 0, hi: 200, neurons: 135}
+    - {name: d2_z_minus, lo: 0, hi: 200, neurons: 135}
+    - {name: d3_x_plus, lo: 0, hi: 300, neurons: 135}
+    - {name: d3_x_minus, lo: 0, hi: 300, neurons: 135}
+    - {name: d3_y_plus, lo: 0, hi: 300, neurons: 135}
+    - {name: d3_y_minus, lo: 0, hi: 300, neurons: 135}
+    - {name: d3_z_plus, lo: 0, hi: 300, neurons: 135}
+    - {name: d3_z_minus, lo: 0, hi: 300, neurons: 135}
+    - {name: d4_x_plus, lo: 0, hi: 400, neurons: 135}
+    - {name: d4_x_minus, lo: 0, hi: 400, neurons: 135}
+    - {name: d4_y_plus, lo: 0, hi: 400, neurons: 135}
+    - {name: d4_y_minus, lo: 0, hi: 400, neurons: 135}
+    - {name: d4_z_plus, lo: 0, hi: 400, neurons: 135}
+    - {name: d4_z_minus, lo: 0, hi: 400, neurons: 135}
 layers:
-  - {name: lsm, type: lsm, grid: [7, 7, 7], from: input, lambda: 2.0, inhibitory_fraction: 0.2, input_gain: 3.0, recurrent_gain: 1.0, seed: 1}
+  - {name: lsm, type: lsm, grid: [7, 7, 7], from: input, lambda: 2.0, inhibitory_fraction: 0.2, input_gain: 1.5, recurrent_gain: 1.0, seed: 1}
   - {name: fc1, type: dense, size: 2000, from: lsm}
   - {name: fc2, type: dense, size: 2000, from: fc1}
   - {name: fc3, type: dense, size: 1000, from: fc2}
-  - {name: out, type: dense, size: 650, from: fc3}
+  - {name: out, type: dense, size: 648, from: fc3}
 output:
   layer: out
   coding:
-    - {name: p1_r, lo: 0, hi: 10000, neurons: 400}
-    - {name: p1_theta, lo: -3.141592653589793, hi: 3.141592653589793, neurons: 125}
-    - {name: p1_phi, lo: 0, hi: 3.141592653589793, neurons: 125}
+    - {name: p1_x, lo: -100, hi: 100, neurons: 72}
+    - {name: p1_y, lo: -100, hi: 100, neurons: 72}
+    - {name: p1_z, lo: -100, hi: 100, neurons: 72}
+    - {name: p2_x, lo: -200, hi: 200, neurons: 72}
+    - {name: p2_y, lo: -200, hi: 200, neurons: 72}
+    - {name: p2_z, lo: -200, hi: 200, neurons: 72}
+    - {name: p3_x, lo: -300, hi: 300, neurons: 72}
+    - {name: p3_y, lo: -300, hi: 300, neurons: 72}
+    - {name: p3_z, lo: -300, hi: 300, neurons: 72}

@@ -37,22 +37,29 @@ struct PfcPredictCoding {
   static constexpr std::array<std::string_view, 16> kInputs{
       "d1_x", "d1_y", "d1_z", "d2_x", "d2_y", "d2_z", "d3_x", "d3_y",
       "d3_z", "d4_x", "d4_y", "d4_z", "s_x",  "s_y",  "s_z",  "s_r"};
-  /// Output j·3 + a (j = 0..q−1, axis a) is named p<j+1>_<x|y|z>: s_{t+j+1} − s_t.
+  /// Output j·3 + a (j = 0..q−1, axis a) is named p<j+1>_<x|y|z>: s_{t+j+1} − s_t; or, with
+  /// push-pull outputs, each is the pair p<j+1>_<a>_plus, p<j+1>_<a>_minus (value = plus −
+  /// minus), so "no motion" is a silent pair instead of exactly half of a population.
   static std::string output_name(int j, int axis);
+  static bool push_pull_outputs(const snn::NetworkDesc& d);
 
   /// `history`: s_{t−4} … s_t, oldest first. Input values in the order of `d`'s input coding.
   static std::vector<double> inputs(const snn::NetworkDesc& d,
                                     const std::array<Eigen::Vector3d, kHistory>& history);
-  /// The targets s_{t+j} − s_t of the q true next distances.
-  static std::vector<double> targets(const Eigen::Vector3d& s_t,
+  /// The targets (in `d`'s output coding) of the q true next distances: s_{t+j} − s_t.
+  static std::vector<double> targets(const snn::NetworkDesc& d, const Eigen::Vector3d& s_t,
                                      const std::vector<Eigen::Vector3d>& next);
+  /// Decoded outputs → the 3q changes s_{t+j} − s_t.
+  static std::vector<double> changes(const snn::NetworkDesc& d, const std::vector<double>& outputs);
   /// Absolute predictions s_t + decoded change, q of them.
-  static std::vector<Eigen::Vector3d> decode(const std::vector<double>& outputs,
+  static std::vector<Eigen::Vector3d> decode(const snn::NetworkDesc& d,
+                                             const std::vector<double>& outputs,
                                              const Eigen::Vector3d& s_t);
   /// q of a checked description (its output count / 3).
   static int horizon(const snn::NetworkDesc& d);
   /// Throws std::runtime_error (naming `where`) unless `d` is a pfc_predict network whose inputs
-  /// are among kInputs, whose outputs are p1_x, p1_y, p1_z, …, pq_z, and which has an LSM.
+  /// are among kInputs, whose outputs are p1_x, p1_y, p1_z, …, pq_z (or their push-pull pairs),
+  /// and which has an LSM.
   static void check(const snn::NetworkDesc& d, const std::string& where);
 
   /// Member i of an ensemble built from one preset. Members differ in the LSM's seed and
