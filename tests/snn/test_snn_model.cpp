@@ -41,7 +41,7 @@ TEST(SnnModelFile, RoundTripKeepsWeightsCodingAndProvenance) {
   p.array() += 0.01f;  // "trained"
   net.set_parameters(p);
   Dataset data;
-  data.inputs = random_rasters(net.input_size(), 50, 3, 0.2, 1);
+  data.inputs = random_rasters(net.input_size(), net.steps(), 3, 0.2, 1);
   data.targets = random_targets(d, 3, 2);
   const std::string path = tmp_path("rt.nsnn");
   Provenance prov;

@@ -222,6 +222,8 @@ int run_avoidance(const Options& o) {
                  {"vh", o.files.vh},
                  {"pfc_plan", o.files.pfc_plan},
                  {"pfc_predict", o.files.pfc_predict},
+                 {"pfc_predict_backend", regions::to_string(lc.backends.predictor.backend)},
+                 {"pfc_predict_model", lc.backends.predictor_model.path},
                  {"pfc_summary", o.files.pfc_summary},
                  {"cerebellum", o.files.cerebellum},
                  {"cerebellum_backend", regions::to_string(lc.backends.cerebellum.backend)},

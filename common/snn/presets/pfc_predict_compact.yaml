@@ -3,7 +3,8 @@
 # member"). The coding is relative and Cartesian (regions/prediction_snn.hpp, PfcPredictCoding):
 #   inputs  d_k = s_t - s_{t-k}, k = 1..4, each axis as a push-pull pair (plus = max(d, 0),
 #           minus = max(-d, 0), so no motion is silence), on [0, 100 k] um;
-#   outputs s_{t+j} - s_t, j = 1..3, each axis on [-100 j, 100 j] um; the backend adds s_t.
+#   outputs s_{t+j} - s_t, j = 1..3, each axis as a push-pull pair on [0, 100 j] um (value =
+#           plus - minus, so no motion is a silent pair); the backend adds s_t.
 # Ranges from the data: on `neuroservo dataset --module pfc_predict --count 20000 --seed 201`
 # |s_t - s_{t-k}| has its 99.9th percentile at 102, 200, 300, 399 um for k = 1..4 and
 # |s_{t+j} - s_t| at 105, 202, 300 um (larger values are clamped). The former absolute coding
@@ -11,7 +12,7 @@
 # spans 0..5800 um and a one-step change of std 20-31 um an axis) is what this replaces.
 # Members differ in LSM seed and lambda (neuroservo train pfc_predict --member i).
 # Compact: LSM 5x5x5 -> 256 -> 128 -> 9 x 16, T = 20 (measured against T = 50 and a 7x7x7
-# LSM, docs/snn.md), input_gain 1.5 (3.0 measured worse).
+# LSM, docs/snn.md), input_gain 1.5 (3.0 measured worse); outputs 18 pairs of 8 neurons.
 name: pfc_predict_compact
 module: pfc_predict
 preset: compact
@@ -53,12 +54,21 @@ layers:
 output:
   layer: out
   coding:
-    - {name: p1_x, lo: -100, hi: 100, neurons: 16}
-    - {name: p1_y, lo: -100, hi: 100, neurons: 16}
-    - {name: p1_z, lo: -100, hi: 100, neurons: 16}
-    - {name: p2_x, lo: -200, hi: 200, neurons: 16}
-    - {name: p2_y, lo: -200, hi: 200, neurons: 16}
-    - {name: p2_z, lo: -200, hi: 200, neurons: 16}
-    - {name: p3_x, lo: -300, hi: 300, neurons: 16}
-    - {name: p3_y, lo: -300, hi: 300, neurons: 16}
-    - {name: p3_z, lo: -300, hi: 300, neurons: 16}
+    - {name: p1_x_plus, lo: 0, hi: 100, neurons: 8}
+    - {name: p1_x_minus, lo: 0, hi: 100, neurons: 8}
+    - {name: p1_y_plus, lo: 0, hi: 100, neurons: 8}
+    - {name: p1_y_minus, lo: 0, hi: 100, neurons: 8}
+    - {name: p1_z_plus, lo: 0, hi: 100, neurons: 8}
+    - {name: p1_z_minus, lo: 0, hi: 100, neurons: 8}
+    - {name: p2_x_plus, lo: 0, hi: 200, neurons: 8}
+    - {name: p2_x_minus, lo: 0, hi: 200, neurons: 8}
+    - {name: p2_y_plus, lo: 0, hi: 200, neurons: 8}
+    - {name: p2_y_minus, lo: 0, hi: 200, neurons: 8}
+    - {name: p2_z_plus, lo: 0, hi: 200, neurons: 8}
+    - {name: p2_z_minus, lo: 0, hi: 200, neurons: 8}
+    - {name: p3_x_plus, lo: 0, hi: 300, neurons: 8}
+    - {name: p3_x_minus, lo: 0, hi: 300, neurons: 8}
+    - {name: p3_y_plus, lo: 0, hi: 300, neurons: 8}
+    - {name: p3_y_minus, lo: 0, hi: 300, neurons: 8}
+    - {name: p3_z_plus, lo: 0, hi: 300, neurons: 8}
+    - {name: p3_z_minus, lo: 0, hi: 300, neurons: 8}

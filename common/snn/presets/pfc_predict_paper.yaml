@@ -3,7 +3,8 @@
 # member"). The coding is relative and Cartesian (regions/prediction_snn.hpp, PfcPredictCoding):
 #   inputs  d_k = s_t - s_{t-k}, k = 1..4, each axis as a push-pull pair (plus = max(d, 0),
 #           minus = max(-d, 0), so no motion is silence), on [0, 100 k] um;
-#   outputs s_{t+j} - s_t, j = 1..3, each axis on [-100 j, 100 j] um; the backend adds s_t.
+#   outputs s_{t+j} - s_t, j = 1..3, each axis as a push-pull pair on [0, 100 j] um (value =
+#           plus - minus, so no motion is a silent pair); the backend adds s_t.
 # Ranges from the data: on `neuroservo dataset --module pfc_predict --count 20000 --seed 201`
 # |s_t - s_{t-k}| has its 99.9th percentile at 102, 200, 300, 399 um for k = 1..4 and
 # |s_{t+j} - s_t| at 105, 202, 300 um (larger values are clamped). The former absolute coding
@@ -11,7 +12,7 @@
 # spans 0..5800 um and a one-step change of std 20-31 um an axis) is what this replaces.
 # Members differ in LSM seed and lambda (neuroservo train pfc_predict --member i).
 # Paper sizes: about 3250 input neurons (24 populations of 135 = 3240), LSM 7x7x7, FC 2000, 2000,
-# 1000, about 650 outputs (9 populations of 72 = 648: q = 3 steps, where the paper's 650 fit one),
+# 1000, about 650 outputs (18 populations of 36 = 648: q = 3 steps, where the paper's 650 fit one),
 # T = 50. Not trained here (4-20 samples/s on 2 cores, docs/snn.md).
 name: pfc_predict_paper
 module: pfc_predict
@@ -55,12 +56,21 @@ layers:
 output:
   layer: out
   coding:
-    - {name: p1_x, lo: -100, hi: 100, neurons: 72}
-    - {name: p1_y, lo: -100, hi: 100, neurons: 72}
-    - {name: p1_z, lo: -100, hi: 100, neurons: 72}
-    - {name: p2_x, lo: -200, hi: 200, neurons: 72}
-    - {name: p2_y, lo: -200, hi: 200, neurons: 72}
-    - {name: p2_z, lo: -200, hi: 200, neurons: 72}
-    - {name: p3_x, lo: -300, hi: 300, neurons: 72}
-    - {name: p3_y, lo: -300, hi: 300, neurons: 72}
-    - {name: p3_z, lo: -300, hi: 300, neurons: 72}
+    - {name: p1_x_plus, lo: 0, hi: 100, neurons: 36}
+    - {name: p1_x_minus, lo: 0, hi: 100, neurons: 36}
+    - {name: p1_y_plus, lo: 0, hi: 100, neurons: 36}
+    - {name: p1_y_minus, lo: 0, hi: 100, neurons: 36}
+    - {name: p1_z_plus, lo: 0, hi: 100, neurons: 36}
+    - {name: p1_z_minus, lo: 0, hi: 100, neurons: 36}
+    - {name: p2_x_plus, lo: 0, hi: 200, neurons: 36}
+    - {name: p2_x_minus, lo: 0, hi: 200, neurons: 36}
+    - {name: p2_y_plus, lo: 0, hi: 200, neurons: 36}
+    - {name: p2_y_minus, lo: 0, hi: 200, neurons: 36}
+    - {name: p2_z_plus, lo: 0, hi: 200, neurons: 36}
+    - {name: p2_z_minus, lo: 0, hi: 200, neurons: 36}
+    - {name: p3_x_plus, lo: 0, hi: 300, neurons: 36}
+    - {name: p3_x_minus, lo: 0, hi: 300, neurons: 36}
+    - {name: p3_y_plus, lo: 0, hi: 300, neurons: 36}
+    - {name: p3_y_minus, lo: 0, hi: 300, neurons: 36}
+    - {name: p3_z_plus, lo: 0, hi: 300, neurons: 36}
+    - {name: p3_z_minus, lo: 0, hi: 300, neurons: 36}
