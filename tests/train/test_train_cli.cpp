@@ -230,6 +230,9 @@ TEST_F(TrainCli, TrainsPredictionMembersThatDifferAndEvaluatesThemAgainstTheTeac
     EXPECT_EQ(j["predictors"][k].size(), 3u) << k;  // one entry a horizon step
     EXPECT_TRUE(j["predictors"][k][0]["r_error_std_um"].is_number()) << k;
   }
+  // σ calibration of the ensemble (two snn members) and of the teacher members, per step.
+  EXPECT_EQ(j["sigma_calibration"]["snn_members"].size(), 3u);
+  EXPECT_TRUE(j["sigma_calibration"]["teacher_members"][0]["within_1_sigma"].is_number());
   // --member is an ensemble's: another module refuses it.
   const Result bad = run("train cerebellum --preset " + p("tiny.yaml") + " --member 1 --data " +
                          p("cerebellum.h5") + " --out " + p("z.nsm"));

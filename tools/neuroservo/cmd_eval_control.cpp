@@ -215,6 +215,34 @@ struct PredictionErrors {
   }
 };
 
+/// σ calibration of an ensemble summary (PredictionSummary::summarise: σ_{t+j} is the rms spread
+/// of the members about their mean): the share of truths within 1σ and 2σ of the mean
+/// (|s_{t+j} − s̄_{t+j}| ≤ kσ), per horizon step. A calibrated 3-D spread is not 68 % at 1σ, so
+/// both shares are reported as measured.
+struct SigmaCalibration {
+  std::vector<double> n, in1, in2, sigma_sum;
+  explicit SigmaCalibration(int q) : n(q), in1(q), in2(q), sigma_sum(q) {}
+  void add(const std::vector<std::vector<Eigen::Vector3d>>& preds,
+           const std::vector<Eigen::Vector3d>& truth) {
+    const int q = int(n.size());
+    const regions::SummaryOut s = regions::PredictionSummary::summarise(0, preds, q);
+    for (int j = 0; j < q; ++j) {
+      const double e = (truth[j] - s.mean[j]).norm();
+      n[j] += 1;
+      in1[j] += e <= s.sigma[j];
+      in2[j] += e <= 2 * s.sigma[j];
+      sigma_sum[j] += s.sigma[j];
+    }
+  }
+  json to_json() const {
+    json a = json::array();
+    for (size_t j = 0; j < n.size(); ++j)
+      a.push_back({{"step", j + 1}, {"within_1_sigma", in1[j] / n[j]},
+                   {"within_2_sigma", in2[j] / n[j]}, {"sigma_mean_um", sigma_sum[j] / n[j]}});
+    return a;
+  }
+};
+
 int run_pfc_predict(const EvalControlOptions& o) {
   if (o.data.empty()) throw std::runtime_error("--module pfc_predict needs --data (a test set)");
   const fs::path out(o.out);
@@ -255,6 +283,7 @@ int run_pfc_predict(const EvalControlOptions& o) {
   std::vector<PredictionErrors> snn_e(members.size(), PredictionErrors(q)),
       teacher_e(teachers.size(), PredictionErrors(q));
   PredictionErrors mean_e(q), teacher_mean_e(q), hold_e(q);
+  SigmaCalibration snn_sigma(q), teacher_sigma(q);
   const std::size_t n = o.count > 0 ? std::min<std::size_t>(std::size_t(o.count), hist.rows())
                                     : hist.rows();
   double infer_s = 0;
@@ -282,9 +311,11 @@ int run_pfc_predict(const EvalControlOptions& o) {
     };
     std::vector<Eigen::Vector3d> mean(std::size_t(q), Eigen::Vector3d::Zero()),
         tmean(std::size_t(q), Eigen::Vector3d::Zero());
+    std::vector<std::vector<Eigen::Vector3d>> snn_preds, teacher_preds;
     for (std::size_t m = 0; m < members.size(); ++m) {
       const auto p = run(*members[m], true);
       snn_e[m].add(p, truth);
+      snn_preds.push_back(p);
       for (int j = 0; j < q; ++j) mean[j] += p[j] / double(members.size());
       if (m == 0) {
         const auto& st = members[m]->last_stats();
@@ -299,12 +330,15 @@ int run_pfc_predict(const EvalControlOptions& o) {
       }
     }
     if (!members.empty()) mean_e.add(mean, truth);
+    if (members.size() > 1) snn_sigma.add(snn_preds, truth);
     for (std::size_t m = 0; m < teachers.size(); ++m) {
       const auto p = run(teachers[m], false);
       teacher_e[m].add(p, truth);
+      teacher_preds.push_back(p);
       for (int j = 0; j < q; ++j) tmean[j] += p[j] / double(teachers.size());
     }
     teacher_mean_e.add(tmean, truth);
+    teacher_sigma.add(teacher_preds, truth);
     hold_e.add(std::vector<Eigen::Vector3d>(std::size_t(q), h[H - 1]), truth);
   }
   json layers = json::array();
@@ -332,6 +366,10 @@ int run_pfc_predict(const EvalControlOptions& o) {
   pred["teacher_mean"] = teacher_mean_e.to_json();
   pred["hold_last"] = hold_e.to_json();
   j["predictors"] = pred;
+  j["sigma_calibration"] = {{"rule", "share of truths with |s - mean| <= k sigma (sigma: rms "
+                                     "spread of the members, PredictionSummary::summarise)"},
+                            {"teacher_members", teacher_sigma.to_json()}};
+  if (members.size() > 1) j["sigma_calibration"]["snn_members"] = snn_sigma.to_json();
   j["snn_layers_member_0"] = layers;
   j["snn_step_ms_1_core"] = infer_n ? 1e3 * infer_s / double(infer_n) : 0.0;
   {
@@ -346,6 +384,15 @@ int run_pfc_predict(const EvalControlOptions& o) {
       std::printf("  t+%d %6.2f / %6.2f", s["step"].get<int>(), s["r_error_mean_um"].get<double>(),
                   s["r_error_std_um"].get<double>());
     std::printf("  (vector rms t+1 %.2f)\n", v[0]["vector_error_rms_um"].get<double>());
+  }
+  for (const auto& [name, v] : j["sigma_calibration"].items()) {
+    if (name == "rule") continue;
+    std::printf("  sigma, %-15s", name.c_str());
+    for (const auto& s : v)
+      std::printf("  t+%d within 1/2 sigma %4.1f / %4.1f %% (sigma %.1f um)", s["step"].get<int>(),
+                  100 * s["within_1_sigma"].get<double>(), 100 * s["within_2_sigma"].get<double>(),
+                  s["sigma_mean_um"].get<double>());
+    std::printf("\n");
   }
   std::printf("  snn batch-1 step %.3f ms (1 core)\n", j["snn_step_ms_1_core"].get<double>());
   if (o.plot) {
