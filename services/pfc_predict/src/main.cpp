@@ -1,8 +1,9 @@
 /// neuroservo-pfc_predict: one member of the PFC prediction ensemble as a service (run one process
 /// per member, on any host). vh/distance → pfc/prediction/member (the next q distance vectors),
 /// with the backend its config chooses (regions/backends.hpp; teacher: a least-squares
-/// polynomial predictor over the last m+1 = 5 distances; the member index selects model order
-/// and history). One output per
+/// polynomial predictor over the last m+1 = 5 distances, the member index selecting model order
+/// and history; snn: the member's LSM + readout, regions/prediction_snn.hpp, from `model:`,
+/// "{member}" replaced by the index). One output per
 /// input step, with the input's header step; an empty prediction means nothing to predict from.
 ///
 /// Config keys: regions::load_prediction_member_config (regions/service_config.hpp), the reader
@@ -11,6 +12,7 @@
 #include <neuroservo/msgs/convert.hpp>
 #include <neuroservo/regions/backends.hpp>
 #include <neuroservo/regions/prediction.hpp>
+#include <neuroservo/regions/prediction_snn.hpp>
 #include <neuroservo/service/service.hpp>
 
 #include <spdlog/spdlog.h>
@@ -21,8 +23,8 @@ int main(int argc, char** argv) {
   int member_override = -1;
   return service::run(
       "pfc_predict",
-      "PFC prediction ensemble member (teacher backend: least-squares polynomial predictor): "
-      "vh/distance -> pfc/prediction/member.",
+      "PFC prediction ensemble member (teacher: least-squares polynomial predictor; snn: LSM + "
+      "trained readout): vh/distance -> pfc/prediction/member.",
       argc, argv,
       [&](CLI::App& app) {
         app.add_option("--member", member_override, "override config: member index (>= 0)")
@@ -40,6 +42,9 @@ int main(int argc, char** argv) {
         if (const auto* t = dynamic_cast<const regions::PredictionMemberTeacher*>(pm.get()))
           spdlog::info("member {}: order {}, history {}, horizon {}", p.member, t->order(),
                        t->history(), p.horizon);
+        if (const auto* n = dynamic_cast<const regions::PredictionMemberSnn*>(pm.get()))
+          spdlog::info("member {}: snn, preset {}, trained {} epochs, horizon {}", p.member,
+                       n->provenance().preset, n->provenance().epochs, p.horizon);
 
         auto distances = service::input<msg::Distance>(ctx, "distance");
         auto writer = service::output<msg::MemberPrediction>(ctx, "prediction");
