@@ -208,6 +208,9 @@ TEST(PredictionMemberSnn, ConfigKeysAndModelErrorsNameTheFileAndKey) {
   EXPECT_NE(error_of([&] { load("model: m0.nsm\n"); })
                 .find("key 'model' is used only with backend: snn"),
             std::string::npos);
+  EXPECT_NE(error_of([&] { load("backend: snn\norder: 1\nmodel: m0.nsm\n"); })
+                .find(cfg + ": key 'order' is used only with backend: teacher"),
+            std::string::npos);
   // "{member}" picks each member's file; a relative path is taken from the config's folder.
   auto c = load("backend: snn\nhorizon: 2\nmodel: m{member}.nsm\n");
   for (int i : {0, 1}) {

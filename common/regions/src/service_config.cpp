@@ -106,6 +106,9 @@ PredictionMemberConfig load_prediction_member_config(io::ConfigReader& cfg) {
   p.horizon = static_cast<int>(cfg.get_in("horizon", p.horizon, 1, 100));
   p.order = static_cast<int>(cfg.get_in("order", p.order, -1, 2));
   p.history = static_cast<int>(cfg.get_in("history", p.history, 0, 5));
+  if (out.backend.backend == Backend::snn)
+    for (const char* k : {"order", "history"})  // the teacher's fit; a network has none
+      if (cfg.has(k)) cfg.fail(k, "is used only with backend: teacher (backend is snn)");
   out.model = read_model(cfg, out.backend, "neuroservo train pfc_predict --member i");
   cfg.finish();
   return out;
