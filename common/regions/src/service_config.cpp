@@ -106,6 +106,10 @@ PredictionMemberConfig load_prediction_member_config(io::ConfigReader& cfg) {
   PredictionMemberConfig out;
   out.backend = read_backend(cfg);
   PredictionMemberTeacher::Params::table().read(cfg, out.params);
+  if (out.backend.backend == Backend::snn)
+    for (const char* k : {"order", "history"})  // the teacher's fit; a network has none
+      if (cfg.has(k)) cfg.fail(k, "is used only with backend: teacher (backend is snn)");
+  out.model = read_model(cfg, out.backend, "neuroservo train pfc_predict --member i");
   cfg.finish();
   return out;
 }
