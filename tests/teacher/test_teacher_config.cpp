@@ -35,12 +35,15 @@ Result run(const std::string& exe, const std::string& yaml, std::vector<std::str
   return r;
 }
 
-// The regions without a spiking-network backend yet (the cerebellum has one: test below).
+// The region services; those without a spiking-network backend yet, and those with one (which
+// then needs its model file).
 const char* kServices[] = {"neuroservo-v1", "neuroservo-vh", "neuroservo-pfc_predict",
                            "neuroservo-pfc_summary", "neuroservo-pfc_plan"};
+const char* kWithoutSnn[] = {"neuroservo-v1", "neuroservo-vh", "neuroservo-pfc_summary",
+                             "neuroservo-pfc_plan"};
 
 TEST(TeacherConfig, SnnBackendIsRefusedNamingTheFileAndTheKey) {
-  for (const char* exe : kServices) {
+  for (const char* exe : kWithoutSnn) {
     const Result r = run(exe, "backend: snn\n");
     EXPECT_EQ(r.code, 2) << exe << "\n" << r.output;
     EXPECT_NE(r.output.find(".yaml: key 'backend': snn: "), std::string::npos) << exe << "\n" << r.output;
@@ -48,11 +51,13 @@ TEST(TeacherConfig, SnnBackendIsRefusedNamingTheFileAndTheKey) {
               std::string::npos)
         << exe << "\n" << r.output;
   }
-  // The cerebellum's snn backend needs its model file.
-  const Result c = run("neuroservo-cerebellum", "backend: snn\n");
-  EXPECT_EQ(c.code, 2) << c.output;
-  EXPECT_NE(c.output.find(".yaml: key 'model' is required with backend: snn"), std::string::npos)
-      << c.output;
+  // The cerebellum's and the prediction members' snn backends need their model files.
+  for (const char* exe : {"neuroservo-cerebellum", "neuroservo-pfc_predict"}) {
+    const Result c = run(exe, "backend: snn\n");
+    EXPECT_EQ(c.code, 2) << exe << "\n" << c.output;
+    EXPECT_NE(c.output.find(".yaml: key 'model' is required with backend: snn"), std::string::npos)
+        << exe << "\n" << c.output;
+  }
   // Neither a backend that does not exist at all.
   const Result r = run("neuroservo-vh", "backend: quantum\n");
   EXPECT_EQ(r.code, 2) << r.output;
