@@ -11,6 +11,8 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <map>
+#include <set>
 #include <mutex>
 
 #include "../support/declared.hpp"
@@ -45,15 +47,17 @@ class Replay : public testing::ServiceTest {
   int started_ = 0;
 };
 
-msg::Distance decode_distance(const mcap::MessageView& m) {
-  dds::TypeSupport<msg::Distance>::type support;
+template <class T>
+T decode(const mcap::MessageView& m) {
+  typename dds::TypeSupport<T>::type support;
   eprosima::fastrtps::rtps::SerializedPayload_t payload(static_cast<std::uint32_t>(m.size));
   std::memcpy(payload.data, m.data, m.size);
   payload.length = static_cast<std::uint32_t>(m.size);
-  msg::Distance d;
+  T d;
   EXPECT_TRUE(support.deserialize(&payload, &d));
   return d;
 }
+msg::Distance decode_distance(const mcap::MessageView& m) { return decode<msg::Distance>(m); }
 
 TEST_F(Replay, RecordedFramesReplayedIntoV1AndVhGiveTheRecordedDistances) {
   const std::string cfg = source("deploy/config/");
@@ -89,7 +93,9 @@ TEST_F(Replay, RecordedFramesReplayedIntoV1AndVhGiveTheRecordedDistances) {
     stop_all(SIGTERM, 10s);
   }
   std::map<std::uint64_t, msg::Distance> recorded;
-  std::size_t recorded_frames = 0;
+  // Steps of the recorded frames: a rig under load re-publishes a step that is not answered in
+  // time, so there can be more frame samples than steps (the replay groups them by step).
+  std::set<std::uint64_t> frame_steps;
   {
     const mcap::Reader r(file);
     ASSERT_TRUE(r.closed());
@@ -98,9 +104,10 @@ TEST_F(Replay, RecordedFramesReplayedIntoV1AndVhGiveTheRecordedDistances) {
         const msg::Distance d = decode_distance(m);
         recorded[d.header().step()] = d;
       }
-      if (c.topic == "rig/frames") ++recorded_frames;
+      if (c.topic == "rig/frames") frame_steps.insert(decode<msg::CameraPair>(m).header().step());
     });
   }
+  const std::size_t recorded_frames = frame_steps.size();
   ASSERT_GE(recorded_frames, 50u) << logs();
   // The recorder stopped while the loop still ran: the last frames may lack their distance.
   ASSERT_GE(recorded.size() + 3, recorded_frames) << logs();
