@@ -13,29 +13,16 @@
 #include <string>
 #include <vector>
 
+#include "../support/cli.hpp"
+
 namespace neuroservo::control::test {
 
 inline const std::string kSource = NEUROSERVO_SOURCE_DIR;
 inline const std::string kShippedGains = kSource + "/config/control/gains.yaml";
 
-struct Cli {
-  int rc = 0;
-  std::string output;  ///< stdout and stderr
-};
+using Cli = neuroservo::testing::CliResult;
 
-inline Cli run_cli(const std::string& args) {
-  const std::string cmd =
-      "cd '" + kSource + "' && '" NEUROSERVO_BINARY_DIR "/bin/neuroservo' " + args + " 2>&1";
-  Cli r;
-  FILE* p = popen(cmd.c_str(), "r");
-  if (!p) return {-1, "popen failed"};
-  char buf[4096];
-  std::size_t n;
-  while ((n = fread(buf, 1, sizeof buf, p)) > 0) r.output.append(buf, n);
-  const int st = pclose(p);
-  r.rc = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-  return r;
-}
+inline Cli run_cli(const std::string& args) { return neuroservo::testing::run_neuroservo(args, kSource); }
 
 inline std::string read_text(const std::string& path) {
   std::ifstream in(path);

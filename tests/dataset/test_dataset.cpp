@@ -24,6 +24,8 @@
 #include <neuroservo/sim/config.hpp>
 #include <neuroservo/sim/rig.hpp>
 
+#include "../support/cli.hpp"
+
 namespace fs = std::filesystem;
 using namespace neuroservo;
 
@@ -35,28 +37,13 @@ sim::RigConfig rig_config_of(const std::string& yaml) {
   return sim::read_rig_config(cfg);
 }
 
-const std::string kCli = NEUROSERVO_BINARY_DIR "/bin/neuroservo";
 const std::string kGains = NEUROSERVO_SOURCE_DIR "/config/control/gains.yaml";
 const std::string kGateway = NEUROSERVO_SOURCE_DIR "/deploy/config/teacher/gateway.yaml";
 constexpr int kCount = 8;
 
-struct Result {
-  int rc = 0;
-  std::string output;  // stdout + stderr
-};
+using Result = neuroservo::testing::CliResult;
 
-Result run(const std::string& args) {
-  const std::string cmd = kCli + " dataset " + args + " 2>&1";
-  Result r;
-  FILE* p = popen(cmd.c_str(), "r");
-  if (!p) return {-1, "popen failed"};
-  char buf[4096];
-  std::size_t n;
-  while ((n = fread(buf, 1, sizeof buf, p)) > 0) r.output.append(buf, n);
-  const int status = pclose(p);
-  r.rc = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+Result run(const std::string& args) { return neuroservo::testing::run_neuroservo("dataset " + args); }
 
 fs::path temp_dir(const std::string& name) {
   const fs::path d = fs::temp_directory_path() /

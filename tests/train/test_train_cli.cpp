@@ -14,30 +14,15 @@
 #include <neuroservo/regions/cerebellum_snn.hpp>
 #include <neuroservo/snn/model_file.hpp>
 
+#include "../support/cli.hpp"
+
 namespace fs = std::filesystem;
 using namespace neuroservo;
 
 namespace {
 
-const std::string kCli = NEUROSERVO_BINARY_DIR "/bin/neuroservo";
-
-struct Result {
-  int rc = -1;
-  std::string output;
-};
-
-Result run(const std::string& args) {
-  const std::string cmd = kCli + " " + args + " 2>&1";
-  Result r;
-  FILE* p = popen(cmd.c_str(), "r");
-  if (!p) return r;
-  char buf[4096];
-  std::size_t n;
-  while ((n = fread(buf, 1, sizeof buf, p)) > 0) r.output.append(buf, n);
-  const int status = pclose(p);
-  r.rc = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+using Result = neuroservo::testing::CliResult;
+Result run(const std::string& args) { return neuroservo::testing::run_neuroservo(args); }
 
 // T = 10 and small layers: a few seconds per epoch at most on a loaded machine.
 const char* kTiny = R"(
