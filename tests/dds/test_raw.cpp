@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstring>
 #include <mutex>
 #include <thread>
 
@@ -40,6 +41,18 @@ std::vector<std::uint8_t> serialized(const T& m) {
       support.getSerializedSizeProvider(const_cast<T*>(&m))());
   EXPECT_TRUE(support.serialize(const_cast<T*>(&m), &payload));
   return {payload.data, payload.data + payload.length};
+}
+
+/// The message the typed PubSubType decodes from raw bytes.
+template <class T>
+T deserialized(const std::vector<std::uint8_t>& bytes) {
+  typename dds::TypeSupport<T>::type support;
+  eprosima::fastrtps::rtps::SerializedPayload_t payload(static_cast<std::uint32_t>(bytes.size()));
+  std::memcpy(payload.data, bytes.data(), bytes.size());
+  payload.length = static_cast<std::uint32_t>(bytes.size());
+  T m;
+  EXPECT_TRUE(support.deserialize(&payload, &m));
+  return m;
 }
 
 msg::CameraPair frames(std::uint64_t step, std::uint32_t width, std::uint32_t height) {
@@ -87,10 +100,15 @@ TEST(DdsRaw, RawReaderKeepsTheTypedWritersBytesWithTheEncapsulationHeader) {
   std::lock_guard lock(m);
   for (std::size_t i = 0; i < sent.size(); ++i) {
     // As delivered: the serializer's bytes, then any zero padding RTPS added to end the payload
-    // on a 4-byte boundary.
+    // on a 4-byte boundary. CDR's alignment gaps inside the stream are not written by the
+    // serializer: a writer reusing a pool buffer leaves what was there (seen: 6 bytes of the
+    // previous, larger sample in the gaps after camera1's odd-sized image). So the bytes are
+    // compared as the message they encode, re-serialized into a zeroed buffer, which must give
+    // exactly the serializer's bytes.
     ASSERT_GE(got[i].size(), sent[i].size()) << i;
     ASSERT_LE(got[i].size(), (sent[i].size() + 3) / 4 * 4) << i;
-    EXPECT_TRUE(std::equal(sent[i].begin(), sent[i].end(), got[i].begin())) << i;
+    const std::vector<std::uint8_t> canonical = serialized(deserialized<msg::CameraPair>(got[i]));
+    EXPECT_TRUE(canonical == sent[i]) << i;
     EXPECT_TRUE(std::all_of(got[i].begin() + sent[i].size(), got[i].end(), [](auto b) { return b == 0; }));
     ASSERT_GE(got[i].size(), 4u);
     EXPECT_EQ(got[i][0], 0x00);  // CDR_LE encapsulation
