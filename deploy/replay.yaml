@@ -21,12 +21,18 @@ services:
   - name: pfc_predict_0
     exec: neuroservo-pfc_predict
     args: [--config, "${LAUNCH_DIR}/config/teacher/pfc_predict.yaml", --member, "0"]
+    required: false    # a live ensemble: the loop goes on without a member
+    restart: on-failure
   - name: pfc_predict_1
     exec: neuroservo-pfc_predict
     args: [--config, "${LAUNCH_DIR}/config/teacher/pfc_predict.yaml", --member, "1"]
+    required: false    # a live ensemble: the loop goes on without a member
+    restart: on-failure
   - name: pfc_predict_2
     exec: neuroservo-pfc_predict
     args: [--config, "${LAUNCH_DIR}/config/teacher/pfc_predict.yaml", --member, "2"]
+    required: false    # a live ensemble: the loop goes on without a member
+    restart: on-failure
   - name: pfc_summary
     exec: neuroservo-pfc_summary
     args: [--config, "${LAUNCH_DIR}/config/teacher/pfc_summary.yaml"]

@@ -6,7 +6,10 @@
     rig/frames            frames       reliable, keep last 4, volatile, async (large: 2 images)
     rig/truth             state
     v1/state vh/distance  state        reliable, keep last 8
-    pfc/prediction/*      state
+    pfc/prediction/member member      state + liveliness: manual by topic, lease 2 s, so
+                                      pfc_summary notices a member that died (SIGKILL: no
+                                      goodbye) within 2 s
+    pfc/prediction        state
     pfc/torque cerebellum/torque gateway/command  control  reliable, keep last 16
     task/goal             latched      reliable, transient local, keep last 1 (late joiners get it)
     health                latched
@@ -102,6 +105,38 @@
       <qos>
         <data_sharing><kind>OFF</kind></data_sharing>
         <reliability><kind>RELIABLE</kind></reliability>
+      </qos>
+    </data_reader>
+
+    <!-- pfc/prediction/member: "state" + liveliness MANUAL_BY_TOPIC with a 2 s lease. Each
+         member's write asserts it, and the member asserts it every 0.5 s while it has nothing to
+         write (dds::Writer::assert_liveliness). pfc_summary counts the member writers alive
+         (on_liveliness_changed) and stops waiting for a dead member's rounds. Not AUTOMATIC: in
+         Fast DDS 2.9.1 a reader asserts every automatic writer whenever any participant's
+         liveliness message arrives, so a killed member stays "alive" while another member lives,
+         until the participant lease (20 s) ends (fixed upstream in Fast-DDS#4501, 2024). The
+         reader's lease must be >= the writer's. -->
+    <data_writer profile_name="member">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>8</depth></historyQos></topic>
+      <qos>
+        <data_sharing><kind>OFF</kind></data_sharing>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <liveliness>
+          <kind>MANUAL_BY_TOPIC</kind>
+          <lease_duration><sec>2</sec><nanosec>0</nanosec></lease_duration>
+        </liveliness>
+      </qos>
+      <times><heartbeatPeriod><sec>0</sec><nanosec>100000000</nanosec></heartbeatPeriod></times>
+    </data_writer>
+    <data_reader profile_name="member">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>8</depth></historyQos></topic>
+      <qos>
+        <data_sharing><kind>OFF</kind></data_sharing>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <liveliness>
+          <kind>MANUAL_BY_TOPIC</kind>
+          <lease_duration><sec>2</sec><nanosec>0</nanosec></lease_duration>
+        </liveliness>
       </qos>
     </data_reader>
 

@@ -272,7 +272,9 @@ TEST(PredictionSummary, EmitsWhenCompleteOrAtDeadline) {
   EXPECT_EQ(late[0].step, 8u);
   EXPECT_FALSE(late[0].complete);
   EXPECT_EQ(late[0].members, 1);
-  EXPECT_EQ(late[0].sigma[0], 0.0);
+  // One member's spread is 0; a round short of members gets the full rounds' σ̂ (so far step 7's
+  // σ = sqrt(8/3)) widened by sqrt(N/n) = sqrt(3).
+  EXPECT_NEAR(late[0].sigma[0], std::sqrt(8.0 / 3.0) * std::sqrt(3.0), 1e-12);
   // A late member of step 8 is dropped; member 1 again means step 8 was re-published: new round.
   EXPECT_FALSE(ps.add(8, 2, {V(9, 0, 0)}, t0 + std::chrono::milliseconds(160)));
   EXPECT_TRUE(ps.poll(t0 + std::chrono::milliseconds(400)).empty());
@@ -284,6 +286,58 @@ TEST(PredictionSummary, EmitsWhenCompleteOrAtDeadline) {
   EXPECT_NE(message_of([] { (void)regions::PredictionSummary(summary_params(0, 0.1, 3)); }).find("expected_members"),
             std::string::npos);
   EXPECT_NE(message_of([] { (void)regions::PredictionSummary(summary_params(3, 0.0, 3)); }).find("deadline_s"),
+            std::string::npos);
+}
+
+TEST(PredictionSummary, ALiveEnsembleAnswersAtTheMembersAliveAndWidensSigmaAsTheyDropOut) {
+  using V = Eigen::Vector3d;
+  using C = regions::PredictionSummary::Clock;
+  regions::PredictionSummary ps(summary_params(3, 10.0, 1));  // a deadline no test step reaches
+  const auto t0 = C::now();
+  // Full rounds: members at 0, 2, 4 µm → σ = sqrt(8/3) each round.
+  for (std::uint64_t k = 1; k <= 3; ++k) {
+    ps.add(k, 0, {V(0, 0, 0)}, t0);
+    ps.add(k, 1, {V(2, 0, 0)}, t0);
+    ASSERT_TRUE(ps.add(k, 2, {V(4, 0, 0)}, t0));
+  }
+  const double full = std::sqrt(8.0 / 3.0);
+  ASSERT_EQ(ps.full_sigma().size(), 1u);
+  EXPECT_NEAR(ps.full_sigma()[0], full, 1e-12);
+  // Member 2 dies: without liveliness a round waits for it (here: for ever, the deadline is 10 s).
+  ps.add(4, 0, {V(0, 0, 0)}, t0);
+  EXPECT_FALSE(ps.add(4, 1, {V(2, 0, 0)}, t0));
+  EXPECT_TRUE(ps.poll(t0).empty());
+  // Liveliness says 2 writers alive: the waiting round is answered at the next poll, complete,
+  // and later rounds at their second member.
+  ps.set_alive_members(2);
+  EXPECT_EQ(ps.round_size(), 2);
+  auto now = ps.poll(t0);
+  ASSERT_EQ(now.size(), 1u);
+  EXPECT_TRUE(now[0].complete);
+  EXPECT_EQ(now[0].members, 2);
+  // Two members 2 µm apart: spread 1, below σ̂ → σ = σ̂ · sqrt(3/2), wider than any full round.
+  const double two = full * std::sqrt(1.5);
+  EXPECT_NEAR(now[0].sigma[0], two, 1e-12);
+  ps.add(5, 0, {V(0, 0, 0)}, t0);
+  auto r5 = ps.add(5, 1, {V(2, 0, 0)}, t0);
+  ASSERT_TRUE(r5);
+  EXPECT_NEAR(r5->sigma[0], two, 1e-12);
+  // Down to one member: wider still (σ grows as members drop out).
+  ps.set_alive_members(1);
+  auto r6 = ps.add(6, 0, {V(0, 0, 0)}, t0);
+  ASSERT_TRUE(r6);
+  EXPECT_EQ(r6->members, 1);
+  EXPECT_NEAR(r6->sigma[0], full * std::sqrt(3.0), 1e-12);
+  EXPECT_GT(r6->sigma[0], r5->sigma[0]);
+  // Members come back (a restart, or a new host's member): rounds wait for all of them again,
+  // and σ is the members' own spread.
+  ps.set_alive_members(3);
+  ps.add(7, 0, {V(0, 0, 0)}, t0);
+  EXPECT_FALSE(ps.add(7, 1, {V(2, 0, 0)}, t0));
+  auto r7 = ps.add(7, 2, {V(4, 0, 0)}, t0);
+  ASSERT_TRUE(r7);
+  EXPECT_NEAR(r7->sigma[0], full, 1e-12);
+  EXPECT_NE(message_of([&] { ps.set_alive_members(-1); }).find("alive members must be >= 0"),
             std::string::npos);
 }
 

@@ -2,7 +2,8 @@
 // pfc_summary, pfc_plan, cerebellum, episode monitor) over loopback on a DDS domain of this test's
 // own, for the default scenario (the demo's). Checks, from the rig's ground truth, that the goal is
 // reached without collision, that the monitor's summary agrees, and that the in-process loop
-// (neuroservo eval) follows the same trajectory.
+// (neuroservo eval) follows the same trajectory. And the live ensemble (issue 14): a member
+// SIGKILLed mid-episode and started again while the loop runs.
 #include <neuroservo/dds/node.hpp>
 #include <neuroservo/msgs/msgs.hpp>
 
@@ -11,6 +12,7 @@
 
 #include <Eigen/Core>
 #include <filesystem>
+#include <condition_variable>
 #include <fstream>
 #include <mutex>
 
@@ -162,6 +164,141 @@ TEST_F(TeacherLoop, ApproachesGoalWithoutCollision) {
       std::cout << parted << " (loaded host): trajectories not compared\n";
     }
   }
+}
+
+/// Members are not required: SIGKILL one mid-episode, and the loop goes on. pfc_summary notices
+/// its death by liveliness (health: 2 alive), answers at the two left (members = 2 in its
+/// summaries), takes the member back when it is started again (3 alive, members = 3), and the
+/// episode converges without a collision. Every wait is for an event on the topics.
+TEST_F(TeacherLoop, AMemberKilledAndRestartedMidEpisodeNeverStopsTheLoop) {
+  const std::string cfg = source("deploy/config/teacher/");
+  // A goal tolerance no step meets: the monitor does not end the episode; the test does, once it
+  // has seen what it waits for.
+  const std::string monitor_cfg =
+      write("monitor.yaml", "max_steps: 2000\ngoal_tolerance_px: 1.0e-9\n");
+  std::mutex mutex;
+  std::condition_variable changed;
+  std::map<std::uint64_t, msg::RigTruth> truth;
+  std::map<std::uint64_t, unsigned> members_of;  // step -> members of its (last) summary
+  std::vector<std::string> membership;           // pfc_summary's health texts, in order
+  auto truth_reader = neuroservo::testing::observe<msg::RigTruth>(
+      node(), "rig", "truth", [&](const msg::RigTruth& t, const dds::SampleMeta&) {
+        std::lock_guard lock(mutex);
+        truth[t.header().step()] = t;
+        changed.notify_all();
+      });
+  auto summary_reader = neuroservo::testing::observe<msg::PredictionSummary>(
+      node(), "pfc_summary", "summary", [&](const msg::PredictionSummary& m, const dds::SampleMeta&) {
+        std::lock_guard lock(mutex);
+        members_of[m.header().step()] = m.members();
+        changed.notify_all();
+      });
+  const auto& health = neuroservo::loop::Declaration::get().topic("health");
+  dds::Reader<msg::Health> health_reader(
+      node(), health.name, health.qos, [&](const msg::Health& h, const dds::SampleMeta&) {
+        const std::string source = h.header().source().c_str(), text = h.message().c_str();
+        if (source.rfind("pfc_summary", 0) != 0 || text.rfind("members: ", 0) != 0) return;
+        std::lock_guard lock(mutex);
+        membership.push_back(text);
+        changed.notify_all();
+      });
+  int started = 0;
+  auto service = [&](const std::string& exe, std::vector<std::string> args) -> Process& {
+    std::vector<std::string> argv{bin(exe)};
+    argv.insert(argv.end(), args.begin(), args.end());
+    return start(argv, exe + std::to_string(started++) + ".log");
+  };
+  auto member = [&](int m) -> Process& {
+    return service("neuroservo-pfc_predict",
+                   {"--config", cfg + "pfc_predict.yaml", "--member", std::to_string(m)});
+  };
+  service("neuroservo-episode-monitor", {"--config", monitor_cfg});
+  service("neuroservo-gateway", {"--config", cfg + "gateway.yaml"});
+  service("neuroservo-v1", {"--config", cfg + "v1.yaml"});
+  service("neuroservo-vh", {"--config", cfg + "vh.yaml"});
+  member(0);
+  Process& doomed = member(1);
+  member(2);
+  service("neuroservo-pfc_summary", {"--config", cfg + "pfc_summary.yaml"});
+  service("neuroservo-pfc_plan", {"--config", cfg + "pfc_plan.yaml"});
+  service("neuroservo-cerebellum", {"--config", cfg + "cerebellum.yaml"});
+  std::this_thread::sleep_for(1s);
+  service("neuroservo-rig",
+          {"--config", cfg + "rig.yaml", "--wait-goal-readers", "4", "--wait-readers", "2"});
+
+  std::unique_lock lock(mutex);
+  auto await = [&](const char* what, auto done) {
+    if (!changed.wait_for(lock, 120s, done)) {
+      lock.unlock();
+      stop_all(SIGTERM, 10s);
+      FAIL() << "timed out waiting for " << what << "\n" << logs();
+    }
+  };
+  auto said = [&](const std::string& text) {
+    return std::find_if(membership.begin(), membership.end(), [&](const std::string& m) {
+             return m.rfind(text, 0) == 0;
+           }) != membership.end();
+  };
+  auto summary_with = [&](unsigned n, std::uint64_t after) {
+    return std::any_of(members_of.begin(), members_of.end(),
+                       [&](const auto& e) { return e.first > after && e.second == n; });
+  };
+  await("a full round at step 5", [&] { return summary_with(3, 4); });
+  doomed.signal(SIGKILL);
+  const std::uint64_t killed_at = members_of.rbegin()->first;
+  await("liveliness to report the member lost",
+        [&] { return said("members: 2 alive of 3 (heard 0, 2; lost 1)"); });
+  if (HasFatalFailure()) return;
+  const std::uint64_t noticed_at = truth.empty() ? 0 : truth.rbegin()->first;
+  await("a summary of the 2 members left", [&] { return summary_with(2, noticed_at); });
+  if (HasFatalFailure()) return;
+  lock.unlock();
+  member(1);  // the member again, as a launch restart (or a new host) would start it
+  lock.lock();
+  const std::size_t said_before = membership.size();
+  await("the member back (3 alive)", [&] {
+    return std::any_of(membership.begin() + static_cast<long>(said_before), membership.end(),
+                       [](const std::string& m) { return m.rfind("members: 3 alive of 3", 0) == 0; });
+  });
+  if (HasFatalFailure()) return;
+  const std::uint64_t back_at = truth.rbegin()->first;
+  await("a full round after the restart", [&] { return summary_with(3, back_at); });
+  if (HasFatalFailure()) return;
+  // The default scenario reaches its goal in about 103 steps; let it get there.
+  const std::uint64_t until = std::max<std::uint64_t>(back_at + 10, 130);
+  await("the episode to run on", [&] { return !truth.empty() && truth.rbegin()->first >= until; });
+  if (HasFatalFailure()) return;
+  lock.unlock();
+  stop_all(SIGTERM, 10s);
+  const std::string all_logs = logs();
+  truth_reader = {};
+  summary_reader = {};
+  health_reader = {};
+
+  std::lock_guard done(mutex);
+  std::cout << "member 1 killed after step " << killed_at << ", lost by liveliness at step "
+            << noticed_at << ", back at step " << back_at << "; " << truth.size() << " steps\n";
+  double r_min = INFINITY;
+  for (const auto& [k, t] : truth) {
+    EXPECT_FALSE(t.overlap()) << "collision at step " << k;
+    r_min = std::min(r_min, t.r());
+  }
+  EXPECT_GT(r_min, 0.0);
+  ASSERT_GE(truth.size(), 100u);
+  double e0 = 0, e1 = 0;
+  const auto& first = truth.begin()->second;
+  const auto& last = truth.rbegin()->second;
+  // Goal from the monitor's point of view is the rig's goal; the rig's truth carries x only, so
+  // compare against the last state's progress: converged = the last 10 steps hardly move.
+  const auto& tenth_last = std::prev(truth.end(), 10)->second;
+  for (int i = 0; i < 8; ++i) {
+    e0 = std::max(e0, std::abs(last.x()[i] - first.x()[i]));
+    e1 = std::max(e1, std::abs(last.x()[i] - tenth_last.x()[i]));
+  }
+  EXPECT_LT(e1, 0.05 * e0) << "still moving at the end: " << e1 << " of " << e0 << " px\n"
+                           << all_logs;
+  EXPECT_NE(all_logs.find("lost 1)"), std::string::npos) << all_logs;
+  if (std::getenv("NS_SHOW_LOGS")) std::cout << all_logs;
 }
 
 }  // namespace

@@ -209,6 +209,9 @@ WriterCore::~WriterCore() {
   publisher_->delete_datawriter(writer_);
 }
 bool WriterCore::write(void* sample) { return writer_->write(sample); }
+bool WriterCore::assert_liveliness() {
+  return writer_->assert_liveliness() == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK;
+}
 int WriterCore::matched() const { return count_matched_writer(writer_); }
 bool WriterCore::wait_for_matched(int count, std::chrono::milliseconds timeout) const {
   return poll_until([&] { return matched() >= count; }, timeout);

@@ -18,7 +18,7 @@ std::vector<Topic> make_topics() {
       {"task/goal", "Goal", "latched"},
       {"v1/state", "ObjectState", "state"},
       {"vh/distance", "Distance", "state"},
-      {"pfc/prediction/member", "MemberPrediction", "state"},
+      {"pfc/prediction/member", "MemberPrediction", "member"},  // + liveliness
       {"pfc/prediction", "PredictionSummary", "state"},
       {"pfc/torque", "Torque", "control"},
       {"cerebellum/torque", "Torque", "control"},

@@ -133,6 +133,21 @@ SummaryOut PredictionSummary::finish(std::uint64_t k, Pending& p, bool complete)
   SummaryOut out =
       summariser_ ? summariser_->summarise(k, preds) : summarise(k, preds, params_.horizon);
   out.complete = complete;
+  const int heard = static_cast<int>(p.by_member.size()), n_full = params_.expected_members;
+  if (out.members > 0 && static_cast<int>(out.sigma.size()) == params_.horizon) {
+    if (heard >= n_full) {
+      constexpr double kWeight = 0.1;  // running mean over ~10 full rounds
+      if (full_sigma_.empty()) full_sigma_ = out.sigma;
+      for (std::size_t j = 0; j < out.sigma.size(); ++j)
+        full_sigma_[j] += kWeight * (out.sigma[j] - full_sigma_[j]);
+    } else {
+      const double widen = std::sqrt(static_cast<double>(n_full) / static_cast<double>(heard));
+      for (std::size_t j = 0; j < out.sigma.size(); ++j) {
+        const double floor = full_sigma_.empty() ? 0.0 : full_sigma_[j];
+        out.sigma[j] = std::max(out.sigma[j], floor) * widen;
+      }
+    }
+  }
   emitted_[k] = std::move(members);
   while (emitted_.size() > 64) emitted_.erase(emitted_.begin());
   return out;
@@ -160,7 +175,7 @@ std::optional<SummaryOut> PredictionSummary::add(std::uint64_t k, int member,
     it = pending_.emplace(k, std::move(p)).first;
   }
   it->second.by_member[member] = prediction;
-  if (static_cast<int>(it->second.by_member.size()) >= params_.expected_members) {
+  if (static_cast<int>(it->second.by_member.size()) >= round_size()) {
     SummaryOut out = finish(k, it->second, true);
     pending_.erase(it);
     return out;
@@ -168,11 +183,19 @@ std::optional<SummaryOut> PredictionSummary::add(std::uint64_t k, int member,
   return std::nullopt;
 }
 
+void PredictionSummary::set_alive_members(int n) {
+  if (n < 0)
+    throw std::invalid_argument("PredictionSummary: alive members must be >= 0, got " +
+                                std::to_string(n));
+  alive_ = n;
+}
+
 std::vector<SummaryOut> PredictionSummary::poll(Clock::time_point now) {
   std::vector<SummaryOut> out;
   for (auto it = pending_.begin(); it != pending_.end();) {
-    if (now >= it->second.deadline && !it->second.by_member.empty()) {
-      out.push_back(finish(it->first, it->second, false));
+    const bool full = static_cast<int>(it->second.by_member.size()) >= round_size();
+    if (full || (now >= it->second.deadline && !it->second.by_member.empty())) {
+      out.push_back(finish(it->first, it->second, full));
       it = pending_.erase(it);
     } else {
       ++it;

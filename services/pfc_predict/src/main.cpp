@@ -50,9 +50,20 @@ int main(int argc, char** argv) {
         auto writer = service::output<msg::MemberPrediction>(ctx, "prediction");
         ctx.health().report(msg::HEALTH_OK, "waiting for vh/distance");
         std::uint64_t answered = 0;
+        // Liveliness (profile `member`: manual by topic, 2 s lease): every write asserts it; with
+        // nothing to write (the rig waits, or no vh/distance yet) assert it every 0.5 s, so
+        // pfc_summary counts this member alive exactly while its process runs.
+        auto asserted = std::chrono::steady_clock::now();
         while (!io::shutdown_requested()) {
           auto d = distances.wait_take(std::chrono::milliseconds(50));
-          if (!d) continue;
+          if (!d) {
+            if (std::chrono::steady_clock::now() - asserted > std::chrono::milliseconds(500)) {
+              writer.assert_liveliness();
+              asserted = std::chrono::steady_clock::now();
+            }
+            continue;
+          }
+          asserted = std::chrono::steady_clock::now();
           const std::uint64_t k = d->header().step();
           const regions::DistanceEstimate in = msg::from_message(*d);
           const auto pred = pm->step(k, in.s, in.valid);

@@ -118,6 +118,7 @@ class WriterCore {
   int matched() const;
   bool wait_for_matched(int count, std::chrono::milliseconds timeout) const;
   bool wait_for_acknowledgments(std::chrono::milliseconds timeout) const;
+  bool assert_liveliness();
   struct Listener;
 
  private:
@@ -167,6 +168,12 @@ class Writer {
   bool wait_for_acknowledgments(std::chrono::milliseconds timeout) const {
     return core_->wait_for_acknowledgments(timeout);
   }
+  /// Tells the readers this writer is alive without a sample (DataWriter::assert_liveliness).
+  /// Only needed with MANUAL_BY_TOPIC liveliness (every write asserts it too), which a profile
+  /// uses because in Fast DDS 2.9.1 AUTOMATIC and MANUAL_BY_PARTICIPANT liveliness cannot tell a
+  /// dead remote writer while another participant's writers of that kind live (a reader asserts
+  /// them all on any participant's liveliness message; fixed upstream by Fast-DDS#4501).
+  bool assert_liveliness() { return core_->assert_liveliness(); }
   explicit operator bool() const { return static_cast<bool>(core_); }
 
  private:

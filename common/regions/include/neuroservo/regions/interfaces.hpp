@@ -57,7 +57,7 @@ struct SummaryOut {
   /// q: σ_j = sqrt(mean over members of |s_m,j − s̄_j|²), the RMS distance of the members from
   /// their mean (population form, so one member gives 0). Units µm, like eq. 18's σ.
   std::vector<double> sigma;
-  bool complete = false;  ///< all expected members arrived (else the deadline passed)
+  bool complete = false;  ///< every member alive arrived (else the deadline passed)
 };
 
 /// What the cerebellum publishes on cerebellum/torque.

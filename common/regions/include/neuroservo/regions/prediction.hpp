@@ -67,10 +67,21 @@ class PredictionMemberTeacher final : public Predictor {
   std::map<std::uint64_t, Eigen::Vector3d> past_;
 };
 
-/// Collects member predictions per step; emits a step's summary as soon as all expected members
-/// arrived, or when its deadline (from the first arrival) passed with at least one member heard.
-/// A member heard again for a step already emitted starts a new round for that step (the rig
-/// re-published it), so every round gets exactly one answer.
+/// Collects member predictions per step; emits a step's summary as soon as every member that is
+/// alive arrived, or when its deadline (from the first arrival) passed with at least one member
+/// heard. A member heard again for a step already emitted starts a new round for that step (the
+/// rig re-published it), so every round gets exactly one answer.
+///
+/// A live ensemble (members join and leave while the loop runs): set_alive_members() takes the
+/// number of member writers DDS liveliness reports alive, so a round stops waiting for a dead
+/// member at once instead of at every deadline, and a member that joins is waited for. A round
+/// heard from fewer than `expected_members` (the ensemble's design size) gets a wider σ (rule,
+/// not network; applied after either backend):
+///   σ_j ← max(σ_j, σ̂_j) · sqrt(N / n),
+/// n members heard, N = expected_members, σ̂_j a running mean (weight 0.1) of σ_j over full rounds.
+/// Why: the mean of n independent members errs sqrt(N/n) times more than the mean of N, and the
+/// spread of fewer members underestimates the ensemble's (one member's spread is 0). So σ grows as
+/// members drop out, and γ_j of eq. 17 trusts the prediction less.
 class PredictionSummary {
  public:
   using Clock = std::chrono::steady_clock;
@@ -97,6 +108,15 @@ class PredictionSummary {
                                 const std::vector<Eigen::Vector3d>& prediction, Clock::time_point now);
   /// Summaries whose deadline passed, oldest first.
   std::vector<SummaryOut> poll(Clock::time_point now);
+  /// The member writers alive now (DDS liveliness of pfc/prediction/member); 0 = not known (the
+  /// round then waits for expected_members). Throws std::invalid_argument for n < 0. Rounds that
+  /// already hold as many members are answered by the next poll().
+  void set_alive_members(int n);
+  int alive_members() const { return alive_; }
+  /// Members heard in a round: how many a round is answered at (alive, else expected_members).
+  int round_size() const { return alive_ > 0 ? alive_ : params_.expected_members; }
+  /// σ̂_j, the running mean of σ over rounds with every expected member (empty until one).
+  const std::vector<double>& full_sigma() const { return full_sigma_; }
   /// Mean and σ of the given predictions (each of `horizon` vectors); exposed for tests/datasets.
   static SummaryOut summarise(std::uint64_t k, const std::vector<std::vector<Eigen::Vector3d>>& preds,
                               int horizon);
@@ -111,6 +131,8 @@ class PredictionSummary {
   std::shared_ptr<PredictionSummariser> summariser_;
   std::map<std::uint64_t, Pending> pending_;
   std::map<std::uint64_t, std::set<int>> emitted_;  // members of the last emitted round per step
+  int alive_ = 0;
+  std::vector<double> full_sigma_;
 };
 
 /// The summary's `teacher` backend: the mean and σ of PredictionSummary::summarise.
