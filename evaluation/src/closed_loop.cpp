@@ -88,7 +88,7 @@ void InProcessLoop::make_regions() {
     mc.params.member = m;  // as the launch starts pfc_predict --member m
     members_.push_back(regions::make_predictor(mc));
   }
-  summariser_ = regions::make_prediction_summariser({b.summary, cfg_.summary});
+  summariser_ = regions::make_prediction_summariser({b.summary, cfg_.summary, b.summary_model});
   regions::PlanningServiceConfig pc{b.planner, cfg_.calibration, cfg_.planner};
   pc.params.gains = cfg_.gains;
   planner_ = regions::make_planning(pc, cfg_.task);
@@ -151,11 +151,14 @@ const LoopStep& InProcessLoop::decide() {
   // pfc/prediction/member, pfc/prediction.
   if (controller_ != Controller::baseline) {
     std::vector<std::vector<Eigen::Vector3d>> preds;
+    std::vector<int> who;  // member indices, for a summary with member slots
     for (auto& m : members_) {
       auto p = m->step(k_, d.s, d.valid);
-      if (!p.empty()) preds.push_back(std::move(p));
+      if (p.empty()) continue;
+      preds.push_back(std::move(p));
+      who.push_back(m->member());
     }
-    st.summary = summariser_->summarise(k_, preds);
+    st.summary = summariser_->summarise_members(k_, who, preds);
   }
 
   // pfc/torque: pfc_plan answers a non-finite state with a zero drive.

@@ -95,8 +95,12 @@ DeploymentConfig load_deployment(const LoopFiles& files) {
   lc.predictor = pmc.params;
   lc.backends.predictor = pmc.backend;
   lc.backends.predictor_model = pmc.model;
-  region(files.pfc_summary, regions::load_prediction_summary_config, lc.summary,
-         lc.backends.summary);
+  io::ConfigReader summary_reader = reader_of(files.pfc_summary);
+  const regions::PredictionSummaryConfig psc =
+      regions::load_prediction_summary_config(summary_reader);
+  lc.summary = psc.params;
+  lc.backends.summary = psc.backend;
+  lc.backends.summary_model = psc.model;
   io::ConfigReader cerebellum_reader = reader_of(files.cerebellum);
   const regions::CerebellumConfig cc = regions::load_cerebellum_config(cerebellum_reader);
   lc.backends.cerebellum = cc.backend;

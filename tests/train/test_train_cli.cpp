@@ -1,4 +1,4 @@
-// `neuroservo train cerebellum` and `neuroservo eval control --module cerebellum`, run as a user
+// `neuroservo train cerebellum | pfc_predict | pfc_summary` and `neuroservo eval control`, run as a user
 // runs them: on a tiny generated set and a tiny network. The model loads as the snn backend and
 // carries its provenance; wrong data and wrong presets give errors naming what is wrong.
 #include <gtest/gtest.h>
@@ -95,6 +95,56 @@ output:
     - {name: p3_z, lo: -300, hi: 300, neurons: 2}
 )";
 
+/// A tiny prediction summary: 2 member slots, their predictions as signed values, q = 3 (T = 8).
+const char* kTinySummary = R"(
+name: pfc_summary_cli_tiny
+module: pfc_summary
+preset: custom
+T: 8
+seed: 5
+input:
+  size: 40
+  coding:
+    - {name: present_m0, lo: 0, hi: 1, neurons: 2}
+    - {name: m0_p1_x, lo: -30, hi: 30, neurons: 2}
+    - {name: m0_p1_y, lo: -30, hi: 30, neurons: 2}
+    - {name: m0_p1_z, lo: -30, hi: 30, neurons: 2}
+    - {name: m0_p2_x, lo: -60, hi: 60, neurons: 2}
+    - {name: m0_p2_y, lo: -60, hi: 60, neurons: 2}
+    - {name: m0_p2_z, lo: -60, hi: 60, neurons: 2}
+    - {name: m0_p3_x, lo: -90, hi: 90, neurons: 2}
+    - {name: m0_p3_y, lo: -90, hi: 90, neurons: 2}
+    - {name: m0_p3_z, lo: -90, hi: 90, neurons: 2}
+    - {name: present_m1, lo: 0, hi: 1, neurons: 2}
+    - {name: m1_p1_x, lo: -30, hi: 30, neurons: 2}
+    - {name: m1_p1_y, lo: -30, hi: 30, neurons: 2}
+    - {name: m1_p1_z, lo: -30, hi: 30, neurons: 2}
+    - {name: m1_p2_x, lo: -60, hi: 60, neurons: 2}
+    - {name: m1_p2_y, lo: -60, hi: 60, neurons: 2}
+    - {name: m1_p2_z, lo: -60, hi: 60, neurons: 2}
+    - {name: m1_p3_x, lo: -90, hi: 90, neurons: 2}
+    - {name: m1_p3_y, lo: -90, hi: 90, neurons: 2}
+    - {name: m1_p3_z, lo: -90, hi: 90, neurons: 2}
+layers:
+  - {name: fc1, type: dense, size: 16, from: input}
+  - {name: out, type: dense, size: 24, from: fc1}
+output:
+  layer: out
+  coding:
+    - {name: p1_x, lo: -40, hi: 40, neurons: 2}
+    - {name: p1_y, lo: -40, hi: 40, neurons: 2}
+    - {name: p1_z, lo: -40, hi: 40, neurons: 2}
+    - {name: p2_x, lo: -80, hi: 80, neurons: 2}
+    - {name: p2_y, lo: -80, hi: 80, neurons: 2}
+    - {name: p2_z, lo: -80, hi: 80, neurons: 2}
+    - {name: p3_x, lo: -120, hi: 120, neurons: 2}
+    - {name: p3_y, lo: -120, hi: 120, neurons: 2}
+    - {name: p3_z, lo: -120, hi: 120, neurons: 2}
+    - {name: sigma1, lo: 0, hi: 60, neurons: 2}
+    - {name: sigma2, lo: 0, hi: 120, neurons: 2}
+    - {name: sigma3, lo: 0, hi: 180, neurons: 2}
+)";
+
 class TrainCli : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
@@ -103,6 +153,7 @@ class TrainCli : public ::testing::Test {
     fs::create_directories(*dir_);
     std::ofstream(*dir_ / "tiny.yaml") << kTiny;
     std::ofstream(*dir_ / "tiny_predict.yaml") << kTinyPredict;
+    std::ofstream(*dir_ / "tiny_summary.yaml") << kTinySummary;
     const Result a = run("dataset --module cerebellum --count 120 --seed 3 --out " + dir_->string());
     ASSERT_EQ(a.rc, 0) << a.output;
     const Result b = run("dataset --module vh --count 8 --seed 3 --out " + dir_->string());
@@ -223,4 +274,64 @@ TEST_F(TrainCli, TrainsPredictionMembersThatDifferAndEvaluatesThemAgainstTheTeac
                          p("cerebellum.h5") + " --out " + p("z.nsm"));
   EXPECT_EQ(bad.rc, 2) << bad.output;
   EXPECT_NE(bad.output.find("--member is for pfc_predict"), std::string::npos) << bad.output;
+}
+
+TEST_F(TrainCli, TrainsASummaryOnTrainedMembersAndEvaluatesItBesideThem) {
+  for (int m : {0, 1}) {
+    const Result r = run("train pfc_predict --preset " + p("tiny_predict.yaml") + " --member " +
+                         std::to_string(m) + " --data " + p("pfc_predict.h5") + " --out " +
+                         p("sm" + std::to_string(m) + ".nsm") + " --epochs 1 --patience 0 --val-split 0.2");
+    ASSERT_EQ(r.rc, 0) << r.output;
+  }
+  const std::string members = " --members " + p("sm0.nsm") + " " + p("sm1.nsm");
+  const Result r = run("train pfc_summary --preset " + p("tiny_summary.yaml") + " --data " +
+                       p("pfc_predict.h5") + members + " --out " + p("sum.nsm") +
+                       " --epochs 2 --patience 0 --val-split 0.2");
+  ASSERT_EQ(r.rc, 0) << r.output;
+  EXPECT_NE(r.output.find("plain_mean_p1_norm rms"), std::string::npos) << r.output;  // in µm
+  const snn::Model model = snn::load_model(p("sum.nsm"), "pfc_summary");
+  const auto& mt = model.provenance.metrics;
+  ASSERT_EQ(mt.at("members").size(), 2u);  // which members' outputs it was trained on
+  EXPECT_EQ(mt["members"][1]["member"].get<int>(), 1);
+  EXPECT_EQ(mt["members"][0]["file"].get<std::string>(), "sm0.nsm");
+  EXPECT_EQ(mt.at("sigma_scale").size(), 3u);  // σ's held-out calibration, a step
+  EXPECT_GT(mt["sigma_scale"][0].get<double>(), 0.0);
+  EXPECT_EQ(mt.at("member_spread_calibration").size(), 3u);
+  EXPECT_TRUE(mt.at("validation_errors").contains("sigma1"));
+
+  const Result e = run("eval control --module pfc_predict --model " + p("sm0.nsm") + " --model " +
+                       p("sm1.nsm") + " --summary " + p("sum.nsm") + " --data " +
+                       p("pfc_predict.h5") + " --out " + p("evs") + " --no-plot");
+  ASSERT_EQ(e.rc, 0) << e.output;
+  std::ifstream f(p("evs/control_pfc_predict.json"));
+  const nlohmann::json j = nlohmann::json::parse(f);
+  EXPECT_EQ(j["predictors"]["snn_summary"].size(), 3u);
+  for (const char* k : {"snn_summary", "snn_summary_raw", "snn_members_scaled",
+                        "snn_summary_without_one", "snn_summary_one_member"})
+    EXPECT_EQ(j["sigma_calibration"][k].size(), 3u) << k;
+  EXPECT_EQ(j["lost_member"]["snn_summary_one_member"].size(), 3u);
+  EXPECT_EQ(j["snn_layers_summary"].size(), 3u);  // input, fc1, out: Fig. 10's firing rates
+  EXPECT_TRUE(j["snn_layers_summary"][1]["firing_rate"].is_number());
+
+  // Without --members, members in the wrong order or the wrong number, data of another module.
+  const std::string base = "train pfc_summary --preset " + p("tiny_summary.yaml") + " --out " + p("no.nsm");
+  Result bad = run(base + " --data " + p("pfc_predict.h5"));
+  EXPECT_EQ(bad.rc, 2) << bad.output;
+  EXPECT_NE(bad.output.find("train pfc_summary needs --members"), std::string::npos) << bad.output;
+  bad = run(base + " --data " + p("pfc_predict.h5") + " --members " + p("sm1.nsm") + " " + p("sm0.nsm"));
+  EXPECT_EQ(bad.rc, 2) << bad.output;
+  EXPECT_NE(bad.output.find("is member 1, slot 0 takes member 0"), std::string::npos) << bad.output;
+  bad = run(base + " --data " + p("pfc_predict.h5") + " --members " + p("sm0.nsm"));
+  EXPECT_EQ(bad.rc, 2) << bad.output;
+  EXPECT_NE(bad.output.find("1 model files given, the summary network has 2 member slots"),
+            std::string::npos) << bad.output;
+  bad = run(base + " --data " + p("cerebellum.h5") + members);
+  EXPECT_EQ(bad.rc, 2) << bad.output;
+  EXPECT_NE(bad.output.find("is a 'cerebellum' dataset; train pfc_summary needs a 'pfc_predict' one"),
+            std::string::npos) << bad.output;
+  bad = run("train cerebellum --preset " + p("tiny.yaml") + " --data " + p("cerebellum.h5") +
+            " --out " + p("z.nsm") + members);
+  EXPECT_EQ(bad.rc, 2) << bad.output;
+  EXPECT_NE(bad.output.find("--members is for pfc_summary"), std::string::npos) << bad.output;
+  EXPECT_FALSE(fs::exists(p("no.nsm")));
 }

@@ -226,6 +226,8 @@ int run_avoidance(const Options& o) {
                  {"pfc_predict_backend", regions::to_string(lc.backends.predictor.backend)},
                  {"pfc_predict_model", lc.backends.predictor_model.path},
                  {"pfc_summary", o.files.pfc_summary},
+                 {"pfc_summary_backend", regions::to_string(lc.backends.summary.backend)},
+                 {"pfc_summary_model", lc.backends.summary_model.path},
                  {"cerebellum", o.files.cerebellum},
                  {"cerebellum_backend", regions::to_string(lc.backends.cerebellum.backend)},
                  {"cerebellum_model", lc.backends.cerebellum_model.path},

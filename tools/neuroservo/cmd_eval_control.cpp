@@ -22,6 +22,7 @@
 #include <neuroservo/regions/cerebellum_snn.hpp>
 #include <neuroservo/regions/prediction.hpp>
 #include <neuroservo/regions/prediction_snn.hpp>
+#include <neuroservo/regions/summary_snn.hpp>
 #include <neuroservo/snn/model_file.hpp>
 #include <neuroservo/snn/network.hpp>
 
@@ -223,14 +224,19 @@ struct SigmaCalibration {
   explicit SigmaCalibration(int q) : n(q), in1(q), in2(q), sigma_sum(q) {}
   void add(const std::vector<std::vector<Eigen::Vector3d>>& preds,
            const std::vector<Eigen::Vector3d>& truth) {
+    add(regions::PredictionSummary::summarise(0, preds, int(n.size())), truth);
+  }
+  /// A summary's mean and σ_j × scale[j] (empty scale: 1).
+  void add(const regions::SummaryOut& s, const std::vector<Eigen::Vector3d>& truth,
+           const std::vector<double>& scale = {}) {
     const int q = int(n.size());
-    const regions::SummaryOut s = regions::PredictionSummary::summarise(0, preds, q);
     for (int j = 0; j < q; ++j) {
+      const double sigma = s.sigma[j] * (scale.empty() ? 1.0 : scale[j]);
       const double e = (truth[j] - s.mean[j]).norm();
       n[j] += 1;
-      in1[j] += e <= s.sigma[j];
-      in2[j] += e <= 2 * s.sigma[j];
-      sigma_sum[j] += s.sigma[j];
+      in1[j] += e <= sigma;
+      in2[j] += e <= 2 * sigma;
+      sigma_sum[j] += sigma;
     }
   }
   json to_json() const {
@@ -279,6 +285,30 @@ int run_pfc_predict(const EvalControlOptions& o) {
     p.horizon = q;
     teachers.emplace_back(p);
   }
+  // The summary's network on the members' predictions, by member slot (the member index).
+  std::unique_ptr<regions::PredictionSummarySnn> summary;
+  std::vector<double> spread_scale;  // the members' spread, calibrated on the summary's data
+  json summary_info;
+  if (!o.summary.empty()) {
+    summary = std::make_unique<regions::PredictionSummarySnn>(o.summary, q, 0);
+    for (const auto& mi : member_info)
+      if (mi["member"].get<int>() >= summary->slots())
+        throw std::runtime_error("--summary '" + o.summary + "' has " +
+                                 std::to_string(summary->slots()) + " member slots, --model '" +
+                                 mi["model"].get<std::string>() + "' is member " +
+                                 std::to_string(mi["member"].get<int>()));
+    const json& mt = summary->provenance().metrics;
+    if (mt.contains("member_spread_calibration"))
+      for (const auto& s : mt["member_spread_calibration"]) spread_scale.push_back(s["scale_for_68"]);
+    summary_info = {{"model", o.summary}, {"slots", summary->slots()},
+                    {"sigma_scale", summary->sigma_scale()}, {"members_trained_on",
+                    mt.value("members", json())}, {"spread_scale", spread_scale}};
+  }
+  PredictionErrors summary_e(q), summary2_e(q), summary1_e(q), mean2_e(q), mean1_e(q);
+  SigmaCalibration summary_sigma(q), summary_raw_sigma(q), summary2_sigma(q), summary1_sigma(q),
+      spread_cal_sigma(q);
+  double summary_s = 0;
+  std::vector<snn::LayerStats> summary_acc;
   std::vector<PredictionErrors> snn_e(members.size(), PredictionErrors(q)),
       teacher_e(teachers.size(), PredictionErrors(q));
   PredictionErrors mean_e(q), teacher_mean_e(q), hold_e(q);
@@ -330,6 +360,46 @@ int run_pfc_predict(const EvalControlOptions& o) {
     }
     if (!members.empty()) mean_e.add(mean, truth);
     if (members.size() > 1) snn_sigma.add(snn_preds, truth);
+    if (members.size() > 1 && spread_scale.size() == std::size_t(q))
+      spread_cal_sigma.add(regions::PredictionSummary::summarise(0, snn_preds, q), truth, spread_scale);
+    if (summary) {
+      std::vector<std::vector<Eigen::Vector3d>> by_slot(static_cast<std::size_t>(summary->slots()));
+      for (std::size_t m = 0; m < members.size(); ++m)
+        by_slot[std::size_t(member_info[m]["member"].get<int>())] = snn_preds[m];
+      const auto t0 = std::chrono::steady_clock::now();
+      const regions::SummaryOut s = summary->summarise_slots(0, by_slot);
+      summary_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      summary_e.add(s.mean, truth);
+      summary_sigma.add(s, truth);
+      std::vector<double> unscale;
+      for (double f : summary->sigma_scale()) unscale.push_back(1.0 / f);
+      summary_raw_sigma.add(s, truth, unscale);
+      const auto& st = summary->last_stats();
+      if (summary_acc.empty()) summary_acc = st;
+      else
+        for (std::size_t l = 0; l < summary_acc.size(); ++l) {
+          summary_acc[l].spikes += st[l].spikes;
+          summary_acc[l].firing_rate += st[l].firing_rate;
+          summary_acc[l].synops += st[l].synops;
+          summary_acc[l].cost_model += st[l].cost_model;
+        }
+      if (members.size() > 1) {
+        // A lost member: sequence i drops member i mod n; then only member i mod n is heard.
+        const std::size_t lost = i % members.size();
+        auto two = by_slot;
+        two[std::size_t(member_info[lost]["member"].get<int>())].clear();
+        std::vector<std::vector<Eigen::Vector3d>> one(by_slot.size());
+        one[std::size_t(member_info[lost]["member"].get<int>())] = snn_preds[lost];
+        const regions::SummaryOut s2 = summary->summarise_slots(0, two);
+        const regions::SummaryOut s1 = summary->summarise_slots(0, one);
+        summary2_e.add(s2.mean, truth);
+        summary2_sigma.add(s2, truth);
+        summary1_e.add(s1.mean, truth);
+        summary1_sigma.add(s1, truth);
+        mean2_e.add(regions::PfcSummaryCoding::reference(two, q), truth);
+        mean1_e.add(snn_preds[lost], truth);
+      }
+    }
     for (std::size_t m = 0; m < teachers.size(); ++m) {
       const auto p = run(teachers[m], false);
       teacher_e[m].add(p, truth);
@@ -360,6 +430,7 @@ int run_pfc_predict(const EvalControlOptions& o) {
   for (std::size_t m = 0; m < members.size(); ++m)
     pred["snn_member_" + std::to_string(member_info[m]["member"].get<int>())] = snn_e[m].to_json();
   if (members.size() > 1) pred["snn_mean"] = mean_e.to_json();
+  if (summary) pred["snn_summary"] = summary_e.to_json();
   for (std::size_t m = 0; m < teachers.size(); ++m)
     pred["teacher_member_" + std::to_string(m)] = teacher_e[m].to_json();
   pred["teacher_mean"] = teacher_mean_e.to_json();
@@ -369,7 +440,35 @@ int run_pfc_predict(const EvalControlOptions& o) {
                                      "spread of the members, PredictionSummary::summarise)"},
                             {"teacher_members", teacher_sigma.to_json()}};
   if (members.size() > 1) j["sigma_calibration"]["snn_members"] = snn_sigma.to_json();
+  if (members.size() > 1 && spread_scale.size() == std::size_t(q))
+    j["sigma_calibration"]["snn_members_scaled"] = spread_cal_sigma.to_json();
+  if (summary) {
+    j["sigma_calibration"]["snn_summary"] = summary_sigma.to_json();
+    j["sigma_calibration"]["snn_summary_raw"] = summary_raw_sigma.to_json();
+    if (members.size() > 1) {
+      j["sigma_calibration"]["snn_summary_without_one"] = summary2_sigma.to_json();
+      j["sigma_calibration"]["snn_summary_one_member"] = summary1_sigma.to_json();
+    }
+  }
   j["snn_layers_member_0"] = layers;
+  if (summary) {
+    json sl = json::array();
+    for (const auto& l : summary_acc)
+      sl.push_back({{"layer", l.name},
+                    {"neurons", l.neurons},
+                    {"firing_rate", l.firing_rate / double(n)},
+                    {"synops_per_window", double(l.synops) / double(n)},
+                    {"cost_model_per_window", l.cost_model / double(n)}});
+    j["summary"] = summary_info;
+    j["snn_layers_summary"] = sl;
+    j["summary_step_ms_1_core"] = n ? 1e3 * summary_s / double(n) : 0.0;
+    j["lost_member"] = {
+        {"rule", "sequence i drops member i mod n (2 of 3 heard), or hears only member i mod n"},
+        {"snn_summary_without_one", summary2_e.to_json()},
+        {"plain_mean_without_one", mean2_e.to_json()},
+        {"snn_summary_one_member", summary1_e.to_json()},
+        {"the_one_member", mean1_e.to_json()}};
+  }
   j["snn_step_ms_1_core"] = infer_n ? 1e3 * infer_s / double(infer_n) : 0.0;
   {
     std::ofstream fo(out / "control_pfc_predict.json");
@@ -394,6 +493,23 @@ int run_pfc_predict(const EvalControlOptions& o) {
     std::printf("\n");
   }
   std::printf("  snn batch-1 step %.3f ms (1 core)\n", j["snn_step_ms_1_core"].get<double>());
+  if (summary) {
+    std::printf("  summary batch-1 %.3f ms (1 core); a lost member (r error mean / std um):\n",
+                j["summary_step_ms_1_core"].get<double>());
+    for (const auto& [name, v] : j["lost_member"].items()) {
+      if (name == "rule") continue;
+      std::printf("  %-24s", name.c_str());
+      for (const auto& s : v)
+        std::printf("  t+%d %6.2f / %6.2f", s["step"].get<int>(), s["r_error_mean_um"].get<double>(),
+                    s["r_error_std_um"].get<double>());
+      std::printf("  (vector rms t+1 %.2f)\n", v[0]["vector_error_rms_um"].get<double>());
+    }
+    std::printf("  summary layers:");
+    for (const auto& l : j["snn_layers_summary"])
+      std::printf(" %s %.1f %%", l["layer"].get<std::string>().c_str(),
+                  100 * l["firing_rate"].get<double>());
+    std::printf("\n");
+  }
   if (o.plot) {
     const std::string cmd = "/usr/bin/python3 '" + io::resolve_data("plot/fig9.py") + "' '" +
                             out.string() + "'";
@@ -415,7 +531,9 @@ void add_eval_control(CLI::App& eval, std::shared_ptr<EvalControlOptions> o,
       "cerebellum: random intrusions driven by the SNN and by the teacher (Fig. 8), exit share, "
       "depth, decoded torque error; writes DIR/control_cerebellum.json, cerebellum_paths.csv, "
       "fig8.png. pfc_predict: the members given (and their mean) on a test set, beside the "
-      "teacher members and holding the last value (Fig. 9): error per horizon step; writes "
+      "teacher members and holding the last value (Fig. 9): error per horizon step, sigma "
+      "calibration; with --summary also the pfc_summary network on those members (its error, "
+      "its sigma calibrated and raw, a lost member, its layers' firing rates); writes "
       "DIR/control_pfc_predict.json, fig9.png");
   c->add_option("--module", o->module, "Region")
       ->required()
@@ -427,6 +545,11 @@ void add_eval_control(CLI::App& eval, std::shared_ptr<EvalControlOptions> o,
   c->add_option("--data", o->data,
                 "pfc_predict: test set (neuroservo dataset --module pfc_predict with a seed "
                 "never used for training)")
+      ->check(CLI::ExistingFile);
+  c->add_option("--summary", o->summary,
+                "pfc_predict: a pfc_summary model (neuroservo train pfc_summary) run on the "
+                "members given (by member index): its error beside theirs (snn_summary), its "
+                "sigma calibration (calibrated and raw), with a lost member, its layers")
       ->check(CLI::ExistingFile);
   c->add_option("--count", o->count, "pfc_predict: sequences of --data used (0: all)")
       ->capture_default_str()

@@ -4,7 +4,8 @@
 /// split of whole episodes, a checkpoint after every epoch, --resume, determinism for a seed
 /// whatever --jobs) and the model file's provenance; a module adapter says how dataset columns
 /// become the network's input values and targets, and how decoded outputs become errors in
-/// physical units. Modules with an adapter today: cerebellum, pfc_predict.
+/// physical units. Modules with an adapter today: cerebellum, pfc_predict, pfc_summary (whose
+/// inputs are the outputs of trained pfc_predict members, --members).
 #include <CLI/CLI.hpp>
 
 #include <algorithm>
@@ -16,12 +17,15 @@
 #include <map>
 #include <set>
 #include <nlohmann/json.hpp>
+#include <random>
 #include <thread>
 
 #include "command.hpp"
 #include "h5_read.hpp"
 #include <neuroservo/regions/cerebellum_snn.hpp>
+#include <neuroservo/regions/prediction.hpp>
 #include <neuroservo/regions/prediction_snn.hpp>
+#include <neuroservo/regions/summary_snn.hpp>
 #include <neuroservo/snn/description.hpp>
 #include <neuroservo/snn/fit.hpp>
 #include <neuroservo/snn/model_file.hpp>
@@ -52,6 +56,13 @@ struct Adapter {
   ErrorFn errors;
   std::string units;  ///< of the errors, for the progress lines
   std::vector<std::string> brief;  ///< the errors a progress line shows
+  /// Instead of `load`, for a module whose inputs are other trained networks' outputs
+  /// (pfc_summary: the members' model files, --members).
+  ModuleData (*load_members)(const cli::h5::In& f, const snn::NetworkDesc& desc,
+                             const std::vector<std::string>& members) = nullptr;
+  /// After training: what the module measures on the validation split for its provenance
+  /// (pfc_summary: the σ calibration).
+  json (*calibrate)(const snn::Network& net, const snn::Dataset& val) = nullptr;
 };
 
 // ---- cerebellum -----------------------------------------------------------------------------
@@ -137,6 +148,170 @@ std::map<std::string, double> pfc_predict_errors(const snn::NetworkDesc& desc,
   return e;
 }
 
+// ---- pfc_summary ----------------------------------------------------------------------------
+
+/// The members' predictions of every window of a pfc_predict data set (the member's network on
+/// the window's full history, as PredictionMemberSnn's step at the window's last step), and the
+/// window's truth. Each window keeps all members (half of them) or a random non-empty proper
+/// subset (the other half, a fixed draw), so the summary learns to answer a lost member.
+ModuleData load_pfc_summary(const cli::h5::In& f, const snn::NetworkDesc& desc,
+                            const std::vector<std::string>& members) {
+  constexpr int H = regions::PfcPredictCoding::kHistory;
+  const int n = regions::PfcSummaryCoding::slots(desc), q = regions::PfcSummaryCoding::horizon(desc);
+  if (int(members.size()) != n)
+    throw std::runtime_error("--members: " + std::to_string(members.size()) +
+                             " model files given, the summary network has " + std::to_string(n) +
+                             " member slots (give members 0 .. " + std::to_string(n - 1) +
+                             ", in order)");
+  std::vector<snn::Network> nets;
+  ModuleData d;
+  json info = json::array();
+  for (int i = 0; i < n; ++i) {
+    snn::Model m = snn::load_model(members[std::size_t(i)], "pfc_predict");
+    const std::string where = "--members '" + members[std::size_t(i)] + "'";
+    regions::PfcPredictCoding::check(m.network.description(), where);
+    const json& mt = m.provenance.metrics;
+    const int member = mt.contains("member") ? mt["member"].get<int>() : i;
+    if (member != i)
+      throw std::runtime_error(where + " is member " + std::to_string(member) + ", slot " +
+                               std::to_string(i) + " takes member " + std::to_string(i) +
+                               " (give the members in order)");
+    if (regions::PfcPredictCoding::horizon(m.network.description()) != q)
+      throw std::runtime_error(where + " predicts " +
+                               std::to_string(regions::PfcPredictCoding::horizon(m.network.description())) +
+                               " steps, the summary network q = " + std::to_string(q));
+    info.push_back({{"file", fs::path(members[std::size_t(i)]).filename().string()},
+                    {"member", member},
+                    {"dataset_hash", m.provenance.dataset_hash},
+                    {"created_utc", m.provenance.created_utc},
+                    {"preset", m.provenance.preset},
+                    {"T", m.network.steps()},
+                    {"data", mt.value("data", json())}});
+    nets.push_back(std::move(m.network));
+  }
+  std::vector<std::unique_ptr<snn::InferenceSession>> sessions;
+  for (const auto& net : nets) sessions.push_back(std::make_unique<snn::InferenceSession>(net));
+  const cli::h5::Array hist = f.read("history", H * 3), ep = f.read("episode", 1);
+  const cli::h5::Array next = f.read("next");
+  if (next.row_size() < std::size_t(3 * q))
+    throw std::runtime_error("'" + f.path() + "': 'next' holds " +
+                             std::to_string(next.row_size() / 3) + " steps, the summary has q = " +
+                             std::to_string(q));
+  std::mt19937_64 rng(0x5u);  // the subsets: a fixed draw, the same for every run on this data
+  const unsigned all = (1u << n) - 1u;
+  std::vector<std::vector<double>> ratio(static_cast<std::size_t>(q));  // |truth − c| / spread, all members
+  for (std::size_t w = 0; w < hist.rows(); ++w) {
+    std::array<Eigen::Vector3d, H> h;
+    for (int k = 0; k < H; ++k)
+      h[k] = Eigen::Vector3d(hist.at(w, 3 * k), hist.at(w, 3 * k + 1), hist.at(w, 3 * k + 2));
+    std::vector<Eigen::Vector3d> truth;
+    for (int j = 0; j < q; ++j)
+      truth.emplace_back(next.at(w, 3 * j), next.at(w, 3 * j + 1), next.at(w, 3 * j + 2));
+    std::vector<std::vector<Eigen::Vector3d>> pred(static_cast<std::size_t>(n));
+    for (int i = 0; i < n; ++i) {
+      const auto& desc_i = nets[std::size_t(i)].description();
+      sessions[std::size_t(i)]->run(
+          nets[std::size_t(i)].encode_input(regions::PfcPredictCoding::inputs(desc_i, h)));
+      pred[std::size_t(i)] =
+          regions::PfcPredictCoding::decode(desc_i, sessions[std::size_t(i)]->decoded(), h[H - 1]);
+    }
+    {  // the members' own spread (the teacher's σ) on these held-out windows, for calibration
+      const regions::SummaryOut t = regions::PredictionSummary::summarise(0, pred, q);
+      for (int j = 0; j < q; ++j)
+        ratio[std::size_t(j)].push_back((truth[std::size_t(j)] - t.mean[std::size_t(j)]).norm() /
+                                        std::max(t.sigma[std::size_t(j)], 1e-9));
+    }
+    unsigned mask = all;
+    if (n > 1 && (rng() & 1u))
+      mask = 1u + unsigned(rng() % (all - 1u));  // 1 .. all − 1: a non-empty proper subset
+    std::vector<std::vector<Eigen::Vector3d>> by_slot(static_cast<std::size_t>(n));
+    for (int i = 0; i < n; ++i)
+      if (mask & (1u << i)) by_slot[std::size_t(i)] = pred[std::size_t(i)];
+    const auto c = regions::PfcSummaryCoding::reference(by_slot, q);
+    d.inputs.push_back(regions::PfcSummaryCoding::inputs(desc, by_slot));
+    d.targets.push_back(regions::PfcSummaryCoding::targets(desc, c, truth));
+    d.episode.push_back(long(ep.at(w)));
+  }
+  json spread = json::array();
+  for (int j = 0; j < q; ++j) {
+    auto& r = ratio[std::size_t(j)];
+    std::sort(r.begin(), r.end());
+    const auto share = [&](double k) {
+      return double(std::upper_bound(r.begin(), r.end(), k) - r.begin()) / double(r.size());
+    };
+    spread.push_back({{"step", j + 1},
+                      {"within_1_sigma", share(1.0)},
+                      {"within_2_sigma", share(2.0)},
+                      {"scale_for_68", r[std::size_t(0.6827 * double(r.size() - 1))]}});
+  }
+  d.facts["horizon"] = q;
+  d.facts["member_slots"] = n;
+  d.facts["members"] = info;
+  d.facts["member_spread_calibration"] = spread;
+  d.facts["subsets"] = "half of the windows all members, half a uniform non-empty proper subset";
+  return d;
+}
+
+std::map<std::string, double> pfc_summary_errors(const snn::NetworkDesc& desc,
+                                                 const std::vector<double>& decoded,
+                                                 const std::vector<double>& targets) {
+  std::vector<Eigen::Vector3d> c_out, c_tg;
+  std::vector<double> s_out, s_tg;
+  regions::PfcSummaryCoding::split(desc, decoded, c_out, s_out);
+  regions::PfcSummaryCoding::split(desc, targets, c_tg, s_tg);
+  std::map<std::string, double> e;
+  for (std::size_t j = 0; j < c_out.size(); ++j) {
+    const std::string p = "p" + std::to_string(j + 1);
+    const Eigen::Vector3d v = c_out[j] - c_tg[j];  // s^_j − s_j: the plain mean c_j cancels
+    for (int a = 0; a < 3; ++a) e[p + "_" + std::string(1, "xyz"[a])] = v(a);
+    e[p + "_norm"] = v.norm();
+    e["plain_mean_" + p + "_norm"] = c_tg[j].norm();  // the members' plain mean, for scale
+    e["sigma" + std::to_string(j + 1)] = s_out[j] - s_tg[j];
+  }
+  return e;
+}
+
+/// σ_j's held-out calibration: the factor that puts 68.3 % of the validation truths within
+/// factor · σ_j of s̄_j (the network's raw σ is trained to a Gaussian's 68 % radius of the
+/// error; this corrects what the error's shape and the fit leave), and the raw shares.
+json pfc_summary_calibrate(const snn::Network& net, const snn::Dataset& val) {
+  const auto& desc = net.description();
+  const int q = regions::PfcSummaryCoding::horizon(desc);
+  std::vector<std::vector<double>> ratio(static_cast<std::size_t>(q));
+  auto ws = net.make_workspace();
+  const std::size_t B = 256;
+  for (std::size_t b = 0; b < val.size(); b += B) {
+    const std::size_t e = std::min(val.size(), b + B);
+    const snn::Matrix counts = net.forward_counts(val.inputs, b, e, *ws);
+    for (std::size_t i = b; i < e; ++i) {
+      const snn::Vector cc = counts.col(long(i - b));
+      const std::vector<double> out = net.decode_output(cc);
+      const std::vector<double> tg(val.targets[i].data(), val.targets[i].data() + val.targets[i].size());
+      std::vector<Eigen::Vector3d> c_out, c_tg;
+      std::vector<double> s_out, s_tg;
+      regions::PfcSummaryCoding::split(desc, out, c_out, s_out);
+      regions::PfcSummaryCoding::split(desc, tg, c_tg, s_tg);
+      for (int j = 0; j < q; ++j)
+        ratio[std::size_t(j)].push_back((c_out[std::size_t(j)] - c_tg[std::size_t(j)]).norm() /
+                                        std::max(s_out[std::size_t(j)], 1e-9));
+    }
+  }
+  json scale = json::array(), raw = json::array();
+  for (int j = 0; j < q; ++j) {
+    auto& r = ratio[std::size_t(j)];
+    std::sort(r.begin(), r.end());
+    const auto share = [&](double k) {
+      return double(std::upper_bound(r.begin(), r.end(), k) - r.begin()) / double(r.size());
+    };
+    scale.push_back(r[std::size_t(0.6827 * double(r.size() - 1))]);
+    raw.push_back({{"step", j + 1}, {"within_1_sigma", share(1.0)}, {"within_2_sigma", share(2.0)}});
+  }
+  return {{"sigma_scale", scale},
+          {"sigma_raw_calibration_validation", raw},
+          {"sigma_scale_rule", "68.27th percentile of |s^_j - s_j| / raw sigma_j on the validation "
+                               "split (held-out episodes, members subsets as in training)"}};
+}
+
 const std::vector<Adapter>& adapters() {
   static const std::vector<Adapter> a = {
       {"cerebellum", "cerebellum",
@@ -150,7 +325,17 @@ const std::vector<Adapter>& adapters() {
        "teacher member); inputs (those the preset codes): the changes s_t - s_{t-k} (k = 1..4) "
        "and s_t; from pfc_predict.h5 (history, next); --member i picks the member's LSM seed and "
        "structure",
-       &load_pfc_predict, &pfc_predict_errors, "um", {"p1_norm", "p1_x", "p3_norm"}}};
+       &load_pfc_predict, &pfc_predict_errors, "um", {"p1_norm", "p1_x", "p3_norm"}},
+      {"pfc_summary", "pfc_predict",
+       "targets: the true distances s_{t+j} (rig truth) as s_{t+j} - c_j, c_j the plain mean of "
+       "the members present, and sigma_j = 1.177 |s_{t+j} - c_j| (the 68 % radius of a Gaussian "
+       "error with that mean norm); inputs: the trained members' (--members, in order 0..n-1) "
+       "predictions on each window of a pfc_predict.h5 the members never trained on, relative "
+       "to c_j, each member's presence, and c_j - c_{j-1}; half of the windows drop a random "
+       "proper subset of the members. After training, sigma's calibration factor on the "
+       "validation split is stored (sigma_scale)",
+       nullptr, &pfc_summary_errors, "um", {"p1_norm", "plain_mean_p1_norm", "sigma1"},
+       &load_pfc_summary, &pfc_summary_calibrate}};
   return a;
 }
 
@@ -162,6 +347,7 @@ struct Options {
   std::string data, out;
   int epochs = 40, batch = 32, jobs = 0, patience = 5;
   int member = -1;  ///< pfc_predict: the ensemble member (-1: not given, member 0)
+  std::vector<std::string> members;  ///< pfc_summary: the members' model files, member 0 first
   double lr = 1e-3, val_split = 0.1;
   std::uint64_t seed = 1;
   bool resume = false;
@@ -233,6 +419,12 @@ int run(const Options& o, const std::string& command_line) {
     throw std::runtime_error("--preset '" + desc_path + "' describes module '" + desc.module +
                              "', not '" + o.module + "'");
   if (o.module == "cerebellum") regions::CerebellumCoding::check(desc, desc_path);
+  if (o.module == "pfc_summary") regions::PfcSummaryCoding::check(desc, desc_path);
+  if (!o.members.empty() != (o.module == "pfc_summary"))
+    throw std::runtime_error(o.module == "pfc_summary"
+                                 ? "train pfc_summary needs --members (the members' model files, "
+                                   "member 0 first: neuroservo train pfc_predict --member i)"
+                                 : "--members is for pfc_summary, not " + o.module);
   if (o.member >= 0 && o.module != "pfc_predict")
     throw std::runtime_error("--member is for pfc_predict (an ensemble member), not " + o.module);
   json member_facts;
@@ -251,7 +443,7 @@ int run(const Options& o, const std::string& command_line) {
     throw std::runtime_error("--data '" + o.data + "' is a '" + dm + "' dataset; train " +
                              o.module + " needs a '" + ad->dataset_module +
                              "' one (neuroservo dataset --module " + ad->dataset_module + ")");
-  const ModuleData md = ad->load(f, desc);
+  const ModuleData md = ad->load_members ? ad->load_members(f, desc, o.members) : ad->load(f, desc);
   if (md.inputs.empty()) throw std::runtime_error("--data '" + o.data + "' has no samples");
 
   // Held out by whole episodes (samples of one episode are correlated), spread over the data's
@@ -314,6 +506,7 @@ int run(const Options& o, const std::string& command_line) {
   if (!member_facts.is_null()) prov.metrics.update(member_facts);
   prov.metrics["validation_errors"] = error_summary(net, val, *ad);
   prov.metrics["validation_loss"] = res.best_val_loss;
+  if (ad->calibrate) prov.metrics.update(ad->calibrate(net, val));
   prov.metrics["error_units"] = ad->units;
   prov.metrics["epochs_run"] = res.epochs_run;
   prov.metrics["stopped_early"] = res.stopped_early;
@@ -386,6 +579,11 @@ const neuroservo::cli::Registration reg{
       app.add_option("--member", o->member,
                      "pfc_predict: the ensemble member i (its LSM seed and structure; default 0)")
           ->check(CLI::Range(0, 1000));
+      app.add_option("--members", o->members,
+                     "pfc_summary: the trained members' model files, member 0 first (their "
+                     "predictions on --data are the summary's inputs; --data must be a set they "
+                     "never trained on)")
+          ->check(CLI::ExistingFile);
       app.add_option("--recipe", o->recipe,
                      "The command that rebuilds this model, recorded in its provenance "
                      "(scripts/train-models passes itself)");

@@ -17,6 +17,7 @@ struct EvalControlOptions {
   std::string module, model, out;
   std::vector<std::string> models;  ///< every --model given (pfc_predict: one a member)
   std::string data;                 ///< pfc_predict: the test set (neuroservo dataset)
+  std::string summary;              ///< pfc_predict: a pfc_summary model on the members given
   int count = 0;                    ///< pfc_predict: sequences used (0: all)
   int episodes = 1000;
   int steps = 20;

@@ -2,6 +2,7 @@
 
 #include "neuroservo/regions/cerebellum_snn.hpp"
 #include "neuroservo/regions/prediction_snn.hpp"
+#include "neuroservo/regions/summary_snn.hpp"
 
 #include <neuroservo/io/config.hpp>
 #include <neuroservo/regions/cerebellum.hpp>
@@ -49,7 +50,14 @@ std::unique_ptr<Predictor> make_predictor(const PredictionMemberConfig& c) {
 }
 
 std::unique_ptr<PredictionSummariser> make_prediction_summariser(const PredictionSummaryConfig& c) {
-  require_teacher(c.backend, PredictionSummariser::kName);
+  if (c.backend.backend == Backend::snn) {
+    try {
+      return std::make_unique<PredictionSummarySnn>(c.model.path, c.params.horizon,
+                                                    c.params.expected_members);
+    } catch (const std::exception& e) {
+      throw io::ConfigError(c.model.where + ": " + e.what());
+    }
+  }
   return std::make_unique<PredictionSummaryTeacher>(c.params.horizon);
 }
 

@@ -125,13 +125,15 @@ PredictionSummaryTeacher::PredictionSummaryTeacher(int horizon) : horizon_(horiz
 
 SummaryOut PredictionSummary::finish(std::uint64_t k, Pending& p, bool complete) {
   std::vector<std::vector<Eigen::Vector3d>> preds;
+  std::vector<int> who;
   std::set<int> members;
   for (auto& [m, v] : p.by_member) {
     preds.push_back(v);
+    who.push_back(m);
     members.insert(m);
   }
-  SummaryOut out =
-      summariser_ ? summariser_->summarise(k, preds) : summarise(k, preds, params_.horizon);
+  SummaryOut out = summariser_ ? summariser_->summarise_members(k, who, preds)
+                               : summarise(k, preds, params_.horizon);
   out.complete = complete;
   emitted_[k] = std::move(members);
   while (emitted_.size() > 64) emitted_.erase(emitted_.begin());

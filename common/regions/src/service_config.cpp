@@ -118,6 +118,7 @@ PredictionSummaryConfig load_prediction_summary_config(io::ConfigReader& cfg) {
   PredictionSummaryConfig out;
   out.backend = read_backend(cfg);
   PredictionSummary::Params::table().read(cfg, out.params);
+  out.model = read_model(cfg, out.backend, "neuroservo train pfc_summary --members ...");
   cfg.finish();
   return out;
 }

@@ -135,6 +135,14 @@ class PredictionSummariser {
   /// Predictions of another horizon than horizon() are left out; `members` counts the used ones.
   virtual SummaryOut summarise(std::uint64_t k,
                                const std::vector<std::vector<Eigen::Vector3d>>& predictions) = 0;
+  /// The same with the member index of each prediction (`members[i]` made `predictions[i]`),
+  /// for a summary that weighs members by who they are (the snn backend's member slots); the
+  /// default ignores the indices.
+  virtual SummaryOut summarise_members(std::uint64_t k, const std::vector<int>& members,
+                                       const std::vector<std::vector<Eigen::Vector3d>>& predictions) {
+    (void)members;
+    return summarise(k, predictions);
+  }
   virtual int horizon() const = 0;
 };
 

@@ -96,10 +96,14 @@ struct PredictionMemberConfig {
 PredictionMemberConfig load_prediction_member_config(io::ConfigReader& cfg);
 
 /// neuroservo-pfc_summary's file. Keys (all optional): backend, and
-/// PredictionSummary::Params::table()'s: members, horizon, deadline_s (keep it below pfc_plan's).
+/// PredictionSummary::Params::table()'s: members, horizon, deadline_s (keep it below pfc_plan's),
+/// and
+///   model: FILE      snn only: the summary's network (neuroservo train pfc_summary), with a
+///                    member slot for each of the `members` members
 struct PredictionSummaryConfig {
   BackendChoice backend;
   PredictionSummary::Params params;
+  ModelChoice model;
 };
 PredictionSummaryConfig load_prediction_summary_config(io::ConfigReader& cfg);
 
