@@ -382,7 +382,8 @@ static neuroservo::cli::Registration reg{
                      "pfc_predict service config (every member's parameters, with its own index)")
           ->capture_default_str();
       av->add_option("--pfc-summary", opt->files.pfc_summary,
-                     "pfc_summary service config (members: the ensemble size; horizon)")
+                     "pfc_summary service config (members: the ensemble size; horizon; its backend: "
+                     "teacher, or snn with its model)")
           ->capture_default_str();
       av->add_option("--cerebellum", opt->files.cerebellum,
                      "cerebellum service config (its backend: teacher, or snn with its model)")
