@@ -38,9 +38,10 @@ TEST(Backends, SnnIsRefusedNamingTheFileAndTheKeyUntilItExists) {
                    "spiking-network backend yet (use backend: teacher)"),
             std::string::npos)
       << m;
+  // The summary has its snn backend now (regions/summary_snn.hpp): it needs its model file.
   auto s = yaml("backend: snn\n", "summary.yaml");
-  const auto sc = regions::load_prediction_summary_config(s);
-  EXPECT_NE(config_error([&] { regions::make_prediction_summariser(sc); }).find("summary.yaml: key 'backend'"),
+  EXPECT_NE(config_error([&] { regions::load_prediction_summary_config(s); })
+                .find("summary.yaml: key 'model' is required with backend: snn"),
             std::string::npos);
 }
 
