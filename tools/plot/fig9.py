@@ -1,8 +1,9 @@
 #!/usr/bin/python3
 """Draws the paper's Fig. 9 (the prediction error distribution) from the output of
 `neuroservo eval control --module pfc_predict --out DIR`: one panel a horizon step t+j, the
-histogram of r^ - r (um) of each SNN member given (and their mean), beside the best teacher
-member and holding the last value, with mean and std in the legend.
+histogram of r^ - r (um) of each SNN member given (and their mean, and the pfc_summary network's
+mean when eval control had --summary), beside the best teacher member and holding the last value,
+with mean and std in the legend.
 
 Writes DIR/fig9.png. Needs python3-matplotlib (Debian); run with /usr/bin/python3.
 """
