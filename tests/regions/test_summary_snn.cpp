@@ -14,6 +14,7 @@
 #include <neuroservo/regions/prediction.hpp>
 #include <neuroservo/regions/service_config.hpp>
 #include <neuroservo/regions/summary_snn.hpp>
+#include <neuroservo/snn/description.hpp>
 #include <neuroservo/snn/fit.hpp>
 #include <neuroservo/snn/model_file.hpp>
 
@@ -298,5 +299,15 @@ TEST(PredictionSummarySnn, TheCodingChecksNamesAndSlots) {
     if (in[i].name == "m0_p1_x_minus") EXPECT_DOUBLE_EQ(v[i], 5.0);
     if (in[i].name == "m2_p1_x_plus") EXPECT_DOUBLE_EQ(v[i], 5.0);
     if (in[i].name == "m1_p1_x_minus") EXPECT_EQ(v[i], 0.0);
+  }
+}
+
+TEST(PredictionSummarySnn, TheShippedPresetsAreSummaryNetworksOfThisBuild) {
+  for (const auto& [name, slots] : {std::pair<std::string, int>{"compact", 3}, {"paper", 5}}) {
+    const auto d = snn::load_description(snn::presets_dir() + "/pfc_summary_" + name + ".yaml");
+    EXPECT_NO_THROW(PfcSummaryCoding::check(d, name));
+    EXPECT_EQ(PfcSummaryCoding::slots(d), slots) << name;
+    EXPECT_EQ(PfcSummaryCoding::horizon(d), 3) << name;
+    EXPECT_EQ(d.preset, name);
   }
 }

@@ -298,6 +298,14 @@ TEST_F(TrainCli, TrainsASummaryOnTrainedMembersAndEvaluatesItBesideThem) {
   EXPECT_GT(mt["sigma_scale"][0].get<double>(), 0.0);
   EXPECT_EQ(mt.at("member_spread_calibration").size(), 3u);
   EXPECT_TRUE(mt.at("validation_errors").contains("sigma1"));
+  // --resume after one epoch gives the two-epoch model bit for bit (the subsets are a fixed draw).
+  const std::string once = "train pfc_summary --preset " + p("tiny_summary.yaml") + " --data " +
+                           p("pfc_predict.h5") + members + " --out " + p("sum_r.nsm") +
+                           " --patience 0 --val-split 0.2 --epochs ";
+  ASSERT_EQ(run(once + "1").rc, 0);
+  const Result resumed = run(once + "2 --resume");
+  ASSERT_EQ(resumed.rc, 0) << resumed.output;
+  EXPECT_EQ(snn::load_model(p("sum_r.nsm")).network.parameters(), model.network.parameters());
 
   const Result e = run("eval control --module pfc_predict --model " + p("sm0.nsm") + " --model " +
                        p("sm1.nsm") + " --summary " + p("sum.nsm") + " --data " +
