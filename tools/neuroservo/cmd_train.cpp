@@ -59,7 +59,8 @@ struct Adapter {
   /// Instead of `load`, for a module whose inputs are other trained networks' outputs
   /// (pfc_summary: the members' model files, --members).
   ModuleData (*load_members)(const cli::h5::In& f, const snn::NetworkDesc& desc,
-                             const std::vector<std::string>& members) = nullptr;
+                             const std::vector<std::string>& members,
+                             const std::string& sigma_target) = nullptr;
   /// After training: what the module measures on the validation split for its provenance
   /// (pfc_summary: the σ calibration).
   json (*calibrate)(const snn::Network& net, const snn::Dataset& val) = nullptr;
@@ -154,8 +155,12 @@ std::map<std::string, double> pfc_predict_errors(const snn::NetworkDesc& desc,
 /// the window's full history, as PredictionMemberSnn's step at the window's last step), and the
 /// window's truth. Each window keeps all members (half of them) or a random non-empty proper
 /// subset (the other half, a fixed draw), so the summary learns to answer a lost member.
+/// `sigma_target`: "error" (the realised error of the plain mean, scaled to a Gaussian's 68 %
+/// radius: the shipped design) or "spread" (the present members' rms spread, the teacher's σ; for
+/// the comparison in docs/snn.md).
 ModuleData load_pfc_summary(const cli::h5::In& f, const snn::NetworkDesc& desc,
-                            const std::vector<std::string>& members) {
+                            const std::vector<std::string>& members,
+                            const std::string& sigma_target) {
   constexpr int H = regions::PfcPredictCoding::kHistory;
   const int n = regions::PfcSummaryCoding::slots(desc), q = regions::PfcSummaryCoding::horizon(desc);
   if (int(members.size()) != n)
@@ -229,7 +234,9 @@ ModuleData load_pfc_summary(const cli::h5::In& f, const snn::NetworkDesc& desc,
       if (mask & (1u << i)) by_slot[std::size_t(i)] = pred[std::size_t(i)];
     const auto c = regions::PfcSummaryCoding::reference(by_slot, q);
     d.inputs.push_back(regions::PfcSummaryCoding::inputs(desc, by_slot));
-    d.targets.push_back(regions::PfcSummaryCoding::targets(desc, c, truth));
+    std::vector<double> sigma;  // empty: the realised error
+    if (sigma_target == "spread") sigma = regions::PredictionSummary::summarise(0, by_slot, q).sigma;
+    d.targets.push_back(regions::PfcSummaryCoding::targets(desc, c, truth, sigma));
     d.episode.push_back(long(ep.at(w)));
   }
   json spread = json::array();
@@ -249,6 +256,9 @@ ModuleData load_pfc_summary(const cli::h5::In& f, const snn::NetworkDesc& desc,
   d.facts["members"] = info;
   d.facts["member_spread_calibration"] = spread;
   d.facts["subsets"] = "half of the windows all members, half a uniform non-empty proper subset";
+  d.facts["sigma_target"] = sigma_target == "spread"
+                                ? "spread: the present members' rms spread about their mean"
+                                : "error: 1.177 |s_{t+j} - c_j|";
   return d;
 }
 
@@ -348,6 +358,7 @@ struct Options {
   int epochs = 40, batch = 32, jobs = 0, patience = 5;
   int member = -1;  ///< pfc_predict: the ensemble member (-1: not given, member 0)
   std::vector<std::string> members;  ///< pfc_summary: the members' model files, member 0 first
+  std::string sigma_target = "error";  ///< pfc_summary: what σ is trained to (error | spread)
   double lr = 1e-3, val_split = 0.1;
   std::uint64_t seed = 1;
   bool resume = false;
@@ -443,7 +454,8 @@ int run(const Options& o, const std::string& command_line) {
     throw std::runtime_error("--data '" + o.data + "' is a '" + dm + "' dataset; train " +
                              o.module + " needs a '" + ad->dataset_module +
                              "' one (neuroservo dataset --module " + ad->dataset_module + ")");
-  const ModuleData md = ad->load_members ? ad->load_members(f, desc, o.members) : ad->load(f, desc);
+  const ModuleData md =
+      ad->load_members ? ad->load_members(f, desc, o.members, o.sigma_target) : ad->load(f, desc);
   if (md.inputs.empty()) throw std::runtime_error("--data '" + o.data + "' has no samples");
 
   // Held out by whole episodes (samples of one episode are correlated), spread over the data's
@@ -584,6 +596,13 @@ const neuroservo::cli::Registration reg{
                      "predictions on --data are the summary's inputs; --data must be a set they "
                      "never trained on)")
           ->check(CLI::ExistingFile);
+      app.add_option("--sigma-target", o->sigma_target,
+                     "pfc_summary: what sigma_j is trained to: error (1.177 |s_{t+j} - c_j|, the "
+                     "68 % radius of the plain mean's realised error) or spread (the members' rms "
+                     "spread, the teacher's sigma); either is then calibrated on the validation "
+                     "split")
+          ->capture_default_str()
+          ->check(CLI::IsMember({"error", "spread"}));
       app.add_option("--recipe", o->recipe,
                      "The command that rebuilds this model, recorded in its provenance "
                      "(scripts/train-models passes itself)");

@@ -214,14 +214,16 @@ std::vector<double> PfcSummaryCoding::inputs(
 
 std::vector<double> PfcSummaryCoding::targets(const snn::NetworkDesc& d,
                                               const std::vector<Eigen::Vector3d>& c,
-                                              const std::vector<Eigen::Vector3d>& truth) {
+                                              const std::vector<Eigen::Vector3d>& truth,
+                                              const std::vector<double>& sigma) {
   std::vector<double> t;
   t.reserve(d.output_coding.size());
   for (const snn::CodingDesc& cd : d.output_coding) {
     const auto p = parse_output(cd.name);
     if (!p) throw std::invalid_argument("pfc_summary network: unknown output '" + cd.name + "'");
     const std::size_t j = std::size_t(p->step - 1);
-    if (p->kind == Name::sigma) t.push_back(kSigmaTarget * (truth[j] - c[j]).norm());
+    if (p->kind == Name::sigma)
+      t.push_back(sigma.empty() ? kSigmaTarget * (truth[j] - c[j]).norm() : sigma[j]);
     else t.push_back(part_of(truth[j](p->axis) - c[j](p->axis), p->part));
   }
   return t;

@@ -58,10 +58,12 @@ struct PfcSummaryCoding {
       const std::vector<std::vector<Eigen::Vector3d>>& by_slot, int horizon);
   static std::vector<double> inputs(const snn::NetworkDesc& d,
                                     const std::vector<std::vector<Eigen::Vector3d>>& by_slot);
-  /// Targets for the true s_{t+j}: s_{t+j} − c_j, and σ_j = kSigmaTarget |s_{t+j} − c_j|.
+  /// Targets for the true s_{t+j}: s_{t+j} − c_j, and σ_j = kSigmaTarget |s_{t+j} − c_j|, or
+  /// `sigma[j]` when given (the members' spread, for comparison: train --sigma-target spread).
   static std::vector<double> targets(const snn::NetworkDesc& d,
                                      const std::vector<Eigen::Vector3d>& reference,
-                                     const std::vector<Eigen::Vector3d>& truth);
+                                     const std::vector<Eigen::Vector3d>& truth,
+                                     const std::vector<double>& sigma = {});
   /// Decoded outputs → the corrections s̄_j − c_j (3q values, j-major) and the raw σ_j (q).
   static void split(const snn::NetworkDesc& d, const std::vector<double>& outputs,
                     std::vector<Eigen::Vector3d>& correction, std::vector<double>& sigma);
