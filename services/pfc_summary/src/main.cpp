@@ -22,9 +22,8 @@ using namespace neuroservo;
 int main(int argc, char** argv) {
   return service::run(
       "pfc_summary",
-      "PFC prediction summary, members collected with a deadline (teacher backend: ensemble "
-      "mean and sigma; snn backend: the trained summary network of regions/summary_snn.hpp, "
-      "one member slot a member, config key model): pfc/prediction/member -> pfc/prediction.",
+      "PFC prediction summary (teacher backend: ensemble mean and sigma with a deadline): "
+      "pfc/prediction/member -> pfc/prediction.",
       argc, argv, nullptr, [](service::Context& ctx) {
         auto& cfg = ctx.config;
         const regions::PredictionSummaryConfig pc = regions::load_prediction_summary_config(cfg);
