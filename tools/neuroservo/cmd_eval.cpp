@@ -226,6 +226,8 @@ int run_avoidance(const Options& o) {
                  {"pfc_predict_backend", regions::to_string(lc.backends.predictor.backend)},
                  {"pfc_predict_model", lc.backends.predictor_model.path},
                  {"pfc_summary", o.files.pfc_summary},
+                 {"pfc_summary_backend", regions::to_string(lc.backends.summary.backend)},
+                 {"pfc_summary_model", lc.backends.summary_model.path},
                  {"cerebellum", o.files.cerebellum},
                  {"cerebellum_backend", regions::to_string(lc.backends.cerebellum.backend)},
                  {"cerebellum_model", lc.backends.cerebellum_model.path},
@@ -380,7 +382,8 @@ static neuroservo::cli::Registration reg{
                      "pfc_predict service config (every member's parameters, with its own index)")
           ->capture_default_str();
       av->add_option("--pfc-summary", opt->files.pfc_summary,
-                     "pfc_summary service config (members: the ensemble size; horizon)")
+                     "pfc_summary service config (members: the ensemble size; horizon; its backend: "
+                     "teacher, or snn with its model)")
           ->capture_default_str();
       av->add_option("--cerebellum", opt->files.cerebellum,
                      "cerebellum service config (its backend: teacher, or snn with its model)")

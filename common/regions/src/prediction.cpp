@@ -125,13 +125,15 @@ PredictionSummaryTeacher::PredictionSummaryTeacher(int horizon) : horizon_(horiz
 
 SummaryOut PredictionSummary::finish(std::uint64_t k, Pending& p, bool complete) {
   std::vector<std::vector<Eigen::Vector3d>> preds;
+  std::vector<int> who;
   std::set<int> members;
   for (auto& [m, v] : p.by_member) {
     preds.push_back(v);
+    who.push_back(m);
     members.insert(m);
   }
-  SummaryOut out =
-      summariser_ ? summariser_->summarise(k, preds) : summarise(k, preds, params_.horizon);
+  SummaryOut out = summariser_ ? summariser_->summarise_members(k, who, preds)
+                               : summarise(k, preds, params_.horizon);
   out.complete = complete;
   const int heard = static_cast<int>(p.by_member.size()), n_full = params_.expected_members;
   if (out.members > 0 && static_cast<int>(out.sigma.size()) == params_.horizon) {
