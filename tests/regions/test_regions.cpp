@@ -341,6 +341,30 @@ TEST(PredictionSummary, ALiveEnsembleAnswersAtTheMembersAliveAndWidensSigmaAsThe
             std::string::npos);
 }
 
+TEST(PredictionSummary, ASummariserWhoseSigmaCoversMissingMembersIsNotWidenedAgain) {
+  using V = Eigen::Vector3d;
+  using C = regions::PredictionSummary::Clock;
+  // Stands in for the snn summary (trained on member subsets): σ = 1 whatever it is given.
+  struct Fixed final : regions::PredictionSummariser {
+    regions::SummaryOut summarise(std::uint64_t k,
+                                  const std::vector<std::vector<V>>& preds) override {
+      regions::SummaryOut o = regions::PredictionSummary::summarise(k, preds, 1);
+      o.sigma = {1.0};
+      return o;
+    }
+    int horizon() const override { return 1; }
+    bool sigma_covers_missing_members() const override { return true; }
+  };
+  regions::PredictionSummary ps(summary_params(3, 10.0, 1), std::make_shared<Fixed>());
+  const auto t0 = C::now();
+  for (int m = 0; m < 3; ++m) ps.add(1, m, {V(2.0 * m, 0, 0)}, t0);
+  ps.set_alive_members(1);
+  auto one = ps.add(2, 0, {V(0, 0, 0)}, t0);
+  ASSERT_TRUE(one);
+  EXPECT_EQ(one->members, 1);
+  EXPECT_EQ(one->sigma[0], 1.0);
+}
+
 // ---------------------------------------------------------------- planning
 TEST(Planning, AttractionReducesGoalErrorOnTheRig) {
   sim::Rig rig(rig_config());

@@ -142,7 +142,7 @@ SummaryOut PredictionSummary::finish(std::uint64_t k, Pending& p, bool complete)
       if (full_sigma_.empty()) full_sigma_ = out.sigma;
       for (std::size_t j = 0; j < out.sigma.size(); ++j)
         full_sigma_[j] += kWeight * (out.sigma[j] - full_sigma_[j]);
-    } else {
+    } else if (!(summariser_ && summariser_->sigma_covers_missing_members())) {
       const double widen = std::sqrt(static_cast<double>(n_full) / static_cast<double>(heard));
       for (std::size_t j = 0; j < out.sigma.size(); ++j) {
         const double floor = full_sigma_.empty() ? 0.0 : full_sigma_[j];

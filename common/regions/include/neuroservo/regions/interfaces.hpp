@@ -144,6 +144,9 @@ class PredictionSummariser {
     return summarise(k, predictions);
   }
   virtual int horizon() const = 0;
+  /// True when σ already covers the members missing from a round (a network trained on member
+  /// subsets); false (the teacher's spread): PredictionSummary widens σ itself (prediction.hpp).
+  virtual bool sigma_covers_missing_members() const { return false; }
 };
 
 /// PFC planning: x_t, x_d and the summary → τ_p (eqs. 16–19 for the teacher).

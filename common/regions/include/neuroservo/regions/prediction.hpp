@@ -76,7 +76,8 @@ class PredictionMemberTeacher final : public Predictor {
 /// number of member writers DDS liveliness reports alive, so a round stops waiting for a dead
 /// member at once instead of at every deadline, and a member that joins is waited for. A round
 /// heard from fewer than `expected_members` (the ensemble's design size) gets a wider σ (rule,
-/// not network; applied after either backend):
+/// not network; applied after a backend whose σ does not already cover missing members, i.e. the
+/// teacher's spread; the snn summary was trained on member subsets):
 ///   σ_j ← max(σ_j, σ̂_j) · sqrt(N / n),
 /// n members heard, N = expected_members, σ̂_j a running mean (weight 0.1) of σ_j over full rounds.
 /// Why: the mean of n independent members errs sqrt(N/n) times more than the mean of N, and the

@@ -84,6 +84,9 @@ class PredictionSummarySnn final : public PredictionSummariser {
   SummaryOut summarise_members(std::uint64_t k, const std::vector<int>& members,
                                const std::vector<std::vector<Eigen::Vector3d>>& predictions) override;
   int horizon() const override { return horizon_; }
+  /// Trained on random member subsets with σ to the realised error: it knows what a missing
+  /// member costs, so PredictionSummary does not widen its σ again.
+  bool sigma_covers_missing_members() const override { return true; }
   int slots() const { return slots_; }
   /// The held-out calibration factor of σ_j applied to the network's raw σ (1 when the model
   /// has none).
