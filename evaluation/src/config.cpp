@@ -87,7 +87,11 @@ DeploymentConfig load_deployment(const LoopFiles& files) {
     params = c.params;
     b = c.backend;
   };
-  region(files.v1, regions::load_visual_cortex_config, lc.v1, lc.backends.v1);
+  io::ConfigReader v1_reader = reader_of(files.v1);
+  const regions::VisualCortexServiceConfig v1c = regions::load_visual_cortex_config(v1_reader);
+  lc.v1 = v1c.params;
+  lc.backends.v1 = v1c.backend;
+  lc.backends.v1_model = v1c.model;
   region(files.vh, regions::load_high_visual_cortex_config, lc.vh, lc.backends.vh);
   region(files.pfc_plan, regions::load_planning_config, lc.planner, lc.backends.planner);
   io::ConfigReader predict_reader = reader_of(files.pfc_predict);

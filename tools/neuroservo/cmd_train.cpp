@@ -4,7 +4,7 @@
 /// split of whole episodes, a checkpoint after every epoch, --resume, determinism for a seed
 /// whatever --jobs) and the model file's provenance; a module adapter says how dataset columns
 /// become the network's input values and targets, and how decoded outputs become errors in
-/// physical units. Modules with an adapter today: cerebellum, pfc_predict.
+/// physical units. Modules with an adapter today: cerebellum, pfc_predict, v1.
 #include <CLI/CLI.hpp>
 
 #include <algorithm>
@@ -22,6 +22,7 @@
 #include "h5_read.hpp"
 #include <neuroservo/regions/cerebellum_snn.hpp>
 #include <neuroservo/regions/prediction_snn.hpp>
+#include <neuroservo/regions/visual_cortex_snn.hpp>
 #include <neuroservo/snn/description.hpp>
 #include <neuroservo/snn/fit.hpp>
 #include <neuroservo/snn/model_file.hpp>
@@ -37,6 +38,8 @@ struct ModuleData {
   std::vector<std::vector<double>> inputs, targets;
   std::vector<long> episode;
   json facts = json::object();  ///< what the model's provenance must carry (e.g. s_T_um)
+  /// Input rasters made by the module itself (images: V1), used instead of encoding `inputs`.
+  std::vector<snn::Raster> rasters;
 };
 
 /// Errors in physical units from decoded outputs and targets (same order as the coding).
@@ -137,6 +140,84 @@ std::map<std::string, double> pfc_predict_errors(const snn::NetworkDesc& desc,
   return e;
 }
 
+// ---- v1 ---------------------------------------------------------------------------------------
+
+/// Reads v1.h5's frames sample by sample (a whole set as doubles would not fit in memory) and
+/// codes them (V1Coding) as they come.
+ModuleData load_v1(const cli::h5::In& f, const snn::NetworkDesc& desc) {
+  regions::V1Coding::check(desc, "the network description");
+  const cli::h5::Array x = f.read("x", 12), radius = f.read("radius_px", 4),
+                       valid = f.read("valid", 4);
+  H5::H5File file(f.path(), H5F_ACC_RDONLY);
+  if (!file.nameExists("frames"))
+    throw std::runtime_error("'" + f.path() + "': has no dataset 'frames'");
+  H5::DataSet frames = file.openDataSet("frames");
+  H5::DataSpace space = frames.getSpace();
+  hsize_t dims[4] = {0, 0, 0, 0};
+  if (space.getSimpleExtentNdims() != 4 || (space.getSimpleExtentDims(dims), dims[1] != 2))
+    throw std::runtime_error("'" + f.path() + "': 'frames' must be [N, 2, H, W] (two cameras)");
+  if (dims[0] != x.rows())
+    throw std::runtime_error("'" + f.path() + "': 'frames' and 'x' hold different sample counts");
+  const int rows = int(dims[2]), cols = int(dims[3]);
+  const regions::V1Coding::Layout lay = regions::V1Coding::layout(
+      desc, rows, cols, "--data '" + f.path() + "' (frames " + std::to_string(cols) + " x " +
+                            std::to_string(rows) + " px) for network '" + desc.name + "'");
+  // px per µm of each camera (|dv_i/dz|, as Calibration::px_per_um): the scale the model is
+  // trained for, which the backend compares with its calibration.
+  H5::Attribute ja = file.openAttribute("J_u");
+  std::vector<double> J(12);
+  ja.read(H5::PredType::NATIVE_DOUBLE, J.data());
+  ModuleData d;
+  d.facts["frame_rows"] = rows;
+  d.facts["frame_cols"] = cols;
+  d.facts["px_per_um"] = {std::abs(J[3 * 1 + 2]), std::abs(J[3 * 3 + 2])};
+  d.facts["downscale"] = f.attr_double("downscale");
+  d.facts["bin"] = lay.bin;
+  d.facts["binarisation"] = {{"threshold", regions::V1Coding::kThreshold},
+                             {"background_block", regions::V1Coding::kBackgroundBlock}};
+  std::vector<std::uint8_t> buf(size_t(2) * rows * cols);
+  const hsize_t count[4] = {1, 2, dims[2], dims[3]};
+  H5::DataSpace mem(4, count);
+  for (std::size_t i = 0; i < x.rows(); ++i) {
+    const hsize_t start[4] = {i, 0, 0, 0};
+    space.selectHyperslab(H5S_SELECT_SET, count, start);
+    frames.read(buf.data(), H5::PredType::NATIVE_UINT8, mem, space);
+    d.rasters.push_back(regions::V1Coding::input(lay, buf.data(), buf.data() + size_t(rows) * cols));
+    d.inputs.emplace_back();  // the rasters stand for them
+    d.targets.push_back(regions::V1Coding::targets(desc, &x.v[12 * i], &radius.v[4 * i],
+                                                   &valid.v[4 * i]));
+    d.episode.push_back(long(i));  // independent states
+  }
+  return d;
+}
+
+/// Per output: decoded − truth (angles wrapped, so a's ±π is no error), in px of the frames and
+/// rad; position_rms / alpha_rms over the 8 coordinates / 4 angles of a sample; valid_wrong: share
+/// of the 4 views whose published flag differs from the truth's.
+std::map<std::string, double> v1_errors(const snn::NetworkDesc& desc,
+                                        const std::vector<double>& out,
+                                        const std::vector<double>& target) {
+  std::map<std::string, double> e;
+  double pos2 = 0, ang2 = 0, wrong = 0;
+  for (std::size_t k = 0; k < desc.output_coding.size(); ++k) {
+    const std::string& n = desc.output_coding[k].name;
+    double v = out[k] - target[k];
+    if (n.rfind("alpha_", 0) == 0) {
+      v = std::remainder(v, 2.0 * M_PI);
+      ang2 += v * v;
+    } else if (n.rfind("valid_", 0) == 0) {
+      wrong += double((out[k] >= 0.5) != (target[k] >= 0.5));
+    } else if (n.rfind("radius_", 0) != 0) {
+      pos2 += v * v;
+    }
+    e[n] = v;
+  }
+  e["position_rms"] = std::sqrt(pos2 / 8.0);
+  e["alpha_rms"] = std::sqrt(ang2 / 4.0);
+  e["valid_wrong"] = wrong / 4.0;
+  return e;
+}
+
 const std::vector<Adapter>& adapters() {
   static const std::vector<Adapter> a = {
       {"cerebellum", "cerebellum",
@@ -150,7 +231,14 @@ const std::vector<Adapter>& adapters() {
        "teacher member); inputs (those the preset codes): the changes s_t - s_{t-k} (k = 1..4) "
        "and s_t; from pfc_predict.h5 (history, next); --member i picks the member's LSM seed and "
        "structure",
-       &load_pfc_predict, &pfc_predict_errors, "um", {"p1_norm", "p1_x", "p3_norm"}}};
+       &load_pfc_predict, &pfc_predict_errors, "um", {"p1_norm", "p1_x", "p3_norm"}},
+      {"v1", "v1",
+       "targets: the rig's truth (x: end-face centres u, v per object and camera in px of the "
+       "frames, axis angles alpha in rad; radius_px; valid), not the teacher; input: both "
+       "frames binarised (bin, background flattening, threshold: regions/visual_cortex_snn.hpp) "
+       "and stitched as spikes; from v1.h5 (frames, x, radius_px, valid); the frames' size must "
+       "fit the preset's input, and the model records it with the cameras' px/um",
+       &load_v1, &v1_errors, "px of the frames, rad", {"position_rms", "alpha_rms", "radius_a1"}}};
   return a;
 }
 
@@ -212,7 +300,7 @@ snn::Dataset to_dataset(const snn::Network& net, const ModuleData& md,
                         const std::vector<size_t>& idx) {
   snn::Dataset d;
   for (size_t i : idx) {
-    d.inputs.push_back(net.encode_input(md.inputs[i]));
+    d.inputs.push_back(md.rasters.empty() ? net.encode_input(md.inputs[i]) : md.rasters[i]);
     snn::Vector t(long(md.targets[i].size()));
     for (size_t j = 0; j < md.targets[i].size(); ++j) t[long(j)] = snn::Scalar(md.targets[i][j]);
     d.targets.push_back(std::move(t));
@@ -233,6 +321,7 @@ int run(const Options& o, const std::string& command_line) {
     throw std::runtime_error("--preset '" + desc_path + "' describes module '" + desc.module +
                              "', not '" + o.module + "'");
   if (o.module == "cerebellum") regions::CerebellumCoding::check(desc, desc_path);
+  if (o.module == "v1") regions::V1Coding::check(desc, desc_path);
   if (o.member >= 0 && o.module != "pfc_predict")
     throw std::runtime_error("--member is for pfc_predict (an ensemble member), not " + o.module);
   json member_facts;

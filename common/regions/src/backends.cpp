@@ -2,6 +2,7 @@
 
 #include "neuroservo/regions/cerebellum_snn.hpp"
 #include "neuroservo/regions/prediction_snn.hpp"
+#include "neuroservo/regions/visual_cortex_snn.hpp"
 
 #include <neuroservo/io/config.hpp>
 #include <neuroservo/regions/cerebellum.hpp>
@@ -24,7 +25,13 @@ void require_teacher(const BackendChoice& b, std::string_view region) {
 }  // namespace
 
 std::unique_ptr<PrimaryVisualCortex> make_primary_visual_cortex(const VisualCortexServiceConfig& c) {
-  require_teacher(c.backend, PrimaryVisualCortex::kName);
+  if (c.backend.backend == Backend::snn) {
+    try {
+      return std::make_unique<VisualCortexSnn>(c.model.path, c.calibration);
+    } catch (const std::exception& e) {
+      throw io::ConfigError(c.model.where + ": " + e.what());
+    }
+  }
   return std::make_unique<VisualCortexTeacher>(c.calibration, c.params);
 }
 

@@ -89,6 +89,7 @@ VisualCortexServiceConfig load_visual_cortex_config(io::ConfigReader& cfg) {
   out.backend = read_backend(cfg);
   out.calibration = read_calibration(cfg);
   VisualCortexTeacher::Params::table().read(cfg, out.params);
+  out.model = read_model(cfg, out.backend, "neuroservo train v1");
   cfg.finish();
   return out;
 }

@@ -1,6 +1,6 @@
 /// neuroservo-v1: the primary visual cortex as a service. rig/frames → v1/state (x_t, radii,
 /// validity per object and camera), with the backend its config chooses (regions/backends.hpp;
-/// teacher: the classical feature extraction of common/vision). One output per input step, with
+/// teacher: the classical feature extraction of common/vision; snn: regions/visual_cortex_snn.hpp). One output per input step, with
 /// the input's header step; a re-published step is answered again with the same state.
 ///
 /// Config keys: regions::load_visual_cortex_config (regions/service_config.hpp), the reader
@@ -34,7 +34,8 @@ cv::Mat to_mat(const msg::CameraImage& im) {
 int main(int argc, char** argv) {
   return service::run(
       "v1",
-      "Primary visual cortex (backend teacher: classical feature extraction): rig/frames -> "
+      "Primary visual cortex (backend teacher: classical feature extraction; snn: the spiking "
+      "CNN of model:, neuroservo train v1): rig/frames -> "
       "v1/state (x_t, radii, validity).",
       argc, argv, nullptr, [](service::Context& ctx) {
         auto& cfg = ctx.config;

@@ -74,6 +74,7 @@ struct LoopConfig {
   struct Backends {
     regions::BackendChoice v1, vh, predictor, summary, planner, cerebellum;
     regions::ModelChoice cerebellum_model;  ///< the snn backend's model file (empty: teacher)
+    regions::ModelChoice v1_model;          ///< V1's snn model file (empty: teacher)
     /// The members' model file ("{member}" replaced by the member index; empty: teacher).
     regions::ModelChoice predictor_model;
   } backends;

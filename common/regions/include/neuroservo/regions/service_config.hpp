@@ -50,16 +50,30 @@ Calibration read_calibration(io::ConfigReader& cfg);
 /// `gains: FILE` (default: config/control/gains.yaml of the neuroservo home).
 control::ControlGains read_gains(io::ConfigReader& cfg);
 
+/// A region's `model: FILE` (relative to the config file): required with `backend: snn`, refused
+/// with `backend: teacher` (it would be silently unused). `where` names the file and key, for
+/// errors of the model file itself.
+struct ModelChoice {
+  std::string path;  ///< empty with backend: teacher
+  std::string where;
+};
+ModelChoice read_model(io::ConfigReader& cfg, const BackendChoice& backend,
+                       const std::string& train_command);
+
 // Each file's region keys are its Params' config keys, read with Params::table(): the table gives
 // each key's range, unit and doc (io::format_docs(table().docs()) prints them).
 
 /// neuroservo-v1's file. Keys (all optional): backend, calibration (relative to the file, default
 /// deploy/config/calibration.yaml), and VisualCortexTeacher::Params::table()'s:
-/// identity_max_mismatch_um, smooth_sigma_px, hidden_motion, gate_px, gate_growth_px.
+/// identity_max_mismatch_um, smooth_sigma_px, hidden_motion, gate_px, gate_growth_px; and
+///   model: FILE      snn only: V1's network (neuroservo train v1), trained on frames of this
+///                    calibration's scale
 struct VisualCortexServiceConfig {
   BackendChoice backend;
   Calibration calibration;
   VisualCortexTeacher::Params params;
+  /// snn only: `model: FILE`, V1's network (neuroservo train v1); the teacher's keys are unused.
+  ModelChoice model;
 };
 VisualCortexServiceConfig load_visual_cortex_config(io::ConfigReader& cfg);
 
@@ -72,15 +86,6 @@ struct HighVisualCortexServiceConfig {
 };
 HighVisualCortexServiceConfig load_high_visual_cortex_config(io::ConfigReader& cfg);
 
-/// A region's `model: FILE` (relative to the config file): required with `backend: snn`, refused
-/// with `backend: teacher` (it would be silently unused). `where` names the file and key, for
-/// errors of the model file itself.
-struct ModelChoice {
-  std::string path;  ///< empty with backend: teacher
-  std::string where;
-};
-ModelChoice read_model(io::ConfigReader& cfg, const BackendChoice& backend,
-                       const std::string& train_command);
 
 /// neuroservo-pfc_predict's file (one process per member). Keys (all optional): backend, and
 /// PredictionMemberTeacher::Params::table()'s: member (the service's --member option overrides

@@ -1,0 +1,105 @@
+#pragma once
+/// @file visual_cortex_snn.hpp
+/// V1's `snn` backend (SPEC §4): both camera frames, binarised and stitched, as spikes → a
+/// spiking CNN → population-coded end-face centres (u, v) per object and camera, the four axis
+/// angles α, the radii and a validity per view, imitating the rig's truth (not the teacher).
+/// What is network and what is rule:
+///  - network: every published value, validity included (trained against the truth's `valid`,
+///    so pfc_plan's blind policy sees views flagged as the teacher flags them);
+///  - rule: the image-to-spike conversion (V1Coding::binarise: binning, background flattening,
+///    threshold; then snn::image_to_spikes' 2×4 window into 8 channels), angles unwrapped to the
+///    branch their coded range is centred on, validity = its decoded value ≥ ½.
+/// The network sees the whole frame at every step (a global stage only: no ROI around the last
+/// estimate), so a step's answer depends on that step's frames alone; a re-published step gets
+/// the same answer from PrimaryVisualCortex::step's cache.
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <neuroservo/regions/calibration.hpp>
+#include <neuroservo/regions/interfaces.hpp>
+#include <neuroservo/snn/model_file.hpp>
+
+namespace neuroservo::regions {
+
+/// Values in, values out of V1's network; shared by `neuroservo train v1`, eval and the backend so
+/// they cannot disagree.
+struct V1Coding {
+  /// Outputs, in any order (the preset orders them): the 12 values of x (SPEC §1 layout; α in
+  /// rad), the radii R·k in px per view and a validity per view (1 = the truth's `valid`).
+  static constexpr std::array<std::string_view, 20> kOutputs{
+      "u_a1",      "v_a1",      "u_a2",      "v_a2",      "u_b1",      "v_b1",     "u_b2",
+      "v_b2",      "alpha_a1",  "alpha_a2",  "alpha_b1",  "alpha_b2",  "radius_a1", "radius_a2",
+      "radius_b1", "radius_b2", "valid_a1",  "valid_a2",  "valid_b1",  "valid_b2"};
+  /// Binarisation: a binned pixel is 1 (object) where its mean is below kThreshold times the
+  /// local background, the brightest binned pixel of its kBackgroundBlock² block and the 8
+  /// blocks around it. The objects are dark silhouettes (≈ 20 of 255) on a bright, vignetted,
+  /// defocus-blurred field (≈ 150–210); flattening by the local maximum keeps one threshold
+  /// right from the centre to the corners. The 3 × 3 blocks (24 binned px = 96 px of the
+  /// downscale-4 frame at bin 4) are wider than an object's diameter (2R ≈ 50 px there), so
+  /// they always hold background unless both objects cover them.
+  static constexpr double kThreshold = 0.5;
+  static constexpr int kBackgroundBlock = 8;
+
+  /// How frames of rows × cols px map onto the input shape {8, H_c, W_c}: each camera is binned
+  /// by `bin` (the largest factor that fits) into a 2H_c × 2W_c image, the centred crop of the
+  /// frame, so the stitched pair is 2H_c × 4W_c and the 2×4 window gives H_c × W_c per channel.
+  struct Layout {
+    int frame_rows = 0, frame_cols = 0;  ///< the camera frames
+    int bin = 1;                          ///< px of the frame per binned px (each way)
+    int rows = 0, cols = 0;               ///< binned image of one camera
+    int row0 = 0, col0 = 0;               ///< first frame px used (centred crop)
+  };
+  /// Throws std::runtime_error (naming `where`) if the frames are smaller than the input needs.
+  static Layout layout(const snn::NetworkDesc& d, int frame_rows, int frame_cols,
+                       const std::string& where);
+  /// One camera's frame (row-major uint8, frame_rows × frame_cols) → its binary image.
+  static snn::BinaryImage binarise(const Layout& l, const std::uint8_t* frame);
+  /// Both frames → the input raster (one column: a pixel that is 1 fires at every step).
+  static snn::Raster input(const Layout& l, const std::uint8_t* frame1, const std::uint8_t* frame2);
+
+  /// Targets in `d`'s output order from the truth: x (12, px and rad), radius_px (4), valid (4).
+  /// An angle is unwrapped to the 2π branch nearest its range's centre (a's axis points near
+  /// ±π, where a range across the cut would otherwise split); a value that is not finite (a view
+  /// without a feature) takes its range's centre, so it costs the loss nothing in particular.
+  static std::vector<double> targets(const snn::NetworkDesc& d, const double* x,
+                                     const double* radius_px, const double* valid);
+  /// Decoded outputs → what V1 publishes (angles wrapped to (−π, π], valid = decoded ≥ ½).
+  static VisualState decode(const snn::NetworkDesc& d, const std::vector<double>& outputs);
+  /// Throws std::runtime_error (naming `where`) unless `d` is a v1 network with an image input
+  /// [8, H, W] and exactly the outputs kOutputs (any order).
+  static void check(const snn::NetworkDesc& d, const std::string& where);
+};
+
+class VisualCortexSnn final : public PrimaryVisualCortex {
+ public:
+  /// `model_path` is read with snn::load_model (module "v1") and checked: its coding, and that it
+  /// was trained on frames of the calibration's scale (the model records px per µm of the
+  /// training data's cameras, i.e. their downscale). Throws std::runtime_error naming the file.
+  VisualCortexSnn(const std::string& model_path, const Calibration& calibration);
+  ~VisualCortexSnn() override;
+  void reset() override {}
+
+  const snn::Provenance& provenance() const { return provenance_; }
+  const snn::Network& network() const { return *net_; }
+  /// Frame size the model was trained on (rows, cols).
+  std::array<int, 2> frame_size() const { return {layout_.frame_rows, layout_.frame_cols}; }
+  /// Per-layer spikes, rates and synaptic operations of the last step's window.
+  const std::vector<snn::LayerStats>& last_stats() const;
+
+ protected:
+  /// Throws std::invalid_argument for a frame that is not CV_8UC1 of the model's frame size.
+  VisualState compute(const cv::Mat& frame1, const cv::Mat& frame2) override;
+
+ private:
+  std::string path_;
+  std::unique_ptr<snn::Network> net_;  // stable address: the session keeps a reference
+  std::unique_ptr<snn::InferenceSession> session_;
+  snn::Provenance provenance_;
+  V1Coding::Layout layout_;
+};
+
+}  // namespace neuroservo::regions

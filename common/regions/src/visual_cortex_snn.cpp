@@ -1,0 +1,171 @@
+#include "neuroservo/regions/visual_cortex_snn.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <stdexcept>
+
+namespace neuroservo::regions {
+
+namespace {
+
+int output_index(std::string_view name) {
+  for (size_t i = 0; i < V1Coding::kOutputs.size(); ++i)
+    if (V1Coding::kOutputs[i] == name) return int(i);
+  return -1;
+}
+
+double wrap_pi(double a) {
+  a = std::remainder(a, 2.0 * M_PI);  // [−π, π]
+  return a <= -M_PI ? a + 2.0 * M_PI : a;
+}
+
+}  // namespace
+
+void V1Coding::check(const snn::NetworkDesc& d, const std::string& where) {
+  if (d.module != "v1")
+    throw std::runtime_error(where + ": describes module '" + d.module + "', not 'v1'");
+  if (d.input_shape.size() != 3 || d.input_shape[0] != 8)
+    throw std::runtime_error(where + ": V1's input must be an image of shape [8, H, W] (the "
+                             "stitched binary frames cut by a 2x4 window)");
+  std::vector<int> seen(kOutputs.size(), 0);
+  for (const snn::CodingDesc& c : d.output_coding) {
+    const int i = output_index(c.name);
+    if (i < 0) throw std::runtime_error(where + ": unknown V1 output '" + c.name + "'");
+    if (seen[size_t(i)]++) throw std::runtime_error(where + ": output '" + c.name + "' twice");
+  }
+  for (size_t i = 0; i < kOutputs.size(); ++i)
+    if (!seen[i])
+      throw std::runtime_error(where + ": lacks the output '" + std::string(kOutputs[i]) + "'");
+}
+
+V1Coding::Layout V1Coding::layout(const snn::NetworkDesc& d, int frame_rows, int frame_cols,
+                                  const std::string& where) {
+  Layout l;
+  l.frame_rows = frame_rows;
+  l.frame_cols = frame_cols;
+  l.rows = 2 * d.input_shape[1];
+  l.cols = 2 * d.input_shape[2];
+  l.bin = std::min(frame_rows / l.rows, frame_cols / l.cols);
+  if (l.bin < 1)
+    throw std::runtime_error(where + ": frames of " + std::to_string(frame_cols) + " x " +
+                             std::to_string(frame_rows) + " px are smaller than the network's " +
+                             std::to_string(l.cols) + " x " + std::to_string(l.rows) +
+                             " px input per camera");
+  if (frame_rows / l.rows != frame_cols / l.cols)
+    throw std::runtime_error(where + ": frames of " + std::to_string(frame_cols) + " x " +
+                             std::to_string(frame_rows) + " px do not fit the network's " +
+                             std::to_string(l.cols) + " x " + std::to_string(l.rows) +
+                             " px input per camera (they bin " + std::to_string(frame_cols / l.cols) +
+                             "x across but " + std::to_string(frame_rows / l.rows) +
+                             "x down): a preset made for frames of another shape");
+  l.row0 = (frame_rows - l.bin * l.rows) / 2;
+  l.col0 = (frame_cols - l.bin * l.cols) / 2;
+  return l;
+}
+
+snn::BinaryImage V1Coding::binarise(const Layout& l, const std::uint8_t* frame) {
+  const int R = l.rows, C = l.cols, b = l.bin;
+  Eigen::MatrixXf mean = Eigen::MatrixXf::Zero(R, C);
+  for (int y = 0; y < R * b; ++y) {
+    const std::uint8_t* row = frame + size_t(l.row0 + y) * size_t(l.frame_cols) + size_t(l.col0);
+    float* out = &mean(y / b, 0);
+    for (int x = 0; x < C * b; ++x) out[(x / b) * R] += float(row[x]);  // column-major
+  }
+  mean /= float(b * b);
+  const int B = kBackgroundBlock, br = (R + B - 1) / B, bc = (C + B - 1) / B;
+  Eigen::MatrixXf block = Eigen::MatrixXf::Zero(br, bc);
+  for (int x = 0; x < C; ++x)
+    for (int y = 0; y < R; ++y) block(y / B, x / B) = std::max(block(y / B, x / B), mean(y, x));
+  Eigen::MatrixXf bg = block;
+  for (int j = 0; j < bc; ++j)
+    for (int i = 0; i < br; ++i)
+      for (int dj = -1; dj <= 1; ++dj)
+        for (int di = -1; di <= 1; ++di) {
+          const int ii = i + di, jj = j + dj;
+          if (ii >= 0 && jj >= 0 && ii < br && jj < bc) bg(i, j) = std::max(bg(i, j), block(ii, jj));
+        }
+  snn::BinaryImage out(R, C);
+  for (int y = 0; y < R; ++y)
+    for (int x = 0; x < C; ++x)
+      out(y, x) = mean(y, x) < float(kThreshold) * bg(y / B, x / B) ? 1 : 0;
+  return out;
+}
+
+snn::Raster V1Coding::input(const Layout& l, const std::uint8_t* frame1, const std::uint8_t* frame2) {
+  return snn::image_to_spikes(binarise(l, frame1), binarise(l, frame2));
+}
+
+std::vector<double> V1Coding::targets(const snn::NetworkDesc& d, const double* x,
+                                      const double* radius_px, const double* valid) {
+  std::vector<double> t;
+  t.reserve(d.output_coding.size());
+  for (const snn::CodingDesc& c : d.output_coding) {
+    const int i = output_index(c.name);
+    const double centre = 0.5 * (c.lo + c.hi);
+    double v = i < 12 ? x[i] : i < 16 ? radius_px[i - 12] : valid[i - 16];
+    if (!std::isfinite(v)) v = centre;
+    else if (i >= 8 && i < 12) v = centre + wrap_pi(v - centre);
+    t.push_back(v);
+  }
+  return t;
+}
+
+VisualState V1Coding::decode(const snn::NetworkDesc& d, const std::vector<double>& outputs) {
+  VisualState s;
+  for (size_t k = 0; k < d.output_coding.size() && k < outputs.size(); ++k) {
+    const int i = output_index(d.output_coding[k].name);
+    const double v = outputs[k];
+    if (i < 8) s.x[i] = v;
+    else if (i < 12) s.x[i] = wrap_pi(v);
+    else if (i < 16) s.radius_px[size_t(i - 12)] = v;
+    else if (i < 20) s.valid[size_t(i - 16)] = v >= 0.5;
+  }
+  return s;
+}
+
+VisualCortexSnn::VisualCortexSnn(const std::string& model_path, const Calibration& calibration)
+    : path_(model_path) {
+  snn::Model m = snn::load_model(model_path, "v1");
+  const std::string where = "model file '" + model_path + "'";
+  V1Coding::check(m.network.description(), where);
+  provenance_ = m.provenance;
+  const auto& mt = provenance_.metrics;
+  if (!mt.contains("frame_rows") || !mt.contains("frame_cols") || !mt.contains("px_per_um"))
+    throw std::runtime_error(where + ": records no frame size and scale (frame_rows, "
+                             "frame_cols, px_per_um; train it with neuroservo train v1)");
+  layout_ = V1Coding::layout(m.network.description(), mt["frame_rows"].get<int>(),
+                             mt["frame_cols"].get<int>(), where);
+  for (int c = 0; c < 2; ++c) {
+    const double trained = mt["px_per_um"][size_t(c)].get<double>();
+    const double here = calibration.px_per_um(c);
+    if (std::abs(here - trained) > 1e-3 * trained)
+      throw std::runtime_error(
+          where + ": was trained on camera " + std::to_string(c + 1) + " frames of " +
+          std::to_string(trained) + " px/um (" + std::to_string(layout_.frame_cols) + " x " +
+          std::to_string(layout_.frame_rows) + " px), the calibration says " +
+          std::to_string(here) + " px/um (another downscale or zoom: train a model on its frames)");
+  }
+  net_ = std::make_unique<snn::Network>(std::move(m.network));
+  session_ = std::make_unique<snn::InferenceSession>(*net_);
+}
+
+VisualCortexSnn::~VisualCortexSnn() = default;
+
+const std::vector<snn::LayerStats>& VisualCortexSnn::last_stats() const {
+  return session_->stats();
+}
+
+VisualState VisualCortexSnn::compute(const cv::Mat& frame1, const cv::Mat& frame2) {
+  for (const cv::Mat* f : {&frame1, &frame2})
+    if (f->type() != CV_8UC1 || f->rows != layout_.frame_rows || f->cols != layout_.frame_cols ||
+        !f->isContinuous())
+      throw std::invalid_argument(
+          "v1 snn: frames must be continuous CV_8UC1 of " + std::to_string(layout_.frame_cols) +
+          " x " + std::to_string(layout_.frame_rows) + " px (the model's, " + path_ + "), got " +
+          std::to_string(f->cols) + " x " + std::to_string(f->rows));
+  session_->run(V1Coding::input(layout_, frame1.ptr<std::uint8_t>(), frame2.ptr<std::uint8_t>()));
+  return V1Coding::decode(net_->description(), session_->decoded());
+}
+
+}  // namespace neuroservo::regions

@@ -1,0 +1,245 @@
+// `neuroservo train v1` as a user runs it, on a tiny set of small frames (downscale 16) and a tiny
+// CNN; the model then runs as V1's snn backend (regions/visual_cortex_snn.hpp) on frames it never
+// saw. Wrong data (module, frame size) and wrong models (module, scale, frame size) give errors
+// that name what is wrong.
+#include <gtest/gtest.h>
+
+#include <H5Cpp.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <unistd.h>
+#include <vector>
+
+#include <neuroservo/io/config.hpp>
+#include <neuroservo/regions/backends.hpp>
+#include <neuroservo/regions/visual_cortex_snn.hpp>
+#include <neuroservo/snn/description.hpp>
+#include <neuroservo/snn/model_file.hpp>
+
+#include "../support/cli.hpp"
+
+namespace fs = std::filesystem;
+using namespace neuroservo;
+
+namespace {
+
+using Result = neuroservo::testing::CliResult;
+Result run(const std::string& args) { return neuroservo::testing::run_neuroservo(args); }
+
+// Frames of downscale 16 are 153 x 128 px: input [8, 32, 38] bins them 2 x 2 into 76 x 64 per
+// camera. Ranges in px of those frames (a quarter of the compact preset's at downscale 4).
+const char* kTinyV1 = R"(
+name: v1_cli_tiny
+module: v1
+preset: custom
+T: 6
+seed: 3
+input:
+  shape: [8, 32, 38]
+layers:
+  - {name: conv1, type: conv2d, from: input, channels: 8, kernel: 3, stride: 2, padding: 1}
+  - {name: pool1, type: avgpool2d, from: conv1, kernel: 2}
+  - {name: fc1, type: dense, size: 64, from: pool1, init_gain: 3.0, bias_init: 0.2}
+  - {name: out, type: dense, size: 120, from: fc1, init_gain: 2.0, bias_init: 0.2}
+output:
+  layer: out
+  coding:
+    - {name: u_a1, lo: 50, hi: 135, neurons: 10}
+    - {name: v_a1, lo: 15, hi: 113, neurons: 10}
+    - {name: u_a2, lo: 50, hi: 135, neurons: 10}
+    - {name: v_a2, lo: 15, hi: 113, neurons: 10}
+    - {name: u_b1, lo: 22, hi: 108, neurons: 10}
+    - {name: v_b1, lo: 15, hi: 113, neurons: 10}
+    - {name: u_b2, lo: 22, hi: 108, neurons: 10}
+    - {name: v_b2, lo: 15, hi: 113, neurons: 10}
+    - {name: alpha_a1, lo: 2.541592653589793, hi: 3.741592653589793, neurons: 6}
+    - {name: alpha_a2, lo: 2.541592653589793, hi: 3.741592653589793, neurons: 6}
+    - {name: alpha_b1, lo: -0.6, hi: 0.6, neurons: 6}
+    - {name: alpha_b2, lo: -0.6, hi: 0.6, neurons: 6}
+    - {name: radius_a1, lo: 3, hi: 10, neurons: 2}
+    - {name: radius_a2, lo: 3, hi: 10, neurons: 2}
+    - {name: radius_b1, lo: 3, hi: 10, neurons: 2}
+    - {name: radius_b2, lo: 3, hi: 10, neurons: 2}
+    - {name: valid_a1, lo: 0, hi: 1, neurons: 2}
+    - {name: valid_a2, lo: 0, hi: 1, neurons: 2}
+    - {name: valid_b1, lo: 0, hi: 1, neurons: 2}
+    - {name: valid_b2, lo: 0, hi: 1, neurons: 2}
+)";
+
+/// A v1 set read back: frames (N, 2, H, W), x (N, 12), the calibration's J_u.
+struct V1Set {
+  int n = 0, rows = 0, cols = 0;
+  std::vector<std::uint8_t> frames;
+  std::vector<double> x;
+  regions::Calibration cal;
+  cv::Mat frame(int i, int cam) const {
+    return cv::Mat(rows, cols, CV_8UC1,
+                   const_cast<std::uint8_t*>(&frames[(size_t(i) * 2 + size_t(cam)) * rows * cols]))
+        .clone();
+  }
+};
+
+V1Set read_set(const std::string& path) {
+  V1Set s;
+  H5::H5File f(path, H5F_ACC_RDONLY);
+  H5::DataSet fr = f.openDataSet("frames");
+  hsize_t d[4];
+  fr.getSpace().getSimpleExtentDims(d);
+  s.n = int(d[0]);
+  s.rows = int(d[2]);
+  s.cols = int(d[3]);
+  s.frames.resize(d[0] * d[1] * d[2] * d[3]);
+  fr.read(s.frames.data(), H5::PredType::NATIVE_UINT8);
+  s.x.resize(size_t(s.n) * 12);
+  f.openDataSet("x").read(s.x.data(), H5::PredType::NATIVE_DOUBLE);
+  std::vector<double> J(12);
+  f.openAttribute("J_u").read(H5::PredType::NATIVE_DOUBLE, J.data());
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 3; ++c) s.cal.J_u(r, c) = J[size_t(3 * r + c)];
+  return s;
+}
+
+class TrainV1 : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new fs::path(fs::temp_directory_path() /
+                        ("neuroservo_test_train_v1_" + std::to_string(::getpid())));
+    fs::create_directories(*dir_ / "ds64");
+    std::ofstream(*dir_ / "tiny_v1.yaml") << kTinyV1;
+    const Result a = run("dataset --module v1 --count 160 --seed 7 --downscale 16 --out " +
+                         dir_->string());
+    ASSERT_EQ(a.rc, 0) << a.output;
+    const Result b = run("dataset --module v1 --count 4 --seed 7 --downscale 64 --out " +
+                         (*dir_ / "ds64").string());
+    ASSERT_EQ(b.rc, 0) << b.output;
+    const Result c = run("dataset --module vh --count 4 --seed 7 --out " + dir_->string());
+    ASSERT_EQ(c.rc, 0) << c.output;
+  }
+  static void TearDownTestSuite() {
+    fs::remove_all(*dir_);
+    delete dir_;
+  }
+  static std::string p(const std::string& name) { return (*dir_ / name).string(); }
+  static fs::path* dir_;
+};
+fs::path* TrainV1::dir_ = nullptr;
+
+}  // namespace
+
+// The positions (u, v) of the four views decoded by the backend on the held-out quarter (every
+// 4th sample, as train's --val-split 0.25 holds it out) against the truth, beside the trivial
+// predictor (the training samples' mean). The tiny network on 120 training frames of 153 x 128 px
+// reaches about 0.75 of the trivial rms after 16 epochs (11.0-11.7 px against 14.9 px, measured
+// while writing this test); it must stay below 0.85 of it.
+TEST_F(TrainV1, ATinyV1TrainedHereBeatsTheTrainingMeanAndRunsAsTheBackend) {
+  const Result r = run("train v1 --preset " + p("tiny_v1.yaml") + " --data " + p("v1.h5") +
+                       " --out " + p("v1.nsm") + " --epochs 16 --patience 0 --val-split 0.25" +
+                       " --batch 16 --lr 3e-3 --seed 2");
+  ASSERT_EQ(r.rc, 0) << r.output;
+  EXPECT_NE(r.output.find("epoch   1/16"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("position_rms rms"), std::string::npos) << r.output;  // px
+
+  const snn::Model m = snn::load_model(p("v1.nsm"), "v1");
+  EXPECT_EQ(m.provenance.metrics.at("frame_rows").get<int>(), 128);
+  EXPECT_EQ(m.provenance.metrics.at("frame_cols").get<int>(), 153);
+  EXPECT_EQ(m.provenance.metrics.at("bin").get<int>(), 2);
+  EXPECT_TRUE(m.provenance.metrics.at("validation_errors").contains("alpha_a1"));
+
+  const V1Set s = read_set(p("v1.h5"));
+  regions::VisualCortexSnn v1(p("v1.nsm"), s.cal);
+  std::vector<double> mean(8, 0.0);
+  int n_train = 0;
+  for (int i = 0; i < s.n; ++i)
+    if (i % 4 != 3) {
+      for (int j = 0; j < 8; ++j) mean[size_t(j)] += s.x[size_t(12 * i + j)];
+      ++n_train;
+    }
+  for (double& v : mean) v /= n_train;
+  double se_net = 0, se_mean = 0;
+  int n = 0;
+  for (int i = 3; i < s.n; i += 4) {
+    const regions::VisualState st = v1.step(std::uint64_t(i), s.frame(i, 0), s.frame(i, 1));
+    for (int j = 0; j < 8; ++j) {
+      const double t = s.x[size_t(12 * i + j)];
+      ASSERT_TRUE(std::isfinite(st.x[j]));
+      se_net += (st.x[j] - t) * (st.x[j] - t);
+      se_mean += (mean[size_t(j)] - t) * (mean[size_t(j)] - t);
+      ++n;
+    }
+    // A re-published step answers the same.
+    const regions::VisualState again = v1.step(std::uint64_t(i), s.frame(i, 0), s.frame(i, 1));
+    EXPECT_EQ(again.x, st.x);
+  }
+  const double rms_net = std::sqrt(se_net / n), rms_mean = std::sqrt(se_mean / n);
+  EXPECT_LT(rms_net, 0.85 * rms_mean) << "snn " << rms_net << " px, training mean " << rms_mean;
+
+  // Frames of another size than the model's are refused.
+  EXPECT_THROW(v1.step(1000, cv::Mat(64, 76, CV_8UC1, cv::Scalar(0)),
+                       cv::Mat(64, 76, CV_8UC1, cv::Scalar(0))),
+               std::invalid_argument);
+  // So is a calibration of another scale (another downscale): at start, naming both.
+  regions::Calibration other = s.cal;
+  other.J_u *= 2.0;
+  try {
+    regions::VisualCortexSnn bad(p("v1.nsm"), other);
+    ADD_FAILURE() << "a model of another scale was accepted";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("was trained on camera 1 frames of"), std::string::npos)
+        << e.what();
+  }
+  // The config path: backend snn with model: builds it; the error of a bad model names the key.
+  regions::VisualCortexServiceConfig c;
+  c.backend.backend = regions::Backend::snn;
+  c.calibration = s.cal;
+  c.model.path = p("v1.nsm");
+  c.model.where = "v1.yaml: key 'model'";
+  EXPECT_NE(regions::make_primary_visual_cortex(c), nullptr);
+  c.model.path = p("vh.h5");
+  try {
+    regions::make_primary_visual_cortex(c);
+    ADD_FAILURE() << "a data file was accepted as a model";
+  } catch (const io::ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("v1.yaml: key 'model'"), std::string::npos) << e.what();
+  }
+}
+
+TEST_F(TrainV1, DataOfAnotherModuleOrFrameSizeIsRefusedNamingWhatIsWrong) {
+  Result r = run("train v1 --preset " + p("tiny_v1.yaml") + " --data " + p("vh.h5") + " --out " +
+                 p("x.nsm"));
+  EXPECT_EQ(r.rc, 2) << r.output;
+  EXPECT_NE(r.output.find("is a 'vh' dataset; train v1 needs a 'v1' one"), std::string::npos)
+      << r.output;
+  // Downscale 64: 38 x 32 px frames, smaller than the 76 x 64 px per camera the tiny net needs.
+  r = run("train v1 --preset " + p("tiny_v1.yaml") + " --data " + p("ds64/v1.h5") + " --out " +
+          p("x.nsm"));
+  EXPECT_EQ(r.rc, 2) << r.output;
+  EXPECT_NE(r.output.find("(frames 38 x 32 px)"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("smaller than the network's 76 x 64 px input per camera"),
+            std::string::npos)
+      << r.output;
+  EXPECT_FALSE(fs::exists(p("x.nsm")));
+}
+
+TEST_F(TrainV1, AModelOfAnotherModuleIsRefused) {
+  // A cerebellum preset's network saved as a model: V1's backend refuses it naming the module.
+  snn::Network net(snn::load_description(snn::presets_dir() + "/cerebellum_compact.yaml"));
+  snn::save_model(p("cb.nsm"), net, {});
+  regions::Calibration cal;
+  try {
+    regions::VisualCortexSnn v1(p("cb.nsm"), cal);
+    ADD_FAILURE() << "a cerebellum model was accepted";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("cerebellum"), std::string::npos) << e.what();
+  }
+  // And a v1 description whose outputs are not V1's is refused by the coding check.
+  std::string text = kTinyV1;
+  text.replace(text.find("valid_b2"), 8, "valid_c2");
+  std::ofstream(p("bad.yaml")) << text;
+  const Result r = run("train v1 --preset " + p("bad.yaml") + " --data " + p("v1.h5") +
+                       " --out " + p("x.nsm"));
+  EXPECT_EQ(r.rc, 2) << r.output;
+  EXPECT_NE(r.output.find("unknown V1 output 'valid_c2'"), std::string::npos) << r.output;
+}
