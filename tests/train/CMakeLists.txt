@@ -4,7 +4,8 @@ if(TARGET neuroservo AND TARGET neuroservo_regions)
                   nlohmann_json::nlohmann_json)
   add_dependencies(test_train_cli neuroservo)
   neuroservo_test(test_train_v1 SOURCES test_train_v1.cpp
-                  DEPS neuroservo::regions neuroservo::snn ${HDF5_CXX_LIBRARIES} ${HDF5_LIBRARIES})
+                  DEPS neuroservo::regions neuroservo::snn nlohmann_json::nlohmann_json
+                       ${HDF5_CXX_LIBRARIES} ${HDF5_LIBRARIES})
   target_include_directories(test_train_v1 PRIVATE ${HDF5_INCLUDE_DIRS})
   add_dependencies(test_train_v1 neuroservo)
 endif()

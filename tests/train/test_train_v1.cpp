@@ -9,6 +9,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <unistd.h>
 #include <vector>
@@ -175,6 +176,24 @@ TEST_F(TrainV1, ATinyV1TrainedHereBeatsTheTrainingMeanAndRunsAsTheBackend) {
   }
   const double rms_net = std::sqrt(se_net / n), rms_mean = std::sqrt(se_mean / n);
   EXPECT_LT(rms_net, 0.85 * rms_mean) << "snn " << rms_net << " px, training mean " << rms_mean;
+
+  // eval perception runs it beside the teacher on the same frames and writes its JSON.
+  const Result e = run("eval perception --module v1 --model " + p("v1.nsm") + " --data " +
+                       p("v1.h5") + " --count 6 --out " + p("evp") + " --no-plot");
+  ASSERT_EQ(e.rc, 0) << e.output;
+  std::ifstream jf(p("evp/perception_v1.json"));
+  const nlohmann::json j = nlohmann::json::parse(jf);
+  EXPECT_EQ(j.at("snn").at("position_px").at("n").get<int>(), 6 * 8);
+  // On these exact-calibration frames the teacher is far better than the tiny network.
+  EXPECT_LT(j.at("teacher").at("position_px").at("rms").get<double>(),
+            j.at("snn").at("position_px").at("rms").get<double>());
+  ASSERT_TRUE(j.at("layers").is_array());
+  EXPECT_EQ(j.at("layers").back().at("name").get<std::string>(), "out");
+  EXPECT_GT(j.at("layers").back().at("firing_rate").get<double>(), 0.0);
+  const Result wrong = run("eval perception --module v1 --model " + p("v1.nsm") + " --data " +
+                           p("vh.h5") + " --out " + p("evx"));
+  EXPECT_EQ(wrong.rc, 2) << wrong.output;
+  EXPECT_NE(wrong.output.find("is a 'vh' dataset"), std::string::npos) << wrong.output;
 
   // Frames of another size than the model's are refused.
   EXPECT_THROW(v1.step(1000, cv::Mat(64, 76, CV_8UC1, cv::Scalar(0)),

@@ -22,6 +22,7 @@
 
 #include "command.hpp"
 #include "eval_control.hpp"
+#include "eval_perception.hpp"
 #include "neuroservo/control/gains.hpp"
 #include "neuroservo/evaluation/closed_loop.hpp"
 #include "neuroservo/evaluation/config.hpp"
@@ -426,8 +427,12 @@ static neuroservo::cli::Registration reg{
       auto control_opt = std::make_shared<neuroservo::cli::EvalControlOptions>();
       CLI::App* control = nullptr;
       neuroservo::cli::add_eval_control(app, control_opt, &control);
-      return [opt, av, control_opt, control] {
+      auto perception_opt = std::make_shared<neuroservo::cli::EvalPerceptionOptions>();
+      CLI::App* perception = nullptr;
+      neuroservo::cli::add_eval_perception(app, perception_opt, &perception);
+      return [opt, av, control_opt, control, perception_opt, perception] {
         if (control->parsed()) return neuroservo::cli::run_eval_control(*control_opt);
+        if (perception->parsed()) return neuroservo::cli::run_eval_perception(*perception_opt);
         if (!av->parsed()) return 2;
         return run_avoidance(*opt);
       };

@@ -4,7 +4,7 @@
 /// same struct for its service and for every in-process loop), the backend the config chose.
 /// `teacher` is the classical pipeline (SPEC §3). `snn` is the region's trained spiking network;
 /// until a region has one, choosing it throws io::ConfigError naming the file and the key, e.g.
-/// "deploy/config/teacher/v1.yaml: key 'backend': snn: v1 has no spiking-network backend yet
+/// "deploy/config/teacher/vh.yaml: key 'backend': snn: vh has no spiking-network backend yet
 /// (use backend: teacher)".
 #include <memory>
 

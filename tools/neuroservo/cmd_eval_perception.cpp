@@ -1,0 +1,43 @@
+/// @file cmd_eval_perception.cpp
+/// `neuroservo eval perception --module M --model MODEL --data TEST.h5 --out DIR`: a perception
+/// region's spiking network on a test set against the truth, beside the classical teacher on
+/// the same samples. The dispatcher; each module's evaluation is its own file.
+#include "eval_perception.hpp"
+
+#include <iostream>
+
+namespace neuroservo::cli {
+
+void add_eval_perception(CLI::App& eval, std::shared_ptr<EvalPerceptionOptions> o, CLI::App** sub) {
+  CLI::App* c = eval.add_subcommand(
+      "perception",
+      "A perception region's spiking network on a test set against the truth, beside the "
+      "classical teacher on the same samples. v1 (Fig. 7 / Table II, Fig. 10): error of every "
+      "feature (u, v per object and camera in px of the frames and of the full resolution, "
+      "alpha in rad, radii) with its Gaussian fit, separated vs overlapping views, validity "
+      "precision and recall, firing rate and synaptic operations per layer, batch-1 inference "
+      "time; writes DIR/perception_v1.json, v1_errors.csv and fig7_v1.png, fig10_v1.png");
+  c->add_option("--module", o->module, "Region")->required()->check(CLI::IsMember({"v1"}));
+  c->add_option("--model", o->model, "Model file (neuroservo train MODULE)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  c->add_option("--data", o->data,
+                "Test set (neuroservo dataset --module MODULE with a seed never used for training)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  c->add_option("--out", o->out, "Output directory")->required();
+  c->add_option("--count", o->count, "Samples of --data used (0: all)")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 100000000));
+  c->add_flag("!--no-teacher", o->teacher, "Do not run the classical teacher beside it");
+  c->add_flag("!--no-plot", o->plot, "Do not draw the figures");
+  *sub = c;
+}
+
+int run_eval_perception(const EvalPerceptionOptions& o) {
+  if (o.module == "v1") return run_eval_perception_v1(o);
+  std::cerr << "eval perception: no module '" << o.module << "'\n";
+  return 2;
+}
+
+}  // namespace neuroservo::cli
