@@ -221,6 +221,8 @@ int run_avoidance(const Options& o) {
                  {"gains", o.files.gains},
                  {"gateway", o.files.gateway},
                  {"v1", o.files.v1},
+                 {"v1_backend", regions::to_string(lc.backends.v1.backend)},
+                 {"v1_model", lc.backends.v1_model.path},
                  {"vh", o.files.vh},
                  {"pfc_plan", o.files.pfc_plan},
                  {"pfc_predict", o.files.pfc_predict},
