@@ -21,23 +21,26 @@ with open(os.path.join(d, "v1_errors.csv")) as f:
         kind = "position" if k < 8 else "angle"
         err.setdefault((r["backend"], kind), []).append(e * ds if kind == "position" else e)
 
-fig, ax = plt.subplots(1, 2, figsize=(11, 4))
-for a, kind, unit in ((ax[0], "position", "full-resolution px"), (ax[1], "angle", "rad")):
-    for backend, colour in (("snn", "tab:blue"), ("teacher", "tab:orange")):
+# One row a backend, each on its own scale: the teacher's errors on exact frames are far narrower.
+backends = [b for b in ("snn", "teacher") if (b, "position") in err]
+fig, ax = plt.subplots(len(backends), 2, figsize=(11, 3.6 * len(backends)), squeeze=False)
+for row, backend in enumerate(backends):
+    colour = "tab:blue" if backend == "snn" else "tab:orange"
+    for a, kind, unit in ((ax[row][0], "position", "full-resolution px"), (ax[row][1], "angle", "rad")):
         e = err.get((backend, kind))
         if not e:
             continue
         m = sum(e) / len(e)
         s = math.sqrt(max(sum((v - m) ** 2 for v in e) / len(e), 1e-30))
         lim = 4 * s
-        a.hist([v for v in e if abs(v - m) <= lim], bins=80, density=True, alpha=0.45,
-               color=colour, label=f"{backend}: mean {m:.3g}, std {s:.3g}")
+        a.hist([v for v in e if abs(v - m) <= lim], bins=80, density=True, alpha=0.5,
+               color=colour, label=f"{backend}: {len(e)} errors")
         xs = [m - lim + 2 * lim * i / 200 for i in range(201)]
         a.plot(xs, [math.exp(-0.5 * ((x - m) / s) ** 2) / (s * math.sqrt(2 * math.pi)) for x in xs],
-               color=colour)
-    a.set_xlabel(f"{kind} error [{unit}]")
-    a.set_ylabel("density")
-    a.legend(fontsize=8)
+               color="k", lw=1, label=f"Gaussian fit: mean {m:.3g}, std {s:.3g}")
+        a.set_xlabel(f"{kind} error [{unit}]")
+        a.set_ylabel("density")
+        a.legend(fontsize=8)
 fig.suptitle(f"V1 on {j['data']['samples']} test frames (seed {j['data']['seed']:.0f}), "
              f"{j['preset']} T = {j['T']}")
 fig.tight_layout()
