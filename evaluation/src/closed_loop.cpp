@@ -90,6 +90,7 @@ void InProcessLoop::make_regions() {
   }
   summariser_ = regions::make_prediction_summariser({b.summary, cfg_.summary});
   regions::PlanningServiceConfig pc{b.planner, cfg_.calibration, cfg_.planner};
+  pc.model = b.planner_model;
   pc.params.gains = cfg_.gains;
   planner_ = regions::make_planning(pc, cfg_.task);
   cerebellum_ =

@@ -90,6 +90,10 @@ DeploymentConfig load_deployment(const LoopFiles& files) {
   region(files.v1, regions::load_visual_cortex_config, lc.v1, lc.backends.v1);
   region(files.vh, regions::load_high_visual_cortex_config, lc.vh, lc.backends.vh);
   region(files.pfc_plan, regions::load_planning_config, lc.planner, lc.backends.planner);
+  {
+    io::ConfigReader plan_reader = reader_of(files.pfc_plan);
+    lc.backends.planner_model = regions::load_planning_config(plan_reader).model;
+  }
   io::ConfigReader predict_reader = reader_of(files.pfc_predict);
   const regions::PredictionMemberConfig pmc = regions::load_prediction_member_config(predict_reader);
   lc.predictor = pmc.params;

@@ -8,3 +8,7 @@ endif()
 neuroservo_test(test_backends SOURCES test_backends.cpp DEPS neuroservo::regions)
 neuroservo_test(test_cerebellum_snn SOURCES test_cerebellum_snn.cpp DEPS neuroservo::regions neuroservo::snn)
 neuroservo_test(test_prediction_snn SOURCES test_prediction_snn.cpp DEPS neuroservo::regions neuroservo::snn)
+if(TARGET neuroservo_evaluation)
+  neuroservo_test(test_planning_snn SOURCES test_planning_snn.cpp
+    DEPS neuroservo::regions neuroservo::snn neuroservo::sim neuroservo::evaluation)
+endif()

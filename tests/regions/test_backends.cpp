@@ -30,14 +30,11 @@ std::string config_error(const std::function<void()>& f) {
 }  // namespace
 
 TEST(Backends, SnnIsRefusedNamingTheFileAndTheKeyUntilItExists) {
+  // pfc_plan has its snn backend (planning_snn.hpp): without a model the file is refused.
   auto r = yaml("backend: snn\n", "deploy/x/pfc_plan.yaml");
-  const regions::PlanningServiceConfig c = regions::load_planning_config(r);
-  EXPECT_EQ(c.backend.backend, regions::Backend::snn);
-  const std::string m = config_error([&] { regions::make_planning(c); });
-  EXPECT_NE(m.find("deploy/x/pfc_plan.yaml: key 'backend': snn: pfc_plan has no "
-                   "spiking-network backend yet (use backend: teacher)"),
-            std::string::npos)
-      << m;
+  const std::string m = config_error([&] { regions::load_planning_config(r); });
+  EXPECT_NE(m.find("deploy/x/pfc_plan.yaml"), std::string::npos) << m;
+  EXPECT_NE(m.find("'model' is required with backend: snn"), std::string::npos) << m;
   auto s = yaml("backend: snn\n", "summary.yaml");
   const auto sc = regions::load_prediction_summary_config(s);
   EXPECT_NE(config_error([&] { regions::make_prediction_summariser(sc); }).find("summary.yaml: key 'backend'"),

@@ -1061,6 +1061,10 @@ void gen_plan(Context& c, const fs::path& path) {
              "x_t, x_{t−1}, x_d and the prediction summary, along episodes driven as in `driver`");
   H5Out::attr(f.file(), "gains_yaml", c.gains_yaml);
   H5Out::attr(f.file(), "dt_s", {c.gains->dt}, {1});
+  // The task the labels were made for: pfc_plan's networks learn eq. 17's gate at s_T and
+  // eq. 19's bound τ_max, so `neuroservo train pfc_plan` records them in the model.
+  H5Out::attr(f.file(), "s_T_um", {c.task.s_T}, {1});
+  H5Out::attr(f.file(), "tau_max", {c.task.tau_max}, {1});
   const hsize_t N = static_cast<hsize_t>(n);
   cols.write(f, N);
   f.write("tau_p1", p1, {N, 10}, "µm/s, rad/s", "attraction τ_p1 (eq. 16), SPEC τ order");

@@ -5,8 +5,12 @@
 /// the SNN and the teacher each drive the pair on the axis model; the teacher also runs in shadow
 /// on the SNN's path for the decoded torque error. Writes DIR/control_cerebellum.json,
 /// DIR/cerebellum_paths.csv and, with python3-matplotlib, DIR/fig8.png (tools/plot/fig8.py).
+/// pfc_plan (the paper's Table III and Fig. 10): each subnetwork on a plan.h5 test set, on the
+/// teacher's inputs, against the teacher's (bounded) torque, the whole SNN planner against the
+/// teacher's τ_p, and the firing rate of every layer.
 #include "eval_control.hpp"
 #include "h5_read.hpp"
+#include "plan_data.hpp"
 
 #include <chrono>
 #include <cstdlib>
@@ -20,6 +24,8 @@
 #include <neuroservo/io/home.hpp>
 #include <neuroservo/regions/cerebellum.hpp>
 #include <neuroservo/regions/cerebellum_snn.hpp>
+#include <neuroservo/control/drive.hpp>
+#include <neuroservo/regions/planning_snn.hpp>
 #include <neuroservo/regions/prediction.hpp>
 #include <neuroservo/regions/prediction_snn.hpp>
 #include <neuroservo/snn/model_file.hpp>
@@ -405,6 +411,210 @@ int run_pfc_predict(const EvalControlOptions& o) {
   return 0;
 }
 
+/// Torque error of one predictor against a reference, over rows.
+struct TorqueErrors {
+  long n = 0;
+  double se = 0, se_trans = 0, se_zero = 0, cos_sum = 0;
+  long cos_n = 0;
+  void add(const Eigen::VectorXd& got, const Eigen::VectorXd& want) {
+    const Eigen::VectorXd e = got - want;
+    ++n;
+    se += e.squaredNorm();
+    se_trans += e.head(std::min<long>(6, e.size())).squaredNorm();
+    se_zero += want.squaredNorm();
+    if (want.norm() > 1e-9 && got.norm() > 1e-9) {
+      cos_sum += got.dot(want) / (got.norm() * want.norm());
+      ++cos_n;
+    }
+  }
+  json to_json() const {
+    const double d = n ? double(n) : 1.0;
+    return {{"states", n},
+            {"error_rms", std::sqrt(se / d)},
+            {"translation_error_rms", std::sqrt(se_trans / d)},
+            {"zero_output_error_rms", std::sqrt(se_zero / d)},
+            {"mean_cosine", cos_n ? cos_sum / double(cos_n) : 0.0}};
+  }
+};
+
+/// Per-layer statistics summed over windows.
+struct LayerAcc {
+  std::vector<snn::LayerStats> acc;
+  long windows = 0;
+  void add(const std::vector<snn::LayerStats>& st) {
+    if (acc.empty()) acc = st;
+    else
+      for (std::size_t l = 0; l < acc.size(); ++l) {
+        acc[l].spikes += st[l].spikes;
+        acc[l].firing_rate += st[l].firing_rate;
+        acc[l].synops += st[l].synops;
+        acc[l].cost_model += st[l].cost_model;
+      }
+    ++windows;
+  }
+  json to_json() const {
+    json layers = json::array();
+    const double n = windows ? double(windows) : 1.0;
+    for (const auto& l : acc)
+      layers.push_back({{"layer", l.name}, {"neurons", l.neurons},
+                        {"firing_rate", l.firing_rate / n},
+                        {"synops_per_window", double(l.synops) / n},
+                        {"cost_model_per_window", l.cost_model / n}});
+    return layers;
+  }
+};
+
+int run_pfc_plan(const EvalControlOptions& o) {
+  using regions::PfcPlanCoding;
+  using Sub = PfcPlanCoding::Subnet;
+  if (o.data.empty()) throw std::runtime_error("--module pfc_plan needs --data (a plan.h5 test set)");
+  if (o.models.size() != 3)
+    throw std::runtime_error("--module pfc_plan takes three --model files (attraction, intrusion, "
+                             "saturation; any order)");
+  const h5::In f(o.data);
+  if (f.attr_string("module") != "plan")
+    throw std::runtime_error("--data '" + o.data + "' is a '" + f.attr_string("module") +
+                             "' dataset, not plan (neuroservo dataset --module plan)");
+  std::array<std::string, 3> paths;
+  for (const std::string& m : o.models) {
+    const snn::Model mm = snn::load_model(m, "pfc_plan");
+    const Sub s = PfcPlanCoding::check(mm.network.description(), "--model '" + m + "'");
+    if (!paths[int(s)].empty())
+      throw std::runtime_error("--model '" + m + "' and '" + paths[int(s)] + "' are both the " +
+                               PfcPlanCoding::name(s) + " subnetwork");
+    paths[int(s)] = m;
+  }
+  const fs::path out(o.out);
+  fs::create_directories(out);
+  regions::PlanningTeacher eq16 = plan_data::eq16_teacher(f);
+  regions::PlanningTeacher::Params pp;  // the rules as the data's teacher ran them
+  pp.gains = eq16.params().gains;
+  regions::PlanningSnn snn(plan_data::calibration(f), pp, paths);
+  const double s_T = f.attr_double("s_T_um"), tau_max = f.attr_double("tau_max");
+  snn.set_task({s_T, tau_max});
+  const h5::Array x = f.read("x", 12), xp = f.read("x_prev", 12), xd = f.read("x_d", 12),
+                  mean = f.read("pred_mean"), sigma = f.read("pred_sigma"),
+                  members = f.read("pred_members", 1), p1 = f.read("tau_p1", 10),
+                  p2 = f.read("tau_p2", 10), p = f.read("tau_p", 10);
+  const std::size_t n = o.count > 0 ? std::min<std::size_t>(std::size_t(o.count), x.rows()) : x.rows();
+  TorqueErrors att, intr_all, intr_in, sat, chain;
+  long gate_wrong_on = 0, gate_wrong_off = 0, intruding = 0, with_summary = 0;
+  std::array<LayerAcc, 3> layers;
+  std::array<double, 3> run_s{};
+  double step_s = 0;
+  auto timed = [](auto&& fn, double& acc) {
+    const auto t0 = std::chrono::steady_clock::now();
+    auto r = fn();
+    acc += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return r;
+  };
+  for (std::size_t i = 0; i < n; ++i) {
+    const task::StateX xt = plan_data::state_row(x, i), xpt = plan_data::state_row(xp, i),
+                       xdt = plan_data::state_row(xd, i);
+    const regions::SummaryOut su = plan_data::summary_row(mean, sigma, members, i);
+    // Attraction: eq. 16 bounded to τ_max.
+    const Eigen::VectorXd want1 = PfcPlanCoding::bounded(plan_data::eq16(eq16, xt, xpt, xdt), tau_max);
+    att.add(timed([&] { return snn.attraction(xt, xpt, xdt); }, run_s[0]), want1);
+    layers[0].add(snn.subnet(Sub::attraction).last_stats());
+    // Intrusion: the drive of eq. 17, bounded.
+    const Eigen::VectorXd tp2 = plan_data::row10(p2, i);
+    const Eigen::Vector3d want_t = PfcPlanCoding::bounded_tilde(tp2.segment<3>(3), tau_max);
+    if (su.members > 0) {
+      ++with_summary;
+      const Eigen::Vector3d got_t = timed([&] { return snn.intrusion(su); }, run_s[1]);
+      layers[1].add(snn.subnet(Sub::intrusion).last_stats());
+      const Eigen::VectorXd got = control::repulsion_drive(got_t),
+                            want = control::repulsion_drive(want_t);
+      intr_all.add(got, want);
+      double r_min = 1e300;
+      for (const auto& m : su.mean) r_min = std::min(r_min, m.norm());
+      if (r_min <= s_T) {
+        ++intruding;
+        intr_in.add(got, want);
+      }
+      const bool on = !got_t.isZero(), want_on = !want_t.isZero();
+      gate_wrong_on += on && !want_on;
+      gate_wrong_off += !on && want_on;
+    }
+    // Saturation: eq. 19 (priority) of the teacher's bounded parts.
+    const Eigen::VectorXd want_p = plan_data::row10(p, i);
+    sat.add(timed([&] {
+              return PfcPlanCoding::bounded(
+                  snn.saturation(PfcPlanCoding::bounded(plan_data::row10(p1, i), tau_max), want_t),
+                  tau_max);
+            }, run_s[2]),
+            want_p);
+    layers[2].add(snn.subnet(Sub::saturation).last_stats());
+    // The whole SNN planner (networks + rules) on the same state.
+    snn.reset();
+    snn.step(0, xpt, xdt, su);
+    chain.add(timed([&] { return snn.step(1, xt, xdt, su).tau_p; }, step_s), want_p);
+  }
+  json j;
+  j["module"] = "pfc_plan";
+  j["data"] = {{"file", o.data}, {"seed", f.attr_double("seed")}, {"states", n},
+               {"generator", f.attr_string("generator")}, {"s_T_um", s_T}, {"tau_max", tau_max}};
+  json models = json::object();
+  for (int s = 0; s < 3; ++s) {
+    auto& sn = snn.subnet(Sub(s));
+    models[PfcPlanCoding::name(Sub(s))] = {{"model", paths[s]}, {"preset", sn.provenance().preset},
+                                            {"T", sn.steps()}, {"metrics", sn.provenance().metrics}};
+  }
+  j["models"] = models;
+  j["error_definition"] =
+      "rms of |tau_snn - tau_teacher| over the states (um/s; rotations rad/s in the same norm); "
+      "attraction against eq. 16's tau_p1 bounded to tau_max, intrusion against eq. 17's drive "
+      "tau_p2 bounded to tau_max (states with a summary; 'intruding': min r_bar <= s_T), "
+      "saturation against the data's tau_p on the teacher's bounded parts, planner: the SNN "
+      "planner's tau_p (networks + rules) against the data's tau_p; zero_output: the error of "
+      "answering 0; mean_cosine over states where both are non-zero";
+  j["table"] = {{"attraction", att.to_json()},
+                {"intrusion", intr_all.to_json()},
+                {"intrusion_intruding", intr_in.to_json()},
+                {"saturation", sat.to_json()},
+                {"planner", chain.to_json()}};
+  j["intrusion_gate"] = {{"states_with_summary", with_summary}, {"intruding", intruding},
+                         {"snn_on_teacher_off", gate_wrong_on},
+                         {"snn_off_teacher_on", gate_wrong_off}};
+  json fig10 = json::object();
+  for (int s = 0; s < 3; ++s) fig10[PfcPlanCoding::name(Sub(s))] = layers[s].to_json();
+  j["layers"] = fig10;
+  j["snn_ms_1_core"] = {{"attraction", n ? 1e3 * run_s[0] / double(n) : 0.0},
+                        {"intrusion", with_summary ? 1e3 * run_s[1] / double(with_summary) : 0.0},
+                        {"saturation", n ? 1e3 * run_s[2] / double(n) : 0.0},
+                        {"planner_step", n ? 1e3 * step_s / double(n) : 0.0}};
+  {
+    std::ofstream fo(out / "control_pfc_plan.json");
+    fo << j.dump(1) << "\n";
+  }
+  std::printf("pfc_plan, %zu test states (%s, seed %.0f), torque error against the teacher "
+              "(um/s; rms, zero output's rms, mean cosine):\n",
+              n, o.data.c_str(), f.attr_double("seed"));
+  for (const auto& [name, v] : j["table"].items())
+    std::printf("  %-20s states %6ld  rms %8.1f  (translation %8.1f)  zero %8.1f  cos %.3f\n",
+                name.c_str(), v["states"].get<long>(), v["error_rms"].get<double>(),
+                v["translation_error_rms"].get<double>(), v["zero_output_error_rms"].get<double>(),
+                v["mean_cosine"].get<double>());
+  std::printf("  intrusion gate: %ld states with a summary, %ld intruding; snn on where the teacher "
+              "is 0: %ld, snn 0 where the teacher acts: %ld\n",
+              with_summary, intruding, gate_wrong_on, gate_wrong_off);
+  for (const auto& [name, v] : fig10.items()) {
+    std::printf("  layers %-11s", name.c_str());
+    for (const auto& l : v)
+      std::printf("  %s %.1f %%", l["layer"].get<std::string>().c_str(),
+                  100 * l["firing_rate"].get<double>());
+    std::printf("\n");
+  }
+  std::printf("  batch-1 ms (1 core): attraction %.3f, intrusion %.3f, saturation %.3f, planner "
+              "step %.3f\n",
+              j["snn_ms_1_core"]["attraction"].get<double>(),
+              j["snn_ms_1_core"]["intrusion"].get<double>(),
+              j["snn_ms_1_core"]["saturation"].get<double>(),
+              j["snn_ms_1_core"]["planner_step"].get<double>());
+  std::cout << "  wrote " << (out / "control_pfc_plan.json").string() << "\n";
+  return 0;
+}
+
 }  // namespace
 
 void add_eval_control(CLI::App& eval, std::shared_ptr<EvalControlOptions> o,
@@ -416,19 +626,24 @@ void add_eval_control(CLI::App& eval, std::shared_ptr<EvalControlOptions> o,
       "depth, decoded torque error; writes DIR/control_cerebellum.json, cerebellum_paths.csv, "
       "fig8.png. pfc_predict: the members given (and their mean) on a test set, beside the "
       "teacher members and holding the last value (Fig. 9): error per horizon step; writes "
-      "DIR/control_pfc_predict.json, fig9.png");
+      "DIR/control_pfc_predict.json, fig9.png. pfc_plan: the three subnetworks (--model x3: "
+      "attraction, intrusion, saturation) on a plan.h5 test set, each on the teacher's inputs "
+      "against the teacher's bounded torque, and the whole SNN planner against the teacher's "
+      "tau_p (Table III), with every layer's firing rate (Fig. 10); writes "
+      "DIR/control_pfc_plan.json");
   c->add_option("--module", o->module, "Region")
       ->required()
-      ->check(CLI::IsMember({"cerebellum", "pfc_predict"}));
+      ->check(CLI::IsMember({"cerebellum", "pfc_predict", "pfc_plan"}));
   c->add_option("--model", o->models,
-                "Model file (neuroservo train MODULE); pfc_predict: one a member, repeatable")
+                "Model file (neuroservo train MODULE); pfc_predict: one a member, repeatable; "
+                "pfc_plan: the three subnetworks' files")
       ->required()
       ->check(CLI::ExistingFile);
   c->add_option("--data", o->data,
-                "pfc_predict: test set (neuroservo dataset --module pfc_predict with a seed "
-                "never used for training)")
+                "pfc_predict, pfc_plan: test set (neuroservo dataset --module pfc_predict or "
+                "plan with a seed never used for training)")
       ->check(CLI::ExistingFile);
-  c->add_option("--count", o->count, "pfc_predict: sequences of --data used (0: all)")
+  c->add_option("--count", o->count, "pfc_predict, pfc_plan: sequences (states) of --data used (0: all)")
       ->capture_default_str()
       ->check(CLI::Range(0, 100000000));
   c->add_option("--out", o->out, "Output directory")->required();
@@ -457,6 +672,7 @@ int run_eval_control(const EvalControlOptions& o) {
       return run_cerebellum(opt);
     }
     if (o.module == "pfc_predict") return run_pfc_predict(opt);
+    if (o.module == "pfc_plan") return run_pfc_plan(opt);
     std::cerr << "eval control: no module '" << o.module << "'\n";
     return 2;
   } catch (const std::exception& e) {

@@ -4,7 +4,8 @@
 /// split of whole episodes, a checkpoint after every epoch, --resume, determinism for a seed
 /// whatever --jobs) and the model file's provenance; a module adapter says how dataset columns
 /// become the network's input values and targets, and how decoded outputs become errors in
-/// physical units. Modules with an adapter today: cerebellum, pfc_predict.
+/// physical units. Modules with an adapter today: cerebellum, pfc_predict, pfc_plan (one
+/// subnetwork a run, --subnet).
 #include <CLI/CLI.hpp>
 
 #include <algorithm>
@@ -20,7 +21,9 @@
 
 #include "command.hpp"
 #include "h5_read.hpp"
+#include "plan_data.hpp"
 #include <neuroservo/regions/cerebellum_snn.hpp>
+#include <neuroservo/regions/planning_snn.hpp>
 #include <neuroservo/regions/prediction_snn.hpp>
 #include <neuroservo/snn/description.hpp>
 #include <neuroservo/snn/fit.hpp>
@@ -30,6 +33,7 @@ namespace {
 
 namespace fs = std::filesystem;
 using namespace neuroservo;
+namespace plan_data = neuroservo::cli::plan_data;
 using nlohmann::json;
 
 /// A data set in the network's coding, with the episode of every sample (for the split).
@@ -137,6 +141,94 @@ std::map<std::string, double> pfc_predict_errors(const snn::NetworkDesc& desc,
   return e;
 }
 
+// ---- pfc_plan (one subnetwork a run) -------------------------------------------------------
+
+using regions::PfcPlanCoding;
+
+using plan_data::row10;
+using plan_data::state_row;
+using plan_data::summary_row;
+
+/// The intrusion subnetwork trains on the states whose summary comes within this of s_T: the
+/// gate silences the block beyond s_T, so the others teach it nothing.
+constexpr double kIntrusionBand = 100.0;
+
+ModuleData load_pfc_plan(const cli::h5::In& f, const snn::NetworkDesc& desc) {
+  const PfcPlanCoding::Subnet sub = PfcPlanCoding::check(desc, "the description");
+  const double s_T = f.attr_double("s_T_um"), tau_max = f.attr_double("tau_max");
+  const cli::h5::Array ep = f.read("episode", 1);
+  ModuleData d;
+  d.facts = {{"subnet", PfcPlanCoding::name(sub)}, {"s_T_um", s_T}, {"tau_max", tau_max},
+             {"saturation", "priority"}};
+  const std::size_t n = ep.rows();
+  if (sub == PfcPlanCoding::Subnet::attraction) {
+    // Eq. 16 alone: PlanningTeacher with its rules off, on the set's rig and gains.
+    const cli::h5::Array x = f.read("x", 12), xp = f.read("x_prev", 12), xd = f.read("x_d", 12);
+    regions::PlanningTeacher teacher = plan_data::eq16_teacher(f);
+    for (std::size_t i = 0; i < n; ++i) {
+      const task::StateX xt = state_row(x, i), xpt = state_row(xp, i), xdt = state_row(xd, i);
+      const Eigen::VectorXd t1 = plan_data::eq16(teacher, xt, xpt, xdt);
+      d.inputs.push_back(PfcPlanCoding::attraction_inputs(desc, xt, xpt, xdt));
+      d.targets.push_back(PfcPlanCoding::targets(PfcPlanCoding::bounded(t1, tau_max)));
+      d.episode.push_back(long(ep.at(i)));
+    }
+    d.facts["labels_from"] = "PlanningTeacher eq. 16 (rules off), exact calibration of rig_config";
+    return d;
+  }
+  const cli::h5::Array p1 = f.read("tau_p1", 10), p2 = f.read("tau_p2", 10);
+  if (sub == PfcPlanCoding::Subnet::intrusion) {
+    const cli::h5::Array mean = f.read("pred_mean"), sigma = f.read("pred_sigma"),
+                         members = f.read("pred_members", 1);
+    long kept = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      const regions::SummaryOut s = summary_row(mean, sigma, members, i);
+      if (s.members < 1) continue;
+      double r_min = std::numeric_limits<double>::infinity();
+      for (const auto& m : s.mean) r_min = std::min(r_min, m.norm());
+      if (r_min > s_T + kIntrusionBand) continue;
+      const Eigen::Vector3d tilde(p2.at(i, 3), p2.at(i, 4), p2.at(i, 5));
+      d.inputs.push_back(PfcPlanCoding::intrusion_inputs(desc, s, s_T));
+      d.targets.push_back(PfcPlanCoding::targets(PfcPlanCoding::bounded_tilde(tilde, tau_max)));
+      d.episode.push_back(long(ep.at(i)));
+      ++kept;
+    }
+    d.facts["kept"] = "states with min r_bar <= s_T + " + std::to_string(int(kIntrusionBand)) +
+                      " um: " + std::to_string(kept) + " of " + std::to_string(n);
+    return d;
+  }
+  const cli::h5::Array p = f.read("tau_p", 10);
+  for (std::size_t i = 0; i < n; ++i) {
+    const Eigen::Vector3d tilde(p2.at(i, 3), p2.at(i, 4), p2.at(i, 5));
+    d.inputs.push_back(PfcPlanCoding::saturation_inputs(
+        desc, PfcPlanCoding::bounded(row10(p1, i), tau_max),
+        PfcPlanCoding::bounded_tilde(tilde, tau_max)));
+    d.targets.push_back(PfcPlanCoding::targets(row10(p, i)));
+    d.episode.push_back(long(ep.at(i)));
+  }
+  return d;
+}
+
+std::map<std::string, double> pfc_plan_errors(const snn::NetworkDesc& desc,
+                                              const std::vector<double>& decoded,
+                                              const std::vector<double>& targets) {
+  const Eigen::VectorXd a = PfcPlanCoding::decode(decoded), b = PfcPlanCoding::decode(targets);
+  std::map<std::string, double> e;
+  const std::string out0 = desc.output_coding.at(0).name;
+  if (a.size() == 3) {  // intrusion: τ̃ → the drive [−τ̃; τ̃; 0]
+    const char* ax = "xyz";
+    for (int i = 0; i < 3; ++i) e[std::string("tau_p2_") + ax[i]] = a[i] - b[i];
+    e["tau_p2_norm"] = std::sqrt(2.0) * (a - b).norm();
+    return e;
+  }
+  const std::string l = out0.rfind("tau_p1_", 0) == 0 ? "tau_p1" : "tau_p";
+  const Eigen::VectorXd d = a - b;
+  for (int i = 0; i < 10; ++i) e[l + "_" + std::to_string(i)] = d[i];
+  e[l + "_norm"] = d.norm();
+  e[l + "_trans_norm"] = d.head<6>().norm();
+  e[l + "_rot_norm"] = d.tail<4>().norm();
+  return e;
+}
+
 const std::vector<Adapter>& adapters() {
   static const std::vector<Adapter> a = {
       {"cerebellum", "cerebellum",
@@ -150,7 +242,20 @@ const std::vector<Adapter>& adapters() {
        "teacher member); inputs (those the preset codes): the changes s_t - s_{t-k} (k = 1..4) "
        "and s_t; from pfc_predict.h5 (history, next); --member i picks the member's LSM seed and "
        "structure",
-       &load_pfc_predict, &pfc_predict_errors, "um", {"p1_norm", "p1_x", "p3_norm"}}};
+       &load_pfc_predict, &pfc_predict_errors, "um", {"p1_norm", "p1_x", "p3_norm"}},
+      {"pfc_plan", "plan",
+       "one subnetwork a run (--subnet, a model each), from plan.h5 (s_T_um, tau_max, gains_yaml, "
+       "rig_config). attraction: inputs x_d - x_t, x_{t-1} - x_t, x_t (x, x_d, x_prev), target "
+       "eq. 16's tau_p1 of PlanningTeacher with its rules off (all views seen, no retreat, full "
+       "boundary attraction), recomputed on the data's exact calibration and gains, bounded to "
+       "tau_max. intrusion: inputs the summary (pred_mean, pred_sigma: r_bar, d_bar, sigma per "
+       "step, min r_bar) + s_T, target tau~ of the data's tau_p2 (eq. 17) bounded to |tau_p2| <= "
+       "tau_max; only states with min r_bar <= s_T + 100 um (the gate silences the rest). "
+       "saturation: inputs the data's tau_p1 (after the teacher's rules) bounded to tau_max and "
+       "tau~ of its bounded tau_p2, target the data's tau_p (eq. 19, priority). Errors in um/s "
+       "(rotations rad/s)",
+       &load_pfc_plan, &pfc_plan_errors, "um/s, rad/s",
+       {"tau_p1_norm", "tau_p1_trans_norm", "tau_p2_norm", "tau_p_norm", "tau_p_trans_norm"}}};
   return a;
 }
 
@@ -162,6 +267,7 @@ struct Options {
   std::string data, out;
   int epochs = 40, batch = 32, jobs = 0, patience = 5;
   int member = -1;  ///< pfc_predict: the ensemble member (-1: not given, member 0)
+  std::string subnet;  ///< pfc_plan: attraction | intrusion | saturation
   double lr = 1e-3, val_split = 0.1;
   std::uint64_t seed = 1;
   bool resume = false;
@@ -225,14 +331,27 @@ int run(const Options& o, const std::string& command_line) {
   for (const Adapter& a : adapters())
     if (a.module == o.module) ad = &a;
   if (!ad) throw std::runtime_error("train: no module '" + o.module + "'");
+  if (!o.subnet.empty() && o.module != "pfc_plan")
+    throw std::runtime_error("--subnet is for pfc_plan (its subnetworks), not " + o.module);
+  if (o.module == "pfc_plan" && o.subnet.empty())
+    throw std::runtime_error("train pfc_plan needs --subnet attraction|intrusion|saturation "
+                             "(one model a subnetwork)");
+  const std::string preset_stem =
+      o.module == "pfc_plan" ? o.module + "_" + o.subnet : o.module;  // pfc_plan_<subnet>_<preset>
   const std::string desc_path = (o.preset == "compact" || o.preset == "paper")
-                                    ? snn::presets_dir() + "/" + o.module + "_" + o.preset + ".yaml"
+                                    ? snn::presets_dir() + "/" + preset_stem + "_" + o.preset + ".yaml"
                                     : o.preset;
   snn::NetworkDesc desc = snn::load_description(desc_path);
   if (desc.module != o.module)
     throw std::runtime_error("--preset '" + desc_path + "' describes module '" + desc.module +
                              "', not '" + o.module + "'");
   if (o.module == "cerebellum") regions::CerebellumCoding::check(desc, desc_path);
+  if (o.module == "pfc_plan") {
+    const auto s = PfcPlanCoding::check(desc, desc_path);
+    if (s != PfcPlanCoding::parse(o.subnet))
+      throw std::runtime_error("--preset '" + desc_path + "' is the " + PfcPlanCoding::name(s) +
+                               " subnetwork, not --subnet " + o.subnet);
+  }
   if (o.member >= 0 && o.module != "pfc_predict")
     throw std::runtime_error("--member is for pfc_predict (an ensemble member), not " + o.module);
   json member_facts;
@@ -386,6 +505,11 @@ const neuroservo::cli::Registration reg{
       app.add_option("--member", o->member,
                      "pfc_predict: the ensemble member i (its LSM seed and structure; default 0)")
           ->check(CLI::Range(0, 1000));
+      app.add_option("--subnet", o->subnet,
+                     "pfc_plan: the subnetwork to train, one model each (attraction: eq. 16, "
+                     "intrusion: eq. 17 with its gate, saturation: eq. 19); --preset compact "
+                     "reads presets/pfc_plan_<subnet>_compact.yaml")
+          ->check(CLI::IsMember({"attraction", "intrusion", "saturation"}));
       app.add_option("--recipe", o->recipe,
                      "The command that rebuilds this model, recorded in its provenance "
                      "(scripts/train-models passes itself)");

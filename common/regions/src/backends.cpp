@@ -1,6 +1,7 @@
 #include "neuroservo/regions/backends.hpp"
 
 #include "neuroservo/regions/cerebellum_snn.hpp"
+#include "neuroservo/regions/planning_snn.hpp"
 #include "neuroservo/regions/prediction_snn.hpp"
 
 #include <neuroservo/io/config.hpp>
@@ -55,7 +56,16 @@ std::unique_ptr<PredictionSummariser> make_prediction_summariser(const Predictio
 
 std::unique_ptr<Planning> make_planning(const PlanningServiceConfig& c,
                                         const task::TaskParams& task) {
-  require_teacher(c.backend, Planning::kName);
+  if (c.backend.backend == Backend::snn) {
+    std::unique_ptr<PlanningSnn> snn;
+    try {
+      snn = std::make_unique<PlanningSnn>(c.calibration, c.params, c.model.path);
+    } catch (const std::exception& e) {
+      throw io::ConfigError(c.model.where + ": " + e.what());
+    }
+    snn->set_task(task);  // refuses a task the models were not trained for
+    return snn;
+  }
   PlanningTeacher::Params p = c.params;
   p.s_T = task.s_T;
   p.tau_max = task.tau_max;

@@ -132,6 +132,7 @@ PlanningServiceConfig load_planning_config(io::ConfigReader& cfg) {
                                           "wait for pfc/prediction of the same step at most this long"};
   out.deadline_s = io::read(cfg, kDeadline, out.deadline_s);
   PlanningTeacher::Params::table().read(cfg, p);
+  out.model = read_model(cfg, out.backend, "neuroservo train pfc_plan --subnet S");
   cfg.finish();
   return out;
 }

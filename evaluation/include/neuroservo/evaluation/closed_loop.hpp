@@ -76,6 +76,8 @@ struct LoopConfig {
     regions::ModelChoice cerebellum_model;  ///< the snn backend's model file (empty: teacher)
     /// The members' model file ("{member}" replaced by the member index; empty: teacher).
     regions::ModelChoice predictor_model;
+    /// The planner's subnetworks' models ("{subnet}" replaced; empty: teacher).
+    regions::ModelChoice planner_model;
   } backends;
   /// The regions' parameters, as their services read them (load_deployment: the services' own
   /// config files). Every region uses `calibration`, the planner and the cerebellum `gains`, and

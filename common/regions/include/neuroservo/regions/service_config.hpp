@@ -108,12 +108,17 @@ PredictionSummaryConfig load_prediction_summary_config(io::ConfigReader& cfg);
 /// task/goal set them), deadline_s (wait for pfc/prediction of the same step at most this long, > 0; the
 /// service's), and PlanningTeacher::Params::table()'s: saturation, blind_policy,
 /// max_blind_steps, stall_steps, retreat_steps, retreat_drive, max_retreats, retreat_along,
-/// boundary_attraction, boundary_band_um (PlanningTeacher::Params says what each does).
+/// boundary_attraction, boundary_band_um (PlanningTeacher::Params says what each does), and
+///   model: FILE      snn only: the subnetworks' models (neuroservo train pfc_plan --subnet S);
+///                    "{subnet}" in it is replaced by attraction, intrusion and saturation
+///                    (e.g. models/pfc_plan_compact_{subnet}.nsm); the other keys are the
+///                    rules kept around the networks (planning_snn.hpp)
 struct PlanningServiceConfig {
   BackendChoice backend;
   Calibration calibration;
   PlanningTeacher::Params params;
   double deadline_s = 0.2;
+  ModelChoice model;
 };
 PlanningServiceConfig load_planning_config(io::ConfigReader& cfg);
 

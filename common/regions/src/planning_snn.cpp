@@ -1,0 +1,459 @@
+#include "neuroservo/regions/planning_snn.hpp"
+
+#include <neuroservo/control/drive.hpp>
+#include <neuroservo/control/saturation.hpp>
+#include <neuroservo/geometry/features.hpp>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Geometry>
+#include <Eigen/LU>
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace neuroservo::regions {
+
+namespace {
+
+/// name → (base, push-pull half: +1 plus, −1 minus, 0 signed); "_fine" dropped from the base.
+struct Parsed {
+  std::string base;
+  int half = 0;
+};
+Parsed parse_name(std::string n) {
+  Parsed p;
+  auto ends = [&](const std::string& s) {
+    return n.size() > s.size() && n.compare(n.size() - s.size(), s.size(), s) == 0;
+  };
+  if (ends("_plus")) {
+    p.half = 1;
+    n.resize(n.size() - 5);
+  } else if (ends("_minus")) {
+    p.half = -1;
+    n.resize(n.size() - 6);
+  }
+  if (ends("_fine")) n.resize(n.size() - 5);
+  p.base = n;
+  return p;
+}
+
+double half_of(double v, int half) { return half == 0 ? v : std::max(half * v, 0.0); }
+
+bool is_angle(int i) { return i >= 8; }  // x = [u, v of a1, a2, b1, b2; α a1, a2, b1, b2]
+
+double wrap(double a) { return std::remainder(a, 2 * M_PI); }
+
+/// i of "<prefix><i>" with i in [0, n), else −1.
+int index_of(const std::string& s, const std::string& prefix, int n) {
+  if (s.size() <= prefix.size() || s.compare(0, prefix.size(), prefix) != 0) return -1;
+  const std::string t = s.substr(prefix.size());
+  if (t.empty() || t.size() > 2 || !std::all_of(t.begin(), t.end(), ::isdigit)) return -1;
+  const int i = std::stoi(t);
+  return i < n ? i : -1;
+}
+
+int axis_of(char c) { return c == 'x' ? 0 : c == 'y' ? 1 : c == 'z' ? 2 : -1; }
+
+}  // namespace
+
+PfcPlanCoding::Subnet PfcPlanCoding::parse(const std::string& name) {
+  for (int i = 0; i < 3; ++i)
+    if (name == kSubnets[i]) return Subnet(i);
+  throw std::invalid_argument("pfc_plan subnet '" + name +
+                              "' is not one of attraction, intrusion, saturation");
+}
+
+Eigen::VectorXd PfcPlanCoding::bounded(const Eigen::VectorXd& tau, double tau_max) {
+  return control::saturate_norm(tau, tau_max);
+}
+
+Eigen::Vector3d PfcPlanCoding::bounded_tilde(const Eigen::Vector3d& t, double tau_max) {
+  const double n = std::sqrt(2.0) * t.norm();  // |[−τ̃; τ̃; 0]|
+  return n > tau_max ? Eigen::Vector3d(t * (tau_max / n)) : t;
+}
+
+std::vector<double> PfcPlanCoding::attraction_inputs(const snn::NetworkDesc& d,
+                                                     const task::StateX& x,
+                                                     const task::StateX& x_prev,
+                                                     const task::StateX& x_d) {
+  std::vector<double> v;
+  v.reserve(d.input_coding.size());
+  for (const snn::CodingDesc& c : d.input_coding) {
+    const Parsed p = parse_name(c.name);
+    const int i = index_of(p.base, p.base.empty() ? "" : p.base.substr(0, 1), 12);
+    double val = 0;
+    if (i >= 0 && p.base[0] == 'e') {
+      val = x_d[i] - x[i];
+    } else if (i >= 0 && p.base[0] == 'd') {
+      val = x_prev[i] - x[i];
+    } else if (i >= 0 && p.base[0] == 'x' && p.half == 0) {
+      val = x[i];
+    } else {
+      throw std::invalid_argument("pfc_plan attraction network: unknown input '" + c.name + "'");
+    }
+    if (is_angle(i) && p.base[0] != 'x') val = wrap(val);
+    v.push_back(half_of(val, p.half));
+  }
+  return v;
+}
+
+std::vector<double> PfcPlanCoding::intrusion_inputs(const snn::NetworkDesc& d,
+                                                    const SummaryOut& s, double s_T) {
+  const int q = int(std::min(s.mean.size(), s.sigma.size()));
+  std::vector<double> r(q);
+  double r_min = std::numeric_limits<double>::infinity();
+  for (int j = 0; j < q; ++j) {
+    r[j] = s.mean[j].allFinite() ? s.mean[j].norm() : std::numeric_limits<double>::infinity();
+    r_min = std::min(r_min, r[j]);
+  }
+  std::vector<double> v;
+  v.reserve(d.input_coding.size());
+  for (const snn::CodingDesc& c : d.input_coding) {
+    const std::string& n = c.name;
+    if (n == "r_min") {
+      v.push_back(r_min);
+      continue;
+    }
+    if (n == "s_T") {
+      v.push_back(s_T);
+      continue;
+    }
+    int j = -1;
+    double val = 0;
+    if ((j = index_of(n, "r", 10)) >= 1 && j <= q) {
+      val = r[j - 1];
+    } else if ((j = index_of(n, "sigma", 10)) >= 1 && j <= q) {
+      val = s.sigma[j - 1];
+    } else if (n.size() == 4 && n[0] == 'd' && n[2] == '_' && (j = n[1] - '0') >= 1 && j <= q &&
+               axis_of(n[3]) >= 0) {
+      const Eigen::Vector3d m = s.mean[j - 1];
+      val = m.allFinite() && m.norm() > 0 ? m(axis_of(n[3])) / m.norm() : 0.0;
+    } else {
+      throw std::invalid_argument("pfc_plan intrusion network: unknown input '" + n +
+                                  "' (or a step beyond the summary's " + std::to_string(q) + ")");
+    }
+    v.push_back(val);
+  }
+  return v;
+}
+
+std::vector<double> PfcPlanCoding::saturation_inputs(const snn::NetworkDesc& d,
+                                                     const Eigen::VectorXd& tau_p1,
+                                                     const Eigen::Vector3d& tau_tilde) {
+  std::vector<double> v;
+  v.reserve(d.input_coding.size());
+  for (const snn::CodingDesc& c : d.input_coding) {
+    const Parsed p = parse_name(c.name);
+    const int i = index_of(p.base, "tau_p1_", 10);
+    double val = 0;
+    if (i >= 0 && i < tau_p1.size()) {
+      val = tau_p1[i];
+    } else if (p.base.size() == 8 && p.base.compare(0, 7, "tau_p2_") == 0 &&
+               axis_of(p.base[7]) >= 0) {
+      val = tau_tilde(axis_of(p.base[7]));
+    } else {
+      throw std::invalid_argument("pfc_plan saturation network: unknown input '" + c.name + "'");
+    }
+    v.push_back(half_of(val, p.half));
+  }
+  return v;
+}
+
+std::vector<double> PfcPlanCoding::targets(const Eigen::VectorXd& v) {
+  std::vector<double> t;
+  t.reserve(2 * v.size());
+  for (long i = 0; i < v.size(); ++i) {
+    t.push_back(std::max(v[i], 0.0));
+    t.push_back(std::max(-v[i], 0.0));
+  }
+  return t;
+}
+
+Eigen::VectorXd PfcPlanCoding::decode(const std::vector<double>& o) {
+  Eigen::VectorXd v(long(o.size() / 2));
+  for (long i = 0; i < v.size(); ++i) v[i] = o[2 * i] - o[2 * i + 1];
+  return v;
+}
+
+PfcPlanCoding::Subnet PfcPlanCoding::check(const snn::NetworkDesc& d, const std::string& where) {
+  if (d.module != "pfc_plan")
+    throw std::runtime_error(where + ": module '" + d.module + "', expected 'pfc_plan'");
+  const auto& out = d.output_coding;
+  std::string got;
+  for (const auto& c : out) got += (got.empty() ? "" : ", ") + c.name;
+  auto outputs_are = [&](const std::string& prefix, int n, bool axes) {
+    if (out.size() != std::size_t(2 * n)) return false;
+    for (int i = 0; i < n; ++i) {
+      const std::string b = prefix + (axes ? std::string(1, "xyz"[i]) : std::to_string(i));
+      if (out[2 * i].name != b + "_plus" || out[2 * i + 1].name != b + "_minus") return false;
+    }
+    return true;
+  };
+  Subnet s;
+  if (outputs_are("tau_p1_", 10, false)) s = Subnet::attraction;
+  else if (outputs_are("tau_p2_", 3, true)) s = Subnet::intrusion;
+  else if (outputs_are("tau_p_", 10, false)) s = Subnet::saturation;
+  else
+    throw std::runtime_error(where + ": not a pfc_plan subnetwork of this build: its output coding "
+                             "is [" + got + "], expected push-pull pairs tau_p1_0_plus, "
+                             "tau_p1_0_minus, ... tau_p1_9_minus (attraction), tau_p2_x_plus ... "
+                             "tau_p2_z_minus (intrusion: tau~) or tau_p_0_plus ... tau_p_9_minus "
+                             "(saturation)");
+  if (d.input_coding.empty()) throw std::runtime_error(where + ": has no input coding");
+  // The input names are checked by computing them once on zeros.
+  try {
+    task::StateX z = task::StateX::Zero();
+    SummaryOut su;
+    su.members = 1;
+    su.horizon = 9;
+    su.mean.assign(9, Eigen::Vector3d::UnitZ());
+    su.sigma.assign(9, 0.0);
+    if (s == Subnet::attraction) attraction_inputs(d, z, z, z);
+    if (s == Subnet::intrusion) intrusion_inputs(d, su, 400.0);
+    if (s == Subnet::saturation) saturation_inputs(d, Eigen::VectorXd::Zero(10), Eigen::Vector3d::Zero());
+  } catch (const std::invalid_argument& e) {
+    throw std::runtime_error(where + ": " + e.what());
+  }
+  if (s == Subnet::intrusion) {
+    bool gate = false, r_min = false;
+    for (const auto& l : d.layers) gate = gate || (l.name == "gate" && l.type == snn::LayerType::gate);
+    for (const auto& c : d.input_coding) r_min = r_min || c.name == "r_min";
+    if (!gate || !r_min)
+      throw std::runtime_error(where + ": an intrusion subnetwork needs the input r_min and a "
+                               "comparison neuron (a gate layer 'gate') on it");
+  }
+  return s;
+}
+
+// ---- PlanSubnet -------------------------------------------------------------------------------
+
+PlanSubnet::PlanSubnet(const std::string& path, PfcPlanCoding::Subnet expected) : path_(path) {
+  snn::Model m = snn::load_model(path, "pfc_plan");
+  const std::string where = "model file '" + path + "'";
+  const auto s = PfcPlanCoding::check(m.network.description(), where);
+  if (s != expected)
+    throw std::runtime_error(where + ": is the " + PfcPlanCoding::name(s) +
+                             " subnetwork, expected the " + PfcPlanCoding::name(expected) +
+                             " one (neuroservo train pfc_plan --subnet " +
+                             PfcPlanCoding::name(expected) + ")");
+  provenance_ = m.provenance;
+  for (const char* k : {"s_T_um", "tau_max"})
+    if (!provenance_.metrics.contains(k) || !provenance_.metrics[k].is_number())
+      throw std::runtime_error(where + ": provenance has no " + k +
+                               " (the task its targets were made for)");
+  net_ = std::make_unique<snn::Network>(std::move(m.network));
+  session_ = std::make_unique<snn::InferenceSession>(*net_);
+  if (s == PfcPlanCoding::Subnet::intrusion) gate_layer_ = net_->description().index_of("gate");
+}
+
+PlanSubnet::~PlanSubnet() = default;
+
+Eigen::VectorXd PlanSubnet::run(const std::vector<double>& inputs) {
+  session_->run(net_->encode_input(inputs));
+  return PfcPlanCoding::decode(session_->decoded());
+}
+
+const snn::NetworkDesc& PlanSubnet::description() const { return net_->description(); }
+const std::vector<snn::LayerStats>& PlanSubnet::last_stats() const { return session_->stats(); }
+long PlanSubnet::gate_spikes() const {
+  return gate_layer_ < 0 ? -1 : session_->stats()[gate_layer_].spikes;  // stats[0]: the input
+}
+int PlanSubnet::steps() const { return net_->steps(); }
+
+// ---- PlanningSnn ------------------------------------------------------------------------------
+
+std::array<std::string, 3> PlanningSnn::model_paths(const std::string& pattern) {
+  std::array<std::string, 3> out;
+  for (int i = 0; i < 3; ++i) {
+    std::string path = pattern;
+    const std::string tag = "{subnet}";
+    for (auto at = path.find(tag); at != std::string::npos; at = path.find(tag, at))
+      path.replace(at, tag.size(), std::string(PfcPlanCoding::kSubnets[i]));
+    out[i] = path;
+  }
+  return out;
+}
+
+PlanningSnn::PlanningSnn(const Calibration& calibration, const PlanningTeacher::Params& params,
+                         const std::string& model_pattern)
+    : PlanningSnn(calibration, params, model_paths(model_pattern)) {}
+
+PlanningSnn::PlanningSnn(const Calibration& calibration, const PlanningTeacher::Params& params,
+                         const std::array<std::string, 3>& paths)
+    : cal_(calibration), params_(params) {
+  cal_.validate();
+  PlanningTeacher::Params::table().check(params);
+  if (params.saturation != "priority")
+    throw std::invalid_argument(
+        "pfc_plan snn: saturation '" + params.saturation +
+        "' needs the unbounded tau_p1, tau_p2; the snn backend's subnetworks output them bounded "
+        "to tau_max, which leaves eq. 19 unchanged only with saturation: priority");
+  for (int i = 0; i < 3; ++i)
+    nets_[i] = std::make_unique<PlanSubnet>(paths[i], PfcPlanCoding::Subnet(i));
+  const auto& m0 = nets_[0]->provenance().metrics;
+  s_T_ = nets_[1]->provenance().metrics["s_T_um"].get<double>();
+  tau_max_ = m0["tau_max"].get<double>();
+  for (int i = 0; i < 3; ++i)
+    if (std::abs(nets_[i]->provenance().metrics["tau_max"].get<double>() - tau_max_) > 1e-9)
+      throw std::runtime_error("model file '" + nets_[i]->path() + "': trained for tau_max = " +
+                               std::to_string(nets_[i]->provenance().metrics["tau_max"].get<double>()) +
+                               ", the attraction subnetwork for " + std::to_string(tau_max_));
+  both_seen_ = geometry::view_axis(cal_.J_u, 0).cross(geometry::view_axis(cal_.J_u, 1));
+  if (both_seen_.norm() < 1e-9) both_seen_ = cal_.J_u.row(1).transpose();
+  both_seen_.normalize();
+  params_.s_T = s_T_;
+  params_.tau_max = tau_max_;
+}
+
+PlanningSnn::~PlanningSnn() = default;
+
+void PlanningSnn::set_task(const task::TaskParams& task) {
+  task.validate("task/goal");
+  if (std::abs(task.s_T - s_T_) > 1e-9 || std::abs(task.tau_max - tau_max_) > 1e-9)
+    throw std::invalid_argument(
+        "pfc_plan snn models ('" + nets_[0]->path() + "', ...) were trained for s_T = " +
+        std::to_string(s_T_) + " um, tau_max = " + std::to_string(tau_max_) +
+        " (the intrusion gate's weights and the bounded targets encode them), the task asks s_T "
+        "= " + std::to_string(task.s_T) + " um, tau_max = " + std::to_string(task.tau_max) +
+        ": train models for this task (neuroservo train pfc_plan on a dataset of this task)");
+}
+
+void PlanningSnn::reset() {
+  x_by_step_.clear();
+  blind_by_step_.clear();
+  retreat_from_.reset();
+  retreating_ = false;
+}
+
+Eigen::VectorXd PlanningSnn::attraction(const task::StateX& x, const task::StateX& x_prev,
+                                        const task::StateX& x_d) {
+  auto& n = *nets_[0];
+  return n.run(PfcPlanCoding::attraction_inputs(n.description(), x, x_prev, x_d));
+}
+
+Eigen::Vector3d PlanningSnn::intrusion(const SummaryOut& summary) {
+  if (summary.members < 1 || summary.mean.empty()) return Eigen::Vector3d::Zero();
+  auto& n = *nets_[1];
+  return n.run(PfcPlanCoding::intrusion_inputs(n.description(), summary, s_T_));
+}
+
+Eigen::VectorXd PlanningSnn::saturation(const Eigen::VectorXd& tau_p1,
+                                        const Eigen::Vector3d& tau_tilde) {
+  auto& n = *nets_[2];
+  return n.run(PfcPlanCoding::saturation_inputs(n.description(), tau_p1, tau_tilde));
+}
+
+control::PlannerOutput PlanningSnn::step(std::uint64_t k, const task::StateX& x,
+                                         const task::StateX& x_d,
+                                         const std::optional<SummaryOut>& summary,
+                                         const task::ViewFlags& valid) {
+  if (!x.allFinite()) throw std::invalid_argument("PlanningSnn::step: x_t is not finite");
+  if (!x_d.allFinite()) throw std::invalid_argument("PlanningSnn::step: x_d is not finite");
+  // Rule: x_{t−1} per step, as PlanningTeacher (a re-published step answers the same).
+  x_by_step_.erase(x_by_step_.lower_bound(k), x_by_step_.end());
+  task::StateX x_prev = x;
+  if (k > 0) {
+    auto it = x_by_step_.find(k - 1);
+    if (it != x_by_step_.end()) x_prev = it->second;
+  }
+  x_by_step_[k] = x;
+  while (x_by_step_.size() > 8) x_by_step_.erase(x_by_step_.begin());
+  // Rule: blind counters, as PlanningTeacher::step ([0, 1] a view unreliable, [2, 3] seen by no
+  // camera, [4] retreats since both were last seen).
+  blind_by_step_.erase(blind_by_step_.lower_bound(k), blind_by_step_.end());
+  std::array<int, 5> blind{0, 0, 0, 0, 0};
+  if (k > 0) {
+    auto it = blind_by_step_.find(k - 1);
+    if (it != blind_by_step_.end()) blind = it->second;
+  }
+  for (int o = 0; o < 2; ++o) {
+    blind[o] = (valid[2 * o] && valid[2 * o + 1]) ? 0 : blind[o] + 1;
+    blind[2 + o] = (valid[2 * o] || valid[2 * o + 1]) ? 0 : blind[2 + o] + 1;
+  }
+  if (blind[2] == 0 && blind[3] == 0) blind[4] = 0;
+
+  control::PlannerOutput out;
+  out.tau_p1 = attraction(x, x_prev, x_d);  // network: eq. 16, bounded to τ_max
+  // Rule: the blind policy (PlanningTeacher::Params::blind_policy).
+  for (int o = 0; o < 2; ++o) {
+    const bool seen1 = valid[task::view(o, task::kCamera1)];
+    const bool seen2 = valid[task::view(o, task::kCamera2)];
+    if (params_.blind_policy == "observed") {
+      suspended_[o] = !seen1 && !seen2;
+      if (seen1 != seen2) {
+        // One camera sees o: keep only the motion that camera sees (the minimum-norm part in its
+        // image plane), so the held estimate of the hidden coordinate stays true.
+        const Eigen::Matrix<double, 2, 3> Jc = cal_.J_u.block<2, 3>(2 * (seen1 ? 0 : 1), 0);
+        const Eigen::Vector3d t = out.tau_p1.segment<3>(3 * o);
+        out.tau_p1.segment<3>(3 * o) = Jc.transpose() * (Jc * Jc.transpose()).ldlt().solve(Jc * t);
+      }
+      if (!seen1 || !seen2) out.tau_p1.segment<2>(6 + 2 * o).setZero();
+    } else {
+      suspended_[o] = blind[o] > params_.max_blind_steps;
+    }
+    if (suspended_[o]) {
+      out.tau_p1.segment<3>(3 * o).setZero();
+      out.tau_p1.segment<2>(6 + 2 * o).setZero();
+    }
+  }
+  // Rule: the stall retreat (PlanningTeacher::Params::stall_steps).
+  if (retreat_from_ && k < *retreat_from_) retreat_from_.reset();
+  auto in_retreat = [&] {
+    return retreat_from_ && k < *retreat_from_ + static_cast<std::uint64_t>(params_.retreat_steps);
+  };
+  if (!in_retreat() && params_.stall_steps > 0 && blind[4] < params_.max_retreats &&
+      std::max(blind[2], blind[3]) > params_.stall_steps) {
+    retreat_from_ = k;
+    ++blind[4];
+  }
+  retreating_ = in_retreat();
+  const bool have_summary = summary && summary->members > 0 && !summary->mean.empty() &&
+                            summary->mean[0].allFinite();
+  if (retreating_) {
+    blind[2] = blind[3] = 0;
+    out.tau_p1.setZero();
+    const Eigen::Vector3d s_dir =
+        have_summary ? summary->mean[0]
+                     : geometry::relative_position(cal_.J_u, x.segment<4>(0), x.segment<4>(4));
+    Eigen::Vector3d dir;
+    if (params_.retreat_along == "both_views") {
+      dir = (s_dir.dot(both_seen_) >= 0 ? 1.0 : -1.0) * both_seen_;
+    } else {
+      dir = s_dir.norm() > 0 ? Eigen::Vector3d(s_dir.normalized()) : both_seen_;
+    }
+    const Eigen::Vector3d away = params_.R_m.inverse() * (params_.retreat_drive * dir);
+    out.tau_p1.segment<3>(0) = -away;
+    out.tau_p1.segment<3>(3) = away;
+    out.tau_p1 = PfcPlanCoding::bounded(out.tau_p1, tau_max_);
+  }
+  // Rule: the tangential boundary attraction (PlanningTeacher::Params::boundary_attraction).
+  if (!retreating_ && params_.boundary_attraction == "tangential" && have_summary &&
+      summary->mean[0].norm() > 0) {
+    bool near = false;
+    for (const auto& m : summary->mean)
+      near = near || (m.allFinite() && m.norm() <= s_T_ + params_.boundary_band_um);
+    if (near) {
+      const Eigen::Vector3d s_hat = summary->mean[0].normalized();
+      const Eigen::Matrix3d R_inv = params_.R_m.inverse();
+      for (int o = 0; o < 2; ++o) {
+        const Eigen::Vector3d toward = o == 0 ? s_hat : Eigen::Vector3d(-s_hat);
+        Eigen::Vector3d c = params_.R_m * out.tau_p1.segment<3>(3 * o);
+        const double in = c.dot(toward);
+        if (in > 0) {
+          c -= in * toward;
+          out.tau_p1.segment<3>(3 * o) = R_inv * c;
+        }
+      }
+    }
+  }
+  blind_by_step_[k] = blind;
+  while (blind_by_step_.size() > 8) blind_by_step_.erase(blind_by_step_.begin());
+  // Network: eq. 17 with its gate (rule: no summary, no input, no repulsion).
+  const Eigen::Vector3d tilde = summary ? intrusion(*summary) : Eigen::Vector3d::Zero();
+  out.tau_p2 = control::repulsion_drive(tilde);
+  // Network: eq. 19; rule: never beyond the task's τ_max.
+  out.tau_p = PfcPlanCoding::bounded(saturation(out.tau_p1, tilde), tau_max_);
+  return out;
+}
+
+}  // namespace neuroservo::regions
