@@ -109,6 +109,8 @@ class TrainCli : public ::testing::Test {
     ASSERT_EQ(b.rc, 0) << b.output;
     const Result c = run("dataset --module pfc_predict --count 200 --seed 3 --out " + dir_->string());
     ASSERT_EQ(c.rc, 0) << c.output;
+    const Result d = run("dataset --module plan --count 300 --seed 3 --out " + dir_->string());
+    ASSERT_EQ(d.rc, 0) << d.output;
   }
   static void TearDownTestSuite() {
     fs::remove_all(*dir_);
@@ -223,4 +225,53 @@ TEST_F(TrainCli, TrainsPredictionMembersThatDifferAndEvaluatesThemAgainstTheTeac
                          p("cerebellum.h5") + " --out " + p("z.nsm"));
   EXPECT_EQ(bad.rc, 2) << bad.output;
   EXPECT_NE(bad.output.find("--member is for pfc_predict"), std::string::npos) << bad.output;
+}
+
+TEST_F(TrainCli, TrainsThePlannersSubnetworksAndEvaluatesThemAgainstTheTeacher) {
+  // The compact presets, one epoch on 300 states: the interface, not the accuracy.
+  for (const char* sub : {"attraction", "intrusion", "saturation"}) {
+    const std::string out = p(std::string("plan_") + sub + ".nsm");
+    const Result r = run(std::string("train pfc_plan --subnet ") + sub + " --data " + p("plan.h5") +
+                         " --out " + out + " --epochs 1 --patience 0 --val-split 0.2");
+    ASSERT_EQ(r.rc, 0) << r.output;
+    const snn::Model m = snn::load_model(out, "pfc_plan");
+    EXPECT_EQ(m.provenance.metrics["subnet"].get<std::string>(), sub);
+    EXPECT_EQ(m.provenance.metrics["s_T_um"].get<double>(), 400.0);
+    EXPECT_EQ(m.provenance.metrics["tau_max"].get<double>(), 2000.0);
+  }
+  const Result e = run("eval control --module pfc_plan --model " + p("plan_saturation.nsm") +
+                       " --model " + p("plan_attraction.nsm") + " --model " +
+                       p("plan_intrusion.nsm") + " --data " + p("plan.h5") + " --out " + p("evplan"));
+  ASSERT_EQ(e.rc, 0) << e.output;
+  std::ifstream f(p("evplan/control_pfc_plan.json"));
+  const nlohmann::json j = nlohmann::json::parse(f);
+  for (const char* k : {"attraction", "intrusion", "intrusion_intruding", "saturation", "planner"}) {
+    ASSERT_TRUE(j["table"].contains(k)) << k;
+    EXPECT_TRUE(j["table"][k]["error_rms"].is_number()) << k;
+  }
+  for (const char* k : {"attraction", "intrusion", "saturation"})
+    EXPECT_GE(j["layers"][k].size(), 3u) << k;  // input, hidden, output at least
+  // --subnet is required, belongs to pfc_plan, and must match a given preset; plan data only.
+  const Result no_sub = run("train pfc_plan --data " + p("plan.h5") + " --out " + p("a.nsm"));
+  EXPECT_EQ(no_sub.rc, 2) << no_sub.output;
+  EXPECT_NE(no_sub.output.find("needs --subnet attraction|intrusion|saturation"), std::string::npos)
+      << no_sub.output;
+  const Result other = run("train cerebellum --preset " + p("tiny.yaml") + " --subnet intrusion --data " +
+                           p("cerebellum.h5") + " --out " + p("b.nsm"));
+  EXPECT_NE(other.output.find("--subnet is for pfc_plan"), std::string::npos) << other.output;
+  const Result mism = run("train pfc_plan --subnet intrusion --preset " +
+                          std::string(NEUROSERVO_SOURCE_DIR "/common/snn/presets/pfc_plan_saturation_compact.yaml") +
+                          " --data " + p("plan.h5") + " --out " + p("c.nsm"));
+  EXPECT_NE(mism.output.find("is the saturation subnetwork, not --subnet intrusion"), std::string::npos)
+      << mism.output;
+  const Result data = run("train pfc_plan --subnet attraction --data " + p("cerebellum.h5") +
+                          " --out " + p("d.nsm"));
+  EXPECT_NE(data.output.find("is a 'cerebellum' dataset; train pfc_plan needs a 'plan' one"),
+            std::string::npos)
+      << data.output;
+  // eval control wants the three subnetworks.
+  const Result two = run("eval control --module pfc_plan --model " + p("plan_attraction.nsm") +
+                         " --model " + p("plan_attraction.nsm") + " --model " +
+                         p("plan_intrusion.nsm") + " --data " + p("plan.h5") + " --out " + p("ev2"));
+  EXPECT_NE(two.output.find("are both the attraction subnetwork"), std::string::npos) << two.output;
 }

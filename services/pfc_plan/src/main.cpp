@@ -1,6 +1,6 @@
 /// neuroservo-pfc_plan: PFC planning as a service. v1/state + task/goal + pfc/prediction →
 /// pfc/torque (τ_p), with the backend its config chooses (regions/backends.hpp; teacher:
-/// eqs. 16–19). For each
+/// eqs. 16–19; snn: regions/planning_snn.hpp). For each
 /// state of step k it uses the prediction summary of step k if that arrives within deadline_s,
 /// else plans without prediction (attraction only) and says so in health; so it answers every
 /// step exactly once (the gateway waits for pfc/torque of every step) and a re-published step
@@ -26,7 +26,9 @@ int main(int argc, char** argv) {
   return service::run(
       "pfc_plan",
       "PFC planning (teacher backend: attraction eq. 16 + predictive repulsion eqs. 17-18, "
-      "saturated eq. 19): v1/state + task/goal + pfc/prediction -> pfc/torque.",
+      "saturated eq. 19; snn backend: three trained subnetworks for the same terms, model: "
+      "FILE with {subnet}, regions/planning_snn.hpp): v1/state + task/goal + pfc/prediction -> "
+      "pfc/torque.",
       argc, argv, nullptr, [](service::Context& ctx) {
         auto& cfg = ctx.config;
         const regions::PlanningServiceConfig pc = regions::load_planning_config(cfg);
