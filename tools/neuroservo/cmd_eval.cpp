@@ -222,6 +222,8 @@ int run_avoidance(const Options& o) {
                  {"v1", o.files.v1},
                  {"vh", o.files.vh},
                  {"pfc_plan", o.files.pfc_plan},
+                 {"pfc_plan_backend", regions::to_string(lc.backends.planner.backend)},
+                 {"pfc_plan_model", lc.backends.planner_model.path},
                  {"pfc_predict", o.files.pfc_predict},
                  {"pfc_predict_backend", regions::to_string(lc.backends.predictor.backend)},
                  {"pfc_predict_model", lc.backends.predictor_model.path},
@@ -374,7 +376,8 @@ static neuroservo::cli::Registration reg{
       av->add_option("--vh", opt->files.vh, "VH service config (its region parameters)")
           ->capture_default_str();
       av->add_option("--pfc-plan", opt->files.pfc_plan,
-                     "pfc_plan service config (the planner's parameters; gains from --gains)")
+                     "pfc_plan service config (the planner's parameters; gains from --gains; "
+                     "deploy/config/snn/pfc_plan.yaml: its spiking subnetworks)")
           ->capture_default_str();
       av->add_option("--pfc-predict", opt->files.pfc_predict,
                      "pfc_predict service config (every member's parameters, with its own index)")
