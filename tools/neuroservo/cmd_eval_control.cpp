@@ -414,24 +414,35 @@ int run_pfc_predict(const EvalControlOptions& o) {
 /// Torque error of one predictor against a reference, over rows.
 struct TorqueErrors {
   long n = 0;
-  double se = 0, se_trans = 0, se_zero = 0, cos_sum = 0;
+  double se = 0, se_trans = 0, se_rot = 0, se_zero = 0, cos_sum = 0;
+  Eigen::VectorXd bias;  ///< sum of the signed errors (per component)
   long cos_n = 0;
   void add(const Eigen::VectorXd& got, const Eigen::VectorXd& want) {
     const Eigen::VectorXd e = got - want;
     ++n;
     se += e.squaredNorm();
     se_trans += e.head(std::min<long>(6, e.size())).squaredNorm();
+    if (e.size() > 6) se_rot += e.tail(e.size() - 6).squaredNorm();
+    if (bias.size() != e.size()) bias = Eigen::VectorXd::Zero(e.size());
+    bias += e;
     se_zero += want.squaredNorm();
     if (want.norm() > 1e-9 && got.norm() > 1e-9) {
       cos_sum += got.dot(want) / (got.norm() * want.norm());
       ++cos_n;
     }
   }
+  std::vector<double> mean_error() const {
+    std::vector<double> v;
+    for (long i = 0; i < bias.size(); ++i) v.push_back(bias[i] / double(n));
+    return v;
+  }
   json to_json() const {
     const double d = n ? double(n) : 1.0;
     return {{"states", n},
             {"error_rms", std::sqrt(se / d)},
             {"translation_error_rms", std::sqrt(se_trans / d)},
+            {"rotation_error_rms_rad_s", std::sqrt(se_rot / d)},
+            {"mean_error", mean_error()},
             {"zero_output_error_rms", std::sqrt(se_zero / d)},
             {"mean_cosine", cos_n ? cos_sum / double(cos_n) : 0.0}};
   }
@@ -591,10 +602,12 @@ int run_pfc_plan(const EvalControlOptions& o) {
               "(um/s; rms, zero output's rms, mean cosine):\n",
               n, o.data.c_str(), f.attr_double("seed"));
   for (const auto& [name, v] : j["table"].items())
-    std::printf("  %-20s states %6ld  rms %8.1f  (translation %8.1f)  zero %8.1f  cos %.3f\n",
+    std::printf("  %-20s states %6ld  rms %8.1f  (translation %8.1f, rotation %.3f rad/s)  zero "
+                "%8.1f  cos %.3f\n",
                 name.c_str(), v["states"].get<long>(), v["error_rms"].get<double>(),
-                v["translation_error_rms"].get<double>(), v["zero_output_error_rms"].get<double>(),
-                v["mean_cosine"].get<double>());
+                v["translation_error_rms"].get<double>(),
+                v["rotation_error_rms_rad_s"].get<double>(),
+                v["zero_output_error_rms"].get<double>(), v["mean_cosine"].get<double>());
   std::printf("  intrusion gate: %ld states with a summary, %ld intruding; snn on where the teacher "
               "is 0: %ld, snn 0 where the teacher acts: %ld\n",
               with_summary, intruding, gate_wrong_on, gate_wrong_off);
