@@ -15,6 +15,7 @@
 #include <filesystem>
 #include <iostream>
 #include <map>
+#include <random>
 #include <set>
 #include <nlohmann/json.hpp>
 #include <thread>
@@ -165,14 +166,41 @@ ModuleData load_pfc_plan(const cli::h5::In& f, const snn::NetworkDesc& desc) {
     // Eq. 16 alone: PlanningTeacher with its rules off, on the set's rig and gains.
     const cli::h5::Array x = f.read("x", 12), xp = f.read("x_prev", 12), xd = f.read("x_d", 12);
     regions::PlanningTeacher teacher = plan_data::eq16_teacher(f);
+    constexpr double kGoalBand = 8.0, kTurn = 0.5;
+    long turned = 0;
     for (std::size_t i = 0; i < n; ++i) {
       const task::StateX xt = state_row(x, i), xpt = state_row(xp, i), xdt = state_row(xd, i);
       const Eigen::VectorXd t1 = plan_data::eq16(teacher, xt, xpt, xdt);
       d.inputs.push_back(PfcPlanCoding::attraction_inputs(desc, xt, xpt, xdt));
       d.targets.push_back(PfcPlanCoding::targets(PfcPlanCoding::bounded(t1, tau_max)));
       d.episode.push_back(long(ep.at(i)));
+      // States at the goal position with the angles off: the teacher's episodes turn while they
+      // travel, so without these (0.02 % of a set) the block never learns to turn once the
+      // translation is done (measured: every closed-loop goal missed on the angles). Each state
+      // within kGoalBand px of x_d in every image coordinate is added once more with x_d's
+      // positions and its angles turned by up to ±kTurn rad, no motion (x_{t−1} = x_t).
+      double e_max = 0;
+      for (int j = 0; j < 8; ++j) e_max = std::max(e_max, std::abs(xdt[j] - xt[j]));
+      if (e_max < kGoalBand) {
+        std::mt19937_64 rng(0x9e3779b97f4a7c15ull ^ std::uint64_t(i));  // by index: deterministic
+        task::StateX xa = xdt;
+        for (int j = 8; j < 12; ++j)
+          xa[j] = std::remainder(xdt[j] + kTurn * (2.0 * double(rng() >> 11) * 0x1.0p-53 - 1.0),
+                                 2 * M_PI);
+        Eigen::VectorXd ta;
+        try {
+          ta = plan_data::eq16(teacher, xa, xa, xdt);
+        } catch (const std::invalid_argument&) {
+          continue;  // turned onto a camera's view axis: α undefined, no such state
+        }
+        d.inputs.push_back(PfcPlanCoding::attraction_inputs(desc, xa, xa, xdt));
+        d.targets.push_back(PfcPlanCoding::targets(PfcPlanCoding::bounded(ta, tau_max)));
+        d.episode.push_back(long(ep.at(i)));
+        ++turned;
+      }
     }
     d.facts["labels_from"] = "PlanningTeacher eq. 16 (rules off), exact calibration of rig_config";
+    d.facts["turned_states"] = turned;
     return d;
   }
   const cli::h5::Array p1 = f.read("tau_p1", 10), p2 = f.read("tau_p2", 10);
@@ -248,7 +276,8 @@ const std::vector<Adapter>& adapters() {
        "rig_config). attraction: inputs x_d - x_t, x_{t-1} - x_t, x_t (x, x_d, x_prev), target "
        "eq. 16's tau_p1 of PlanningTeacher with its rules off (all views seen, no retreat, full "
        "boundary attraction), recomputed on the data's exact calibration and gains, bounded to "
-       "tau_max. intrusion: inputs the summary (pred_mean, pred_sigma: r_bar, d_bar, sigma per "
+       "tau_max; plus every state within 8 px of x_d again at x_d's positions with its angles "
+       "turned by up to 0.5 rad (labels the same way). intrusion: inputs the summary (pred_mean, pred_sigma: r_bar, d_bar, sigma per "
        "step, min r_bar) + s_T, target tau~ of the data's tau_p2 (eq. 17) bounded to |tau_p2| <= "
        "tau_max; only states with min r_bar <= s_T + 100 um (the gate silences the rest). "
        "saturation: inputs the data's tau_p1 (after the teacher's rules) bounded to tau_max and "
