@@ -78,6 +78,8 @@ struct LoopConfig {
     /// The members' model file ("{member}" replaced by the member index; empty: teacher).
     regions::ModelChoice predictor_model;
     regions::ModelChoice summary_model;  ///< the summary's snn model file (empty: teacher)
+    /// The planner's subnetworks' models ("{subnet}" replaced; empty: teacher).
+    regions::ModelChoice planner_model;
   } backends;
   /// The regions' parameters, as their services read them (load_deployment: the services' own
   /// config files). Every region uses `calibration`, the planner and the cerebellum `gains`, and
