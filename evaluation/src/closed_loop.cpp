@@ -81,7 +81,7 @@ void InProcessLoop::make_regions() {
   const auto& b = cfg_.backends;
   if (perception_ == Perception::vision)
     v1_ = regions::make_primary_visual_cortex({b.v1, cfg_.calibration, cfg_.v1});
-  vh_ = regions::make_high_visual_cortex({b.vh, cfg_.calibration, cfg_.vh});
+  vh_ = regions::make_high_visual_cortex({b.vh, cfg_.calibration, cfg_.vh, b.vh_model});
   members_.clear();
   for (int m = 0; m < cfg_.summary.expected_members; ++m) {
     regions::PredictionMemberConfig mc{b.predictor, cfg_.predictor, b.predictor_model};

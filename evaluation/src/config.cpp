@@ -88,7 +88,12 @@ DeploymentConfig load_deployment(const LoopFiles& files) {
     b = c.backend;
   };
   region(files.v1, regions::load_visual_cortex_config, lc.v1, lc.backends.v1);
-  region(files.vh, regions::load_high_visual_cortex_config, lc.vh, lc.backends.vh);
+  io::ConfigReader vh_reader = reader_of(files.vh);
+  const regions::HighVisualCortexServiceConfig vc =
+      regions::load_high_visual_cortex_config(vh_reader);
+  lc.vh = vc.params;
+  lc.backends.vh = vc.backend;
+  lc.backends.vh_model = vc.model;
   region(files.pfc_plan, regions::load_planning_config, lc.planner, lc.backends.planner);
   io::ConfigReader predict_reader = reader_of(files.pfc_predict);
   const regions::PredictionMemberConfig pmc = regions::load_prediction_member_config(predict_reader);

@@ -39,8 +39,7 @@ Result run(const std::string& exe, const std::string& yaml, std::vector<std::str
 // then needs its model file).
 const char* kServices[] = {"neuroservo-v1", "neuroservo-vh", "neuroservo-pfc_predict",
                            "neuroservo-pfc_summary", "neuroservo-pfc_plan"};
-const char* kWithoutSnn[] = {"neuroservo-v1", "neuroservo-vh", "neuroservo-pfc_summary",
-                             "neuroservo-pfc_plan"};
+const char* kWithoutSnn[] = {"neuroservo-v1", "neuroservo-pfc_summary", "neuroservo-pfc_plan"};
 
 TEST(TeacherConfig, SnnBackendIsRefusedNamingTheFileAndTheKey) {
   for (const char* exe : kWithoutSnn) {
@@ -51,8 +50,8 @@ TEST(TeacherConfig, SnnBackendIsRefusedNamingTheFileAndTheKey) {
               std::string::npos)
         << exe << "\n" << r.output;
   }
-  // The cerebellum's and the prediction members' snn backends need their model files.
-  for (const char* exe : {"neuroservo-cerebellum", "neuroservo-pfc_predict"}) {
+  // The cerebellum's, the prediction members' and VH's snn backends need their model files.
+  for (const char* exe : {"neuroservo-cerebellum", "neuroservo-pfc_predict", "neuroservo-vh"}) {
     const Result c = run(exe, "backend: snn\n");
     EXPECT_EQ(c.code, 2) << exe << "\n" << c.output;
     EXPECT_NE(c.output.find(".yaml: key 'model' is required with backend: snn"), std::string::npos)

@@ -1,6 +1,7 @@
 # The `neuroservo` CLI: main.cpp plus one cmd_<name>.cpp per sub-command (self-registering).
 file(GLOB NEUROSERVO_CLI_COMMANDS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cpp)
-add_executable(neuroservo main.cpp launcher.cpp launch_check.cpp ${NEUROSERVO_CLI_COMMANDS})
+add_executable(neuroservo main.cpp launcher.cpp launch_check.cpp ${NEUROSERVO_CLI_COMMANDS}
+               eval_perception_vh.cpp)
 target_include_directories(neuroservo PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_include_directories(neuroservo PRIVATE ${HDF5_INCLUDE_DIRS})
 target_link_libraries(neuroservo PRIVATE ${HDF5_CXX_LIBRARIES} ${HDF5_LIBRARIES})

@@ -22,6 +22,7 @@
 
 #include "command.hpp"
 #include "eval_control.hpp"
+#include "eval_perception.hpp"
 #include "neuroservo/control/gains.hpp"
 #include "neuroservo/evaluation/closed_loop.hpp"
 #include "neuroservo/evaluation/config.hpp"
@@ -221,6 +222,8 @@ int run_avoidance(const Options& o) {
                  {"gateway", o.files.gateway},
                  {"v1", o.files.v1},
                  {"vh", o.files.vh},
+                 {"vh_backend", regions::to_string(lc.backends.vh.backend)},
+                 {"vh_model", lc.backends.vh_model.path},
                  {"pfc_plan", o.files.pfc_plan},
                  {"pfc_predict", o.files.pfc_predict},
                  {"pfc_predict_backend", regions::to_string(lc.backends.predictor.backend)},
@@ -371,7 +374,8 @@ static neuroservo::cli::Registration reg{
       av->add_option("--v1", opt->files.v1,
                      "V1 service config (its region parameters; every region uses --calibration)")
           ->capture_default_str();
-      av->add_option("--vh", opt->files.vh, "VH service config (its region parameters)")
+      av->add_option("--vh", opt->files.vh,
+                     "VH service config (its backend: teacher, or snn with its model)")
           ->capture_default_str();
       av->add_option("--pfc-plan", opt->files.pfc_plan,
                      "pfc_plan service config (the planner's parameters; gains from --gains)")
@@ -426,8 +430,12 @@ static neuroservo::cli::Registration reg{
       auto control_opt = std::make_shared<neuroservo::cli::EvalControlOptions>();
       CLI::App* control = nullptr;
       neuroservo::cli::add_eval_control(app, control_opt, &control);
-      return [opt, av, control_opt, control] {
+      auto perception_opt = std::make_shared<neuroservo::cli::EvalPerceptionOptions>();
+      CLI::App* perception = nullptr;
+      neuroservo::cli::add_eval_perception(app, perception_opt, &perception);
+      return [opt, av, control_opt, control, perception_opt, perception] {
         if (control->parsed()) return neuroservo::cli::run_eval_control(*control_opt);
+        if (perception->parsed()) return neuroservo::cli::run_eval_perception(*perception_opt);
         if (!av->parsed()) return 2;
         return run_avoidance(*opt);
       };

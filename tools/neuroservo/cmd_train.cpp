@@ -4,7 +4,7 @@
 /// split of whole episodes, a checkpoint after every epoch, --resume, determinism for a seed
 /// whatever --jobs) and the model file's provenance; a module adapter says how dataset columns
 /// become the network's input values and targets, and how decoded outputs become errors in
-/// physical units. Modules with an adapter today: cerebellum, pfc_predict.
+/// physical units. Modules with an adapter today: cerebellum, pfc_predict, vh.
 #include <CLI/CLI.hpp>
 
 #include <algorithm>
@@ -20,7 +20,9 @@
 
 #include "command.hpp"
 #include "h5_read.hpp"
+#include "vh_data.hpp"
 #include <neuroservo/regions/cerebellum_snn.hpp>
+#include <neuroservo/regions/high_visual_cortex_snn.hpp>
 #include <neuroservo/regions/prediction_snn.hpp>
 #include <neuroservo/snn/description.hpp>
 #include <neuroservo/snn/fit.hpp>
@@ -137,6 +139,33 @@ std::map<std::string, double> pfc_predict_errors(const snn::NetworkDesc& desc,
   return e;
 }
 
+// ---- vh ---------------------------------------------------------------------------------------
+
+ModuleData load_vh(const cli::h5::In& f, const snn::NetworkDesc& desc) {
+  const cli::h5::Array x = f.read("x", 12), sph = f.read("sph", 3);
+  if (x.rows() != sph.rows())
+    throw std::runtime_error("'" + f.path() + "': 'x' has " + std::to_string(x.rows()) +
+                             " samples, 'sph' " + std::to_string(sph.rows()));
+  const regions::Calibration cal = cli::vh_calibration(f);
+  ModuleData d;
+  d.facts["calibration"] = regions::VhCoding::calibration_facts(cal);
+  for (std::size_t i = 0; i < x.rows(); ++i) {
+    task::StateX xi;
+    for (int k = 0; k < 12; ++k) xi(k) = x.at(i, std::size_t(k));
+    d.inputs.push_back(regions::VhCoding::inputs(desc, cal, xi));
+    d.targets.push_back(regions::VhCoding::targets({sph.at(i, 0), sph.at(i, 1), sph.at(i, 2)}));
+    d.episode.push_back(long(i));  // independent states: each sample is its own "episode"
+  }
+  return d;
+}
+
+std::map<std::string, double> vh_errors(const snn::NetworkDesc&, const std::vector<double>& out,
+                                        const std::vector<double>& target) {
+  // θ on the circle: an error of 2π − ε is ε.
+  const double dth = std::remainder(out[1] - target[1], 2.0 * M_PI);
+  return {{"r", out[0] - target[0]}, {"theta", dth}, {"phi", out[2] - target[2]}};
+}
+
 const std::vector<Adapter>& adapters() {
   static const std::vector<Adapter> a = {
       {"cerebellum", "cerebellum",
@@ -150,7 +179,13 @@ const std::vector<Adapter>& adapters() {
        "teacher member); inputs (those the preset codes): the changes s_t - s_{t-k} (k = 1..4) "
        "and s_t; from pfc_predict.h5 (history, next); --member i picks the member's LSM seed and "
        "structure",
-       &load_pfc_predict, &pfc_predict_errors, "um", {"p1_norm", "p1_x", "p3_norm"}}};
+       &load_pfc_predict, &pfc_predict_errors, "um", {"p1_norm", "p1_x", "p3_norm"}},
+      {"vh", "vh",
+       "targets: the certified distance s_t as [r, theta, phi] (sph; geometry::shortest_distance "
+       "on the true cylinders, not the teacher's estimate); inputs (those the preset codes): V1's "
+       "12 features x, or the calibrated stage's p_s, |p_s|, d_a, d_b (eqs. 9-10 with the set's "
+       "J_u, recorded in the model with R and L); from vh.h5 (x, sph, J_u, radius_um, length_um)",
+       &load_vh, &vh_errors, "r um, theta/phi rad", {"r", "theta", "phi"}}};
   return a;
 }
 
@@ -233,6 +268,7 @@ int run(const Options& o, const std::string& command_line) {
     throw std::runtime_error("--preset '" + desc_path + "' describes module '" + desc.module +
                              "', not '" + o.module + "'");
   if (o.module == "cerebellum") regions::CerebellumCoding::check(desc, desc_path);
+  if (o.module == "vh") regions::VhCoding::check(desc, desc_path);
   if (o.member >= 0 && o.module != "pfc_predict")
     throw std::runtime_error("--member is for pfc_predict (an ensemble member), not " + o.module);
   json member_facts;

@@ -70,6 +70,20 @@ class In {
     a.read(H5::PredType::NATIVE_DOUBLE, &v);
     return v;
   }
+  /// A numeric attribute of `count` values (e.g. J_u, 4 x 3 row-major): an error names the
+  /// attribute and both counts.
+  std::vector<double> attr_doubles(const std::string& name, std::size_t count) const {
+    if (!file_.attrExists(name))
+      throw std::runtime_error("'" + path_ + "': has no attribute '" + name + "'");
+    H5::Attribute a = file_.openAttribute(name);
+    const hssize_t n = a.getSpace().getSimpleExtentNpoints();
+    if (n != hssize_t(count))
+      throw std::runtime_error("'" + path_ + "': attribute '" + name + "' has " +
+                               std::to_string(n) + " values, expected " + std::to_string(count));
+    std::vector<double> v(count);
+    a.read(H5::PredType::NATIVE_DOUBLE, v.data());
+    return v;
+  }
 
  private:
   std::string path_;

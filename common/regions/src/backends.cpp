@@ -1,6 +1,7 @@
 #include "neuroservo/regions/backends.hpp"
 
 #include "neuroservo/regions/cerebellum_snn.hpp"
+#include "neuroservo/regions/high_visual_cortex_snn.hpp"
 #include "neuroservo/regions/prediction_snn.hpp"
 
 #include <neuroservo/io/config.hpp>
@@ -29,7 +30,13 @@ std::unique_ptr<PrimaryVisualCortex> make_primary_visual_cortex(const VisualCort
 }
 
 std::unique_ptr<HighVisualCortex> make_high_visual_cortex(const HighVisualCortexServiceConfig& c) {
-  require_teacher(c.backend, HighVisualCortex::kName);
+  if (c.backend.backend == Backend::snn) {
+    try {  // refuses a model of another module, layout or calibration
+      return std::make_unique<HighVisualCortexSnn>(c.model.path, c.calibration);
+    } catch (const std::exception& e) {
+      throw io::ConfigError(c.model.where + ": " + e.what());
+    }
+  }
   return std::make_unique<HighVisualCortexTeacher>(c.calibration, c.params);
 }
 

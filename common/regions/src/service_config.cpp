@@ -98,6 +98,9 @@ HighVisualCortexServiceConfig load_high_visual_cortex_config(io::ConfigReader& c
   out.backend = read_backend(cfg);
   out.calibration = read_calibration(cfg);
   HighVisualCortexTeacher::Params::table().read(cfg, out.params);
+  if (out.backend.backend == Backend::snn && cfg.has("direction"))  // the teacher's eq. 10 choice
+    cfg.fail("direction", "is used only with backend: teacher (backend is snn)");
+  out.model = read_model(cfg, out.backend, "neuroservo train vh");
   cfg.finish();
   return out;
 }

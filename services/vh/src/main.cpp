@@ -1,6 +1,7 @@
 /// neuroservo-vh: the high-level visual cortex as a service. v1/state → vh/distance (s_t,
 /// [r, θ, φ], overlap), with the backend its config chooses (regions/backends.hpp; teacher:
-/// eqs. 9–11 with the certified shortest distance). One output per input step, with the input's header step.
+/// eqs. 9–11 with the certified shortest distance; snn: the trained network of `model:`,
+/// regions/high_visual_cortex_snn.hpp). The message is the same for both. One output per input step, with the input's header step.
 ///
 /// Config keys: regions::load_high_visual_cortex_config (regions/service_config.hpp), the reader
 /// `neuroservo eval` uses for the same file.
@@ -16,7 +17,8 @@ using namespace neuroservo;
 int main(int argc, char** argv) {
   return service::run(
       "vh",
-      "High-level visual cortex (teacher backend: eqs. 9-11): v1/state -> vh/distance.", argc,
+      "High-level visual cortex (backend teacher: eqs. 9-11, or snn: a trained network, config "
+      "'model:'): v1/state -> vh/distance.", argc,
       argv, nullptr, [](service::Context& ctx) {
         auto& cfg = ctx.config;
         const auto vh = regions::make_high_visual_cortex(regions::load_high_visual_cortex_config(cfg));

@@ -76,6 +76,7 @@ struct LoopConfig {
     regions::ModelChoice cerebellum_model;  ///< the snn backend's model file (empty: teacher)
     /// The members' model file ("{member}" replaced by the member index; empty: teacher).
     regions::ModelChoice predictor_model;
+    regions::ModelChoice vh_model;  ///< VH's snn model file (empty: teacher)
   } backends;
   /// The regions' parameters, as their services read them (load_deployment: the services' own
   /// config files). Every region uses `calibration`, the planner and the cerebellum `gains`, and

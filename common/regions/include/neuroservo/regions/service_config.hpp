@@ -63,15 +63,6 @@ struct VisualCortexServiceConfig {
 };
 VisualCortexServiceConfig load_visual_cortex_config(io::ConfigReader& cfg);
 
-/// neuroservo-vh's file. Keys (all optional): backend, calibration, and
-/// HighVisualCortexTeacher::Params::table()'s: direction.
-struct HighVisualCortexServiceConfig {
-  BackendChoice backend;
-  Calibration calibration;
-  HighVisualCortexTeacher::Params params;
-};
-HighVisualCortexServiceConfig load_high_visual_cortex_config(io::ConfigReader& cfg);
-
 /// A region's `model: FILE` (relative to the config file): required with `backend: snn`, refused
 /// with `backend: teacher` (it would be silently unused). `where` names the file and key, for
 /// errors of the model file itself.
@@ -81,6 +72,18 @@ struct ModelChoice {
 };
 ModelChoice read_model(io::ConfigReader& cfg, const BackendChoice& backend,
                        const std::string& train_command);
+
+/// neuroservo-vh's file. Keys (all optional): backend, calibration, and
+/// HighVisualCortexTeacher::Params::table()'s: direction (teacher only), and
+///   model: FILE      snn only: the network (neuroservo train vh); refused at start when it was
+///                    trained for another calibration (regions/high_visual_cortex_snn.hpp)
+struct HighVisualCortexServiceConfig {
+  BackendChoice backend;
+  Calibration calibration;
+  HighVisualCortexTeacher::Params params;
+  ModelChoice model;
+};
+HighVisualCortexServiceConfig load_high_visual_cortex_config(io::ConfigReader& cfg);
 
 /// neuroservo-pfc_predict's file (one process per member). Keys (all optional): backend, and
 /// PredictionMemberTeacher::Params::table()'s: member (the service's --member option overrides

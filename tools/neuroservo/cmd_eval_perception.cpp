@@ -1,0 +1,49 @@
+/// @file cmd_eval_perception.cpp
+/// `neuroservo eval perception --module vh --model MODEL --data TEST.h5 --out DIR`: the
+/// sub-command and its dispatcher; each module's evaluation is its own file
+/// (eval_perception_vh.cpp).
+#include "eval_perception.hpp"
+
+#include <iostream>
+
+#include <neuroservo/io/home.hpp>
+
+namespace neuroservo::cli {
+
+void add_eval_perception(CLI::App& eval, std::shared_ptr<EvalPerceptionOptions> o,
+                         CLI::App** sub) {
+  CLI::App* c = eval.add_subcommand(
+      "perception",
+      "A perception region's spiking network on a test set (neuroservo dataset with a seed never "
+      "used for training), beside its classical teacher on the same samples. vh: the error of r, "
+      "theta, phi against the certified truth with Gaussian fits (mean, std; Fig. 7, Table II), "
+      "firing rate and synaptic operations per layer (Fig. 10), batch-1 inference time on this "
+      "thread; writes DIR/perception_vh.json, vh_errors.csv, fig7_vh.png, fig10_vh.png (" +
+          io::resolve_data("plot/fig7.py") + ")");
+  c->add_option("--module", o->module, "Region")->required()->check(CLI::IsMember({"vh"}));
+  c->add_option("--model", o->model, "Model file (neuroservo train MODULE)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  c->add_option("--data", o->data, "Test set (vh: neuroservo dataset --module vh)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  c->add_option("--count", o->count, "Samples of --data used (0: all)")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 100000000));
+  c->add_option("--out", o->out, "Output directory")->required();
+  c->add_flag("!--no-plot", o->plot, "Do not draw the figures");
+  *sub = c;
+}
+
+int run_eval_perception(const EvalPerceptionOptions& o) {
+  try {
+    if (o.module == "vh") return run_eval_perception_vh(o);
+    std::cerr << "eval perception: no module '" << o.module << "'\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "neuroservo eval perception: " << e.what() << "\n";
+    return 2;
+  }
+}
+
+}  // namespace neuroservo::cli

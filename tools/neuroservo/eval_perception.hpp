@@ -1,0 +1,25 @@
+#pragma once
+/// @file eval_perception.hpp
+/// `neuroservo eval perception` (cmd_eval_perception.cpp), added to `eval` by cmd_eval.cpp: a
+/// perception region's spiking network against the truth and its classical teacher on a test
+/// set (the paper's Fig. 7 and Table II, Fig. 10's layer statistics). One part per module
+/// (eval_perception_vh.cpp).
+#include <CLI/CLI.hpp>
+
+#include <memory>
+#include <string>
+
+namespace neuroservo::cli {
+
+struct EvalPerceptionOptions {
+  std::string module, model, data, out;
+  int count = 0;  ///< samples of --data used (0: all)
+  bool plot = true;
+};
+
+void add_eval_perception(CLI::App& eval, std::shared_ptr<EvalPerceptionOptions> o, CLI::App** sub);
+int run_eval_perception(const EvalPerceptionOptions& o);
+/// The vh part: DIR/perception_vh.json, vh_errors.csv, fig7_vh.png, fig10_vh.png.
+int run_eval_perception_vh(const EvalPerceptionOptions& o);
+
+}  // namespace neuroservo::cli

@@ -1,0 +1,213 @@
+/// @file eval_perception_vh.cpp
+/// `neuroservo eval perception --module vh`: VH's network (regions/high_visual_cortex_snn.hpp)
+/// and the classical teacher (eqs. 9–11, HighVisualCortexTeacher) on the same test samples, both
+/// against the certified truth of the set. The paper's Fig. 7 / Table II are the error
+/// distributions of r, θ, φ with Gaussian fits (the maximum-likelihood fit: mean and std);
+/// Fig. 10 the firing rate per layer, with the synaptic operations done beside the dense cost of
+/// eqs. 5–6. The angles are scored only where the truth has a direction (r > 0: at contact θ and
+/// φ are undefined).
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <map>
+
+#include <nlohmann/json.hpp>
+
+#include "eval_perception.hpp"
+#include "vh_data.hpp"
+
+#include <neuroservo/io/home.hpp>
+#include <neuroservo/regions/high_visual_cortex.hpp>
+#include <neuroservo/regions/high_visual_cortex_snn.hpp>
+
+namespace neuroservo::cli {
+
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+struct Acc {
+  double n = 0, sum = 0, sq = 0, max_abs = 0;
+  void add(double e) {
+    n += 1;
+    sum += e;
+    sq += e * e;
+    max_abs = std::max(max_abs, std::abs(e));
+  }
+  json to_json() const {
+    const double mean = n > 0 ? sum / n : 0.0;
+    return {{"n", long(n)},
+            {"mean", mean},
+            {"std", n > 0 ? std::sqrt(std::max(0.0, sq / n - mean * mean)) : 0.0},
+            {"rms", n > 0 ? std::sqrt(sq / n) : 0.0},
+            {"max_abs", max_abs}};
+  }
+};
+
+/// Errors of one estimator: r everywhere and near the region (truth r ≤ 400 µm), the angles
+/// where the truth has a direction, and how contact is recognised.
+struct Scores {
+  Acc r, r_near, theta, phi;
+  long invalid = 0, overlap_true_pos = 0, overlap_false_pos = 0, overlap_missed = 0;
+  double ss_res = 0;
+  void add(const regions::DistanceEstimate& d, const Eigen::Vector3d& truth, bool overlap) {
+    if (!d.valid) {
+      ++invalid;
+      return;
+    }
+    const double er = d.sph.r - truth(0);
+    r.add(er);
+    ss_res += er * er;
+    if (truth(0) <= 400.0) r_near.add(er);
+    if (truth(0) > 0.0) {
+      theta.add(std::remainder(d.sph.theta - truth(1), 2.0 * M_PI));
+      phi.add(d.sph.phi - truth(2));
+    }
+    if (overlap && d.overlap) ++overlap_true_pos;
+    if (!overlap && d.overlap) ++overlap_false_pos;
+    if (overlap && !d.overlap) ++overlap_missed;
+  }
+  json to_json(double ss_tot) const {
+    return {{"r_um", r.to_json()},
+            {"r_um_truth_within_400", r_near.to_json()},
+            {"theta_rad", theta.to_json()},
+            {"phi_rad", phi.to_json()},
+            {"r_R2", ss_tot > 0 ? 1.0 - ss_res / ss_tot : 0.0},
+            {"invalid", invalid},
+            {"overlap", {{"recognised", overlap_true_pos},
+                         {"false_alarms", overlap_false_pos},
+                         {"missed", overlap_missed}}}};
+  }
+};
+
+}  // namespace
+
+int run_eval_perception_vh(const EvalPerceptionOptions& o) {
+  const h5::In f(o.data);
+  require_vh(f, "--data");
+  const regions::Calibration cal = vh_calibration(f);
+  const h5::Array x = f.read("x", 12), sph = f.read("sph", 3), ov = f.read("overlap", 1);
+  const std::size_t n = o.count > 0 ? std::min<std::size_t>(std::size_t(o.count), x.rows()) : x.rows();
+  if (n == 0) throw std::runtime_error("--data '" + o.data + "' has no samples");
+  // Refuses a model of another module, layout or calibration than the test set's.
+  regions::HighVisualCortexSnn snn(o.model, cal);
+  const regions::HighVisualCortexTeacher teacher(cal, {});
+  const fs::path out(o.out);
+  fs::create_directories(out);
+
+  Scores s_snn, s_teacher;
+  double snn_s = 0, teacher_s = 0, mean_r = 0;
+  for (std::size_t i = 0; i < n; ++i) mean_r += sph.at(i, 0) / double(n);
+  double ss_tot = 0;
+  std::vector<snn::LayerStats> acc;
+  std::ofstream csv(out / "vh_errors.csv");
+  csv << "i,overlap,r,theta,phi,snn_r,snn_theta,snn_phi,teacher_r,teacher_theta,teacher_phi\n";
+  csv.precision(9);
+  using clock = std::chrono::steady_clock;
+  for (std::size_t i = 0; i < n; ++i) {
+    task::StateX xi;
+    for (int k = 0; k < 12; ++k) xi(k) = x.at(i, std::size_t(k));
+    const Eigen::Vector3d truth(sph.at(i, 0), sph.at(i, 1), sph.at(i, 2));
+    const bool overlap = ov.at(i) != 0.0;
+    ss_tot += std::pow(truth(0) - mean_r, 2);
+    const auto t0 = clock::now();
+    const regions::DistanceEstimate d = snn.step(i, xi);
+    const auto t1 = clock::now();
+    const regions::DistanceEstimate e = teacher.estimate(xi);
+    const auto t2 = clock::now();
+    snn_s += std::chrono::duration<double>(t1 - t0).count();
+    teacher_s += std::chrono::duration<double>(t2 - t1).count();
+    s_snn.add(d, truth, overlap);
+    s_teacher.add(e, truth, overlap);
+    const auto& st = snn.last_stats();
+    if (acc.empty()) acc.assign(st.size(), {});
+    for (std::size_t l = 0; l < st.size(); ++l) {
+      acc[l].name = st[l].name;
+      acc[l].type = st[l].type;
+      acc[l].neurons = st[l].neurons;
+      acc[l].spikes += st[l].spikes;
+      acc[l].firing_rate += st[l].firing_rate;
+      acc[l].synops += st[l].synops;
+      acc[l].cost_model += st[l].cost_model;
+    }
+    csv << i << "," << int(overlap) << "," << truth(0) << "," << truth(1) << "," << truth(2) << ","
+        << d.sph.r << "," << d.sph.theta << "," << d.sph.phi << "," << e.sph.r << ","
+        << e.sph.theta << "," << e.sph.phi << "\n";
+  }
+  csv.close();
+
+  json layers = json::array();
+  for (const snn::LayerStats& l : acc)
+    layers.push_back({{"layer", l.name},
+                      {"type", l.type},
+                      {"neurons", l.neurons},
+                      {"firing_rate", l.firing_rate / double(n)},
+                      {"synops_per_window", double(l.synops) / double(n)},
+                      {"cost_model_per_window", l.cost_model / double(n)}});
+  const snn::Provenance& prov = snn.provenance();
+  json j;
+  j["module"] = "vh";
+  j["model"] = o.model;
+  j["model_provenance"] = {{"preset", prov.preset}, {"seed", prov.seed},
+                           {"dataset_hash", prov.dataset_hash}, {"epochs", prov.epochs},
+                           {"notes", prov.notes}};
+  j["network"] = {{"name", snn.network().description().name},
+                  {"T", snn.network().steps()},
+                  {"parameters", snn.network().parameters().size()},
+                  {"calibrated_inputs", regions::VhCoding::calibrated(snn.network().description())}};
+  j["data"] = {{"file", o.data}, {"seed", f.attr_double("seed")}, {"samples", n},
+               {"generator", f.attr_string("generator")},
+               {"overlap_share", [&] {
+                  double c = 0;
+                  for (std::size_t i = 0; i < n; ++i) c += ov.at(i) != 0.0;
+                  return c / double(n);
+                }()}};
+  j["truth"] = "certified shortest distance of the true cylinders (sph); the teacher runs eqs. "
+               "9-11 with the set's exact calibration on the same exact features";
+  j["snn"] = s_snn.to_json(ss_tot);
+  j["teacher"] = s_teacher.to_json(ss_tot);
+  j["gaussian_fit"] = "maximum likelihood: mean and std of the errors";
+  j["inference_ms_batch1"] = {{"snn", 1e3 * snn_s / double(n)},
+                              {"teacher", 1e3 * teacher_s / double(n)},
+                              {"threads", 1}};
+  j["layers"] = layers;
+  std::ofstream(out / "perception_vh.json") << j.dump(2) << "\n";
+
+  auto line = [&](const char* who, const json& sc) {
+    std::printf("  %-8s r %8.2f / %8.2f um (R2 %.5f; truth r <= 400: %.2f / %.2f)  theta %.4f / "
+                "%.4f rad  phi %.4f / %.4f rad  invalid %ld\n",
+                who, sc["r_um"]["mean"].get<double>(), sc["r_um"]["std"].get<double>(),
+                sc["r_R2"].get<double>(), sc["r_um_truth_within_400"]["mean"].get<double>(),
+                sc["r_um_truth_within_400"]["std"].get<double>(),
+                sc["theta_rad"]["mean"].get<double>(), sc["theta_rad"]["std"].get<double>(),
+                sc["phi_rad"]["mean"].get<double>(), sc["phi_rad"]["std"].get<double>(),
+                sc["invalid"].get<long>());
+  };
+  std::printf("vh, %zu test samples of %s (seed %.0f), error mean / std (Table II):\n", n,
+              o.data.c_str(), f.attr_double("seed"));
+  line("snn", j["snn"]);
+  line("teacher", j["teacher"]);
+  std::printf("  batch-1 inference %.3f ms (snn), %.3f ms (teacher), 1 thread\n  layers:",
+              1e3 * snn_s / double(n), 1e3 * teacher_s / double(n));
+  for (const auto& l : layers)
+    std::printf(" %s %.1f %%, %.0f synops (dense %.0f);", l["layer"].get<std::string>().c_str(),
+                100 * l["firing_rate"].get<double>(), l["synops_per_window"].get<double>(),
+                l["cost_model_per_window"].get<double>());
+  std::printf("\n");
+  if (o.plot) {
+    const std::string cmd =
+        "/usr/bin/python3 '" + io::resolve_data("plot/fig7.py") + "' '" + out.string() + "'";
+    if (std::system(cmd.c_str()) != 0)
+      std::cerr << "eval perception: the figures were not drawn (" << cmd
+                << " failed; python3-matplotlib installed?)\n";
+  }
+  std::cout << "  wrote " << (out / "perception_vh.json").string() << "\n";
+  return 0;
+}
+
+}  // namespace neuroservo::cli
