@@ -224,3 +224,89 @@ TEST_F(TrainCli, TrainsPredictionMembersThatDifferAndEvaluatesThemAgainstTheTeac
   EXPECT_EQ(bad.rc, 2) << bad.output;
   EXPECT_NE(bad.output.find("--member is for pfc_predict"), std::string::npos) << bad.output;
 }
+
+// ---- vh -----------------------------------------------------------------------------------------
+
+/// A tiny VH on the calibrated inputs (T = 8).
+const char* kTinyVh = R"(
+name: vh_cli_tiny
+module: vh
+preset: custom
+T: 8
+seed: 5
+input:
+  size: 44
+  coding:
+    - {name: p_x, lo: -6500, hi: 6500, neurons: 8}
+    - {name: p_y, lo: -6500, hi: 6500, neurons: 8}
+    - {name: p_z, lo: -6500, hi: 6500, neurons: 8}
+    - {name: p_r, lo: 0, hi: 8500, neurons: 8}
+    - {name: da_x, lo: -1, hi: 1, neurons: 2}
+    - {name: da_y, lo: -1, hi: 1, neurons: 2}
+    - {name: da_z, lo: -1, hi: 1, neurons: 2}
+    - {name: db_x, lo: -1, hi: 1, neurons: 2}
+    - {name: db_y, lo: -1, hi: 1, neurons: 2}
+    - {name: db_z, lo: -1, hi: 1, neurons: 2}
+layers:
+  - {name: h, type: dense, size: 24, from: input}
+  - {name: out, type: dense, size: 20, from: h}
+output:
+  layer: out
+  coding:
+    - {name: r, lo: 0, hi: 5500, neurons: 12}
+    - {name: theta, lo: -3.141592653589793, hi: 3.141592653589793, neurons: 4}
+    - {name: phi, lo: 0, hi: 3.141592653589793, neurons: 4}
+)";
+
+TEST_F(TrainCli, TrainsVhResumesBitForBitAndEvaluatesItBesideTheTeacher) {
+  std::ofstream(p("tiny_vh.yaml")) << kTinyVh;
+  const Result d = run("dataset --module vh --count 60 --seed 4 --out " + p("vh60"));
+  ASSERT_EQ(d.rc, 0) << d.output;
+  const std::string common = "train vh --preset " + p("tiny_vh.yaml") + " --data " +
+                             p("vh60/vh.h5") + " --patience 0 --val-split 0.2 --batch 8";
+  const Result a = run(common + " --out " + p("vh_a.nsm") + " --epochs 2");
+  ASSERT_EQ(a.rc, 0) << a.output;
+  EXPECT_NE(a.output.find("epoch   2/2"), std::string::npos) << a.output;
+  EXPECT_NE(a.output.find("val r rms"), std::string::npos) << a.output;  // in µm per epoch
+  // Interrupted after one epoch, then resumed: the same model as the uninterrupted run.
+  ASSERT_EQ(run(common + " --out " + p("vh_b.nsm") + " --epochs 1").rc, 0);
+  const Result b = run(common + " --out " + p("vh_b.nsm") + " --epochs 2 --resume");
+  ASSERT_EQ(b.rc, 0) << b.output;
+  const snn::Model ma = snn::load_model(p("vh_a.nsm"), "vh"), mb = snn::load_model(p("vh_b.nsm"), "vh");
+  ASSERT_EQ(ma.network.parameters().size(), mb.network.parameters().size());
+  EXPECT_TRUE(ma.network.parameters() == mb.network.parameters());
+  EXPECT_EQ(ma.provenance.dataset_hash, mb.provenance.dataset_hash);
+  // Provenance: the calibration the coding applied, the final validation errors.
+  EXPECT_EQ(ma.provenance.metrics.at("calibration").at("radius_um")[0].get<double>(), 492.5);
+  EXPECT_TRUE(ma.provenance.metrics.at("validation_errors").contains("r"));
+  EXPECT_EQ(ma.provenance.metrics.at("epochs_run").get<long>(), 2);
+
+  // Data of another module, for training and for evaluation.
+  const Result w = run("train vh --preset " + p("tiny_vh.yaml") + " --data " + p("cerebellum.h5") +
+                       " --out " + p("vh_x.nsm"));
+  EXPECT_EQ(w.rc, 2) << w.output;
+  EXPECT_NE(w.output.find("is a 'cerebellum' dataset; train vh needs a 'vh' one"), std::string::npos)
+      << w.output;
+  const Result we = run("eval perception --module vh --model " + p("vh_a.nsm") + " --data " +
+                        p("cerebellum.h5") + " --out " + p("evp_x") + " --no-plot");
+  EXPECT_EQ(we.rc, 2) << we.output;
+  EXPECT_NE(we.output.find("is a 'cerebellum' dataset; vh needs a 'vh' one"), std::string::npos)
+      << we.output;
+  // A model of another module is refused by eval perception (and by the backend it uses).
+  const Result wm = run("eval perception --module vh --model " + p("vh_a.nsm") + ".ckpt --data " +
+                        p("vh60/vh.h5") + " --out " + p("evp_y") + " --no-plot");
+  EXPECT_EQ(wm.rc, 2) << wm.output;
+
+  // eval perception: the network beside the teacher on the same samples, in JSON.
+  const Result e = run("eval perception --module vh --model " + p("vh_a.nsm") + " --data " +
+                       p("vh.h5") + " --out " + p("evp") + " --no-plot");
+  ASSERT_EQ(e.rc, 0) << e.output;
+  std::ifstream f(p("evp/perception_vh.json"));
+  const nlohmann::json j = nlohmann::json::parse(f);
+  EXPECT_EQ(j.at("data").at("samples").get<long>(), 8);
+  EXPECT_LT(j.at("teacher").at("r_um").at("rms").get<double>(), 1e-3);  // exact features
+  EXPECT_GT(j.at("snn").at("r_um").at("n").get<long>(), 0);
+  EXPECT_FALSE(j.at("layers").empty());
+  EXPECT_GT(j.at("inference_ms_batch1").at("snn").get<double>(), 0.0);
+  EXPECT_TRUE(fs::exists(p("evp/vh_errors.csv")));
+}
