@@ -14,6 +14,7 @@
 #include <fstream>
 #include <iostream>
 #include <map>
+#include <time.h>
 
 #include <nlohmann/json.hpp>
 
@@ -30,6 +31,13 @@ namespace {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
+
+/// CPU time of this thread [s]: on a shared machine the wall time also counts waiting for a core.
+double thread_cpu_s() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
+}
 
 struct Acc {
   double n = 0, sum = 0, sq = 0, max_abs = 0;
@@ -101,7 +109,7 @@ int run_eval_perception_vh(const EvalPerceptionOptions& o) {
   fs::create_directories(out);
 
   Scores s_snn, s_teacher;
-  double snn_s = 0, teacher_s = 0, mean_r = 0;
+  double snn_s = 0, teacher_s = 0, snn_cpu_s = 0, mean_r = 0;
   for (std::size_t i = 0; i < n; ++i) mean_r += sph.at(i, 0) / double(n);
   double ss_tot = 0;
   std::vector<snn::LayerStats> acc;
@@ -115,9 +123,11 @@ int run_eval_perception_vh(const EvalPerceptionOptions& o) {
     const Eigen::Vector3d truth(sph.at(i, 0), sph.at(i, 1), sph.at(i, 2));
     const bool overlap = ov.at(i) != 0.0;
     ss_tot += std::pow(truth(0) - mean_r, 2);
+    const double c0 = thread_cpu_s();
     const auto t0 = clock::now();
     const regions::DistanceEstimate d = snn.step(i, xi);
     const auto t1 = clock::now();
+    snn_cpu_s += thread_cpu_s() - c0;
     const regions::DistanceEstimate e = teacher.estimate(xi);
     const auto t2 = clock::now();
     snn_s += std::chrono::duration<double>(t1 - t0).count();
@@ -173,6 +183,7 @@ int run_eval_perception_vh(const EvalPerceptionOptions& o) {
   j["teacher"] = s_teacher.to_json(ss_tot);
   j["gaussian_fit"] = "maximum likelihood: mean and std of the errors";
   j["inference_ms_batch1"] = {{"snn", 1e3 * snn_s / double(n)},
+                              {"snn_cpu", 1e3 * snn_cpu_s / double(n)},
                               {"teacher", 1e3 * teacher_s / double(n)},
                               {"threads", 1}};
   j["layers"] = layers;
@@ -192,8 +203,9 @@ int run_eval_perception_vh(const EvalPerceptionOptions& o) {
               o.data.c_str(), f.attr_double("seed"));
   line("snn", j["snn"]);
   line("teacher", j["teacher"]);
-  std::printf("  batch-1 inference %.3f ms (snn), %.3f ms (teacher), 1 thread\n  layers:",
-              1e3 * snn_s / double(n), 1e3 * teacher_s / double(n));
+  std::printf("  batch-1 inference %.3f ms wall, %.3f ms CPU (snn), %.3f ms wall (teacher), 1 "
+              "thread\n  layers:",
+              1e3 * snn_s / double(n), 1e3 * snn_cpu_s / double(n), 1e3 * teacher_s / double(n));
   for (const auto& l : layers)
     std::printf(" %s %.1f %%, %.0f synops (dense %.0f);", l["layer"].get<std::string>().c_str(),
                 100 * l["firing_rate"].get<double>(), l["synops_per_window"].get<double>(),
