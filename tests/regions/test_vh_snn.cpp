@@ -255,3 +255,34 @@ TEST(VhSnn, ConfigKeysAndModelErrorsNameTheFileAndWhatIsWrong) {
   e = error_of([&] { regions::make_high_visual_cortex(load("backend: snn\nmodel: nocal.nsm\n")); });
   EXPECT_NE(e.find("provenance has no calibration"), std::string::npos) << e;
 }
+
+TEST(VhSnn, CartesianPushPullOutputsDecodeToTheSameSphericalDistance) {
+  std::string cart = kTiny;
+  const std::string from = cart.substr(cart.find("    - {name: r,"));
+  cart.replace(cart.find(from), from.size(),
+               "    - {name: s_x_plus, lo: 0, hi: 4000, neurons: 10}\n"
+               "    - {name: s_x_minus, lo: 0, hi: 4000, neurons: 10}\n"
+               "    - {name: s_y_plus, lo: 0, hi: 4000, neurons: 10}\n"
+               "    - {name: s_y_minus, lo: 0, hi: 4000, neurons: 10}\n"
+               "    - {name: s_z_plus, lo: 0, hi: 4000, neurons: 10}\n"
+               "    - {name: s_z_minus, lo: 0, hi: 4000, neurons: 10}\n");
+  const snn::NetworkDesc d = snn::parse_description(snn::yaml_to_json(cart));
+  VhCoding::check(d, "cartesian");
+  ASSERT_TRUE(VhCoding::cartesian_outputs(d));
+  const Eigen::Vector3d s(-300, 1200, -50);
+  const auto t = VhCoding::targets(d, s, Eigen::Vector3d::Zero());
+  ASSERT_EQ(t.size(), 6u);
+  EXPECT_EQ(t[0], 0.0);  // x < 0: only the minus population fires
+  EXPECT_EQ(t[1], 300.0);
+  const Eigen::Vector3d sph = VhCoding::spherical(d, t);
+  EXPECT_NEAR(sph(0), s.norm(), 1e-9);
+  EXPECT_NEAR(sph(1), std::atan2(1200.0, -300.0), 1e-12);
+  // A silent network is contact: r = 0.
+  EXPECT_EQ(VhCoding::spherical(d, std::vector<double>(6, 0.0))(0), 0.0);
+  // A push-pull output must start at 0.
+  std::string bad = cart;
+  bad.replace(bad.find("{name: s_y_plus, lo: 0"), 22, "{name: s_y_plus, lo: -1");
+  EXPECT_NE(error_of([&] { VhCoding::check(snn::parse_description(snn::yaml_to_json(bad)), "bad"); })
+                .find("push-pull output 's_y_plus' must be coded from 0"),
+            std::string::npos);
+}

@@ -142,7 +142,7 @@ std::map<std::string, double> pfc_predict_errors(const snn::NetworkDesc& desc,
 // ---- vh ---------------------------------------------------------------------------------------
 
 ModuleData load_vh(const cli::h5::In& f, const snn::NetworkDesc& desc) {
-  const cli::h5::Array x = f.read("x", 12), sph = f.read("sph", 3);
+  const cli::h5::Array x = f.read("x", 12), sph = f.read("sph", 3), s = f.read("s", 3);
   if (x.rows() != sph.rows())
     throw std::runtime_error("'" + f.path() + "': 'x' has " + std::to_string(x.rows()) +
                              " samples, 'sph' " + std::to_string(sph.rows()));
@@ -153,14 +153,18 @@ ModuleData load_vh(const cli::h5::In& f, const snn::NetworkDesc& desc) {
     task::StateX xi;
     for (int k = 0; k < 12; ++k) xi(k) = x.at(i, std::size_t(k));
     d.inputs.push_back(regions::VhCoding::inputs(desc, cal, xi));
-    d.targets.push_back(regions::VhCoding::targets({sph.at(i, 0), sph.at(i, 1), sph.at(i, 2)}));
+    d.targets.push_back(regions::VhCoding::targets(desc, {s.at(i, 0), s.at(i, 1), s.at(i, 2)},
+                                                   {sph.at(i, 0), sph.at(i, 1), sph.at(i, 2)}));
     d.episode.push_back(long(i));  // independent states: each sample is its own "episode"
   }
   return d;
 }
 
-std::map<std::string, double> vh_errors(const snn::NetworkDesc&, const std::vector<double>& out,
-                                        const std::vector<double>& target) {
+std::map<std::string, double> vh_errors(const snn::NetworkDesc& desc,
+                                        const std::vector<double>& decoded,
+                                        const std::vector<double>& targets) {
+  const Eigen::Vector3d out = regions::VhCoding::spherical(desc, decoded);
+  const Eigen::Vector3d target = regions::VhCoding::spherical(desc, targets);
   // θ on the circle: an error of 2π − ε is ε.
   const double dth = std::remainder(out[1] - target[1], 2.0 * M_PI);
   return {{"r", out[0] - target[0]}, {"theta", dth}, {"phi", out[2] - target[2]}};
@@ -181,10 +185,11 @@ const std::vector<Adapter>& adapters() {
        "structure",
        &load_pfc_predict, &pfc_predict_errors, "um", {"p1_norm", "p1_x", "p3_norm"}},
       {"vh", "vh",
-       "targets: the certified distance s_t as [r, theta, phi] (sph; geometry::shortest_distance "
+       "targets: the certified distance s_t as [r, theta, phi] (sph) or as Cartesian push-pull pairs (s), "
+       "as the preset codes it (geometry::shortest_distance "
        "on the true cylinders, not the teacher's estimate); inputs (those the preset codes): V1's "
        "12 features x, or the calibrated stage's p_s, |p_s|, d_a, d_b (eqs. 9-10 with the set's "
-       "J_u, recorded in the model with R and L); from vh.h5 (x, sph, J_u, radius_um, length_um)",
+       "J_u, recorded in the model with R and L); from vh.h5 (x, sph, s, J_u, radius_um, length_um)",
        &load_vh, &vh_errors, "r um, theta/phi rad", {"r", "theta", "phi"}}};
   return a;
 }

@@ -67,6 +67,32 @@ std::vector<double> VhCoding::targets(const Eigen::Vector3d& sph) {
   return {sph(0), sph(1), sph(2)};
 }
 
+bool VhCoding::cartesian_outputs(const snn::NetworkDesc& d) {
+  return !d.output_coding.empty() && d.output_coding[0].name == kCartesianOutputs[0];
+}
+
+std::vector<double> VhCoding::targets(const snn::NetworkDesc& d, const Eigen::Vector3d& s,
+                                      const Eigen::Vector3d& sph) {
+  if (!cartesian_outputs(d)) return targets(sph);
+  std::vector<double> t;
+  for (int a = 0; a < 3; ++a) {
+    t.push_back(std::max(s(a), 0.0));
+    t.push_back(std::max(-s(a), 0.0));
+  }
+  return t;
+}
+
+Eigen::Vector3d VhCoding::spherical(const snn::NetworkDesc& d, const std::vector<double>& o) {
+  constexpr double pi = std::numbers::pi;
+  if (cartesian_outputs(d)) {
+    const Eigen::Vector3d s(o.at(0) - o.at(1), o.at(2) - o.at(3), o.at(4) - o.at(5));
+    const geometry::Spherical sp = geometry::to_spherical(s);
+    return {sp.r, sp.theta, sp.phi};
+  }
+  const double r = std::max(0.0, o.at(0));
+  return {r, o.at(1) <= -pi ? pi : std::min(o.at(1), pi), std::clamp(o.at(2), 0.0, pi)};
+}
+
 nlohmann::json VhCoding::calibration_facts(const Calibration& cal) {
   nlohmann::json J = nlohmann::json::array();
   for (int r = 0; r < 4; ++r) J.push_back({cal.J_u(r, 0), cal.J_u(r, 1), cal.J_u(r, 2)});
@@ -113,13 +139,24 @@ void VhCoding::check(const snn::NetworkDesc& d, const std::string& where) {
     }
   if (d.input_coding.empty())
     throw std::runtime_error(where + ": has no input coding (the values VH reads from x)");
-  bool ok = d.output_coding.size() == kOutputs.size();
-  for (size_t i = 0; ok && i < kOutputs.size(); ++i) ok = d.output_coding[i].name == kOutputs[i];
-  if (!ok) {
+  auto is = [&](const auto& want) {
+    bool ok = d.output_coding.size() == want.size();
+    for (size_t i = 0; ok && i < want.size(); ++i) ok = d.output_coding[i].name == want[i];
+    return ok;
+  };
+  if (!is(kOutputs) && !is(kCartesianOutputs)) {
     std::string got;
     for (const auto& e : d.output_coding) got += (got.empty() ? "" : ", ") + e.name;
     throw std::runtime_error(where + ": not a vh network of this build: its output coding is [" +
-                             got + "], expected [r, theta, phi]");
+                             got + "], expected [r, theta, phi] or [s_x_plus, s_x_minus, ..., "
+                             "s_z_minus]");
+  }
+  if (is(kCartesianOutputs)) {
+    for (const snn::CodingDesc& c : d.output_coding)
+      if (c.lo != 0.0)
+        throw std::runtime_error(where + ": push-pull output '" + c.name +
+                                 "' must be coded from 0, its range starts at " + num(c.lo));
+    return;
   }
   if (d.output_coding[0].lo != 0.0)
     throw std::runtime_error(where + ": r must be coded from 0 (a silent population is contact), "
@@ -149,8 +186,7 @@ const std::vector<snn::LayerStats>& HighVisualCortexSnn::last_stats() const {
 
 Eigen::Vector3d HighVisualCortexSnn::decode(const task::StateX& x) {
   session_->run(net_->encode_input(VhCoding::inputs(net_->description(), cal_, x)));
-  const std::vector<double> o = session_->decoded();
-  return {o[0], o[1], o[2]};
+  return VhCoding::spherical(net_->description(), session_->decoded());
 }
 
 DistanceEstimate HighVisualCortexSnn::step(std::uint64_t, const task::StateX& x) {
@@ -161,10 +197,7 @@ DistanceEstimate HighVisualCortexSnn::step(std::uint64_t, const task::StateX& x)
   }
   try {
     const Eigen::Vector3d v = decode(x);
-    constexpr double pi = std::numbers::pi;
-    out.sph.r = std::max(0.0, v(0));
-    out.sph.theta = v(1) <= -pi ? pi : std::min(v(1), pi);
-    out.sph.phi = std::clamp(v(2), 0.0, pi);
+    out.sph = {v(0), v(1), v(2)};
     out.overlap = out.sph.r == 0.0;
     if (out.overlap) out.sph = {};  // no direction at contact (as to_spherical of 0)
     out.s = geometry::to_cartesian(out.sph);

@@ -44,7 +44,12 @@ struct VhCoding {
       "u_a1", "v_a1", "u_a2", "v_a2", "u_b1", "v_b1", "u_b2", "v_b2", "alpha_a1", "alpha_a2",
       "alpha_b1", "alpha_b2", "p_x", "p_y", "p_z", "p_r", "da_x", "da_y", "da_z", "db_x",
       "db_y", "db_z"};
+  /// Outputs: [r, θ, φ] (the paper's), or s Cartesian as push-pull pairs (value = plus − minus,
+  /// so contact is a silent network and no output wraps around at ±π).
   static constexpr std::array<std::string_view, 3> kOutputs{"r", "theta", "phi"};
+  static constexpr std::array<std::string_view, 6> kCartesianOutputs{
+      "s_x_plus", "s_x_minus", "s_y_plus", "s_y_minus", "s_z_plus", "s_z_minus"};
+  static bool cartesian_outputs(const snn::NetworkDesc& d);
   /// How far a service's calibration may be from the model's: relative, on J_u (Frobenius norm),
   /// each radius and each length. The shipped deploy/config/calibration.yaml (a calibrate run)
   /// is 0.07 % from the simulator's exact one.
@@ -58,6 +63,11 @@ struct VhCoding {
   static bool calibrated(const snn::NetworkDesc& d);
   /// The targets: [r, θ, φ] (geometry::to_spherical of s).
   static std::vector<double> targets(const Eigen::Vector3d& sph);
+  /// The targets in `d`'s output layout: [r, θ, φ] = sph, or s's push-pull pairs.
+  static std::vector<double> targets(const snn::NetworkDesc& d, const Eigen::Vector3d& s,
+                                     const Eigen::Vector3d& sph);
+  /// Decoded outputs (or targets) in `d`'s layout → [r, θ, φ] (θ in (−π, π], φ in [0, π]).
+  static Eigen::Vector3d spherical(const snn::NetworkDesc& d, const std::vector<double>& outputs);
   /// The calibration facts a model records, and the check of a service's calibration against
   /// them (throws std::runtime_error naming `where`, the field and both values).
   static nlohmann::json calibration_facts(const Calibration& cal);
@@ -65,7 +75,7 @@ struct VhCoding {
                                 const std::string& where);
   /// Throws std::runtime_error (naming `where`) unless `d` is a vh network whose inputs are
   /// among kInputs and whose outputs are exactly r, theta, phi with r's range starting at 0 (so
-  /// a silent population decodes to contact).
+  /// a silent population decodes to contact), or kCartesianOutputs, each from 0.
   static void check(const snn::NetworkDesc& d, const std::string& where);
 };
 
