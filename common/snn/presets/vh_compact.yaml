@@ -1,12 +1,17 @@
-# High-level visual cortex (VH): V1's state x_t -> [r, theta, phi] of the distance s_t (SPEC §4;
+# High-level visual cortex (VH): V1's state x_t -> the distance s_t (SPEC §4;
 # docs/snn.md, "The high-level visual cortex"). Structure: a fixed calibrated stage in the coding
 # (regions/high_visual_cortex_snn.hpp, VhCoding) applies eqs. 9-10 with the calibration the model
 # records, so the network learns eq. 11 from the two cylinders' relative end-face centre p_s
 # (p_x, p_y, p_z and its length p_r, um) and their axes d_a, d_b (unit vectors).
 # Ranges from the data: on `neuroservo dataset --module vh --count 50000 --seed 301` |p_s| a
 # component has its 99.9th percentile at 6221 um (max 6874), |p_s| at 8147 um, r at 4317 um (max 5670); larger values clamp.
-# Outputs (SPEC §2 resolution rule, Delta = (hi - lo) / (N T)): r 1.375 um a spike, theta
-# 0.0063 rad, phi 0.0031 rad. r is coded from 0, so contact (overlap) is a silent population.
+# Outputs: s Cartesian as push-pull pairs (value = plus - minus, each on [0, 5000] um with 50
+# neurons: 5 um a spike, SPEC §2's Delta = (hi - lo) / (N T); |s_x|, |s_y| have their 99.9th
+# percentile at 2354 um, |s_z| at 3900 um, max 4775 um); the region publishes [r, theta, phi]
+# of the decoded s. Contact is a silent network and nothing wraps around at +-pi. Measured on the
+# same 12 000 states and 3 epochs, this gave r std 209 um on the test set against 283 um for
+# [r, theta, phi] outputs (r 200, theta 50, phi 50 neurons; docs/snn.md); vh_paper keeps the
+# paper's [r, theta, phi].
 name: vh_compact
 module: vh
 preset: compact
@@ -33,6 +38,9 @@ layers:
 output:
   layer: out
   coding:
-    - {name: r, lo: 0, hi: 5500, neurons: 200}
-    - {name: theta, lo: -3.141592653589793, hi: 3.141592653589793, neurons: 50}
-    - {name: phi, lo: 0, hi: 3.141592653589793, neurons: 50}
+    - {name: s_x_plus, lo: 0, hi: 5000, neurons: 50}
+    - {name: s_x_minus, lo: 0, hi: 5000, neurons: 50}
+    - {name: s_y_plus, lo: 0, hi: 5000, neurons: 50}
+    - {name: s_y_minus, lo: 0, hi: 5000, neurons: 50}
+    - {name: s_z_plus, lo: 0, hi: 5000, neurons: 50}
+    - {name: s_z_minus, lo: 0, hi: 5000, neurons: 50}

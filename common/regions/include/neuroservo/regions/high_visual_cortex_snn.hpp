@@ -1,9 +1,10 @@
 #pragma once
 /// @file high_visual_cortex_snn.hpp
-/// VH's `snn` backend (SPEC §4): V1's state x_t → a trained spiking network → the distance s_t as
-/// [r, θ, φ], population-coded, imitating HighVisualCortexTeacher (eqs. 9–11). What is network
-/// and what is rule:
-///  - network: the map to [r, θ, φ]. With the paper's inputs (the 12 image features) it is the
+/// VH's `snn` backend (SPEC §4): V1's state x_t → a trained spiking network → the distance s_t,
+/// population-coded as [r, θ, φ] (the paper's) or as Cartesian push-pull pairs (vh_compact),
+/// published as [r, θ, φ], imitating HighVisualCortexTeacher (eqs. 9–11). What is network and
+/// what is rule:
+///  - network: the map to s_t. With the paper's inputs (the 12 image features) it is the
 ///    whole of eqs. 9–11; with the calibrated inputs it is eq. 11, the shortest distance between
 ///    the two cylinders given their end-face centres and axes;
 ///  - rule (calibrated inputs only): eqs. 9–10 applied to x with the calibration, a fixed stage
@@ -12,7 +13,8 @@
 ///    constant weights cannot carry it: J† is linear but the axes need cos/sin of the angles and
 ///    a normalisation, and rate-coded spikes would quantise p_s at the input's resolution anyway.
 ///    Measured on an ANN, this stage is what a plain network struggles with (docs/snn.md);
-///  - rule: s = r d_s(θ, φ); overlap is a silent r population (r̂ = 0); missing features give
+///  - rule: s = r d_s(θ, φ) or [r, θ, φ] of s; overlap is r̂ = 0 (a silent r population or a
+///    silent push-pull network); missing features give
 ///    valid = false with the teacher's reason.
 /// VhCoding is shared by `neuroservo train vh` and the backend, so they cannot disagree. A model
 /// records the calibration it was trained with (J_u, radii, lengths: the network holds eq. 11's
