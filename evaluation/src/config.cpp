@@ -92,7 +92,12 @@ DeploymentConfig load_deployment(const LoopFiles& files) {
   lc.v1 = v1c.params;
   lc.backends.v1 = v1c.backend;
   lc.backends.v1_model = v1c.model;
-  region(files.vh, regions::load_high_visual_cortex_config, lc.vh, lc.backends.vh);
+  io::ConfigReader vh_reader = reader_of(files.vh);
+  const regions::HighVisualCortexServiceConfig vc =
+      regions::load_high_visual_cortex_config(vh_reader);
+  lc.vh = vc.params;
+  lc.backends.vh = vc.backend;
+  lc.backends.vh_model = vc.model;
   region(files.pfc_plan, regions::load_planning_config, lc.planner, lc.backends.planner);
   {
     io::ConfigReader plan_reader = reader_of(files.pfc_plan);

@@ -13,3 +13,4 @@ if(TARGET neuroservo_evaluation)
   neuroservo_test(test_planning_snn SOURCES test_planning_snn.cpp
     DEPS neuroservo::regions neuroservo::snn neuroservo::sim neuroservo::evaluation)
 endif()
+neuroservo_test(test_vh_snn SOURCES test_vh_snn.cpp DEPS neuroservo::regions neuroservo::snn neuroservo::geometry)

@@ -35,25 +35,14 @@ Result run(const std::string& exe, const std::string& yaml, std::vector<std::str
   return r;
 }
 
-// The region services; those without a spiking-network backend yet, and those with one (which
-// then needs its model file).
+// The region services (every one has its teacher and its snn backend).
 const char* kServices[] = {"neuroservo-v1", "neuroservo-vh", "neuroservo-pfc_predict",
                            "neuroservo-pfc_summary", "neuroservo-pfc_plan"};
-const char* kWithoutSnn[] = {"neuroservo-vh", "neuroservo-pfc_plan"};
 
-TEST(TeacherConfig, SnnBackendIsRefusedNamingTheFileAndTheKey) {
-  for (const char* exe : kWithoutSnn) {
-    const Result r = run(exe, "backend: snn\n");
-    EXPECT_EQ(r.code, 2) << exe << "\n" << r.output;
-    EXPECT_NE(r.output.find(".yaml: key 'backend': snn: "), std::string::npos) << exe << "\n" << r.output;
-    EXPECT_NE(r.output.find("has no spiking-network backend yet (use backend: teacher)"),
-              std::string::npos)
-        << exe << "\n" << r.output;
-  }
-  // V1's, the cerebellum's, the prediction members' and the summary's snn backends need their
-  // model files.
-  for (const char* exe : {"neuroservo-v1", "neuroservo-cerebellum", "neuroservo-pfc_predict",
-                          "neuroservo-pfc_summary"}) {
+TEST(TeacherConfig, SnnBackendWithoutAModelIsRefusedNamingTheFileAndTheKey) {
+  // Every region's snn backend needs its model file.
+  for (const char* exe : {"neuroservo-v1", "neuroservo-vh", "neuroservo-cerebellum",
+                          "neuroservo-pfc_predict", "neuroservo-pfc_summary", "neuroservo-pfc_plan"}) {
     const Result c = run(exe, "backend: snn\n");
     EXPECT_EQ(c.code, 2) << exe << "\n" << c.output;
     EXPECT_NE(c.output.find(".yaml: key 'model' is required with backend: snn"), std::string::npos)

@@ -224,6 +224,8 @@ int run_avoidance(const Options& o) {
                  {"v1_backend", regions::to_string(lc.backends.v1.backend)},
                  {"v1_model", lc.backends.v1_model.path},
                  {"vh", o.files.vh},
+                 {"vh_backend", regions::to_string(lc.backends.vh.backend)},
+                 {"vh_model", lc.backends.vh_model.path},
                  {"pfc_plan", o.files.pfc_plan},
                  {"pfc_plan_backend", regions::to_string(lc.backends.planner.backend)},
                  {"pfc_plan_model", lc.backends.planner_model.path},
@@ -378,7 +380,8 @@ static neuroservo::cli::Registration reg{
       av->add_option("--v1", opt->files.v1,
                      "V1 service config (its region parameters; every region uses --calibration)")
           ->capture_default_str();
-      av->add_option("--vh", opt->files.vh, "VH service config (its region parameters)")
+      av->add_option("--vh", opt->files.vh,
+                     "VH service config (its backend: teacher, or snn with its model)")
           ->capture_default_str();
       av->add_option("--pfc-plan", opt->files.pfc_plan,
                      "pfc_plan service config (the planner's parameters; gains from --gains; "

@@ -1,23 +1,32 @@
 /// @file cmd_eval_perception.cpp
-/// `neuroservo eval perception --module M --model MODEL --data TEST.h5 --out DIR`: a perception
-/// region's spiking network on a test set against the truth, beside the classical teacher on
-/// the same samples. The dispatcher; each module's evaluation is its own file.
+/// `neuroservo eval perception --module v1|vh --model MODEL --data TEST.h5 --out DIR`: a
+/// perception region's spiking network on a test set against the truth, beside the classical
+/// teacher on the same samples. The dispatcher; each module's evaluation is its own file
+/// (eval_perception_v1.cpp, eval_perception_vh.cpp).
 #include "eval_perception.hpp"
 
 #include <iostream>
 
+#include <neuroservo/io/home.hpp>
+
 namespace neuroservo::cli {
 
-void add_eval_perception(CLI::App& eval, std::shared_ptr<EvalPerceptionOptions> o, CLI::App** sub) {
+void add_eval_perception(CLI::App& eval, std::shared_ptr<EvalPerceptionOptions> o,
+                         CLI::App** sub) {
   CLI::App* c = eval.add_subcommand(
       "perception",
-      "A perception region's spiking network on a test set against the truth, beside the "
-      "classical teacher on the same samples. v1 (Fig. 7 / Table II, Fig. 10): error of every "
-      "feature (u, v per object and camera in px of the frames and of the full resolution, "
-      "alpha in rad, radii) with its Gaussian fit, separated vs overlapping views, validity "
-      "precision and recall, firing rate and synaptic operations per layer, batch-1 inference "
-      "time; writes DIR/perception_v1.json, v1_errors.csv and fig7_v1.png, fig10_v1.png");
-  c->add_option("--module", o->module, "Region")->required()->check(CLI::IsMember({"v1"}));
+      "A perception region's spiking network on a test set (neuroservo dataset with a seed never "
+      "used for training), beside its classical teacher on the same samples. v1 (Fig. 7 / Table "
+      "II, Fig. 10): error of every feature (u, v per object and camera in px of the frames and "
+      "of the full resolution, alpha in rad, radii) with its Gaussian fit, separated vs "
+      "overlapping views, validity precision and recall, firing rate and synaptic operations per "
+      "layer, batch-1 inference time; writes DIR/perception_v1.json, v1_errors.csv and "
+      "fig7_v1.png, fig10_v1.png. vh: the error of r, theta, phi against the certified truth with "
+      "Gaussian fits (mean, std; Fig. 7, Table II), firing rate and synaptic operations per layer "
+      "(Fig. 10), batch-1 inference time on this thread; writes DIR/perception_vh.json, "
+      "vh_errors.csv, fig7_vh.png, fig10_vh.png (" +
+          io::resolve_data("plot/fig7.py") + ")");
+  c->add_option("--module", o->module, "Region")->required()->check(CLI::IsMember({"v1", "vh"}));
   c->add_option("--model", o->model, "Model file (neuroservo train MODULE)")
       ->required()
       ->check(CLI::ExistingFile);
@@ -29,15 +38,21 @@ void add_eval_perception(CLI::App& eval, std::shared_ptr<EvalPerceptionOptions> 
   c->add_option("--count", o->count, "Samples of --data used (0: all)")
       ->capture_default_str()
       ->check(CLI::Range(0, 100000000));
-  c->add_flag("!--no-teacher", o->teacher, "Do not run the classical teacher beside it");
+  c->add_flag("!--no-teacher", o->teacher, "v1: do not run the classical teacher beside it");
   c->add_flag("!--no-plot", o->plot, "Do not draw the figures");
   *sub = c;
 }
 
 int run_eval_perception(const EvalPerceptionOptions& o) {
-  if (o.module == "v1") return run_eval_perception_v1(o);
-  std::cerr << "eval perception: no module '" << o.module << "'\n";
-  return 2;
+  try {
+    if (o.module == "v1") return run_eval_perception_v1(o);
+    if (o.module == "vh") return run_eval_perception_vh(o);
+    std::cerr << "eval perception: no module '" << o.module << "'\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "neuroservo eval perception: " << e.what() << "\n";
+    return 2;
+  }
 }
 
 }  // namespace neuroservo::cli

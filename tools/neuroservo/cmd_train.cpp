@@ -6,7 +6,7 @@
 /// become the network's input values and targets, and how decoded outputs become errors in
 /// physical units. Modules with an adapter today: cerebellum, pfc_predict, pfc_summary (whose
 /// inputs are the outputs of trained pfc_predict members, --members), pfc_plan (one subnetwork
-/// a run, --subnet), v1.
+/// a run, --subnet), v1, vh.
 #include <CLI/CLI.hpp>
 
 #include <algorithm>
@@ -25,7 +25,9 @@
 #include "command.hpp"
 #include "h5_read.hpp"
 #include "plan_data.hpp"
+#include "vh_data.hpp"
 #include <neuroservo/regions/cerebellum_snn.hpp>
+#include <neuroservo/regions/high_visual_cortex_snn.hpp>
 #include <neuroservo/regions/prediction.hpp>
 #include <neuroservo/regions/planning_snn.hpp>
 #include <neuroservo/regions/prediction_snn.hpp>
@@ -467,6 +469,23 @@ ModuleData load_pfc_plan(const cli::h5::In& f, const snn::NetworkDesc& desc) {
         PfcPlanCoding::bounded_tilde(tilde, tau_max)));
     d.targets.push_back(PfcPlanCoding::targets(row10(p, i)));
     d.episode.push_back(long(ep.at(i)));
+// ---- vh ---------------------------------------------------------------------------------------
+
+ModuleData load_vh(const cli::h5::In& f, const snn::NetworkDesc& desc) {
+  const cli::h5::Array x = f.read("x", 12), sph = f.read("sph", 3), s = f.read("s", 3);
+  if (x.rows() != sph.rows())
+    throw std::runtime_error("'" + f.path() + "': 'x' has " + std::to_string(x.rows()) +
+                             " samples, 'sph' " + std::to_string(sph.rows()));
+  const regions::Calibration cal = cli::vh_calibration(f);
+  ModuleData d;
+  d.facts["calibration"] = regions::VhCoding::calibration_facts(cal);
+  for (std::size_t i = 0; i < x.rows(); ++i) {
+    task::StateX xi;
+    for (int k = 0; k < 12; ++k) xi(k) = x.at(i, std::size_t(k));
+    d.inputs.push_back(regions::VhCoding::inputs(desc, cal, xi));
+    d.targets.push_back(regions::VhCoding::targets(desc, {s.at(i, 0), s.at(i, 1), s.at(i, 2)},
+                                                   {sph.at(i, 0), sph.at(i, 1), sph.at(i, 2)}));
+    d.episode.push_back(long(i));  // independent states: each sample is its own "episode"
   }
   return d;
 }
@@ -514,6 +533,14 @@ std::map<std::string, double> pfc_plan_errors(const snn::NetworkDesc& desc,
   e[l + "_trans_norm"] = d.head<6>().norm();
   e[l + "_rot_norm"] = d.tail<4>().norm();
   return e;
+std::map<std::string, double> vh_errors(const snn::NetworkDesc& desc,
+                                        const std::vector<double>& decoded,
+                                        const std::vector<double>& targets) {
+  const Eigen::Vector3d out = regions::VhCoding::spherical(desc, decoded);
+  const Eigen::Vector3d target = regions::VhCoding::spherical(desc, targets);
+  // θ on the circle: an error of 2π − ε is ε.
+  const double dth = std::remainder(out[1] - target[1], 2.0 * M_PI);
+  return {{"r", out[0] - target[0]}, {"theta", dth}, {"phi", out[2] - target[2]}};
 }
 
 const std::vector<Adapter>& adapters() {
@@ -560,7 +587,14 @@ const std::vector<Adapter>& adapters() {
        "tau~ of its bounded tau_p2, target the data's tau_p (eq. 19, priority). Errors in um/s "
        "(rotations rad/s)",
        &load_pfc_plan, &pfc_plan_errors, "um/s, rad/s",
-       {"tau_p1_norm", "tau_p1_trans_norm", "tau_p2_norm", "tau_p_norm", "tau_p_trans_norm"}}};
+       {"tau_p1_norm", "tau_p1_trans_norm", "tau_p2_norm", "tau_p_norm", "tau_p_trans_norm"}},
+      {"vh", "vh",
+       "targets: the certified distance s_t as [r, theta, phi] (sph) or as Cartesian push-pull pairs (s), "
+       "as the preset codes it (geometry::shortest_distance "
+       "on the true cylinders, not the teacher's estimate); inputs (those the preset codes): V1's "
+       "12 features x, or the calibrated stage's p_s, |p_s|, d_a, d_b (eqs. 9-10 with the set's "
+       "J_u, recorded in the model with R and L); from vh.h5 (x, sph, s, J_u, radius_um, length_um)",
+       &load_vh, &vh_errors, "r um, theta/phi rad", {"r", "theta", "phi"}}};
   return a;
 }
 
@@ -666,6 +700,7 @@ int run(const Options& o, const std::string& command_line) {
       throw std::runtime_error("--preset '" + desc_path + "' is the " + PfcPlanCoding::name(s) +
                                " subnetwork, not --subnet " + o.subnet);
   }
+  if (o.module == "vh") regions::VhCoding::check(desc, desc_path);
   if (o.member >= 0 && o.module != "pfc_predict")
     throw std::runtime_error("--member is for pfc_predict (an ensemble member), not " + o.module);
   json member_facts;

@@ -1,7 +1,9 @@
 #pragma once
 /// @file eval_perception.hpp
 /// `neuroservo eval perception` (cmd_eval_perception.cpp: the sub-command and its dispatcher),
-/// added to `eval` by cmd_eval.cpp. Each module's part lives in its own file (eval_perception_v1.cpp).
+/// added to `eval` by cmd_eval.cpp: a perception region's spiking network against the truth and
+/// its classical teacher on a test set (the paper's Fig. 7 and Table II, Fig. 10's layer
+/// statistics). One part per module (eval_perception_v1.cpp, eval_perception_vh.cpp).
 #include <CLI/CLI.hpp>
 
 #include <memory>
@@ -20,5 +22,7 @@ void add_eval_perception(CLI::App& eval, std::shared_ptr<EvalPerceptionOptions> 
 int run_eval_perception(const EvalPerceptionOptions& o);
 /// The v1 part (eval_perception_v1.cpp): Fig. 7 / Table II and Fig. 10 for V1.
 int run_eval_perception_v1(const EvalPerceptionOptions& o);
+/// The vh part: DIR/perception_vh.json, vh_errors.csv, fig7_vh.png, fig10_vh.png.
+int run_eval_perception_vh(const EvalPerceptionOptions& o);
 
 }  // namespace neuroservo::cli

@@ -2,6 +2,7 @@
 
 #include "neuroservo/regions/cerebellum_snn.hpp"
 #include "neuroservo/regions/planning_snn.hpp"
+#include "neuroservo/regions/high_visual_cortex_snn.hpp"
 #include "neuroservo/regions/prediction_snn.hpp"
 #include "neuroservo/regions/summary_snn.hpp"
 #include "neuroservo/regions/visual_cortex_snn.hpp"
@@ -15,17 +16,6 @@
 
 namespace neuroservo::regions {
 
-namespace {
-
-/// The snn backend of `region` does not exist yet: say so at the config key that asked for it.
-void require_teacher(const BackendChoice& b, std::string_view region) {
-  if (b.backend == Backend::teacher) return;
-  throw io::ConfigError(b.where + ": snn: " + std::string(region) +
-                        " has no spiking-network backend yet (use backend: teacher)");
-}
-
-}  // namespace
-
 std::unique_ptr<PrimaryVisualCortex> make_primary_visual_cortex(const VisualCortexServiceConfig& c) {
   if (c.backend.backend == Backend::snn) {
     try {
@@ -38,7 +28,13 @@ std::unique_ptr<PrimaryVisualCortex> make_primary_visual_cortex(const VisualCort
 }
 
 std::unique_ptr<HighVisualCortex> make_high_visual_cortex(const HighVisualCortexServiceConfig& c) {
-  require_teacher(c.backend, HighVisualCortex::kName);
+  if (c.backend.backend == Backend::snn) {
+    try {  // refuses a model of another module, layout or calibration
+      return std::make_unique<HighVisualCortexSnn>(c.model.path, c.calibration);
+    } catch (const std::exception& e) {
+      throw io::ConfigError(c.model.where + ": " + e.what());
+    }
+  }
   return std::make_unique<HighVisualCortexTeacher>(c.calibration, c.params);
 }
 

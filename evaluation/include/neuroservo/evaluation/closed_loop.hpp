@@ -80,6 +80,7 @@ struct LoopConfig {
     regions::ModelChoice summary_model;  ///< the summary's snn model file (empty: teacher)
     /// The planner's subnetworks' models ("{subnet}" replaced; empty: teacher).
     regions::ModelChoice planner_model;
+    regions::ModelChoice vh_model;  ///< VH's snn model file (empty: teacher)
   } backends;
   /// The regions' parameters, as their services read them (load_deployment: the services' own
   /// config files). Every region uses `calibration`, the planner and the cerebellum `gains`, and

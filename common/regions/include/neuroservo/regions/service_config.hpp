@@ -77,15 +77,18 @@ struct VisualCortexServiceConfig {
 };
 VisualCortexServiceConfig load_visual_cortex_config(io::ConfigReader& cfg);
 
+
 /// neuroservo-vh's file. Keys (all optional): backend, calibration, and
-/// HighVisualCortexTeacher::Params::table()'s: direction.
+/// HighVisualCortexTeacher::Params::table()'s: direction (teacher only), and
+///   model: FILE      snn only: the network (neuroservo train vh); refused at start when it was
+///                    trained for another calibration (regions/high_visual_cortex_snn.hpp)
 struct HighVisualCortexServiceConfig {
   BackendChoice backend;
   Calibration calibration;
   HighVisualCortexTeacher::Params params;
+  ModelChoice model;
 };
 HighVisualCortexServiceConfig load_high_visual_cortex_config(io::ConfigReader& cfg);
-
 
 /// neuroservo-pfc_predict's file (one process per member). Keys (all optional): backend, and
 /// PredictionMemberTeacher::Params::table()'s: member (the service's --member option overrides
