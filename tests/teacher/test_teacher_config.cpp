@@ -1,6 +1,6 @@
-// The teacher services' strict config: `backend: snn` is refused naming the file and the key until
-// a region has a spiking network, unknown keys and bad values are rejected with exit code 2 and a
-// message naming the key (no DDS needed: the config is checked before the node is created).
+// The region services' strict config: `backend: snn` needs its model file (named with the file and
+// the key), unknown keys and bad values are rejected with exit code 2 and a message naming the key
+// (no DDS needed: the config is checked before the node is created).
 #include <gtest/gtest.h>
 
 #include <filesystem>

@@ -344,6 +344,7 @@ TEST_F(TrainCli, TrainsASummaryOnTrainedMembersAndEvaluatesItBesideThem) {
   EXPECT_EQ(bad.rc, 2) << bad.output;
   EXPECT_NE(bad.output.find("--members is for pfc_summary"), std::string::npos) << bad.output;
   EXPECT_FALSE(fs::exists(p("no.nsm")));
+}
 
 TEST_F(TrainCli, TrainsThePlannersSubnetworksAndEvaluatesThemAgainstTheTeacher) {
   // The compact presets, one epoch on 300 states: the interface, not the accuracy.
@@ -392,6 +393,7 @@ TEST_F(TrainCli, TrainsThePlannersSubnetworksAndEvaluatesThemAgainstTheTeacher) 
                          " --model " + p("plan_attraction.nsm") + " --model " +
                          p("plan_intrusion.nsm") + " --data " + p("plan.h5") + " --out " + p("ev2"));
   EXPECT_NE(two.output.find("are both the attraction subnetwork"), std::string::npos) << two.output;
+}
 
 // ---- vh -----------------------------------------------------------------------------------------
 

@@ -379,6 +379,10 @@ ModuleData load_v1(const cli::h5::In& f, const snn::NetworkDesc& desc) {
     d.targets.push_back(regions::V1Coding::targets(desc, &x.v[12 * i], &radius.v[4 * i],
                                                    &valid.v[4 * i]));
     d.episode.push_back(long(i));  // independent states
+  }
+  return d;
+}
+
 // ---- pfc_plan (one subnetwork a run) -------------------------------------------------------
 
 using regions::PfcPlanCoding;
@@ -469,6 +473,10 @@ ModuleData load_pfc_plan(const cli::h5::In& f, const snn::NetworkDesc& desc) {
         PfcPlanCoding::bounded_tilde(tilde, tau_max)));
     d.targets.push_back(PfcPlanCoding::targets(row10(p, i)));
     d.episode.push_back(long(ep.at(i)));
+  }
+  return d;
+}
+
 // ---- vh ---------------------------------------------------------------------------------------
 
 ModuleData load_vh(const cli::h5::In& f, const snn::NetworkDesc& desc) {
@@ -514,6 +522,9 @@ std::map<std::string, double> v1_errors(const snn::NetworkDesc& desc,
   e["position_rms"] = std::sqrt(pos2 / 8.0);
   e["alpha_rms"] = std::sqrt(ang2 / 4.0);
   e["valid_wrong"] = wrong / 4.0;
+  return e;
+}
+
 std::map<std::string, double> pfc_plan_errors(const snn::NetworkDesc& desc,
                                               const std::vector<double>& decoded,
                                               const std::vector<double>& targets) {
@@ -533,6 +544,8 @@ std::map<std::string, double> pfc_plan_errors(const snn::NetworkDesc& desc,
   e[l + "_trans_norm"] = d.head<6>().norm();
   e[l + "_rot_norm"] = d.tail<4>().norm();
   return e;
+}
+
 std::map<std::string, double> vh_errors(const snn::NetworkDesc& desc,
                                         const std::vector<double>& decoded,
                                         const std::vector<double>& targets) {
