@@ -18,6 +18,7 @@ endif()
 
 option(NEUROSERVO_BUILD_TESTS "Build the tests" ON)
 option(NEUROSERVO_BUILD_BENCH "Build the benchmarks" ON)
+option(NEUROSERVO_FUZZ "Build the libFuzzer targets, tests/fuzz (the fuzz preset, clang)" OFF)
 
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
@@ -41,6 +42,9 @@ pkg_check_modules(FCL REQUIRED IMPORTED_TARGET fcl)  # cross-checks of common/ge
 
 include(cmake/NeuroservoHelpers.cmake)
 include(cmake/NeuroservoInstall.cmake)
+if(NEUROSERVO_FUZZ)
+  include(cmake/NeuroservoFuzz.cmake)  # sanitizer flags for everything below
+endif()
 
 if(NEUROSERVO_BUILD_TESTS)
   enable_testing()

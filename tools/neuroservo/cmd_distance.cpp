@@ -5,57 +5,17 @@
 #include <cmath>
 #include <fstream>
 #include <iostream>
-#include <set>
+#include <optional>
 #include <stdexcept>
 #include <string>
 
 #include "command.hpp"
+#include "distance_input.hpp"
 #include "neuroservo/geometry/distance.hpp"
 
 namespace {
 
 using nlohmann::json;
-using neuroservo::geometry::Cylinder;
-
-/// A malformed input line; the message names the offending key.
-struct BadInput : std::runtime_error {
-  using std::runtime_error::runtime_error;
-};
-
-double number(const json& j, const std::string& name) {
-  if (!j.is_number()) throw BadInput(name + ": must be a number, got " + std::string(j.type_name()));
-  const double v = j.get<double>();
-  if (!std::isfinite(v)) throw BadInput(name + ": must be finite");
-  return v;
-}
-
-Eigen::Vector3d vec3(const json& j, const std::string& name) {
-  if (!j.is_array() || j.size() != 3) throw BadInput(name + ": must be an array of 3 numbers");
-  return {number(j[0], name + "[0]"), number(j[1], name + "[1]"), number(j[2], name + "[2]")};
-}
-
-Cylinder cylinder(const json& root, const std::string& name) {
-  if (!root.contains(name)) throw BadInput("missing key \"" + name + "\"");
-  const json& j = root[name];
-  if (!j.is_object()) throw BadInput(name + ": must be an object {p, d, R[, L]}");
-  static const std::set<std::string> known = {"p", "d", "R", "L"};
-  for (const auto& [k, v] : j.items())
-    if (!known.count(k)) throw BadInput(name + ": unknown key \"" + k + "\" (allowed: p, d, R, L)");
-  for (const char* k : {"p", "d", "R"})
-    if (!j.contains(k)) throw BadInput("missing key \"" + name + "." + k + "\"");
-  Cylinder c;
-  c.p = vec3(j["p"], name + ".p");
-  const Eigen::Vector3d d = vec3(j["d"], name + ".d");
-  if (!(d.norm() > 1e-12)) throw BadInput(name + ".d: must be non-zero");
-  c.d = d.normalized();
-  c.radius = number(j["R"], name + ".R");
-  if (!(c.radius > 0.0)) throw BadInput(name + ".R: must be > 0 µm");
-  if (j.contains("L")) {
-    c.length = number(j["L"], name + ".L");
-    if (!(c.length > 0.0)) throw BadInput(name + ".L: must be > 0 µm (omit it for semi-infinite)");
-  }
-  return c;
-}
 
 json array(const Eigen::Vector3d& v) { return json::array({v.x(), v.y(), v.z()}); }
 
@@ -104,18 +64,10 @@ static neuroservo::cli::Registration reg{
         std::string line;
         for (long n = 1; std::getline(in, line); ++n) {
           nlohmann::ordered_json out;  // keys in the documented order
+          std::optional<json> id;  // echoed back, also with an error
           try {
-            if (line.find_first_not_of(" \t\r") == std::string::npos) throw BadInput("empty line");
-            json j;
-            try {
-              j = json::parse(line);
-            } catch (const json::parse_error& e) {
-              throw BadInput(std::string("not valid JSON (") + e.what() + ")");
-            }
-            if (!j.is_object()) throw BadInput("must be a JSON object with keys \"a\" and \"b\"");
-            if (j.contains("id")) out["id"] = j["id"];
-            const Cylinder a = cylinder(j, "a");
-            const Cylinder b = cylinder(j, "b");
+            const auto [a, b] = neuroservo::cli::distance::parse_line(line, id);
+            if (id) out["id"] = *id;
             const auto r = neuroservo::geometry::shortest_distance(a, b, args->options);
             out["r"] = r.r();
             out["s"] = array(r.s);
@@ -130,7 +82,7 @@ static neuroservo::cli::Registration reg{
             if (!r.certified) all_ok = false;
           } catch (const std::exception& e) {  // BadInput, or the library's own validation
             nlohmann::ordered_json err;
-            if (out.contains("id")) err["id"] = out["id"];
+            if (id) err["id"] = *id;
             err["error"] = "line " + std::to_string(n) + ": " + e.what();
             out = std::move(err);
             all_ok = false;

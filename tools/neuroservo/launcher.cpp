@@ -81,8 +81,10 @@ LaunchSpec load_launch_file(const std::string& file, int override_domain) {
   if (auto env = cfg.raw("env")) {
     if (!env->IsMap()) cfg.fail("env", "must be a map of NAME: value");
     for (const auto& kv : *env) {
-      spec.env[kv.first.as<std::string>()] =
-          substitute(kv.second.as<std::string>(), "${LAUNCH_DIR}", launch_dir);
+      if (!kv.first.IsScalar() || !kv.second.IsScalar())  // a list or map: no variable's value
+        cfg.fail("env", "must be a map of NAME: value (plain text both), got '" +
+                            YAML::Dump(kv.first) + ": " + YAML::Dump(kv.second) + "'");
+      spec.env[kv.first.Scalar()] = substitute(kv.second.Scalar(), "${LAUNCH_DIR}", launch_dir);
     }
   }
   spec.log_dir = substitute(cfg.get<std::string>("log_dir", ""), "${LAUNCH_DIR}", launch_dir);

@@ -175,11 +175,24 @@ void ConfigReader::check(const std::function<void(const std::string& owner)>& fn
   }
 }
 
+namespace {
+/// A map key as text: a plain name as it is, any other key (a list or map used as a key, YAML's
+/// "? ..." form) in flow style. Such a key is never read, so finish() names it as unknown.
+std::string key_text(const YAML::Node& k) {
+  if (k.IsScalar()) return k.Scalar();
+  YAML::Emitter e;
+  e.SetSeqFormat(YAML::Flow);
+  e.SetMapFormat(YAML::Flow);
+  e << k;
+  return e.c_str();
+}
+}  // namespace
+
 void ConfigReader::finish() const {
   if (!node_ || !node_.IsMap()) return;
   std::string unknown;
   for (const auto& kv : node_) {
-    const auto k = kv.first.as<std::string>();
+    const auto k = key_text(kv.first);
     if (!used_.count(k)) unknown += (unknown.empty() ? "'" : ", '") + full_key(k) + "'";
   }
   if (unknown.empty()) return;

@@ -286,6 +286,10 @@ struct Reader::Impl {
     if (std::memcmp(buf.data(), detail::kMagic, sizeof detail::kMagic) != 0) {
       throw FormatError("Magic", 0, "not an MCAP file: the first 8 bytes are not the MCAP magic");
     }
+    // Nothing to scan until the Header is read: a file that ends inside it holds no records (left
+    // at 0, a scan's `end - offset` wrapped around and read()'s scan asked for a record of any
+    // length the bytes declared: a fuzz finding, tests/fuzz).
+    scan_end = sizeof detail::kMagic;
     // Header.
     if (size - sizeof detail::kMagic < detail::kRecordPrefix) {
       end_note = "the file ends at offset " + std::to_string(size) + " before its Header record";

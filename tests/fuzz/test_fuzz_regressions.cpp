@@ -1,0 +1,69 @@
+/// Regression tests of the fuzzers' findings (tests/README.md "Fuzzing"): each feeds the input
+/// that failed a fuzz target (kept in tests/fuzz/regressions and in the target's corpus) through
+/// the normal API and asserts the clear error.
+#include <gtest/gtest.h>
+
+#include <neuroservo/io/config.hpp>
+#include <neuroservo/mcap/reader.hpp>
+
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "launcher.hpp"
+
+namespace {
+std::string regression(const std::string& name) {
+  return std::string(NEUROSERVO_SOURCE_DIR) + "/tests/fuzz/regressions/" + name;
+}
+std::string temp_yaml(const std::string& name, const std::string& text) {
+  const auto p = std::filesystem::temp_directory_path() /
+                 ("fuzz_regression_" + std::to_string(::getpid()) + "_" + name + ".yaml");
+  std::ofstream(p) << text;
+  return p.string();
+}
+template <class F>
+std::string error_of(F&& f) {
+  try {
+    f();
+  } catch (const neuroservo::io::ConfigError& e) {
+    return e.what();
+  }
+  return "";
+}
+}  // namespace
+
+// fuzz_mcap: magic, then a Header record declaring 0x1b0000008000 bytes in a 27-byte file. Open
+// noted the cut Header but left the scan's end at 0, so read() wrapped `end - offset` and asked
+// for a buffer of the declared length (allocation-size-too-big under ASan, bad_alloc without).
+TEST(FuzzRegressions, McapFileEndingInsideItsHeaderReadsAsEmpty) {
+  neuroservo::mcap::Reader r(regression("mcap_header_cut_huge_len"));
+  EXPECT_FALSE(r.closed());
+  EXPECT_NE(r.end_note().find("inside its Header record"), std::string::npos) << r.end_note();
+  int messages = 0;
+  r.read([&](const auto&, const auto&) { ++messages; });
+  EXPECT_EQ(messages, 0);
+}
+
+// fuzz_launch: a services entry holding a YAML complex key ("? - name: ..."). finish() read every
+// key as a string, so yaml-cpp's "bad conversion" (no file, no key) escaped instead of the
+// ConfigError every config reader gives; the key is now named as unknown.
+TEST(FuzzRegressions, ConfigKeyThatIsAListIsAnUnknownKey) {
+  const std::string e =
+      error_of([] { neuroservo::launch::load_launch_file(regression("launch_complex_key")); });
+  EXPECT_NE(e.find("unknown key(s) "), std::string::npos) << e;
+  EXPECT_NE(e.find("[{name: \"pfc_predictstep k, so the\"}]"), std::string::npos) << e;
+  auto cfg = neuroservo::io::ConfigReader::from_string("a: 1\n? [x, y]\n: 2\n", "k.yaml");
+  cfg.get<int>("a", 0);
+  const std::string e2 = error_of([&] { cfg.finish(); });
+  EXPECT_NE(e2.find("k.yaml: unknown key(s) '[x, y]'"), std::string::npos) << e2;
+}
+
+// Found beside it by reading the launch reader: an env entry whose name or value is a list or a
+// map threw the same bare "bad conversion".
+TEST(FuzzRegressions, LaunchEnvValueThatIsAListIsAConfigError) {
+  const auto p = temp_yaml("env", "env: {A: [1, 2]}\nservices:\n  - {name: s, exec: true}\n");
+  const std::string e = error_of([&] { neuroservo::launch::load_launch_file(p); });
+  std::filesystem::remove(p);
+  EXPECT_NE(e.find("key 'env' must be a map of NAME: value"), std::string::npos) << e;
+}
