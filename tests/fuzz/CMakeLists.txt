@@ -2,7 +2,8 @@
 # Regression tests of the fuzzers' findings: every build, label unit.
 neuroservo_test(test_fuzz_regressions
   SOURCES test_fuzz_regressions.cpp ${PROJECT_SOURCE_DIR}/tools/neuroservo/launcher.cpp
-  DEPS neuroservo::io neuroservo::mcap)
+  DEPS neuroservo::io neuroservo::mcap neuroservo::snn neuroservo::msgs neuroservo::geometry
+       nlohmann_json::nlohmann_json)
 target_include_directories(test_fuzz_regressions PRIVATE ${PROJECT_SOURCE_DIR}/tools/neuroservo)
 
 # The libFuzzer targets: only in the `fuzz` preset (cmake/NeuroservoFuzz.cmake).

@@ -5,11 +5,16 @@
 
 #include <neuroservo/io/config.hpp>
 #include <neuroservo/mcap/reader.hpp>
+#include <neuroservo/msgs/msgs.hpp>
+#include <neuroservo/snn/model_file.hpp>
 
+#include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <string>
 
+#include "distance_input.hpp"
 #include "launcher.hpp"
 
 namespace {
@@ -66,4 +71,48 @@ TEST(FuzzRegressions, LaunchEnvValueThatIsAListIsAConfigError) {
   const std::string e = error_of([&] { neuroservo::launch::load_launch_file(p); });
   std::filesystem::remove(p);
   EXPECT_NE(e.find("key 'env' must be a map of NAME: value"), std::string::npos) << e;
+}
+
+// fuzz_model: a header length of 2^64 - 1. "20 + hlen + 4 > size" wrapped around and passed, the
+// header parsed as the JSON number 6, and nlohmann's type_error ("cannot use value() with
+// number") escaped instead of the loader's "model file '...': ..." error.
+TEST(FuzzRegressions, ModelHeaderLengthThatWrapsIsTruncated) {
+  const std::string path = regression("model_header_length_wraps.nsm");
+  try {
+    neuroservo::snn::load_model(path);
+    FAIL() << "loaded";
+  } catch (const std::runtime_error& e) {
+    EXPECT_EQ(std::string(e.what()), "model file '" + path + "': truncated header");
+  }
+}
+
+// fuzz_cdr: a Torque payload whose encapsulation id is 0x0101 (neither CDR_BE nor CDR_LE).
+// fastddsgen's deserialize catches only NotEnoughMemoryException, so Fast CDR's
+// BadParamException escaped into Fast DDS's receive path; the type support every Reader<T>
+// registers (dds::CheckedType) now reports the sample as not valid, and Fast DDS drops it.
+TEST(FuzzRegressions, CdrPayloadWithUnknownEncapsulationIsNotASample) {
+  std::ifstream f(regression("cdr_torque_bad_encapsulation"), std::ios::binary);
+  const std::string bytes{std::istreambuf_iterator<char>(f), {}};
+  ASSERT_EQ(bytes[0], 7);  // fuzz_cdr's type index of Torque
+  eprosima::fastrtps::rtps::SerializedPayload_t payload(static_cast<std::uint32_t>(bytes.size()));
+  std::memcpy(payload.data, bytes.data() + 1, bytes.size() - 1);
+  payload.length = static_cast<std::uint32_t>(bytes.size() - 1);
+  neuroservo::dds::TypeSupport<neuroservo::msg::Torque>::type type;
+  neuroservo::msg::Torque sample;
+  EXPECT_FALSE(type.deserialize(&payload, &sample));
+}
+
+// fuzz_distance: a number beyond a double (444444444444444444e4444444444). nlohmann reports it as
+// out_of_range, not parse_error, so it escaped the "not valid JSON" wrapper (the CLI printed
+// nlohmann's bare message).
+TEST(FuzzRegressions, DistanceLineWithANumberBeyondDoubleIsNotValidJson) {
+  std::ifstream f(regression("distance_number_overflow"), std::ios::binary);
+  const std::string line{std::istreambuf_iterator<char>(f), {}};
+  std::optional<nlohmann::json> id;
+  try {
+    neuroservo::cli::distance::parse_line(line, id);
+    FAIL() << "parsed";
+  } catch (const neuroservo::cli::distance::BadInput& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("not valid JSON (", 0), 0u) << e.what();
+  }
 }

@@ -70,7 +70,7 @@ inline Pair parse_line(const std::string& line, std::optional<nlohmann::json>& i
   json j;
   try {
     j = json::parse(line);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // parse_error, and out_of_range for a number beyond double
     throw BadInput(std::string("not valid JSON (") + e.what() + ")");
   }
   if (!j.is_object()) throw BadInput("must be a JSON object with keys \"a\" and \"b\"");

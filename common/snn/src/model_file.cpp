@@ -69,6 +69,12 @@ void save_model(const std::string& path, const Network& net, const Provenance& p
     throw std::runtime_error("save_model: cannot rename '" + tmp + "' to '" + path + "'");
 }
 
+namespace {
+template <class Fail>
+Model read_model(const json& h, const std::string& buf, std::uint64_t hlen,
+                 const std::string& expected_module, const Fail& fail);
+}  // namespace
+
 Model load_model(const std::string& path, const std::string& expected_module) {
   auto fail = [&](const std::string& m) -> std::runtime_error {
     return std::runtime_error("model file '" + path + "': " + m);
@@ -93,13 +99,27 @@ Model load_model(const std::string& path, const std::string& expected_module) {
   if (crc != crc_file) throw fail("checksum mismatch (file corrupted or truncated)");
   std::uint64_t hlen;
   std::memcpy(&hlen, buf.data() + 12, 8);
-  if (20 + hlen + 4 > buf.size()) throw fail("truncated header");
+  if (hlen > buf.size() - 24) throw fail("truncated header");  // not 20 + hlen + 4: it wraps
   json h;
   try {
     h = json::parse(buf.substr(20, hlen));
   } catch (const json::exception& e) {
     throw fail(std::string("bad header: ") + e.what());
   }
+  if (!h.is_object()) throw fail("bad header: not a JSON object");
+  // A key of the wrong type (e.g. "parameters": "x") is a bad header, named as such.
+  try {
+    return read_model(h, buf, hlen, expected_module, fail);
+  } catch (const json::exception& e) {
+    throw fail(std::string("bad header: ") + e.what());
+  }
+}
+
+namespace {
+// What load_model reads from a checked file: the header `h` (a JSON object), the weights after it.
+template <class Fail>
+Model read_model(const json& h, const std::string& buf, std::uint64_t hlen,
+                 const std::string& expected_module, const Fail& fail) {
   const std::string module = h.value("module", "");
   if (!expected_module.empty() && module != expected_module)
     throw fail("is for module '" + module + "', expected '" + expected_module + "'");
@@ -133,5 +153,6 @@ Model load_model(const std::string& path, const std::string& expected_module) {
   prov.metrics = pj.value("metrics", json::object());
   return Model{std::move(net), prov};
 }
+}  // namespace
 
 }  // namespace neuroservo::snn
