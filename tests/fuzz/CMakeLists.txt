@@ -17,7 +17,7 @@ set(NEUROSERVO_FUZZ_RUNS 1000000 CACHE STRING "Inputs per target in the fuzz tes
 # neuroservo_fuzz(<name> SOURCES ... DEPS ...): executable fuzz_<name>, seed corpus
 # tests/fuzz/corpus/<name> (committed, never written), working corpus build/fuzz/corpus/<name>
 # (new inputs go there), and two ctest tests: fuzz-smoke.<name> (label fuzz-smoke: the seeds plus
-# NEUROSERVO_FUZZ_SMOKE_RUNS inputs, CI) and fuzz.<name> (label fuzz: NEUROSERVO_FUZZ_RUNS inputs).
+# NEUROSERVO_FUZZ_SMOKE_RUNS inputs, from the seeds alone each time; CI) and fuzz.<name> (label fuzz: NEUROSERVO_FUZZ_RUNS inputs).
 function(neuroservo_fuzz name)
   cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
   add_executable(fuzz_${name} ${ARG_SOURCES})
@@ -30,8 +30,13 @@ function(neuroservo_fuzz name)
   file(MAKE_DIRECTORY ${work})
   set(common -seed=1 -timeout=25 -rss_limit_mb=2048 -print_final_stats=1
              -artifact_prefix=${PROJECT_BINARY_DIR}/corpus/${name}-)
+  # The smoke pass starts from the seeds alone every time (an empty working folder), so with its
+  # fixed -seed it runs the same inputs on every machine.
+  set(smoke ${PROJECT_BINARY_DIR}/corpus/${name}-smoke)
   add_test(NAME fuzz-smoke.${name}
-           COMMAND fuzz_${name} ${common} -runs=${NEUROSERVO_FUZZ_SMOKE_RUNS} ${work} ${seeds})
+           COMMAND sh -c "rm -rf \"$1\" && mkdir -p \"$1\" && shift && exec \"$@\"" smoke
+                   ${smoke} $<TARGET_FILE:fuzz_${name}> ${common}
+                   -runs=${NEUROSERVO_FUZZ_SMOKE_RUNS} ${smoke} ${seeds})
   set_tests_properties(fuzz-smoke.${name} PROPERTIES LABELS fuzz-smoke TIMEOUT 300)
   add_test(NAME fuzz.${name} COMMAND fuzz_${name} ${common} -runs=${NEUROSERVO_FUZZ_RUNS} ${work} ${seeds})
   set_tests_properties(fuzz.${name} PROPERTIES LABELS fuzz TIMEOUT 0)

@@ -116,3 +116,24 @@ TEST(FuzzRegressions, DistanceLineWithANumberBeyondDoubleIsNotValidJson) {
     EXPECT_EQ(std::string(e.what()).rfind("not valid JSON (", 0), 0u) << e.what();
   }
 }
+
+// fuzz_model: the tiny seed itself, a network without fixed weights. load_model memcpy'd into
+// the empty vector's null data pointer (undefined behaviour, UBSan); it loads now.
+TEST(FuzzRegressions, ModelWithoutFixedWeightsLoads) {
+  const auto m = neuroservo::snn::load_model(regression("model_no_fixed_weights.nsm"));
+  EXPECT_EQ(m.network.fixed_weights().size(), 0);
+  EXPECT_GT(m.network.parameters().size(), 0);
+}
+
+// fuzz_mcap: a 435-byte file whose compressed chunk declares more uncompressed bytes than
+// vector::max_size(); resize() threw std::length_error (not a FormatError) before decompressing.
+TEST(FuzzRegressions, McapChunkDeclaringMoreThanItsDataCanHoldIsAFormatError) {
+  std::string error;
+  try {
+    neuroservo::mcap::Reader r(regression("mcap_chunk_declares_huge_size"));
+    r.read([](const auto&, const auto&) {});
+  } catch (const neuroservo::mcap::FormatError& e) {
+    error = e.what();
+  }
+  EXPECT_NE(error.find("uncompressed bytes, more than"), std::string::npos) << error;
+}

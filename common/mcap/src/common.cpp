@@ -109,6 +109,17 @@ void decompress(const std::string& compression, const std::byte* src, std::size_
     dst.assign(src, src + n);
     return;
   }
+  // The most a frame of n bytes can decode to: lz4's block format extends a run by at most 255
+  // bytes per input byte; zstd's densest block is a 4-byte RLE block of 128 KiB. A declared size
+  // beyond it is corrupt and is refused before it is allocated (a fuzz finding, tests/fuzz: a
+  // 435-byte file declared a chunk of more than vector::max_size()).
+  const auto refuse_beyond = [&](std::uint64_t ratio, const char* name) {
+    if (uncompressed_size > static_cast<std::uint64_t>(n) * ratio + 1024) {
+      fail(std::string("the chunk declares ") + std::to_string(uncompressed_size) +
+           " uncompressed bytes, more than " + name + " data of " + std::to_string(n) +
+           " bytes can hold");
+    }
+  };
   if (compression == "zstd") {
     // The frame header states its size: refuse a mismatch before allocating the declared size.
     const unsigned long long framed = ZSTD_getFrameContentSize(src, n);
@@ -117,6 +128,7 @@ void decompress(const std::string& compression, const std::byte* src, std::size_
       fail("zstd frame holds " + std::to_string(framed) + " bytes, the chunk declares " +
            std::to_string(uncompressed_size));
     }
+    refuse_beyond(32768, "zstd");
     dst.resize(uncompressed_size);
     const std::size_t r = ZSTD_decompress(dst.data(), dst.size(), src, n);
     if (ZSTD_isError(r)) fail(std::string("zstd data does not decompress: ") + ZSTD_getErrorName(r));
@@ -127,6 +139,7 @@ void decompress(const std::string& compression, const std::byte* src, std::size_
     return;
   }
   if (compression == "lz4") {
+    refuse_beyond(255, "lz4");
     dst.resize(uncompressed_size);
     LZ4F_dctx* dctx = nullptr;
     if (LZ4F_isError(LZ4F_createDecompressionContext(&dctx, LZ4F_VERSION))) {

@@ -138,8 +138,10 @@ Model read_model(const json& h, const std::string& buf, std::uint64_t hlen,
   const size_t need = 20 + hlen + sizeof(Scalar) * size_t(np + nf) + 4;
   if (buf.size() != need) throw fail("size does not match its header");
   Vector p(np), fx(nf);
-  std::memcpy(p.data(), buf.data() + 20 + hlen, sizeof(Scalar) * np);
-  std::memcpy(fx.data(), buf.data() + 20 + hlen + sizeof(Scalar) * np, sizeof(Scalar) * nf);
+  // An empty Eigen vector has no data pointer, and memcpy's must not be null even for 0 bytes
+  // (UBSan, tests/fuzz: a network without fixed weights).
+  if (np > 0) std::memcpy(p.data(), buf.data() + 20 + hlen, sizeof(Scalar) * np);
+  if (nf > 0) std::memcpy(fx.data(), buf.data() + 20 + hlen + sizeof(Scalar) * np, sizeof(Scalar) * nf);
   net.set_parameters(p);
   net.set_fixed_weights(fx);
   Provenance prov;
