@@ -64,7 +64,8 @@ target_include_directories(fuzz_launch PRIVATE ${PROJECT_SOURCE_DIR}/tools/neuro
 # tests/README.md "Fuzzing". Fuzz it by hand (label fuzz) and expect that hang.
 neuroservo_fuzz(h5 SOURCES fuzz_h5.cpp DEPS ${HDF5_CXX_LIBRARIES} ${HDF5_LIBRARIES} SMOKE_RUNS 0)
 target_include_directories(fuzz_h5 PRIVATE ${PROJECT_SOURCE_DIR}/tools/neuroservo ${HDF5_INCLUDE_DIRS})
-neuroservo_fuzz(frames SOURCES fuzz_frames.cpp DEPS neuroservo::vision)
+# About 20 ms an input on the shared CI machine: a shorter smoke pass keeps the quick suite quick.
+neuroservo_fuzz(frames SOURCES fuzz_frames.cpp DEPS neuroservo::vision SMOKE_RUNS 1000)
 
 # Writes the binary seeds (a tiny model file, tiny MCAP files, CDR payloads) into a folder; run
 # once by hand, its output is what tests/fuzz/corpus holds (see tests/README.md).
