@@ -117,6 +117,18 @@ TEST(FuzzRegressions, DistanceLineWithANumberBeyondDoubleIsNotValidJson) {
   }
 }
 
+// fuzz_model, the same finding's second half: a header that is JSON but not an object (here
+// [1], tests/fuzz/corpus/model/header_not_object with its CRC) threw nlohmann's type_error.
+TEST(FuzzRegressions, ModelHeaderThatIsNotAnObjectIsABadHeader) {
+  const std::string path = regression("model_header_not_object.nsm");
+  try {
+    neuroservo::snn::load_model(path);
+    FAIL() << "loaded";
+  } catch (const std::runtime_error& e) {
+    EXPECT_EQ(std::string(e.what()), "model file '" + path + "': bad header: not a JSON object");
+  }
+}
+
 // fuzz_model: the tiny seed itself, a network without fixed weights. load_model memcpy'd into
 // the empty vector's null data pointer (undefined behaviour, UBSan); it loads now.
 TEST(FuzzRegressions, ModelWithoutFixedWeightsLoads) {
