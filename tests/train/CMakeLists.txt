@@ -9,3 +9,9 @@ if(TARGET neuroservo AND TARGET neuroservo_regions)
   target_include_directories(test_train_v1 PRIVATE ${HDF5_INCLUDE_DIRS})
   add_dependencies(test_train_v1 neuroservo)
 endif()
+# The shipped models and their snn configs (models/, deploy/config/snn/).
+if(TARGET neuroservo-v1 AND TARGET neuroservo_regions)
+  neuroservo_test(test_shipped_models SOURCES test_shipped_models.cpp DEPS neuroservo::snn)
+  add_dependencies(test_shipped_models neuroservo-v1 neuroservo-vh neuroservo-cerebellum
+                   neuroservo-pfc_predict neuroservo-pfc_summary neuroservo-pfc_plan)
+endif()
