@@ -113,33 +113,64 @@ void PlanningTeacher::set_task(const task::TaskParams& task) {
   set_params(p);
 }
 
+PlanStepMemory::Step PlanStepMemory::begin(std::uint64_t k, const task::StateX& x,
+                                           const task::ViewFlags& valid) {
+  x_by_step_.erase(x_by_step_.lower_bound(k), x_by_step_.end());
+  Step st{x, Blind{0, 0, 0, 0, 0}};
+  if (k > 0) {
+    auto it = x_by_step_.find(k - 1);
+    if (it != x_by_step_.end()) st.x_prev = it->second;
+  }
+  x_by_step_[k] = x;
+  while (x_by_step_.size() > kKept) x_by_step_.erase(x_by_step_.begin());
+  blind_by_step_.erase(blind_by_step_.lower_bound(k), blind_by_step_.end());
+  if (k > 0) {
+    auto it = blind_by_step_.find(k - 1);
+    if (it != blind_by_step_.end()) st.blind = it->second;
+  }
+  Blind& blind = st.blind;
+  for (int o = 0; o < 2; ++o) {
+    blind[o] = (valid[2 * o] && valid[2 * o + 1]) ? 0 : blind[o] + 1;
+    blind[2 + o] = (valid[2 * o] || valid[2 * o + 1]) ? 0 : blind[2 + o] + 1;
+  }
+  if (blind[2] == 0 && blind[3] == 0) blind[4] = 0;
+  return st;
+}
+
+void PlanStepMemory::end(std::uint64_t k, const Blind& blind) {
+  blind_by_step_[k] = blind;
+  while (blind_by_step_.size() > kKept) blind_by_step_.erase(blind_by_step_.begin());
+}
+
+void tangential_boundary_attraction(Eigen::VectorXd& tau_p1, const SummaryOut& summary,
+                                    double s_T, double band_um, const Eigen::Matrix3d& R_m) {
+  if (summary.members <= 0 || summary.mean.empty() || !summary.mean[0].allFinite() ||
+      summary.mean[0].norm() <= 0)
+    return;
+  bool near = false;
+  for (const auto& m : summary.mean) near = near || (m.allFinite() && m.norm() <= s_T + band_um);
+  if (!near) return;
+  // s = p_b − p_a: a approaches b along +ŝ, b approaches a along −ŝ (Cartesian frame).
+  const Eigen::Vector3d s_hat = summary.mean[0].normalized();
+  const Eigen::Matrix3d R_inv = R_m.inverse();
+  for (int o = 0; o < 2; ++o) {
+    const Eigen::Vector3d toward = o == 0 ? s_hat : Eigen::Vector3d(-s_hat);
+    Eigen::Vector3d c = R_m * tau_p1.segment<3>(3 * o);
+    const double in = c.dot(toward);
+    if (in > 0) {
+      c -= in * toward;
+      tau_p1.segment<3>(3 * o) = R_inv * c;
+    }
+  }
+}
+
 control::PlannerOutput PlanningTeacher::step(std::uint64_t k, const task::StateX& x,
                                              const task::StateX& x_d,
                                              const std::optional<SummaryOut>& summary,
                                              const task::ViewFlags& valid) {
   if (!x.allFinite()) throw std::invalid_argument("PlanningTeacher::step: x_t is not finite");
   if (!x_d.allFinite()) throw std::invalid_argument("PlanningTeacher::step: x_d is not finite");
-  x_by_step_.erase(x_by_step_.lower_bound(k), x_by_step_.end());
-  task::StateX x_prev = x;
-  if (k > 0) {
-    auto it = x_by_step_.find(k - 1);
-    if (it != x_by_step_.end()) x_prev = it->second;
-  }
-  x_by_step_[k] = x;
-  while (x_by_step_.size() > 8) x_by_step_.erase(x_by_step_.begin());
-  blind_by_step_.erase(blind_by_step_.lower_bound(k), blind_by_step_.end());
-  // [0, 1]: consecutive steps with a view of a, b unreliable; [2, 3]: seen by no camera (since
-  // the last retreat); [4]: retreats begun since both objects were last seen.
-  std::array<int, 5> blind{0, 0, 0, 0, 0};
-  if (k > 0) {
-    auto it = blind_by_step_.find(k - 1);
-    if (it != blind_by_step_.end()) blind = it->second;
-  }
-  for (int o = 0; o < 2; ++o) {
-    blind[o] = (valid[2 * o] && valid[2 * o + 1]) ? 0 : blind[o] + 1;
-    blind[2 + o] = (valid[2 * o] || valid[2 * o + 1]) ? 0 : blind[2 + o] + 1;
-  }
-  if (blind[2] == 0 && blind[3] == 0) blind[4] = 0;
+  auto [x_prev, blind] = memory_.begin(k, x, valid);
 
   const Eigen::VectorXd xv = x, xpv = x_prev, xdv = x_d;
   control::PlannerOutput out;
@@ -228,29 +259,10 @@ control::PlannerOutput PlanningTeacher::step(std::uint64_t k, const task::StateX
     out.tau_p1.segment<3>(3) = away;
   }
   // Params::boundary_attraction: near the other object, no attraction toward it.
-  if (!retreating_ && params_.boundary_attraction == "tangential" && summary &&
-      summary->members > 0 && !summary->mean.empty() && summary->mean[0].allFinite() &&
-      summary->mean[0].norm() > 0) {
-    bool near = false;
-    for (const auto& m : summary->mean)
-      near = near || (m.allFinite() && m.norm() <= params_.s_T + params_.boundary_band_um);
-    if (near) {
-      // s = p_b − p_a: a approaches b along +ŝ, b approaches a along −ŝ (Cartesian frame).
-      const Eigen::Vector3d s_hat = summary->mean[0].normalized();
-      const Eigen::Matrix3d R_inv = params_.R_m.inverse();
-      for (int o = 0; o < 2; ++o) {
-        const Eigen::Vector3d toward = o == 0 ? s_hat : Eigen::Vector3d(-s_hat);
-        Eigen::Vector3d c = params_.R_m * out.tau_p1.segment<3>(3 * o);
-        const double in = c.dot(toward);
-        if (in > 0) {
-          c -= in * toward;
-          out.tau_p1.segment<3>(3 * o) = R_inv * c;
-        }
-      }
-    }
-  }
-  blind_by_step_[k] = blind;
-  while (blind_by_step_.size() > 8) blind_by_step_.erase(blind_by_step_.begin());
+  if (!retreating_ && params_.boundary_attraction == "tangential" && summary)
+    tangential_boundary_attraction(out.tau_p1, *summary, params_.s_T, params_.boundary_band_um,
+                                   params_.R_m);
+  memory_.end(k, blind);
   const auto preds = summary ? predictions(*summary) : std::vector<control::PredictedDistance>{};
   out.tau_p2 = predictive_->drive(preds);
   if (params_.saturation == "joint") {

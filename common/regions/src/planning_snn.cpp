@@ -319,8 +319,7 @@ void PlanningSnn::set_task(const task::TaskParams& task) {
 }
 
 void PlanningSnn::reset() {
-  x_by_step_.clear();
-  blind_by_step_.clear();
+  memory_.clear();
   retreat_from_.reset();
   retreating_ = false;
 }
@@ -349,28 +348,9 @@ control::PlannerOutput PlanningSnn::step(std::uint64_t k, const task::StateX& x,
                                          const task::ViewFlags& valid) {
   if (!x.allFinite()) throw std::invalid_argument("PlanningSnn::step: x_t is not finite");
   if (!x_d.allFinite()) throw std::invalid_argument("PlanningSnn::step: x_d is not finite");
-  // Rule: x_{t−1} per step, as PlanningTeacher (a re-published step answers the same).
-  x_by_step_.erase(x_by_step_.lower_bound(k), x_by_step_.end());
-  task::StateX x_prev = x;
-  if (k > 0) {
-    auto it = x_by_step_.find(k - 1);
-    if (it != x_by_step_.end()) x_prev = it->second;
-  }
-  x_by_step_[k] = x;
-  while (x_by_step_.size() > 8) x_by_step_.erase(x_by_step_.begin());
-  // Rule: blind counters, as PlanningTeacher::step ([0, 1] a view unreliable, [2, 3] seen by no
-  // camera, [4] retreats since both were last seen).
-  blind_by_step_.erase(blind_by_step_.lower_bound(k), blind_by_step_.end());
-  std::array<int, 5> blind{0, 0, 0, 0, 0};
-  if (k > 0) {
-    auto it = blind_by_step_.find(k - 1);
-    if (it != blind_by_step_.end()) blind = it->second;
-  }
-  for (int o = 0; o < 2; ++o) {
-    blind[o] = (valid[2 * o] && valid[2 * o + 1]) ? 0 : blind[o] + 1;
-    blind[2 + o] = (valid[2 * o] || valid[2 * o + 1]) ? 0 : blind[2 + o] + 1;
-  }
-  if (blind[2] == 0 && blind[3] == 0) blind[4] = 0;
+  // Rule: x_{t−1} and the blind counters per step, as PlanningTeacher (PlanStepMemory: a
+  // re-published step answers the same).
+  auto [x_prev, blind] = memory_.begin(k, x, valid);
 
   control::PlannerOutput out;
   out.tau_p1 = attraction(x, x_prev, x_d);  // network: eq. 16, bounded to τ_max
@@ -427,27 +407,10 @@ control::PlannerOutput PlanningSnn::step(std::uint64_t k, const task::StateX& x,
     out.tau_p1 = PfcPlanCoding::bounded(out.tau_p1, tau_max_);
   }
   // Rule: the tangential boundary attraction (PlanningTeacher::Params::boundary_attraction).
-  if (!retreating_ && params_.boundary_attraction == "tangential" && have_summary &&
-      summary->mean[0].norm() > 0) {
-    bool near = false;
-    for (const auto& m : summary->mean)
-      near = near || (m.allFinite() && m.norm() <= s_T_ + params_.boundary_band_um);
-    if (near) {
-      const Eigen::Vector3d s_hat = summary->mean[0].normalized();
-      const Eigen::Matrix3d R_inv = params_.R_m.inverse();
-      for (int o = 0; o < 2; ++o) {
-        const Eigen::Vector3d toward = o == 0 ? s_hat : Eigen::Vector3d(-s_hat);
-        Eigen::Vector3d c = params_.R_m * out.tau_p1.segment<3>(3 * o);
-        const double in = c.dot(toward);
-        if (in > 0) {
-          c -= in * toward;
-          out.tau_p1.segment<3>(3 * o) = R_inv * c;
-        }
-      }
-    }
-  }
-  blind_by_step_[k] = blind;
-  while (blind_by_step_.size() > 8) blind_by_step_.erase(blind_by_step_.begin());
+  if (!retreating_ && params_.boundary_attraction == "tangential" && summary)
+    tangential_boundary_attraction(out.tau_p1, *summary, s_T_, params_.boundary_band_um,
+                                   params_.R_m);
+  memory_.end(k, blind);
   // Network: eq. 17 with its gate (rule: no summary, no input, no repulsion).
   const Eigen::Vector3d tilde = summary ? intrusion(*summary) : Eigen::Vector3d::Zero();
   out.tau_p2 = control::repulsion_drive(tilde);

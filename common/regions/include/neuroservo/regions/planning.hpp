@@ -37,6 +37,40 @@ namespace neuroservo::regions {
 /// is not finite or lies along a view axis (α undefined).
 Eigen::Matrix2d alpha_jacobian(const Eigen::Matrix<double, 4, 3>& J_u, const Eigen::Vector3d& d);
 
+/// The planner's memory of earlier steps, shared by PlanningTeacher and PlanningSnn: x_{t−1} and
+/// the blind-step counters, keyed by step, so a re-published step k (or a new episode starting at
+/// a lower step) is answered from what was known before k, the same as the first time.
+/// Counters: [0, 1] consecutive steps with a view of a, b unreliable; [2, 3] steps a, b were seen
+/// by no camera (since the last retreat); [4] retreats begun since both objects were last seen.
+class PlanStepMemory {
+ public:
+  using Blind = std::array<int, 5>;
+  struct Step {
+    task::StateX x_prev;  ///< x of step k−1; x_t itself when unknown (no proportional kick)
+    Blind blind;          ///< the counters advanced to step k by `valid`
+  };
+  /// Forgets steps >= k, records x for k and returns step k's x_{t−1} and counters.
+  Step begin(std::uint64_t k, const task::StateX& x, const task::ViewFlags& valid);
+  /// Stores step k's counters as the planner left them (a retreat changes them).
+  void end(std::uint64_t k, const Blind& blind);
+  void clear() {
+    x_by_step_.clear();
+    blind_by_step_.clear();
+  }
+
+ private:
+  static constexpr std::size_t kKept = 8;  // steps back a re-publication can reach
+  std::map<std::uint64_t, task::StateX> x_by_step_;
+  std::map<std::uint64_t, Blind> blind_by_step_;
+};
+
+/// PlanningTeacher::Params::boundary_attraction "tangential": while some r̄_{t+j} of `summary` is
+/// within s_T + band, each object's translational attraction in τ_p1 (tool frame, R_m to the
+/// Cartesian frame) loses its component toward the other along s̄_{t+1}. No change without a
+/// usable summary.
+void tangential_boundary_attraction(Eigen::VectorXd& tau_p1, const SummaryOut& summary,
+                                    double s_T, double band_um, const Eigen::Matrix3d& R_m);
+
 /// PFC planning's `teacher` backend.
 class PlanningTeacher final : public Planning {
  public:
@@ -124,8 +158,7 @@ class PlanningTeacher final : public Planning {
   void set_params(const Params& params);
   const Params& params() const { return params_; }
   void reset() override {
-    x_by_step_.clear();
-    blind_by_step_.clear();
+    memory_.clear();
     retreat_from_.reset();
     retreating_ = false;
   }
@@ -153,9 +186,7 @@ class PlanningTeacher final : public Planning {
   Params params_;
   std::optional<control::AttractionPlanner> attraction_;
   std::optional<control::PredictiveRepulsion> predictive_;
-  std::map<std::uint64_t, task::StateX> x_by_step_;
-  // Per step: blind-step counters (see step()).
-  std::map<std::uint64_t, std::array<int, 5>> blind_by_step_;
+  PlanStepMemory memory_;
   std::array<bool, 2> suspended_{};
   std::optional<std::uint64_t> retreat_from_;  // step the last stall retreat began
   Eigen::Vector3d both_seen_ = Eigen::Vector3d::UnitZ();  // unit direction both cameras see

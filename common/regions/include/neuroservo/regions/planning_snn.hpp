@@ -146,8 +146,7 @@ class PlanningSnn final : public Planning {
   PlanningTeacher::Params params_;
   std::array<std::unique_ptr<PlanSubnet>, 3> nets_;
   double s_T_ = 400.0, tau_max_ = 2000.0;
-  std::map<std::uint64_t, task::StateX> x_by_step_;
-  std::map<std::uint64_t, std::array<int, 5>> blind_by_step_;  // as PlanningTeacher's
+  PlanStepMemory memory_;  // as PlanningTeacher's
   std::array<bool, 2> suspended_{};
   std::optional<std::uint64_t> retreat_from_;
   Eigen::Vector3d both_seen_ = Eigen::Vector3d::UnitZ();
