@@ -252,6 +252,7 @@ int run_avoidance(const Options& o) {
                  {"blind_policy", lc.planner.blind_policy},
                  {"v1_hidden_motion", lc.v1.hidden_motion},
                  {"v1_gate_px", lc.v1.gate_px},
+                 {"v1_line_alpha_gate_rad", lc.v1.line_alpha_gate_rad},
                  {"vh_direction", lc.vh.direction},
                  {"stall_steps", lc.planner.stall_steps},
                  {"retreat_steps", lc.planner.retreat_steps},

@@ -35,6 +35,8 @@ const io::Table<VisualCortexTeacher::Params>& VisualCortexTeacher::Params::table
         {"max_extrapolation_steps", io::in(0, 1000), "", "velocity extrapolation before a hold"}},
        {io::check_only, &P::min_line_sin,
         {"min_line_sin", io::in(0, 1), "", "axis line steep enough to fix u"}},
+       {&P::line_alpha_gate_rad, {"line_alpha_gate_rad", io::in(0, M_PI), "rad",
+                                  "a hidden view's body line agrees with its track (0: always used)"}},
        {io::check_only, &P::held_agreement_px,
         {"held_agreement_px", io::non_negative(), "px", "seen vs placed end face (0: unchecked)"}}}};
   return t;
@@ -281,6 +283,10 @@ VisualState VisualCortexTeacher::step(const cv::Mat& frame1, const cv::Mat& fram
       if (f[c].identity_ambiguous || !(std::abs(of.radius_px - r_exp) <= 0.1 * r_exp) ||
           !std::isfinite(out.x.u(o, c)))
         continue;
+      if (params_.line_alpha_gate_rad > 0 && std::isfinite(out.x.alpha(o, c)) &&
+          std::abs(std::remainder(of.alpha_rad - out.x.alpha(o, c), 2 * M_PI)) >
+              params_.line_alpha_gate_rad)
+        continue;  // a merged band, not this body's axis: keep the moved estimate
       const Eigen::Vector2d dir(std::cos(of.alpha_rad), std::sin(of.alpha_rad));
       const Eigen::Vector2d e(out.x.u(o, c), out.x.v(o, c));
       Eigen::Vector2d q = of.uv + dir * dir.dot(e - of.uv);

@@ -65,7 +65,8 @@ ModelChoice read_model(io::ConfigReader& cfg, const BackendChoice& backend,
 
 /// neuroservo-v1's file. Keys (all optional): backend, calibration (relative to the file, default
 /// deploy/config/calibration.yaml), and VisualCortexTeacher::Params::table()'s:
-/// identity_max_mismatch_um, smooth_sigma_px, hidden_motion, gate_px, gate_growth_px; and
+/// identity_max_mismatch_um, smooth_sigma_px, hidden_motion, gate_px, gate_growth_px,
+/// line_alpha_gate_rad; and
 ///   model: FILE      snn only: V1's network (neuroservo train v1), trained on frames of this
 ///                    calibration's scale
 struct VisualCortexServiceConfig {

@@ -9,8 +9,9 @@
 /// reports valid = false and an estimate instead of a frozen value, which a controller would
 /// chase forever: v from the other camera when that one sees the object (both cameras look
 /// horizontally, so v measures height in both), u and α moved as Params::hidden_motion says
-/// (NaN until a view was ever seen); where the body itself is still found, α is its measured one
-/// and (u, v) is put on its axis line (see Params::min_line_sin).
+/// (NaN until a view was ever seen); where the body itself is still found and its angle agrees
+/// with the track's, α is its measured one and (u, v) is put on its axis line (see
+/// Params::min_line_sin and Params::line_alpha_gate_rad).
 #include <Eigen/Core>
 #include <array>
 #include <cmath>
@@ -63,6 +64,14 @@ class VisualCortexTeacher final : public PrimaryVisualCortex {
     /// the other view's height where |sin α| >= min_line_sin (the line is steep enough for the
     /// row to fix u), else at the foot of the extrapolated point. In [0, 1].
     double min_line_sin = 0.3;
+    /// The body's axis line is used for an unreliable view only where its α agrees with the
+    /// track's (the last measured α, held while hidden) within line_alpha_gate_rad; else the
+    /// view keeps its moved estimate. Why: while the objects cross in a view the extractor often
+    /// measures the merged band of both silhouettes, whose α is off by ~0.13 rad (measured on the
+    /// vision loop's hidden views: p90 |α error| 0.131 rad with the line's α, 0.018 rad with the
+    /// held one), and at the bodies' length that tilts the reconstructed axes by hundreds of µm,
+    /// so VH's distance reads ~0 for objects 500 µm apart. In [0, π]; 0 = always use the line.
+    double line_alpha_gate_rad = 0.02;
     /// An end face hidden in one view is placed from the same object's held end (far disc, seen
     /// beside the holder) minus its projected length L·J_c·d, with d from both views' α (eq. 10):
     /// the body is rigid, so that is a measurement, reported valid (the gate still applies).
