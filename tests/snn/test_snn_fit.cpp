@@ -2,6 +2,7 @@
 // another run is refused naming what differs, and early stopping keeps the best epoch.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <random>
 
@@ -125,4 +126,49 @@ TEST(SnnFit, EarlyStoppingKeepsTheBestEpochsParameters) {
   // The network holds the best epoch's parameters: its validation loss is the best one.
   Trainer t(a, o);
   EXPECT_NEAR(t.evaluate(val), r.best_val_loss, 1e-9);
+}
+
+// held_out_episodes: whole episodes, and with `spread` every kind of episode is held out whether
+// the kinds come in blocks or alternate (datasets alternate drivers by episode); `stride` with an
+// even stride holds out one parity only, the reason `spread` is the default.
+TEST(HeldOutEpisodes, SpreadHoldsOutAlternatingAndBlockedKindsAlike) {
+  std::vector<long> eps(1000);
+  for (long i = 0; i < 1000; ++i) eps[size_t(i)] = 7 + i;  // ids need not start at 0
+  const std::set<long> spread = held_out_episodes(eps, 0.1, "spread");
+  const std::set<long> stride = held_out_episodes(eps, 0.1, "stride");
+  auto count = [](const std::set<long>& s, auto pred) {
+    return std::count_if(s.begin(), s.end(), pred);
+  };
+  // Alternating kinds: the parity of the id.
+  const long even = count(spread, [](long e) { return e % 2 == 0; });
+  const long odd = count(spread, [](long e) { return e % 2 != 0; });
+  EXPECT_NEAR(double(spread.size()), 100.0, 3.0);
+  EXPECT_NEAR(double(even), 50.0, 6.0);
+  EXPECT_NEAR(double(odd), 50.0, 6.0);
+  EXPECT_EQ(stride.size(), 100u);
+  EXPECT_EQ(count(stride, [](long e) { return e % 2 == 0; }), 100);  // one kind only
+  // Blocks: the first and second half of the ids.
+  EXPECT_NEAR(double(count(spread, [](long e) { return e < 507; })), 50.0, 6.0);
+  // Order-free input, duplicates ignored: the same pick.
+  std::vector<long> shuffled = eps;
+  shuffled.insert(shuffled.end(), eps.begin(), eps.begin() + 10);
+  std::reverse(shuffled.begin(), shuffled.end());
+  EXPECT_EQ(held_out_episodes(shuffled, 0.1, "spread"), spread);
+}
+
+TEST(HeldOutEpisodes, ABadShareOrPickOrTooFewEpisodesIsRefusedByName) {
+  auto what = [](auto f) {
+    try {
+      f();
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string("no throw");
+  };
+  EXPECT_NE(what([] { held_out_episodes({1, 2, 3}, 0.1, "spread"); }).find("leaves no validation"),
+            std::string::npos);
+  EXPECT_NE(what([] { held_out_episodes({1, 2, 3}, 1.5, "spread"); }).find("not in (0, 1)"),
+            std::string::npos);
+  EXPECT_NE(what([] { held_out_episodes({1, 2, 3}, 0.5, "random"); }).find("unknown pick 'random'"),
+            std::string::npos);
 }

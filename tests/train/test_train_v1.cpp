@@ -131,13 +131,14 @@ fs::path* TrainV1::dir_ = nullptr;
 }  // namespace
 
 // The positions (u, v) of the four views decoded by the backend on the held-out quarter (every
-// 4th sample, as train's --val-split 0.25 holds it out) against the truth, beside the trivial
+// 4th sample, as train's --val-split 0.25 --val-pick stride holds it out) against the truth, beside the trivial
 // predictor (the training samples' mean). The tiny network on 120 training frames of 153 x 128 px
 // reaches about 0.75 of the trivial rms after 16 epochs (11.0-11.7 px against 14.9 px, measured
 // while writing this test); it must stay below 0.85 of it.
 TEST_F(TrainV1, ATinyV1TrainedHereBeatsTheTrainingMeanAndRunsAsTheBackend) {
   const Result r = run("train v1 --preset " + p("tiny_v1.yaml") + " --data " + p("v1.h5") +
                        " --out " + p("v1.nsm") + " --epochs 16 --patience 0 --val-split 0.25" +
+                       " --val-pick stride" +
                        " --batch 16 --lr 3e-3 --seed 2");
   ASSERT_EQ(r.rc, 0) << r.output;
   EXPECT_NE(r.output.find("epoch   1/16"), std::string::npos) << r.output;

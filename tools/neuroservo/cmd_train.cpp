@@ -623,6 +623,7 @@ struct Options {
   std::string sigma_target = "error";  ///< pfc_summary: what σ is trained to (error | spread)
   std::string subnet;  ///< pfc_plan: attraction | intrusion | saturation
   double lr = 1e-3, val_split = 0.1;
+  std::string val_pick = "spread";  ///< snn::held_out_episodes
   std::uint64_t seed = 1;
   bool resume = false;
   std::string recipe;  ///< how the model is rebuilt (provenance), e.g. scripts/train-models
@@ -736,20 +737,21 @@ int run(const Options& o, const std::string& command_line) {
       ad->load_members ? ad->load_members(f, desc, o.members, o.sigma_target) : ad->load(f, desc);
   if (md.inputs.empty()) throw std::runtime_error("--data '" + o.data + "' has no samples");
 
-  // Held out by whole episodes (samples of one episode are correlated), spread over the data's
-  // episode order (a set may hold parts of several kinds one after the other): of the episodes in
-  // order, every (1/val_split)-th.
-  std::vector<long> eps = md.episode;
-  std::sort(eps.begin(), eps.end());
-  eps.erase(std::unique(eps.begin(), eps.end()), eps.end());
-  const double stride = 1.0 / o.val_split;
+  // Held out by whole episodes (snn::held_out_episodes, --val-pick).
   std::set<long> held_out;
-  for (double x = stride - 1.0; x < double(eps.size()); x += stride) held_out.insert(eps[size_t(x)]);
+  size_t n_eps = 0;
+  {
+    std::vector<long> eps = md.episode;
+    std::sort(eps.begin(), eps.end());
+    eps.erase(std::unique(eps.begin(), eps.end()), eps.end());
+    n_eps = eps.size();
+    try {
+      held_out = snn::held_out_episodes(eps, o.val_split, o.val_pick);
+    } catch (const std::invalid_argument& e) {
+      throw std::runtime_error(std::string("--val-split/--val-pick: ") + e.what());
+    }
+  }
   const size_t n_val_eps = held_out.size();
-  if (n_val_eps == 0 || n_val_eps >= eps.size())
-    throw std::runtime_error("--val-split " + std::to_string(o.val_split) + " leaves no " +
-                             (n_val_eps == 0 ? "validation" : "training") + " episodes (" +
-                             std::to_string(eps.size()) + " episodes in the data)");
   std::vector<size_t> tr, va;
   for (size_t i = 0; i < md.episode.size(); ++i)
     (held_out.count(md.episode[i]) ? va : tr).push_back(i);
@@ -770,7 +772,7 @@ int run(const Options& o, const std::string& command_line) {
   std::cerr << "train " << o.module << ": " << desc.name << " (" << net.parameters().size()
             << " trainable parameters, T = " << desc.steps << "), " << train.size()
             << " training / " << val.size() << " validation samples (" << n_val_eps << " of "
-            << eps.size() << " episodes held out), " << topt.threads << " threads\n";
+            << n_eps << " episodes held out, " << o.val_pick << "), " << topt.threads << " threads\n";
   const auto t0 = std::chrono::steady_clock::now();
   snn::Network probe(desc);  // decoded errors of each epoch's parameters
   const snn::FitResult res = snn::fit(net, train, val, topt, fopt, [&](const snn::EpochReport& e) {
@@ -802,6 +804,8 @@ int run(const Options& o, const std::string& command_line) {
   prov.metrics["stopped_early"] = res.stopped_early;
   prov.metrics["train_samples"] = train.size();
   prov.metrics["val_samples"] = val.size();
+  prov.metrics["val_pick"] = o.val_pick;
+  prov.metrics["val_episodes"] = n_val_eps;
   prov.metrics["data"] = {{"file", fs::path(o.data).filename().string()},
                           {"generator", f.attr_string("generator")},
                           {"seed", f.attr_double("seed")}};
@@ -858,6 +862,12 @@ const neuroservo::cli::Registration reg{
                      "Share of the data's episodes held out for validation and early stopping")
           ->capture_default_str()
           ->check(CLI::Range(0.01, 0.9));
+      app.add_option("--val-pick", o->val_pick,
+                     "Which episodes are held out: spread (low-discrepancy over the data's episode "
+                     "order, so alternating kinds are all held out) or stride (every "
+                     "(1/val-split)-th; the earlier rule, to rebuild models made with it)")
+          ->capture_default_str()
+          ->check(CLI::IsMember(neuroservo::snn::kValPickValues));
       app.add_option("--patience", o->patience,
                      "Stop after this many epochs without a better validation loss (0: never)")
           ->capture_default_str()

@@ -2,7 +2,9 @@
 
 #include <zlib.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
@@ -19,6 +21,33 @@ void FitOptions::validate() const {
   if (patience < 0) throw std::invalid_argument("FitOptions: patience must be >= 0");
   if (resume && checkpoint.empty())
     throw std::invalid_argument("FitOptions: resume needs a checkpoint file");
+}
+
+std::set<long> held_out_episodes(std::vector<long> eps, double share, const std::string& pick) {
+  if (!(share > 0 && share < 1))
+    throw std::invalid_argument("held_out_episodes: share " + std::to_string(share) +
+                                " not in (0, 1)");
+  std::sort(eps.begin(), eps.end());
+  eps.erase(std::unique(eps.begin(), eps.end()), eps.end());
+  std::set<long> out;
+  if (pick == "stride") {
+    const double stride = 1.0 / share;
+    for (double x = stride - 1.0; x < double(eps.size()); x += stride) out.insert(eps[size_t(x)]);
+  } else if (pick == "spread") {
+    const double inv_phi = 0.6180339887498949;  // 1/φ: the most evenly spread Weyl sequence
+    for (size_t i = 0; i < eps.size(); ++i) {
+      const double w = double(i + 1) * inv_phi;
+      if (w - std::floor(w) < share) out.insert(eps[i]);
+    }
+  } else {
+    throw std::invalid_argument("held_out_episodes: unknown pick '" + pick +
+                                "' (spread or stride)");
+  }
+  if (out.empty() || out.size() >= eps.size())
+    throw std::invalid_argument("validation share " + std::to_string(share) + " leaves no " +
+                                (out.empty() ? "validation" : "training") + " episodes (" +
+                                std::to_string(eps.size()) + " episodes in the data)");
+  return out;
 }
 
 namespace {

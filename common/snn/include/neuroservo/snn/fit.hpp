@@ -5,6 +5,7 @@
 #include "neuroservo/snn/trainer.hpp"
 
 #include <functional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -43,5 +44,21 @@ struct FitResult {
 FitResult fit(Network& net, const Dataset& train, const Dataset& val, const TrainOptions& opt,
               const FitOptions& fit_options,
               const std::function<void(const EpochReport&)>& on_epoch = {});
+
+/// How held_out_episodes picks the validation episodes.
+///  - spread: the episode at position i of the sorted list is held out when
+///    frac((i + 1) / φ) < share (φ the golden ratio). Low-discrepancy, so both a set made of
+///    blocks of one kind after another and one whose episodes alternate kinds (a dataset's
+///    drivers alternate by episode) give every kind about `share` of its episodes.
+///  - stride: every (1/share)-th episode in order. Spread over blocks, but with alternating
+///    kinds and an even stride it holds out one kind only (measured: every held-out plan
+///    episode was of the random driver). Kept so the models trained with it can be rebuilt.
+inline const std::vector<std::string> kValPickValues{"spread", "stride"};
+
+/// The episodes (ids) held out for validation: whole episodes, since the samples of one episode
+/// are correlated. `episodes` are the distinct ids (any order); `share` in (0, 1). Throws
+/// std::invalid_argument for a bad share or pick, or when no episode (or every one) is held out.
+std::set<long> held_out_episodes(std::vector<long> episodes, double share,
+                                 const std::string& pick = "spread");
 
 }  // namespace neuroservo::snn
