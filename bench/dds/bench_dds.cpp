@@ -214,8 +214,9 @@ int ping(const std::string& impl, int domain, const std::string& profiles, int c
 }
 
 // ----------------------------------------------------------------------------------------- frames
-int frames_pub(int domain, double seconds, double fps, int width, int height) {
-  nsdds::Node node("bench-frames-pub", domain, nsdds::NodeOptions{"", "loopback"});
+int frames_pub(int domain, double seconds, double fps, int width, int height,
+               const std::string& participant) {
+  nsdds::Node node("bench-frames-pub", domain, nsdds::NodeOptions{"", participant});
   nsdds::Writer<msg::CameraPair> w(node, "bench/frames", "frames");
   if (!w.wait_for_matched(1, std::chrono::seconds(20))) {
     std::cerr << "frames-pub: no subscriber\n";
@@ -257,8 +258,9 @@ int frames_pub(int domain, double seconds, double fps, int width, int height) {
   return 0;
 }
 
-int frames_sub(int domain, double seconds, const std::string& topic) {
-  nsdds::Node node("bench-frames-sub", domain, nsdds::NodeOptions{"", "loopback"});
+int frames_sub(int domain, double seconds, const std::string& topic,
+               const std::string& participant) {
+  nsdds::Node node("bench-frames-sub", domain, nsdds::NodeOptions{"", participant});
   std::mutex m;
   std::vector<double> latency_ms;
   std::optional<std::uint64_t> first, last;
@@ -287,6 +289,8 @@ int frames_sub(int domain, double seconds, const std::string& topic) {
   const double span = received > 1 ? std::chrono::duration<double>(t_last - t_first).count() : NAN;
   std::cout << nlohmann::json{{"role", "sub"}, {"received", received}, {"gaps", gaps},
                               {"missing", missing},
+                              {"first_step", first ? nlohmann::json(*first) : nlohmann::json(nullptr)},
+                              {"last_step", last ? nlohmann::json(*last) : nlohmann::json(nullptr)},
                               {"fps", received > 1 ? (received - 1) / span : 0.0},
                               {"MB_per_s", received > 1 ? bytes / span / 1e6 : 0.0},
                               {"latency_p50_ms", percentile(latency_ms, 50)},
@@ -306,8 +310,12 @@ int main(int argc, char** argv) {
   double seconds = 10, fps = 15, rate = 200;
   int count = 2000, width = 2448, height = 2050;
   std::string topic = "bench/frames";
+  std::string participant = "loopback";
   app.add_option("--domain", domain, "DDS domain id")->capture_default_str();
   app.add_option("--impl", impl, "neuroservo or raw")->check(CLI::IsMember({"neuroservo", "raw"}))->capture_default_str();
+  app.add_option("--participant", participant,
+                 "participant profile of frames-pub/frames-sub (lan: between hosts, docs/hosts.md)")
+      ->capture_default_str();
   app.add_option("--profiles", profiles, "Fast DDS XML profiles")->capture_default_str();
   auto* s_ping = app.add_subcommand("ping", "one-way latency of Command (RTT/2), prints JSON");
   s_ping->add_option("--count", count)->capture_default_str();
@@ -327,8 +335,8 @@ int main(int argc, char** argv) {
   try {
     if (s_ping->parsed()) return ping(impl, domain, profiles, count, rate);
     if (s_pong->parsed()) return pong(impl, domain, profiles, seconds);
-    if (s_fpub->parsed()) return frames_pub(domain, seconds, fps, width, height);
-    if (s_fsub->parsed()) return frames_sub(domain, seconds, topic);
+    if (s_fpub->parsed()) return frames_pub(domain, seconds, fps, width, height, participant);
+    if (s_fsub->parsed()) return frames_sub(domain, seconds, topic, participant);
   } catch (const std::exception& e) {
     std::cerr << "bench_dds: " << e.what() << "\n";
     return 1;

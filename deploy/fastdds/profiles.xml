@@ -17,6 +17,14 @@
   Participant profiles:
     neuroservo  shared memory (64 MiB segment, for full-resolution frames) + UDPv4 on all interfaces
     loopback    the same, UDPv4 restricted to 127.0.0.1 (tests, single-host runs)
+    lan         between hosts (docs/hosts.md): UDPv4 only (no shared memory: services on other hosts,
+                or in other network namespaces of one machine, which share /dev/shm, must go over
+                the network), 8 MiB socket buffers, SIMPLE discovery by multicast (239.255.0.1,
+                TTL 1: one LAN). Honours ROS_DISCOVERY_SERVER (Fast DDS turns a SIMPLE participant
+                into a client of those servers), for networks without multicast.
+    lan_client  lan as a discovery-server CLIENT of server 0 (`fastdds discovery -i 0`) at
+                10.231.0.1:11811, host h1 of `scripts/hosts up` (deploy/hosts/discovery.yaml runs it
+                there); edit the address for your network, or use lan + ROS_DISCOVERY_SERVER.
 -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>
@@ -41,6 +49,17 @@
           <address>127.0.0.1</address>
         </interfaceWhiteList>
       </transport_descriptor>
+      <!-- Between hosts: every interface, buffers of 8 MiB (the kernel caps them at
+           net.core.rmem_max / wmem_max: scripts/hosts raises those, docs/hosts.md says so for real
+           hosts). maxMessageSize stays the default 65500: larger samples go out as fragments of
+           that size, each cut into IP fragments on a 1500-byte MTU. -->
+      <transport_descriptor>
+        <transport_id>udp_lan</transport_id>
+        <type>UDPv4</type>
+        <sendBufferSize>8388608</sendBufferSize>
+        <receiveBufferSize>8388608</receiveBufferSize>
+        <TTL>1</TTL>
+      </transport_descriptor>
     </transport_descriptors>
 
     <participant profile_name="neuroservo" is_default_profile="true">
@@ -60,6 +79,47 @@
           <transport_id>udp_loopback</transport_id>
         </userTransports>
         <useBuiltinTransports>false</useBuiltinTransports>
+      </rtps>
+    </participant>
+
+    <participant profile_name="lan">
+      <rtps>
+        <userTransports>
+          <transport_id>udp_lan</transport_id>
+        </userTransports>
+        <useBuiltinTransports>false</useBuiltinTransports>
+        <builtin>
+          <discovery_config>
+            <discoveryProtocol>SIMPLE</discoveryProtocol>
+          </discovery_config>
+        </builtin>
+      </rtps>
+    </participant>
+
+    <participant profile_name="lan_client">
+      <rtps>
+        <userTransports>
+          <transport_id>udp_lan</transport_id>
+        </userTransports>
+        <useBuiltinTransports>false</useBuiltinTransports>
+        <builtin>
+          <discovery_config>
+            <discoveryProtocol>CLIENT</discoveryProtocol>
+            <discoveryServersList>
+              <!-- server id 0: fastdds discovery -i 0 (the prefix is Fast DDS's for that id) -->
+              <RemoteServer prefix="44.53.00.5f.45.50.52.4f.53.49.4d.41">
+                <metatrafficUnicastLocatorList>
+                  <locator>
+                    <udpv4>
+                      <address>10.231.0.1</address>
+                      <port>11811</port>
+                    </udpv4>
+                  </locator>
+                </metatrafficUnicastLocatorList>
+              </RemoteServer>
+            </discoveryServersList>
+          </discovery_config>
+        </builtin>
       </rtps>
     </participant>
 

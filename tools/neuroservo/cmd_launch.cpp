@@ -6,6 +6,7 @@
 
 #include "command.hpp"
 #include "launch_check.hpp"
+#include "launch_hosts.hpp"
 #include "launcher.hpp"
 #include "neuroservo/io/home.hpp"
 
@@ -23,7 +24,23 @@ struct LaunchArgs {
   bool quiet = false;
   bool check = false;
   std::string log_dir;
+  neuroservo::launch::Placement placement;
+  std::string hosts_mode;
 };
+
+/// --host / --hosts / --netns-prefix (launch_hosts.hpp).
+void add_placement_options(CLI::App& app, LaunchArgs& args) {
+  app.add_option("--host", args.placement.host,
+                 "start only this host's services (the file's 'host:' keys); run the same file "
+                 "on every machine with its own --host");
+  app.add_option("--hosts", args.hosts_mode,
+                 "netns: start every host's services on this machine, each in the network "
+                 "namespace <netns-prefix><host> (scripts/hosts up N; needs root)")
+      ->check(CLI::IsMember({"netns"}));
+  app.add_option("--netns-prefix", args.placement.netns_prefix,
+                 "namespace name prefix for --hosts netns (scripts/hosts --prefix)")
+      ->capture_default_str();
+}
 
 neuroservo::cli::Registration reg{
     "launch",
@@ -38,6 +55,7 @@ neuroservo::cli::Registration reg{
       app.add_option("--domain", args->domain, "DDS domain id for all services (overrides the file)")
           ->check(CLI::Range(0, 232));
       app.add_option("--log-dir", args->log_dir, "where each service's log goes (overrides the file)");
+      add_placement_options(app, *args);
       app.add_flag("--quiet", args->quiet, "do not echo service output (logs are still kept)");
       app.add_flag("--check", args->check,
                    "only check the launch file against the loop declaration: every port has a "
@@ -47,6 +65,12 @@ neuroservo::cli::Registration reg{
         auto spec = neuroservo::launch::load_launch_file(args->file, args->domain);
         if (!args->log_dir.empty()) spec.log_dir = args->log_dir;
         if (args->check) {
+          try {  // the placement's own rule: every service a host, or none
+            neuroservo::launch::apply_placement(spec, {}, self_dir());
+          } catch (const std::invalid_argument& e) {
+            std::cerr << "neuroservo launch: " << e.what() << "\n";
+            return 2;
+          }
           const auto rep = neuroservo::launch::check_launch(spec, self_dir());
           for (const auto& n : rep.notes) std::cout << args->file << ": note: " << n << "\n";
           for (const auto& e : rep.errors) std::cerr << args->file << ": " << e << "\n";
@@ -54,6 +78,14 @@ neuroservo::cli::Registration reg{
           std::cout << args->file << ": ok, " << spec.services.size()
                     << " services match the loop declaration\n";
           return 0;
+        }
+        args->placement.netns = args->hosts_mode == "netns";
+        try {
+          for (const auto& n : neuroservo::launch::apply_placement(spec, args->placement, self_dir()))
+            std::cout << args->file << ": note: " << n << "\n";
+        } catch (const std::invalid_argument& e) {
+          std::cerr << "neuroservo launch: " << e.what() << "\n";
+          return 2;
         }
         return neuroservo::launch::run_launch(spec, self_dir(), args->quiet);
       };

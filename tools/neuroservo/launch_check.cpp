@@ -72,6 +72,14 @@ std::pair<int, std::string> run_check(const std::string& exec, const std::vector
   return {WIFEXITED(status) ? WEXITSTATUS(status) : 128, out};
 }
 
+/// A Fast DDS discovery server run as a service (deploy/hosts/discovery.yaml): `fastdds discovery`
+/// or the binary it runs, fast-discovery-server. It has no loop ports to check.
+bool is_discovery_server(const ServiceSpec& svc) {
+  const std::string exe = fs::path(svc.exec).filename().string();
+  return exe == "fast-discovery-server" ||
+         (exe == "fastdds" && !svc.args.empty() && svc.args.front() == "discovery");
+}
+
 }  // namespace
 
 CheckReport check_launch(const LaunchSpec& spec, const std::string& self_dir) {
@@ -91,6 +99,10 @@ CheckReport check_launch(const LaunchSpec& spec, const std::string& self_dir) {
   for (const auto& svc : spec.services) {
     const loop::Node* node =
         decl.node_of_executable(svc.exec, svc.args.empty() ? "" : svc.args.front());
+    if (!node && is_discovery_server(svc)) {  // DDS infrastructure, no loop ports
+      rep.notes.push_back("service '" + svc.name + "': a Fast DDS discovery server (no loop ports)");
+      continue;
+    }
     if (!node) {
       rep.errors.push_back("service '" + svc.name + "' (" + svc.exec +
                            "): not a node of the loop declaration (common/loop)");

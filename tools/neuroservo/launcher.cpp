@@ -76,7 +76,7 @@ LaunchSpec load_launch_file(const std::string& file, int override_domain) {
   }
   if (cfg.has("participant")) {
     spec.env["NEUROSERVO_DDS_PARTICIPANT"] =
-        cfg.get_choice("participant", "neuroservo", {"neuroservo", "loopback"});
+        cfg.get_choice("participant", "neuroservo", {"neuroservo", "loopback", "lan", "lan_client"});
   }
   if (auto env = cfg.raw("env")) {
     if (!env->IsMap()) cfg.fail("env", "must be a map of NAME: value");
@@ -112,6 +112,7 @@ LaunchSpec load_launch_file(const std::string& file, int override_domain) {
     svc.restart_delay_s = s.get_in("restart_delay_s", 0.5, 0.0, 3600.0);
     svc.main = s.get<bool>("main", false);
     svc.start_delay_s = s.get_in("start_delay_s", 0.0, 0.0, 3600.0);
+    svc.host = s.get<std::string>("host", "");
     s.finish();
     spec.services.push_back(std::move(svc));
   }

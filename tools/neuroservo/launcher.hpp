@@ -19,6 +19,7 @@
 ///       restart_delay_s: 0.5
 ///       main: false                 # the launch ends when a main service exits (with its status)
 ///       start_delay_s: 0
+///       host: h1                    # optional, all or none: where it runs (launch_hosts.hpp)
 #include <map>
 #include <string>
 #include <vector>
@@ -37,6 +38,7 @@ struct ServiceSpec {
   double restart_delay_s = 0.5;
   bool main = false;
   double start_delay_s = 0.0;
+  std::string host;  ///< empty: the file places no service (launch_hosts.hpp)
 };
 
 struct LaunchSpec {

@@ -11,9 +11,11 @@
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
+#include <fastdds/rtps/flowcontrol/FlowControllerDescriptor.hpp>
 
 #include <neuroservo/io/home.hpp>
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <map>
@@ -93,10 +95,32 @@ bool poll_until(F done, std::chrono::milliseconds timeout) {
   return true;
 }
 
+/// The flow controller of $NEUROSERVO_DDS_FLOW_MBPS (docs/hosts.md). Fast DDS 2.9 has no XML for
+/// flow controllers, so it is made here. Between hosts a full-resolution frame pair (~10 MB) leaves
+/// as ~150 datagrams at once; a receiver's socket buffer overflows and the lost fragments cost a
+/// repair round. A controller spreading every asynchronous writer's bytes (the frames profile is
+/// the only one) over 10 ms periods at the given rate avoids the burst.
+constexpr const char* kFlowController = "neuroservo_flow";
+constexpr std::uint64_t kFlowPeriodMs = 10;
+
+/// Megabytes per second from $NEUROSERVO_DDS_FLOW_MBPS; 0 when unset (no controller). A bad value
+/// is refused with the variable's name.
+double flow_mbps() {
+  const char* env = std::getenv("NEUROSERVO_DDS_FLOW_MBPS");
+  if (!env || !*env) return 0.0;
+  char* end = nullptr;
+  const double v = std::strtod(env, &end);
+  if (end == env || *end != '\0' || !(v > 0.0) || v > 100000.0)
+    throw std::invalid_argument(std::string("NEUROSERVO_DDS_FLOW_MBPS must be a rate in MB/s in (0, ") +
+                                "100000], got '" + env + "'");
+  return v;
+}
+
 }  // namespace
 
 struct Node::Impl {
   std::map<std::string, fdds::Topic*> topics;
+  bool flow_controller = false;  ///< the participant has kFlowController
 };
 
 Node::Node(std::string name, int domain_id, NodeOptions options)
@@ -115,6 +139,16 @@ Node::Node(std::string name, int domain_id, NodeOptions options)
                              "' in " + profiles_file_);
   }
   qos.name(name_);
+  if (const double mbps = flow_mbps(); mbps > 0.0) {
+    auto fc = std::make_shared<eprosima::fastdds::rtps::FlowControllerDescriptor>();
+    fc->name = kFlowController;
+    fc->scheduler = eprosima::fastdds::rtps::FlowControllerSchedulerPolicy::FIFO;
+    fc->max_bytes_per_period = static_cast<std::int32_t>(
+        std::min(mbps * 1e6 * static_cast<double>(kFlowPeriodMs) / 1000.0, 2147483647.0));
+    fc->period_ms = kFlowPeriodMs;
+    qos.flow_controllers().push_back(fc);
+    impl_->flow_controller = true;
+  }
   participant_ = factory->create_participant(domain_id, qos);
   if (!participant_) throw std::runtime_error("cannot create DDS participant '" + name_ + "'");
   publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
@@ -273,6 +307,8 @@ std::shared_ptr<detail::WriterCore> Node::make_writer(const std::string& topic_n
     throw std::runtime_error("no data_writer profile '" + profile + "' in " + profiles_file_ +
                              " (topic " + topic_name + ")");
   }
+  if (impl_->flow_controller && qos.publish_mode().kind == fdds::ASYNCHRONOUS_PUBLISH_MODE)
+    qos.publish_mode().flow_controller_name = kFlowController;
   fdds::DataWriter* w = publisher_->create_datawriter(t, qos);
   if (!w) throw std::runtime_error("cannot create writer on " + topic_name);
   return std::make_shared<detail::WriterCore>(publisher_, w, std::move(hooks));

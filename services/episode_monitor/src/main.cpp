@@ -18,9 +18,11 @@
 
 #include <Eigen/Core>
 #include <cmath>
+#include <algorithm>
 #include <fstream>
 #include <iostream>
 #include <mutex>
+#include <vector>
 
 using namespace neuroservo;
 
@@ -55,6 +57,10 @@ int main(int argc, char** argv) {
         auto truth = service::input<msg::RigTruth>(ctx, "truth");
 
         std::optional<std::uint64_t> first, last;
+        // The loop's step time: the rig's stamps of consecutive rig/truth steps (one clock, the
+        // rig's, so it holds across hosts too).
+        std::vector<double> step_ms;
+        std::int64_t last_stamp_ns = 0;
         std::uint64_t steps = 0, inside = 0, collisions = 0, in_tol = 0;
         double r_min = INFINITY, r_start = NAN, err_px = NAN, err_rad = NAN, err_px0 = NAN;
         bool reached = false;
@@ -65,6 +71,9 @@ int main(int argc, char** argv) {
           const std::uint64_t k = t->header().step();
           if (last && k <= *last) continue;  // re-published or stale
           if (!first) first = k;
+          if (last && k == *last + 1 && last_stamp_ns > 0)
+            step_ms.push_back((t->header().stamp_ns() - last_stamp_ns) * 1e-6);
+          last_stamp_ns = t->header().stamp_ns();
           last = k;
           std::optional<task::StateX> xd;
           {
@@ -99,6 +108,15 @@ int main(int argc, char** argv) {
         j["s_T_um"] = s_T;
         j["steps_inside_s_T"] = inside;
         j["collisions"] = collisions;
+        auto percentile = [&](double q) -> nlohmann::json {
+          if (step_ms.empty()) return nullptr;
+          std::vector<double> v = step_ms;
+          const auto i = static_cast<std::size_t>(q / 100.0 * static_cast<double>(v.size() - 1) + 0.5);
+          std::nth_element(v.begin(), v.begin() + static_cast<long>(i), v.end());
+          return v[i];
+        };
+        j["step_ms_p50"] = percentile(50);
+        j["step_ms_p99"] = percentile(99);
         std::cout << "episode summary: " << j.dump() << std::endl;
         std::cout << "  steps " << steps << ", goal " << (reached ? "reached" : "NOT reached")
                   << ", max |x_d - x| " << err_px0 << " -> " << err_px << " px (angles " << err_rad
