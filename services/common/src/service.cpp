@@ -92,8 +92,10 @@ int run(const std::string& service, const std::string& description, int argc, ch
                      io::resolve_data("deploy/fastdds/profiles.xml") +
                      " of the neuroservo home; $NEUROSERVO_HOME sets another home)");
   app.add_option("--dds-participant", opt.participant_profile,
-                 "participant profile: neuroservo (all interfaces) or loopback (127.0.0.1 only); "
-                 "default $NEUROSERVO_DDS_PARTICIPANT, else neuroservo");
+                 "participant profile: neuroservo (all interfaces), loopback (127.0.0.1 only), lan "
+                 "(between hosts: UDPv4 only, multicast discovery or $ROS_DISCOVERY_SERVER) or "
+                 "lan_client (a discovery server's client); default $NEUROSERVO_DDS_PARTICIPANT, "
+                 "else neuroservo");
   app.add_option("--name", opt.instance, "instance name used in headers and logs")
       ->default_str(service);
   app.add_option("--log-level", opt.log_level, "trace, debug, info, warn, error, off")

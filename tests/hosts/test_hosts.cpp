@@ -1,0 +1,110 @@
+// Several hosts on one machine (issue 14): the teacher loop placed by deploy/hosts/ over network
+// namespaces (scripts/hosts), every service in its host's namespace, participant `lan` (UDPv4
+// only). Each positive case has its negative: with the links cut, or without multicast for SIMPLE
+// discovery, the episode never starts, which shows the traffic crossed the (virtual) network and
+// not the shared memory the namespaces share. Label `hosts` (needs root); skipped, saying so, only
+// without it. Domains: suite base 60 (60-64).
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <csignal>
+#include <fstream>
+#include <sstream>
+
+#include "../support/hosts.hpp"
+
+using neuroservo::testing::Process;
+using neuroservo::testing::source;
+using namespace std::chrono_literals;
+
+namespace {
+
+class Hosts : public neuroservo::testing::HostsTest {
+ protected:
+  Hosts() : HostsTest(60, "hosts") {}
+
+  /// The episode monitor's summary line of the last launch (null when it printed none).
+  nlohmann::json summary() const {
+    const std::string text = log("episode_monitor");
+    const std::string key = "episode summary: ";
+    const auto at = text.find(key);
+    if (at == std::string::npos) return nullptr;
+    return nlohmann::json::parse(text.substr(at + key.size(), text.find('\n', at) - at - key.size()));
+  }
+
+  /// Runs `file` to its end (the monitor's exit) and checks the goal was reached without collision.
+  void expect_goal(const std::string& file) {
+    Process& launcher = launch(file);
+    const auto status = launcher.wait(240s);
+    ASSERT_TRUE(status.has_value()) << "the launch did not end\n" << log("rig");
+    const auto s = summary();
+    ASSERT_FALSE(s.is_null()) << log("episode_monitor") << log("rig");
+    EXPECT_EQ(launcher.exit_code(), 0) << launcher.output();
+    EXPECT_TRUE(s["goal_reached"].get<bool>()) << s.dump();
+    EXPECT_EQ(s["collisions"].get<int>(), 0) << s.dump();
+    EXPECT_GT(s["steps"].get<int>(), 20) << s.dump();
+  }
+
+  /// Runs `file` with the hosts unable to find each other: the rig (h1) waits for its goal
+  /// readers on the other hosts, so no step is taken. Proving "never" needs a bound: 20 s, twice
+  /// what the linked three-host episode takes from start to goal on this 2-core machine (9 s).
+  void expect_no_episode(const std::string& file) {
+    Process& launcher = launch(file);
+    ASSERT_TRUE(wait_for_log(launcher, "rig", "task/goal readers", 60s)) << launcher.output();
+    const auto ended = launcher.wait(20s);
+    EXPECT_FALSE(ended.has_value()) << "the launch ended though the hosts cannot reach each other\n"
+                                    << launcher.output();
+    launcher.signal(SIGINT);
+    ASSERT_TRUE(launcher.wait(30s).has_value()) << launcher.output();
+    const auto s = summary();  // the monitor prints it when stopped, too
+    ASSERT_FALSE(s.is_null()) << log("episode_monitor");
+    EXPECT_EQ(s["steps"].get<int>(), 0) << s.dump();
+    EXPECT_FALSE(s["goal_reached"].get<bool>()) << s.dump();
+  }
+};
+
+TEST_F(Hosts, ThreeHostsReachTheGoal) {
+  hosts("up 3");
+  expect_goal(source("deploy/hosts/three_hosts.yaml"));
+}
+
+TEST_F(Hosts, ThreeHostsWithTheLinksCutNeverStartTheEpisode) {
+  hosts("up 3");
+  hosts("cut");
+  expect_no_episode(source("deploy/hosts/three_hosts.yaml"));
+}
+
+TEST_F(Hosts, WithoutMulticastSimpleDiscoveryFindsNoOtherHost) {
+  hosts("up 3");
+  hosts("multicast off");
+  expect_no_episode(source("deploy/hosts/three_hosts.yaml"));
+}
+
+TEST_F(Hosts, ADiscoveryServerThroughRosDiscoveryServerCarriesTheLoopWithoutMulticast) {
+  hosts("up 3");
+  hosts("multicast off");
+  expect_goal(source("deploy/hosts/discovery.yaml"));
+  EXPECT_NE(log("discovery_server").find("Server is running"), std::string::npos)
+      << log("discovery_server");
+}
+
+TEST_F(Hosts, ADiscoveryServerThroughTheClientProfileCarriesTheLoopWithoutMulticast) {
+  // discovery.yaml with participant lan_client (the server's address in the XML profile) instead
+  // of lan + ROS_DISCOVERY_SERVER.
+  std::ifstream in(source("deploy/hosts/discovery.yaml"));
+  std::string text((std::istreambuf_iterator<char>(in)), {});
+  auto replace = [&](const std::string& from, const std::string& to) {
+    const auto at = text.find(from);
+    ASSERT_NE(at, std::string::npos) << from;
+    text.replace(at, from.size(), to);
+  };
+  replace("participant: lan\n", "participant: lan_client\n");
+  replace("env:\n  ROS_DISCOVERY_SERVER: \"10.231.0.1:11811\"\n", "");
+  for (std::size_t at; (at = text.find("${LAUNCH_DIR}")) != std::string::npos;)
+    text.replace(at, 13, source("deploy/hosts"));
+  hosts("up 3");
+  hosts("multicast off");
+  expect_goal(write("discovery_client.yaml", text));
+}
+
+}  // namespace
