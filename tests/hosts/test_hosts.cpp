@@ -66,6 +66,13 @@ class Hosts : public neuroservo::testing::HostsTest {
 TEST_F(Hosts, ThreeHostsReachTheGoal) {
   hosts("up 3");
   expect_goal(source("deploy/hosts/three_hosts.yaml"));
+  // Frames between hosts in lockstep, none lost: v1 (h2) answered every step the rig (h1) took,
+  // each after its frame pair arrived over UDP (a lost pair would stall the step until the rig
+  // re-published it, and v1 counts a re-published step once).
+  const std::string v1 = log("v1"), key = "answered ";
+  const auto at = v1.find(key);
+  ASSERT_NE(at, std::string::npos) << v1;
+  EXPECT_GE(std::stoi(v1.substr(at + key.size())), summary()["steps"].get<int>()) << v1;
 }
 
 TEST_F(Hosts, ThreeHostsWithTheLinksCutNeverStartTheEpisode) {
