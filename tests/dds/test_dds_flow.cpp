@@ -1,6 +1,6 @@
 // The flow controller of $NEUROSERVO_DDS_FLOW_MBPS (common/dds, docs/hosts.md): a bad value is
 // refused naming the variable, and with a controller a frames pair larger than one period's bytes
-// still arrives whole (the asynchronous frames writer sends through it). Domains: base 65 (65-66).
+// still arrives whole (the asynchronous frames writer sends through it). Domains: base 68 (68-69).
 #include <neuroservo/dds/node.hpp>
 #include <neuroservo/msgs/msgs.hpp>
 
@@ -24,7 +24,7 @@ struct FlowEnv {
   ~FlowEnv() { unsetenv("NEUROSERVO_DDS_FLOW_MBPS"); }
 };
 
-int domain() { return neuroservo::testing::test_domain(65); }
+int domain() { return neuroservo::testing::test_domain(68); }
 
 }  // namespace
 

@@ -3,7 +3,7 @@
 // only). Each positive case has its negative: with the links cut, or without multicast for SIMPLE
 // discovery, the episode never starts, which shows the traffic crossed the (virtual) network and
 // not the shared memory the namespaces share. Label `hosts` (needs root); skipped, saying so, only
-// without it. Domains: suite base 60 (60-64).
+// without it. Domains: suite base 60 (60-65).
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
@@ -24,8 +24,8 @@ class Hosts : public neuroservo::testing::HostsTest {
   Hosts() : HostsTest(60, "hosts") {}
 
   /// The episode monitor's summary line of the last launch (null when it printed none).
-  nlohmann::json summary() const {
-    const std::string text = log("episode_monitor");
+  nlohmann::json summary(const std::string& logs = "logs") const {
+    const std::string text = log("episode_monitor", logs);
     const std::string key = "episode summary: ";
     const auto at = text.find(key);
     if (at == std::string::npos) return nullptr;
@@ -73,6 +73,35 @@ TEST_F(Hosts, ThreeHostsReachTheGoal) {
   const auto at = v1.find(key);
   ASSERT_NE(at, std::string::npos) << v1;
   EXPECT_GE(std::stoi(v1.substr(at + key.size())), summary()["steps"].get<int>()) << v1;
+}
+
+TEST_F(Hosts, EachHostRunsTheSameFileWithItsOwnHost) {
+  // As on three machines: one launcher per host, each inside its namespace with --host. h3 holds
+  // the main service (the episode monitor): its launch ends at the goal; h1 and h2 have none and
+  // run until stopped.
+  hosts("up 3");
+  const std::string file = source("deploy/hosts/three_hosts.yaml");
+  Process& h1 = launch_on("h1", file);
+  Process& h2 = launch_on("h2", file);
+  Process& h3 = launch_on("h3", file);
+  const auto status = h3.wait(240s);
+  ASSERT_TRUE(status.has_value()) << h3.output() << log("rig", "logs-h1");
+  EXPECT_EQ(h3.exit_code(), 0) << h3.output();
+  const auto s = summary("logs-h3");
+  ASSERT_FALSE(s.is_null()) << h3.output();
+  EXPECT_TRUE(s["goal_reached"].get<bool>()) << s.dump();
+  EXPECT_EQ(s["collisions"].get<int>(), 0) << s.dump();
+  // Only each host's own services ran there.
+  EXPECT_NE(h1.output().find("starting 2 services"), std::string::npos) << h1.output();
+  EXPECT_NE(h2.output().find("starting 2 services"), std::string::npos) << h2.output();
+  EXPECT_NE(h3.output().find("starting 7 services"), std::string::npos) << h3.output();
+  EXPECT_TRUE(h1.running()) << h1.output();  // no main service: runs until stopped
+  EXPECT_TRUE(h2.running()) << h2.output();
+  for (Process* p : {&h1, &h2}) {
+    p->signal(SIGTERM);
+    ASSERT_TRUE(p->wait(30s).has_value()) << p->output();
+    EXPECT_EQ(p->exit_code(), 0) << p->output();
+  }
 }
 
 TEST_F(Hosts, ThreeHostsWithTheLinksCutNeverStartTheEpisode) {

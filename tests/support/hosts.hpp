@@ -80,9 +80,22 @@ class HostsTest : public ::testing::Test {
     return *procs_.back();
   }
 
-  /// A service's log of the last launch ("" while it has none).
-  std::string log(const std::string& service) const {
-    std::ifstream in(dir_ / "logs" / (service + ".log"));
+  /// `neuroservo launch FILE --host H` inside H's namespace, as a real machine H runs it; its
+  /// logs in dir()/logs-H.
+  Process& launch_on(const std::string& host, const std::string& file) {
+    procs_.push_back(std::make_unique<Process>(
+        std::vector<std::string>{"/sbin/ip", "netns", "exec", prefix_ + host, bin("neuroservo"),
+                                 "launch", file, "--host", host, "--domain",
+                                 std::to_string(domain_), "--quiet", "--log-dir",
+                                 (dir_ / ("logs-" + host)).string()},
+        std::map<std::string, std::string>{}, (dir_ / ("launch-" + host + ".log")).string()));
+    return *procs_.back();
+  }
+
+  /// A service's log of the last launch ("" while it has none); `logs` names another log folder
+  /// (launch_on's "logs-H").
+  std::string log(const std::string& service, const std::string& logs = "logs") const {
+    std::ifstream in(dir_ / logs / (service + ".log"));
     return std::string(std::istreambuf_iterator<char>(in), {});
   }
 
