@@ -6,7 +6,8 @@
 #     (participant neuroservo: shared memory + UDP): goal, steps, step time p50/p99 (the episode
 #     monitor's, from the rig's stamps of consecutive steps), RUNS runs each.
 #  2. rig/frames between two hosts (the rig in h1, bench_dds frames-sub in h2, participant lan):
-#     lockstep (the three-host loop, frames watched from h3), and real time binned by 4 at 20 Hz
+#     lockstep (the three-host loop, frames watched from h3; binned by 4, and 30 steps at full
+#     resolution), and real time binned by 4 at 20 Hz
 #     and at full resolution at 15 fps, FRAME_SECONDS each: received fps, frames missing, latency
 #     p50/p99 (publication stamp to reception, one clock). Full resolution also with
 #     NEUROSERVO_DDS_FLOW_MBPS (the flow controller of common/dds) at FLOW_MBPS; and the transport
@@ -66,6 +67,19 @@ rm -rf "$out/logs"
 "$bin/neuroservo" launch "$root/deploy/hosts/three_hosts.yaml" --hosts netns --netns-prefix bh- --domain $domain --quiet --log-dir "$out/logs" > "$out/launch.log" 2>&1 || true
 kill -INT $sub; wait $sub || true
 frames_row "lockstep ds4 (3-host loop)" "$out/sub.json"
+# Lockstep at full resolution: the same loop with the rig's cameras unbinned, 30 steps (v1's
+# calibration is for binned frames, so the loop does not steer there: this measures the frames).
+sed 's/{downscale: 4}/{downscale: 1}/' "$root/deploy/config/teacher/rig.yaml" > "$out/rig_full.yaml"
+printf 'max_steps: 30\n' > "$out/monitor30.yaml"
+sed "s#\${LAUNCH_DIR}/../config/teacher/rig.yaml#$out/rig_full.yaml#; s#\${LAUNCH_DIR}/../config/teacher/episode_monitor.yaml#$out/monitor30.yaml#; s#\${LAUNCH_DIR}#$root/deploy/hosts#g" \
+  "$root/deploy/hosts/three_hosts.yaml" > "$out/full.yaml"
+ip netns exec bh-h3 "$bin/bench_dds" --domain $domain --participant lan frames-sub --topic rig/frames --seconds 300 > "$out/sub.json" 2>/dev/null &
+sub=$!
+sleep 1
+rm -rf "$out/logs"
+"$bin/neuroservo" launch "$out/full.yaml" --hosts netns --netns-prefix bh- --domain $domain --quiet --log-dir "$out/logs" > "$out/launch.log" 2>&1 || true
+kill -INT $sub; wait $sub || true
+frames_row "lockstep full (3-host loop)" "$out/sub.json"
 # Real time: the rig alone in h1 (no commands: it steps on its clock), a subscriber in h2.
 realtime() {  # realtime LABEL DOWNSCALE PERIOD [ENV...]
   local label=$1 ds=$2 period=$3; shift 3

@@ -97,9 +97,9 @@ bool poll_until(F done, std::chrono::milliseconds timeout) {
 
 /// The flow controller of $NEUROSERVO_DDS_FLOW_MBPS (docs/hosts.md). Fast DDS 2.9 has no XML for
 /// flow controllers, so it is made here. Between hosts a full-resolution frame pair (~10 MB) leaves
-/// as ~150 datagrams at once; a receiver's socket buffer overflows and the lost fragments cost a
-/// repair round. A controller spreading every asynchronous writer's bytes (the frames profile is
-/// the only one) over 10 ms periods at the given rate avoids the burst.
+/// as ~150 datagrams at once, which may overflow a receiver's socket buffer (a lost fragment costs
+/// a repair round). A controller spreads every asynchronous writer's bytes (the frames profile is
+/// the only one) over 10 ms periods at the given rate instead; docs/hosts.md has what it changed.
 constexpr const char* kFlowController = "neuroservo_flow";
 constexpr std::uint64_t kFlowPeriodMs = 10;
 
