@@ -2,8 +2,10 @@
 // namespaces (scripts/hosts), every service in its host's namespace, participant `lan` (UDPv4
 // only). Each positive case has its negative: with the links cut, or without multicast for SIMPLE
 // discovery, the episode never starts, which shows the traffic crossed the (virtual) network and
-// not the shared memory the namespaces share. Label `hosts` (needs root); skipped, saying so, only
-// without it. Domains: suite base 60 (60-65).
+// not the shared memory the namespaces share. The discovery-server cases need no cut twin of their
+// own for that: `lan` and `lan_client` have no shared-memory transport at all (UDPv4 only), and
+// with multicast off the server's UDP is their only way to discovery. Label `hosts` (needs root);
+// skipped, saying so, only without it. Domains: suite base 60 (60-65).
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
