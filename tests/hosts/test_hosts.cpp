@@ -58,6 +58,9 @@ class Hosts : public neuroservo::testing::HostsTest {
                                     << launcher.output();
     launcher.signal(SIGINT);
     ASSERT_TRUE(launcher.wait(30s).has_value()) << launcher.output();
+    // Every service stopped when asked, the rig too while it waited for its readers.
+    EXPECT_EQ(launcher.exit_code(), 0) << launcher.output();
+    EXPECT_NE(log("rig").find("stopped before step 0"), std::string::npos) << log("rig");
     const auto s = summary();  // the monitor prints it when stopped, too
     ASSERT_FALSE(s.is_null()) << log("episode_monitor");
     EXPECT_EQ(s["steps"].get<int>(), 0) << s.dump();

@@ -28,6 +28,7 @@
 #include <spdlog/spdlog.h>
 
 #include <cmath>
+#include <functional>
 #include <thread>
 
 #include "rig_messages.hpp"
@@ -121,23 +122,42 @@ int main(int argc, char** argv) {
 
         goal_msg.header(msg::make_header(0, ctx.source()));
         goal_writer.write(goal_msg);
+        // The waits before step 0 go in 50 ms slices, so SIGTERM/SIGINT ends them (readers on
+        // other hosts may never come: a cut link).
+        auto wait_sliced = [&](const std::function<bool(std::chrono::milliseconds)>& step,
+                               std::chrono::steady_clock::time_point until) {
+          while (!io::shutdown_requested()) {
+            if (step(std::chrono::milliseconds(50))) return true;
+            if (std::chrono::steady_clock::now() >= until) return false;
+          }
+          return false;
+        };
         if (wait_goal_readers > 0) {
           spdlog::info("waiting for {} task/goal readers to hold the goal", wait_goal_readers);
           const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(60);
-          auto left = [&] {
-            return std::chrono::duration_cast<std::chrono::milliseconds>(
-                std::max(until - std::chrono::steady_clock::now(),
-                         std::chrono::steady_clock::duration::zero()));
-          };
-          if (!goal_writer.wait_for_matched(wait_goal_readers, left()) ||
-              !goal_writer.wait_for_acknowledgments(left())) {
+          const bool held =
+              wait_sliced([&](auto t) { return goal_writer.wait_for_matched(wait_goal_readers, t); },
+                          until) &&
+              wait_sliced([&](auto t) { return goal_writer.wait_for_acknowledgments(t); }, until);
+          if (io::shutdown_requested()) {
+            spdlog::info("stopped before step 0");
+            return 0;
+          }
+          if (!held) {
             spdlog::warn("only {} of {} task/goal readers hold the goal after 60 s: starting anyway",
                          goal_writer.matched(), wait_goal_readers);
           }
         }
         if (wait_readers > 0) {
           spdlog::info("waiting for {} rig/truth readers", wait_readers);
-          if (!truth.wait_for_matched(wait_readers, std::chrono::seconds(60))) {
+          const bool matched =
+              wait_sliced([&](auto t) { return truth.wait_for_matched(wait_readers, t); },
+                          std::chrono::steady_clock::now() + std::chrono::seconds(60));
+          if (io::shutdown_requested()) {
+            spdlog::info("stopped before step 0");
+            return 0;
+          }
+          if (!matched) {
             spdlog::warn("only {} of {} rig/truth readers after 60 s: starting anyway",
                          truth.matched(), wait_readers);
           }
