@@ -1,6 +1,6 @@
 # The `neuroservo` CLI: main.cpp plus one cmd_<name>.cpp per sub-command (self-registering).
 file(GLOB NEUROSERVO_CLI_COMMANDS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cpp)
-add_executable(neuroservo main.cpp launcher.cpp launch_hosts.cpp launch_check.cpp eval_perception_v1.cpp
+add_executable(neuroservo main.cpp launcher.cpp launch_hosts.cpp launch_check.cpp launch_secure.cpp eval_perception_v1.cpp
                eval_perception_vh.cpp ${NEUROSERVO_CLI_COMMANDS})
 target_include_directories(neuroservo PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_include_directories(neuroservo PRIVATE ${HDF5_INCLUDE_DIRS})

@@ -7,6 +7,7 @@
 #include "command.hpp"
 #include "launch_check.hpp"
 #include "launch_hosts.hpp"
+#include "launch_secure.hpp"
 #include "launcher.hpp"
 #include "neuroservo/io/home.hpp"
 
@@ -26,6 +27,8 @@ struct LaunchArgs {
   std::string log_dir;
   neuroservo::launch::Placement placement;
   std::string hosts_mode;
+  bool secure = false;
+  std::string secure_dir;
 };
 
 /// --host / --hosts / --netns-prefix (launch_hosts.hpp).
@@ -61,9 +64,26 @@ neuroservo::cli::Registration reg{
                    "only check the launch file against the loop declaration: every port has a "
                    "writer and a reader, the ensemble size matches pfc_summary's members, and "
                    "every service's config parses (each service runs with --check-config)");
-      return [args]() -> int {
+      CLI::Option* secure = app.add_option("--secure", args->secure_dir,
+                     "run every service as a DDS Security participant (PKI-DH, "
+                     "Access-Permissions, AES-GCM-GMAC) with its credentials DIR/<service> "
+                     "(deploy/security/make-credentials makes them; default DIR: build/security "
+                     "of the source tree). Fast DDS 2.9.1 cannot secure a discovery server: "
+                     "refused")
+          ->expected(0, 1);
+      return [args, secure]() -> int {
+        args->secure = secure->count() > 0;
         auto spec = neuroservo::launch::load_launch_file(args->file, args->domain);
         if (!args->log_dir.empty()) spec.log_dir = args->log_dir;
+        if (args->secure) {
+          try {
+            neuroservo::launch::make_secure(
+                spec, neuroservo::launch::default_security_dir(args->secure_dir));
+          } catch (const std::exception& e) {
+            std::cerr << "neuroservo launch: " << e.what() << "\n";
+            return 2;
+          }
+        }
         if (args->check) {
           try {  // the placement's own rule: every service a host, or none
             neuroservo::launch::apply_placement(spec, {}, self_dir());

@@ -235,6 +235,7 @@ class Launch {
       signal(SIGINT, SIG_DFL);
       signal(SIGTERM, SIG_DFL);
       for (const auto& [k, v] : spec_.env) setenv(k.c_str(), v.c_str(), 1);
+      for (const auto& [k, v] : r.spec->env) setenv(k.c_str(), v.c_str(), 1);
       std::vector<char*> argv;
       for (auto& a : argv_s) argv.push_back(a.data());
       argv.push_back(nullptr);

@@ -39,6 +39,8 @@ struct ServiceSpec {
   bool main = false;
   double start_delay_s = 0.0;
   std::string host;  ///< empty: the file places no service (launch_hosts.hpp)
+  /// Environment of this service alone, over the launch's (e.g. its credentials, launch_secure).
+  std::map<std::string, std::string> env;
 };
 
 struct LaunchSpec {

@@ -13,6 +13,7 @@
 #include <fastdds/dds/topic/TypeSupport.hpp>
 #include <fastdds/rtps/flowcontrol/FlowControllerDescriptor.hpp>
 
+#include <neuroservo/dds/security.hpp>
 #include <neuroservo/io/home.hpp>
 
 #include <algorithm>
@@ -22,6 +23,8 @@
 #include <set>
 #include <stdexcept>
 #include <thread>
+
+#include "security_impl.hpp"
 
 namespace fdds = eprosima::fastdds::dds;
 
@@ -123,6 +126,13 @@ struct Node::Impl {
   bool flow_controller = false;  ///< the participant has kFlowController
 };
 
+std::string Node::denied(const std::string& topic_name, const char* action) const {
+  if (security_dir_.empty()) return {};
+  const std::string why = detail::take_security_errors();
+  return ": the permissions of " + security_dir_ + " may not allow " + action + " on " +
+         wire_topic_name(topic_name) + (why.empty() ? std::string() : " (" + why + ")");
+}
+
 Node::Node(std::string name, int domain_id, NodeOptions options)
     : name_(std::move(name)), domain_id_(domain_id), impl_(std::make_unique<Impl>()) {
   if (domain_id < 0 || domain_id > 232) {
@@ -149,7 +159,19 @@ Node::Node(std::string name, int domain_id, NodeOptions options)
     qos.flow_controllers().push_back(fc);
     impl_->flow_controller = true;
   }
+  security_dir_ = resolve_security_dir(options.security_dir);
+  if (!security_dir_.empty()) detail::apply_security(qos, security_dir_);
   participant_ = factory->create_participant(domain_id, qos);
+  if (!participant_ && !security_dir_.empty()) {
+    std::string why = detail::diagnose_credentials(security_dir_);
+    const std::string logged = detail::take_security_errors();
+    if (why.empty()) why = logged;
+    throw std::runtime_error(
+        "cannot create secure DDS participant '" + name_ + "': Fast DDS refused the credentials in " +
+        security_dir_ + ": " +
+        (why.empty() ? std::string("no check of ours fails (see Fast DDS's log above)") : why) +
+        " (remake them with deploy/security/make-credentials)");
+  }
   if (!participant_) throw std::runtime_error("cannot create DDS participant '" + name_ + "'");
   publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
   subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
@@ -309,8 +331,9 @@ std::shared_ptr<detail::WriterCore> Node::make_writer(const std::string& topic_n
   }
   if (impl_->flow_controller && qos.publish_mode().kind == fdds::ASYNCHRONOUS_PUBLISH_MODE)
     qos.publish_mode().flow_controller_name = kFlowController;
+  if (!security_dir_.empty()) qos.data_sharing().off();  // 2.9.1 refuses it with security
   fdds::DataWriter* w = publisher_->create_datawriter(t, qos);
-  if (!w) throw std::runtime_error("cannot create writer on " + topic_name);
+  if (!w) throw std::runtime_error("cannot create writer on " + topic_name + denied(topic_name, "publish"));
   return std::make_shared<detail::WriterCore>(publisher_, w, std::move(hooks));
 }
 
@@ -324,10 +347,11 @@ std::shared_ptr<detail::ReaderCore> Node::make_reader(
                              " (topic " + topic_name + ")");
   }
   if (keep_all) qos.history().kind = fdds::KEEP_ALL_HISTORY_QOS;
+  if (!security_dir_.empty()) qos.data_sharing().off();  // 2.9.1 refuses it with security
   // The listener is attached only after the core exists, so no callback sees a half-built reader.
   auto listener = std::make_unique<detail::ReaderListener>(std::move(hooks), std::move(on_data));
   fdds::DataReader* r = subscriber_->create_datareader(t, qos, nullptr, fdds::StatusMask::none());
-  if (!r) throw std::runtime_error("cannot create reader on " + topic_name);
+  if (!r) throw std::runtime_error("cannot create reader on " + topic_name + denied(topic_name, "subscribe"));
   auto core = std::make_shared<detail::ReaderCore>(subscriber_, r, std::move(listener));
   return core;
 }

@@ -66,9 +66,12 @@ dds::Node& Context::node() {
   if (!node_) {
     const int domain = resolve_domain(options.domain);
     node_ = std::make_unique<dds::Node>(
-        options.instance, domain, dds::NodeOptions{options.profiles, options.participant_profile});
-    spdlog::info("{} up on DDS domain {} (profiles {}, participant {})", service, domain,
-                 node_->profiles_file(), options.participant_profile);
+        options.instance, domain,
+        dds::NodeOptions{options.profiles, options.participant_profile, options.security_dir});
+    spdlog::info("{} up on DDS domain {} (profiles {}, participant {}{})", service, domain,
+                 node_->profiles_file(), options.participant_profile,
+                 node_->security_dir().empty() ? std::string()
+                                               : ", DDS Security " + node_->security_dir());
   }
   return *node_;
 }
@@ -96,6 +99,10 @@ int run(const std::string& service, const std::string& description, int argc, ch
                  "(between hosts: UDPv4 only, multicast discovery or $ROS_DISCOVERY_SERVER) or "
                  "lan_client (a discovery server's client); default $NEUROSERVO_DDS_PARTICIPANT, "
                  "else neuroservo");
+  app.add_option("--dds-security", opt.security_dir,
+                 "DDS Security credentials directory of this service (PKI-DH, Access-Permissions, "
+                 "AES-GCM-GMAC; made by deploy/security/make-credentials); default "
+                 "$NEUROSERVO_DDS_SECURITY, else none (a plain participant)");
   app.add_option("--name", opt.instance, "instance name used in headers and logs")
       ->default_str(service);
   app.add_option("--log-level", opt.log_level, "trace, debug, info, warn, error, off")

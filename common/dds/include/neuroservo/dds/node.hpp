@@ -35,11 +35,24 @@ struct TypeSupport;
 
 /// Where the QoS profiles come from and which participant profile to use.
 struct NodeOptions {
+  NodeOptions() = default;
+  // A constructor rather than aggregate initialisation, so callers naming two fields need not
+  // name the third.
+  NodeOptions(std::string profiles, std::string participant = "neuroservo",
+              std::string security = {})
+      : profiles_file(std::move(profiles)),
+        participant_profile(std::move(participant)),
+        security_dir(std::move(security)) {}
   /// XML profiles file. Empty: $NEUROSERVO_DDS_PROFILES, else deploy/fastdds/profiles.xml of the
   /// neuroservo home (io::home(): the source tree of a build, share/neuroservo of an install).
   std::string profiles_file;
   /// Participant profile in that file. "loopback" restricts traffic to 127.0.0.1 and shared memory.
   std::string participant_profile = "neuroservo";
+  /// DDS Security credentials directory (security.hpp; one per service, made by
+  /// deploy/security/make-credentials). Empty: $NEUROSERVO_DDS_SECURITY, else a plain participant.
+  /// A secure participant's writers and readers have data sharing off (Fast DDS 2.9.1 refuses it
+  /// with security), and a discovery-server client is refused (secure servers need 2.10).
+  std::string security_dir;
 };
 
 /// Metadata handed to reader callbacks beside the sample.
@@ -80,6 +93,8 @@ class Node {
   const std::string& name() const { return name_; }
   int domain_id() const { return domain_id_; }
   const std::string& profiles_file() const { return profiles_file_; }
+  /// The credentials directory of a secure participant; empty for a plain one.
+  const std::string& security_dir() const { return security_dir_; }
 
   // Used by Writer/Reader; not part of the user API.
   std::shared_ptr<detail::WriterCore> make_writer(const std::string& topic,
@@ -95,9 +110,12 @@ class Node {
  private:
   eprosima::fastdds::dds::Topic* topic(const std::string& topic,
                                        eprosima::fastdds::dds::TopicDataType* type);
+  /// Why creating an entity on `topic` may have failed on a secure participant ("" otherwise).
+  std::string denied(const std::string& topic, const char* action) const;
   std::string name_;
   int domain_id_;
   std::string profiles_file_;
+  std::string security_dir_;
   std::mutex mutex_;
   eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
   eprosima::fastdds::dds::Publisher* publisher_ = nullptr;

@@ -32,6 +32,7 @@ struct CommonOptions {
   std::string profiles;                        ///< --dds-profiles FILE
   std::string participant_profile;             ///< --dds-participant (default: neuroservo, or
                                                ///< $NEUROSERVO_DDS_PARTICIPANT)
+  std::string security_dir;                    ///< --dds-security DIR (or $NEUROSERVO_DDS_SECURITY)
   std::string instance;                        ///< --name: instance name (default: service name)
   std::string log_level = "info";              ///< --log-level
   /// --check-config: read and check the config (and build the regions it chooses), then exit 0

@@ -1,0 +1,12 @@
+# DDS Security (docs/security.md): credentials from deploy/security/make-credentials (openssl),
+# the secure loop over loopback, and the attacks it must stop; each case its own DDS domain
+# (suite base 40). Label `security` (one label: gtest_discover_tests splits a list of them); a few
+# seconds a case, the secure loop about as long as the teacher loop's (label integration).
+if(TARGET neuroservo-rig AND TARGET neuroservo-gateway)
+  neuroservo_test(test_security SOURCES test_security.cpp
+                  DEPS neuroservo::dds neuroservo::msgs neuroservo::msgs_convert neuroservo::loop
+                  LABELS security TIMEOUT 300)
+  add_dependencies(test_security neuroservo neuroservo-rig neuroservo-gateway neuroservo-v1
+                   neuroservo-vh neuroservo-pfc_predict neuroservo-pfc_summary neuroservo-pfc_plan
+                   neuroservo-cerebellum neuroservo-episode-monitor)
+endif()
