@@ -122,6 +122,10 @@ void Rig::step(const Drive& tau, double dt) {
   ++steps_;
 }
 
+void Rig::halt() {
+  for (auto& a : axes_) a.v = 0.0;
+}
+
 StateX Rig::state_x() const {
   StateX x;
   for (int o = 0; o < 2; ++o) {

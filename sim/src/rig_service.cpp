@@ -15,7 +15,8 @@ const io::Table<RigServiceConfig>& RigServiceConfig::table() {
        {&C::seed, {"seed", io::non_negative(), "", "sensor noise seed"}},
        {&C::frames, {"frames", "publish rendered frames"}},
        {&C::command_timeout_s, {"command_timeout_s", io::positive(), "s",
-                                "re-publish a step whose command did not arrive within this"}},
+                                "lockstep: re-publish a step whose command did not arrive "
+                                "within this; realtime: halt after this long without a command"}},
        {[](C& c) -> double& { return c.task.s_T; }, task_table.spec<double>("s_T"), "task"},
        {[](C& c) -> double& { return c.task.tau_max; }, task_table.spec<double>("tau_max"), "task"}}};
   return t;

@@ -5,8 +5,13 @@
 
 #include <spdlog/spdlog.h>
 
+#include <cmath>
 #include <cstdlib>
 #include <iostream>
+#include <set>
+#include <sstream>
+#include <utility>
+#include <vector>
 
 namespace neuroservo::service {
 
@@ -22,6 +27,53 @@ int resolve_domain(int requested) {
   }
   return 0;
 }
+
+OutputFault OutputFault::parse(const std::string& spec) {
+  const auto bad = [&](const std::string& why) {
+    return io::ConfigError("--fault '" + spec + "': " + why +
+                           " (use drop:K:N or delay:K:N:S: steps K .. K+N-1, N >= 1, S > 0 s)");
+  };
+  std::vector<std::string> parts;
+  std::stringstream ss(spec);
+  for (std::string p; std::getline(ss, p, ':');) parts.push_back(p);
+  OutputFault f;
+  if (parts.empty() || (parts[0] != "drop" && parts[0] != "delay")) throw bad("unknown kind");
+  f.kind = parts[0] == "drop" ? Kind::Drop : Kind::Delay;
+  if (parts.size() != (f.kind == Kind::Drop ? 3u : 4u)) throw bad("wrong number of fields");
+  auto whole = [&](const std::string& t) -> std::uint64_t {
+    if (t.empty() || t.find_first_not_of("0123456789") != std::string::npos)
+      throw bad("'" + t + "' is not a step count");
+    return std::stoull(t);
+  };
+  f.from = whole(parts[1]);
+  f.count = whole(parts[2]);
+  if (f.count == 0) throw bad("N must be >= 1");
+  if (f.kind == Kind::Delay) {
+    std::size_t used = 0;
+    try {
+      f.delay_s = std::stod(parts[3], &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used != parts[3].size() || !std::isfinite(f.delay_s) || f.delay_s <= 0 || f.delay_s > 3600)
+      throw bad("S must be a number of seconds in (0, 3600]");
+  }
+  return f;
+}
+
+namespace detail {
+namespace {
+OutputFault g_fault;
+std::mutex g_delay_mutex;
+std::set<std::pair<const void*, std::uint64_t>> g_delayed;
+}  // namespace
+const OutputFault& output_fault() { return g_fault; }
+void set_output_fault(const OutputFault& f) { g_fault = f; }
+bool first_delay(const void* writer, std::uint64_t step) {
+  std::lock_guard lock(g_delay_mutex);
+  return g_delayed.emplace(writer, step).second;
+}
+}  // namespace detail
 
 HealthReporter::HealthReporter(dds::Node& node, std::string source)
     : source_(std::move(source)),
@@ -102,6 +154,10 @@ int run(const std::string& service, const std::string& description, int argc, ch
   app.add_flag("--check-config", opt.check_config,
                "only read and check the config (and build what it chooses), then exit 0 "
                "without joining DDS");
+  app.add_option("--fault", opt.fault,
+                 "testing only (neuroservo eval faults): drop:K:N drops this service's outputs of "
+                 "steps K..K+N-1; delay:K:N:S writes the first output of each of those steps S "
+                 "seconds late");
   if (add_options) add_options(app);
   try {
     app.parse(argc, argv);
@@ -120,6 +176,10 @@ int run(const std::string& service, const std::string& description, int argc, ch
                 opt.config.empty() ? io::ConfigReader(YAML::Node(YAML::NodeType::Map), "<defaults>")
                                    : io::ConfigReader::from_file(opt.config));
     resolve_domain(opt.domain);  // a bad $NEUROSERVO_DOMAIN_ID fails before anything runs
+    if (!opt.fault.empty()) {
+      detail::set_output_fault(OutputFault::parse(opt.fault));
+      spdlog::warn("fault injection: {}", opt.fault);
+    }
     const int rc = body(ctx);
     spdlog::info("{} stopped (exit {})", service, rc);
     return rc;

@@ -6,7 +6,10 @@
 ///    command of any step counts as the command for k). Deterministic for a given seed. If no
 ///    command arrives within command_timeout_s, step k is published again (late joiners catch up).
 ///  - realtime: a fixed frame rate of 1/period_s; the latest command is applied, late commands are
-///    late. Overruns (a step that took longer than its period) are counted and logged.
+///    late. Overruns (a step that took longer than its period) are counted and logged. With no
+///    command for command_timeout_s the rig halts (zero drive) until the next one.
+///  A safe-stop command halts the stages (sim::Rig::halt: velocity zero at once), so nothing
+///  coasts while an input of the loop is missing.
 ///
 /// Start and goal: with a `scenario` section (sim/scenario.hpp keys, plus `episode`: which sample
 /// of the seeded sequence), the objects start at the sampled start poses and the sampled goal is
@@ -143,7 +146,9 @@ int main(int argc, char** argv) {
           }
         }
         ctx.health().report(msg::HEALTH_OK, "running " + cfg.mode);
-        std::uint64_t k = 0, overruns = 0, republished = 0, safe_stops = 0;
+        std::uint64_t k = 0, overruns = 0, republished = 0, safe_stops = 0, watchdog_halts = 0;
+        bool halt = false;
+        auto last_command = std::chrono::steady_clock::now();
         publish(k);
         auto next = std::chrono::steady_clock::now();
         const auto period = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
@@ -170,7 +175,8 @@ int main(int argc, char** argv) {
               publish(k);
               continue;
             }
-            if (cmd->mode() == msg::COMMAND_SAFE_STOP) ++safe_stops;
+            halt = cmd->mode() == msg::COMMAND_SAFE_STOP;
+            if (halt) ++safe_stops;
             last_drive = to_drive(*cmd);
           } else {
             next += period;
@@ -182,17 +188,33 @@ int main(int argc, char** argv) {
               break;
             }
             while (auto c = commands.take()) {
-              if (c->mode() == msg::COMMAND_SAFE_STOP) ++safe_stops;
+              halt = c->mode() == msg::COMMAND_SAFE_STOP;
+              if (halt) ++safe_stops;
               last_drive = to_drive(*c);
+              last_command = std::chrono::steady_clock::now();
+            }
+            // The rig's own watchdog: with no command for command_timeout_s (the gateway gone),
+            // the last drive is not applied on and on.
+            if (std::chrono::steady_clock::now() - last_command >
+                std::chrono::duration<double>(cfg.command_timeout_s)) {
+              if (!last_drive.isZero()) {
+                spdlog::warn("no command for {} s: halting", cfg.command_timeout_s);
+                ++watchdog_halts;
+              }
+              last_drive.setZero();
+              halt = true;
             }
           }
+          // A safe stop halts the stages at once; a zero drive alone lets them coast.
+          if (halt) rig.halt();
+          halt = false;
           rig.step(last_drive, cfg.period_s);
           ++k;
           publish(k);
           if (k % 100 == 0) spdlog::info("step {}", k);
         }
-        spdlog::info("done: {} steps, {} safe-stop commands, {} re-published, {} overruns", k,
-                     safe_stops, republished, overruns);
+        spdlog::info("done: {} steps, {} safe-stop commands, {} re-published, {} overruns, {} "
+                     "watchdog halts", k, safe_stops, republished, overruns, watchdog_halts);
         // Give reliable readers a moment to fetch the last samples before the writers go.
         std::this_thread::sleep_for(std::chrono::milliseconds(200));
         return 0;

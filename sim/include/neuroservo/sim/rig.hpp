@@ -88,6 +88,10 @@ class Rig {
   /// Advances all 10 axes by dt [s] under constant drive tau (rates). Throws
   /// std::invalid_argument for a non-finite entry of tau (naming it) or dt not finite and >= 0.
   void step(const Drive& tau, double dt);
+  /// Brakes every axis: its velocity becomes zero at once, its position stays. A safe stop
+  /// applies this before its (zero-drive) step: under a zero drive alone the first-order stages
+  /// coast on for about a time constant (seen: 37 µm after a pfc_plan SIGKILL, docs/faults.md).
+  void halt();
 
   /// Exact SPEC state x = [u_a1, v_a1, u_a2, v_a2, u_b1, v_b1, u_b2, v_b2, α_a1, α_a2, α_b1, α_b2];
   /// α entries are NaN where undefined (axis along a view axis).

@@ -18,11 +18,14 @@
 
 #include <CLI/CLI.hpp>
 
+#include <chrono>
+#include <cstdint>
 #include <functional>
 #include <memory>
 #include <mutex>
 #include <optional>
 #include <string>
+#include <thread>
 
 namespace neuroservo::service {
 
@@ -37,6 +40,54 @@ struct CommonOptions {
   /// --check-config: read and check the config (and build the regions it chooses), then exit 0
   /// before joining DDS (`neuroservo launch --check` runs every service so).
   bool check_config = false;
+  /// --fault SPEC: fault injection for `neuroservo eval faults` (OutputFault), empty: none.
+  std::string fault;
+};
+
+/// A fault injected into this service's declared outputs (--fault), so `neuroservo eval faults`
+/// can lose or delay one region's answers without touching the region: drop:K:N drops every
+/// output of steps K .. K+N-1 (re-sent ones too: a lost link), delay:K:N:S writes the first
+/// output of each of those steps S seconds late (a stalled process; the writer's thread waits).
+struct OutputFault {
+  enum class Kind { None, Drop, Delay };
+  Kind kind = Kind::None;
+  std::uint64_t from = 0, count = 0;
+  double delay_s = 0;
+  /// Throws io::ConfigError naming --fault and the accepted forms.
+  static OutputFault parse(const std::string& spec);
+  bool covers(std::uint64_t step) const {
+    return kind != Kind::None && step >= from && step - from < count;
+  }
+};
+
+namespace detail {
+/// The process's --fault (set once by run()).
+const OutputFault& output_fault();
+void set_output_fault(const OutputFault& f);
+/// True the first time (writer, step) is asked: a delayed step is delayed once, not again when
+/// the service answers a re-published step.
+bool first_delay(const void* writer, std::uint64_t step);
+}  // namespace detail
+
+/// A declared output: a dds::Writer whose write() honours --fault (OutputFault); with no fault
+/// it is the writer's write.
+template <class T>
+class Output : public dds::Writer<T> {
+ public:
+  Output() = default;
+  explicit Output(dds::Writer<T>&& w) : dds::Writer<T>(std::move(w)) {}
+  bool write(const T& sample) {
+    const OutputFault& f = detail::output_fault();
+    if (f.kind != OutputFault::Kind::None) {
+      const std::uint64_t step = sample.header().step();
+      if (f.covers(step)) {
+        if (f.kind == OutputFault::Kind::Drop) return true;
+        if (detail::first_delay(this, step))
+          std::this_thread::sleep_for(std::chrono::duration<double>(f.delay_s));
+      }
+    }
+    return dds::Writer<T>::write(sample);
+  }
 };
 
 /// Publishes the service's health on the `health` topic when it changes, and logs it.
@@ -104,13 +155,13 @@ dds::Reader<T> input(Context& ctx, std::string_view port,
   return dds::Reader<T>(ctx.node(), b.topic, b.qos, std::move(on_sample), std::move(hooks));
 }
 
-/// A writer of this service's output `port`, as declared (see input()).
+/// A writer of this service's output `port`, as declared (see input()), honouring --fault.
 template <class T>
-dds::Writer<T> output(Context& ctx, std::string_view port, dds::StatusHooks hooks = {},
+Output<T> output(Context& ctx, std::string_view port, dds::StatusHooks hooks = {},
                       std::string_view node = {}) {
   const loop::Binding& b = checked<T>(
       loop::Declaration::get().output(node.empty() ? std::string_view(ctx.service) : node, port));
-  return dds::Writer<T>(ctx.node(), b.topic, b.qos, std::move(hooks));
+  return Output<T>(dds::Writer<T>(ctx.node(), b.topic, b.qos, std::move(hooks)));
 }
 
 }  // namespace neuroservo::service
