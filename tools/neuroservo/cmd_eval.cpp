@@ -22,6 +22,7 @@
 
 #include "command.hpp"
 #include "eval_control.hpp"
+#include "eval_faults.hpp"
 #include "eval_perception.hpp"
 #include "neuroservo/control/gains.hpp"
 #include "neuroservo/evaluation/closed_loop.hpp"
@@ -441,7 +442,11 @@ static neuroservo::cli::Registration reg{
       auto perception_opt = std::make_shared<neuroservo::cli::EvalPerceptionOptions>();
       CLI::App* perception = nullptr;
       neuroservo::cli::add_eval_perception(app, perception_opt, &perception);
-      return [opt, av, control_opt, control, perception_opt, perception] {
+      auto faults_opt = std::make_shared<neuroservo::cli::EvalFaultsOptions>();
+      CLI::App* faults = nullptr;
+      neuroservo::cli::add_eval_faults(app, faults_opt, &faults);
+      return [opt, av, control_opt, control, perception_opt, perception, faults_opt, faults] {
+        if (faults->parsed()) return neuroservo::cli::run_eval_faults(*faults_opt);
         if (control->parsed()) return neuroservo::cli::run_eval_control(*control_opt);
         if (perception->parsed()) return neuroservo::cli::run_eval_perception(*perception_opt);
         if (!av->parsed()) return 2;
