@@ -21,9 +21,11 @@ services:
   - name: v1
     exec: neuroservo-v1
     args: [--config, "${LAUNCH_DIR}/config/teacher/v1.yaml"]
+    restart: on-failure   # rebuilds its state from the topics (docs/faults.md)
   - name: vh
     exec: neuroservo-vh
     args: [--config, "${LAUNCH_DIR}/config/teacher/vh.yaml"]
+    restart: on-failure   # rebuilds its state from the topics (docs/faults.md)
   - name: pfc_predict_0
     exec: neuroservo-pfc_predict
     args: [--config, "${LAUNCH_DIR}/config/teacher/pfc_predict.yaml", --member, "0"]
@@ -42,14 +44,18 @@ services:
   - name: pfc_summary
     exec: neuroservo-pfc_summary
     args: [--config, "${LAUNCH_DIR}/config/teacher/pfc_summary.yaml"]
+    restart: on-failure   # rebuilds its state from the topics (docs/faults.md)
   - name: pfc_plan
     exec: neuroservo-pfc_plan
     args: [--config, "${LAUNCH_DIR}/config/teacher/pfc_plan.yaml"]
+    restart: on-failure   # rebuilds its state from the topics (docs/faults.md)
   - name: cerebellum
     exec: neuroservo-cerebellum
     args: [--config, "${LAUNCH_DIR}/config/teacher/cerebellum.yaml"]
+    restart: on-failure   # rebuilds its state from the topics (docs/faults.md)
   - name: rig
     exec: neuroservo-rig
+    # No restart: its process is the (simulated) world; a new one would start the episode over.
     # Step 0 waits until pfc_plan, the cerebellum, the gateway and the monitor hold the goal, and
     # the monitor reads rig/truth.
     args: [--config, "${LAUNCH_DIR}/config/teacher/rig.yaml", --wait-goal-readers, "4",

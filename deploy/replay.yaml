@@ -15,9 +15,11 @@ services:
   - name: v1
     exec: neuroservo-v1
     args: [--config, "${LAUNCH_DIR}/config/teacher/v1.yaml"]
+    restart: on-failure   # rebuilds its state from the topics (docs/faults.md)
   - name: vh
     exec: neuroservo-vh
     args: [--config, "${LAUNCH_DIR}/config/teacher/vh.yaml"]
+    restart: on-failure   # rebuilds its state from the topics (docs/faults.md)
   - name: pfc_predict_0
     exec: neuroservo-pfc_predict
     args: [--config, "${LAUNCH_DIR}/config/teacher/pfc_predict.yaml", --member, "0"]
@@ -36,6 +38,7 @@ services:
   - name: pfc_summary
     exec: neuroservo-pfc_summary
     args: [--config, "${LAUNCH_DIR}/config/teacher/pfc_summary.yaml"]
+    restart: on-failure   # rebuilds its state from the topics (docs/faults.md)
   - name: replay
     exec: neuroservo
     args: [replay, runs/demo.mcap, --step, --topics, rig/frames, --answer, v1/state, vh/distance,
