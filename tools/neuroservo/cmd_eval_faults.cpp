@@ -2,7 +2,8 @@
 /// each (service, fault) one episode of the deployment's scenario runs as separate processes on
 /// loopback; at --at-step the service is SIGKILLed (and started again, as `restart: on-failure`
 /// would), SIGSTOPped past the gateway's deadline (then SIGCONTed), or has the outputs of
-/// --fault-steps steps dropped or delayed past the deadline (the services' --fault). An observer
+/// its first --fault-outputs outputs from that step on dropped or delayed past the deadline (the
+/// services' --fault). An observer
 /// on the same domain reads rig/truth, gateway/command and the gateway's inputs; the episode
 /// monitor says whether the goal was reached. Writes DIR/faults.json and prints a table.
 #include <fcntl.h>
@@ -247,7 +248,7 @@ class Matrix {
     const std::map<std::string, std::string> env{
         {"NEUROSERVO_DOMAIN_ID", std::to_string(domain_)},
         {"NEUROSERVO_DDS_PARTICIPANT", "loopback"}};
-    const int K = o_.at_step, N = o_.fault_steps;
+    const int K = o_.at_step, N = o_.fault_outputs;
     auto log_of = [&](const Child& c) { return (dir / (c.def.name + ".log")).string(); };
     for (auto& c : kids) fs::remove(log_of(c));
 
@@ -327,12 +328,12 @@ class Matrix {
       kill(target->pid, SIGCONT);
       t_clear = Clock::now();
     } else {
-      // drop / delay: armed from the start for steps K .. K+N-1; the fault begins when the rig
-      // publishes step K and ends when it publishes step K+N (the first step answered normally).
+      // drop / delay: armed from the start for the first N outputs of a step >= K; the fault
+      // begins when the rig publishes step K. Its end is not seen from outside: measure() takes
+      // the first safe stop (or the fault) as the end, so the outage lasts until the loop drives
+      // again after it.
       t_fault = *at_k;
-      const auto end = truth_at(static_cast<std::uint64_t>(K + N));
-      if (!end) res.error = "the episode never reached step " + std::to_string(K + N);
-      t_clear = end.value_or(Clock::now());
+      t_clear = t_fault;
     }
     Child& monitor = kids.front();
     while (monitor.running() && Clock::now() < case_end)
@@ -411,8 +412,11 @@ class Matrix {
         ++res.steps_stopped;
         if (!first_stop) first_stop = c;
       }
-      if (c.drive && c.at > t_clear) res.resumed = true;
     }
+    // drop / delay end unseen (see run()): from the first safe stop on.
+    if (first_stop && t_clear == t_fault) t_clear = first_stop->at;
+    for (const auto& c : seen.commands)
+      if (c.drive && c.at > t_clear) res.resumed = true;
     if (first_stop) {
       res.time_to_safe_stop_s = seconds(first_stop->at - t_fault);
       // The missing input is the one silent longest: the gateway's deadline runs from its last
@@ -435,10 +439,12 @@ class Matrix {
     if (optional_input && !first_stop) return;  // the loop need not stop: nothing went missing
     const Clock::time_point t_ref =
         first_stop && service != "gateway" ? first_stop->at : t_fault;
+    // The reference is the state the last drive commanded before then led to: a command issued
+    // with every input present may still be applied after the fault (it was in flight).
     std::optional<std::uint64_t> k;
-    for (const auto& [step, t] : seen.truth)
-      if (t.at <= t_ref) k = step;
-    if (!k) return;
+    for (const auto& c : seen.commands)
+      if (c.drive && c.at <= t_ref && (!k || c.step + 1 > *k)) k = c.step + 1;
+    if (!k || !seen.truth.count(*k)) return;
     const msg::RigTruth& ref = seen.truth.at(*k).t;
     double um = 0, rad = 0;
     for (auto it = seen.truth.upper_bound(*k); it != seen.truth.end(); ++it) {
@@ -489,7 +495,8 @@ void add_eval_faults(CLI::App& eval, std::shared_ptr<EvalFaultsOptions> o, CLI::
       "Fault matrix of the multi-process teacher loop: one episode per (service, fault), the "
       "services run as processes on loopback (DDS domain --domain); at --at-step the service is "
       "SIGKILLed and restarted (kill), SIGSTOPped for --stop-s then SIGCONTed (stop), or its "
-      "outputs of --fault-steps steps are dropped (drop) or delayed by --delay-s (delay). Writes "
+      "first --fault-outputs outputs from --at-step on are dropped (drop) or delayed by --delay-s "
+      "(delay). Writes "
       "DIR/faults.json (per case: goal reached, collisions, steps stopped, max motion while an "
       "input was missing, time to safe stop) and prints a table; exits 1 if a case failed "
       "(docs/faults.md).");
@@ -514,7 +521,7 @@ void add_eval_faults(CLI::App& eval, std::shared_ptr<EvalFaultsOptions> o, CLI::
   f->add_option("--at-step", o->at_step, "Rig step at which the fault starts")
       ->capture_default_str()
       ->check(CLI::Range(1, 100000));
-  f->add_option("--fault-steps", o->fault_steps, "drop/delay: steps whose outputs are faulted")
+  f->add_option("--fault-outputs", o->fault_outputs, "drop/delay: how many outputs (from --at-step on) are faulted")
       ->capture_default_str()
       ->check(CLI::Range(1, 1000));
   f->add_option("--stop-s", o->stop_s, "stop: how long the service stays stopped [s]")
@@ -572,7 +579,7 @@ int run_eval_faults(const EvalFaultsOptions& o) {
          {"deadline_s", matrix.deadline_s()},
          {"period_s", matrix.period_s()},
          {"at_step", o.at_step},
-         {"fault_steps", o.fault_steps},
+         {"fault_outputs", o.fault_outputs},
          {"stop_s", o.stop_s},
          {"delay_s", o.delay_s},
          {"restart_delay_s", o.restart_delay_s},

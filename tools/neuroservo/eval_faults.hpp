@@ -21,7 +21,7 @@ struct EvalFaultsOptions {
   std::string config;    ///< the services' config folder (default: the home's deploy/config/teacher)
   int domain = -1;       ///< DDS domain (default $NEUROSERVO_DOMAIN_ID, else 0)
   int at_step = 30;      ///< the fault starts at this rig step
-  int fault_steps = 3;   ///< drop/delay: steps faulted
+  int fault_outputs = 3;   ///< drop/delay: outputs faulted (the first of a step >= at_step)
   double stop_s = 3.0;   ///< stop: SIGSTOP this long (> the gateway's deadline), then SIGCONT
   double delay_s = 3.0;  ///< delay: each faulted output this late (> the deadline)
   double restart_delay_s = 0.5;  ///< kill: restart after this (the launcher's restart_delay_s)

@@ -8,7 +8,6 @@
 #include <cmath>
 #include <cstdlib>
 #include <iostream>
-#include <set>
 #include <sstream>
 #include <utility>
 #include <vector>
@@ -31,7 +30,8 @@ int resolve_domain(int requested) {
 OutputFault OutputFault::parse(const std::string& spec) {
   const auto bad = [&](const std::string& why) {
     return io::ConfigError("--fault '" + spec + "': " + why +
-                           " (use drop:K:N or delay:K:N:S: steps K .. K+N-1, N >= 1, S > 0 s)");
+                           " (use drop:K:N or delay:K:N:S: the first N outputs of a step >= K, "
+                           "N >= 1, S > 0 s)");
   };
   std::vector<std::string> parts;
   std::stringstream ss(spec);
@@ -64,14 +64,17 @@ OutputFault OutputFault::parse(const std::string& spec) {
 namespace detail {
 namespace {
 OutputFault g_fault;
-std::mutex g_delay_mutex;
-std::set<std::pair<const void*, std::uint64_t>> g_delayed;
+std::mutex g_fault_mutex;
+std::uint64_t g_faulted = 0;
 }  // namespace
 const OutputFault& output_fault() { return g_fault; }
 void set_output_fault(const OutputFault& f) { g_fault = f; }
-bool first_delay(const void* writer, std::uint64_t step) {
-  std::lock_guard lock(g_delay_mutex);
-  return g_delayed.emplace(writer, step).second;
+bool take_fault(std::uint64_t step) {
+  std::lock_guard lock(g_fault_mutex);
+  if (g_fault.kind == OutputFault::Kind::None || step < g_fault.from || g_faulted >= g_fault.count)
+    return false;
+  ++g_faulted;
+  return true;
 }
 }  // namespace detail
 
@@ -155,9 +158,8 @@ int run(const std::string& service, const std::string& description, int argc, ch
                "only read and check the config (and build what it chooses), then exit 0 "
                "without joining DDS");
   app.add_option("--fault", opt.fault,
-                 "testing only (neuroservo eval faults): drop:K:N drops this service's outputs of "
-                 "steps K..K+N-1; delay:K:N:S writes the first output of each of those steps S "
-                 "seconds late");
+                 "testing only (neuroservo eval faults): drop:K:N drops the first N outputs of "
+                 "this service of a step >= K; delay:K:N:S writes each of them S seconds late");
   if (add_options) add_options(app);
   try {
     app.parse(argc, argv);

@@ -45,9 +45,10 @@ struct CommonOptions {
 };
 
 /// A fault injected into this service's declared outputs (--fault), so `neuroservo eval faults`
-/// can lose or delay one region's answers without touching the region: drop:K:N drops every
-/// output of steps K .. K+N-1 (re-sent ones too: a lost link), delay:K:N:S writes the first
-/// output of each of those steps S seconds late (a stalled process; the writer's thread waits).
+/// can lose or delay one region's answers without touching the region: drop:K:N drops the first
+/// N outputs of a step >= K (lost messages), delay:K:N:S writes each of them S seconds late (a
+/// stalled process; the writer's thread waits). Counted in messages, not steps: a lockstep loop
+/// re-sends a step whose answer is lost, so a step window could hold it forever.
 struct OutputFault {
   enum class Kind { None, Drop, Delay };
   Kind kind = Kind::None;
@@ -55,18 +56,14 @@ struct OutputFault {
   double delay_s = 0;
   /// Throws io::ConfigError naming --fault and the accepted forms.
   static OutputFault parse(const std::string& spec);
-  bool covers(std::uint64_t step) const {
-    return kind != Kind::None && step >= from && step - from < count;
-  }
 };
 
 namespace detail {
 /// The process's --fault (set once by run()).
 const OutputFault& output_fault();
 void set_output_fault(const OutputFault& f);
-/// True the first time (writer, step) is asked: a delayed step is delayed once, not again when
-/// the service answers a re-published step.
-bool first_delay(const void* writer, std::uint64_t step);
+/// Whether an output of `step` is faulted: one of the first --fault N outputs of a step >= K.
+bool take_fault(std::uint64_t step);
 }  // namespace detail
 
 /// A declared output: a dds::Writer whose write() honours --fault (OutputFault); with no fault
@@ -78,13 +75,9 @@ class Output : public dds::Writer<T> {
   explicit Output(dds::Writer<T>&& w) : dds::Writer<T>(std::move(w)) {}
   bool write(const T& sample) {
     const OutputFault& f = detail::output_fault();
-    if (f.kind != OutputFault::Kind::None) {
-      const std::uint64_t step = sample.header().step();
-      if (f.covers(step)) {
-        if (f.kind == OutputFault::Kind::Drop) return true;
-        if (detail::first_delay(this, step))
-          std::this_thread::sleep_for(std::chrono::duration<double>(f.delay_s));
-      }
+    if (f.kind != OutputFault::Kind::None && detail::take_fault(sample.header().step())) {
+      if (f.kind == OutputFault::Kind::Drop) return true;
+      std::this_thread::sleep_for(std::chrono::duration<double>(f.delay_s));
     }
     return dds::Writer<T>::write(sample);
   }
