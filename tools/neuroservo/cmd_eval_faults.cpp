@@ -279,7 +279,8 @@ class Matrix {
     dds::Reader<msg::RigTruth> truth_reader(
         *node, truth_topic.name, truth_topic.qos, [&](const msg::RigTruth& t, const dds::SampleMeta&) {
           std::lock_guard lock(seen.mutex);
-          seen.truth[t.header().step()] = {t, Clock::now()};
+          // The first arrival: a re-published step is the same state, later.
+          seen.truth.try_emplace(t.header().step(), Observed::Truth{t, Clock::now()});
           seen.changed.notify_all();
         });
     const auto& goal_topic = decl.topic(decl.output("rig", "goal").topic);
@@ -417,7 +418,9 @@ class Matrix {
     if (first_stop && t_clear == t_fault) t_clear = first_stop->at;
     for (const auto& c : seen.commands)
       if (c.drive && c.at > t_clear) res.resumed = true;
-    if (first_stop) {
+    // The gateway's own fault leaves no gateway to command a safe stop for it: the rig holds its
+    // step (no command, no motion); a stop it sends once back is not timed against a deadline.
+    if (first_stop && service != "gateway") {
       res.time_to_safe_stop_s = seconds(first_stop->at - t_fault);
       // The missing input is the one silent longest: the gateway's deadline runs from its last
       // delivery.
@@ -432,25 +435,19 @@ class Matrix {
         res.stop_after_deadline_s =
             seconds(first_stop->at - *last) - gw_.deadline_s;
     }
-    // Motion while an input the step needs is missing: from the state at the first safe stop (the
-    // gateway's or the rig's own fault: at the fault) until the first drive applied after the
-    // fault ended, no object may move.
-    const bool optional_input = service.rfind("pfc_predict", 0) == 0 || service == "pfc_summary";
-    if (optional_input && !first_stop) return;  // the loop need not stop: nothing went missing
-    const Clock::time_point t_ref =
-        first_stop && service != "gateway" ? first_stop->at : t_fault;
-    // The reference is the state the last drive commanded before then led to: a command issued
-    // with every input present may still be applied after the fault (it was in flight).
-    std::optional<std::uint64_t> k;
-    for (const auto& c : seen.commands)
-      if (c.drive && c.at <= t_ref && (!k || c.step + 1 > *k)) k = c.step + 1;
-    if (!k || !seen.truth.count(*k)) return;
-    const msg::RigTruth& ref = seen.truth.at(*k).t;
-    double um = 0, rad = 0;
-    for (auto it = seen.truth.upper_bound(*k); it != seen.truth.end(); ++it) {
-      if (drive_applied(it->second.t) && it->second.at > t_clear) break;  // driving again
-      um = std::max(um, pose_delta_um(ref, it->second.t));
-      rad = std::max(rad, angle_delta_rad(ref, it->second.t));
+    // Motion while an input the step needs is missing. In lockstep the rig steps only on a
+    // command of its own step, and the gateway drives step j only once every required input of j
+    // arrived (its unit tests); every other step the rig takes is a safe stop, with no drive:
+    // across each of those (truth j -> j+1, j+1 published after the fault, no drive applied), no
+    // object may move. null: the rig took no such step (it held, or the loop never stopped).
+    (void)service;
+    std::optional<double> um, rad;
+    for (auto it = seen.truth.begin(); it != seen.truth.end(); ++it) {
+      const auto next = std::next(it);
+      if (next == seen.truth.end() || next->first != it->first + 1) continue;
+      if (next->second.at < t_fault || drive_applied(next->second.t)) continue;
+      um = std::max(um.value_or(0.0), pose_delta_um(it->second.t, next->second.t));
+      rad = std::max(rad.value_or(0.0), angle_delta_rad(it->second.t, next->second.t));
     }
     res.max_motion_um = um;
     res.max_motion_rad = rad;
