@@ -187,6 +187,8 @@ const LoopStep& InProcessLoop::decide() {
 }
 
 void InProcessLoop::advance() {
+  // As the rig service: a safe stop halts the stages (no coasting), then steps with no drive.
+  if (step_.command.mode == gateway::Mode::SafeStop) rig_.halt();
   rig_.step(step_.command.tau, cfg_.period_s);
   ++k_;
 }
