@@ -5,8 +5,12 @@
 
 #include <spdlog/spdlog.h>
 
+#include <cmath>
 #include <cstdlib>
 #include <iostream>
+#include <sstream>
+#include <utility>
+#include <vector>
 
 namespace neuroservo::service {
 
@@ -22,6 +26,57 @@ int resolve_domain(int requested) {
   }
   return 0;
 }
+
+OutputFault OutputFault::parse(const std::string& spec) {
+  const auto bad = [&](const std::string& why) {
+    return io::ConfigError("--fault '" + spec + "': " + why +
+                           " (use drop:K:N or delay:K:N:S: the first N outputs of a step >= K, "
+                           "N >= 1, S > 0 s)");
+  };
+  std::vector<std::string> parts;
+  std::stringstream ss(spec);
+  for (std::string p; std::getline(ss, p, ':');) parts.push_back(p);
+  OutputFault f;
+  if (parts.empty() || (parts[0] != "drop" && parts[0] != "delay")) throw bad("unknown kind");
+  f.kind = parts[0] == "drop" ? Kind::Drop : Kind::Delay;
+  if (parts.size() != (f.kind == Kind::Drop ? 3u : 4u)) throw bad("wrong number of fields");
+  auto whole = [&](const std::string& t) -> std::uint64_t {
+    if (t.empty() || t.find_first_not_of("0123456789") != std::string::npos)
+      throw bad("'" + t + "' is not a step count");
+    return std::stoull(t);
+  };
+  f.from = whole(parts[1]);
+  f.count = whole(parts[2]);
+  if (f.count == 0) throw bad("N must be >= 1");
+  if (f.kind == Kind::Delay) {
+    std::size_t used = 0;
+    try {
+      f.delay_s = std::stod(parts[3], &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used != parts[3].size() || !std::isfinite(f.delay_s) || f.delay_s <= 0 || f.delay_s > 3600)
+      throw bad("S must be a number of seconds in (0, 3600]");
+  }
+  return f;
+}
+
+namespace detail {
+namespace {
+OutputFault g_fault;
+std::mutex g_fault_mutex;
+std::uint64_t g_faulted = 0;
+}  // namespace
+const OutputFault& output_fault() { return g_fault; }
+void set_output_fault(const OutputFault& f) { g_fault = f; }
+bool take_fault(std::uint64_t step) {
+  std::lock_guard lock(g_fault_mutex);
+  if (g_fault.kind == OutputFault::Kind::None || step < g_fault.from || g_faulted >= g_fault.count)
+    return false;
+  ++g_faulted;
+  return true;
+}
+}  // namespace detail
 
 HealthReporter::HealthReporter(dds::Node& node, std::string source)
     : source_(std::move(source)),
@@ -111,6 +166,9 @@ int run(const std::string& service, const std::string& description, int argc, ch
   app.add_flag("--check-config", opt.check_config,
                "only read and check the config (and build what it chooses), then exit 0 "
                "without joining DDS");
+  app.add_option("--fault", opt.fault,
+                 "testing only (neuroservo eval faults): drop:K:N drops the first N outputs of "
+                 "this service of a step >= K; delay:K:N:S writes each of them S seconds late");
   if (add_options) add_options(app);
   try {
     app.parse(argc, argv);
@@ -129,6 +187,10 @@ int run(const std::string& service, const std::string& description, int argc, ch
                 opt.config.empty() ? io::ConfigReader(YAML::Node(YAML::NodeType::Map), "<defaults>")
                                    : io::ConfigReader::from_file(opt.config));
     resolve_domain(opt.domain);  // a bad $NEUROSERVO_DOMAIN_ID fails before anything runs
+    if (!opt.fault.empty()) {
+      detail::set_output_fault(OutputFault::parse(opt.fault));
+      spdlog::warn("fault injection: {}", opt.fault);
+    }
     const int rc = body(ctx);
     spdlog::info("{} stopped (exit {})", service, rc);
     return rc;
