@@ -6,7 +6,14 @@ if(TARGET neuroservo-rig AND TARGET neuroservo-gateway)
   neuroservo_test(test_security SOURCES test_security.cpp
                   DEPS neuroservo::dds neuroservo::msgs neuroservo::msgs_convert neuroservo::loop
                   LABELS security TIMEOUT 300)
-  add_dependencies(test_security neuroservo neuroservo-rig neuroservo-gateway neuroservo-v1
+  # The secure loop alone, out of the quick suite (its start can stall under load: docs/security.md).
+  neuroservo_test(test_security_loop SOURCES test_security.cpp
+                  DEPS neuroservo::dds neuroservo::msgs neuroservo::msgs_convert neuroservo::loop
+                  LABELS security-slow TIMEOUT 300)
+  target_compile_definitions(test_security_loop PRIVATE NEUROSERVO_SECURITY_LOOP=1)
+  foreach(t test_security test_security_loop)
+  add_dependencies(${t} neuroservo neuroservo-rig neuroservo-gateway neuroservo-v1
                    neuroservo-vh neuroservo-pfc_predict neuroservo-pfc_summary neuroservo-pfc_plan
                    neuroservo-cerebellum neuroservo-episode-monitor)
+  endforeach()
 endif()

@@ -31,17 +31,21 @@ using namespace std::chrono_literals;
 
 namespace {
 
-std::string slurp(const fs::path& p) {
+[[maybe_unused]] std::string slurp(const fs::path& p) {
   std::ifstream in(p);
   std::stringstream ss;
   ss << in.rdbuf();
   return ss.str();
 }
 
-/// Suite base 40 (tests/README.md; bench/dds/run.sh draws domains from 200-229).
+/// Suite base 40, and 47 for the secure-loop case built alone as test_security_loop
+/// (NEUROSERVO_SECURITY_LOOP; tests/README.md; bench/dds/run.sh draws domains from 200-229).
+#ifndef NEUROSERVO_SECURITY_LOOP
+#define NEUROSERVO_SECURITY_LOOP 0
+#endif
 class Security : public neuroservo::testing::ServiceTest {
  protected:
-  Security() : ServiceTest(40, "security") {}
+  Security() : ServiceTest(NEUROSERVO_SECURITY_LOOP ? 47 : 40, "security") {}
   void SetUp() override {
     ServiceTest::SetUp();
     creds_ = dir() / "creds";
@@ -98,6 +102,10 @@ msg::Torque drive_torque(std::uint64_t step, const std::string& source, double a
   return t;
 }
 
+#if NEUROSERVO_SECURITY_LOOP
+// Built alone (test_security_loop, label security-slow): under load, 5 of 15 secure episodes of
+// bench_secure_loop and one run of this case stalled at start (a task/goal reader never matched
+// the rig; docs/security.md), so it stays out of the quick suite until that is understood.
 TEST_F(Security, TheSecureLoopReachesItsGoalWhileAParticipantWithoutCredentialsGetsNothing) {
   // The attacker (the plain observer) listens to the loop's state and pushes its own torques and
   // commands all along the episode (on other topics than those it reads, so that its own writers
@@ -143,6 +151,8 @@ TEST_F(Security, TheSecureLoopReachesItsGoalWhileAParticipantWithoutCredentialsG
   EXPECT_EQ(truth.matched() + goal.matched() + state.matched() + distance.matched(), 0);
   EXPECT_EQ(torque.matched() + fake_command.matched(), 0);
 }
+
+#else
 
 TEST_F(Security, AParticipantWithoutCredentialsCannotMakeTheGatewayMove) {
   // The test plays the rig (its credentials: it reads gateway/command, writes task/goal) and
@@ -337,5 +347,7 @@ TEST_F(Security, MissingCredentialsAndADiscoveryServerAreRefusedClearly) {
   EXPECT_NE(launch.output().find("needs Fast DDS >= 2.10"), std::string::npos) << launch.output();
   EXPECT_EQ(launch.output().find("started"), std::string::npos) << launch.output();
 }
+
+#endif  // NEUROSERVO_SECURITY_LOOP
 
 }  // namespace
