@@ -152,13 +152,8 @@ int main(int argc, char** argv) {
                 << percentile(r.step_ms, 50) << " ms\n";
     }
   }
-  // A participant that did not end cleanly leaves its shared-memory ports (SPEC §9): remove this
-  // domain's, which lie in [7400 + 250 domain, 7400 + 250 (domain + 1)).
-  for (int port = 7400 + 250 * domain; port < 7400 + 250 * (domain + 1); ++port) {
-    std::error_code ec;
-    fs::remove("/dev/shm/fastrtps_port" + std::to_string(port), ec);
-    fs::remove("/dev/shm/sem.fastrtps_port" + std::to_string(port) + "_mutex", ec);
-  }
+  // A participant that did not end cleanly leaves its shared-memory ports (SPEC §9).
+  dds::remove_shm_ports(domain);
   if (stalls["plain"] + stalls["secure"] == 0) fs::remove_all(logs);
   else std::cerr << "logs of the stalled episodes kept in " << logs << "\n";
   nlohmann::json out;

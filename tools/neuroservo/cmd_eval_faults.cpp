@@ -115,22 +115,6 @@ struct Child {
   }
 };
 
-/// Fast DDS's shared-memory port files of `domain` (fastrtps_port<P>, P in the domain's port
-/// range 7400 + 250·domain ...), which a SIGKILLed participant cannot remove itself. Called once
-/// every participant of the case is gone.
-void clean_shm(int domain) {
-  std::error_code ec;
-  for (const auto& e : fs::directory_iterator("/dev/shm", ec)) {
-    std::string name = e.path().filename().string();
-    if (name.rfind("sem.", 0) == 0) name = name.substr(4);
-    if (name.rfind("fastrtps_port", 0) != 0) continue;
-    const std::string digits = name.substr(13, name.find_first_not_of("0123456789", 13) - 13);
-    if (digits.empty()) continue;
-    const int port = std::stoi(digits);
-    if (port >= 7400 + 250 * domain && port < 7400 + 250 * (domain + 1)) fs::remove(e.path(), ec);
-  }
-}
-
 /// What the observer saw of one episode (filled from DDS threads, under `mutex`).
 struct Observed {
   std::mutex mutex;
@@ -346,7 +330,7 @@ class Matrix {
     truth_reader = {};
     goal_reader = {};
     node.reset();
-    clean_shm(domain_);
+    dds::remove_shm_ports(domain_);  // every participant of the case is gone
     if (!ended && res.error.empty())
       res.error = "the episode did not end within " + std::to_string(o_.case_timeout_s) + " s";
 

@@ -356,4 +356,15 @@ std::shared_ptr<detail::ReaderCore> Node::make_reader(
   return core;
 }
 
+int remove_shm_ports(int domain) {
+  int removed = 0;
+  std::error_code ec;
+  for (int port = 7400 + 250 * domain; port < 7400 + 250 * (domain + 1); ++port) {
+    const std::string p = std::to_string(port);
+    removed += std::filesystem::remove("/dev/shm/fastrtps_port" + p, ec) ? 1 : 0;
+    removed += std::filesystem::remove("/dev/shm/sem.fastrtps_port" + p + "_mutex", ec) ? 1 : 0;
+  }
+  return removed;
+}
+
 }  // namespace neuroservo::dds
