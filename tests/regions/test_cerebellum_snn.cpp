@@ -258,3 +258,38 @@ TEST(CerebellumSnn, AModelOfAnotherLayoutIsRefused) {
     EXPECT_NE(std::string(e.what()).find("output coding"), std::string::npos) << e.what();
   }
 }
+
+// An overlap estimate (r = 0: VH's silhouettes gave intersecting cylinders) has no direction.
+// The shipped network is given the last known d_s for s's angles (eq. 15's rule for the
+// teacher), so it answers as it does to a near contact along d_s. Before, s = 0 read as +z, and
+// for a pair along −z that pushed the objects into each other (docs/snn.md, "The overlap rule").
+TEST(CerebellumSnn, AnOverlapEstimateIsPushedApartAlongTheLastKnownDirection) {
+  const std::string model = std::string(NEUROSERVO_SOURCE_DIR) + "/models/cerebellum_compact.nsm";
+  auto cosine = [](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+    return a.dot(b) / (a.norm() * b.norm());
+  };
+  for (const Eigen::Vector3d& d :
+       {Eigen::Vector3d(0, 0, -1), Eigen::Vector3d(1, 0, 0), Eigen::Vector3d(-1, 1, -1).normalized(),
+        Eigen::Vector3d(0, -1, 0.2).normalized()}) {
+    regions::CerebellumSnn overlap(model), near(model);
+    overlap.step(0, 300 * d, true);  // inside s_T along d
+    near.step(0, 300 * d, true);
+    const regions::CerebellumOut o = overlap.step(1, Eigen::Vector3d::Zero(), true);
+    const regions::CerebellumOut n = near.step(1, 20 * d, true);
+    ASSERT_TRUE(o.active) << d.transpose();
+    ASSERT_TRUE(n.active) << d.transpose();
+    EXPECT_GT(cosine(o.tau_tilde, n.tau_tilde), 0.8)
+        << "d = " << d.transpose() << ": overlap tau " << o.tau_tilde.transpose()
+        << ", near contact tau " << n.tau_tilde.transpose();
+  }
+  // Seen outside s_T first (the direction is kept there too), then an overlap at once.
+  const Eigen::Vector3d d(0, 0, -1);
+  regions::CerebellumSnn overlap(model), near(model);
+  overlap.step(0, 900 * d, true);
+  near.step(0, 900 * d, true);
+  const regions::CerebellumOut o = overlap.step(1, Eigen::Vector3d::Zero(), true);
+  const regions::CerebellumOut n = near.step(1, 20 * d, true);
+  ASSERT_TRUE(o.active);
+  EXPECT_GT(cosine(o.tau_tilde, n.tau_tilde), 0.8)
+      << "overlap tau " << o.tau_tilde.transpose() << ", near contact " << n.tau_tilde.transpose();
+}

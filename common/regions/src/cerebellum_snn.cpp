@@ -9,8 +9,14 @@
 namespace neuroservo::regions {
 
 std::vector<double> CerebellumCoding::inputs(const snn::NetworkDesc& d, const Eigen::Vector3d& s,
-                                             double s_T, const Eigen::Vector3d& s_tilde_prev) {
-  const geometry::Spherical sp = geometry::to_spherical(s);
+                                             double s_T, const Eigen::Vector3d& s_tilde_prev,
+                                             const Eigen::Vector3d& d_overlap) {
+  geometry::Spherical sp = geometry::to_spherical(s);
+  if (sp.r == 0.0) {  // no direction in s: the angles of the last known one (eq. 15)
+    const geometry::Spherical dir = geometry::to_spherical(d_overlap);
+    sp.theta = dir.theta;
+    sp.phi = dir.phi;
+  }
   std::vector<double> v;
   v.reserve(d.input_coding.size());
   for (const snn::CodingDesc& c : d.input_coding) {
@@ -55,10 +61,11 @@ CerebellumCoding::Decoded CerebellumCoding::decode(const std::vector<double>& o)
 }
 
 Eigen::Vector3d CerebellumCoding::memory_input(bool inside_prev, const Eigen::Vector3d& s_prev,
-                                               const Eigen::Vector3d& s, double s_T) {
+                                               const Eigen::Vector3d& s, double s_T,
+                                               const Eigen::Vector3d& d_overlap) {
   if (inside_prev) return s_prev;
   const double r = s.norm();
-  return s_T * (r > 0.0 ? Eigen::Vector3d(s / r) : Eigen::Vector3d::UnitZ());
+  return s_T * (r > 0.0 ? Eigen::Vector3d(s / r) : d_overlap);
 }
 
 void CerebellumCoding::check(const snn::NetworkDesc& d, const std::string& where) {
@@ -134,19 +141,24 @@ CerebellumOut CerebellumSnn::step(std::uint64_t k, const Eigen::Vector3d& s, boo
     memory_before_last_ = memory_;
   }
   last_step_ = k;
+  const Eigen::Vector3d d_prev = memory_.d_prev;
+  const double r = s.norm();
+  if (r > 0.0) memory_.d_prev = s / r;
   const Eigen::Vector3d s_prev =
-      CerebellumCoding::memory_input(memory_.inside, memory_.s_tilde, s, s_T_);
-  session_->run(
-      net_->encode_input(CerebellumCoding::inputs(net_->description(), s, s_T_, s_prev)));
+      CerebellumCoding::memory_input(memory_.inside, memory_.s_tilde, s, s_T_, d_prev);
+  session_->run(net_->encode_input(
+      CerebellumCoding::inputs(net_->description(), s, s_T_, s_prev, d_prev)));
   const auto d = CerebellumCoding::decode(session_->decoded());
   const long gate_spikes = session_->stats()[gate_layer_].spikes;  // layers[0] is the input
   out.active = gate_spikes < net_->steps();  // the comparison neuron did not silence every step
   if (out.active) {
     out.tau_tilde = d.tau_tilde;
     out.tau = task::Drive::repulsion(d.tau_tilde);
-    memory_ = {d.s_tilde, true};
+    memory_.s_tilde = d.s_tilde;
+    memory_.inside = true;
   } else {
-    memory_ = {};
+    memory_.s_tilde.setZero();
+    memory_.inside = false;
   }
   return out;
 }

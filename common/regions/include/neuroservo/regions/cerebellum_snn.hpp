@@ -6,7 +6,11 @@
 ///  - network: the whole reaction τ̃_r from (s_t, s_T, s̃_{t−1}), the gate (r vs s_T), and the
 ///    block's memory s̃_t (decoded from its own output and fed back at the next step);
 ///  - rule: entering the region (the block was silent at t−1) the memory input is s_T d_s, as
-///    the teacher's entry rule; a step with no valid distance outputs zero and keeps the memory.
+///    the teacher's entry rule; a step with no valid distance outputs zero and keeps the memory;
+///    at r = 0 (an overlap estimate: s has no direction) the network is given the last known
+///    direction d_{s,t−1} for s's angles, as eq. 15 pushes the teacher along d_{s,t−1}. Without
+///    it the angles of s = 0 read as +z, and on vision runs the network pushed the objects
+///    together along that (docs/snn.md, "The overlap rule").
 /// The coding of inputs and outputs (CerebellumCoding) is the one that `neuroservo train
 /// cerebellum` trains on, so training and inference cannot disagree.
 #include <Eigen/Core>
@@ -36,9 +40,12 @@ struct CerebellumCoding {
       "tau_z_plus",      "tau_z_minus",      "s_tilde_x_plus",  "s_tilde_x_minus",
       "s_tilde_y_plus",  "s_tilde_y_minus",  "s_tilde_z_plus",  "s_tilde_z_minus"};
 
-  /// Input values in the order of `d`'s input coding.
+  /// Input values in the order of `d`'s input coding. `d_overlap` (unit) stands for s's
+  /// direction where s = 0 (the angles; the Cartesian inputs stay 0): the last known d_s, +z
+  /// when none is known (the teacher's fallback_direction).
   static std::vector<double> inputs(const snn::NetworkDesc& d, const Eigen::Vector3d& s,
-                                    double s_T, const Eigen::Vector3d& s_tilde_prev);
+                                    double s_T, const Eigen::Vector3d& s_tilde_prev,
+                                    const Eigen::Vector3d& d_overlap = Eigen::Vector3d::UnitZ());
   static std::vector<double> targets(const Eigen::Vector3d& tau_tilde,
                                      const Eigen::Vector3d& s_tilde);
   struct Decoded {
@@ -47,9 +54,10 @@ struct CerebellumCoding {
   };
   static Decoded decode(const std::vector<double>& outputs);
   /// The teacher's memory input at step t: s_{t−1} while inside, the entry value s_T d_s
-  /// otherwise (d_s along s_t; +z when s_t = 0).
+  /// otherwise (d_s along s_t; d_overlap when s_t = 0).
   static Eigen::Vector3d memory_input(bool inside_prev, const Eigen::Vector3d& s_prev,
-                                      const Eigen::Vector3d& s, double s_T);
+                                      const Eigen::Vector3d& s, double s_T,
+                                      const Eigen::Vector3d& d_overlap = Eigen::Vector3d::UnitZ());
   /// Throws std::runtime_error (naming `where`) unless the description is a cerebellum network
   /// whose inputs are among kInputs (s_r included), whose outputs are exactly kOutputs, and which
   /// has a gate layer named "gate".
@@ -79,6 +87,9 @@ class CerebellumSnn final : public Cerebellum {
   struct Memory {
     Eigen::Vector3d s_tilde = Eigen::Vector3d::Zero();
     bool inside = false;
+    /// d_{s,t−1}: the direction of the last valid s with r > 0, kept outside the region too
+    /// (as RepulsionState::d_prev); +z until one is seen.
+    Eigen::Vector3d d_prev = Eigen::Vector3d::UnitZ();
   };
   std::string path_;
   std::unique_ptr<snn::Network> net_;  // stable address: the session keeps a reference
