@@ -107,6 +107,24 @@ void InProcessLoop::make_regions() {
   gateway_.emplace(gp);
 }
 
+std::vector<std::pair<std::string, regions::ShadowStats>> InProcessLoop::shadow_stats() const {
+  std::vector<std::pair<std::string, regions::ShadowStats>> out;
+  auto add = [&](std::string_view name, const auto* region) {
+    const auto* s = dynamic_cast<const regions::Shadowed*>(region);
+    if (!s) return;
+    for (auto& [n, stats] : out)
+      if (n == name) return stats.merge(s->shadow_stats());
+    out.emplace_back(std::string(name), s->shadow_stats());
+  };
+  add(regions::PrimaryVisualCortex::kName, v1_.get());
+  add(regions::HighVisualCortex::kName, vh_.get());
+  for (const auto& m : members_) add(regions::Predictor::kName, m.get());
+  add(regions::PredictionSummariser::kName, summariser_.get());
+  add(regions::Planning::kName, planner_.get());
+  add(regions::Cerebellum::kName, cerebellum_.get());
+  return out;
+}
+
 void InProcessLoop::start(const sim::Scenario& scenario) {
   rig_.reset(scenario.goal);
   x_d_ = rig_.state_x();  // what the rig publishes on task/goal
@@ -265,6 +283,7 @@ EpisodeResult run_episode(const LoopConfig& cfg, const sim::Scenario& scenario, 
     loop.advance();
   }
   res.deepest_intrusion_um = std::isnan(res.r_min) ? 0.0 : std::max(0.0, cfg.task.s_T - res.r_min);
+  res.shadow = loop.shadow_stats();
   return res;
 }
 

@@ -110,6 +110,30 @@ nlohmann::json to_json(const ControllerSummary& s) {
           {"safe_stops", s.safe_stops}};
 }
 
+std::vector<std::pair<std::string, regions::ShadowStats>> summarise_shadow(
+    const std::vector<EpisodeResult>& results) {
+  std::vector<std::pair<std::string, regions::ShadowStats>> sum;
+  for (const EpisodeResult& r : results)
+    for (const auto& [name, stats] : r.shadow) {
+      auto it = std::find_if(sum.begin(), sum.end(), [&](const auto& e) { return e.first == name; });
+      if (it == sum.end()) sum.emplace_back(name, stats);
+      else it->second.merge(stats);
+    }
+  return sum;
+}
+
+nlohmann::json to_json(const std::vector<std::pair<std::string, regions::ShadowStats>>& shadow) {
+  nlohmann::json j = nlohmann::json::object();
+  for (const auto& [name, stats] : shadow) {
+    nlohmann::json f = nlohmann::json::array();
+    for (const auto& x : stats.features())
+      f.push_back({{"name", x.name}, {"n", x.n}, {"missing", x.missing}, {"mean", x.mean()},
+                   {"mean_abs", x.mean_abs()}, {"rms", x.rms()}, {"max_abs", x.max_abs}});
+    j[name] = {{"steps", stats.steps()}, {"features", f}};
+  }
+  return j;
+}
+
 nlohmann::json to_json(const Comparison& c) {
   return {{"paired_episodes", c.paired_episodes},
           {"episodes_either_intrudes", c.episodes_either_intrudes},

@@ -1,5 +1,7 @@
 #include "neuroservo/msgs/convert.hpp"
 
+#include <algorithm>
+
 namespace neuroservo::msg {
 
 task::StateX to_state(const std::array<double, 12>& x) {
@@ -131,5 +133,23 @@ Goal to_goal(const task::StateX& x_d, const task::TaskParams& task, const Messag
 }
 
 task::TaskParams task_of(const Goal& g) { return {g.s_T(), g.tau_max()}; }
+
+Shadow to_message(const regions::ShadowRecord& r, const std::string& region,
+                  const MessageHeader& header) {
+  Shadow m;
+  m.header(header);
+  m.region(region.substr(0, 32));
+  const std::size_t n = r.features.size();
+  m.features().resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const regions::ShadowFeature& f = r.features[i];
+    ShadowFeature& o = m.features()[i];
+    o.name(f.name.substr(0, 32));
+    o.snn(f.snn);
+    o.teacher(f.teacher);
+    o.difference(f.difference());
+  }
+  return m;
+}
 
 }  // namespace neuroservo::msg

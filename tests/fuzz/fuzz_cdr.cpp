@@ -38,7 +38,7 @@ constexpr Decode kTypes[] = {
     decode<m::CameraPair>,       decode<m::RigTruth>,          decode<m::ObjectState>,
     decode<m::Distance>,         decode<m::MemberPrediction>,  decode<m::PredictionSummary>,
     decode<m::Goal>,             decode<m::Torque>,            decode<m::Command>,
-    decode<m::Health>,
+    decode<m::Health>,           decode<m::Shadow>,
 };
 }  // namespace
 

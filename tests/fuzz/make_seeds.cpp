@@ -126,6 +126,12 @@ int main(int argc, char** argv) {
   m::Health health;
   health.message("ok");
   cdr_seed(cdr, 9, "Health", health);
+  m::Shadow shadow;
+  shadow.region("cerebellum");
+  shadow.features().resize(2);
+  shadow.features()[0].name("tau_tilde_x");
+  shadow.features()[1].difference(0.5);
+  cdr_seed(cdr, 10, "Shadow", shadow);
 
   std::cout << "seeds written to " << out << "\n";
   return 0;

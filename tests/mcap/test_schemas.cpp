@@ -30,7 +30,8 @@ TEST(OmgIdlSchemas, EveryDeclaredTopicsMessageHasOneNamedAsDdsNamesIt) {
       {"Goal", dds_type_name<msg::Goal>()},
       {"Torque", dds_type_name<msg::Torque>()},
       {"Command", dds_type_name<msg::Command>()},
-      {"Health", dds_type_name<msg::Health>()}};
+      {"Health", dds_type_name<msg::Health>()},
+      {"Shadow", dds_type_name<msg::Shadow>()}};
   for (const auto& topic : loop::Declaration::get().topics()) {
     SCOPED_TRACE(topic.name);
     const OmgIdlSchema& s = omgidl_schema(topic.message);
@@ -43,7 +44,8 @@ TEST(OmgIdlSchemas, EveryDeclaredTopicsMessageHasOneNamedAsDdsNamesIt) {
 
 TEST(OmgIdlSchemas, EachTextDeclaresWhatItUsesBeforeUseAndNothingElse) {
   const std::regex decl(R"(^(struct|enum) ([A-Za-z_][A-Za-z0-9_]*) \{$)");
-  const std::regex member(R"(^  ([A-Za-z_][A-Za-z0-9_]*_) [A-Za-z_][A-Za-z0-9_]*(\[[0-9]+\])?;$)");
+  const std::regex member(
+      R"(^  (?:sequence<)?([A-Za-z_][A-Za-z0-9_]*_)>? [A-Za-z_][A-Za-z0-9_]*(\[[0-9]+\])?;$)");
   for (const auto& s : omgidl_schemas()) {
     SCOPED_TRACE(std::string(s.message));
     const std::string text(s.text);

@@ -56,6 +56,12 @@ class EveryTopic {
       if (m == "Command") add<msg::Command>(node, t, [](msg::Command& x, std::uint64_t k) {
           x.mode(k % 2 ? msg::COMMAND_SAFE_STOP : msg::COMMAND_DRIVE);
         });
+      if (m == "Shadow") add<msg::Shadow>(node, t, [](msg::Shadow& x, std::uint64_t k) {
+          x.region("cerebellum");
+          x.features().resize(1);
+          x.features()[0].name("tau_tilde_x");
+          x.features()[0].difference(-2.0 * k);
+        });
       if (m == "Health") add<msg::Health>(node, t, [](msg::Health& x, std::uint64_t k) {
           x.level(msg::HEALTH_WARN);
           x.message("step " + std::to_string(k));
@@ -150,6 +156,8 @@ TEST_F(RecordingNpm, DecodesEveryMessageOfEveryChannelForEveryCompression) {
     EXPECT_EQ(topics["gateway/command"]["last"]["mode"], 0);  // COMMAND_DRIVE
     EXPECT_EQ(topics["health"]["last"]["message"], "step 4");
     EXPECT_EQ(topics["task/goal"]["last"]["s_T"], 404.0);
+    EXPECT_EQ(topics["cerebellum/shadow"]["last"]["features"][0]["name"], "tau_tilde_x");
+    EXPECT_EQ(topics["cerebellum/shadow"]["last"]["features"][0]["difference"], -8.0);
   }
 }
 

@@ -41,7 +41,7 @@ TEST(ServiceConfig, V1BadValueAndUnknownKey) {
   EXPECT_EQ(error_of([&] { load(regions::load_visual_cortex_config, cal + "hidden_motion: frozen\n", "v1.yaml"); }),
             "v1.yaml: key 'hidden_motion' must be one of [other_view, velocity], got 'frozen'");
   EXPECT_NE(error_of([&] { load(regions::load_visual_cortex_config, cal + "gate: 3\n", "v1.yaml"); })
-                .find("v1.yaml: unknown key(s) 'gate'; allowed keys: backend, calibration, "
+                .find("v1.yaml: unknown key(s) 'gate'; allowed keys: backend, shadow, calibration, "
                       "identity_max_mismatch_um"),
             std::string::npos);
   // min_line_sin is checked by the class but is no key of the file.

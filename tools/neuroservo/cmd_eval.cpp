@@ -272,6 +272,11 @@ int run_avoidance(const Options& o) {
     if (!by[p].empty())
       ctl[p ? "predictive" : "baseline"] = evaluation::to_json(evaluation::summarise(by[p]));
   j["controllers"] = ctl;
+  nlohmann::json shadow = nlohmann::json::object();  // regions run with `shadow: teacher`
+  for (int p = 1; p >= 0; --p)
+    if (const auto sh = evaluation::summarise_shadow(by[p]); !sh.empty())
+      shadow[p ? "predictive" : "baseline"] = evaluation::to_json(sh);
+  if (!shadow.empty()) j["shadow"] = shadow;
   const bool both = !by[0].empty() && !by[1].empty();
   evaluation::Comparison cmp;
   if (both) {
@@ -304,6 +309,10 @@ int run_avoidance(const Options& o) {
               << "), min r " << s.min_r_min_um << " um, goal reached " << s.goals_reached << "/"
               << s.episodes << "\n";
   }
+  for (int p = 1; p >= 0; --p)
+    for (const auto& [name, stats] : evaluation::summarise_shadow(by[p]))
+      std::cout << "  " << (p ? "predictive" : "baseline") << ", " << name << " "
+                << stats.text(4) << "\n";
   if (both)
     std::cout << std::setprecision(1) << "  over the " << cmp.episodes_either_intrudes
               << " episodes where either intrudes: mean deepest intrusion predictive "

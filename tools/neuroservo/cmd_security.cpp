@@ -101,6 +101,8 @@ std::string topics_xml(const char* tag, const std::set<std::string>& topics) {
 std::string permissions_xml(const std::string& service, const loop::Node& node, int days) {
   std::set<std::string> pub{"health"}, sub;  // every service reports health (service::HealthReporter)
   for (const auto& b : node.outputs) pub.insert(b.topic);
+  for (const auto& t : loop::Declaration::get().topics())  // shadow: teacher (regions/shadow.hpp)
+    if (t.name == node.name + "/shadow") pub.insert(t.name);
   for (const auto& b : node.inputs) sub.insert(b.topic);
   const auto now = std::chrono::system_clock::now();
   std::ostringstream o;

@@ -25,6 +25,14 @@ std::vector<Topic> make_topics() {
       {"gateway/command", "Command", "control"},
       // Every service's health (service::HealthReporter), read by tools and people.
       {"health", "Health", "latched"},
+      // A region run with `shadow: teacher` (regions/shadow.hpp): its network beside its teacher.
+      // Nothing in the loop reads them; tools, people and recordings do.
+      {"v1/shadow", "Shadow", "state"},
+      {"vh/shadow", "Shadow", "state"},
+      {"pfc_predict/shadow", "Shadow", "state"},
+      {"pfc_summary/shadow", "Shadow", "state"},
+      {"pfc_plan/shadow", "Shadow", "state"},
+      {"cerebellum/shadow", "Shadow", "state"},
   };
 }
 

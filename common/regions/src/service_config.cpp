@@ -1,4 +1,5 @@
 #include "neuroservo/regions/service_config.hpp"
+#include "neuroservo/regions/shadow.hpp"
 
 #include <filesystem>
 
@@ -11,9 +12,16 @@ namespace fs = std::filesystem;
 BackendChoice read_backend(io::ConfigReader& cfg) {
   static const io::Spec<Backend> kBackend{"backend", kBackendValues,
                                           "which implementation runs the region (backends.hpp)"};
+  static const io::Spec<std::string> kShadow{
+      "shadow", kShadowValues,
+      "teacher: run the teacher beside the network and publish their disagreement on "
+      "<region>/shadow (shadow.hpp); backend: snn only"};
   BackendChoice out;
   out.backend = io::read(cfg, kBackend, out.backend);
   out.where = cfg.origin() + ": key '" + cfg.full_key("backend") + "'";
+  out.shadow_teacher = io::read(cfg, kShadow, std::string("none")) == "teacher";
+  if (out.shadow_teacher && out.backend != Backend::snn)
+    cfg.fail("shadow", "teacher needs backend: snn (the teacher cannot shadow itself)");
   return out;
 }
 
@@ -99,8 +107,9 @@ HighVisualCortexServiceConfig load_high_visual_cortex_config(io::ConfigReader& c
   out.backend = read_backend(cfg);
   out.calibration = read_calibration(cfg);
   HighVisualCortexTeacher::Params::table().read(cfg, out.params);
-  if (out.backend.backend == Backend::snn && cfg.has("direction"))  // the teacher's eq. 10 choice
-    cfg.fail("direction", "is used only with backend: teacher (backend is snn)");
+  if (out.backend.backend == Backend::snn && !out.backend.shadow_teacher &&
+      cfg.has("direction"))  // the teacher's eq. 10 choice
+    cfg.fail("direction", "is used only by the teacher (backend is snn, without shadow: teacher)");
   out.model = read_model(cfg, out.backend, "neuroservo train vh");
   cfg.finish();
   return out;

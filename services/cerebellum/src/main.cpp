@@ -39,6 +39,7 @@ int main(int argc, char** argv) {
             });
         auto distances = service::input<msg::Distance>(ctx, "distance");
         auto writer = service::output<msg::Torque>(ctx, "torque");
+        service::ShadowReporter shadow(ctx, *cb);  // shadow: teacher (regions/shadow.hpp)
         ctx.health().report(msg::HEALTH_OK, "waiting for vh/distance");
         std::uint64_t answered = 0, active = 0;
         while (!io::shutdown_requested()) {
@@ -50,6 +51,7 @@ int main(int argc, char** argv) {
             std::lock_guard lock(mutex);
             const regions::DistanceEstimate in = msg::from_message(*d);
             r = cb->step(k, in.s, in.valid);
+            shadow.publish();
           }
           writer.write(msg::to_torque(r.tau, r.active, msg::make_header(k, ctx.source())));
           ++answered;

@@ -1,5 +1,7 @@
 #include "neuroservo/service/service.hpp"
 
+#include <neuroservo/msgs/convert.hpp>
+
 #include <neuroservo/io/home.hpp>
 #include <neuroservo/io/runtime.hpp>
 
@@ -83,10 +85,17 @@ HealthReporter::HealthReporter(dds::Node& node, std::string source)
       writer_(node, loop::Declaration::get().topic("health").name,
               loop::Declaration::get().topic("health").qos) {}
 
-void HealthReporter::report(msg::HealthLevel level, const std::string& message,
+void HealthReporter::set_detail(std::string detail) {
+  std::lock_guard lock(mutex_);
+  detail_ = std::move(detail);
+}
+
+void HealthReporter::report(msg::HealthLevel level, const std::string& text,
                             std::uint64_t step) {
+  std::string message;
   {
     std::lock_guard lock(mutex_);
+    message = detail_.empty() ? text : text + " | " + detail_;
     if (last_level_ && *last_level_ == level && last_message_ == message) return;
     last_level_ = level;
     last_message_ = message;
@@ -101,6 +110,23 @@ void HealthReporter::report(msg::HealthLevel level, const std::string& message,
   h.level(level);
   h.message(message.substr(0, 256));
   writer_.write(h);
+}
+
+ShadowReporter::ShadowReporter(Context& ctx, const regions::Shadowed* shadowed, int every)
+    : ctx_(ctx), shadowed_(shadowed), every_(std::max(1, every)) {
+  if (!shadowed_) return;
+  const loop::Topic& t = loop::Declaration::get().topic(ctx.service + "/shadow");
+  writer_.emplace(ctx.node(), t.name, t.qos);
+  spdlog::info("shadow: teacher beside the network, disagreement on {}", t.name);
+}
+
+void ShadowReporter::publish() {
+  if (!shadowed_ || !shadowed_->last_shadow()) return;
+  const regions::ShadowRecord& r = *shadowed_->last_shadow();
+  if (last_written_ && *last_written_ == r.step) return;
+  last_written_ = r.step;
+  writer_->write(msg::to_message(r, ctx_.service, msg::make_header(r.step, ctx_.source())));
+  if (++published_ % every_ == 0) ctx_.health().set_detail(shadowed_->shadow_stats().text());
 }
 
 msg::HealthLevel HealthReporter::level() const {

@@ -48,6 +48,7 @@ int main(int argc, char** argv) {
         std::map<std::uint64_t, regions::SummaryOut> summaries;
         std::uint64_t planned = 0, without_prediction = 0, invalid = 0;
         auto writer = service::output<msg::Torque>(ctx, "torque");
+        service::ShadowReporter shadow(ctx, *planner);  // shadow: teacher (regions/shadow.hpp)
 
         auto plan = [&](std::uint64_t k, const Pending& st,
                         const regions::SummaryOut* summary) {  // under mutex
@@ -60,6 +61,7 @@ int main(int argc, char** argv) {
             std::optional<regions::SummaryOut> s;
             if (summary) s = *summary;
             const auto r = planner->step(k, st.x, x_d, s, st.views);
+            shadow.publish();
             out = msg::to_torque(r.tau_p, true, msg::make_header(k, ctx.source()));
             const regions::Planning::Status status = planner->status();
             if (!goal) {

@@ -48,6 +48,7 @@ int main(int argc, char** argv) {
 
         auto distances = service::input<msg::Distance>(ctx, "distance");
         auto writer = service::output<msg::MemberPrediction>(ctx, "prediction");
+        service::ShadowReporter shadow(ctx, *pm);  // shadow: teacher (regions/shadow.hpp)
         ctx.health().report(msg::HEALTH_OK, "waiting for vh/distance");
         std::uint64_t answered = 0;
         // Liveliness (profile `member`: manual by topic, 2 s lease): every write asserts it; with
@@ -68,6 +69,7 @@ int main(int argc, char** argv) {
           const regions::DistanceEstimate in = msg::from_message(*d);
           const auto pred = pm->step(k, in.s, in.valid);
           writer.write(msg::to_message(pred, p.member, p.horizon, msg::make_header(k, source)));
+          shadow.publish();
           ++answered;
           if (pred.empty()) {
             ctx.health().report(msg::HEALTH_WARN, "no valid distance to predict from", k);

@@ -77,10 +77,13 @@ int main(int argc, char** argv) {
         auto& cfg = ctx.config;
         const regions::PredictionSummaryConfig pc = regions::load_prediction_summary_config(cfg);
         const regions::PredictionSummary::Params& p = pc.params;
-        regions::PredictionSummary summary(p, regions::make_prediction_summariser(pc));
+        auto summariser = regions::make_prediction_summariser(pc);
+        const regions::PredictionSummariser& region = *summariser;  // owned by `summary`
+        regions::PredictionSummary summary(p, std::move(summariser));
         Membership membership(p.expected_members);
         std::mutex mutex;
         auto writer = service::output<msg::PredictionSummary>(ctx, "summary");
+        service::ShadowReporter shadow(ctx, region);  // shadow: teacher (regions/shadow.hpp)
         std::uint64_t complete = 0, partial = 0, rejected = 0;
         std::string said;  // the last membership line, so it is logged once per change
         auto tell_membership = [&](std::uint64_t k) {
@@ -94,6 +97,7 @@ int main(int argc, char** argv) {
         };
         auto publish = [&](const regions::SummaryOut& s) {
           writer.write(msg::to_message(s, msg::make_header(s.step, ctx.source())));
+          shadow.publish();
           if (s.complete) {
             ++complete;
           } else {

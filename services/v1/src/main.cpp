@@ -43,6 +43,7 @@ int main(int argc, char** argv) {
 
         auto frames = service::input<msg::CameraPair>(ctx, "frames");
         auto writer = service::output<msg::ObjectState>(ctx, "state");
+        service::ShadowReporter shadow(ctx, *v1);  // shadow: teacher (regions/shadow.hpp)
         ctx.health().report(msg::HEALTH_OK, "waiting for rig/frames");
         std::optional<std::uint64_t> last_step;
         msg::ObjectState last;
@@ -72,6 +73,7 @@ int main(int argc, char** argv) {
             ctx.health().report(msg::HEALTH_ERROR, std::string("bad frame: ") + e.what(), k);
           }
           writer.write(out);
+          shadow.publish();
           last = out;
           last_step = k;
           ++answered;

@@ -25,6 +25,7 @@ int main(int argc, char** argv) {
 
         auto states = service::input<msg::ObjectState>(ctx, "state");
         auto writer = service::output<msg::Distance>(ctx, "distance");
+        service::ShadowReporter shadow(ctx, *vh);  // shadow: teacher (regions/shadow.hpp)
         ctx.health().report(msg::HEALTH_OK, "waiting for v1/state");
         std::uint64_t answered = 0, invalid = 0;
         while (!io::shutdown_requested()) {
@@ -33,6 +34,7 @@ int main(int argc, char** argv) {
           const std::uint64_t k = st->header().step();
           const regions::DistanceEstimate d = vh->step(k, msg::to_state(st->x()));
           writer.write(msg::to_message(d, msg::make_header(k, ctx.source())));
+          shadow.publish();
           ++answered;
           if (d.valid) {
             ctx.health().report(msg::HEALTH_OK, "distance ok", k);

@@ -44,6 +44,7 @@
 #include <neuroservo/regions/planning.hpp>
 #include <neuroservo/regions/prediction.hpp>
 #include <neuroservo/regions/service_config.hpp>
+#include <neuroservo/regions/shadow.hpp>
 #include <neuroservo/regions/visual_cortex.hpp>
 #include <neuroservo/sim/config.hpp>
 #include <neuroservo/sim/render.hpp>
@@ -140,6 +141,9 @@ struct EpisodeResult {
   int blind_steps = 0;            ///< steps with any V1 view unreliable
   int safe_stops = 0;
   std::vector<StepRecord> trace;  ///< empty unless LoopConfig::record_trace
+  /// Per shadowed region (`shadow: teacher`, regions/shadow.hpp), in declaration order: its
+  /// network's disagreement with its teacher over the episode (the members summed as one).
+  std::vector<std::pair<std::string, regions::ShadowStats>> shadow;
 };
 
 /// One step of the loop: what every node of the declaration gave for rig step k.
@@ -187,6 +191,8 @@ class InProcessLoop {
   /// Perception::vision.
   const regions::PrimaryVisualCortex* v1() const { return v1_.get(); }
   const regions::Planning& planner() const { return *planner_; }
+  /// The shadowed regions' statistics since start() (see EpisodeResult::shadow).
+  std::vector<std::pair<std::string, regions::ShadowStats>> shadow_stats() const;
 
  private:
   void make_regions();

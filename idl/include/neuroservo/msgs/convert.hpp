@@ -10,6 +10,7 @@
 
 #include <neuroservo/msgs/msgs.hpp>
 #include <neuroservo/regions/interfaces.hpp>
+#include <neuroservo/regions/shadow.hpp>
 #include <neuroservo/task/task.hpp>
 #include <neuroservo/task/vectors.hpp>
 
@@ -40,5 +41,8 @@ Torque to_torque(const task::Drive& tau, bool active, const MessageHeader& heade
 /// task/goal: x_d and the task.
 Goal to_goal(const task::StateX& x_d, const task::TaskParams& task, const MessageHeader& header);
 task::TaskParams task_of(const Goal& g);
+/// <region>/shadow: one step of a shadowed region (names cut to the message's 32 characters).
+Shadow to_message(const regions::ShadowRecord& r, const std::string& region,
+                  const MessageHeader& header);
 
 }  // namespace neuroservo::msg

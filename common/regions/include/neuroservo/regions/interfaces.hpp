@@ -91,9 +91,12 @@ class PrimaryVisualCortex {
 
  protected:
   virtual VisualState compute(const cv::Mat& frame1, const cv::Mat& frame2) = 0;
+  /// The step compute() is answering (a decorator passes it on to the backends it wraps).
+  std::uint64_t computing_step() const { return computing_; }
 
  private:
   std::optional<std::uint64_t> last_step_;
+  std::uint64_t computing_ = 0;
   VisualState last_;
 };
 

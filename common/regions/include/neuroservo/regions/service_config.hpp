@@ -31,10 +31,14 @@ inline std::string to_string(Backend b) { return b == Backend::snn ? "snn" : "te
 struct BackendChoice {
   Backend backend = Backend::teacher;
   std::string where = "<defaults>: key 'backend'";
+  /// `shadow: teacher` (shadow.hpp): the teacher runs beside the network on the same inputs and
+  /// is compared with it; the network still answers. Only with backend: snn.
+  bool shadow_teacher = false;
 };
 
-/// `backend: teacher | snn` (default teacher); another value fails naming the key and the
-/// allowed values. Whether the chosen backend exists is backends.hpp's to say.
+/// `backend: teacher | snn` (default teacher) and `shadow: none | teacher` (default none); another
+/// value fails naming the key and the allowed values, and so does `shadow: teacher` beside
+/// `backend: teacher`. Whether the chosen backend exists is backends.hpp's to say.
 BackendChoice read_backend(io::ConfigReader& cfg);
 
 /// A path key: absolute as given, relative to the config file's folder otherwise (so a deploy

@@ -15,6 +15,7 @@
 #include <neuroservo/loop/declaration.hpp>
 #include <neuroservo/io/config.hpp>
 #include <neuroservo/msgs/msgs.hpp>
+#include <neuroservo/regions/shadow.hpp>
 
 #include <CLI/CLI.hpp>
 
@@ -90,6 +91,9 @@ class HealthReporter {
   HealthReporter(dds::Node& node, std::string source);
   void report(msg::HealthLevel level, const std::string& message, std::uint64_t step = 0);
   msg::HealthLevel level() const;
+  /// A standing detail appended to every message from now on (" | detail"), e.g. a shadowed
+  /// region's running statistics; empty: none.
+  void set_detail(std::string detail);
 
  private:
   std::string source_;
@@ -97,6 +101,7 @@ class HealthReporter {
   mutable std::mutex mutex_;
   std::optional<msg::HealthLevel> last_level_;
   std::string last_message_;
+  std::string detail_;
 };
 
 /// What a running service gets: its options, config (strict reader) and DDS node. The node is
@@ -137,6 +142,30 @@ const loop::Binding& checked(const loop::Binding& b) {
                            ", not " + name);
   return b;
 }
+
+/// Shadow mode (regions/shadow.hpp): when the service's region is shadowed (`shadow: teacher`),
+/// publish() writes its newest record on `<service>/shadow` (once per step: a re-published step
+/// is not written again), and every `every` records its running statistics become the detail of
+/// the service's health. For a region that is not
+/// shadowed it does nothing and creates no writer.
+class ShadowReporter {
+ public:
+  template <class Region>
+  ShadowReporter(Context& ctx, const Region& region, int every = 100)
+      : ShadowReporter(ctx, dynamic_cast<const regions::Shadowed*>(&region), every) {}
+  ShadowReporter(Context& ctx, const regions::Shadowed* shadowed, int every);
+  bool active() const { return shadowed_ != nullptr; }
+  /// After the region answered a step.
+  void publish();
+
+ private:
+  Context& ctx_;
+  const regions::Shadowed* shadowed_;
+  int every_;
+  std::optional<dds::Writer<msg::Shadow>> writer_;
+  long published_ = 0;
+  std::optional<std::uint64_t> last_written_;
+};
 
 /// A reader of this service's input `port`, on the topic and QoS profile the loop declaration
 /// (common/loop) gives it; `node` is the declared node this service runs (default: its kind).
