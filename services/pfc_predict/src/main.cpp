@@ -51,13 +51,17 @@ int main(int argc, char** argv) {
         ctx.health().report(msg::HEALTH_OK, "waiting for vh/distance");
         std::uint64_t answered = 0;
         // Liveliness (profile `member`: manual by topic, 2 s lease): every write asserts it; with
-        // nothing to write (the rig waits, or no vh/distance yet) assert it every 0.5 s, so
-        // pfc_summary counts this member alive exactly while its process runs.
+        // nothing to write (the rig waits) assert it every 0.5 s, but only while a vh/distance
+        // writer is matched, so pfc_summary counts this member alive once it can answer. A member
+        // started while the loop runs may be discovered by pfc_summary seconds before it matches
+        // vh; asserting then made every round wait pfc_summary's deadline for it meanwhile
+        // (2 of 14 joins, 5-6 steps at the deadline each: bench/hosts/ensemble.sh, docs/hosts.md).
         auto asserted = std::chrono::steady_clock::now();
         while (!io::shutdown_requested()) {
           auto d = distances.wait_take(std::chrono::milliseconds(50));
           if (!d) {
-            if (std::chrono::steady_clock::now() - asserted > std::chrono::milliseconds(500)) {
+            if (distances.matched() > 0 &&
+                std::chrono::steady_clock::now() - asserted > std::chrono::milliseconds(500)) {
               writer.assert_liveliness();
               asserted = std::chrono::steady_clock::now();
             }
