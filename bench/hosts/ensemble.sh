@@ -9,7 +9,8 @@
 #     pfc/prediction, pfc/prediction/member; bench/hosts/ensemble_read.py): the error of the
 #     summary's one-step prediction s̄_{k+1} against the truth's s of step k+1 and against vh's
 #     measured s of step k+1, the mean σ_1 (σ of the one-step prediction), and the steps whose
-#     summary went out at pfc_summary's deadline (0.2 s after the first member). RUNS runs each.
+#     summary went out at pfc_summary's deadline (0.2 s after the first member). RUNS runs each
+#     (runs outermost, the order of N reversed every other run).
 #  2. Live: N = LIVE_MEMBERS (default 10) members started by hand, half in each namespace, the
 #     summary expecting N, and the task's tau_max at LIVE_TAU_MAX (default 250, the teacher's
 #     2000: a slower, longer episode, so the schedule fits in it). From step 0 on, every
@@ -72,7 +73,12 @@ echo
 echo "== 1. the teacher loop over two hosts, N members (lockstep, scenario seed 1 episode 0)"
 printf "%-4s %-4s %-6s %-6s %-8s %-8s %-9s %-10s %-10s %-9s %-9s %-8s %s\n" N run goal steps p50_ms p99_ms \
   sigma1_um err_truth err_vh no_summ deadline members "pfc_plan"
-for n in $members_list; do for r in $(seq "$runs"); do
+# Runs outermost, the order of N reversed every other run, so a load that drifts during the bench
+# does not fall on one N only.
+for r in $(seq "$runs"); do
+  order=$members_list
+  ((r % 2 == 0)) && order=$(printf '%s\n' $members_list | tac | tr '\n' ' ')
+  for n in $order; do
   d=$out/n$n-$r
   mkdir -p "$d"
   /usr/bin/python3 "$root/bench/hosts/ensemble_layout.py" --root "$root" --out "$d" --members "$n" --truth-readers 2
@@ -149,11 +155,14 @@ print(f"steps {r['steps']} ({r['first_step']}..{r['last_step']}), rig/truth step
       f"{r['missing_truth_steps']}; steps without a summary {r['steps_without_summary']}, with 0 members "
       f"{r['steps_with_0_members']}, answered more than once {r['steps_repeated_summary']}, at the deadline "
       f"{r['steps_at_deadline']}")
-print(f"{'members':<8} {'steps':<6} {'deadline':<9} {'sigma1_mean_um':<15} {'sigma1_p50':<11} {'err_truth_mean':<15} {'step_ms_p50':<12} {'step_ms_p99'}")
 f = lambda x, k: f"{x[k]:.1f}" if x.get("n") else "-"
-for n, b in sorted(r["by_members"].items(), key=lambda kv: int(kv[0])):
-    print(f"{n:<8} {b['steps']:<6} {b['at_deadline']:<9} {f(b['sigma1'], 'mean'):<15} {f(b['sigma1'], 'p50'):<11} "
-          f"{f(b['err_truth'], 'mean'):<15} {f(b['step_ms'], 'p50'):<12} {f(b['step_ms'], 'p99')}")
+for part, title in (("by_members", "all steps"), ("by_members_dropping", "members dropping"),
+                    ("by_members_back", "members coming back")):
+    print(f"-- {title}")
+    print(f"{'members':<8} {'steps':<6} {'deadline':<9} {'sigma1_mean_um':<15} {'sigma1_p50':<11} {'err_truth_mean':<15} {'step_ms_p50':<12} {'step_ms_p99'}")
+    for n, b in sorted(r[part].items(), key=lambda kv: int(kv[0])):
+        print(f"{n:<8} {b['steps']:<6} {b['at_deadline']:<9} {f(b['sigma1'], 'mean'):<15} {f(b['sigma1'], 'p50'):<11} "
+              f"{f(b['err_truth'], 'mean'):<15} {f(b['step_ms'], 'p50'):<12} {f(b['step_ms'], 'p99')}")
 EOF
 for p in "${member_pid[@]}"; do kill -INT "$p" 2> /dev/null || true; done
 for p in "${member_pid[@]}"; do wait "$p" 2> /dev/null || true; done

@@ -205,14 +205,21 @@ def main():
     # The last step is the episode's end: the launch stops as its truth arrives, so nothing after
     # it is owed; every earlier step was answered by the loop (the rig went on to the next).
     last = rows.pop()
-    by_members = {}
-    for n in sorted({r["members"] for r in rows}):
-        sel = lambda r, n=n: r["members"] == n
-        by_members[n] = {"steps": sum(1 for r in rows if sel(r)),
-                         "at_deadline": sum(1 for r in rows if sel(r) and (r["wait_ms"] or 0) >= DEADLINE_MS),
-                         "sigma1": stats("sigma1", sel),
-                         "err_truth": stats("err_truth", sel), "err_vh": stats("err_vh", sel),
-                         "step_ms": stats("step_ms", sel)}
+    def by_members(part=lambda r: True):
+        out = {}
+        for n in sorted({r["members"] for r in rows if part(r)}):
+            sel = lambda r, n=n: r["members"] == n and part(r)
+            out[n] = {"steps": sum(1 for r in rows if sel(r)),
+                      "at_deadline": sum(1 for r in rows if sel(r) and (r["wait_ms"] or 0) >= DEADLINE_MS),
+                      "sigma1": stats("sigma1", sel),
+                      "err_truth": stats("err_truth", sel), "err_vh": stats("err_vh", sel),
+                      "step_ms": stats("step_ms", sel)}
+        return out
+
+    # A live run's two phases: members dropping (up to the last step at the fewest members seen)
+    # and members coming back (after it).
+    fewest = min((r["members"] for r in rows if r["members"] > 0), default=0)
+    turn = max((r["step"] for r in rows if r["members"] == fewest), default=steps[0])
     out = {
         "steps": len(rows), "first_step": steps[0], "last_step": steps[-1],
         "last_step_summaries": last["summaries"],
@@ -223,7 +230,9 @@ def main():
         "steps_at_deadline": sum(1 for r in rows if (r["wait_ms"] or 0) >= DEADLINE_MS),
         "wait_ms": stats("wait_ms"),
         "sigma1": stats("sigma1"), "err_truth": stats("err_truth"), "err_vh": stats("err_vh"),
-        "step_ms": stats("step_ms"), "by_members": by_members,
+        "step_ms": stats("step_ms"), "by_members": by_members(),
+        "by_members_dropping": by_members(lambda r: r["step"] <= turn),
+        "by_members_back": by_members(lambda r: r["step"] > turn),
     }
     if a.steps_out:
         with open(a.steps_out, "w", newline="") as f:

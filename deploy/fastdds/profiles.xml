@@ -170,7 +170,8 @@
 
     <!-- pfc/prediction/member: "state" + liveliness MANUAL_BY_TOPIC with a 2 s lease. Each
          member's write asserts it, and the member asserts it every 0.5 s while it has nothing to
-         write (dds::Writer::assert_liveliness). pfc_summary counts the member writers alive
+         write and a vh/distance writer is matched (dds::Writer::assert_liveliness): alive once it
+         can answer. pfc_summary counts the member writers alive
          (on_liveliness_changed) and stops waiting for a dead member's rounds. Not AUTOMATIC: in
          Fast DDS 2.9.1 a reader asserts every automatic writer whenever any participant's
          liveliness message arrives, so a killed member stays "alive" while another member lives,
