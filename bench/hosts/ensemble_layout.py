@@ -2,7 +2,8 @@
 """Writes the launch file (and the configs it needs) of bench/hosts/ensemble.sh: the teacher loop
 of deploy/hosts/two_hosts.yaml with N pfc_predict members, members 0..ceil(N/2)-1 on h1 and the
 rest on h2, and pfc_summary expecting N (`members: N`). --members-by-hand leaves the members out
-of the file (the bench starts and kills them itself, in the namespaces) but keeps `members: N`.
+of the file (the bench starts and kills them itself, in the namespaces) but keeps `members: N`;
+`neuroservo launch --check` then names the missing members, rightly (they run outside the file).
 
 Usage: ensemble_layout.py --root REPO --out DIR --members N [--members-by-hand]
        [--max-steps S] [--tau-max T] [--truth-readers R]
