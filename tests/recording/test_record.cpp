@@ -1,8 +1,9 @@
 // `neuroservo record` and `neuroservo info` as processes: type-agnostic recording of declared
 // topics (the bytes DDS carried, latched samples of late-joined writers included), a clean close on
-// SIGINT, a SIGKILLed recording that still reads and says it was not closed, and write errors that
-// are errors.
+// SIGINT, a SIGKILLed recording that still reads and says it was not closed, write errors that
+// are errors, and `--all`: topics outside the declaration, discovered while recording.
 #include <neuroservo/dds/node.hpp>
+#include <neuroservo/dds/raw.hpp>
 #include <neuroservo/mcap/reader.hpp>
 #include <neuroservo/msgs/msgs.hpp>
 #include <neuroservo/msgs/schemas.hpp>
@@ -12,6 +13,9 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <mutex>
+#include <set>
+#include <thread>
 
 #include "../support/declared.hpp"
 #include "../support/service_test.hpp"
@@ -184,6 +188,90 @@ TEST_F(Record, AKilledRecordingReadsUpToItsLastChunkAndSaysItWasNotClosed) {
   EXPECT_EQ(code, 0) << out;
   EXPECT_THAT(out, HasSubstr("closed:      no: the file was not closed"));
   EXPECT_THAT(out, ::testing::ContainsRegex("gateway/command +12 msgs"));
+}
+
+TEST_F(Record, AllRecordsTopicsOutsideTheDeclarationThatAppearWhileRecording) {
+  auto& rec = record({"--all", "--compression", "none"});
+  // The recorder is running (and has made its readers of the declared topics) before these
+  // writers exist, so they are picked up by discovery while it records.
+  const auto end = std::chrono::steady_clock::now() + 30s;
+  while (rec.output().find("record: recording") == std::string::npos &&
+         std::chrono::steady_clock::now() < end) {
+    std::this_thread::sleep_for(20ms);
+  }
+  ASSERT_THAT(rec.output(), HasSubstr("every topic discovered on the domain")) << logs();
+  // A known type (Command) on a topic the declaration does not have, typed, reliable.
+  dds::Writer<msg::Command> extra(node(), "lab/command", "control");
+  // A type outside idl/ (raw CDR bytes), on another undeclared topic.
+  const std::string blob_type = "acme::msg::dds_::Blob_";
+  dds::RawWriter blob(node(), "lab/blob", blob_type, "state");
+  ASSERT_TRUE(extra.wait_for_matched(1, 30s)) << logs();
+  ASSERT_TRUE(blob.wait_for_matched(1, 30s)) << logs();
+  std::vector<std::vector<std::uint8_t>> sent_commands, sent_blobs;
+  for (std::uint64_t k = 0; k < 20; ++k) {
+    const auto c = command(k);
+    sent_commands.push_back(serialized(c));
+    ASSERT_TRUE(extra.write(c));
+    std::vector<std::uint8_t> b = {0x00, 0x01, 0x00, 0x00};  // CDR_LE encapsulation
+    for (int i = 0; i < 12; ++i) b.push_back(static_cast<std::uint8_t>(k * 7 + i));
+    sent_blobs.push_back(b);
+    ASSERT_TRUE(blob.write(b.data(), b.size()));
+    ASSERT_TRUE(extra.wait_for_acknowledgments(20s));
+    ASSERT_TRUE(blob.wait_for_acknowledgments(20s));
+  }
+  rec.signal(SIGINT);
+  ASSERT_TRUE(rec.wait(30s).has_value()) << logs();
+  ASSERT_EQ(rec.exit_code(), 0) << logs();
+  const std::string out = rec.output();
+  EXPECT_THAT(out, HasSubstr("record: discovered lab/command (neuroservo::msg::dds_::Command_)"));
+  const std::string warning = "warning: topic lab/blob has type " + blob_type +
+                              ", which is not a message of idl/: recorded without a schema";
+  EXPECT_THAT(out, HasSubstr(warning));
+  EXPECT_EQ(out.find(warning), out.rfind(warning)) << "said more than once:\n" << out;
+  EXPECT_THAT(out, ::testing::ContainsRegex("lab/command +20 recorded\n"));
+  EXPECT_THAT(out, ::testing::ContainsRegex("lab/blob +20 recorded\n"));
+  EXPECT_THAT(out, ::testing::Not(HasSubstr("lost")));
+
+  const mcap::Reader r(file());
+  ASSERT_TRUE(r.closed());
+  const auto& d = loop::Declaration::get();
+  std::set<std::string> channels;
+  for (const auto& [id, c] : r.summary().channels) {
+    channels.insert(c.topic);
+    EXPECT_EQ(c.message_encoding, "cdr") << c.topic;
+    if (c.topic == "lab/command") {
+      EXPECT_EQ(r.summary().schemas.at(c.schema_id).name, msgs::omgidl_schema("Command").type_name);
+      EXPECT_EQ(c.metadata.at("message"), "Command");
+    } else if (c.topic == "lab/blob") {
+      EXPECT_EQ(c.schema_id, 0u);  // MCAP: no schema
+      EXPECT_EQ(c.metadata.at("dds_type"), blob_type);
+      EXPECT_EQ(c.metadata.at("qos_profile"), "state");
+    } else {
+      EXPECT_EQ(c.metadata.at("qos_profile"), d.topic(c.topic).qos);  // a declared topic
+    }
+  }
+  EXPECT_EQ(channels.size(), d.topics().size() + 2);
+  const auto got = read_back(r);
+  expect_delivered(got.at("lab/command"), sent_commands);
+  expect_delivered(got.at("lab/blob"), sent_blobs);
+  const auto [code, info_out] = info();
+  EXPECT_EQ(code, 0) << info_out;
+  EXPECT_THAT(info_out, ::testing::ContainsRegex("lab/blob +20 msgs"));
+
+  // The schema-less channel replays under its recorded DDS type name.
+  std::mutex mutex;
+  std::vector<std::vector<std::uint8_t>> replayed;
+  dds::RawReader again(node(), "lab/blob", blob_type, "state",
+                       [&](dds::RawSample& s, const dds::SampleMeta&) {
+                         std::lock_guard lock(mutex);
+                         replayed.push_back(s.bytes);
+                       });
+  auto& replay = start({testing::bin("neuroservo"), "replay", file(), "--rate", "0", "--topics",
+                        "lab/blob", "--wait-readers", "1"}, "replay.log");
+  ASSERT_TRUE(replay.wait(60s).has_value()) << logs();
+  ASSERT_EQ(replay.exit_code(), 0) << logs();  // it exits once every sample is acknowledged
+  std::lock_guard lock(mutex);
+  expect_delivered(replayed, sent_blobs);
 }
 
 TEST_F(Record, AFullDiskOrAnUnwritablePathIsAnErrorWithAnExitCode) {

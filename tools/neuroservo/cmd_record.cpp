@@ -25,6 +25,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <set>
 #include <thread>
 
 #include "command.hpp"
@@ -85,6 +86,24 @@ class Queue {
   std::size_t peak_ = 0;
 };
 
+/// One recorded topic: its channel, its reader and its counts.
+struct Recorded {
+  std::string topic;
+  std::string type_name;
+  std::uint16_t channel = 0;
+  std::atomic<std::uint64_t> received{0}, lost{0};
+  /// When DDS first and last reported a loss [s since the recording started]: where in the run.
+  std::atomic<double> first_loss_s{-1.0}, last_loss_s{-1.0};
+  dds::RawReader reader;
+};
+
+/// What `--all` makes of a discovered endpoint's topic: the schema of a type of idl/, else none.
+const neuroservo::msgs::OmgIdlSchema* known_schema(const std::string& type_name) {
+  for (const auto& s : neuroservo::msgs::omgidl_schemas())
+    if (s.type_name == type_name) return &s;
+  return nullptr;
+}
+
 int run_record(const Args& a) {
   io::install_signal_handlers();
   const std::vector<neuroservo::loop::Topic> topics = rec::declared_topics(a.topics);
@@ -94,48 +113,119 @@ int run_record(const Args& a) {
   options.library = "neuroservo record 0.1.0";
   // The file first: an unwritable path fails before joining DDS.
   mcap::Writer writer(a.out, options);
-  std::vector<std::uint16_t> channels;
+  // The writer thread writes messages while the main thread may add a discovered topic's channel.
+  std::mutex writer_mutex;
+
+  dds::NodeOptions node_options{a.profiles, rec::participant(a.participant)};
+  node_options.discover_endpoints = a.all;
+  dds::Node node("record", neuroservo::service::resolve_domain(a.domain), node_options);
+  Queue queue;
+  // Stable addresses: the readers' callbacks hold their Recorded.
+  std::deque<Recorded> recorded;
+  std::map<std::string, Recorded*> by_topic;
+  const auto started = std::chrono::steady_clock::now();
+
+  // Adds a channel (and its schema: none for a type outside idl/) and then its reader, so the
+  // channel record precedes every message on it.
+  auto add = [&](const std::string& topic, const std::string& type_name,
+                 const neuroservo::msgs::OmgIdlSchema* schema, const std::string& profile,
+                 dds::ReaderQos qos) {
+    Recorded& r = recorded.emplace_back();
+    r.topic = topic;
+    r.type_name = type_name;
+    {
+      std::lock_guard lock(writer_mutex);
+      std::map<std::string, std::string> metadata{{rec::kQosKey, profile}};
+      std::uint16_t sid = 0;
+      if (schema) {
+        metadata[rec::kMessageKey] = std::string(schema->message);
+        sid = writer.add_schema(std::string(schema->type_name), rec::kSchemaEncoding,
+                                std::string(schema->text));
+      } else {
+        metadata[rec::kTypeKey] = type_name;
+      }
+      r.channel = writer.add_channel(sid, topic, rec::kMessageEncoding, metadata);
+    }
+    by_topic[topic] = &r;
+    dds::StatusHooks hooks;
+    hooks.sample_lost = [&r, started](int total) {
+      const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+      if (r.first_loss_s < 0) r.first_loss_s = t;
+      r.last_loss_s = t;
+      r.lost.store(static_cast<std::uint64_t>(total));
+    };
+    qos.keep_all = true;
+    r.reader = dds::RawReader(node, topic, type_name, profile,
+                              [&queue, &r](dds::RawSample& s, const dds::SampleMeta& m) {
+                                ++r.received;
+                                queue.push({r.channel, static_cast<std::uint64_t>(m.receive_stamp_ns),
+                                            static_cast<std::uint64_t>(m.source_stamp_ns),
+                                            std::move(s.bytes)});
+                              },
+                              hooks, qos);
+  };
   for (const auto& t : topics) {
     const auto& schema = neuroservo::msgs::omgidl_schema(t.message);
-    const auto sid = writer.add_schema(std::string(schema.type_name), rec::kSchemaEncoding,
-                                       std::string(schema.text));
-    channels.push_back(writer.add_channel(sid, t.name, rec::kMessageEncoding,
-                                          {{rec::kQosKey, t.qos}, {rec::kMessageKey, t.message}}));
+    add(t.name, std::string(schema.type_name), &schema, t.qos, {});
   }
-  writer.flush();
+  {
+    std::lock_guard lock(writer_mutex);
+    writer.flush();
+  }
+  std::cout << "record: recording " << topics.size() << " topics"
+            << (a.all ? " and every topic discovered on the domain" : "") << " to " << a.out << " ("
+            << a.compression << ") on DDS domain " << node.domain_id() << std::endl;
 
-  dds::Node node("record", neuroservo::service::resolve_domain(a.domain),
-                 dds::NodeOptions{a.profiles, rec::participant(a.participant)});
-  Queue queue;
-  std::vector<std::unique_ptr<std::atomic<std::uint64_t>>> received, lost;
-  std::vector<dds::RawReader> readers;
-  for (std::size_t i = 0; i < topics.size(); ++i) {
-    received.push_back(std::make_unique<std::atomic<std::uint64_t>>(0));
-    lost.push_back(std::make_unique<std::atomic<std::uint64_t>>(0));
-  }
-  for (std::size_t i = 0; i < topics.size(); ++i) {
-    const std::uint16_t channel = channels[i];
-    auto* count = received[i].get();
-    auto* lost_count = lost[i].get();
-    dds::StatusHooks hooks;
-    hooks.sample_lost = [lost_count](int total) { lost_count->store(static_cast<std::uint64_t>(total)); };
-    const auto& schema = neuroservo::msgs::omgidl_schema(topics[i].message);
-    readers.emplace_back(node, topics[i].name, std::string(schema.type_name), topics[i].qos,
-                         [&queue, channel, count](dds::RawSample& s, const dds::SampleMeta& m) {
-                           ++*count;
-                           queue.push({channel, static_cast<std::uint64_t>(m.receive_stamp_ns),
-                                       static_cast<std::uint64_t>(m.source_stamp_ns),
-                                       std::move(s.bytes)});
-                         },
-                         hooks, /*keep_all=*/true);
-  }
-  std::cout << "record: recording " << topics.size() << " topics to " << a.out << " (" << a.compression
-            << ") on DDS domain " << node.domain_id() << std::endl;
+  // --all: a topic discovered on the domain that the declaration does not have. Its reader takes
+  // the profile "state" with the reliability and durability the discovered endpoint has, so that
+  // it matches: a discovered writer offers at least that, and
+  // the writers a discovered reader matches do too. Said once per topic: a type outside
+  // idl/ (recorded without a schema), a keyed type and a name outside rt/ (not recorded).
+  std::set<std::string> said;
+  auto discovered = [&](const dds::DiscoveredEndpoint& e) {
+    const auto say = [&](const std::string& key, const std::string& what) {
+      if (said.insert(key).second) std::cout << "record: warning: " << what << std::endl;
+    };
+    const auto name = dds::topic_from_wire(e.wire_topic);
+    if (!name) {
+      say(e.wire_topic, "DDS topic '" + e.wire_topic + "' (type " + e.type_name +
+                            ") is not a ROS 2 topic (rt/ prefix): not recorded");
+      return;
+    }
+    if (const auto it = by_topic.find(*name); it != by_topic.end()) {
+      if (it->second->type_name != e.type_name) {
+        say(*name + "\n" + e.type_name, "topic " + *name + " also has type " + e.type_name +
+                                            "; only its type " + it->second->type_name +
+                                            " is recorded");
+      }
+      return;
+    }
+    if (e.keyed) {
+      say(*name, "topic " + *name + " (type " + e.type_name +
+                     ") is keyed: a type-agnostic reader cannot match it; not recorded");
+      return;
+    }
+    const auto* schema = known_schema(e.type_name);
+    // Not a declared topic (those are all recorded already): match what was discovered.
+    dds::ReaderQos qos;
+    qos.reliable = e.reliable;
+    qos.transient_local = e.transient_local;
+    // "state", not "latched" for a transient-local one: replay takes latched channels for states
+    // published as they come, and Fast DDS's default writer durability is transient local anyway.
+    const std::string profile = "state";
+    if (!schema) {
+      say(*name, "topic " + *name + " has type " + e.type_name +
+                     ", which is not a message of idl/: recorded without a schema (MCAP schema "
+                     "id 0; its bytes are kept, but tools cannot decode them)");
+    }
+    add(*name, e.type_name, schema, profile, qos);
+    std::cout << "record: discovered " << *name << " (" << e.type_name << ")" << std::endl;
+  };
 
   // The writer thread: drains the queue, flushes a chunk at least every flush_s.
   std::atomic<bool> stop{false};
   std::exception_ptr failure;
-  std::vector<std::uint32_t> sequence(channels.size(), 0);
+  std::map<std::uint16_t, std::uint32_t> sequence;
   std::map<std::uint16_t, std::uint64_t> written;
   std::thread writer_thread([&] {
     try {
@@ -145,6 +235,7 @@ int run_record(const Args& a) {
       while (true) {
         const bool last = stop.load();
         queue.drain(batch, std::chrono::milliseconds(20));
+        std::lock_guard lock(writer_mutex);
         for (auto& p : batch) {
           writer.write(p.channel, sequence[p.channel]++, p.log_time, p.publish_time, p.bytes.data(),
                        p.bytes.size());
@@ -169,20 +260,30 @@ int run_record(const Args& a) {
         std::chrono::steady_clock::now() - start >= std::chrono::duration<double>(a.duration_s)) {
       break;
     }
+    for (const auto& e : node.take_discovered()) {
+      try {
+        discovered(e);
+      } catch (const std::exception& ex) {
+        // One topic that cannot be read (e.g. a type name clash) does not end the recording.
+        std::cout << "record: warning: cannot record " << e.wire_topic << ": " << ex.what() << std::endl;
+      }
+    }
     io::sleep_or_shutdown(std::chrono::milliseconds(50));
   }
-  readers.clear();  // no callback runs after this
+  for (auto& r : recorded) r.reader = {};  // no callback runs after this
   stop = true;
   writer_thread.join();
   if (failure) std::rethrow_exception(failure);
   writer.close();
 
   bool any_lost = false;
-  for (std::size_t i = 0; i < topics.size(); ++i) {
-    std::cout << "record: " << std::left << std::setw(24) << topics[i].name << std::right
-              << std::setw(9) << written[channels[i]] << " recorded";
-    if (*lost[i] > 0) {
-      std::cout << ", " << *lost[i] << " lost";
+  for (const auto& r : recorded) {
+    std::cout << "record: " << std::left << std::setw(24) << r.topic << std::right << std::setw(9)
+              << written[r.channel] << " recorded";
+    if (r.lost > 0) {
+      std::cout << ", " << r.lost << " lost (reported " << std::fixed << std::setprecision(1)
+                << r.first_loss_s.load() << " .. " << r.last_loss_s.load() << " s after start)"
+                << std::defaultfloat;
       any_lost = true;
     }
     std::cout << "\n";
@@ -204,7 +305,10 @@ neuroservo::cli::Registration reg{
       auto* topics = app.add_option("--topics", a->topics,
                                     "declared topics to record (default: all of them)")
                          ->option_text("TOPIC ...");
-      app.add_flag("--all", a->all, "record every declared topic (the default)")->excludes(topics);
+      app.add_flag("--all", a->all,
+                   "record every declared topic and every other topic discovered on the domain, "
+                   "also those that appear while recording")
+          ->excludes(topics);
       app.add_option("--compression", a->compression, "chunk compression")
           ->capture_default_str()
           ->check(CLI::IsMember({"zstd", "lz4", "none"}));
@@ -231,6 +335,9 @@ neuroservo::cli::Registration reg{
       app.footer(
           "One MCAP channel per topic (message encoding cdr, metadata qos_profile and message),\n"
           "one omgidl schema per message type; chunked, indexed, with a summary and CRCs.\n"
+          "--all: a discovered topic whose type is not a message of idl/ is recorded without a\n"
+          "schema (schema id 0, metadata dds_type; a warning names it); keyed topics and names\n"
+          "outside ROS 2's rt/ are not recorded (a warning names them).\n"
           "SIGINT/SIGTERM close the file; after a SIGKILL every flushed chunk still reads and\n"
           "`neuroservo info` says the file was not closed. Exit status 0 when closed, 1 on a\n"
           "write error (the file is then left without a footer).");

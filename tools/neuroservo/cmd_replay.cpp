@@ -173,10 +173,16 @@ int run_replay(const Args& a) {
       throw std::runtime_error("channel " + c.topic + ": message encoding '" + c.message_encoding +
                                "', replay sends cdr only");
     }
+    // The DDS type name: the schema's name, else (record --all of a type outside idl/) the
+    // channel's dds_type.
     const auto schema = summary.schemas.find(c.schema_id);
-    if (schema == summary.schemas.end()) {
-      throw std::runtime_error("channel " + c.topic + ": no schema, so no DDS type name");
+    const auto dds_type = c.metadata.find(rec::kTypeKey);
+    if (schema == summary.schemas.end() && dds_type == c.metadata.end()) {
+      throw std::runtime_error("channel " + c.topic + ": no schema and no " + rec::kTypeKey +
+                               " in its metadata, so no DDS type name");
     }
+    const std::string type_name =
+        schema != summary.schemas.end() ? schema->second.name : dds_type->second;
     const auto qos = c.metadata.find(rec::kQosKey);
     if (qos == c.metadata.end()) {
       throw std::runtime_error("channel " + c.topic + ": no " + rec::kQosKey +
@@ -185,7 +191,7 @@ int run_replay(const Args& a) {
     Out o;
     o.topic = remap.count(c.topic) ? remap.at(c.topic) : c.topic;
     o.latched = qos->second == "latched";  // the declared profile of states, not per-step samples
-    o.writer = dds::RawWriter(node, o.topic, schema->second.name, qos->second);
+    o.writer = dds::RawWriter(node, o.topic, type_name, qos->second);
     (o.latched ? replayed : replayed_per_step).insert(o.topic);
     replayed.insert(o.topic);
     outs.emplace(id, std::move(o));

@@ -19,6 +19,8 @@ inline constexpr const char* kSchemaEncoding = "omgidl";
 /// Channel metadata keys.
 inline constexpr const char* kQosKey = "qos_profile";  ///< the topic's declared QoS profile
 inline constexpr const char* kMessageKey = "message";  ///< idl/ message name, e.g. CameraPair
+/// The DDS type name of a channel without a schema (`record --all` of a type outside idl/).
+inline constexpr const char* kTypeKey = "dds_type";
 
 /// The declared topics named by `names` (empty: all of them), in declaration order. Throws
 /// std::invalid_argument naming an unknown topic and the declared ones.

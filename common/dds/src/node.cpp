@@ -2,6 +2,7 @@
 
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/DataWriterListener.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
@@ -23,6 +24,7 @@
 #include <set>
 #include <stdexcept>
 #include <thread>
+#include <utility>
 
 #include "security_impl.hpp"
 
@@ -34,6 +36,11 @@ std::string wire_topic_name(const std::string& topic) {
   if (topic.empty()) throw std::invalid_argument("topic name must not be empty");
   if (topic.rfind("rt/", 0) == 0) return topic;
   return "rt/" + topic;
+}
+
+std::optional<std::string> topic_from_wire(const std::string& wire) {
+  if (wire.size() <= 3 || wire.rfind("rt/", 0) != 0) return std::nullopt;
+  return wire.substr(3);
 }
 
 std::int64_t now_ns() {
@@ -121,10 +128,48 @@ double flow_mbps() {
 
 }  // namespace
 
+/// Keeps what built-in discovery reports (NodeOptions::discover_endpoints). Discovery callbacks
+/// are called whatever the listener's status mask, so the participant's mask stays none: with
+/// data_on_readers in it, Fast DDS would hand every sample to this listener instead of the
+/// readers' on_data_available.
+struct DiscoveryListener : fdds::DomainParticipantListener {
+  template <class Info>
+  void keep(bool writer, const Info& info) {
+    DiscoveredEndpoint e;
+    e.writer = writer;
+    e.wire_topic = info.topicName().to_string();
+    e.type_name = info.typeName().to_string();
+    e.keyed = info.topicKind() == eprosima::fastrtps::rtps::WITH_KEY;
+    e.reliable = info.m_qos.m_reliability.kind == fdds::RELIABLE_RELIABILITY_QOS;
+    e.transient_local = info.m_qos.m_durability.kind != fdds::VOLATILE_DURABILITY_QOS;
+    std::lock_guard lock(mutex);
+    found.push_back(std::move(e));
+  }
+  void on_publisher_discovery(fdds::DomainParticipant*,
+                              eprosima::fastrtps::rtps::WriterDiscoveryInfo&& info) override {
+    if (info.status == eprosima::fastrtps::rtps::WriterDiscoveryInfo::DISCOVERED_WRITER)
+      keep(true, info.info);
+  }
+  void on_subscriber_discovery(fdds::DomainParticipant*,
+                               eprosima::fastrtps::rtps::ReaderDiscoveryInfo&& info) override {
+    if (info.status == eprosima::fastrtps::rtps::ReaderDiscoveryInfo::DISCOVERED_READER)
+      keep(false, info.info);
+  }
+  std::mutex mutex;
+  std::vector<DiscoveredEndpoint> found;
+};
+
 struct Node::Impl {
   std::map<std::string, fdds::Topic*> topics;
   bool flow_controller = false;  ///< the participant has kFlowController
+  std::unique_ptr<DiscoveryListener> discovery;  ///< NodeOptions::discover_endpoints
 };
+
+std::vector<DiscoveredEndpoint> Node::take_discovered() {
+  if (!impl_->discovery) return {};
+  std::lock_guard lock(impl_->discovery->mutex);
+  return std::exchange(impl_->discovery->found, {});
+}
 
 std::string Node::denied(const std::string& topic_name, const char* action) const {
   if (security_dir_.empty()) return {};
@@ -161,7 +206,9 @@ Node::Node(std::string name, int domain_id, NodeOptions options)
   }
   security_dir_ = resolve_security_dir(options.security_dir);
   if (!security_dir_.empty()) detail::apply_security(qos, security_dir_);
-  participant_ = factory->create_participant(domain_id, qos);
+  if (options.discover_endpoints) impl_->discovery = std::make_unique<DiscoveryListener>();
+  participant_ = factory->create_participant(domain_id, qos, impl_->discovery.get(),
+                                             fdds::StatusMask::none());
   if (!participant_ && !security_dir_.empty()) {
     std::string why = detail::diagnose_credentials(security_dir_);
     const std::string logged = detail::take_security_errors();
@@ -183,6 +230,7 @@ Node::~Node() {
   // them as members declared after the node). Deleting contained entities covers the rest.
   if (participant_) {
     participant_->delete_contained_entities();
+    participant_->set_listener(nullptr);
     fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
   }
 }
@@ -322,7 +370,7 @@ bool ReaderCore::wait_for_matched(int count, std::chrono::milliseconds timeout) 
 std::shared_ptr<detail::WriterCore> Node::make_writer(const std::string& topic_name,
                                                       fdds::TopicDataType* type,
                                                       const std::string& profile,
-                                                      StatusHooks hooks) {
+                                                      StatusHooks hooks, bool any_size) {
   fdds::Topic* t = topic(topic_name, type);
   fdds::DataWriterQos qos;
   if (publisher_->get_datawriter_qos_from_profile(profile, qos) != ReturnCode_t::RETCODE_OK) {
@@ -332,6 +380,8 @@ std::shared_ptr<detail::WriterCore> Node::make_writer(const std::string& topic_n
   if (impl_->flow_controller && qos.publish_mode().kind == fdds::ASYNCHRONOUS_PUBLISH_MODE)
     qos.publish_mode().flow_controller_name = kFlowController;
   if (!security_dir_.empty()) qos.data_sharing().off();  // 2.9.1 refuses it with security
+  if (any_size) qos.endpoint().history_memory_policy =
+      eprosima::fastrtps::rtps::PREALLOCATED_WITH_REALLOC_MEMORY_MODE;
   fdds::DataWriter* w = publisher_->create_datawriter(t, qos);
   if (!w) throw std::runtime_error("cannot create writer on " + topic_name + denied(topic_name, "publish"));
   return std::make_shared<detail::WriterCore>(publisher_, w, std::move(hooks));
@@ -339,14 +389,24 @@ std::shared_ptr<detail::WriterCore> Node::make_writer(const std::string& topic_n
 
 std::shared_ptr<detail::ReaderCore> Node::make_reader(
     const std::string& topic_name, fdds::TopicDataType* type, const std::string& profile,
-    StatusHooks hooks, std::function<void(detail::ReaderCore&)> on_data, bool keep_all) {
+    StatusHooks hooks, std::function<void(detail::ReaderCore&)> on_data, ReaderQos changes) {
   fdds::Topic* t = topic(topic_name, type);
   fdds::DataReaderQos qos;
   if (subscriber_->get_datareader_qos_from_profile(profile, qos) != ReturnCode_t::RETCODE_OK) {
     throw std::runtime_error("no data_reader profile '" + profile + "' in " + profiles_file_ +
                              " (topic " + topic_name + ")");
   }
-  if (keep_all) qos.history().kind = fdds::KEEP_ALL_HISTORY_QOS;
+  if (changes.keep_all) qos.history().kind = fdds::KEEP_ALL_HISTORY_QOS;
+  if (changes.reliable) {
+    qos.reliability().kind =
+        *changes.reliable ? fdds::RELIABLE_RELIABILITY_QOS : fdds::BEST_EFFORT_RELIABILITY_QOS;
+  }
+  if (changes.transient_local) {
+    qos.durability().kind = *changes.transient_local ? fdds::TRANSIENT_LOCAL_DURABILITY_QOS
+                                                     : fdds::VOLATILE_DURABILITY_QOS;
+  }
+  if (changes.any_size) qos.endpoint().history_memory_policy =
+      eprosima::fastrtps::rtps::PREALLOCATED_WITH_REALLOC_MEMORY_MODE;
   if (!security_dir_.empty()) qos.data_sharing().off();  // 2.9.1 refuses it with security
   // The listener is attached only after the core exists, so no callback sees a half-built reader.
   auto listener = std::make_unique<detail::ReaderListener>(std::move(hooks), std::move(on_data));

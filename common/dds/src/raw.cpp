@@ -52,7 +52,14 @@ class RawPubSubType : public fdds::TopicDataType {
 
 RawReader::RawReader(Node& node, const std::string& topic, const std::string& type_name,
                      const std::string& profile, Callback on_sample, StatusHooks hooks,
-                     bool keep_all) {
+                     bool keep_all)
+    : RawReader(node, topic, type_name, profile, std::move(on_sample), std::move(hooks),
+                ReaderQos{keep_all, std::nullopt, std::nullopt, true}) {}
+
+RawReader::RawReader(Node& node, const std::string& topic, const std::string& type_name,
+                     const std::string& profile, Callback on_sample, StatusHooks hooks,
+                     ReaderQos changes) {
+  changes.any_size = true;
   std::function<void(detail::ReaderCore&)> on_data;
   if (on_sample) {
     on_data = [cb = std::move(on_sample)](detail::ReaderCore& core) {
@@ -62,7 +69,7 @@ RawReader::RawReader(Node& node, const std::string& topic, const std::string& ty
     };
   }
   core_ = node.make_reader(topic, new RawPubSubType(type_name), profile, std::move(hooks),
-                           std::move(on_data), keep_all);
+                           std::move(on_data), changes);
 }
 int RawReader::matched() const { return core_->matched(); }
 bool RawReader::wait_for_matched(int count, std::chrono::milliseconds timeout) const {
@@ -71,7 +78,8 @@ bool RawReader::wait_for_matched(int count, std::chrono::milliseconds timeout) c
 
 RawWriter::RawWriter(Node& node, const std::string& topic, const std::string& type_name,
                      const std::string& profile, StatusHooks hooks)
-    : core_(node.make_writer(topic, new RawPubSubType(type_name), profile, std::move(hooks))) {}
+    : core_(node.make_writer(topic, new RawPubSubType(type_name), profile, std::move(hooks),
+                             /*any_size=*/true)) {}
 
 bool RawWriter::write(const std::uint8_t* data, std::size_t size) {
   if (size < SerializedPayload_t::representation_header_size) {

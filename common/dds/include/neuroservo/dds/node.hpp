@@ -15,6 +15,7 @@
 #include <mutex>
 #include <optional>
 #include <string>
+#include <vector>
 
 namespace eprosima::fastdds::dds {
 class DomainParticipant;
@@ -53,6 +54,35 @@ struct NodeOptions {
   /// A secure participant's writers and readers have data sharing off (Fast DDS 2.9.1 refuses it
   /// with security), and a discovery-server client is refused (secure servers need 2.10).
   std::string security_dir;
+  /// Keep what built-in discovery reports about other participants' writers and readers, for
+  /// Node::take_discovered() (a recorder of every topic). Set before the participant exists, so
+  /// nothing discovered at start is missed.
+  bool discover_endpoints = false;
+};
+
+/// A writer or reader that built-in discovery reported (on_publisher_discovery /
+/// on_subscriber_discovery): what a type-agnostic reader needs to match it.
+struct DiscoveredEndpoint {
+  bool writer = false;           ///< a DataWriter (else a DataReader)
+  std::string wire_topic;        ///< as on the wire: "rt/rig/frames"
+  std::string type_name;         ///< DDS type name: "neuroservo::msg::dds_::CameraPair_"
+  bool keyed = false;            ///< WITH_KEY topic (a RawReader, NO_KEY, cannot match it)
+  bool reliable = false;         ///< offers (writer) / requests (reader) RELIABLE
+  bool transient_local = false;  ///< durability TRANSIENT_LOCAL or stronger
+};
+
+/// A reader's QoS changes against its profile.
+struct ReaderQos {
+  /// History widened to KEEP_ALL (a recorder drops nothing it was delivered; reliability and
+  /// durability stay the profile's, so it matches the same writers).
+  bool keep_all = false;
+  /// Set: reliability / durability as a discovered writer offers them, so a reader of a topic
+  /// outside the declaration matches whatever writes it (a reliable reader never matches a
+  /// best-effort writer, a transient-local reader never a volatile one).
+  std::optional<bool> reliable, transient_local;
+  /// Payload pools grow to the largest sample (PREALLOCATED_WITH_REALLOC): for types whose bound
+  /// the reader does not know (dds::RawReader).
+  bool any_size = false;
 };
 
 /// Metadata handed to reader callbacks beside the sample.
@@ -72,6 +102,9 @@ struct StatusHooks {
 
 /// Topic name as it goes on the wire: "rig/frames" -> "rt/rig/frames".
 std::string wire_topic_name(const std::string& topic);
+/// The inverse: "rt/rig/frames" -> "rig/frames"; nullopt for a name outside the ROS 2 topic
+/// namespace ("rt/"), e.g. a service's "rq/..." or a plain-DDS topic.
+std::optional<std::string> topic_from_wire(const std::string& wire);
 
 /// Nanoseconds since the epoch, CLOCK_REALTIME (stamps of message headers).
 std::int64_t now_ns();
@@ -95,17 +128,22 @@ class Node {
   const std::string& profiles_file() const { return profiles_file_; }
   /// The credentials directory of a secure participant; empty for a plain one.
   const std::string& security_dir() const { return security_dir_; }
+  /// With NodeOptions::discover_endpoints: the endpoints of other participants discovered since
+  /// the last call (new ones only, not QoS changes or removals), in discovery order; empty
+  /// otherwise. Thread-safe; poll it (entities must not be created on the discovery thread).
+  std::vector<DiscoveredEndpoint> take_discovered();
 
   // Used by Writer/Reader; not part of the user API.
+  /// `any_size`: payload pools grow to the largest sample (see ReaderQos::any_size).
   std::shared_ptr<detail::WriterCore> make_writer(const std::string& topic,
                                                   eprosima::fastdds::dds::TopicDataType* type,
-                                                  const std::string& profile, StatusHooks hooks);
-  /// `keep_all`: the profile's history widened to KEEP_ALL (a recorder drops nothing it was
-  /// delivered; reliability and durability stay the profile's, so it matches the same writers).
+                                                  const std::string& profile, StatusHooks hooks,
+                                                  bool any_size = false);
+  /// `changes`: what differs from the profile (ReaderQos).
   std::shared_ptr<detail::ReaderCore> make_reader(
       const std::string& topic, eprosima::fastdds::dds::TopicDataType* type,
       const std::string& profile, StatusHooks hooks,
-      std::function<void(detail::ReaderCore&)> on_data, bool keep_all = false);
+      std::function<void(detail::ReaderCore&)> on_data, ReaderQos changes = {});
 
  private:
   eprosima::fastdds::dds::Topic* topic(const std::string& topic,

@@ -38,6 +38,9 @@ class RawReader {
   RawReader(Node& node, const std::string& topic, const std::string& type_name,
             const std::string& profile, Callback on_sample, StatusHooks hooks = {},
             bool keep_all = true);
+  /// The same with every QoS change of ReaderQos (payload pools always grow: any_size is set).
+  RawReader(Node& node, const std::string& topic, const std::string& type_name,
+            const std::string& profile, Callback on_sample, StatusHooks hooks, ReaderQos changes);
   int matched() const;
   bool wait_for_matched(int count, std::chrono::milliseconds timeout) const;
   explicit operator bool() const { return static_cast<bool>(core_); }
