@@ -49,6 +49,7 @@ struct Args {
   int domain = -1;
   std::string profiles;
   std::string participant;
+  double queue_mb = 2000.0;
 };
 
 struct Pending {
@@ -57,33 +58,61 @@ struct Pending {
   std::vector<std::uint8_t> bytes;
 };
 
-/// The queue between the DDS threads and the writer thread.
+/// The queue between the DDS threads and the writer thread. Bounded in bytes: when the writer
+/// thread is that far behind, push() waits (the DDS reader stops taking, and reliability holds the
+/// samples at the DDS writer, which counts as lost what its history no longer has), so a recorder
+/// that cannot keep up loses counted samples instead of all the memory.
 class Queue {
  public:
+  explicit Queue(std::size_t max_bytes) : max_bytes_(max_bytes) {}
   void push(Pending p) {
     {
-      std::lock_guard lock(m_);
+      std::unique_lock lock(m_);
+      room_.wait(lock, [&] { return closed_ || bytes_ == 0 || bytes_ + p.bytes.size() <= max_bytes_; });
+      bytes_ += p.bytes.size();
       q_.push_back(std::move(p));
       peak_ = std::max(peak_, q_.size());
+      peak_bytes_ = std::max(peak_bytes_, bytes_);
     }
     cv_.notify_one();
   }
-  /// Waits up to `timeout` for samples; moves them all into `out`.
+  /// Waits up to `timeout` for samples; moves them all into `out`. Their room is given back by
+  /// done() once they are written.
   void drain(std::deque<Pending>& out, std::chrono::milliseconds timeout) {
     std::unique_lock lock(m_);
     cv_.wait_for(lock, timeout, [&] { return !q_.empty(); });
     out.swap(q_);
   }
+  void done(std::size_t bytes) {
+    {
+      std::lock_guard lock(m_);
+      bytes_ -= bytes;
+    }
+    room_.notify_all();
+  }
+  /// push() no longer waits (the writer thread has failed).
+  void close() {
+    {
+      std::lock_guard lock(m_);
+      closed_ = true;
+    }
+    room_.notify_all();
+  }
   std::size_t peak() const {
     std::lock_guard lock(m_);
     return peak_;
   }
+  std::size_t peak_bytes() const {
+    std::lock_guard lock(m_);
+    return peak_bytes_;
+  }
 
  private:
   mutable std::mutex m_;
-  std::condition_variable cv_;
+  std::condition_variable cv_, room_;
   std::deque<Pending> q_;
-  std::size_t peak_ = 0;
+  std::size_t max_bytes_, bytes_ = 0, peak_ = 0, peak_bytes_ = 0;
+  bool closed_ = false;
 };
 
 /// One recorded topic: its channel, its reader and its counts.
@@ -119,7 +148,7 @@ int run_record(const Args& a) {
   dds::NodeOptions node_options{a.profiles, rec::participant(a.participant)};
   node_options.discover_endpoints = a.all;
   dds::Node node("record", neuroservo::service::resolve_domain(a.domain), node_options);
-  Queue queue;
+  Queue queue(static_cast<std::size_t>(a.queue_mb * 1e6));
   // Stable addresses: the readers' callbacks hold their Recorded.
   std::deque<Recorded> recorded;
   std::map<std::string, Recorded*> by_topic;
@@ -240,6 +269,8 @@ int run_record(const Args& a) {
           writer.write(p.channel, sequence[p.channel]++, p.log_time, p.publish_time, p.bytes.data(),
                        p.bytes.size());
           ++written[p.channel];
+          queue.done(p.bytes.size());
+          std::vector<std::uint8_t>().swap(p.bytes);
         }
         batch.clear();
         if (std::chrono::steady_clock::now() - last_flush >= flush_every) {
@@ -250,6 +281,7 @@ int run_record(const Args& a) {
       }
     } catch (...) {
       failure = std::current_exception();
+      queue.close();
       io::request_shutdown();
     }
   });
@@ -289,7 +321,8 @@ int run_record(const Args& a) {
     std::cout << "\n";
   }
   std::cout << "record: closed " << a.out << " (" << writer.bytes_written() << " bytes, "
-            << writer.message_count() << " messages, queue peak " << queue.peak() << ")"
+            << writer.message_count() << " messages, queue peak " << queue.peak() << " samples, "
+            << queue.peak_bytes() / 1000000 << " MB)"
             << (any_lost ? "; samples were lost (see above)" : "") << std::endl;
   return 0;
 }
@@ -323,6 +356,11 @@ neuroservo::cli::Registration reg{
       app.add_option("--duration", a->duration_s, "stop after this many seconds (0: until SIGINT/SIGTERM)")
           ->capture_default_str()
           ->check(CLI::NonNegativeNumber);
+      app.add_option("--queue-mb", a->queue_mb,
+                     "most received bytes waiting for the file writer [MB]; beyond it DDS delivery "
+                     "waits (and what the DDS writers drop meanwhile is counted lost), >= 1")
+          ->capture_default_str()
+          ->check(CLI::Range(1.0, 1e6));
       app.add_option("--domain", a->domain,
                      "DDS domain id [0, 232] (default: $NEUROSERVO_DOMAIN_ID, else 0)")
           ->check(CLI::Range(0, 232));

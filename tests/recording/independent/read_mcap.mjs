@@ -1,7 +1,7 @@
 // An independent reader of neuroservo recordings: Foxglove's @mcap/core (McapStreamReader with CRC
 // validation; lz4 and zstd from Foxglove's wasm builds) and its OMG IDL parser and CDR decoder,
-// with nothing of ours. Decodes every message of every channel with the channel's schema alone and
-// prints, as JSON: whether the file ended with its footer, and per topic the message count, the
+// with nothing of ours. Decodes every message of every channel with the channel's schema alone (a
+// channel without a schema, MCAP schema id 0, is read and counted, not decoded) and prints, as JSON: whether the file ended with its footer, and per topic the message count, the
 // schema name, the header step of each message and the last message decoded.
 //   node read_mcap.mjs FILE.mcap
 // Exit status 0 when every record read and every message decoded; 1 with the error otherwise.
@@ -45,9 +45,16 @@ async function main(path) {
       case "Message": {
         const channel = channels.get(record.channelId);
         if (!channel) throw new Error(`message on unknown channel ${record.channelId}`);
-        const reader = readers.get(channel.schemaId);
-        const message = reader.readMessage(record.data);
         const t = topics[channel.topic];
+        if (channel.schemaId === 0) {
+          // No schema (record --all of a type outside idl/): read and CRC-checked, not decodable.
+          t.count += 1;
+          t.undecoded = true;
+          break;
+        }
+        const reader = readers.get(channel.schemaId);
+        if (!reader) throw new Error(`channel ${channel.topic}: schema ${channel.schemaId} not defined`);
+        const message = reader.readMessage(record.data);
         t.count += 1;
         t.steps.push(Number(message.header.step));
         t.last = message;
