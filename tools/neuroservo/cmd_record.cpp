@@ -5,8 +5,9 @@
 /// timestamp), one omgidl schema per message type. The readers use each topic's declared reader
 /// profile with the history widened to keep-all; samples DDS reports lost are counted and printed.
 ///
-/// Samples are queued by the DDS threads and written by one writer thread, so a slow disk never
-/// stalls delivery. Chunks are flushed at least every --flush-s, so a SIGKILL loses at most that
+/// Samples are queued by the DDS threads and written by one writer thread, so a slow write stalls
+/// delivery only once --queue-mb of samples wait (bench/recording/results.txt: at full resolution
+/// on a loaded host the writer thread, not the disk, is what falls behind). Chunks are flushed at least every --flush-s, so a SIGKILL loses at most that
 /// much; SIGINT/SIGTERM (or --duration) close the file cleanly. A write error (full disk) stops the
 /// recording with exit code 1 and leaves a file without footer, which readers report as not closed.
 #include <neuroservo/dds/raw.hpp>
