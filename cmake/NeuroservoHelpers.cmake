@@ -22,6 +22,11 @@ function(neuroservo_test name)
   if(NOT ARG_TIMEOUT)
     set(ARG_TIMEOUT 300)
   endif()
+  # Sanitizer builds run several times slower (the tsan preset sets 4): the limits scale, the
+  # tests do not change.
+  if(NEUROSERVO_TEST_TIMEOUT_SCALE GREATER 1)
+    math(EXPR ARG_TIMEOUT "${ARG_TIMEOUT} * ${NEUROSERVO_TEST_TIMEOUT_SCALE}")
+  endif()
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_DEPS} GTest::gtest GTest::gtest_main GTest::gmock)
   target_compile_definitions(${name} PRIVATE

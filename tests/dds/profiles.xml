@@ -46,5 +46,16 @@
       <topic><historyQos><kind>KEEP_LAST</kind><depth>16</depth></historyQos></topic>
       <qos><data_sharing><kind>OFF</kind></data_sharing><reliability><kind>RELIABLE</kind></reliability></qos>
     </data_reader>
+    <!-- latched with room for every sample of Dds.ACallbackReaderJoiningWhileSamplesArrive... -->
+    <data_writer profile_name="kept">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>64</depth></historyQos></topic>
+      <qos><data_sharing><kind>OFF</kind></data_sharing><reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability></qos>
+    </data_writer>
+    <data_reader profile_name="kept">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>64</depth></historyQos></topic>
+      <qos><data_sharing><kind>OFF</kind></data_sharing><reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability></qos>
+    </data_reader>
   </profiles>
 </dds>

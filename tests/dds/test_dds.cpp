@@ -5,7 +5,9 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <mutex>
 #include <thread>
+#include <vector>
 
 #include "../support/process.hpp"
 
@@ -138,4 +140,58 @@ TEST(Dds, LatchedSampleIsAcknowledgedByALateReader) {
   ASSERT_TRUE(got);
   EXPECT_EQ(got->header().step(), 7u);
   EXPECT_DOUBLE_EQ(got->s_T(), 123.0);
+}
+
+// A callback reader made while samples arrive: the ones that came before its listener was attached
+// (served by the constructor's dispatch) and the ones delivered meanwhile on Fast DDS's threads
+// (which call on_data_available holding the reader's mutex) all reach the callback, once each, in
+// order, and never two callbacks at once. The dispatch used to hold a mutex around take(): under
+// the tsan preset that was a lock-order inversion with the reader's mutex (tests/README.md).
+TEST(Dds, ACallbackReaderJoiningWhileSamplesArriveGetsEveryOneOnceInOrder) {
+  constexpr std::uint64_t kBefore = 5, kTotal = 60;  // kTotal <= the "kept" depth (64)
+  dds::Node a("a", domain(), opts()), b("b", domain(), opts());
+  dds::Writer<msg::Torque> w(a, "test/kept", "kept");
+  auto write = [&](std::uint64_t k) {
+    msg::Torque t;
+    t.header(msg::make_header(k, "test"));
+    return w.write(t);
+  };
+  for (std::uint64_t k = 1; k <= kBefore; ++k) ASSERT_TRUE(write(k));
+  std::mutex m;
+  std::vector<std::uint64_t> steps;
+  std::atomic<bool> in_callback{false};
+  std::atomic<int> overlaps{0};
+  auto on_sample = [&](const msg::Torque& t, const dds::SampleMeta&) {
+    if (in_callback.exchange(true)) ++overlaps;
+    {
+      std::lock_guard lock(m);
+      steps.push_back(t.header().step());
+    }
+    in_callback = false;
+  };
+  // One reader in the writer's participant (intra-process delivery on the writing thread) and
+  // one in another participant (delivered by its receive threads), both made while a thread
+  // keeps writing.
+  std::thread writer([&] {
+    for (std::uint64_t k = kBefore + 1; k <= kTotal; ++k) EXPECT_TRUE(write(k));
+  });
+  dds::Reader<msg::Torque> local(a, "test/kept", "kept", on_sample);
+  std::mutex m2;
+  std::vector<std::uint64_t> steps2;
+  dds::Reader<msg::Torque> remote(b, "test/kept", "kept",
+                                  [&](const msg::Torque& t, const dds::SampleMeta&) {
+                                    std::lock_guard lock(m2);
+                                    steps2.push_back(t.header().step());
+                                  });
+  writer.join();
+  ASSERT_TRUE(eventually([&] {
+    std::scoped_lock lock(m, m2);
+    return steps.size() >= kTotal && steps2.size() >= kTotal;
+  }, 20000ms));
+  std::vector<std::uint64_t> expected(kTotal);
+  for (std::uint64_t k = 0; k < kTotal; ++k) expected[k] = k + 1;
+  std::scoped_lock lock(m, m2);
+  EXPECT_EQ(steps, expected);
+  EXPECT_EQ(steps2, expected);
+  EXPECT_EQ(overlaps, 0);
 }

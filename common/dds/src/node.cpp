@@ -231,12 +231,23 @@ struct ReaderListener : fdds::DataReaderListener {
   ReaderListener(StatusHooks h, std::function<void(ReaderCore&)> d)
       : hooks(std::move(h)), on_data(std::move(d)) {}
   void on_data_available(fdds::DataReader*) override { dispatch(); }
-  /// Serialised, so a callback never runs twice at once for one reader.
+  /// Serialised, so a callback never runs twice at once for one reader, without a lock held
+  /// around it: Fast DDS 2.9.1 calls on_data_available holding the reader's mutex, and take()
+  /// locks that mutex, so a dispatch mutex taken before it (the constructor's dispatch) and after
+  /// it (a delivery) could deadlock (TSan's lock-order-inversion, tests/README.md "Sanitizers").
+  /// A dispatch that finds another running only counts itself; the running one takes again until
+  /// every request it saw is served, so a sample is never left unread.
   void dispatch() {
-    std::lock_guard lock(dispatch_mutex);
-    if (on_data && core) on_data(*core);
+    if (requests.fetch_add(1, std::memory_order_acq_rel) != 0) return;
+    int served = 1;
+    for (;;) {
+      if (on_data && core) on_data(*core);
+      const int left = requests.fetch_sub(served, std::memory_order_acq_rel) - served;
+      if (left == 0) return;
+      served = left;
+    }
   }
-  std::mutex dispatch_mutex;
+  std::atomic<int> requests{0};  ///< dispatches asked for and not yet served
   void on_subscription_matched(fdds::DataReader*,
                                const fdds::SubscriptionMatchedStatus& s) override {
     if (hooks.matched_changed) hooks.matched_changed(s.current_count);
