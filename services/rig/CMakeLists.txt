@@ -2,4 +2,4 @@
 # (sim/rig_service.hpp), which the in-process loop reads the same file with.
 add_executable(neuroservo-rig src/main.cpp)
 target_include_directories(neuroservo-rig PRIVATE src)
-target_link_libraries(neuroservo-rig PRIVATE neuroservo::sim neuroservo::service)
+target_link_libraries(neuroservo-rig PRIVATE neuroservo::sim neuroservo::loop neuroservo::service)

@@ -3,11 +3,16 @@
 // that killing the driver makes the gateway stop the motion. Each test declares its readers after
 // the state their callbacks fill, so they are destroyed (callbacks stopped) before it is.
 #include <neuroservo/dds/node.hpp>
+#include <neuroservo/io/config.hpp>
 #include <neuroservo/msgs/msgs.hpp>
+#include <neuroservo/sim/rig_service.hpp>
+#include <neuroservo/sim/scenario.hpp>
+#include <neuroservo/sim/truth_distance.hpp>
 
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <mutex>
@@ -204,4 +209,79 @@ TEST_F(RigGatewayTest, KillingTheDriverMakesTheGatewayStopTheMotion) {
   EXPECT_NEAR(last.a().p()[0], before.a().p()[0], 1.0);  // at rest (lag decayed)
   // The gateway said why on the health topic / in its log.
   EXPECT_NE(logs().find("missed its deadline"), std::string::npos);
+}
+
+// --episodes (the soak's loop, bench/soak): when an episode ends (here after the rules' max_steps,
+// with no command at all) the rig places the objects at the next seeded episode's start and
+// publishes its goal; after the asked number of episodes it stops.
+TEST_F(RigGatewayTest, EpisodesInARowStartTheNextSeededEpisode) {
+  constexpr const char* kRig = R"(mode: realtime
+period_s: 0.05
+seed: 3
+frames: false
+command_timeout_s: 0.3
+rig:
+  cameras: [{downscale: 4}, {downscale: 4}]  # the teacher's (the sampler's image margin is in px)
+scenario:
+  seed: 1
+  episode: 0
+)";
+  // The episodes the rig must play: the first two of the seeded sequence.
+  auto cfg_reader = neuroservo::io::ConfigReader::from_string(kRig);
+  const auto cfg = neuroservo::sim::load_rig_service_config(cfg_reader);
+  neuroservo::sim::ScenarioSampler sampler(cfg.rig, *cfg.scenario);
+  sampler.set_closest_distance(neuroservo::sim::certified_closest_distance());
+  const auto sc0 = sampler.sample(), sc1 = sampler.sample();
+  ASSERT_GT((sc0.start[0].position_um - sc1.start[0].position_um).norm(), 1.0);
+
+  std::mutex m;
+  std::vector<msg::Goal> goals;
+  std::vector<msg::RigTruth> truth;
+  auto goal_reader = neuroservo::testing::observe<msg::Goal>(
+      node(), "rig", "goal", [&](const msg::Goal& g, const dds::SampleMeta&) {
+        std::lock_guard l(m);
+        goals.push_back(g);
+      });
+  auto truth_reader = neuroservo::testing::observe<msg::RigTruth>(
+      node(), "rig", "truth", [&](const msg::RigTruth& t, const dds::SampleMeta&) {
+        std::lock_guard l(m);
+        truth.push_back(t);
+      });
+  // Episode 0 is steps 0-5 (ended after max_steps 5), episode 1 starts at step 6 and ends at 11.
+  auto& rig = start({bin("neuroservo-rig"), "--config", write("rig.yaml", kRig), "--episodes", "2",
+                     "--episode-rules", write("rules.yaml", "max_steps: 5\n"),
+                     "--wait-goal-readers", "1", "--wait-readers", "1"},
+                    "rig.log");
+  ASSERT_TRUE(rig.wait(60s)) << "the rig did not stop after 2 episodes\n" << logs();
+  ASSERT_EQ(rig.exit_code(), 0) << logs();
+  EXPECT_NE(rig.output().find("episode 0 ended at step 5: goal NOT reached, 5 steps"),
+            std::string::npos) << rig.output();
+  EXPECT_NE(rig.output().find("episode 1 ended at step 11: goal NOT reached, 5 steps"),
+            std::string::npos) << rig.output();
+  EXPECT_NE(rig.output().find("episodes: 2 ended, 0 goals reached"), std::string::npos)
+      << rig.output();
+
+  std::lock_guard l(m);
+  ASSERT_FALSE(goals.empty());
+  EXPECT_EQ(goals.back().header().step(), 6u) << "the second episode's goal, from its first step";
+  if (goals.size() >= 2) {
+    double d = 0;
+    for (int i = 0; i < 12; ++i)
+      if (std::isfinite(goals.front().x_d()[i]) && std::isfinite(goals.back().x_d()[i]))
+        d = std::max(d, std::abs(goals.front().x_d()[i] - goals.back().x_d()[i]));
+    EXPECT_GT(d, 1.0) << "the second goal is the first one again";
+  }
+  // No drive: each episode's objects stay where it started them.
+  int seen0 = 0, seen1 = 0;
+  for (const auto& t : truth) {
+    const auto& sc = t.header().step() < 6 ? sc0 : sc1;
+    (t.header().step() < 6 ? seen0 : seen1)++;
+    for (int i = 0; i < 3; ++i) {
+      EXPECT_NEAR(t.a().p()[i], sc.start[0].position_um[i], 1e-6) << "step " << t.header().step();
+      EXPECT_NEAR(t.b().p()[i], sc.start[1].position_um[i], 1e-6) << "step " << t.header().step();
+    }
+  }
+  EXPECT_GT(seen0, 0);
+  EXPECT_GT(seen1, 0);
+  EXPECT_LE(truth.back().header().step(), 11u);
 }

@@ -16,9 +16,17 @@
 /// published on task/goal; without one they start at rig.objects[*].initial and the goal is to
 /// stay there. task/goal also carries s_T and tau_max (`task` section).
 ///
+/// Episodes in a row (--episodes, for soaks: bench/soak): with a scenario, when an episode ends
+/// (its goal held within the episode rules' tolerance for settle_steps steps, or after their
+/// max_steps; the rules of --episode-rules, the episode monitor's file), the rig places the objects
+/// at the next seeded episode's start, at rest, and publishes its goal on task/goal; the regions
+/// take a new goal as they take the first. Each episode's end is logged (goal, steps, min r,
+/// collisions) from the truth, as the monitor scores it.
+///
 /// Config keys: sim::load_rig_service_config (sim/rig_service.hpp), the reader `neuroservo eval`
 /// uses for the same file.
 #include <neuroservo/io/runtime.hpp>
+#include <neuroservo/loop/episode_rules.hpp>
 #include <neuroservo/msgs/convert.hpp>
 #include <neuroservo/sim/rig_service.hpp>
 #include <neuroservo/service/service.hpp>
@@ -43,6 +51,8 @@ int main(int argc, char** argv) {
   long long steps_override = -1;
   int wait_readers = 0;
   int wait_goal_readers = 0;
+  long long episodes = 1;
+  std::string episode_rules_file;
   return service::run(
       "rig",
       "Simulated microscope rig: two cylinders on two 5-axis manipulators under two cameras. "
@@ -63,35 +73,60 @@ int main(int argc, char** argv) {
                        "task/goal are matched and have acknowledged the goal, so no region plans "
                        "step 0 without it")
             ->check(CLI::NonNegativeNumber);
+        app.add_option("--episodes", episodes,
+                       "episodes in a row (0: until stopped); after one ends the next seeded "
+                       "episode starts (needs a scenario section)")
+            ->check(CLI::NonNegativeNumber);
+        app.add_option("--episode-rules", episode_rules_file,
+                       "with --episodes: when an episode ends (the episode monitor's config file; "
+                       "default: its default rules)")
+            ->check(CLI::ExistingFile);
       },
       [&](service::Context& ctx) {
         sim::RigServiceConfig cfg = sim::load_rig_service_config(ctx.config);
         if (!mode_override.empty()) cfg.mode = mode_override;
         if (steps_override >= 0) cfg.steps = static_cast<std::uint64_t>(steps_override);
+        if (episodes != 1 && !cfg.scenario)
+          throw io::ConfigError(ctx.config.origin() +
+                                ": --episodes needs a 'scenario' section (the seeded episodes)");
+        loop::EpisodeRules rules;
+        if (!episode_rules_file.empty()) {
+          auto rc = io::ConfigReader::from_file(episode_rules_file);
+          rules = loop::load_episode_monitor_config(rc).rules;
+        }
         sim::Rig rig(cfg.rig);
         sim::Renderer renderer(cfg.rig.render);
         rig.set_closest_distance(sim::certified_closest_distance());
         // Start and goal poses.
         std::array<sim::Pose, 2> goal{rig.pose(0), rig.pose(1)};
-        if (cfg.scenario) {
-          sim::ScenarioSampler sampler(cfg.rig, *cfg.scenario);
-          sampler.set_closest_distance(sim::certified_closest_distance());
-          sim::Scenario sc;
-          for (std::uint64_t e = 0; e <= cfg.episode; ++e) sc = sampler.sample();
+        std::optional<sim::ScenarioSampler> sampler;
+        std::uint64_t episode = cfg.episode;
+        // Places the objects at the start of the sampler's next episode (at rest); its goal.
+        auto start_episode = [&]() {
+          const sim::Scenario sc = sampler->sample();
           rig.set_pose(0, sc.start[0]);
           rig.set_pose(1, sc.start[1]);
           goal = sc.goal;
           spdlog::info("scenario seed {} episode {}: {} (straight-path gap {:.0f} um)",
-                       cfg.scenario->seed, cfg.episode, sc.crossing ? "crossing" : "not crossing",
+                       cfg.scenario->seed, episode, sc.crossing ? "crossing" : "not crossing",
                        sc.min_path_gap_um);
+        };
+        if (cfg.scenario) {
+          sampler.emplace(cfg.rig, *cfg.scenario);
+          sampler->set_closest_distance(sim::certified_closest_distance());
+          for (std::uint64_t e = 0; e < cfg.episode; ++e) sampler->sample();
+          start_episode();
         }
         msg::Goal goal_msg;
-        {
+        task::StateX x_d;
+        auto make_goal = [&]() {
           sim::Rig at_goal(cfg.rig);
           at_goal.set_pose(0, goal[0]);
           at_goal.set_pose(1, goal[1]);
-          goal_msg = msg::to_goal(at_goal.state_x(), cfg.task, msg::MessageHeader{});
-        }
+          x_d = at_goal.state_x();
+          goal_msg = msg::to_goal(x_d, cfg.task, msg::MessageHeader{});
+        };
+        make_goal();
         auto goal_writer = service::output<msg::Goal>(ctx, "goal");
 
         auto frames = service::output<msg::CameraPair>(ctx, "frames");
@@ -167,6 +202,10 @@ int main(int argc, char** argv) {
         }
         ctx.health().report(msg::HEALTH_OK, "running " + cfg.mode);
         std::uint64_t k = 0, overruns = 0, republished = 0, safe_stops = 0, watchdog_halts = 0;
+        // The current episode, scored as the episode monitor scores it (loop::EpisodeRules).
+        std::uint64_t done_episodes = 0, goals = 0, all_collisions = 0, episode_start = 0,
+                      in_tol = 0, collisions = 0;
+        double r_min = INFINITY;
         bool halt = false;
         auto last_command = std::chrono::steady_clock::now();
         publish(k);
@@ -182,6 +221,8 @@ int main(int argc, char** argv) {
               auto c = commands.wait_take(std::chrono::milliseconds(20));
               if (!c) continue;
               if (c->mode() == msg::COMMAND_SAFE_STOP || c->header().step() == k) {
+                if (c->mode() == msg::COMMAND_SAFE_STOP && c->header().step() < episode_start)
+                  continue;  // a safe stop of the last episode's steps
                 cmd = std::move(c);
                 break;
               }
@@ -208,6 +249,7 @@ int main(int argc, char** argv) {
               break;
             }
             while (auto c = commands.take()) {
+              if (c->header().step() < episode_start) continue;  // the last episode's
               halt = c->mode() == msg::COMMAND_SAFE_STOP;
               if (halt) ++safe_stops;
               last_drive = to_drive(*c);
@@ -231,10 +273,47 @@ int main(int argc, char** argv) {
           rig.step(last_drive, cfg.period_s);
           ++k;
           publish(k);
-          if (k % 100 == 0) spdlog::info("step {}", k);
+          // The counters too, so a long run (bench/soak) can be followed from the log.
+          if (k % 100 == 0)
+            spdlog::info("step {}: {} safe-stop commands, {} re-published, {} overruns, {} "
+                         "watchdog halts", k, safe_stops, republished, overruns, watchdog_halts);
+          if (episodes == 1) continue;
+          const sim::Truth t = rig.truth();
+          if (t.closest) {
+            r_min = std::min(r_min, t.closest->r);
+            if (t.closest->overlap || t.closest->r <= 0.0) ++collisions;
+          }
+          const auto [e_px, e_rad] = loop::goal_error(t.x, x_d);
+          in_tol = rules.within_tolerance(e_px, e_rad) ? in_tol + 1 : 0;
+          const bool reached = in_tol >= static_cast<std::uint64_t>(rules.settle_steps);
+          if (!reached && k - episode_start < static_cast<std::uint64_t>(rules.max_steps)) continue;
+          ++done_episodes;
+          goals += reached ? 1 : 0;
+          all_collisions += collisions;
+          spdlog::info("episode {} ended at step {}: goal {}, {} steps, min r {:.1f} um, {} "
+                       "collisions ({} episodes, {} goals so far)",
+                       episode, k, reached ? "reached" : "NOT reached", k - episode_start, r_min,
+                       collisions, done_episodes, goals);
+          if (episodes > 0 && done_episodes >= static_cast<std::uint64_t>(episodes)) break;
+          ++episode;
+          start_episode();
+          make_goal();
+          // The new episode's first step gets a new number, so every command computed from the
+          // old episode (steps < episode_start) is told apart and dropped.
+          last_drive.setZero();
+          ++k;
+          episode_start = k;
+          goal_msg.header(msg::make_header(k, ctx.source()));
+          goal_writer.write(goal_msg);
+          in_tol = collisions = 0;
+          r_min = INFINITY;
+          publish(k);
         }
         spdlog::info("done: {} steps, {} safe-stop commands, {} re-published, {} overruns, {} "
                      "watchdog halts", k, safe_stops, republished, overruns, watchdog_halts);
+        if (episodes != 1)
+          spdlog::info("episodes: {} ended, {} goals reached, {} collision steps", done_episodes,
+                       goals, all_collisions);
         // Give reliable readers a moment to fetch the last samples before the writers go.
         std::this_thread::sleep_for(std::chrono::milliseconds(200));
         return 0;
