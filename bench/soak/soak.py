@@ -278,7 +278,8 @@ def main():
     samples, seen, segments = [], {}, set()
     raw = open(os.path.join(out, "samples_raw.csv"), "w", newline="")
     raw_w = csv.writer(raw)
-    raw_w.writerow(["t_s", "service", "pid", "rss_kb", "fds", "threads"])
+    raw_w.writerow(["t_s", "service", "pid", "rss_kb", "fds", "threads", "rss_anon_kb",
+                    "rss_shmem_kb"])
     stop = {"now": False}
     signal.signal(signal.SIGINT, lambda *_: stop.update(now=True))
     signal.signal(signal.SIGTERM, lambda *_: stop.update(now=True))
@@ -299,8 +300,11 @@ def main():
                 continue
             seen[pid] = lab
             segments |= shm_mapped(pid)
-            s["svc"][lab] = (pid, rss, fds, thr)
-            raw_w.writerow([f"{s['t']:.1f}", lab, pid, rss, fds, thr])
+            # RSS split: anon (the heap: a leak shows here) and shmem (pages of the DDS
+            # segments touched so far, bounded by their size).
+            anon, shmem = status_kb(pid, "RssAnon"), status_kb(pid, "RssShmem")
+            s["svc"][lab] = (pid, rss, fds, thr, anon, shmem)
+            raw_w.writerow([f"{s['t']:.1f}", lab, pid, rss, fds, thr, anon, shmem])
         names, size, alloc = shm_entries(a.domain, segments)
         s["shm_n"], s["shm_size"], s["shm_alloc"] = len(names), size, alloc
         _, text = rig_log(out)
@@ -319,14 +323,19 @@ def main():
             proc.wait()
     launch_rc = proc.returncode
     time.sleep(1.0)
+    # Left: a process the launch ran (seen), or one started in OUT with the launch's domain (the
+    # launcher exports NEUROSERVO_DOMAIN_ID to every service), e.g. a restart never sampled.
     left_procs = []
     for d in os.listdir("/proc"):
         if d.isdigit():
             try:
-                if os.readlink(f"/proc/{d}/cwd") == out:
-                    left_procs.append(f"{d} {label_of(int(d), -1)}")
+                if os.readlink(f"/proc/{d}/cwd") != out:
+                    continue
+                env = open(f"/proc/{d}/environ", "rb").read().split(b"\0")
             except OSError:
-                pass
+                continue
+            if int(d) in seen or f"NEUROSERVO_DOMAIN_ID={a.domain}".encode() in env:
+                left_procs.append(f"{d} {label_of(int(d), -1)}")
     left_shm, _, _ = shm_entries(a.domain, segments)
     return report(a, out, t0, samples, seen, segments, left_procs, left_shm, launch_rc, ended_early)
 
@@ -353,7 +362,8 @@ def report(a, out, t0, samples, seen, segments, left_procs, left_shm, launch_rc,
         w.writerow(["t_s", "load1", "shm_entries", "shm_bytes", "shm_alloc_bytes", "steps",
                     "latency_p50_ms", "latency_p99_ms", "safe_stop", "late", "no_command",
                     "rig_overruns", "rig_safe_stops", "rig_watchdog_halts"]
-                   + [f"{l}_{x}" for l in labels for x in ("rss_kb", "fds", "threads")])
+                   + [f"{l}_{x}" for l in labels
+                      for x in ("rss_kb", "fds", "threads", "rss_anon_kb", "rss_shmem_kb")])
         prev = t0
         for s in samples:
             ws = window_steps(prev, s["wall"])
@@ -366,7 +376,7 @@ def report(a, out, t0, samples, seen, segments, left_procs, left_shm, launch_rc,
                    sum(r[3] == "none" for r in ws), rig[3], rig[1], rig[4]]
             for l in labels:
                 v = s["svc"].get(l)
-                row += [v[1], v[2], v[3]] if v else ["", "", ""]
+                row += [v[1], v[2], v[3], v[4], v[5]] if v else [""] * 5
             w.writerow(row)
 
     n = len(samples)
@@ -414,13 +424,22 @@ def report(a, out, t0, samples, seen, segments, left_procs, left_shm, launch_rc,
         # RSS: median of the window [MiB]; grows if up by more than 2 MiB and 5 %.
         row(f"{l} RSS [MiB]", None if f is None else f / 1024, None if e is None else e / 1024, 2.0, 0.05)
     for l in labels:
+        f, e = med(first, l, 4), med(last, l, 4)
+        row(f"{l} RSS anon [MiB]", None if f is None else f / 1024, None if e is None else e / 1024,
+            2.0, 0.05)
+    for l in labels:
+        f, e = med(first, l, 5), med(last, l, 5)
+        row(f"{l} RSS shmem [MiB]", None if f is None else f / 1024,
+            None if e is None else e / 1024, 2.0, 0.05)
+    for l in labels:
         row(f"{l} open fds (max)", mx(first, l, 2), mx(last, l, 2), 0, 0)
     row("/dev/shm entries (max)", max((s["shm_n"] for s in first), default=None),
         max((s["shm_n"] for s in last), default=None), 0, 0)
     row("/dev/shm bytes allocated [MiB] (max)",
         max((s["shm_alloc"] for s in first), default=0) / 2**20,
         max((s["shm_alloc"] for s in last), default=0) / 2**20, 1.0, 0.0)
-    lines.append("")
+    lines += ["", "RSS: median over the window; grew: last - first > max(2 MiB, 5 %). fds, /dev/shm "
+              "entries: the window's maximum; grew: any rise. /dev/shm bytes: grew by > 1 MiB.", ""]
 
     def win(ss):
         return window_steps(ss[0]["wall"] - a.every, ss[-1]["wall"]) if ss else []
