@@ -4,12 +4,13 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <functional>
 
 #include <neuroservo/io/config.hpp>
 #include <neuroservo/regions/backends.hpp>
 #include <neuroservo/regions/cerebellum.hpp>
 #include <neuroservo/regions/shadow.hpp>
+
+#include "../support/config_error.hpp"
 
 using namespace neuroservo;
 
@@ -20,15 +21,6 @@ const std::string kModel = std::string(NEUROSERVO_SOURCE_DIR) + "/models/cerebel
 regions::CerebellumConfig load(const std::string& text) {
   auto r = io::ConfigReader::from_string(text, "/tmp/ns_shadow_test/cerebellum.yaml");
   return regions::load_cerebellum_config(r);
-}
-
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const std::exception& e) {
-    return e.what();
-  }
-  return "(no error)";
 }
 
 TEST(Shadow, AngleDifferencesWrapAndAMissingValueIsNotADifference) {
@@ -88,15 +80,15 @@ TEST(Shadow, TheNetworkAnswersTheTeacherIsComparedAndARepublishedStepCountsOnce)
 }
 
 TEST(Shadow, ATeacherCannotShadowItselfAndOtherValuesAreRefused) {
-  const std::string self = error_of([] { load("shadow: teacher\n"); });
+  const std::string self = test::config_error([] { load("shadow: teacher\n"); });
   EXPECT_NE(self.find("key 'shadow'"), std::string::npos) << self;
   EXPECT_NE(self.find("needs backend: snn"), std::string::npos) << self;
   const std::string other =
-      error_of([] { load("backend: snn\nshadow: snn\nmodel: " + kModel + "\n"); });
+      test::config_error([] { load("backend: snn\nshadow: snn\nmodel: " + kModel + "\n"); });
   EXPECT_NE(other.find("key 'shadow'"), std::string::npos) << other;
   EXPECT_NE(other.find("teacher"), std::string::npos) << other;
-  EXPECT_EQ(error_of([] { load("backend: snn\nshadow: none\nmodel: " + kModel + "\n"); }),
-            "(no error)");
+  EXPECT_EQ(test::config_error([] { load("backend: snn\nshadow: none\nmodel: " + kModel + "\n"); }),
+            "");
 }
 
 }  // namespace
