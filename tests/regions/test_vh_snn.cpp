@@ -211,7 +211,7 @@ TEST(VhSnn, ConfigKeysAndModelErrorsNameTheFileAndWhatIsWrong) {
   EXPECT_NE(error_of([&] { load("model: vh.nsm\n"); }).find("key 'model' is used only with backend: snn"),
             std::string::npos);
   EXPECT_NE(error_of([&] { load("backend: snn\nmodel: vh.nsm\ndirection: eq10\n"); })
-                .find("key 'direction' is used only with backend: teacher"),
+                .find("key 'direction' is used only by the teacher"),
             std::string::npos);
   const auto c = load("backend: snn\nmodel: vh.nsm\n");
   EXPECT_EQ(fs::path(c.model.path), fs::path(model));
