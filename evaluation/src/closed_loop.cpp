@@ -107,14 +107,11 @@ void InProcessLoop::make_regions() {
   gateway_.emplace(gp);
 }
 
-std::vector<std::pair<std::string, regions::ShadowStats>> InProcessLoop::shadow_stats() const {
-  std::vector<std::pair<std::string, regions::ShadowStats>> out;
+regions::ShadowByRegion InProcessLoop::shadow_stats() const {
+  regions::ShadowByRegion out;
   auto add = [&](std::string_view name, const auto* region) {
-    const auto* s = dynamic_cast<const regions::Shadowed*>(region);
-    if (!s) return;
-    for (auto& [n, stats] : out)
-      if (n == name) return stats.merge(s->shadow_stats());
-    out.emplace_back(std::string(name), s->shadow_stats());
+    if (const auto* s = dynamic_cast<const regions::Shadowed*>(region))
+      regions::add_shadow(out, name, s->shadow_stats());
   };
   add(regions::PrimaryVisualCortex::kName, v1_.get());
   add(regions::HighVisualCortex::kName, vh_.get());

@@ -110,19 +110,14 @@ nlohmann::json to_json(const ControllerSummary& s) {
           {"safe_stops", s.safe_stops}};
 }
 
-std::vector<std::pair<std::string, regions::ShadowStats>> summarise_shadow(
-    const std::vector<EpisodeResult>& results) {
-  std::vector<std::pair<std::string, regions::ShadowStats>> sum;
+regions::ShadowByRegion summarise_shadow(const std::vector<EpisodeResult>& results) {
+  regions::ShadowByRegion sum;
   for (const EpisodeResult& r : results)
-    for (const auto& [name, stats] : r.shadow) {
-      auto it = std::find_if(sum.begin(), sum.end(), [&](const auto& e) { return e.first == name; });
-      if (it == sum.end()) sum.emplace_back(name, stats);
-      else it->second.merge(stats);
-    }
+    for (const auto& [name, stats] : r.shadow) regions::add_shadow(sum, name, stats);
   return sum;
 }
 
-nlohmann::json to_json(const std::vector<std::pair<std::string, regions::ShadowStats>>& shadow) {
+nlohmann::json to_json(const regions::ShadowByRegion& shadow) {
   nlohmann::json j = nlohmann::json::object();
   for (const auto& [name, stats] : shadow) {
     nlohmann::json f = nlohmann::json::array();

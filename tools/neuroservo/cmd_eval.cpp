@@ -272,10 +272,12 @@ int run_avoidance(const Options& o) {
     if (!by[p].empty())
       ctl[p ? "predictive" : "baseline"] = evaluation::to_json(evaluation::summarise(by[p]));
   j["controllers"] = ctl;
-  nlohmann::json shadow = nlohmann::json::object();  // regions run with `shadow: teacher`
+  // Regions run with `shadow: teacher`, per controller (written and printed).
+  const regions::ShadowByRegion shadows[2] = {evaluation::summarise_shadow(by[0]),
+                                              evaluation::summarise_shadow(by[1])};
+  nlohmann::json shadow = nlohmann::json::object();
   for (int p = 1; p >= 0; --p)
-    if (const auto sh = evaluation::summarise_shadow(by[p]); !sh.empty())
-      shadow[p ? "predictive" : "baseline"] = evaluation::to_json(sh);
+    if (!shadows[p].empty()) shadow[p ? "predictive" : "baseline"] = evaluation::to_json(shadows[p]);
   if (!shadow.empty()) j["shadow"] = shadow;
   const bool both = !by[0].empty() && !by[1].empty();
   evaluation::Comparison cmp;
@@ -310,7 +312,7 @@ int run_avoidance(const Options& o) {
               << s.episodes << "\n";
   }
   for (int p = 1; p >= 0; --p)
-    for (const auto& [name, stats] : evaluation::summarise_shadow(by[p]))
+    for (const auto& [name, stats] : shadows[p])
       std::cout << "  " << (p ? "predictive" : "baseline") << ", " << name << " "
                 << stats.text(4) << "\n";
   if (both)

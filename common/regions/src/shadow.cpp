@@ -71,6 +71,12 @@ std::string ShadowStats::text(std::size_t top) const {
   return s;
 }
 
+void add_shadow(ShadowByRegion& by_region, std::string_view region, const ShadowStats& stats) {
+  for (auto& [name, sum] : by_region)
+    if (name == region) return sum.merge(stats);
+  by_region.emplace_back(std::string(region), stats);
+}
+
 void Shadowed::keep(std::uint64_t step, std::vector<ShadowFeature> features) {
   const bool again = last_ && last_->step == step;
   last_ = ShadowRecord{step, std::move(features)};

@@ -143,7 +143,7 @@ struct EpisodeResult {
   std::vector<StepRecord> trace;  ///< empty unless LoopConfig::record_trace
   /// Per shadowed region (`shadow: teacher`, regions/shadow.hpp), in declaration order: its
   /// network's disagreement with its teacher over the episode (the members summed as one).
-  std::vector<std::pair<std::string, regions::ShadowStats>> shadow;
+  regions::ShadowByRegion shadow;
 };
 
 /// One step of the loop: what every node of the declaration gave for rig step k.
@@ -192,7 +192,7 @@ class InProcessLoop {
   const regions::PrimaryVisualCortex* v1() const { return v1_.get(); }
   const regions::Planning& planner() const { return *planner_; }
   /// The shadowed regions' statistics since start() (see EpisodeResult::shadow).
-  std::vector<std::pair<std::string, regions::ShadowStats>> shadow_stats() const;
+  regions::ShadowByRegion shadow_stats() const;
 
  private:
   void make_regions();

@@ -56,11 +56,10 @@ nlohmann::json to_json(const EpisodeResult& r);
 
 /// Shadow mode: each shadowed region's statistics summed over the episodes (members as one),
 /// in declaration order; empty when no region was shadowed.
-std::vector<std::pair<std::string, regions::ShadowStats>> summarise_shadow(
-    const std::vector<EpisodeResult>& results);
+regions::ShadowByRegion summarise_shadow(const std::vector<EpisodeResult>& results);
 /// {region: {steps, features: [{name, n, missing, mean, mean_abs, rms, max_abs}]}}: mean is
 /// the bias snn − teacher, in each feature's unit (µm, px, rad, µm/s; 0/1 for flags).
-nlohmann::json to_json(const std::vector<std::pair<std::string, regions::ShadowStats>>& shadow);
+nlohmann::json to_json(const regions::ShadowByRegion& shadow);
 
 /// Header and rows of a trace CSV (one row per step; columns documented in docs/evaluation.md).
 void write_trace_csv(std::ostream& out, const EpisodeResult& r);

@@ -13,6 +13,8 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <string_view>
+#include <utility>
 #include <vector>
 
 #include <neuroservo/regions/interfaces.hpp>
@@ -63,6 +65,11 @@ class ShadowStats {
   long steps_ = 0;
   std::vector<Feature> features_;
 };
+
+/// Statistics per region, in the order regions were first added.
+using ShadowByRegion = std::vector<std::pair<std::string, ShadowStats>>;
+/// Sums `stats` into `region`'s entry, adding the entry when it is new.
+void add_shadow(ShadowByRegion& by_region, std::string_view region, const ShadowStats& stats);
 
 /// What a shadowed region exposes besides its interface (found with dynamic_cast).
 class Shadowed {
