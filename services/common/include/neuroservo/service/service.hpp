@@ -146,15 +146,14 @@ const loop::Binding& checked(const loop::Binding& b) {
 /// Shadow mode (regions/shadow.hpp): when the service's region is shadowed (`shadow: teacher`),
 /// publish() writes its newest record on `<service>/shadow` (once per step: a re-published step
 /// is not written again), and every `every` records its running statistics become the detail of
-/// the service's health. For a region that is not
-/// shadowed it does nothing and creates no writer.
+/// the service's health. For a region that is not shadowed it does nothing and creates no
+/// writer.
 class ShadowReporter {
  public:
   template <class Region>
   ShadowReporter(Context& ctx, const Region& region, int every = 100)
       : ShadowReporter(ctx, dynamic_cast<const regions::Shadowed*>(&region), every) {}
   ShadowReporter(Context& ctx, const regions::Shadowed* shadowed, int every);
-  bool active() const { return shadowed_ != nullptr; }
   /// After the region answered a step.
   void publish();
 
