@@ -1,10 +1,12 @@
 // common/dds: typed round trip, both reader styles, profile errors, status hooks.
 #include <neuroservo/dds/node.hpp>
+#include <neuroservo/dds/shm_ports.hpp>
 #include <neuroservo/msgs/msgs.hpp>
 
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <fstream>
 #include <mutex>
 #include <thread>
 #include <vector>
@@ -194,4 +196,35 @@ TEST(Dds, ACallbackReaderJoiningWhileSamplesArriveGetsEveryOneOnceInOrder) {
   EXPECT_EQ(steps, expected);
   EXPECT_EQ(steps2, expected);
   EXPECT_EQ(overlaps, 0);
+}
+
+// A SIGKILLed participant leaves its shared-memory port segments (and their unlocked _el locks).
+// Fast DDS 2.9.1 would take those ports again and recreate the segments, while the live processes
+// keep pushing into the old ones they have mapped: the new participant hears nothing (the Faults
+// planner-kill case, 1 run in 3 under load). A Node must leave them alone and take the next id.
+TEST(Dds, ANewParticipantLeavesThePortsAKilledOneLeftAlone) {
+  const int d = domain();
+  dds::remove_shm_ports(d);
+  ASSERT_EQ(dds::first_clean_participant_id(d), 0);
+  const int port = 7410 + 250 * d;  // participant id 0: metatraffic, +1 user traffic
+  for (const int p : {port, port + 1}) {
+    for (const std::string suffix : {"", "_el"}) {
+      std::ofstream("/dev/shm/fastrtps_port" + std::to_string(p) + suffix) << "left by the dead";
+    }
+  }
+  ASSERT_EQ(dds::first_clean_participant_id(d), 1);
+  {
+    const dds::NodeOptions shm{  // the services' profile: shared memory + UDP on 127.0.0.1
+        std::string(NEUROSERVO_SOURCE_DIR) + "/deploy/fastdds/profiles.xml", "loopback"};
+    dds::Node a("a", d, shm);
+    EXPECT_EQ(dds::first_clean_participant_id(d), 2);  // a took id 1
+    for (const int p : {port, port + 1}) {
+      std::ifstream in("/dev/shm/fastrtps_port" + std::to_string(p));
+      std::string text;
+      std::getline(in, text);
+      EXPECT_TRUE(text == "left by the dead") << "port " << p << " was taken over";
+    }
+  }
+  EXPECT_GE(dds::remove_shm_ports(d), 4);
+  EXPECT_EQ(dds::first_clean_participant_id(d), 0);
 }

@@ -13,14 +13,17 @@
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
 #include <fastdds/rtps/flowcontrol/FlowControllerDescriptor.hpp>
+#include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 
 #include <neuroservo/dds/security.hpp>
+#include <neuroservo/dds/shm_ports.hpp>
 #include <neuroservo/io/home.hpp>
 
 #include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <map>
+#include <mutex>
 #include <set>
 #include <stdexcept>
 #include <thread>
@@ -50,6 +53,17 @@ std::int64_t now_ns() {
 }
 
 namespace {
+
+/// Whether a participant of this QoS has a shared-memory transport (2.9.1's builtin transports
+/// are UDPv4 and shared memory).
+bool uses_shared_memory(const fdds::DomainParticipantQos& qos) {
+  if (qos.transport().use_builtin_transports) return true;
+  for (const auto& t : qos.transport().user_transports) {
+    if (std::dynamic_pointer_cast<eprosima::fastdds::rtps::SharedMemTransportDescriptor>(t))
+      return true;
+  }
+  return false;
+}
 
 std::string resolve_profiles(const std::string& requested) {
   std::string path = requested;
@@ -207,8 +221,17 @@ Node::Node(std::string name, int domain_id, NodeOptions options)
   security_dir_ = resolve_security_dir(options.security_dir);
   if (!security_dir_.empty()) detail::apply_security(qos, security_dir_);
   if (options.discover_endpoints) impl_->discovery = std::make_unique<DiscoveryListener>();
-  participant_ = factory->create_participant(domain_id, qos, impl_->discovery.get(),
-                                             fdds::StatusMask::none());
+  {
+    // Nodes of one process pick ids one at a time: Fast DDS refuses a second participant of an id
+    // its process already has (other processes' clashes it resolves by moving to the next port).
+    static std::mutex picking;
+    std::lock_guard lock(picking);
+    if (qos.wire_protocol().participant_id < 0 && uses_shared_memory(qos)) {
+      qos.wire_protocol().participant_id = first_clean_participant_id(domain_id);  // -1: Fast DDS's
+    }
+    participant_ = factory->create_participant(domain_id, qos, impl_->discovery.get(),
+                                               fdds::StatusMask::none());
+  }
   if (!participant_ && !security_dir_.empty()) {
     std::string why = detail::diagnose_credentials(security_dir_);
     const std::string logged = detail::take_security_errors();
@@ -427,15 +450,35 @@ std::shared_ptr<detail::ReaderCore> Node::make_reader(
   return core;
 }
 
+namespace {
+std::string shm_port_file(int port) { return "/dev/shm/fastrtps_port" + std::to_string(port); }
+constexpr int kPortBase = 7400, kDomainGain = 250, kUnicastOffset = 10, kParticipantGain = 2;
+}  // namespace
+
 int remove_shm_ports(int domain) {
   int removed = 0;
   std::error_code ec;
-  for (int port = 7400 + 250 * domain; port < 7400 + 250 * (domain + 1); ++port) {
-    const std::string p = std::to_string(port);
-    removed += std::filesystem::remove("/dev/shm/fastrtps_port" + p, ec) ? 1 : 0;
-    removed += std::filesystem::remove("/dev/shm/sem.fastrtps_port" + p + "_mutex", ec) ? 1 : 0;
+  for (int port = kPortBase + kDomainGain * domain; port < kPortBase + kDomainGain * (domain + 1);
+       ++port) {
+    const std::string f = shm_port_file(port);
+    for (const std::string& each : {f, f + "_el", "/dev/shm/sem.fastrtps_port" +
+                                                     std::to_string(port) + "_mutex"})
+      removed += std::filesystem::remove(each, ec) ? 1 : 0;
   }
   return removed;
+}
+
+int first_clean_participant_id(int domain) {
+  const int metatraffic = kPortBase + kDomainGain * domain + kUnicastOffset;
+  for (int id = 0; metatraffic + kParticipantGain * id + 1 < kPortBase + kDomainGain * (domain + 1);
+       ++id) {
+    const int port = metatraffic + kParticipantGain * id;  // and port + 1, its user traffic
+    std::error_code ec;
+    if (!std::filesystem::exists(shm_port_file(port), ec) &&
+        !std::filesystem::exists(shm_port_file(port + 1), ec))
+      return id;
+  }
+  return -1;
 }
 
 }  // namespace neuroservo::dds
