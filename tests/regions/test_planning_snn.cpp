@@ -297,6 +297,14 @@ TEST(PlanningSnn, TheConfiguredPlannerAnswersWithinTauMaxAndRefusesWhatItCannotS
   EXPECT_LE(a.tau_p.norm(), kTauMax * (1 + 1e-9));
   const auto b = planner->step(0, x, x_d, su, {true, true, true, true});  // re-published step: same answer
   EXPECT_TRUE(a.tau_p.isApprox(b.tau_p));
+  // The rules around the networks are the teacher's (AttractionRules): while a is seen by no
+  // camera, b gets no attraction ("hold", the default); with "ignore" it does.
+  const std::array<bool, 4> a_unseen{false, false, true, true};
+  EXPECT_EQ(planner->step(1, x, x_d, su, a_unseen).tau_p1.norm(), 0.0);
+  EXPECT_TRUE(planner->status().suspended[1]);
+  const auto ignoring = regions::make_planning(load("model: plan_{subnet}.nsm\nhidden_partner: ignore\n"));
+  EXPECT_GT(ignoring->step(1, x, x_d, su, a_unseen).tau_p1.segment<3>(3).norm(), 0.0);
+  EXPECT_FALSE(ignoring->status().suspended[1]);
   // A task the models were not trained for.
   task::TaskParams t;
   t.s_T = 300.0;

@@ -722,6 +722,7 @@ TEST(Planning, ObjectSeenByOneCameraMovesOnlyWhereThatCameraSees) {
   sim::Rig rig(rig_config());
   regions::PlanningTeacher::Params p;
   p.gains = gains();  // blind_policy "observed" (default)
+  p.hidden_partner = "ignore";  // b is seen by no camera: with "hold", a would get nothing
   const regions::Calibration cal = calibration_of(rig);
   regions::PlanningTeacher plan(cal, p);
   const Vec12 x = rig.state_x();
@@ -743,6 +744,42 @@ TEST(Planning, ObjectSeenByOneCameraMovesOnlyWhereThatCameraSees) {
   EXPECT_TRUE(plan.suspended()[1]);
   EXPECT_FALSE(plan.suspended()[0]);
   p.blind_policy = "peek";
+  EXPECT_THROW(plan.set_params(p), std::invalid_argument);
+}
+
+// The other object's position is v1's held estimate while no camera sees it: attraction past it
+// could drive an object into it with a distance that does not fall (docs/snn.md, episode 3). So
+// an object gets no attraction while the other is seen by no camera; the repulsion still acts.
+TEST(Planning, AnObjectGetsNoAttractionWhileTheOtherIsSeenByNoCamera) {
+  sim::Rig rig(rig_config());
+  regions::PlanningTeacher::Params p;
+  p.gains = gains();  // hidden_partner "hold" (default)
+  regions::PlanningTeacher plan(calibration_of(rig), p);
+  const Vec12 x = rig.state_x();
+  Vec12 x_d = x;
+  x_d.head<8>().array() += 20.0;
+  x_d.tail<4>().array() += 0.1;
+  regions::SummaryOut summary;  // predicted inside s_T: the repulsion acts
+  summary.members = 3;
+  summary.horizon = 1;
+  summary.mean = {Eigen::Vector3d(0.0, 0.0, 300.0)};
+  summary.sigma = {5.0};
+  const std::array<bool, 4> a_unseen{false, false, true, true};
+  const auto held = plan.step(0, x, x_d, summary, a_unseen);
+  EXPECT_EQ(held.tau_p1.norm(), 0.0) << "a unseen, b attracted past it";
+  EXPECT_TRUE(plan.suspended()[0]);
+  EXPECT_TRUE(plan.suspended()[1]);
+  EXPECT_GT(held.tau_p2.segment<3>(3).norm(), 0.0) << "the repulsion still acts";
+  EXPECT_GT(held.tau_p.segment<3>(3).norm(), 0.0);
+  // Seen again: b is attracted; with "ignore", b is attracted while a is unseen.
+  EXPECT_GT(plan.step(1, x, x_d, summary, {true, true, true, true}).tau_p1.segment<3>(3).norm(), 0.0);
+  p.hidden_partner = "ignore";
+  plan.set_params(p);
+  const auto ignored = plan.step(2, x, x_d, summary, a_unseen);
+  EXPECT_GT(ignored.tau_p1.segment<3>(3).norm(), 0.0);
+  EXPECT_EQ(ignored.tau_p1.segment<3>(0).norm(), 0.0) << "a itself is blind";
+  EXPECT_FALSE(plan.suspended()[1]);
+  p.hidden_partner = "wait";
   EXPECT_THROW(plan.set_params(p), std::invalid_argument);
 }
 

@@ -62,6 +62,7 @@ struct Options {
   std::string saturation;     ///< PlanningTeacher::Params::saturation
   int max_blind_steps = -1;   ///< PlanningTeacher::Params::max_blind_steps
   std::string blind_policy;   ///< PlanningTeacher::Params::blind_policy
+  std::string hidden_partner;  ///< PlanningTeacher::Params::hidden_partner
   int stall_steps = -1;       ///< PlanningTeacher::Params::stall_steps
   std::string retreat_along;  ///< PlanningTeacher::Params::retreat_along
   std::string boundary_attraction;  ///< PlanningTeacher::Params::boundary_attraction
@@ -130,6 +131,7 @@ int run_avoidance(const Options& o) {
   if (!o.saturation.empty()) lc.planner.saturation = o.saturation;
   if (o.max_blind_steps >= 0) lc.planner.max_blind_steps = o.max_blind_steps;
   if (!o.blind_policy.empty()) lc.planner.blind_policy = o.blind_policy;
+  if (!o.hidden_partner.empty()) lc.planner.hidden_partner = o.hidden_partner;
   if (o.stall_steps >= 0) lc.planner.stall_steps = o.stall_steps;
   if (!o.retreat_along.empty()) lc.planner.retreat_along = o.retreat_along;
   if (!o.boundary_attraction.empty()) lc.planner.boundary_attraction = o.boundary_attraction;
@@ -251,6 +253,7 @@ int run_avoidance(const Options& o) {
                  {"settle_steps", lc.episode.settle_steps},
                  {"planner_saturation", lc.planner.saturation},
                  {"blind_policy", lc.planner.blind_policy},
+                 {"hidden_partner", lc.planner.hidden_partner},
                  {"v1_hidden_motion", lc.v1.hidden_motion},
                  {"v1_gate_px", lc.v1.gate_px},
                  {"v1_line_alpha_gate_rad", lc.v1.line_alpha_gate_rad},
@@ -420,6 +423,10 @@ static neuroservo::cli::Registration reg{
                      "pfc_plan's blind_policy: attraction for an object some camera does not see "
                      "(planning.hpp). Default: the --pfc-plan file's")
           ->check(CLI::IsMember(Planner::kBlindPolicyValues));
+      av->add_option("--hidden-partner", opt->hidden_partner,
+                     "pfc_plan's hidden_partner: attraction while the other object is seen by no "
+                     "camera (hold: none; planning.hpp). Default: the --pfc-plan file's")
+          ->check(CLI::IsMember(Planner::kHiddenPartnerValues));
       av->add_option("--stall-steps", opt->stall_steps,
                      "pfc_plan's stall_steps: retreat when an object is seen by no camera longer "
                      "(0: never). Default: the --pfc-plan file's")

@@ -42,8 +42,8 @@ PlanningTeacher::PlanningTeacher(const Calibration& calibration, const Params& p
   set_params(params);
 }
 
-const io::Table<PlanningTeacher::Params>& PlanningTeacher::Params::table() {
-  using P = Params;
+const io::Table<PlanningParams>& PlanningParams::table() {
+  using P = PlanningParams;
   const io::Range steps = io::in(0, 10000);
   const auto& task_table = task::TaskParams::table();
   static const io::Table<P> t{
@@ -51,6 +51,8 @@ const io::Table<PlanningTeacher::Params>& PlanningTeacher::Params::table() {
       {{&P::saturation, {"saturation", P::kSaturationValues, "how eq. 19 bounds tau_p1 + tau_p2"}},
        {&P::blind_policy, {"blind_policy", P::kBlindPolicyValues,
                            "attraction of an object a camera does not see"}},
+       {&P::hidden_partner, {"hidden_partner", P::kHiddenPartnerValues,
+                             "attraction while the other object is seen by no camera"}},
        {&P::max_blind_steps, {"max_blind_steps", steps, "",
                               "no attraction for an object unreliable longer"}},
        {&P::stall_steps, {"stall_steps", steps, "",
@@ -86,14 +88,6 @@ void PlanningTeacher::set_params(const Params& params) {
   control::PredictiveRepulsion pred(pp);
   attraction_.emplace(std::move(att));
   predictive_.emplace(std::move(pred));
-  {
-    both_seen_ = geometry::view_axis(cal_.J_u, 0).cross(geometry::view_axis(cal_.J_u, 1));
-    // Parallel view axes (a stereo pair): every direction of their common image plane is seen
-    // by both; take camera 1's v.
-    if (both_seen_.norm() < 1e-9)
-      both_seen_ = cal_.J_u.row(1).transpose();
-    both_seen_.normalize();
-  }
   params_ = params;
 }
 
@@ -142,6 +136,92 @@ void PlanStepMemory::end(std::uint64_t k, const Blind& blind) {
   while (blind_by_step_.size() > kKept) blind_by_step_.erase(blind_by_step_.begin());
 }
 
+AttractionRules::AttractionRules(const Eigen::Matrix<double, 4, 3>& J_u) : J_u_(J_u) {
+  both_seen_ = geometry::view_axis(J_u, 0).cross(geometry::view_axis(J_u, 1));
+  // Parallel view axes (a stereo pair): every direction of their common image plane is seen by
+  // both; take camera 1's v.
+  if (both_seen_.norm() < 1e-9) both_seen_ = J_u.row(1).transpose();
+  both_seen_.normalize();
+}
+
+void AttractionRules::reset() {
+  memory_.clear();
+  retreat_from_.reset();
+  retreating_ = false;
+  suspended_ = {};
+}
+
+task::StateX AttractionRules::begin(std::uint64_t k, const task::StateX& x,
+                                    const task::ViewFlags& valid) {
+  auto st = memory_.begin(k, x, valid);
+  blind_ = st.blind;
+  return st.x_prev;
+}
+
+void AttractionRules::apply(std::uint64_t k, Eigen::VectorXd& tau_p1, const task::StateX& x,
+                            const std::optional<SummaryOut>& summary,
+                            const task::ViewFlags& valid, const PlanningParams& p,
+                            const OneCamera& one_camera) {
+  auto& blind = blind_;
+  std::array<bool, 2> unseen{};
+  for (int o = 0; o < 2; ++o)
+    unseen[o] = !valid[task::view(o, task::kCamera1)] && !valid[task::view(o, task::kCamera2)];
+  for (int o = 0; o < 2; ++o) {
+    const bool seen1 = valid[task::view(o, task::kCamera1)];
+    const bool seen2 = valid[task::view(o, task::kCamera2)];
+    if (p.blind_policy == "observed") {
+      suspended_[o] = unseen[o];
+      if (seen1 != seen2) {  // one camera sees o
+        const int c = seen1 ? 0 : 1;
+        tau_p1.segment<3>(3 * o) = one_camera(o, c, tau_p1.segment<3>(3 * o));
+      }
+      if (!seen1 || !seen2) tau_p1.segment<2>(6 + 2 * o).setZero();
+    } else {
+      suspended_[o] = blind[o] > p.max_blind_steps;
+    }
+    if (p.hidden_partner == "hold" && unseen[1 - o]) suspended_[o] = true;
+    if (suspended_[o]) {
+      tau_p1.segment<3>(3 * o).setZero();
+      tau_p1.segment<2>(6 + 2 * o).setZero();
+    }
+  }
+  // A blind stall: retreat (see PlanningParams::stall_steps). Keyed by step, so a re-published
+  // step is answered the same; a step before the retreat began is a new episode.
+  if (retreat_from_ && k < *retreat_from_) retreat_from_.reset();
+  auto in_retreat = [&] {
+    return retreat_from_ && k < *retreat_from_ + static_cast<std::uint64_t>(p.retreat_steps);
+  };
+  if (!in_retreat() && p.stall_steps > 0 && blind[4] < p.max_retreats &&
+      std::max(blind[2], blind[3]) > p.stall_steps) {
+    retreat_from_ = k;
+    ++blind[4];
+  }
+  retreating_ = in_retreat();
+  if (retreating_) {
+    blind[2] = blind[3] = 0;  // the next stall is counted from the end of this retreat
+    tau_p1.setZero();
+    // s = p_b − p_a: the summary's s̄, else eq. 9 from x_t (see PlanningParams::retreat_along).
+    const bool have_summary = summary && summary->members > 0 && !summary->mean.empty() &&
+                              summary->mean[0].allFinite();
+    const Eigen::Vector3d s_dir =
+        have_summary ? summary->mean[0]
+                     : geometry::relative_position(J_u_, x.segment<4>(0), x.segment<4>(4));
+    Eigen::Vector3d dir;
+    if (p.retreat_along == "both_views") {
+      dir = (s_dir.dot(both_seen_) >= 0 ? 1.0 : -1.0) * both_seen_;  // r does not shrink
+    } else {
+      dir = s_dir.norm() > 0 ? Eigen::Vector3d(s_dir.normalized()) : both_seen_;
+    }
+    const Eigen::Vector3d away = p.R_m.inverse() * (p.retreat_drive * dir);
+    tau_p1.segment<3>(0) = -away;
+    tau_p1.segment<3>(3) = away;
+  }
+  // PlanningParams::boundary_attraction: near the other object, no attraction toward it.
+  if (!retreating_ && p.boundary_attraction == "tangential" && summary)
+    tangential_boundary_attraction(tau_p1, *summary, p.s_T, p.boundary_band_um, p.R_m);
+  memory_.end(k, blind);
+}
+
 void tangential_boundary_attraction(Eigen::VectorXd& tau_p1, const SummaryOut& summary,
                                     double s_T, double band_um, const Eigen::Matrix3d& R_m) {
   if (summary.members <= 0 || summary.mean.empty() || !summary.mean[0].allFinite() ||
@@ -170,7 +250,7 @@ control::PlannerOutput PlanningTeacher::step(std::uint64_t k, const task::StateX
                                              const task::ViewFlags& valid) {
   if (!x.allFinite()) throw std::invalid_argument("PlanningTeacher::step: x_t is not finite");
   if (!x_d.allFinite()) throw std::invalid_argument("PlanningTeacher::step: x_d is not finite");
-  auto [x_prev, blind] = memory_.begin(k, x, valid);
+  const task::StateX x_prev = rules_.begin(k, x, valid);
 
   const Eigen::VectorXd xv = x, xpv = x_prev, xdv = x_d;
   control::PlannerOutput out;
@@ -206,63 +286,15 @@ control::PlannerOutput PlanningTeacher::step(std::uint64_t k, const task::StateX
     }
     out.tau_p1.segment<2>(6 + 2 * o) = rot;
   }
-  for (int o = 0; o < 2; ++o) {
-    const bool seen1 = valid[task::view(o, task::kCamera1)];
-    const bool seen2 = valid[task::view(o, task::kCamera2)];
-    if (params_.blind_policy == "observed") {
-      suspended_[o] = !seen1 && !seen2;
-      if (seen1 != seen2) {  // one camera sees o: eq. 16 on its two rows only
-        const int c = seen1 ? 0 : 1;
-        const Eigen::Vector2d e = g.K_ap[o] * (x_prev.uv(o, c) - x.uv(o, c)) +
-                                  g.K_ai[o] * (x_d.uv(o, c) - x.uv(o, c));
-        const Eigen::Matrix<double, 2, 3> Jc = cal_.J_u.block<2, 3>(2 * c, 0);
-        out.tau_p1.segment<3>(3 * o) = Jc.transpose() * (Jc * Jc.transpose()).ldlt().solve(e);
-      }
-      if (!seen1 || !seen2) out.tau_p1.segment<2>(6 + 2 * o).setZero();
-    } else {
-      suspended_[o] = blind[o] > params_.max_blind_steps;
-    }
-    if (suspended_[o]) {
-      out.tau_p1.segment<3>(3 * o).setZero();
-      out.tau_p1.segment<2>(6 + 2 * o).setZero();
-    }
-  }
-  // A blind stall: retreat (see Params::stall_steps). Keyed by step, so a re-published step is
-  // answered the same; a step before the retreat began is a new episode.
-  if (retreat_from_ && k < *retreat_from_) retreat_from_.reset();
-  auto in_retreat = [&] {
-    return retreat_from_ && k < *retreat_from_ + static_cast<std::uint64_t>(params_.retreat_steps);
-  };
-  if (!in_retreat() && params_.stall_steps > 0 && blind[4] < params_.max_retreats &&
-      std::max(blind[2], blind[3]) > params_.stall_steps) {
-    retreat_from_ = k;
-    ++blind[4];
-  }
-  retreating_ = in_retreat();
-  if (retreating_) {
-    blind[2] = blind[3] = 0;  // the next stall is counted from the end of this retreat
-    out.tau_p1.setZero();
-    // s = p_b − p_a: the summary's s̄, else eq. 9 from x_t (see Params::retreat_along).
-    const bool have_summary = summary && summary->members > 0 && !summary->mean.empty() &&
-                              summary->mean[0].allFinite();
-    const Eigen::Vector3d s_dir =
-        have_summary ? summary->mean[0]
-                     : geometry::relative_position(cal_.J_u, x.segment<4>(0), x.segment<4>(4));
-    Eigen::Vector3d dir;
-    if (params_.retreat_along == "both_views") {
-      dir = (s_dir.dot(both_seen_) >= 0 ? 1.0 : -1.0) * both_seen_;  // r does not shrink
-    } else {
-      dir = s_dir.norm() > 0 ? Eigen::Vector3d(s_dir.normalized()) : both_seen_;
-    }
-    const Eigen::Vector3d away = params_.R_m.inverse() * (params_.retreat_drive * dir);
-    out.tau_p1.segment<3>(0) = -away;
-    out.tau_p1.segment<3>(3) = away;
-  }
-  // Params::boundary_attraction: near the other object, no attraction toward it.
-  if (!retreating_ && params_.boundary_attraction == "tangential" && summary)
-    tangential_boundary_attraction(out.tau_p1, *summary, params_.s_T, params_.boundary_band_um,
-                                   params_.R_m);
-  memory_.end(k, blind);
+  rules_.apply(k, out.tau_p1, x, summary, valid, params_,
+               [&](int o, int c, const Eigen::Vector3d&) -> Eigen::Vector3d {
+                 // eq. 16 on camera c's two rows only (minimum norm: no motion along the unseen
+                 // direction)
+                 const Eigen::Vector2d e = g.K_ap[o] * (x_prev.uv(o, c) - x.uv(o, c)) +
+                                           g.K_ai[o] * (x_d.uv(o, c) - x.uv(o, c));
+                 const Eigen::Matrix<double, 2, 3> Jc = cal_.J_u.block<2, 3>(2 * c, 0);
+                 return Jc.transpose() * (Jc * Jc.transpose()).ldlt().solve(e);
+               });
   const auto preds = summary ? predictions(*summary) : std::vector<control::PredictedDistance>{};
   out.tau_p2 = predictive_->drive(preds);
   if (params_.saturation == "joint") {

@@ -298,9 +298,6 @@ PlanningSnn::PlanningSnn(const Calibration& calibration, const PlanningTeacher::
       throw std::runtime_error("model file '" + nets_[i]->path() + "': trained for tau_max = " +
                                std::to_string(nets_[i]->provenance().metrics["tau_max"].get<double>()) +
                                ", the attraction subnetwork for " + std::to_string(tau_max_));
-  both_seen_ = geometry::view_axis(cal_.J_u, 0).cross(geometry::view_axis(cal_.J_u, 1));
-  if (both_seen_.norm() < 1e-9) both_seen_ = cal_.J_u.row(1).transpose();
-  both_seen_.normalize();
   params_.s_T = s_T_;
   params_.tau_max = tau_max_;
 }
@@ -318,11 +315,7 @@ void PlanningSnn::set_task(const task::TaskParams& task) {
         ": train models for this task (neuroservo train pfc_plan on a dataset of this task)");
 }
 
-void PlanningSnn::reset() {
-  memory_.clear();
-  retreat_from_.reset();
-  retreating_ = false;
-}
+void PlanningSnn::reset() { rules_.reset(); }
 
 Eigen::VectorXd PlanningSnn::attraction(const task::StateX& x, const task::StateX& x_prev,
                                         const task::StateX& x_d) {
@@ -348,69 +341,22 @@ control::PlannerOutput PlanningSnn::step(std::uint64_t k, const task::StateX& x,
                                          const task::ViewFlags& valid) {
   if (!x.allFinite()) throw std::invalid_argument("PlanningSnn::step: x_t is not finite");
   if (!x_d.allFinite()) throw std::invalid_argument("PlanningSnn::step: x_d is not finite");
-  // Rule: x_{t−1} and the blind counters per step, as PlanningTeacher (PlanStepMemory: a
-  // re-published step answers the same).
-  auto [x_prev, blind] = memory_.begin(k, x, valid);
+  // Rule: x_{t−1} per step, as PlanningTeacher (a re-published step answers the same).
+  const task::StateX x_prev = rules_.begin(k, x, valid);
 
   control::PlannerOutput out;
   out.tau_p1 = attraction(x, x_prev, x_d);  // network: eq. 16, bounded to τ_max
-  // Rule: the blind policy (PlanningTeacher::Params::blind_policy).
-  for (int o = 0; o < 2; ++o) {
-    const bool seen1 = valid[task::view(o, task::kCamera1)];
-    const bool seen2 = valid[task::view(o, task::kCamera2)];
-    if (params_.blind_policy == "observed") {
-      suspended_[o] = !seen1 && !seen2;
-      if (seen1 != seen2) {
-        // One camera sees o: keep only the motion that camera sees (the minimum-norm part in its
-        // image plane), so the held estimate of the hidden coordinate stays true.
-        const Eigen::Matrix<double, 2, 3> Jc = cal_.J_u.block<2, 3>(2 * (seen1 ? 0 : 1), 0);
-        const Eigen::Vector3d t = out.tau_p1.segment<3>(3 * o);
-        out.tau_p1.segment<3>(3 * o) = Jc.transpose() * (Jc * Jc.transpose()).ldlt().solve(Jc * t);
-      }
-      if (!seen1 || !seen2) out.tau_p1.segment<2>(6 + 2 * o).setZero();
-    } else {
-      suspended_[o] = blind[o] > params_.max_blind_steps;
-    }
-    if (suspended_[o]) {
-      out.tau_p1.segment<3>(3 * o).setZero();
-      out.tau_p1.segment<2>(6 + 2 * o).setZero();
-    }
-  }
-  // Rule: the stall retreat (PlanningTeacher::Params::stall_steps).
-  if (retreat_from_ && k < *retreat_from_) retreat_from_.reset();
-  auto in_retreat = [&] {
-    return retreat_from_ && k < *retreat_from_ + static_cast<std::uint64_t>(params_.retreat_steps);
-  };
-  if (!in_retreat() && params_.stall_steps > 0 && blind[4] < params_.max_retreats &&
-      std::max(blind[2], blind[3]) > params_.stall_steps) {
-    retreat_from_ = k;
-    ++blind[4];
-  }
-  retreating_ = in_retreat();
-  const bool have_summary = summary && summary->members > 0 && !summary->mean.empty() &&
-                            summary->mean[0].allFinite();
-  if (retreating_) {
-    blind[2] = blind[3] = 0;
-    out.tau_p1.setZero();
-    const Eigen::Vector3d s_dir =
-        have_summary ? summary->mean[0]
-                     : geometry::relative_position(cal_.J_u, x.segment<4>(0), x.segment<4>(4));
-    Eigen::Vector3d dir;
-    if (params_.retreat_along == "both_views") {
-      dir = (s_dir.dot(both_seen_) >= 0 ? 1.0 : -1.0) * both_seen_;
-    } else {
-      dir = s_dir.norm() > 0 ? Eigen::Vector3d(s_dir.normalized()) : both_seen_;
-    }
-    const Eigen::Vector3d away = params_.R_m.inverse() * (params_.retreat_drive * dir);
-    out.tau_p1.segment<3>(0) = -away;
-    out.tau_p1.segment<3>(3) = away;
-    out.tau_p1 = PfcPlanCoding::bounded(out.tau_p1, tau_max_);
-  }
-  // Rule: the tangential boundary attraction (PlanningTeacher::Params::boundary_attraction).
-  if (!retreating_ && params_.boundary_attraction == "tangential" && summary)
-    tangential_boundary_attraction(out.tau_p1, *summary, s_T_, params_.boundary_band_um,
-                                   params_.R_m);
-  memory_.end(k, blind);
+  // Rules: the blind policy, the hidden partner, the stall retreat and the tangential boundary
+  // attraction, as PlanningTeacher (AttractionRules).
+  rules_.apply(k, out.tau_p1, x, summary, valid, params_,
+               [&](int, int c, const Eigen::Vector3d& t) -> Eigen::Vector3d {
+                 // Only camera c sees the object: keep the motion that camera sees (the
+                 // minimum-norm part in its image plane), so the held estimate of the hidden
+                 // coordinate stays true.
+                 const Eigen::Matrix<double, 2, 3> Jc = cal_.J_u.block<2, 3>(2 * c, 0);
+                 return Jc.transpose() * (Jc * Jc.transpose()).ldlt().solve(Jc * t);
+               });
+  if (rules_.retreating()) out.tau_p1 = PfcPlanCoding::bounded(out.tau_p1, tau_max_);
   // Network: eq. 17 with its gate (rule: no summary, no input, no repulsion).
   const Eigen::Vector3d tilde = summary ? intrusion(*summary) : Eigen::Vector3d::Zero();
   out.tau_p2 = control::repulsion_drive(tilde);

@@ -161,7 +161,7 @@ class Planning {
   static constexpr std::array<Port, 1> kOutputs{{{"torque", "Torque"}}};
   /// What the last step did besides planning (health reports).
   struct Status {
-    std::array<bool, 2> suspended{};  ///< per object: attraction suspended (blind too long)
+    std::array<bool, 2> suspended{};  ///< per object: no attraction (blind, or the other blind)
     bool retreating = false;          ///< retreating from a blind stall
   };
   virtual ~Planning() = default;

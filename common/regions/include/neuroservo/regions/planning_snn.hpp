@@ -12,9 +12,10 @@
 ///    (−π, π]) and, for the summary, r̄_j = |s̄_j|, d̄_j = s̄_j / r̄_j and min_j r̄_j for the gate;
 ///    the intrusion block's τ̃ is published as the drive [−τ̃; τ̃; 0] (eq. 17's R_m† K_ar is in
 ///    the network, the drive's layout is not);
-///  - rule (planner logic a network cannot carry, PlanningTeacher::Params): the blind policy (an
-///    object some camera does not see: no rotation, translation only in the seen camera's image
-///    plane or none), the stall retreat (a timer over steps and a fixed drive), the tangential
+///  - rule (planner logic a network cannot carry, PlanningTeacher::Params, AttractionRules): the
+///    blind policy (an object some camera does not see: no rotation, translation only in the seen
+///    camera's image plane or none), the hidden partner (no attraction while the other object is
+///    seen by no camera), the stall retreat (a timer over steps and a fixed drive), the tangential
 ///    boundary attraction (the attraction's component toward the other object removed near s_T),
 ///    x_{t−1} kept per step (a re-published step answers the same), no summary → no τ_p2, and the
 ///    published τ_p bounded to τ_max (the task's hard limit; the saturation network's own output
@@ -128,7 +129,7 @@ class PlanningSnn final : public Planning {
   /// Refuses a task whose s_T or τ_max is not the models' (the gate's weights and the bounded
   /// targets encode them).
   void set_task(const task::TaskParams& task) override;
-  Status status() const override { return {suspended_, retreating_}; }
+  Status status() const override { return {rules_.suspended(), rules_.retreating()}; }
   void reset() override;
 
   /// Each subnetwork alone, on the teacher's inputs (eval control, tests).
@@ -146,11 +147,7 @@ class PlanningSnn final : public Planning {
   PlanningTeacher::Params params_;
   std::array<std::unique_ptr<PlanSubnet>, 3> nets_;
   double s_T_ = 400.0, tau_max_ = 2000.0;
-  PlanStepMemory memory_;  // as PlanningTeacher's
-  std::array<bool, 2> suspended_{};
-  std::optional<std::uint64_t> retreat_from_;
-  Eigen::Vector3d both_seen_ = Eigen::Vector3d::UnitZ();
-  bool retreating_ = false;
+  AttractionRules rules_{cal_.J_u};  // as PlanningTeacher's
 };
 
 }  // namespace neuroservo::regions
