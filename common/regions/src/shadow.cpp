@@ -190,14 +190,43 @@ void require_both(const std::unique_ptr<R>& snn, const std::unique_ptr<R>& teach
   if (!snn || !teacher) throw std::invalid_argument("shadowed: both backends are needed");
 }
 
-class ShadowV1 final : public PrimaryVisualCortex, public Shadowed {
+/// A region R and its teacher side by side.
+template <class R>
+class ShadowPair : public R, public Shadowed {
  public:
-  ShadowV1(std::unique_ptr<PrimaryVisualCortex> s, std::unique_ptr<PrimaryVisualCortex> t)
+  ShadowPair(std::unique_ptr<R> s, std::unique_ptr<R> t)
       : snn_(std::move(s)), teacher_(std::move(t)) {}
+
+ protected:
+  std::unique_ptr<R> snn_, teacher_;
+};
+
+/// ... for a region with a reset (a new episode): both forget.
+template <class R>
+class ShadowResetPair : public ShadowPair<R> {
+ public:
+  using ShadowPair<R>::ShadowPair;
   void reset() override {
-    snn_->reset();
-    teacher_->reset();
+    this->snn_->reset();
+    this->teacher_->reset();
   }
+};
+
+/// ... and a task: the network takes it first, as it refuses a task its models were not trained
+/// for.
+template <class R>
+class ShadowTaskPair : public ShadowResetPair<R> {
+ public:
+  using ShadowResetPair<R>::ShadowResetPair;
+  void set_task(const task::TaskParams& task) override {
+    this->snn_->set_task(task);
+    this->teacher_->set_task(task);
+  }
+};
+
+class ShadowV1 final : public ShadowResetPair<PrimaryVisualCortex> {
+ public:
+  using ShadowResetPair::ShadowResetPair;
 
  protected:
   VisualState compute(const cv::Mat& f1, const cv::Mat& f2) override {
@@ -206,29 +235,21 @@ class ShadowV1 final : public PrimaryVisualCortex, public Shadowed {
     keep(k, shadow_features(out, teacher_->step(k, f1, f2)));
     return out;
   }
-
- private:
-  std::unique_ptr<PrimaryVisualCortex> snn_, teacher_;
 };
 
-class ShadowVh final : public HighVisualCortex, public Shadowed {
+class ShadowVh final : public ShadowPair<HighVisualCortex> {
  public:
-  ShadowVh(std::unique_ptr<HighVisualCortex> s, std::unique_ptr<HighVisualCortex> t)
-      : snn_(std::move(s)), teacher_(std::move(t)) {}
+  using ShadowPair::ShadowPair;
   DistanceEstimate step(std::uint64_t k, const task::StateX& x) override {
     DistanceEstimate out = snn_->step(k, x);
     keep(k, shadow_features(out, teacher_->step(k, x)));
     return out;
   }
-
- private:
-  std::unique_ptr<HighVisualCortex> snn_, teacher_;
 };
 
-class ShadowMember final : public Predictor, public Shadowed {
+class ShadowMember final : public ShadowResetPair<Predictor> {
  public:
-  ShadowMember(std::unique_ptr<Predictor> s, std::unique_ptr<Predictor> t)
-      : snn_(std::move(s)), teacher_(std::move(t)) {}
+  using ShadowResetPair::ShadowResetPair;
   std::vector<Eigen::Vector3d> step(std::uint64_t k, const Eigen::Vector3d& s,
                                     bool valid) override {
     std::vector<Eigen::Vector3d> out = snn_->step(k, s, valid);
@@ -237,19 +258,11 @@ class ShadowMember final : public Predictor, public Shadowed {
   }
   int member() const override { return snn_->member(); }
   int horizon() const override { return snn_->horizon(); }
-  void reset() override {
-    snn_->reset();
-    teacher_->reset();
-  }
-
- private:
-  std::unique_ptr<Predictor> snn_, teacher_;
 };
 
-class ShadowSummary final : public PredictionSummariser, public Shadowed {
+class ShadowSummary final : public ShadowPair<PredictionSummariser> {
  public:
-  ShadowSummary(std::unique_ptr<PredictionSummariser> s, std::unique_ptr<PredictionSummariser> t)
-      : snn_(std::move(s)), teacher_(std::move(t)) {}
+  using ShadowPair::ShadowPair;
   SummaryOut summarise(std::uint64_t k,
                        const std::vector<std::vector<Eigen::Vector3d>>& p) override {
     SummaryOut out = snn_->summarise(k, p);
@@ -266,15 +279,11 @@ class ShadowSummary final : public PredictionSummariser, public Shadowed {
   bool sigma_covers_missing_members() const override {
     return snn_->sigma_covers_missing_members();
   }
-
- private:
-  std::unique_ptr<PredictionSummariser> snn_, teacher_;
 };
 
-class ShadowPlanning final : public Planning, public Shadowed {
+class ShadowPlanning final : public ShadowTaskPair<Planning> {
  public:
-  ShadowPlanning(std::unique_ptr<Planning> s, std::unique_ptr<Planning> t)
-      : snn_(std::move(s)), teacher_(std::move(t)) {}
+  using ShadowTaskPair::ShadowTaskPair;
   control::PlannerOutput step(std::uint64_t k, const task::StateX& x, const task::StateX& x_d,
                               const std::optional<SummaryOut>& summary,
                               const task::ViewFlags& valid) override {
@@ -282,40 +291,17 @@ class ShadowPlanning final : public Planning, public Shadowed {
     keep(k, shadow_features(out, teacher_->step(k, x, x_d, summary, valid)));
     return out;
   }
-  void set_task(const task::TaskParams& task) override {
-    snn_->set_task(task);  // first: it refuses a task its models were not trained for
-    teacher_->set_task(task);
-  }
   Status status() const override { return snn_->status(); }
-  void reset() override {
-    snn_->reset();
-    teacher_->reset();
-  }
-
- private:
-  std::unique_ptr<Planning> snn_, teacher_;
 };
 
-class ShadowCerebellum final : public Cerebellum, public Shadowed {
+class ShadowCerebellum final : public ShadowTaskPair<Cerebellum> {
  public:
-  ShadowCerebellum(std::unique_ptr<Cerebellum> s, std::unique_ptr<Cerebellum> t)
-      : snn_(std::move(s)), teacher_(std::move(t)) {}
+  using ShadowTaskPair::ShadowTaskPair;
   CerebellumOut step(std::uint64_t k, const Eigen::Vector3d& s, bool valid) override {
     CerebellumOut out = snn_->step(k, s, valid);
     keep(k, shadow_features(out, teacher_->step(k, s, valid)));
     return out;
   }
-  void set_task(const task::TaskParams& task) override {
-    snn_->set_task(task);
-    teacher_->set_task(task);
-  }
-  void reset() override {
-    snn_->reset();
-    teacher_->reset();
-  }
-
- private:
-  std::unique_ptr<Cerebellum> snn_, teacher_;
 };
 
 template <class D, class R>
