@@ -218,8 +218,14 @@ int main(int argc, char** argv) {
       if (st.reached_step < 0 && st.final_goal_px <= goal_px) st.reached_step = k;
       if (ep == verbose_episode) {
         if (!dump_dir.empty()) {
-          cv::imwrite(dump_dir + "/k" + std::to_string(k) + "_c1.png", f1);
-          cv::imwrite(dump_dir + "/k" + std::to_string(k) + "_c2.png", f2);
+          cv::Mat d1 = f1, d2 = f2;
+          if (d1.empty()) {  // --perception vision: the loop rendered its own; render this pose
+            const std::uint64_t noise = lc.render_seed * 1000003u + static_cast<std::uint64_t>(k);
+            renderer.render(loop.rig(), 0, noise, d1);
+            renderer.render(loop.rig(), 1, noise, d2);
+          }
+          cv::imwrite(dump_dir + "/k" + std::to_string(k) + "_c1.png", d1);
+          cv::imwrite(dump_dir + "/k" + std::to_string(k) + "_c2.png", d2);
         }
         std::printf("  k %3d goal %7.2f gap %7.1f%s\n", k, st.final_goal_px,
                     t.closest ? t.closest->r : -1.0, line.c_str());
