@@ -5,7 +5,9 @@
 /// prints, per mode, the step time p50/p99 from the rig's source stamps, the steps and whether
 /// how many episodes reached their goal (the monitor's summary) or stalled (still running after
 /// --episode-timeout-s: stopped, their logs kept).
-///   bench_secure_loop --creds DIR [--launch FILE] [--rounds N] [--domain D]
+///   bench_secure_loop --creds DIR [--launch FILE] [--rounds N] [--domain D] [--keep-logs]
+/// With NEUROSERVO_DDS_TRACE=1 and --keep-logs, bench/security/trace_pairs.py names, per episode,
+/// the pairs of services whose handshake or endpoints never matched (docs/security.md).
 #include <neuroservo/dds/node.hpp>
 #include <neuroservo/loop/declaration.hpp>
 #include <neuroservo/msgs/msgs.hpp>
@@ -117,6 +119,7 @@ int main(int argc, char** argv) {
   std::string creds, launch, neuroservo;
   int rounds = 3, domain = 70;
   double timeout_s = 180;
+  bool keep_logs = false;
   app.add_option("--creds", creds, "credentials of deploy/security/make-credentials for FILE")
       ->required()
       ->check(CLI::ExistingDirectory);
@@ -130,6 +133,8 @@ int main(int argc, char** argv) {
                  "an episode still running after this long is stopped and counted as stalled")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
+  app.add_flag("--keep-logs", keep_logs,
+               "keep every episode's service logs (by default only when an episode stalled)");
   CLI11_PARSE(app, argc, argv);
   const fs::path self = fs::read_symlink("/proc/self/exe");
   if (neuroservo.empty()) neuroservo = (self.parent_path() / "neuroservo").string();
@@ -154,7 +159,8 @@ int main(int argc, char** argv) {
   }
   // A participant that did not end cleanly leaves its shared-memory ports (SPEC §9).
   dds::remove_shm_ports(domain);
-  if (stalls["plain"] + stalls["secure"] == 0) fs::remove_all(logs);
+  if (keep_logs) std::cerr << "logs of every episode kept in " << logs << "\n";
+  else if (stalls["plain"] + stalls["secure"] == 0) fs::remove_all(logs);
   else std::cerr << "logs of the stalled episodes kept in " << logs << "\n";
   nlohmann::json out;
   for (const auto& [mode, t] : total) {

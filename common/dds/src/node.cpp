@@ -19,12 +19,16 @@
 #include <neuroservo/dds/shm_ports.hpp>
 #include <neuroservo/io/home.hpp>
 
+#include <unistd.h>
+
 #include <algorithm>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <map>
 #include <mutex>
 #include <set>
+#include <sstream>
 #include <stdexcept>
 #include <thread>
 #include <utility>
@@ -140,6 +144,27 @@ double flow_mbps() {
   return v;
 }
 
+/// $NEUROSERVO_DDS_TRACE=1: every participant prints to stderr, one line an event, what Fast DDS
+/// reports of discovery, authentication and endpoint matching. Release builds of 2.9.1 have its
+/// info log compiled out and its security log names no handshake step, so this is the one way
+/// to see which pair of a secure loop did not match, and at which stage (docs/security.md).
+bool trace_on() {
+  static const bool on = [] {
+    const char* e = std::getenv("NEUROSERVO_DDS_TRACE");
+    return e && *e && std::string_view(e) != "0";
+  }();
+  return on;
+}
+
+template <class... T>
+void trace(const T&... parts) {
+  std::ostringstream line;
+  line << "dds-trace " << now_ns() / 1000000 << ' ';
+  (line << ... << parts);
+  line << " tid " << gettid() << '\n';  // Fast DDS runs a receive thread per locator
+  std::fputs(line.str().c_str(), stderr);
+}
+
 }  // namespace
 
 /// Keeps what built-in discovery reports (NodeOptions::discover_endpoints). Discovery callbacks
@@ -147,8 +172,14 @@ double flow_mbps() {
 /// data_on_readers in it, Fast DDS would hand every sample to this listener instead of the
 /// readers' on_data_available.
 struct DiscoveryListener : fdds::DomainParticipantListener {
+  DiscoveryListener(std::string node, bool keep_endpoints)
+      : name(std::move(node)), keeping(keep_endpoints) {}
   template <class Info>
   void keep(bool writer, const Info& info) {
+    if (trace_on())
+      trace(name, writer ? " remote writer " : " remote reader ", info.guid(), ' ',
+            info.topicName().to_string());
+    if (!keeping) return;
     DiscoveredEndpoint e;
     e.writer = writer;
     e.wire_topic = info.topicName().to_string();
@@ -169,6 +200,25 @@ struct DiscoveryListener : fdds::DomainParticipantListener {
     if (info.status == eprosima::fastrtps::rtps::ReaderDiscoveryInfo::DISCOVERED_READER)
       keep(false, info.info);
   }
+  void on_participant_discovery(fdds::DomainParticipant*,
+                                eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override {
+    using I = eprosima::fastrtps::rtps::ParticipantDiscoveryInfo;
+    static const char* const status[] = {"DISCOVERED", "CHANGED_QOS", "REMOVED", "DROPPED"};
+    if (trace_on())
+      trace(name, " participant ", status[static_cast<int>(info.status) % 4], ' ', info.info.m_guid,
+            ' ', info.info.m_participantName.to_string());
+  }
+  void onParticipantAuthentication(
+      fdds::DomainParticipant*, eprosima::fastrtps::rtps::ParticipantAuthenticationInfo&& info) override {
+    if (trace_on())
+      trace(name, " authentication ",
+            info.status == eprosima::fastrtps::rtps::ParticipantAuthenticationInfo::AUTHORIZED_PARTICIPANT
+                ? "AUTHORIZED "
+                : "UNAUTHORIZED ",
+            info.guid);
+  }
+  std::string name;
+  bool keeping;  ///< NodeOptions::discover_endpoints
   std::mutex mutex;
   std::vector<DiscoveredEndpoint> found;
 };
@@ -176,7 +226,7 @@ struct DiscoveryListener : fdds::DomainParticipantListener {
 struct Node::Impl {
   std::map<std::string, fdds::Topic*> topics;
   bool flow_controller = false;  ///< the participant has kFlowController
-  std::unique_ptr<DiscoveryListener> discovery;  ///< NodeOptions::discover_endpoints
+  std::unique_ptr<DiscoveryListener> discovery;  ///< discover_endpoints or a trace
 };
 
 std::vector<DiscoveredEndpoint> Node::take_discovered() {
@@ -220,7 +270,8 @@ Node::Node(std::string name, int domain_id, NodeOptions options)
   }
   security_dir_ = resolve_security_dir(options.security_dir);
   if (!security_dir_.empty()) detail::apply_security(qos, security_dir_);
-  if (options.discover_endpoints) impl_->discovery = std::make_unique<DiscoveryListener>();
+  if (options.discover_endpoints || trace_on())
+    impl_->discovery = std::make_unique<DiscoveryListener>(name_, options.discover_endpoints);
   {
     // Nodes of one process pick ids one at a time: Fast DDS refuses a second participant of an id
     // its process already has (other processes' clashes it resolves by moving to the next port).
@@ -243,6 +294,9 @@ Node::Node(std::string name, int domain_id, NodeOptions options)
         " (remake them with deploy/security/make-credentials)");
   }
   if (!participant_) throw std::runtime_error("cannot create DDS participant '" + name_ + "'");
+  if (trace_on())
+    trace(name_, " local participant ", participant_->guid(), " id ",
+          qos.wire_protocol().participant_id, security_dir_.empty() ? " plain" : " secure");
   publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
   subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
   if (!publisher_ || !subscriber_) throw std::runtime_error("cannot create publisher/subscriber");
@@ -285,7 +339,12 @@ namespace detail {
 
 struct WriterCore::Listener : fdds::DataWriterListener {
   explicit Listener(StatusHooks h) : hooks(std::move(h)) {}
-  void on_publication_matched(fdds::DataWriter*, const fdds::PublicationMatchedStatus& s) override {
+  void on_publication_matched(fdds::DataWriter* w, const fdds::PublicationMatchedStatus& s) override {
+    if (trace_on())
+      trace(w->get_publisher()->get_participant()->get_qos().name().to_string(), " writer ",
+            w->get_topic()->get_name(), s.current_count_change > 0 ? " matched " : " unmatched ",
+            eprosima::fastrtps::rtps::iHandle2GUID(s.last_subscription_handle), " now ",
+            s.current_count);
     if (hooks.matched_changed) hooks.matched_changed(s.current_count);
   }
   void on_offered_deadline_missed(fdds::DataWriter*,
@@ -319,8 +378,13 @@ struct ReaderListener : fdds::DataReaderListener {
     }
   }
   std::atomic<int> requests{0};  ///< dispatches asked for and not yet served
-  void on_subscription_matched(fdds::DataReader*,
+  void on_subscription_matched(fdds::DataReader* r,
                                const fdds::SubscriptionMatchedStatus& s) override {
+    if (trace_on())
+      trace(r->get_subscriber()->get_participant()->get_qos().name().to_string(), " reader ",
+            r->get_topicdescription()->get_name(), s.current_count_change > 0 ? " matched " : " unmatched ",
+            eprosima::fastrtps::rtps::iHandle2GUID(s.last_publication_handle), " now ",
+            s.current_count);
     if (hooks.matched_changed) hooks.matched_changed(s.current_count);
   }
   void on_requested_deadline_missed(fdds::DataReader*,
