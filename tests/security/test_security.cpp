@@ -3,6 +3,7 @@
 // is a plain participant: it plays the attacker without credentials. Secure test nodes use the
 // credentials of the service they stand in for.
 #include <neuroservo/dds/node.hpp>
+#include <neuroservo/loop/declaration.hpp>
 #include <neuroservo/msgs/convert.hpp>
 #include <neuroservo/msgs/msgs.hpp>
 
@@ -15,6 +16,7 @@
 #include <regex>
 #include <sstream>
 #include <thread>
+#include <vector>
 
 #include "../support/declared.hpp"
 #include "../support/service_test.hpp"
@@ -309,6 +311,35 @@ TEST_F(Security, DataSharingIsTurnedOffForSecureParticipants) {
     std::this_thread::sleep_for(100ms);
   }
   EXPECT_GT(got.load(), 0);
+}
+
+TEST_F(Security, SecureParticipantsStartingTogetherAllMatch) {
+  // Ten secure participants at once, as a launch starts its services: Fast DDS 2.9.1 left a few
+  // percent of such PKI-DH handshakes unfinished for good, on both sides, unless dds::Node spaces
+  // the discoveries (NEUROSERVO_DDS_DISCOVERY_GAP_MS; docs/security.md, "Secure episodes that
+  // stalled at start"). Every rig/truth writer must match every reader; a pair whose handshake
+  // stalled never does (the wait is a bound: matching takes a few seconds).
+  constexpr int kEach = 5;
+  const auto& truth = neuroservo::loop::Declaration::get().output("rig", "truth");
+  std::vector<std::unique_ptr<dds::Node>> nodes;
+  for (int i = 0; i < kEach; ++i) {
+    nodes.push_back(secure_node("rig"));
+    nodes.push_back(secure_node("episode_monitor"));
+  }
+  std::vector<dds::Writer<msg::RigTruth>> writers;
+  std::vector<dds::Reader<msg::RigTruth>> readers;
+  for (int i = 0; i < kEach; ++i) {
+    writers.emplace_back(*nodes[2 * i], truth.topic, truth.qos);
+    readers.push_back(observe<msg::RigTruth>(*nodes[2 * i + 1], "rig", "truth"));
+  }
+  for (int i = 0; i < kEach; ++i) {
+    EXPECT_TRUE(writers[i].wait_for_matched(kEach, 60s))
+        << "writer " << i << " matched " << writers[i].matched() << " of " << kEach << " readers";
+  }
+  for (int i = 0; i < kEach; ++i) {
+    EXPECT_TRUE(readers[i].wait_for_matched(kEach, 5s))
+        << "reader " << i << " matched " << readers[i].matched() << " of " << kEach << " writers";
+  }
 }
 
 TEST_F(Security, MissingCredentialsAndADiscoveryServerAreRefusedClearly) {

@@ -144,6 +144,29 @@ double flow_mbps() {
   return v;
 }
 
+/// The pause a secure participant makes at each newly discovered participant, from
+/// $NEUROSERVO_DDS_DISCOVERY_GAP_MS (default 50; 0: none). Without it Fast DDS 2.9.1 left a few
+/// percent of the PKI-DH handshakes of participants that discover each other at once unfinished
+/// for good: both sides discovered, neither authorized, the resends lead nowhere (measured:
+/// docs/security.md). eProsima fixed races in that set-up after 2.9.1 (Fast-DDS#3362, in 2.9.2:
+/// shared temporary proxies in SecurityManager, "incomplete DH negotiations" with several
+/// participants at once). The discovery callback runs on the receiving thread just before Fast
+/// DDS sets up the new participant's handshake endpoints, under its discovery callback mutex, so
+/// a pause here spaces those set-ups by the gap.
+std::chrono::milliseconds discovery_gap() {
+  static const std::chrono::milliseconds gap = [] {
+    const char* env = std::getenv("NEUROSERVO_DDS_DISCOVERY_GAP_MS");
+    if (!env || !*env) return std::chrono::milliseconds(50);
+    char* end = nullptr;
+    const long v = std::strtol(env, &end, 10);
+    if (end == env || *end != '\0' || v < 0 || v > 10000)
+      throw std::invalid_argument(std::string("NEUROSERVO_DDS_DISCOVERY_GAP_MS must be a pause in ms "
+                                              "in [0, 10000], got '") + env + "'");
+    return std::chrono::milliseconds(v);
+  }();
+  return gap;
+}
+
 /// $NEUROSERVO_DDS_TRACE=1: every participant prints to stderr, one line an event, what Fast DDS
 /// reports of discovery, authentication and endpoint matching. Release builds of 2.9.1 have its
 /// info log compiled out and its security log names no handshake step, so this is the one way
@@ -172,8 +195,8 @@ void trace(const T&... parts) {
 /// data_on_readers in it, Fast DDS would hand every sample to this listener instead of the
 /// readers' on_data_available.
 struct DiscoveryListener : fdds::DomainParticipantListener {
-  DiscoveryListener(std::string node, bool keep_endpoints)
-      : name(std::move(node)), keeping(keep_endpoints) {}
+  DiscoveryListener(std::string node, bool keep_endpoints, std::chrono::milliseconds gap)
+      : name(std::move(node)), keeping(keep_endpoints), discovery_gap(gap) {}
   template <class Info>
   void keep(bool writer, const Info& info) {
     if (trace_on())
@@ -207,6 +230,9 @@ struct DiscoveryListener : fdds::DomainParticipantListener {
     if (trace_on())
       trace(name, " participant ", status[static_cast<int>(info.status) % 4], ' ', info.info.m_guid,
             ' ', info.info.m_participantName.to_string());
+    // discovery_gap(): Fast DDS sets up the handshake with this participant right after.
+    if (info.status == I::DISCOVERED_PARTICIPANT && discovery_gap.count() > 0)
+      std::this_thread::sleep_for(discovery_gap);
   }
   void onParticipantAuthentication(
       fdds::DomainParticipant*, eprosima::fastrtps::rtps::ParticipantAuthenticationInfo&& info) override {
@@ -219,6 +245,7 @@ struct DiscoveryListener : fdds::DomainParticipantListener {
   }
   std::string name;
   bool keeping;  ///< NodeOptions::discover_endpoints
+  std::chrono::milliseconds discovery_gap;  ///< secure participants: discovery_gap(), else 0
   std::mutex mutex;
   std::vector<DiscoveredEndpoint> found;
 };
@@ -226,7 +253,7 @@ struct DiscoveryListener : fdds::DomainParticipantListener {
 struct Node::Impl {
   std::map<std::string, fdds::Topic*> topics;
   bool flow_controller = false;  ///< the participant has kFlowController
-  std::unique_ptr<DiscoveryListener> discovery;  ///< discover_endpoints or a trace
+  std::unique_ptr<DiscoveryListener> discovery;  ///< discover_endpoints, a trace or a secure node
 };
 
 std::vector<DiscoveredEndpoint> Node::take_discovered() {
@@ -270,8 +297,9 @@ Node::Node(std::string name, int domain_id, NodeOptions options)
   }
   security_dir_ = resolve_security_dir(options.security_dir);
   if (!security_dir_.empty()) detail::apply_security(qos, security_dir_);
-  if (options.discover_endpoints || trace_on())
-    impl_->discovery = std::make_unique<DiscoveryListener>(name_, options.discover_endpoints);
+  const auto gap = security_dir_.empty() ? std::chrono::milliseconds(0) : discovery_gap();
+  if (options.discover_endpoints || trace_on() || gap.count() > 0)
+    impl_->discovery = std::make_unique<DiscoveryListener>(name_, options.discover_endpoints, gap);
   {
     // Nodes of one process pick ids one at a time: Fast DDS refuses a second participant of an id
     // its process already has (other processes' clashes it resolves by moving to the next port).
