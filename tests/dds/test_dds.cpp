@@ -207,11 +207,11 @@ TEST(Dds, ANewParticipantLeavesThePortsAKilledOneLeftAlone) {
   dds::remove_shm_ports(d);
   ASSERT_EQ(dds::first_clean_participant_id(d), 0);
   const int port = 7410 + 250 * d;  // participant id 0: metatraffic, +1 user traffic
-  for (const int p : {port, port + 1}) {
-    for (const std::string suffix : {"", "_el"}) {
-      std::ofstream("/dev/shm/fastrtps_port" + std::to_string(p) + suffix) << "left by the dead";
-    }
-  }
+  // The segments only: a killed participant's _el lock is free, and `fastdds shm clean`, which
+  // other tests run meanwhile (testing::clean_dds_shm), removes a port whose lock is free. Fast
+  // DDS would still take these over (it recreates a segment it cannot read).
+  for (const int p : {port, port + 1})
+    std::ofstream("/dev/shm/fastrtps_port" + std::to_string(p)) << "left by the dead";
   ASSERT_EQ(dds::first_clean_participant_id(d), 1);
   {
     const dds::NodeOptions shm{  // the services' profile: shared memory + UDP on 127.0.0.1
@@ -225,6 +225,6 @@ TEST(Dds, ANewParticipantLeavesThePortsAKilledOneLeftAlone) {
       EXPECT_TRUE(text == "left by the dead") << "port " << p << " was taken over";
     }
   }
-  EXPECT_GE(dds::remove_shm_ports(d), 4);
+  EXPECT_GE(dds::remove_shm_ports(d), 2);
   EXPECT_EQ(dds::first_clean_participant_id(d), 0);
 }

@@ -289,9 +289,10 @@ class Reader {
 
 /// Removes the shared-memory port files of DDS domain `domain` (/dev/shm/fastrtps_port<P>, its _el
 /// lock and sem.fastrtps_port<P>_mutex, P in [7400 + 250·domain, 7400 + 250·(domain + 1)): the RTPS
-/// default port base and domain gain). A SIGKILLed participant leaves them, and 2.9.1's `fastdds
-/// shm clean` does not remove them (SPEC §9). Call it only once every participant of the domain is
-/// gone. Returns how many files it removed. (Why a Node avoids those ports: shm_ports.hpp.)
+/// default port base and domain gain). A SIGKILLed participant leaves them; 2.9.1's `fastdds shm
+/// clean` removes a port only where its _el lock file is there and free (SPEC §9 saw none
+/// removed). Call it only once every participant of the domain is gone. Returns how many files it
+/// removed. (Why a Node avoids those ports: shm_ports.hpp.)
 int remove_shm_ports(int domain);
 
 }  // namespace neuroservo::dds

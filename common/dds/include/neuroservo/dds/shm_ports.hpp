@@ -13,7 +13,9 @@ namespace neuroservo::dds {
 /// listener blocked, which it does not when the listener died while processing a message. Seen: a
 /// restarted pfc_plan that received no user data at all, about 1 run in 3 under load, with the
 /// gateway, v1 and rig mapping "fastrtps_port57433 (deleted)" (docs/faults.md). The cost: ids left
-/// by killed processes stay taken until remove_shm_ports (or a reboot).
+/// by killed processes stay taken until remove_shm_ports (or a reboot). The hole: `fastdds shm
+/// clean` removes a port whose _el lock is free, a killed participant's too, so run it only when
+/// no process of the domain is left, or a restarted one may take that id again.
 int first_clean_participant_id(int domain);
 
 }  // namespace neuroservo::dds
