@@ -17,6 +17,10 @@ const io::Table<RigServiceConfig>& RigServiceConfig::table() {
        {&C::command_timeout_s, {"command_timeout_s", io::positive(), "s",
                                 "lockstep: re-publish a step whose command did not arrive "
                                 "within this; realtime: halt after this long without a command"}},
+       {&C::max_command_age, {"max_command_age", io::in(0, 1000), "periods",
+                              "realtime: refuse (and halt the stages on) a command computed for "
+                              "step j at step k when k - j exceeds this; a held drive is dropped "
+                              "so too; lockstep: unused (it applies only step k's command)"}},
        {[](C& c) -> double& { return c.task.s_T; }, task_table.spec<double>("s_T"), "task"},
        {[](C& c) -> double& { return c.task.tau_max; }, task_table.spec<double>("tau_max"), "task"}}};
   return t;

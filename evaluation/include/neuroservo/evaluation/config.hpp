@@ -40,10 +40,11 @@ struct DeploymentConfig {
 };
 
 /// Reads the rig service's config with neuroservo-rig's own reader (sim::load_rig_service_config;
-/// rig, scenario, task, period_s and seed are used, the service's mode, steps, frames and
-/// command_timeout_s are checked but not used), the calibration, the gains, the gateway's
-/// axis_max, and the region parameters of the v1, vh, pfc_predict, pfc_summary and pfc_plan
-/// files with those services' own readers (regions/service_config.hpp; every key is checked).
+/// rig, scenario, task, period_s and seed are used, the service's mode, steps, frames,
+/// command_timeout_s and max_command_age are checked but not used), the calibration, the gains,
+/// the gateway's axis_max, and the region parameters of the v1, vh, pfc_predict, pfc_summary and
+/// pfc_plan files with those services' own readers (regions/service_config.hpp; every key is
+/// checked).
 /// Every region of the loop uses `calibration`, and the planner and the cerebellum `gains`: the
 /// calibration and gains keys of the region files are checked but not used; pfc_predict's member
 /// index is replaced by each member's own; the deadlines have no meaning in lockstep. The

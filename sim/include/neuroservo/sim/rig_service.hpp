@@ -4,7 +4,8 @@
 /// in-process loop of `neuroservo eval` (evaluation::load_deployment), so both play the same rig,
 /// scenario and task.
 ///
-/// Keys: mode, period_s, steps, seed, frames, command_timeout_s, rig (sim/config.hpp), scenario
+/// Keys: mode, period_s, steps, seed, frames, command_timeout_s, max_command_age (realtime only:
+/// the staleness bound, sim/realtime_commands.hpp), rig (sim/config.hpp), scenario
 /// (sim/scenario.hpp keys plus `episode`: which sample of the seeded sequence), task {s_T, tau_max}.
 #include <cstdint>
 #include <optional>
@@ -24,13 +25,18 @@ struct RigServiceConfig {
   std::uint64_t seed = 1;         ///< sensor noise seed
   bool frames = true;
   double command_timeout_s = 0.5;
+  /// realtime: the oldest command applied [periods]: one computed for step j is refused (the
+  /// stages halt) at step k when k - j > this (sim::RealtimeCommands). 2 = 100 ms at 20 Hz: the
+  /// paper's slowest response path (74 ms) plus a period of jitter; beyond it the drive answers
+  /// a state the rig has left (docs/faults.md, "Soak").
+  std::uint64_t max_command_age = 2;
   RigConfig rig;
   std::optional<SamplerConfig> scenario;  ///< s_T_um set from the task
   std::uint64_t episode = 0;
   /// The task (s_T, τ_max): its one source, published with the goal on task/goal.
   task::TaskParams task;
 
-  /// The file's own keys (mode ... command_timeout_s, task.*), declared once (task.* by
+  /// The file's own keys (mode ... max_command_age, task.*), declared once (task.* by
   /// task::TaskParams::table()); `rig` and `scenario` read with sim's tables.
   static const io::Table<RigServiceConfig>& table();
 };
