@@ -5,6 +5,7 @@ steps: 0                # run until stopped (the launch ends with the driver)
 seed: 1
 frames: true
 command_timeout_s: 0.5
+max_command_age: 2      # realtime only: a command > 2 periods old is refused and the stages halt
 rig:
   cameras:
     - {downscale: 4}

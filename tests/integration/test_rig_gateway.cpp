@@ -4,6 +4,7 @@
 // the state their callbacks fill, so they are destroyed (callbacks stopped) before it is.
 #include <neuroservo/dds/node.hpp>
 #include <neuroservo/io/config.hpp>
+#include <neuroservo/loop/declaration.hpp>
 #include <neuroservo/msgs/msgs.hpp>
 #include <neuroservo/sim/rig_service.hpp>
 #include <neuroservo/sim/scenario.hpp>
@@ -13,6 +14,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <condition_variable>
 #include <filesystem>
 #include <fstream>
 #include <mutex>
@@ -284,4 +286,89 @@ scenario:
   EXPECT_GT(seen0, 0);
   EXPECT_GT(seen1, 0);
   EXPECT_LE(truth.back().header().step(), 11u);
+}
+
+// The real-time staleness bound (sim/realtime_commands.hpp) in the rig process: the test plays
+// the gateway. A drive for the step the rig just published is applied; a drive computed for a
+// step more than max_command_age periods back is refused, the stages halt where they are (no
+// coasting), the rig says so on the health topic and counts it. Waits on events (truth, health),
+// not on times; the bound is wide (40 periods = 2 s) so a loaded host's delivery delay does not
+// make the fresh command stale.
+TEST_F(RigGatewayTest, RealtimeRigRefusesACommandOlderThanTheBoundAndHalts) {
+  constexpr const char* kRig = R"(mode: realtime
+period_s: 0.05
+seed: 3
+frames: false
+command_timeout_s: 30
+max_command_age: 40
+rig:
+  cameras: [{downscale: 8}, {downscale: 8}]
+)";
+  std::mutex m;
+  std::condition_variable changed;
+  std::vector<msg::RigTruth> truth;
+  std::vector<std::string> warnings;
+  auto truth_reader = neuroservo::testing::observe<msg::RigTruth>(
+      node(), "rig", "truth", [&](const msg::RigTruth& t, const dds::SampleMeta&) {
+        std::lock_guard l(m);
+        truth.push_back(t);
+        changed.notify_all();
+      });
+  const auto& health = neuroservo::loop::Declaration::get().topic("health");
+  dds::Reader<msg::Health> health_reader(
+      node(), health.name, health.qos, [&](const msg::Health& h, const dds::SampleMeta&) {
+        if (std::string(h.header().source().c_str()) != "rig" || h.level() != msg::HEALTH_WARN)
+          return;
+        std::lock_guard l(m);
+        warnings.emplace_back(h.message().c_str());
+        changed.notify_all();
+      });
+  auto command = neuroservo::testing::stand_in<msg::Command>(node(), "rig", "command");
+  auto& rig = start_service("neuroservo-rig", write("rig.yaml", kRig));
+  ASSERT_TRUE(command.wait_for_matched(1, 30s)) << logs();
+  ASSERT_TRUE(health_reader.wait_for_matched(1, 30s)) << logs();
+  auto drive_of = [](std::uint64_t step, double tau_ax) {
+    msg::Command c;
+    c.header(msg::make_header(step, "gateway"));
+    c.mode(msg::COMMAND_DRIVE);
+    c.tau()[0] = tau_ax;
+    return c;
+  };
+  std::unique_lock l(m);
+  // Past step 45, so step 0 is older than the bound.
+  ASSERT_TRUE(changed.wait_for(l, 60s, [&] { return !truth.empty() && truth.back().header().step() > 45; }))
+      << logs();
+  // A fresh drive (the step just seen) is applied.
+  ASSERT_TRUE(command.write(drive_of(truth.back().header().step(), 300)));
+  ASSERT_TRUE(changed.wait_for(l, 30s, [&] { return truth.back().drive()[0] == 300.0; }))
+      << "a fresh command was not applied\n" << logs();
+  // A drive computed for step 0 (> 45 periods old) is refused: the rig halts, warns, and never
+  // applies it.
+  const std::size_t before = truth.size();
+  ASSERT_TRUE(command.write(drive_of(0, 500)));
+  ASSERT_TRUE(changed.wait_for(l, 30s, [&] {
+    return std::any_of(warnings.begin(), warnings.end(),
+                       [](const std::string& w) { return w.find("stale commands") != std::string::npos; });
+  })) << "no stale-command warning\n" << logs();
+  const std::uint64_t warned_at = truth.back().header().step();
+  ASSERT_TRUE(changed.wait_for(l, 30s, [&] { return truth.back().header().step() >= warned_at + 5; }))
+      << logs();
+  std::size_t first_zero = truth.size();
+  for (std::size_t i = before; i < truth.size(); ++i) {
+    EXPECT_NE(truth[i].drive()[0], 500.0) << "the stale drive was applied at step "
+                                          << truth[i].header().step();
+    if (first_zero == truth.size() && truth[i].drive()[0] == 0.0) first_zero = i;
+  }
+  ASSERT_LT(first_zero, truth.size()) << logs();
+  // Halted, not coasting: object a is where the halt left it from the first zero-drive step on.
+  for (std::size_t i = first_zero; i < truth.size(); ++i) {
+    EXPECT_EQ(truth[i].drive()[0], 0.0) << "step " << truth[i].header().step();
+    EXPECT_EQ(truth[i].a().p()[0], truth[first_zero].a().p()[0]) << "step " << truth[i].header().step();
+  }
+  l.unlock();
+  rig.signal(SIGINT);
+  ASSERT_TRUE(rig.wait(30s)) << logs();
+  EXPECT_EQ(rig.exit_code(), 0) << logs();
+  EXPECT_NE(rig.output().find("1 stale commands refused"), std::string::npos) << rig.output();
+  EXPECT_NE(rig.output().find("drive command ages on arrival"), std::string::npos) << rig.output();
 }

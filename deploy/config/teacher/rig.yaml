@@ -6,6 +6,7 @@ steps: 0                  # the episode monitor ends the launch
 seed: 1
 frames: true
 command_timeout_s: 2.0    # re-publish a step after this long without its command (loaded hosts)
+max_command_age: 2        # realtime only (deploy/soak.yaml): refuse a command > 2 periods old, halt
 rig:
   cameras:
     - {downscale: 4}

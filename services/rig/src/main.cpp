@@ -6,8 +6,14 @@
 ///    command of any step counts as the command for k). Deterministic for a given seed. If no
 ///    command arrives within command_timeout_s, step k is published again (late joiners catch up).
 ///  - realtime: a fixed frame rate of 1/period_s; the latest command is applied, late commands are
-///    late. Overruns (a step that took longer than its period) are counted and logged. With no
-///    command for command_timeout_s the rig halts (zero drive) until the next one.
+///    late, but never older than max_command_age periods (the staleness bound,
+///    sim/realtime_commands.hpp, where the rig is said to be the place for it): a command computed
+///    for step j that arrives at step k > j + max_command_age is refused and the stages halt, and
+///    a held drive is dropped (halt) when it grows that old before a newer command. Refused
+///    commands and dropped drives are counted in the log lines and reported on the health topic
+///    (warn while the loop is refused). Overruns (a step that took longer than its period) are
+///    counted and logged. With no command for command_timeout_s the rig halts (zero drive) until
+///    the next one. The ages of the drive commands taken are logged at the end.
 ///  A safe-stop command halts the stages (sim::Rig::halt: velocity zero at once), so nothing
 ///  coasts while an input of the loop is missing.
 ///
@@ -28,6 +34,7 @@
 #include <neuroservo/io/runtime.hpp>
 #include <neuroservo/loop/episode_rules.hpp>
 #include <neuroservo/msgs/convert.hpp>
+#include <neuroservo/sim/realtime_commands.hpp>
 #include <neuroservo/sim/rig_service.hpp>
 #include <neuroservo/service/service.hpp>
 #include <neuroservo/sim/render.hpp>
@@ -40,6 +47,7 @@
 
 #include <cmath>
 #include <functional>
+#include <string>
 #include <thread>
 
 #include "rig_messages.hpp"
@@ -56,8 +64,9 @@ int main(int argc, char** argv) {
   return service::run(
       "rig",
       "Simulated microscope rig: two cylinders on two 5-axis manipulators under two cameras. "
-      "Publishes rig/frames and rig/truth each step, applies gateway/command (lockstep or real "
-      "time).",
+      "Publishes rig/frames and rig/truth each step, applies gateway/command (lockstep, or real "
+      "time with a staleness bound: a command more than max_command_age periods old is refused "
+      "and the stages halt).",
       argc, argv,
       [&](CLI::App& app) {
         app.add_option("--mode", mode_override, "override config: lockstep or realtime")
@@ -133,10 +142,13 @@ int main(int argc, char** argv) {
         auto truth = service::output<msg::RigTruth>(ctx, "truth");
         auto commands = service::input<msg::Command>(ctx, "command");
         const bool lockstep = cfg.mode == "lockstep";
-        spdlog::info("mode {}, period {} s, {} steps, seed {}, frames {}x{} + {}x{}", cfg.mode,
+        spdlog::info("mode {}, period {} s, {} steps, seed {}, frames {}x{} + {}x{}{}", cfg.mode,
                      cfg.period_s, cfg.steps == 0 ? std::string("unlimited") : std::to_string(cfg.steps),
                      cfg.seed, rig.camera(0).width(), rig.camera(0).height(),
-                     rig.camera(1).width(), rig.camera(1).height());
+                     rig.camera(1).width(), rig.camera(1).height(),
+                     lockstep ? std::string()
+                              : ", max command age " + std::to_string(cfg.max_command_age) +
+                                    " periods");
 
         msg::CameraPair pair;
         sim::Drive last_drive = sim::Drive::Zero();
@@ -157,6 +169,8 @@ int main(int argc, char** argv) {
           if (!tau.allFinite()) tau.setZero();  // the gateway never sends this; be safe anyway
           return tau;
         };
+        // realtime: the staleness bound (lockstep takes only the command of its own step).
+        sim::RealtimeCommands intake(cfg.max_command_age);
 
         goal_msg.header(msg::make_header(0, ctx.source()));
         goal_writer.write(goal_msg);
@@ -248,24 +262,43 @@ int main(int argc, char** argv) {
             } else if (io::sleep_or_shutdown(next - now)) {
               break;
             }
+            std::uint64_t refused_now = 0;
             while (auto c = commands.take()) {
               if (c->header().step() < episode_start) continue;  // the last episode's
-              halt = c->mode() == msg::COMMAND_SAFE_STOP;
-              if (halt) ++safe_stops;
-              last_drive = to_drive(*c);
+              const bool stop = c->mode() == msg::COMMAND_SAFE_STOP;
+              const sim::TimedCommand tc{c->header().step(), stop,
+                                         stop ? sim::Drive::Zero() : to_drive(*c)};
+              const auto taken = intake.take(k, tc);
+              if (taken == sim::RealtimeCommands::Taken::Refused) {
+                ++refused_now;
+                spdlog::debug("step {}: command of step {} refused ({} periods old, bound {})", k,
+                              c->header().step(), k - c->header().step(), cfg.max_command_age);
+              }
               last_command = std::chrono::steady_clock::now();
             }
             // The rig's own watchdog: with no command for command_timeout_s (the gateway gone),
-            // the last drive is not applied on and on.
+            // the rig halts. (A drive held that long has already aged out: the watchdog counts
+            // a halt only when the bound is that wide.)
             if (std::chrono::steady_clock::now() - last_command >
                 std::chrono::duration<double>(cfg.command_timeout_s)) {
-              if (!last_drive.isZero()) {
+              if (intake.stop()) {
                 spdlog::warn("no command for {} s: halting", cfg.command_timeout_s);
                 ++watchdog_halts;
               }
-              last_drive.setZero();
-              halt = true;
             }
+            const std::uint64_t aged_before = intake.aged_out();
+            const auto apply = intake.apply(k);
+            last_drive = apply.tau;
+            halt = apply.halt;
+            safe_stops = intake.safe_stops();
+            // Health: warn while the bound stops the loop, ok again at the first fresh drive.
+            if (refused_now > 0 || intake.aged_out() > aged_before)
+              ctx.health().report(msg::HEALTH_WARN,
+                                  "stale commands: halted (bound " +
+                                      std::to_string(cfg.max_command_age) + " periods)",
+                                  k);
+            else if (!apply.tau.isZero())
+              ctx.health().report(msg::HEALTH_OK, "running " + cfg.mode, k);
           }
           // A safe stop halts the stages at once; a zero drive alone lets them coast.
           if (halt) rig.halt();
@@ -276,7 +309,9 @@ int main(int argc, char** argv) {
           // The counters too, so a long run (bench/soak) can be followed from the log.
           if (k % 100 == 0)
             spdlog::info("step {}: {} safe-stop commands, {} re-published, {} overruns, {} "
-                         "watchdog halts", k, safe_stops, republished, overruns, watchdog_halts);
+                         "watchdog halts, {} stale commands refused, {} stale drives dropped", k,
+                         safe_stops, republished, overruns, watchdog_halts, intake.refused(),
+                         intake.aged_out());
           if (episodes == 1) continue;
           const sim::Truth t = rig.truth();
           if (t.closest) {
@@ -303,6 +338,7 @@ int main(int argc, char** argv) {
           last_drive.setZero();
           ++k;
           episode_start = k;
+          intake.restart(k);
           goal_msg.header(msg::make_header(k, ctx.source()));
           goal_writer.write(goal_msg);
           in_tol = collisions = 0;
@@ -310,7 +346,18 @@ int main(int argc, char** argv) {
           publish(k);
         }
         spdlog::info("done: {} steps, {} safe-stop commands, {} re-published, {} overruns, {} "
-                     "watchdog halts", k, safe_stops, republished, overruns, watchdog_halts);
+                     "watchdog halts, {} stale commands refused, {} stale drives dropped", k,
+                     safe_stops, republished, overruns, watchdog_halts, intake.refused(),
+                     intake.aged_out());
+        if (!lockstep) {
+          std::string ages;
+          for (std::size_t a = 0; a < intake.ages().size(); ++a)
+            ages += (a ? ", " : "") + std::to_string(a) +
+                    (a + 1 == intake.ages().size() ? "+" : "") + ": " +
+                    std::to_string(intake.ages()[a]);
+          spdlog::info("drive command ages on arrival [periods]: {} (bound {})", ages,
+                       cfg.max_command_age);
+        }
         if (episodes != 1)
           spdlog::info("episodes: {} ended, {} goals reached, {} collision steps", done_episodes,
                        goals, all_collisions);
