@@ -133,8 +133,11 @@ def shm_entries(domain, segments):
     return sorted(names), size, alloc
 
 
+# The real-time staleness bound's counters (sim/realtime_commands.hpp) are optional: logs of rigs
+# before it lack them.
 RIG_STEP = re.compile(r"step (\d+): (\d+) safe-stop commands, (\d+) re-published, (\d+) overruns, "
-                      r"(\d+) watchdog halts")
+                      r"(\d+) watchdog halts(?:, (\d+) stale commands refused, (\d+) stale drives "
+                      r"dropped)?")
 RIG_EPISODE = re.compile(r"episode (\d+) ended at step (\d+): goal (reached|NOT reached), (\d+) steps, "
                          r"min r (\S+) um, (\d+) collisions")
 
@@ -309,7 +312,7 @@ def main():
         s["shm_n"], s["shm_size"], s["shm_alloc"] = len(names), size, alloc
         _, text = rig_log(out)
         m = RIG_STEP.findall(text or "")
-        s["rig"] = tuple(int(x) for x in m[-1]) if m else None
+        s["rig"] = tuple(int(x) if x else None for x in m[-1]) if m else None
         samples.append(s)
         raw.flush()
     # Stop: SIGINT to the launcher (it stops every service: SIGTERM, SIGKILL after stop_timeout_s).
@@ -361,7 +364,8 @@ def report(a, out, t0, samples, seen, segments, left_procs, left_shm, launch_rc,
         w = csv.writer(f)
         w.writerow(["t_s", "load1", "shm_entries", "shm_bytes", "shm_alloc_bytes", "steps",
                     "latency_p50_ms", "latency_p99_ms", "safe_stop", "late", "no_command",
-                    "rig_overruns", "rig_safe_stops", "rig_watchdog_halts"]
+                    "rig_overruns", "rig_safe_stops", "rig_watchdog_halts", "rig_stale_refused",
+                    "rig_stale_dropped"]
                    + [f"{l}_{x}" for l in labels
                       for x in ("rss_kb", "fds", "threads", "rss_anon_kb", "rss_shmem_kb")])
         prev = t0
@@ -369,11 +373,12 @@ def report(a, out, t0, samples, seen, segments, left_procs, left_shm, launch_rc,
             ws = window_steps(prev, s["wall"])
             prev = s["wall"]
             lat = [r[2] for r in ws if r[2] is not None]
-            rig = s["rig"] or (None,) * 5
+            rig = s["rig"] or (None,) * 7
             row = [f"{s['t']:.1f}", f"{s['load1']:.2f}", s["shm_n"], s["shm_size"], s["shm_alloc"],
                    len(ws), fmt(pct(lat, 50), 2), fmt(pct(lat, 99), 2),
                    sum(r[3] == "safe_stop" for r in ws), sum(r[4] for r in ws),
-                   sum(r[3] == "none" for r in ws), rig[3], rig[1], rig[4]]
+                   sum(r[3] == "none" for r in ws), rig[3], rig[1], rig[4], fmt(rig[5]),
+                   fmt(rig[6])]
             for l in labels:
                 v = s["svc"].get(l)
                 row += [v[1], v[2], v[3], v[4], v[5]] if v else [""] * 5
@@ -461,11 +466,17 @@ def report(a, out, t0, samples, seen, segments, left_procs, left_shm, launch_rc,
         else:
             lines.append(f"| {name} | {fn(wf)} | {fn(wl)} | {fn(steps)} |")
     done = re.findall(r"done: (\d+) steps, (\d+) safe-stop commands, (\d+) re-published, (\d+) "
-                      r"overruns, (\d+) watchdog halts", text)
+                      r"overruns, (\d+) watchdog halts(?:, (\d+) stale commands refused, (\d+) "
+                      r"stale drives dropped)?", text)
     if done:
         d = done[-1]
+        stale = (f", {d[5]} stale commands refused, {d[6]} stale drives dropped (the staleness "
+                 f"bound)" if d[5] else "")
         lines.append(f"\nRig at stop: {d[0]} steps, {d[1]} safe-stop commands, {d[3]} overruns (a "
-                     f"period that took longer than period_s), {d[4]} watchdog halts.")
+                     f"period that took longer than period_s), {d[4]} watchdog halts{stale}.")
+    ages = re.findall(r"drive command ages on arrival \[periods\]: (.*)", text)
+    if ages:
+        lines.append(f"Drive command ages on arrival (k - j, periods: count): {ages[-1].strip()}.")
     lines += ["", f"After stop (launcher status {launch_rc}): "
               + ("no process of the launch is left" if not left_procs else
                  f"**{len(left_procs)} processes left: {', '.join(left_procs)}**")
