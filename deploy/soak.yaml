@@ -1,5 +1,6 @@
 # The soak (bench/soak/run.sh, docs/faults.md "Soak"): the teacher loop of deploy/local.yaml in
-# real time (frames at 1/period_s, late commands are late) for as long as the launch runs: the rig
+# real time (frames at 1/period_s, late commands are late, none older than the rig config's
+# max_command_age: refused, the stages halt) for as long as the launch runs: the rig
 # starts the next seeded episode whenever one ends (--episodes 0, scored by the episode monitor's
 # rules) and is the main service, so the launch ends only when stopped (SIGINT/SIGTERM). No episode
 # monitor (it ends a launch); `neuroservo record` keeps rig/truth and gateway/command (stamps of each
