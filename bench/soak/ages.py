@@ -6,7 +6,8 @@ The age of the command for step k is the number of frames the rig published afte
 before the command's stamp (truth stamps in (t_k, c_k]): the rig takes commands just before it
 steps, so a command of age a is applied (or, with the staleness bound, judged) a periods late. This
 is the sender's stamp, so the DDS hop to the rig is not in it: a lower bound of the age the rig saw
-(the rig's own histogram, `drive command ages on arrival`, is exact; runs before it lack it).
+(the rig's own histogram, `drive command ages on arrival`, is exact; runs before it lack it). In a
+7-minute run of 2026-12-23 the two histograms agreed within 1-2 % per age (3789 vs 3765 commands).
 
     bench/soak/ages.py OUT        # prints one line per episode and the whole run's histogram
 """
