@@ -9,6 +9,7 @@
 #include <fcntl.h>
 #include <signal.h>
 #include <sys/prctl.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -61,6 +62,7 @@ struct BenchLoopOptions {
   std::string participant = "loopback";
   std::string out;
   double startup_timeout_s = 120;
+  int reader_nice = -10;  ///< niceness of the bench's own DDS threads (the loop's stay as they are)
 };
 
 volatile sig_atomic_t g_stop = 0;
@@ -267,6 +269,20 @@ int run_bench_loop(const BenchLoopOptions& o) {
       if (std::find(topics.begin(), topics.end(), t) == topics.end()) topics.push_back(t);
   const std::string frames_topic = decl.output("rig", "frames").topic;
   const std::string command_topic = decl.output("gateway", "command").topic;
+  // The bench's readers stand in for the nodes' readers: on a loaded machine a reader at the
+  // default priority takes its samples late (seen: after the downstream node had published, in
+  // most hops at load 20), which inflates the DDS part. Linux's niceness is per thread and
+  // inherited by the threads a thread creates, so set it before the participant exists; the
+  // launch gets the original back.
+  errno = 0;
+  const int original_nice = getpriority(PRIO_PROCESS, 0);
+  bool reniced = false;
+  if (o.reader_nice != original_nice) {
+    reniced = setpriority(PRIO_PROCESS, 0, o.reader_nice) == 0;
+    if (!reniced)
+      std::cerr << "bench loop: warning: cannot set the bench's niceness to " << o.reader_nice << " ("
+                << std::strerror(errno) << "): its readers run at " << original_nice << "\n";
+  }
   Collected seen;
   seen.warmup = static_cast<std::uint64_t>(o.warmup);
   auto node = std::make_unique<dds::Node>("bench-loop", domain, dds::NodeOptions{"", o.participant});
@@ -327,6 +343,7 @@ int run_bench_loop(const BenchLoopOptions& o) {
   if (pid < 0) throw std::runtime_error("fork failed: " + std::string(std::strerror(errno)));
   if (pid == 0) {
     prctl(PR_SET_PDEATHSIG, SIGTERM);  // the launcher stops its services when the bench dies
+    if (reniced) setpriority(PRIO_PROCESS, 0, original_nice);
     const int fd = open(launch_log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     if (fd >= 0) {
       dup2(fd, 1);
@@ -480,6 +497,11 @@ int run_bench_loop(const BenchLoopOptions& o) {
   double sum_e2e = 0, sum_pub = 0, sum_dds = 0, sum_node = 0;
   std::map<std::string, int> path_counts;
   long long expected = 0, none = 0, late = 0, safe_stops = 0;
+  // Critical-path hops where the node's output is stamped before the bench's reader took its
+  // input: the bench's reader lagged the node's, so that hop's DDS part is overstated.
+  long long bench_lagged = 0, path_hops = 0;
+  std::ofstream steps_csv(out / "steps.csv");
+  steps_csv << "step,end_to_end_ms,publish_ms,dds_ms,node_ms,missed,safe_stop,critical_path\n";
   for (const auto& [k, fs_] : frames) {
     if (!measured(k)) continue;
     ++expected;
@@ -495,7 +517,8 @@ int run_bench_loop(const BenchLoopOptions& o) {
     auto nf = frames.find(k + 1);
     const std::int64_t due =
         nf != frames.end() ? nf->second.front().stamp_ns : frame.stamp_ns + std::int64_t(period_s * 1e9);
-    if (cmd->stamp_ns > due) ++late;
+    const bool is_late = cmd->stamp_ns > due;
+    if (is_late) ++late;
     e2e.push_back(ms(cmd->stamp_ns - frame.stamp_ns));
     double pub = 0, dds_t = 0, node_t = 0;
     std::string path = command_topic;
@@ -516,6 +539,8 @@ int run_bench_loop(const BenchLoopOptions& o) {
         break;
       }
       node_t += ms(down->stamp_ns - up->arrived_ns);
+      ++path_hops;
+      if (down->stamp_ns < up->arrived_ns) ++bench_lagged;
       dds_t += ms(up->arrived_ns - up->written_ns);
       pub += ms(up->written_ns - up->stamp_ns);
       path = up_topic + " > " + path;
@@ -524,6 +549,9 @@ int run_bench_loop(const BenchLoopOptions& o) {
     }
     if (!complete) continue;
     ++path_counts[path];
+    steps_csv << k << ',' << ms(cmd->stamp_ns - frame.stamp_ns) << ',' << pub << ',' << dds_t << ','
+              << node_t << ',' << int(is_late) << ',' << int(cmd->safe_stop) << ",\"" << path
+              << "\"\n";
     sum_e2e += ms(cmd->stamp_ns - frame.stamp_ns);
     sum_pub += pub;
     sum_dds += dds_t;
@@ -546,6 +574,7 @@ int run_bench_loop(const BenchLoopOptions& o) {
   summary["until_commands"] = o.commands > 0 ? json(o.commands) : json(nullptr);
   summary["measured_steps"] = {first, last};
   summary["members"] = members;
+  summary["bench_reader_nice"] = reniced ? o.reader_nice : original_nice;
   summary["domain"] = domain;
   summary["launch"] = launch_file.string();
   summary["launch_exit_status"] = launch_rc;
@@ -567,7 +596,9 @@ int run_bench_loop(const BenchLoopOptions& o) {
       {"publish_share", share(sum_pub)},
       {"dds_share", share(sum_dds)},
       {"node_share", share(sum_node)},
-      {"critical_paths", path_counts}};
+      {"critical_paths", path_counts},
+      {"hops_on_paths", path_hops},
+      {"hops_where_the_bench_took_the_input_after_the_node_published", bench_lagged}};
   summary["end_to_end"] = e2ej;
   summary["commands"] = {{"expected", expected}, {"received", expected - none},
                          {"none", none}, {"missed_period", late + none},
@@ -595,13 +626,15 @@ int run_bench_loop(const BenchLoopOptions& o) {
   if (sum_e2e > 0)
     std::cout << "end to end split (critical path): publish " << num_str(100 * sum_pub / sum_e2e)
               << " %, DDS " << num_str(100 * sum_dds / sum_e2e) << " %, nodes "
-              << num_str(100 * sum_node / sum_e2e) << " %\n";
+              << num_str(100 * sum_node / sum_e2e) << " % (" << bench_lagged << " of " << path_hops
+              << " hops: the bench's reader took the input after the node published)\n";
   std::cout << "commands: " << expected - none << " of " << expected << " steps, "
             << late + none << " missed their period (" << late << " late, " << none
             << " none), " << safe_stops << " safe stops\n"
             << "load average (1 min): start " << num_str(loads.front(), 2) << ", mean "
             << num_str(load_mean, 2) << ", end " << num_str(loads.back(), 2) << "\n"
-            << "summary: " << (out / "summary.json").string() << ", logs: " << (out / "logs").string()
+            << "summary: " << (out / "summary.json").string() << ", per step: "
+            << (out / "steps.csv").string() << ", logs: " << (out / "logs").string()
             << "\n";
   if (!failure.empty()) {
     std::cerr << "neuroservo bench loop: error: " << failure << " (see " << launch_log << " and "
@@ -633,7 +666,7 @@ Registration reg{
           "each node got last) into publishing (header stamp to DDS source timestamp: for the rig, "
           "rendering), DDS (source timestamp to the take by this bench's reader, a stand-in for the "
           "downstream node's reader on the same host) and the nodes (that arrival to their output's "
-          "stamp). A command misses its period when it was stamped after the rig's next frame, or "
+          "stamp). Per step: DIR/steps.csv. A command misses its period when it was stamped after the rig's next frame, or "
           "never came. Writes DIR/summary.json, prints a table, stops every process and removes "
           "the domain's /dev/shm port files. Exit 0, 1 when the loop did not run as asked.");
       lp->add_option("--backends", o->backends,
@@ -670,6 +703,12 @@ Registration reg{
       lp->add_option("--startup-timeout-s", o->startup_timeout_s,
                      "give up when no frame arrives this long after the start")
           ->check(CLI::PositiveNumber)
+          ->capture_default_str();
+      lp->add_option("--reader-nice", o->reader_nice,
+                     "niceness of the bench's own readers (root may go below 0), so that on a "
+                     "loaded machine they take each sample close to when the nodes' readers do; "
+                     "the loop's processes keep the caller's")
+          ->check(CLI::Range(-20, 19))
           ->capture_default_str();
       return [o, lp] {
         if (!lp->parsed()) return 2;
