@@ -87,6 +87,44 @@ double load_1min() {
   return getloadavg(l, 1) == 1 ? l[0] : NAN;
 }
 
+/// CPU time (user + system) of every process of the launch, by executable: the processes whose
+/// environment has NEUROSERVO_DOMAIN_ID=domain (the launcher exports it to each service).
+std::map<std::string, std::pair<double, int>> cpu_by_executable(int domain) {
+  std::map<std::string, std::pair<double, int>> out;  // seconds, processes
+  const std::string want = "NEUROSERVO_DOMAIN_ID=" + std::to_string(domain);
+  const double tick = double(sysconf(_SC_CLK_TCK));
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator("/proc", ec)) {
+    const std::string pid = e.path().filename().string();
+    if (pid.find_first_not_of("0123456789") != std::string::npos) continue;
+    std::ifstream env(e.path() / "environ", std::ios::binary);
+    std::string var;
+    bool ours = false;
+    while (std::getline(env, var, '\0'))
+      if (var == want) ours = true;
+    if (!ours) continue;
+    std::ifstream statf(e.path() / "stat");
+    std::string stat((std::istreambuf_iterator<char>(statf)), {});
+    const auto close = stat.rfind(')');
+    const auto open_ = stat.find('(');
+    if (close == std::string::npos || open_ == std::string::npos) continue;
+    std::istringstream rest(stat.substr(close + 2));
+    std::string f;
+    double utime = 0, stime = 0;
+    for (int i = 3; i <= 15 && rest >> f; ++i) {  // fields 14, 15: utime, stime
+      if (i == 14) utime = std::stod(f);
+      if (i == 15) stime = std::stod(f);
+    }
+    std::error_code ec2;
+    const std::string exe = fs::read_symlink(e.path() / "exe", ec2).filename().string();
+    if (ec2 || exe == "neuroservo") continue;  // the launcher (and a bench of another domain)
+    auto& [sec, n] = out[exe];
+    sec += (utime + stime) / tick;
+    ++n;
+  }
+  return out;
+}
+
 /// One sample seen by the bench's reader of a loop topic.
 struct Seen {
   std::int64_t stamp_ns = 0;    ///< header: when the publisher made the message
@@ -365,6 +403,11 @@ int run_bench_loop(const BenchLoopOptions& o) {
   auto last_progress = t0, last_load = t0, last_advance = t0, last_command = t0;
   std::vector<double> loads{load_1min()};
   long long last_frames = 0, last_commanded = 0;
+  // CPU time of the launch's processes: a sample once the warm-up is over, then every 5 s; the
+  // difference over the frames in between is each service's CPU time per step, the compute
+  // without the waiting for a core that the stamps also hold.
+  std::optional<std::pair<long long, std::map<std::string, std::pair<double, int>>>> cpu_first,
+      cpu_last;
   std::uint64_t end_step = static_cast<std::uint64_t>(o.warmup + o.steps);  // measured: [warmup, end)
   int status = 0;
   bool exited = false;
@@ -406,9 +449,20 @@ int run_bench_loop(const BenchLoopOptions& o) {
       last_frames = frames;
       last_advance = now;
     }
+    if (!cpu_first && last_step >= static_cast<std::uint64_t>(o.warmup)) {
+      cpu_first.emplace(frames, cpu_by_executable(domain));
+    }
     if (now - last_load >= std::chrono::seconds(5)) {
       loads.push_back(load_1min());
       last_load = now;
+      if (cpu_first) {
+        // Kept only while every process of the first sample runs (the rig ends the launch first).
+        auto now_cpu = cpu_by_executable(domain);
+        bool all = true;
+        for (const auto& [exe, v] : cpu_first->second)
+          all = all && now_cpu.count(exe) && now_cpu[exe].second == v.second;
+        if (all) cpu_last.emplace(frames, std::move(now_cpu));
+      }
     }
     if (frames == 0 && now - t0 > std::chrono::duration<double>(o.startup_timeout_s)) {
       failure = "no frame within " + num_str(o.startup_timeout_s, 0) + " s of the start";
@@ -582,6 +636,17 @@ int run_bench_loop(const BenchLoopOptions& o) {
   summary["load_average_1min"] = {{"start", loads.front()}, {"end", loads.back()}, {"mean", load_mean},
                                   {"samples", load_n}};
   summary["hops"] = hops_json;
+  json cpu = json::object();
+  if (cpu_first && cpu_last && cpu_last->first > cpu_first->first) {
+    const double steps = double(cpu_last->first - cpu_first->first);
+    for (const auto& [exe, v] : cpu_last->second) {
+      auto before = cpu_first->second.find(exe);
+      const double sec = v.first - (before == cpu_first->second.end() ? 0.0 : before->second.first);
+      cpu[exe] = {{"processes", v.second}, {"cpu_ms_per_step", 1e3 * sec / steps}};
+    }
+    summary["cpu_steps"] = steps;
+  }
+  summary["cpu_per_step"] = cpu;
   json e2ej = to_json(e2e_stats);
   e2ej["from"] = frames_topic;
   e2ej["to"] = command_topic;
@@ -617,6 +682,12 @@ int run_bench_loop(const BenchLoopOptions& o) {
               << r.total.count << std::setw(8) << num_str(r.total.p50) << std::setw(8)
               << num_str(r.total.p99) << std::setw(8) << num_str(r.total.max) << std::setw(10)
               << num_str(r.dds.p50, 2) << "\n";
+  }
+  if (!cpu.empty()) {
+    std::cout << "CPU time per rig frame [ms] (all processes of each executable):";
+    for (const auto& [exe, v] : cpu.items())
+      std::cout << " " << exe << " " << num_str(v["cpu_ms_per_step"].get<double>());
+    std::cout << "\n";
   }
   std::ostringstream name;
   name << "end to end: " << frames_topic << " -> " << command_topic;
@@ -666,7 +737,8 @@ Registration reg{
           "each node got last) into publishing (header stamp to DDS source timestamp: for the rig, "
           "rendering), DDS (source timestamp to the take by this bench's reader, a stand-in for the "
           "downstream node's reader on the same host) and the nodes (that arrival to their output's "
-          "stamp). Per step: DIR/steps.csv. A command misses its period when it was stamped after the rig's next frame, or "
+          "stamp); beside them each executable's CPU time per frame (/proc, after the warm-up), "
+          "the compute without the wait for a core. Per step: DIR/steps.csv. A command misses its period when it was stamped after the rig's next frame, or "
           "never came. Writes DIR/summary.json, prints a table, stops every process and removes "
           "the domain's /dev/shm port files. Exit 0, 1 when the loop did not run as asked.");
       lp->add_option("--backends", o->backends,
