@@ -231,11 +231,13 @@ int run_bench_loop(const BenchLoopOptions& o) {
   if (o.warmup < 0) throw std::invalid_argument("--warmup: must be >= 0");
   const auto& decl = loop::Declaration::get();
   const std::string teacher_dir = io::resolve_data("deploy/config/teacher");
-  const std::string region_dir =
-      o.config.empty() ? io::resolve_data("deploy/config/" + o.backends) : o.config;
+  // Absolute paths: the launch file names them, and the launcher and services may resolve a
+  // relative one against another folder.
+  const std::string region_dir = fs::absolute(
+      o.config.empty() ? io::resolve_data("deploy/config/" + o.backends) : o.config).string();
   if (!fs::is_directory(region_dir))
     throw std::runtime_error("--config: '" + region_dir + "' is not a folder (the regions' configs)");
-  const std::string rig_file = o.rig.empty() ? teacher_dir + "/rig.yaml" : o.rig;
+  const std::string rig_file = o.rig.empty() ? teacher_dir + "/rig.yaml" : fs::absolute(o.rig).string();
   const std::string gateway_file = teacher_dir + "/gateway.yaml";
   const std::string rules_file = teacher_dir + "/episode_monitor.yaml";
   for (const auto& f : {rig_file, gateway_file, rules_file})
@@ -262,8 +264,8 @@ int run_bench_loop(const BenchLoopOptions& o) {
     domain = env && *env ? std::atoi(env) : 0;
   }
   if (domain > 232) throw std::invalid_argument("--domain: 0..232");
-  const fs::path out = o.out.empty() ? fs::path("runs") / ("bench-loop-" + o.backends + "-" + timestamp())
-                                     : fs::path(o.out);
+  const fs::path out = fs::absolute(
+      o.out.empty() ? fs::path("runs") / ("bench-loop-" + o.backends + "-" + timestamp()) : fs::path(o.out));
   fs::create_directories(out / "logs");
 
   // The launch file: every non-optional node of the declaration, the rig last (it waits for the
@@ -725,8 +727,9 @@ Registration reg{
       app.require_subcommand(1);
       auto o = std::make_shared<BenchLoopOptions>();
       CLI::App* lp = app.add_subcommand(
-          "loop",
-          "The latency of the multi-process loop in real time. Writes DIR/launch.yaml (every "
+          "loop", "The real-time multi-process loop's latency: per hop, frame -> command, DDS share");
+      lp->footer(
+          "Writes DIR/launch.yaml (every "
           "non-optional node of the loop's declaration, as many pfc_predict members as "
           "pfc_summary's `members`, the rig in real-time mode at its config's period_s, 50 ms by "
           "default, starting the next seeded episode whenever one ends), runs it with `neuroservo "
@@ -758,7 +761,7 @@ Registration reg{
           ->check(CLI::PositiveNumber)
           ->capture_default_str();
       lp->add_option("--commands", o->commands,
-                     "instead of --steps: run until this many measured steps have their command "
+                     "instead of --steps: run until at least this many measured steps have their command "
                      "(the rig runs on; a quick check on a loaded machine)")
           ->check(CLI::PositiveNumber);
       lp->add_option("--warmup", o->warmup,
