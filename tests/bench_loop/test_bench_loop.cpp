@@ -37,7 +37,7 @@ void expect_ordered(const nlohmann::json& s, const std::string& what) {
 }
 
 TEST(BenchLoop, AFewRealTimeStepsMeasureEveryDeclaredHop) {
-  const int domain = neuroservo::testing::test_domain(220);
+  const int domain = neuroservo::testing::test_domain(130);
   const fs::path dir = work_dir("teacher");
   const auto r = run_neuroservo("bench loop --backends teacher --commands 5 --warmup 2 --domain " +
                                 std::to_string(domain) + " --out '" + dir.string() + "'");
