@@ -30,6 +30,11 @@ def main(dirs):
     cells = [f"**{f(s['end_to_end']['p50_ms'])} / {f(s['end_to_end']['p99_ms'])} / "
              f"{f(s['end_to_end']['max_ms'])}**" for _, s in runs]
     print("| **end to end: rig/frames → gateway/command** | " + " | ".join(cells) + " |")
+    cells = []
+    for _, s in runs:
+        x = s["end_to_end"].get("less_publishing")
+        cells.append("-" if x is None else f"{f(x['p50_ms'])} / {f(x['p99_ms'])} / {f(x['max_ms'])}")
+    print("| end to end less publishing (rig: rendering) | " + " | ".join(cells) + " |")
     def pct(s, k):
         v = s["end_to_end"]["split"][k]
         return "-" if v is None else f"{100 * v:.1f} %"

@@ -549,7 +549,7 @@ int run_bench_loop(const BenchLoopOptions& o) {
   }
   // End to end, and its split along the critical path: from the command back to the frame, each
   // node's per-step input that arrived last (at the bench's reader) is the one it waited for.
-  std::vector<double> e2e;
+  std::vector<double> e2e, e2e_less_publishing;
   double sum_e2e = 0, sum_pub = 0, sum_dds = 0, sum_node = 0;
   std::map<std::string, int> path_counts;
   long long expected = 0, none = 0, late = 0, safe_stops = 0;
@@ -605,6 +605,7 @@ int run_bench_loop(const BenchLoopOptions& o) {
     }
     if (!complete) continue;
     ++path_counts[path];
+    e2e_less_publishing.push_back(ms(cmd->stamp_ns - frame.stamp_ns) - pub);
     steps_csv << k << ',' << ms(cmd->stamp_ns - frame.stamp_ns) << ',' << pub << ',' << dds_t << ','
               << node_t << ',' << int(is_late) << ',' << int(cmd->safe_stop) << ",\"" << path
               << "\"\n";
@@ -652,6 +653,9 @@ int run_bench_loop(const BenchLoopOptions& o) {
   json e2ej = to_json(e2e_stats);
   e2ej["from"] = frames_topic;
   e2ej["to"] = command_topic;
+  // Without the publishing parts (mostly the rig's rendering: a frame's header is stamped before
+  // its images are rendered), over the steps whose critical path was complete.
+  e2ej["less_publishing"] = to_json(stats_of(e2e_less_publishing));
   auto share = [&](double part) { return sum_e2e > 0 ? json(part / sum_e2e) : json(nullptr); };
   e2ej["split"] = {
       {"what",
@@ -696,6 +700,10 @@ int run_bench_loop(const BenchLoopOptions& o) {
   std::cout << std::left << std::setw(56) << name.str() << std::right << std::setw(6)
             << e2e_stats.count << std::setw(8) << num_str(e2e_stats.p50) << std::setw(8)
             << num_str(e2e_stats.p99) << std::setw(8) << num_str(e2e_stats.max) << "\n";
+  const Stats less = stats_of(e2e_less_publishing);
+  std::cout << std::left << std::setw(56) << "end to end less publishing (rig: rendering)"
+            << std::right << std::setw(6) << less.count << std::setw(8) << num_str(less.p50)
+            << std::setw(8) << num_str(less.p99) << std::setw(8) << num_str(less.max) << "\n";
   if (sum_e2e > 0)
     std::cout << "end to end split (critical path): publish " << num_str(100 * sum_pub / sum_e2e)
               << " %, DDS " << num_str(100 * sum_dds / sum_e2e) << " %, nodes "
