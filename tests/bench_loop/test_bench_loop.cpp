@@ -21,13 +21,20 @@ namespace {
 namespace fs = std::filesystem;
 using neuroservo::testing::run_neuroservo;
 
-fs::path work_dir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() /
-                     ("neuroservo-bench-loop-" + name + "-" + std::to_string(getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
+/// A fresh work folder, removed when the case ends (also when an assertion ends it early).
+struct WorkDir {
+  fs::path path;
+  explicit WorkDir(const std::string& name)
+      : path(fs::temp_directory_path() /
+             ("neuroservo-bench-loop-" + name + "-" + std::to_string(getpid()))) {
+    fs::remove_all(path);
+    fs::create_directories(path);
+  }
+  ~WorkDir() {
+    std::error_code ec;
+    fs::remove_all(path, ec);
+  }
+};
 
 void expect_ordered(const nlohmann::json& s, const std::string& what) {
   ASSERT_GT(s["count"].get<int>(), 0) << what;
@@ -38,7 +45,8 @@ void expect_ordered(const nlohmann::json& s, const std::string& what) {
 
 TEST(BenchLoop, AFewRealTimeStepsMeasureEveryDeclaredHop) {
   const int domain = neuroservo::testing::test_domain(130);
-  const fs::path dir = work_dir("teacher");
+  const WorkDir work("teacher");
+  const fs::path& dir = work.path;
   const auto r = run_neuroservo("bench loop --backends teacher --commands 5 --warmup 2 --domain " +
                                 std::to_string(domain) + " --out '" + dir.string() + "'");
   ASSERT_EQ(r.rc, 0) << r.output;
@@ -91,7 +99,6 @@ TEST(BenchLoop, AFewRealTimeStepsMeasureEveryDeclaredHop) {
 
   // Nothing of the domain is left: every process gone, the port files removed.
   EXPECT_TRUE(neuroservo::testing::dds_shm_ports(domain).empty());
-  fs::remove_all(dir);
 }
 
 TEST(BenchLoop, BadOptionsAreRefusedBeforeAnythingRuns) {
@@ -101,11 +108,11 @@ TEST(BenchLoop, BadOptionsAreRefusedBeforeAnythingRuns) {
   r = run_neuroservo("bench loop --steps 0");
   EXPECT_NE(r.rc, 0);
   EXPECT_NE(r.output.find("--steps"), std::string::npos) << r.output;
-  const fs::path dir = work_dir("noregions");
+  const WorkDir work("noregions");
+  const fs::path& dir = work.path;
   r = run_neuroservo("bench loop --config '" + dir.string() + "' --out '" + (dir / "o").string() + "'");
   EXPECT_EQ(r.rc, 1);
   EXPECT_NE(r.output.find("v1.yaml (every region's file is needed)"), std::string::npos) << r.output;
-  fs::remove_all(dir);
 }
 
 }  // namespace
