@@ -25,6 +25,7 @@
 #include <map>
 #include <mutex>
 #include <optional>
+#include <set>
 #include <sstream>
 #include <thread>
 
@@ -422,14 +423,28 @@ class Matrix {
     // Motion while an input the step needs is missing. In lockstep the rig steps only on a
     // command of its own step, and the gateway drives step j only once every required input of j
     // arrived (its unit tests); every other step the rig takes is a safe stop, with no drive:
-    // across each of those (truth j -> j+1, j+1 published after the fault, no drive applied), no
-    // object may move. null: the rig took no such step (it held, or the loop never stopped).
+    // across each of those (truth j -> j+1 published after the fault, with a safe stop seen
+    // between them and no drive command for j before j+1), no object may move. A drive command
+    // that is zero (the planner's rules can leave both objects without attraction) is not a safe
+    // stop: the stages coast under it as under any drive. null: the rig took no such step (it
+    // held, or the loop never stopped).
     (void)service;
+    auto safe_stopped = [&](std::uint64_t j, Clock::time_point from, Clock::time_point to) {
+      bool stop = false;
+      for (const auto& c : seen.commands) {
+        if (c.at > to) continue;
+        if (c.drive && c.step == j) return false;
+        stop = stop || (!c.drive && c.at >= from);
+      }
+      return stop;
+    };
     std::optional<double> um, rad;
     for (auto it = seen.truth.begin(); it != seen.truth.end(); ++it) {
       const auto next = std::next(it);
       if (next == seen.truth.end() || next->first != it->first + 1) continue;
-      if (next->second.at < t_fault || drive_applied(next->second.t)) continue;
+      if (next->second.at < t_fault || drive_applied(next->second.t) ||
+          !safe_stopped(it->first, it->second.at, next->second.at))
+        continue;
       um = std::max(um.value_or(0.0), pose_delta_um(it->second.t, next->second.t));
       rad = std::max(rad.value_or(0.0), angle_delta_rad(it->second.t, next->second.t));
     }
