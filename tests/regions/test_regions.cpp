@@ -779,6 +779,13 @@ TEST(Planning, AnObjectGetsNoAttractionWhileTheOtherIsSeenByNoCamera) {
   EXPECT_GT(ignored.tau_p1.segment<3>(3).norm(), 0.0);
   EXPECT_EQ(ignored.tau_p1.segment<3>(0).norm(), 0.0) << "a itself is blind";
   EXPECT_FALSE(plan.suspended()[1]);
+  // Far apart (r̄ beyond s_T + hidden_partner_band_um), b is attracted while a is unseen.
+  p.hidden_partner = "hold";
+  plan.set_params(p);
+  regions::SummaryOut far = summary;
+  far.mean = {Eigen::Vector3d(0.0, 0.0, p.s_T + p.hidden_partner_band_um + 50.0)};
+  EXPECT_GT(plan.step(3, x, x_d, far, a_unseen).tau_p1.segment<3>(3).norm(), 0.0);
+  EXPECT_FALSE(plan.suspended()[1]);
   p.hidden_partner = "wait";
   EXPECT_THROW(plan.set_params(p), std::invalid_argument);
 }

@@ -63,6 +63,7 @@ struct Options {
   int max_blind_steps = -1;   ///< PlanningTeacher::Params::max_blind_steps
   std::string blind_policy;   ///< PlanningTeacher::Params::blind_policy
   std::string hidden_partner;  ///< PlanningTeacher::Params::hidden_partner
+  double hidden_partner_band_um = -1;  ///< PlanningTeacher::Params::hidden_partner_band_um
   int stall_steps = -1;       ///< PlanningTeacher::Params::stall_steps
   std::string retreat_along;  ///< PlanningTeacher::Params::retreat_along
   std::string boundary_attraction;  ///< PlanningTeacher::Params::boundary_attraction
@@ -132,6 +133,7 @@ int run_avoidance(const Options& o) {
   if (o.max_blind_steps >= 0) lc.planner.max_blind_steps = o.max_blind_steps;
   if (!o.blind_policy.empty()) lc.planner.blind_policy = o.blind_policy;
   if (!o.hidden_partner.empty()) lc.planner.hidden_partner = o.hidden_partner;
+  if (o.hidden_partner_band_um >= 0) lc.planner.hidden_partner_band_um = o.hidden_partner_band_um;
   if (o.stall_steps >= 0) lc.planner.stall_steps = o.stall_steps;
   if (!o.retreat_along.empty()) lc.planner.retreat_along = o.retreat_along;
   if (!o.boundary_attraction.empty()) lc.planner.boundary_attraction = o.boundary_attraction;
@@ -254,6 +256,7 @@ int run_avoidance(const Options& o) {
                  {"planner_saturation", lc.planner.saturation},
                  {"blind_policy", lc.planner.blind_policy},
                  {"hidden_partner", lc.planner.hidden_partner},
+                 {"hidden_partner_band_um", lc.planner.hidden_partner_band_um},
                  {"v1_hidden_motion", lc.v1.hidden_motion},
                  {"v1_gate_px", lc.v1.gate_px},
                  {"v1_line_alpha_gate_rad", lc.v1.line_alpha_gate_rad},
@@ -427,6 +430,10 @@ static neuroservo::cli::Registration reg{
                      "pfc_plan's hidden_partner: attraction while the other object is seen by no "
                      "camera (hold: none; planning.hpp). Default: the --pfc-plan file's")
           ->check(CLI::IsMember(Planner::kHiddenPartnerValues));
+      av->add_option("--hidden-partner-band-um", opt->hidden_partner_band_um,
+                     "pfc_plan's hidden_partner_band_um: the rule applies within s_T + this. "
+                     "Default: the --pfc-plan file's")
+          ->check(real_range(Planner::table(), "hidden_partner_band_um"));
       av->add_option("--stall-steps", opt->stall_steps,
                      "pfc_plan's stall_steps: retreat when an object is seen by no camera longer "
                      "(0: never). Default: the --pfc-plan file's")

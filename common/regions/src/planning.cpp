@@ -53,6 +53,8 @@ const io::Table<PlanningParams>& PlanningParams::table() {
                            "attraction of an object a camera does not see"}},
        {&P::hidden_partner, {"hidden_partner", P::kHiddenPartnerValues,
                              "attraction while the other object is seen by no camera"}},
+       {&P::hidden_partner_band_um, {"hidden_partner_band_um", io::in(0, 1e6), "µm",
+                                     "hidden_partner applies within s_T + this"}},
        {&P::max_blind_steps, {"max_blind_steps", steps, "",
                               "no attraction for an object unreliable longer"}},
        {&P::stall_steps, {"stall_steps", steps, "",
@@ -166,6 +168,14 @@ void AttractionRules::apply(std::uint64_t k, Eigen::VectorXd& tau_p1, const task
   std::array<bool, 2> unseen{};
   for (int o = 0; o < 2; ++o)
     unseen[o] = !valid[task::view(o, task::kCamera1)] && !valid[task::view(o, task::kCamera2)];
+  bool hold_near = false;  // PlanningParams::hidden_partner
+  if (p.hidden_partner == "hold" && (unseen[0] || unseen[1])) {
+    double r = geometry::relative_position(J_u_, x.segment<4>(0), x.segment<4>(4)).norm();
+    if (summary && summary->members > 0)
+      for (const auto& m : summary->mean)
+        if (m.allFinite()) r = std::min(r, m.norm());
+    hold_near = !(r > p.s_T + p.hidden_partner_band_um);  // NaN: near
+  }
   for (int o = 0; o < 2; ++o) {
     const bool seen1 = valid[task::view(o, task::kCamera1)];
     const bool seen2 = valid[task::view(o, task::kCamera2)];
@@ -179,7 +189,7 @@ void AttractionRules::apply(std::uint64_t k, Eigen::VectorXd& tau_p1, const task
     } else {
       suspended_[o] = blind[o] > p.max_blind_steps;
     }
-    if (p.hidden_partner == "hold" && unseen[1 - o]) suspended_[o] = true;
+    if (hold_near && unseen[1 - o]) suspended_[o] = true;
     if (suspended_[o]) {
       tau_p1.segment<3>(3 * o).setZero();
       tau_p1.segment<2>(6 + 2 * o).setZero();

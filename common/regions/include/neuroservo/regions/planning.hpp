@@ -104,16 +104,22 @@ struct PlanningParams {
   /// of the predictive loop came after 5–7 blind steps at full speed, with VH's distance, built
   /// on the extrapolated view, hundreds of µm too long.
   std::string blind_policy = "observed";
-  /// What attraction an object gets while the *other* object is seen by no camera:
+  /// What attraction an object gets while the *other* object is seen by no camera and the
+  /// distance is within s_T + hidden_partner_band_um (the summary's smallest r̄, else eq. 9 on
+  /// x_t, which holds v1's estimate of the hidden one):
   ///  - "hold" (default): none (translation and rotation); the repulsion terms still act, and
   ///    the stall retreat (stall_steps) parts them if it lasts;
   ///  - "ignore": its own, as if the other were seen.
+  /// The band keeps the rule from stalling objects that are far apart (measured: held at any
+  /// distance, the SNN loop reached 38 of 200 goals, docs/snn.md). hidden_partner_band_um finite
+  /// and >= 0.
   /// Why: the other's position is then v1's held estimate and the distance VH builds on it is
   /// trusted as if seen, so an object attracted past a hidden one can be driven into it with a
   /// distance that does not fall. Seen (seed 1, episode 3, every control region on its SNN, docs/
   /// snn.md): a hidden from both cameras, held 430 µm off; b moved ~900 µm/s toward its goal
   /// while VH read 476–482 µm and the true r fell from 904 µm to contact.
   std::string hidden_partner = "hold";
+  double hidden_partner_band_um = 600.0;
   /// Breaking a blind stall. With "observed", an object seen by no camera gets no attraction;
   /// where the two silhouettes hide each other in both views, nothing moves again and nothing
   /// is seen again (measured: every goal the predictive loop missed in 40 vision episodes

@@ -124,7 +124,7 @@ PredictionSummaryConfig load_prediction_summary_config(io::ConfigReader& cfg);
 /// file, default config/control/gains.yaml; s_T and tau_max are the task's: make_planning and
 /// task/goal set them), deadline_s (wait for pfc/prediction of the same step at most this long, > 0; the
 /// service's), and PlanningTeacher::Params::table()'s: saturation, blind_policy,
-/// hidden_partner, max_blind_steps, stall_steps, retreat_steps, retreat_drive, max_retreats, retreat_along,
+/// hidden_partner, hidden_partner_band_um, max_blind_steps, stall_steps, retreat_steps, retreat_drive, max_retreats, retreat_along,
 /// boundary_attraction, boundary_band_um (PlanningTeacher::Params says what each does), and
 ///   model: FILE      snn only: the subnetworks' models (neuroservo train pfc_plan --subnet S);
 ///                    "{subnet}" in it is replaced by attraction, intrusion and saturation
