@@ -15,11 +15,10 @@ import bisect
 import glob
 import os
 import re
-import struct
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import soak  # noqa: E402  (mcap_messages, cdr_header, RIG_EPISODE)
+import soak  # noqa: E402  (step_stamps, RIG_EPISODE)
 
 
 def main():
@@ -27,19 +26,9 @@ def main():
         print(__doc__)
         return 0 if len(sys.argv) == 2 else 2
     out = sys.argv[1]
-    truth, cmd = {}, {}
-    for topic, _log, d in soak.mcap_messages(os.path.join(out, "steps.mcap")):
-        if len(d) < 24:
-            continue
-        step, stamp, p = soak.cdr_header(d)
-        if topic == "rig/truth":
-            truth.setdefault(step, stamp)
-        elif topic == "gateway/command":
-            body = p - 4
-            body += (-body) % 4
-            (mode,) = struct.unpack_from("<I", d, 4 + body)
-            if mode == 0:
-                cmd.setdefault(step, stamp)
+    truth, cmds = soak.step_stamps(os.path.join(out, "steps.mcap"))
+    cmd = {k: next(t for t, mode in v if mode == 0) for k, v in cmds.items()
+           if any(mode == 0 for _t, mode in v)}  # the first drive command of each step
     steps = sorted(truth)
     stamps = [truth[k] for k in steps]
     age = {}

@@ -203,8 +203,9 @@ def cdr_header(d):
     return step, stamp, 24 + n
 
 
-def steps_of(path, period_s):
-    """Per step: truth stamp [s], latency [ms] (None without a command), mode, late."""
+def step_stamps(path):
+    """rig/truth's stamp per step, and gateway/command's (stamp, mode) per step in arrival order
+    (mode 0: drive), from a recording's little-endian CDR samples."""
     truth, cmd = {}, {}
     for topic, _log, d in mcap_messages(path):
         if len(d) < 24 or d[1] not in (0x01, 0x07, 0x03, 0x0b, 0x09):  # little-endian encodings
@@ -216,7 +217,14 @@ def steps_of(path, period_s):
             body = p - 4
             body += (-body) % 4
             (mode,) = struct.unpack_from("<I", d, 4 + body)
-            cmd.setdefault(step, (stamp, mode))
+            cmd.setdefault(step, []).append((stamp, mode))
+    return truth, cmd
+
+
+def steps_of(path, period_s):
+    """Per step: truth stamp [s], latency [ms] (None without a command), mode, late."""
+    truth, cmds = step_stamps(path)
+    cmd = {k: v[0] for k, v in cmds.items()}
     rows = []
     for k in sorted(truth):
         t = truth[k]
