@@ -33,28 +33,21 @@ def main():
     teacher = os.path.join(os.path.abspath(a.root), "deploy", "config", "teacher")
     out = os.path.abspath(a.out)
 
-    with open(os.path.join(teacher, "pfc_summary.yaml")) as f:
-        summary = f.read()
-    if "members: 3" not in summary:
-        sys.exit("ensemble_layout.py: deploy/config/teacher/pfc_summary.yaml has no 'members: 3'")
-    with open(os.path.join(out, "pfc_summary.yaml"), "w") as f:
-        f.write(summary.replace("members: 3", f"members: {a.members}"))
+    def rewrite(name, old, new):
+        """deploy/config/teacher/NAME into --out, with `old` (which it must hold) made `new`;
+        copied as it is when `new` is None."""
+        with open(os.path.join(teacher, name)) as f:
+            text = f.read()
+        if new is not None:
+            if old not in text:
+                sys.exit(f"ensemble_layout.py: deploy/config/teacher/{name} has no '{old}'")
+            text = text.replace(old, new)
+        with open(os.path.join(out, name), "w") as f:
+            f.write(text)
 
-    with open(os.path.join(teacher, "rig.yaml")) as f:
-        rig = f.read()
-    if a.tau_max is not None:
-        if "tau_max: 2000" not in rig:
-            sys.exit("ensemble_layout.py: deploy/config/teacher/rig.yaml has no 'tau_max: 2000'")
-        rig = rig.replace("tau_max: 2000", f"tau_max: {a.tau_max:g}")
-    with open(os.path.join(out, "rig.yaml"), "w") as f:
-        f.write(rig)
-
-    with open(os.path.join(teacher, "episode_monitor.yaml")) as f:
-        monitor = f.read()
-    if "max_steps: 400" not in monitor:
-        sys.exit("ensemble_layout.py: deploy/config/teacher/episode_monitor.yaml has no 'max_steps: 400'")
-    with open(os.path.join(out, "episode_monitor.yaml"), "w") as f:
-        f.write(monitor.replace("max_steps: 400", f"max_steps: {a.max_steps}"))
+    rewrite("pfc_summary.yaml", "members: 3", f"members: {a.members}")
+    rewrite("rig.yaml", "tau_max: 2000", None if a.tau_max is None else f"tau_max: {a.tau_max:g}")
+    rewrite("episode_monitor.yaml", "max_steps: 400", f"max_steps: {a.max_steps}")
 
     def svc(name, host, exe, args, extra=()):
         lines = [f"  - name: {name}", f"    host: {host}", f"    exec: {exe}",
