@@ -219,6 +219,19 @@ TEST(ClosedLoop, RegionParametersComeFromTheServicesFilesCheckedAsTheServicesChe
   fs::remove_all(dir);
 }
 
+// The shipped snn v1 file reaches the in-process loop whole: its foveal stages (coarse to fine)
+// and their passes, not only the global model (an in-process V1 without them measured ≈ 50 px).
+TEST(LoadDeployment, TheSnnV1FilesFovealStagesReachTheLoop) {
+  evaluation::LoopFiles files = teacher_files();
+  files.v1 = std::string(NEUROSERVO_SOURCE_DIR) + "/deploy/config/snn/v1.yaml";
+  const evaluation::LoopConfig lc = evaluation::load_deployment(files).loop;
+  ASSERT_EQ(lc.backends.v1.backend, regions::Backend::snn);
+  ASSERT_EQ(lc.backends.v1_fovea_models.size(), 2u);
+  EXPECT_NE(lc.backends.v1_fovea_models[0].find("v1_fovea_wide_compact.nsm"), std::string::npos);
+  EXPECT_NE(lc.backends.v1_fovea_models[1].find("v1_fovea_compact.nsm"), std::string::npos);
+  EXPECT_EQ(lc.backends.v1_snn.fovea_passes, 2);
+}
+
 TEST(Report, IntrusionIsAveragedOverTheEpisodesWhereEitherIntrudes) {
   auto ep = [](int e, Controller c, double depth) {
     evaluation::EpisodeResult r;

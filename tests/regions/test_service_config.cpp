@@ -57,6 +57,31 @@ TEST(ServiceConfig, V1BadValueAndUnknownKey) {
   EXPECT_THROW(regions::VisualCortexTeacher(cal_obj, p), io::ParamError);
 }
 
+// V1's foveal stages: paths relative to the file, coarse to fine; their keys need the fine stage
+// and the snn backend, and fovea_passes has the range VisualCortexSnn::Params declares.
+TEST(ServiceConfig, V1FoveaKeys) {
+  const std::string snn = "calibration: " + kCalibration + "\nbackend: snn\nmodel: g.nsm\n";
+  const auto ok = load(regions::load_visual_cortex_config,
+                       snn + "fovea_model: f.nsm\nfovea_wide_model: w.nsm\nfovea_passes: 3\n",
+                       "/cfg/v1.yaml");
+  ASSERT_EQ(ok.fovea_models.size(), 2u);
+  EXPECT_EQ(ok.fovea_models[0], "/cfg/w.nsm");  // the wide stage runs first
+  EXPECT_EQ(ok.fovea_models[1], "/cfg/f.nsm");
+  EXPECT_EQ(ok.snn_params.fovea_passes, 3);
+  EXPECT_TRUE(load(regions::load_visual_cortex_config, snn, "v1.yaml").fovea_models.empty());
+  EXPECT_EQ(error_of([&] { load(regions::load_visual_cortex_config, snn + "fovea_model: f.nsm\nfovea_passes: 9\n", "v1.yaml"); }),
+            "v1.yaml: key 'fovea_passes' must be in [1, 8], got 9");
+  EXPECT_NE(error_of([&] { load(regions::load_visual_cortex_config, snn + "fovea_wide_model: w.nsm\n", "v1.yaml"); })
+                .find("'fovea_wide_model' is used only with fovea_model"),
+            std::string::npos);
+  EXPECT_NE(error_of([&] { load(regions::load_visual_cortex_config, snn + "fovea_passes: 2\n", "v1.yaml"); })
+                .find("'fovea_passes' is used only with fovea_model"),
+            std::string::npos);
+  EXPECT_NE(error_of([&] { load(regions::load_visual_cortex_config, "calibration: " + kCalibration + "\nfovea_model: f.nsm\n", "v1.yaml"); })
+                .find("'fovea_model' is used only with backend: snn"),
+            std::string::npos);
+}
+
 TEST(ServiceConfig, VhBadValueAndUnknownKey) {
   const std::string cal = "calibration: " + kCalibration + "\n";
   EXPECT_EQ(error_of([&] { load(regions::load_high_visual_cortex_config, cal + "direction: guess\n", "vh.yaml"); }),

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <unistd.h>
@@ -16,6 +17,7 @@
 
 #include <neuroservo/io/config.hpp>
 #include <neuroservo/regions/backends.hpp>
+#include <neuroservo/regions/visual_cortex_fovea.hpp>
 #include <neuroservo/regions/visual_cortex_snn.hpp>
 #include <neuroservo/snn/description.hpp>
 #include <neuroservo/snn/model_file.hpp>
@@ -70,6 +72,29 @@ output:
     - {name: valid_b2, lo: 0, hi: 1, neurons: 2}
 )";
 
+// V1's foveal stage on the same frames: a 24 x 24 px crop (twice an object's diameter at
+// downscale 16), du/dv on ±8 px (offsets of N(0, 2.5) px clipped to ±7.5: S/9.6 and S/3.2).
+const char* kTinyFovea = R"(
+name: v1_fovea_cli_tiny
+module: v1_fovea
+preset: custom
+T: 4
+seed: 3
+input:
+  shape: [1, 24, 24]
+layers:
+  - {name: conv1, type: conv2d, from: input, channels: 4, kernel: 3, stride: 1, padding: 1}
+  - {name: pool1, type: avgpool2d, from: conv1, kernel: 2}
+  - {name: fc1, type: dense, size: 48, from: pool1, init_gain: 3.0, bias_init: 0.2}
+  - {name: out, type: dense, size: 40, from: fc1, init_gain: 2.0, bias_init: 0.2}
+output:
+  layer: out
+  coding:
+    - {name: du, lo: -8, hi: 8, neurons: 16}
+    - {name: dv, lo: -8, hi: 8, neurons: 16}
+    - {name: alpha, lo: -0.7, hi: 0.7, neurons: 8}
+)";
+
 /// A v1 set read back: frames (N, 2, H, W), x (N, 12), the calibration's J_u.
 struct V1Set {
   int n = 0, rows = 0, cols = 0;
@@ -110,6 +135,7 @@ class TrainV1 : public ::testing::Test {
                         ("neuroservo_test_train_v1_" + std::to_string(::getpid())));
     fs::create_directories(*dir_ / "ds64");
     std::ofstream(*dir_ / "tiny_v1.yaml") << kTinyV1;
+    std::ofstream(*dir_ / "tiny_fovea.yaml") << kTinyFovea;
     const Result a = run("dataset --module v1 --count 160 --seed 7 --downscale 16 --out " +
                          dir_->string());
     ASSERT_EQ(a.rc, 0) << a.output;
@@ -262,4 +288,78 @@ TEST_F(TrainV1, AModelOfAnotherModuleIsRefused) {
                        " --out " + p("x.nsm"));
   EXPECT_EQ(r.rc, 2) << r.output;
   EXPECT_NE(r.output.find("unknown V1 output 'valid_c2'"), std::string::npos) << r.output;
+}
+
+// The foveal stage, trained here: on the held-out quarter's views, each seen through crops
+// centred on the truth plus fixed offsets (3 px each way, as a global stage would miss it), its
+// decoded end faces beat the trivial answer (the crop's centre: the training offsets' mean is 0)
+// by a stated factor. Measured while writing this test: 0.32 of the trivial rms after 12
+// epochs (0.98 px against 3.05 px); it must stay below 0.7. Then the backend runs both stages, and a fovea trained on
+// frames of another downscale is refused at start, naming the fovea's file.
+TEST_F(TrainV1, ATinyFoveaTrainedHereBeatsTheCropsCentreAndRunsBehindTheGlobalStage) {
+  const Result r = run("train v1_fovea --preset " + p("tiny_fovea.yaml") + " --data " +
+                       p("v1.h5") + " --out " + p("fovea.nsm") +
+                       " --epochs 12 --patience 0 --val-split 0.25 --val-pick stride --batch 16" +
+                       " --lr 3e-3 --seed 2");
+  ASSERT_EQ(r.rc, 0) << r.output;
+  EXPECT_NE(r.output.find("position_rms rms"), std::string::npos) << r.output;
+  const snn::Model m = snn::load_model(p("fovea.nsm"), "v1_fovea");
+  EXPECT_EQ(m.provenance.metrics.at("crops").at("size_px").get<int>(), 24);
+
+  const V1Set s = read_set(p("v1.h5"));
+  snn::InferenceSession session(m.network);
+  const snn::NetworkDesc& d = m.network.description();
+  double se_net = 0, se_centre = 0;
+  int n = 0;
+  for (int i = 3; i < s.n; i += 4)
+    for (int view = 0; view < 4; ++view) {
+      const int obj = view / 2, cam = view % 2;
+      const cv::Mat f = s.frame(i, cam);
+      const snn::BinaryImage b = regions::V1FoveaCoding::binarise(f.ptr<std::uint8_t>(), s.rows, s.cols);
+      const double u = s.x[size_t(12 * i + 4 * obj + 2 * cam)],
+                   v = s.x[size_t(12 * i + 4 * obj + 2 * cam + 1)];
+      for (const auto& [du, dv] : {std::pair{3.0, 3.0}, {-3.0, 3.0}, {3.0, -3.0}, {-3.0, -3.0}}) {
+        const auto c = regions::V1FoveaCoding::crop_at(d, view, u + du, v + dv, s.rows, s.cols);
+        session.run(regions::V1FoveaCoding::input(b, c));
+        const auto w = regions::V1FoveaCoding::decode(d, c, session.decoded());
+        se_net += (w.u - u) * (w.u - u) + (w.v - v) * (w.v - v);
+        se_centre += (c.mid_u() - u) * (c.mid_u() - u) + (c.mid_v() - v) * (c.mid_v() - v);
+        n += 2;
+      }
+    }
+  const double rms_net = std::sqrt(se_net / n), rms_centre = std::sqrt(se_centre / n);
+  std::cout << "fovea " << rms_net << " px rms, crop centre " << rms_centre << " px\n";
+  EXPECT_LT(rms_net, 0.7 * rms_centre) << "fovea " << rms_net << " px, crop centre " << rms_centre;
+
+  // Behind the global stage (the tiny one of the test above, or one trained here).
+  if (!fs::exists(p("v1.nsm"))) {
+    const Result g = run("train v1 --preset " + p("tiny_v1.yaml") + " --data " + p("v1.h5") +
+                         " --out " + p("v1.nsm") + " --epochs 2 --patience 0 --seed 2");
+    ASSERT_EQ(g.rc, 0) << g.output;
+  }
+  regions::VisualCortexSnn::Params vp;
+  vp.fovea_passes = 2;
+  regions::VisualCortexSnn both(p("v1.nsm"), s.cal, {p("fovea.nsm")}, vp);
+  EXPECT_TRUE(both.has_fovea());
+  const regions::VisualState st = both.step(3, s.frame(3, 0), s.frame(3, 1));
+  for (int j = 0; j < 12; ++j) EXPECT_TRUE(std::isfinite(st.x[j])) << j;
+  bool fovea_layers = false;
+  for (const auto& l : both.last_stats()) fovea_layers |= l.name == "fovea0/out";
+  EXPECT_TRUE(fovea_layers);
+
+  // A fovea trained on downscale-64 frames (38 x 32 px) behind a global stage of 153 x 128 px:
+  // refused at start (by its scale, checked first, or its frame size).
+  const Result small = run("train v1_fovea --preset " + p("tiny_fovea.yaml") + " --data " +
+                           p("ds64/v1.h5") + " --out " + p("fovea64.nsm") +
+                           " --epochs 1 --patience 0 --val-split 0.25 --seed 2");
+  ASSERT_EQ(small.rc, 0) << small.output;
+  try {
+    regions::VisualCortexSnn bad(p("v1.nsm"), s.cal, {p("fovea64.nsm")}, vp);
+    ADD_FAILURE() << "a fovea of another frame size was accepted";
+  } catch (const std::runtime_error& e) {
+    const std::string w = e.what();
+    EXPECT_NE(w.find("fovea model file"), std::string::npos) << w;
+    EXPECT_TRUE(w.find("38 x 32") != std::string::npos || w.find("px/um") != std::string::npos)
+        << w;
+  }
 }

@@ -228,6 +228,7 @@ int run_avoidance(const Options& o) {
                  {"v1", o.files.v1},
                  {"v1_backend", regions::to_string(lc.backends.v1.backend)},
                  {"v1_model", lc.backends.v1_model.path},
+                 {"v1_fovea_models", lc.backends.v1_fovea_models},
                  {"vh", o.files.vh},
                  {"vh_backend", regions::to_string(lc.backends.vh.backend)},
                  {"vh_model", lc.backends.vh_model.path},

@@ -40,6 +40,17 @@ void add_eval_perception(CLI::App& eval, std::shared_ptr<EvalPerceptionOptions> 
       ->check(CLI::Range(0, 100000000));
   c->add_flag("!--no-teacher", o->teacher, "v1: do not run the classical teacher beside it");
   c->add_flag("!--no-plot", o->plot, "Do not draw the figures");
+  c->add_option("--fovea", o->fovea,
+                "v1: the foveal stages' models (neuroservo train v1_fovea), coarse to fine "
+                "(--fovea WIDE FINE, as the backend's fovea_wide_model and fovea_model), run "
+                "after --model's global stage")
+      ->check(CLI::ExistingFile);
+  c->add_option("--fovea-passes", o->fovea_passes,
+                "v1 with --fovea: passes per view, each recentred on the last answer")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 8));
+  c->add_flag("!--global-alpha", o->fovea_alpha,
+              "v1 with --fovea: publish the global stage's alpha, not the fovea's");
   *sub = c;
 }
 

@@ -6,7 +6,7 @@
 /// become the network's input values and targets, and how decoded outputs become errors in
 /// physical units. Modules with an adapter today: cerebellum, pfc_predict, pfc_summary (whose
 /// inputs are the outputs of trained pfc_predict members, --members), pfc_plan (one subnetwork
-/// a run, --subnet), v1, vh.
+/// a run, --subnet), v1, v1_fovea (V1's foveal stage), vh.
 #include <CLI/CLI.hpp>
 
 #include <algorithm>
@@ -32,6 +32,7 @@
 #include <neuroservo/regions/planning_snn.hpp>
 #include <neuroservo/regions/prediction_snn.hpp>
 #include <neuroservo/regions/summary_snn.hpp>
+#include <neuroservo/regions/visual_cortex_fovea.hpp>
 #include <neuroservo/regions/visual_cortex_snn.hpp>
 #include <neuroservo/snn/description.hpp>
 #include <neuroservo/snn/fit.hpp>
@@ -74,6 +75,8 @@ struct Adapter {
   /// After training: what the module measures on the validation split for its provenance
   /// (pfc_summary: the σ calibration).
   json (*calibrate)(const snn::Network& net, const snn::Dataset& val) = nullptr;
+  /// Instead of `load`, for a module whose crops take --fovea-bin (v1_fovea).
+  ModuleData (*load_binned)(const cli::h5::In& f, const snn::NetworkDesc& desc, int bin) = nullptr;
 };
 
 // ---- cerebellum -----------------------------------------------------------------------------
@@ -334,53 +337,159 @@ json pfc_summary_calibrate(const snn::Network& net, const snn::Dataset& val) {
 
 // ---- v1 ---------------------------------------------------------------------------------------
 
-/// Reads v1.h5's frames sample by sample (a whole set as doubles would not fit in memory) and
-/// codes them (V1Coding) as they come.
+/// v1.h5's frames, read sample by sample (a whole set as doubles would not fit in memory), and
+/// what a V1 model records about them: the frame size and the cameras' scale (px per µm, as
+/// Calibration::px_per_um: |dv_i/dz| of J_u), which the backend compares with its calibration.
+class V1Frames {
+ public:
+  explicit V1Frames(const cli::h5::In& f)
+      : path_(f.path()), file_(f.path(), H5F_ACC_RDONLY), n_(f.read("x", 12).rows()) {
+    if (!file_.nameExists("frames"))
+      throw std::runtime_error("'" + path_ + "': has no dataset 'frames'");
+    frames_ = file_.openDataSet("frames");
+    space_ = frames_.getSpace();
+    if (space_.getSimpleExtentNdims() != 4 || (space_.getSimpleExtentDims(dims_), dims_[1] != 2))
+      throw std::runtime_error("'" + path_ + "': 'frames' must be [N, 2, H, W] (two cameras)");
+    if (dims_[0] != n_)
+      throw std::runtime_error("'" + path_ + "': 'frames' and 'x' hold different sample counts");
+    H5::Attribute ja = file_.openAttribute("J_u");
+    std::vector<double> J(12);
+    ja.read(H5::PredType::NATIVE_DOUBLE, J.data());
+    facts_["frame_rows"] = rows();
+    facts_["frame_cols"] = cols();
+    facts_["px_per_um"] = {std::abs(J[3 * 1 + 2]), std::abs(J[3 * 3 + 2])};
+    facts_["downscale"] = f.attr_double("downscale");
+    buf_.resize(size_t(2) * rows() * cols());
+  }
+  int rows() const { return int(dims_[2]); }
+  int cols() const { return int(dims_[3]); }
+  std::size_t size() const { return n_; }
+  const json& facts() const { return facts_; }
+  /// Sample i's two frames, camera 1 then camera 2 (valid until the next read).
+  const std::uint8_t* read(std::size_t i) {
+    const hsize_t count[4] = {1, 2, dims_[2], dims_[3]}, start[4] = {i, 0, 0, 0};
+    H5::DataSpace mem(4, count);
+    space_.selectHyperslab(H5S_SELECT_SET, count, start);
+    frames_.read(buf_.data(), H5::PredType::NATIVE_UINT8, mem, space_);
+    return buf_.data();
+  }
+  std::string what() const {
+    return "--data '" + path_ + "' (frames " + std::to_string(cols()) + " x " +
+           std::to_string(rows()) + " px)";
+  }
+
+ private:
+  std::string path_;
+  H5::H5File file_;
+  H5::DataSet frames_;
+  H5::DataSpace space_;
+  hsize_t dims_[4] = {0, 0, 0, 0};
+  std::size_t n_;
+  json facts_ = json::object();
+  std::vector<std::uint8_t> buf_;
+};
+
+/// Codes v1.h5's frames (V1Coding) as they are read.
 ModuleData load_v1(const cli::h5::In& f, const snn::NetworkDesc& desc) {
   regions::V1Coding::check(desc, "the network description");
   const cli::h5::Array x = f.read("x", 12), radius = f.read("radius_px", 4),
                        valid = f.read("valid", 4);
-  H5::H5File file(f.path(), H5F_ACC_RDONLY);
-  if (!file.nameExists("frames"))
-    throw std::runtime_error("'" + f.path() + "': has no dataset 'frames'");
-  H5::DataSet frames = file.openDataSet("frames");
-  H5::DataSpace space = frames.getSpace();
-  hsize_t dims[4] = {0, 0, 0, 0};
-  if (space.getSimpleExtentNdims() != 4 || (space.getSimpleExtentDims(dims), dims[1] != 2))
-    throw std::runtime_error("'" + f.path() + "': 'frames' must be [N, 2, H, W] (two cameras)");
-  if (dims[0] != x.rows())
-    throw std::runtime_error("'" + f.path() + "': 'frames' and 'x' hold different sample counts");
-  const int rows = int(dims[2]), cols = int(dims[3]);
+  V1Frames frames(f);
+  const int rows = frames.rows(), cols = frames.cols();
   const regions::V1Coding::Layout lay = regions::V1Coding::layout(
-      desc, rows, cols, "--data '" + f.path() + "' (frames " + std::to_string(cols) + " x " +
-                            std::to_string(rows) + " px) for network '" + desc.name + "'");
-  // px per µm of each camera (|dv_i/dz|, as Calibration::px_per_um): the scale the model is
-  // trained for, which the backend compares with its calibration.
-  H5::Attribute ja = file.openAttribute("J_u");
-  std::vector<double> J(12);
-  ja.read(H5::PredType::NATIVE_DOUBLE, J.data());
+      desc, rows, cols, frames.what() + " for network '" + desc.name + "'");
   ModuleData d;
-  d.facts["frame_rows"] = rows;
-  d.facts["frame_cols"] = cols;
-  d.facts["px_per_um"] = {std::abs(J[3 * 1 + 2]), std::abs(J[3 * 3 + 2])};
-  d.facts["downscale"] = f.attr_double("downscale");
+  d.facts = frames.facts();
   d.facts["bin"] = lay.bin;
   d.facts["binarisation"] = {{"threshold", regions::V1Coding::kThreshold},
                              {"background_block", regions::V1Coding::kBackgroundBlock}};
-  std::vector<std::uint8_t> buf(size_t(2) * rows * cols);
-  const hsize_t count[4] = {1, 2, dims[2], dims[3]};
-  H5::DataSpace mem(4, count);
-  for (std::size_t i = 0; i < x.rows(); ++i) {
-    const hsize_t start[4] = {i, 0, 0, 0};
-    space.selectHyperslab(H5S_SELECT_SET, count, start);
-    frames.read(buf.data(), H5::PredType::NATIVE_UINT8, mem, space);
-    d.rasters.push_back(regions::V1Coding::input(lay, buf.data(), buf.data() + size_t(rows) * cols));
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    const std::uint8_t* buf = frames.read(i);
+    d.rasters.push_back(regions::V1Coding::input(lay, buf, buf + size_t(rows) * cols));
     d.inputs.emplace_back();  // the rasters stand for them
     d.targets.push_back(regions::V1Coding::targets(desc, &x.v[12 * i], &radius.v[4 * i],
                                                    &valid.v[4 * i]));
     d.episode.push_back(long(i));  // independent states
   }
   return d;
+}
+
+// ---- v1_fovea ---------------------------------------------------------------------------------
+
+/// Crops per view and frame, and the spread of their centres around the truth as shares of the
+/// crop's side S (px of the frame): the global stage's errors were ≈ 15 px (u) and 8 px (v) std
+/// in frame px (docs/snn.md), so the fine compact stage (S = 96) learns to find the end face from
+/// up to S / 3.2 = 30 px away, N(0, S / 9.6 = 10 px) per axis, densest near the centre (where a
+/// second pass, recentred on the first one's answer, looks); the wide stage (S = 192) from 60.
+constexpr int kFoveaCropsPerView = 2;
+constexpr double kFoveaSigma = 1.0 / 9.6, kFoveaClip = 1.0 / 3.2;
+
+/// Every view of every frame of v1.h5, kFoveaCropsPerView times, each crop centred on the truth's
+/// end face plus a seeded offset (by sample, view and crop: deterministic); a frame's crops share
+/// its episode, so the split holds out whole frames.
+/// `bin` (--fovea-bin): the crop's binning (1: the fine stage; 2: a wide one that reaches twice
+/// as far), recorded in the model for the backend.
+ModuleData load_v1_fovea(const cli::h5::In& f, const snn::NetworkDesc& desc, int bin) {
+  using regions::V1FoveaCoding;
+  V1FoveaCoding::check(desc, "the network description");
+  const cli::h5::Array x = f.read("x", 12);
+  V1Frames frames(f);
+  const int rows = frames.rows(), cols = frames.cols();
+  const int P = desc.input_shape[1] * bin;  // the crop's side in px of the frame
+  if (rows < P || cols < P)
+    throw std::runtime_error(frames.what() + " are smaller than the fovea's " + std::to_string(P) +
+                             " x " + std::to_string(P) + " px crop");
+  ModuleData d;
+  d.facts = frames.facts();
+  d.facts["bin"] = bin;
+  d.facts["binarisation"] = {{"threshold", regions::V1Coding::kThreshold},
+                             {"background_px", V1FoveaCoding::kBackgroundPx},
+                             {"binned_pixel", "1 where at least half of its bin x bin px are"}};
+  d.facts["crops"] = {{"size_px", P},
+                      {"per_view", kFoveaCropsPerView},
+                      {"offset_sigma_px", kFoveaSigma * P},
+                      {"offset_clip_px", kFoveaClip * P}};
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    const std::uint8_t* buf = frames.read(i);
+    const snn::BinaryImage binary[2] = {V1FoveaCoding::binarise(buf, rows, cols),
+                                     V1FoveaCoding::binarise(buf + size_t(rows) * cols, rows, cols)};
+    const double* xi = &x.v[12 * i];
+    for (int view = 0; view < 4; ++view) {
+      const int obj = view / 2, cam = view % 2;
+      const double u = xi[4 * obj + 2 * cam], v = xi[4 * obj + 2 * cam + 1], alpha = xi[8 + view];
+      if (!std::isfinite(u) || !std::isfinite(v) || !std::isfinite(alpha)) continue;
+      std::mt19937_64 rng(0x51ed2701u ^ (std::uint64_t(i) << 8) ^ std::uint64_t(view));
+      std::normal_distribution<double> off(0.0, kFoveaSigma * P);
+      for (int k = 0; k < kFoveaCropsPerView; ++k) {
+        const double du = std::clamp(off(rng), -kFoveaClip * P, kFoveaClip * P),
+                     dv = std::clamp(off(rng), -kFoveaClip * P, kFoveaClip * P);
+        const V1FoveaCoding::Crop c =
+            V1FoveaCoding::crop_at(desc, view, u + du, v + dv, rows, cols, bin);
+        d.rasters.push_back(V1FoveaCoding::input(binary[cam], c));
+        d.inputs.emplace_back();
+        d.targets.push_back(V1FoveaCoding::targets(desc, c, u, v, alpha));
+        d.episode.push_back(long(i));
+      }
+    }
+  }
+  return d;
+}
+
+/// du, dv (px of the frame), alpha (rad, wrapped) and position_rms = sqrt((du² + dv²) / 2).
+std::map<std::string, double> v1_fovea_errors(const snn::NetworkDesc& desc,
+                                              const std::vector<double>& out,
+                                              const std::vector<double>& target) {
+  std::map<std::string, double> e;
+  double pos2 = 0;
+  for (std::size_t k = 0; k < desc.output_coding.size(); ++k) {
+    const std::string& n = desc.output_coding[k].name;
+    double v = out[k] - target[k];
+    if (n == "alpha") v = std::remainder(v, 2.0 * M_PI);
+    else pos2 += v * v;
+    e[n] = v;
+  }
+  e["position_rms"] = std::sqrt(pos2 / 2.0);
+  return e;
 }
 
 // ---- pfc_plan (one subnetwork a run) -------------------------------------------------------
@@ -587,6 +696,15 @@ const std::vector<Adapter>& adapters() {
        "and stitched as spikes; from v1.h5 (frames, x, radius_px, valid); the frames' size must "
        "fit the preset's input, and the model records it with the cameras' px/um",
        &load_v1, &v1_errors, "px of the frames, rad", {"position_rms", "alpha_rms", "radius_a1"}},
+      {"v1_fovea", "v1",
+       "V1's foveal stage (regions/visual_cortex_fovea.hpp): targets: the rig's truth end-face "
+       "centre as its offset (du, dv, px of the frame) from the centre of a P x P px crop (96 in the compact preset), and the "
+       "axis angle alpha (rad), object a's crops mirrored left-right; inputs: the crop of the "
+       "frame binarised (at bin 1, then --fovea-bin), centred on the truth plus N(0, S/9.6) per "
+       "axis clipped to +-S/3.2 (S the crop's side in px: 10 and 30 for the fine compact "
+       "stage), twice per view; from v1.h5 (frames, x)",
+       nullptr, &v1_fovea_errors, "px of the frames, rad", {"position_rms", "du", "dv", "alpha"},
+       nullptr, nullptr, &load_v1_fovea},
       {"pfc_plan", "plan",
        "one subnetwork a run (--subnet, a model each), from plan.h5 (s_T_um, tau_max, gains_yaml, "
        "rig_config). attraction: inputs x_d - x_t, x_{t-1} - x_t, x_t (x, x_d, x_prev), target "
@@ -622,6 +740,7 @@ struct Options {
   std::vector<std::string> members;  ///< pfc_summary: the members' model files, member 0 first
   std::string sigma_target = "error";  ///< pfc_summary: what σ is trained to (error | spread)
   std::string subnet;  ///< pfc_plan: attraction | intrusion | saturation
+  int fovea_bin = 1;   ///< v1_fovea: the crop's binning
   double lr = 1e-3, val_split = 0.1;
   std::string val_pick = "spread";  ///< snn::held_out_episodes
   std::uint64_t seed = 1;
@@ -708,6 +827,9 @@ int run(const Options& o, const std::string& command_line) {
                                    "member 0 first: neuroservo train pfc_predict --member i)"
                                  : "--members is for pfc_summary, not " + o.module);
   if (o.module == "v1") regions::V1Coding::check(desc, desc_path);
+  if (o.module == "v1_fovea") regions::V1FoveaCoding::check(desc, desc_path);
+  if (o.fovea_bin != 1 && o.module != "v1_fovea")
+    throw std::runtime_error("--fovea-bin is for v1_fovea (V1's foveal stage), not " + o.module);
   if (o.module == "pfc_plan") {
     const auto s = PfcPlanCoding::check(desc, desc_path);
     if (s != PfcPlanCoding::parse(o.subnet))
@@ -734,7 +856,9 @@ int run(const Options& o, const std::string& command_line) {
                              o.module + " needs a '" + ad->dataset_module +
                              "' one (neuroservo dataset --module " + ad->dataset_module + ")");
   const ModuleData md =
-      ad->load_members ? ad->load_members(f, desc, o.members, o.sigma_target) : ad->load(f, desc);
+      ad->load_members  ? ad->load_members(f, desc, o.members, o.sigma_target)
+      : ad->load_binned ? ad->load_binned(f, desc, o.fovea_bin)
+                        : ad->load(f, desc);
   if (md.inputs.empty()) throw std::runtime_error("--data '" + o.data + "' has no samples");
 
   // Held out by whole episodes (snn::held_out_episodes, --val-pick).
@@ -891,6 +1015,12 @@ const neuroservo::cli::Registration reg{
                      "split")
           ->capture_default_str()
           ->check(CLI::IsMember({"error", "spread"}));
+      app.add_option("--fovea-bin", o->fovea_bin,
+                     "v1_fovea: the crop's binning, recorded in the model: 1 (the fine stage, "
+                     "a crop of P x P px of the frame) or more (a wide stage: P bin x P bin px, "
+                     "binned; it reaches bin times as far)")
+          ->capture_default_str()
+          ->check(CLI::Range(1, 8));
       app.add_option("--subnet", o->subnet,
                      "pfc_plan: the subnetwork to train, one model each (attraction: eq. 16, "
                      "intrusion: eq. 17 with its gate, saturation: eq. 19); --preset compact "

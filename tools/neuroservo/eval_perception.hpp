@@ -8,6 +8,7 @@
 
 #include <memory>
 #include <string>
+#include <vector>
 
 namespace neuroservo::cli {
 
@@ -16,6 +17,9 @@ struct EvalPerceptionOptions {
   int count = 0;      ///< samples of --data used (0: all)
   bool teacher = true;  ///< run the classical teacher on the same samples
   bool plot = true;
+  std::vector<std::string> fovea;  ///< v1: the foveal stages' models, coarse to fine (none: global only)
+  int fovea_passes = 2;   ///< v1: VisualCortexSnn::Params
+  bool fovea_alpha = true;
 };
 
 void add_eval_perception(CLI::App& eval, std::shared_ptr<EvalPerceptionOptions> o, CLI::App** sub);

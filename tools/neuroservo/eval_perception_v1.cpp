@@ -191,7 +191,12 @@ int run_eval_perception_v1(const EvalPerceptionOptions& o) {
     const regions::Calibration cal = evaluation::exact_calibration(rig, "exact (test set's rig)");
     const double downscale = f.attr_double("downscale");
 
-    regions::VisualCortexSnn snn(o.model, cal);
+    if (!o.fovea.empty() && o.module != "v1")
+      throw std::runtime_error("--fovea is for --module v1");
+    regions::VisualCortexSnn::Params vp;
+    vp.fovea_passes = o.fovea_passes;
+    vp.fovea_alpha = o.fovea_alpha;
+    regions::VisualCortexSnn snn(o.model, cal, o.fovea, vp);
     const auto [rows, cols] = snn.frame_size();
     const cli::h5::Array x = f.read("x", 12), radius = f.read("radius_px", 4),
                          valid = f.read("valid", 4);
@@ -270,6 +275,8 @@ int run_eval_perception_v1(const EvalPerceptionOptions& o) {
     j["model"] = o.model;
     j["preset"] = snn.provenance().preset;
     j["T"] = snn.network().description().steps;
+    if (snn.has_fovea())
+      j["fovea"] = {{"models", o.fovea}, {"passes", o.fovea_passes}, {"alpha_from", o.fovea_alpha ? "fovea" : "global"}};
     j["data"] = {{"file", o.data}, {"seed", f.attr_double("seed")}, {"samples", n},
                  {"downscale", downscale}, {"frame", {cols, rows}}};
     j["overlapping_camera_views"] = n_overlap_cam;

@@ -98,6 +98,25 @@ VisualCortexServiceConfig load_visual_cortex_config(io::ConfigReader& cfg) {
   out.calibration = read_calibration(cfg);
   VisualCortexTeacher::Params::table().read(cfg, out.params);
   out.model = read_model(cfg, out.backend, "neuroservo train v1");
+  if (out.backend.backend == Backend::snn) {
+    static const io::Spec<std::string> kWide{
+        "fovea_wide_model", "V1's wide foveal stage (neuroservo train v1_fovea --fovea-bin 2), "
+                            "run before fovea_model; relative to this file; snn only, optional"};
+    static const io::Spec<std::string> kFovea{
+        "fovea_model", "V1's fine foveal stage (neuroservo train v1_fovea), relative to this "
+                       "file; snn only, optional"};
+    const bool fine = cfg.has("fovea_model");
+    if (cfg.has("fovea_wide_model") && !fine)
+      cfg.fail("fovea_wide_model", "is used only with fovea_model (the fine stage it precedes)");
+    if (cfg.has("fovea_wide_model")) out.fovea_models.push_back(read_path(cfg, kWide, ""));
+    if (fine) out.fovea_models.push_back(read_path(cfg, kFovea, ""));
+    for (const char* k : {"fovea_passes", "fovea_alpha"})
+      if (cfg.has(k) && !fine) cfg.fail(k, "is used only with fovea_model (V1's foveal stage)");
+    VisualCortexSnn::Params::table().read(cfg, out.snn_params);
+  } else {
+    for (const char* k : {"fovea_model", "fovea_wide_model", "fovea_passes", "fovea_alpha"})
+      if (cfg.has(k)) cfg.fail(k, "is used only with backend: snn (backend is teacher)");
+  }
   cfg.finish();
   return out;
 }

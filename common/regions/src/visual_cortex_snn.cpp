@@ -1,5 +1,7 @@
 #include "neuroservo/regions/visual_cortex_snn.hpp"
 
+#include "neuroservo/regions/visual_cortex_fovea.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <map>
@@ -64,7 +66,7 @@ V1Coding::Layout V1Coding::layout(const snn::NetworkDesc& d, int frame_rows, int
   return l;
 }
 
-snn::BinaryImage V1Coding::binarise(const Layout& l, const std::uint8_t* frame) {
+snn::BinaryImage V1Coding::binarise(const Layout& l, const std::uint8_t* frame, int block_px) {
   const int R = l.rows, C = l.cols, b = l.bin;
   Eigen::MatrixXf mean = Eigen::MatrixXf::Zero(R, C);
   for (int y = 0; y < R * b; ++y) {
@@ -73,7 +75,7 @@ snn::BinaryImage V1Coding::binarise(const Layout& l, const std::uint8_t* frame) 
     for (int x = 0; x < C * b; ++x) out[(x / b) * R] += float(row[x]);  // column-major
   }
   mean /= float(b * b);
-  const int B = kBackgroundBlock, br = (R + B - 1) / B, bc = (C + B - 1) / B;
+  const int B = block_px, br = (R + B - 1) / B, bc = (C + B - 1) / B;
   Eigen::MatrixXf block = Eigen::MatrixXf::Zero(br, bc);
   for (int x = 0; x < C; ++x)
     for (int y = 0; y < R; ++y) block(y / B, x / B) = std::max(block(y / B, x / B), mean(y, x));
@@ -124,37 +126,76 @@ VisualState V1Coding::decode(const snn::NetworkDesc& d, const std::vector<double
   return s;
 }
 
-VisualCortexSnn::VisualCortexSnn(const std::string& model_path, const Calibration& calibration)
-    : path_(model_path) {
-  snn::Model m = snn::load_model(model_path, "v1");
-  const std::string where = "model file '" + model_path + "'";
-  V1Coding::check(m.network.description(), where);
-  provenance_ = m.provenance;
-  const auto& mt = provenance_.metrics;
+const io::Table<VisualCortexSnn::Params>& VisualCortexSnn::Params::table() {
+  using P = Params;
+  static const io::Table<P> t{
+      "VisualCortexSnn::Params",
+      {{&P::fovea_passes, {"fovea_passes", io::in(1, 8), "",
+                           "foveal passes per view, each recentred on the last (snn, fovea_model)"}},
+       {&P::fovea_alpha, {"fovea_alpha", io::finite(), "",
+                          "alpha from the foveal stage, not the global one (snn, fovea_model)"}}}};
+  return t;
+}
+
+namespace {
+
+/// The frame size and px/µm a V1 model (global or foveal) records; throws naming `where` when
+/// they are missing or the calibration's scale differs.
+void check_scale(const snn::Provenance& p, const Calibration& calibration, const std::string& where,
+                 int* rows, int* cols) {
+  const auto& mt = p.metrics;
   if (!mt.contains("frame_rows") || !mt.contains("frame_cols") || !mt.contains("px_per_um"))
     throw std::runtime_error(where + ": records no frame size and scale (frame_rows, "
-                             "frame_cols, px_per_um; train it with neuroservo train v1)");
-  layout_ = V1Coding::layout(m.network.description(), mt["frame_rows"].get<int>(),
-                             mt["frame_cols"].get<int>(), where);
+                             "frame_cols, px_per_um; train it with neuroservo train)");
+  *rows = mt["frame_rows"].get<int>();
+  *cols = mt["frame_cols"].get<int>();
   for (int c = 0; c < 2; ++c) {
     const double trained = mt["px_per_um"][size_t(c)].get<double>();
     const double here = calibration.px_per_um(c);
     if (std::abs(here - trained) > 1e-3 * trained)
       throw std::runtime_error(
           where + ": was trained on camera " + std::to_string(c + 1) + " frames of " +
-          std::to_string(trained) + " px/um (" + std::to_string(layout_.frame_cols) + " x " +
-          std::to_string(layout_.frame_rows) + " px), the calibration says " +
-          std::to_string(here) + " px/um (another downscale or zoom: train a model on its frames)");
+          std::to_string(trained) + " px/um (" + std::to_string(*cols) + " x " +
+          std::to_string(*rows) + " px), the calibration says " + std::to_string(here) +
+          " px/um (another downscale or zoom: train a model on its frames)");
   }
+}
+
+}  // namespace
+
+VisualCortexSnn::VisualCortexSnn(const std::string& model_path, const Calibration& calibration,
+                                 const std::vector<std::string>& fovea_paths, const Params& params)
+    : path_(model_path), params_(params) {
+  Params::table().check(params_);
+  snn::Model m = snn::load_model(model_path, "v1");
+  const std::string where = "model file '" + model_path + "'";
+  V1Coding::check(m.network.description(), where);
+  provenance_ = m.provenance;
+  int rows = 0, cols = 0;
+  check_scale(provenance_, calibration, where, &rows, &cols);
+  layout_ = V1Coding::layout(m.network.description(), rows, cols, where);
   net_ = std::make_unique<snn::Network>(std::move(m.network));
   session_ = std::make_unique<snn::InferenceSession>(*net_);
+  for (const std::string& fp : fovea_paths) {
+    snn::Model f = snn::load_model(fp, "v1_fovea");
+    const std::string fw = "fovea model file '" + fp + "'";
+    V1FoveaCoding::check(f.network.description(), fw);
+    int fr = 0, fc = 0;
+    check_scale(f.provenance, calibration, fw, &fr, &fc);
+    if (fr != rows || fc != cols)
+      throw std::runtime_error(fw + ": was trained on frames of " + std::to_string(fc) + " x " +
+                               std::to_string(fr) + " px, the global model '" + model_path +
+                               "' on " + std::to_string(cols) + " x " + std::to_string(rows));
+    FoveaStage st;
+    st.bin = f.provenance.metrics.value("bin", 1);
+    if (st.bin < 1 || st.bin > 8) throw std::runtime_error(fw + ": records a crop bin outside 1..8");
+    st.net = std::make_unique<snn::Network>(std::move(f.network));
+    st.session = std::make_unique<snn::InferenceSession>(*st.net);
+    fovea_.push_back(std::move(st));
+  }
 }
 
 VisualCortexSnn::~VisualCortexSnn() = default;
-
-const std::vector<snn::LayerStats>& VisualCortexSnn::last_stats() const {
-  return session_->stats();
-}
 
 VisualState VisualCortexSnn::compute(const cv::Mat& frame1, const cv::Mat& frame2) {
   for (const cv::Mat* f : {&frame1, &frame2})
@@ -165,7 +206,51 @@ VisualState VisualCortexSnn::compute(const cv::Mat& frame1, const cv::Mat& frame
           " x " + std::to_string(layout_.frame_rows) + " px (the model's, " + path_ + "), got " +
           std::to_string(f->cols) + " x " + std::to_string(f->rows));
   session_->run(V1Coding::input(layout_, frame1.ptr<std::uint8_t>(), frame2.ptr<std::uint8_t>()));
-  return V1Coding::decode(net_->description(), session_->decoded());
+  VisualState s = V1Coding::decode(net_->description(), session_->decoded());
+  stats_ = session_->stats();
+  if (fovea_.empty()) return s;
+
+  const int R = layout_.frame_rows, C = layout_.frame_cols;
+  const snn::BinaryImage binary[2] = {
+      V1FoveaCoding::binarise(frame1.ptr<std::uint8_t>(), R, C),
+      V1FoveaCoding::binarise(frame2.ptr<std::uint8_t>(), R, C)};
+  for (size_t k = 0; k < fovea_.size(); ++k) {
+    FoveaStage& st = fovea_[k];
+    const snn::NetworkDesc& fd = st.net->description();
+    const bool last = k + 1 == fovea_.size();
+    const int passes = last ? params_.fovea_passes : 1;
+    const size_t first = stats_.size();
+    for (int view = 0; view < 4; ++view) {
+      const int obj = view / 2, cam = view % 2;
+      double& u = s.x[4 * obj + 2 * cam];
+      double& v = s.x[4 * obj + 2 * cam + 1];
+      for (int pass = 0; pass < passes; ++pass) {
+        const V1FoveaCoding::Crop c = V1FoveaCoding::crop_at(fd, view, u, v, R, C, st.bin);
+        st.session->run(V1FoveaCoding::input(binary[cam], c));
+        const V1FoveaCoding::View w = V1FoveaCoding::decode(fd, c, st.session->decoded());
+        u = w.u;
+        v = w.v;
+        if (params_.fovea_alpha) s.x[8 + view] = w.alpha;
+        const auto& fs = st.session->stats();
+        const double runs = 4.0 * passes;
+        if (stats_.size() == first)
+          for (snn::LayerStats l : fs) {
+            l.name = "fovea" + std::to_string(k) + "/" + l.name;
+            l.spikes = l.synops = 0;
+            l.firing_rate = 0;
+            l.cost_model *= runs;  // summed over the runs, as synops
+            stats_.push_back(l);
+          }
+        for (size_t j = 0; j < fs.size(); ++j) {
+          snn::LayerStats& acc = stats_[first + j];
+          acc.spikes += fs[j].spikes;
+          acc.synops += fs[j].synops;
+          acc.firing_rate += fs[j].firing_rate / runs;
+        }
+      }
+    }
+  }
+  return s;
 }
 
 }  // namespace neuroservo::regions

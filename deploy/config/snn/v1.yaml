@@ -1,8 +1,15 @@
-# neuroservo-v1 on its spiking network (regions/visual_cortex_snn.hpp): the shipped compact model,
-# trained on the rig's 612 x 513 px frames (downscale 4, deploy/config/rig.yaml) and refused at
-# start for a calibration of another scale. Rebuilt by scripts/train-models v1. Use it with
+# neuroservo-v1 on its spiking networks (regions/visual_cortex_snn.hpp): the shipped compact
+# models, trained on the rig's 612 x 513 px frames (downscale 4, deploy/config/rig.yaml) and
+# refused at start for a calibration of another scale. The global stage (model) sees the whole
+# frame pair binned 4 x 4; the foveal stages (regions/visual_cortex_fovea.hpp) then refine each
+# end face through crops around the last estimate: the wide one (fovea_wide_model, 192 px binned
+# 2 x 2) once, the fine one (fovea_model, 96 px at full resolution) fovea_passes times.
+# Rebuilt by scripts/train-models v1 v1_fovea. Use it with
 # `neuroservo eval avoidance --perception vision --v1 deploy/config/snn/v1.yaml`, or in a launch
 # file instead of the teacher's file.
 backend: snn
 calibration: ../calibration.yaml
 model: ../../../models/v1_compact.nsm
+fovea_wide_model: ../../../models/v1_fovea_wide_compact.nsm
+fovea_model: ../../../models/v1_fovea_compact.nsm
+fovea_passes: 2

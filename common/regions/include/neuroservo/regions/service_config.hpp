@@ -17,6 +17,7 @@
 #include <neuroservo/regions/planning.hpp>
 #include <neuroservo/regions/prediction.hpp>
 #include <neuroservo/regions/visual_cortex.hpp>
+#include <neuroservo/regions/visual_cortex_snn.hpp>
 
 namespace neuroservo::regions {
 
@@ -71,14 +72,22 @@ ModelChoice read_model(io::ConfigReader& cfg, const BackendChoice& backend,
 /// deploy/config/calibration.yaml), and VisualCortexTeacher::Params::table()'s:
 /// identity_max_mismatch_um, smooth_sigma_px, hidden_motion, gate_px, gate_growth_px,
 /// line_alpha_gate_rad; and
-///   model: FILE      snn only: V1's network (neuroservo train v1), trained on frames of this
-///                    calibration's scale
+///   model: FILE        snn only: V1's network (neuroservo train v1), trained on frames of this
+///                      calibration's scale
+///   fovea_model: FILE  snn only, optional: V1's fine foveal stage (neuroservo train
+///                      v1_fovea), relative to the file; with it, VisualCortexSnn::Params::
+///                      table()'s fovea_passes and fovea_alpha, and optionally
+///   fovea_wide_model: FILE  the wide stage run before it (train v1_fovea --fovea-bin 2)
 struct VisualCortexServiceConfig {
   BackendChoice backend;
   Calibration calibration;
   VisualCortexTeacher::Params params;
   /// snn only: `model: FILE`, V1's network (neuroservo train v1); the teacher's keys are unused.
   ModelChoice model;
+  /// snn only: the foveal stages' files, coarse to fine (fovea_wide_model, fovea_model; empty:
+  /// the global stage alone), and their keys.
+  std::vector<std::string> fovea_models;
+  VisualCortexSnn::Params snn_params;
 };
 VisualCortexServiceConfig load_visual_cortex_config(io::ConfigReader& cfg);
 

@@ -9,9 +9,14 @@
 ///  - rule: the image-to-spike conversion (V1Coding::binarise: binning, background flattening,
 ///    threshold; then snn::image_to_spikes' 2×4 window into 8 channels), angles unwrapped to the
 ///    branch their coded range is centred on, validity = its decoded value ≥ ½.
-/// The network sees the whole frame at every step (a global stage only: no ROI around the last
-/// estimate), so a step's answer depends on that step's frames alone; a re-published step gets
-/// the same answer from PrimaryVisualCortex::step's cache.
+/// Two stages, both from that step's frames alone (no track of the last estimate), so a first
+/// frame or a lost object needs no special case and a re-published step gets the same answer
+/// from PrimaryVisualCortex::step's cache:
+///  - global: the whole frame pair, binned, → every published value;
+///  - foveal (optional, visual_cortex_fovea.hpp): each view's end face refined through crops
+///    centred on the last estimate, coarse to fine: `fovea_wide_model` (a binned crop that
+///    reaches far) once, then `fovea_model` (full resolution) `fovea_passes` times, each pass
+///    recentred on the last answer; they replace (u, v) and, with `fovea_alpha`, α.
 #include <array>
 #include <cstdint>
 #include <memory>
@@ -20,6 +25,7 @@
 #include <vector>
 
 #include <neuroservo/regions/calibration.hpp>
+#include <neuroservo/io/param.hpp>
 #include <neuroservo/regions/interfaces.hpp>
 #include <neuroservo/snn/model_file.hpp>
 
@@ -56,8 +62,10 @@ struct V1Coding {
   /// Throws std::runtime_error (naming `where`) if the frames are smaller than the input needs.
   static Layout layout(const snn::NetworkDesc& d, int frame_rows, int frame_cols,
                        const std::string& where);
-  /// One camera's frame (row-major uint8, frame_rows × frame_cols) → its binary image.
-  static snn::BinaryImage binarise(const Layout& l, const std::uint8_t* frame);
+  /// One camera's frame (row-major uint8, frame_rows × frame_cols) → its binary image; `block`:
+  /// the background block's side in binned px (the foveal stage, at bin 1, passes 32).
+  static snn::BinaryImage binarise(const Layout& l, const std::uint8_t* frame,
+                                   int block = kBackgroundBlock);
   /// Both frames → the input raster (one column: a pixel that is 1 fires at every step).
   static snn::Raster input(const Layout& l, const std::uint8_t* frame1, const std::uint8_t* frame2);
 
@@ -76,10 +84,24 @@ struct V1Coding {
 
 class VisualCortexSnn final : public PrimaryVisualCortex {
  public:
+  struct Params {
+    int fovea_passes = 2;     ///< foveal passes per view, each recentred on the last answer
+    bool fovea_alpha = true;  ///< α from the foveal stage (false: the global stage's)
+    /// fovea_passes, fovea_alpha declared once: the check and v1's config file use them.
+    static const io::Table<Params>& table();
+  };
   /// `model_path` is read with snn::load_model (module "v1") and checked: its coding, and that it
   /// was trained on frames of the calibration's scale (the model records px per µm of the
-  /// training data's cameras, i.e. their downscale). Throws std::runtime_error naming the file.
-  VisualCortexSnn(const std::string& model_path, const Calibration& calibration);
+  /// training data's cameras, i.e. their downscale). `fovea_paths` (coarse to fine, may be
+  /// empty) are the foveal stages' models (module "v1_fovea", each with the crop binning it was
+  /// trained with), checked the same way and against the global model's frame size; the last
+  /// runs `fovea_passes` times, the others once. Throws std::runtime_error naming the file,
+  /// std::invalid_argument for bad params.
+  VisualCortexSnn(const std::string& model_path, const Calibration& calibration,
+                  const std::vector<std::string>& fovea_paths, const Params& params);
+  /// The global stage alone.
+  VisualCortexSnn(const std::string& model_path, const Calibration& calibration)
+      : VisualCortexSnn(model_path, calibration, {}, Params()) {}
   ~VisualCortexSnn() override;
   void reset() override {}
 
@@ -87,8 +109,13 @@ class VisualCortexSnn final : public PrimaryVisualCortex {
   const snn::Network& network() const { return *net_; }
   /// Frame size the model was trained on (rows, cols).
   std::array<int, 2> frame_size() const { return {layout_.frame_rows, layout_.frame_cols}; }
-  /// Per-layer spikes, rates and synaptic operations of the last step's window.
-  const std::vector<snn::LayerStats>& last_stats() const;
+  /// Per-layer spikes, rates and synaptic operations of the last step's window: the global
+  /// stage's layers, then each foveal stage's ("fovea<i>/<layer>", i = 0 the coarsest, summed
+  /// over its runs of the step; rates are means per run).
+  const std::vector<snn::LayerStats>& last_stats() const { return stats_; }
+  bool has_fovea() const { return !fovea_.empty(); }
+  int fovea_stages() const { return int(fovea_.size()); }
+  const Params& params() const { return params_; }
 
  protected:
   /// Throws std::invalid_argument for a frame that is not CV_8UC1 of the model's frame size.
@@ -100,6 +127,14 @@ class VisualCortexSnn final : public PrimaryVisualCortex {
   std::unique_ptr<snn::InferenceSession> session_;
   snn::Provenance provenance_;
   V1Coding::Layout layout_;
+  Params params_;
+  struct FoveaStage {
+    std::unique_ptr<snn::Network> net;  // stable address: the session keeps a reference
+    std::unique_ptr<snn::InferenceSession> session;
+    int bin = 1;
+  };
+  std::vector<FoveaStage> fovea_;  // coarse to fine
+  std::vector<snn::LayerStats> stats_;
 };
 
 }  // namespace neuroservo::regions

@@ -1,0 +1,74 @@
+#pragma once
+/// @file visual_cortex_fovea.hpp
+/// V1's foveal stage: a second, small spiking CNN that looks at one view's end face through a
+/// P × P crop of the frame at its full (downscale) resolution, centred on the global stage's
+/// estimate, and answers where in the crop the end face is and its axis angle.
+/// Why: the global stage (visual_cortex_snn.hpp) sees each frame binned 4 × 4, so a binned pixel
+/// is 16 full-resolution px and its position error was ≈ 50 px (docs/snn.md, "V1"); a crop at
+/// bin 1 puts the input's resolution where the end face is, at a quarter of the global input's
+/// size. One network serves all four views: object a's crops are mirrored left–right, so in
+/// every crop the wanted body runs from the end face towards +u (a's axis points near ±π, b's
+/// near 0), and the other object's body, when it is in the crop, runs the other way.
+/// What is network and what is rule:
+///  - network: the end face's offset from the crop's centre (du, dv, px of the frame), its axis
+///    angle (rad, in the mirrored crop's frame); the radius stays the global stage's (its error
+///    there is 0.013 px already);
+///  - rule: the crop (centred on the rounded estimate, mirrored for a, 0 outside the frame), the
+///    binarisation (V1Coding's rule at bin 1 with the same 32-px background field), and the
+///    mapping back (u = centre + s·du, s = −1 for a; α_a = π − α).
+#include <array>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <neuroservo/snn/description.hpp>
+
+namespace neuroservo::regions {
+
+struct V1FoveaCoding {
+  /// Outputs, any order: offset of the end-face centre from the crop's centre (px of the frame,
+  /// +u to the body's side in the mirrored crop) and axis angle (rad, mirrored crop).
+  static constexpr std::array<std::string_view, 3> kOutputs{"du", "dv", "alpha"};
+  /// The background field of the binarisation in px of the frame (each side of a block): the
+  /// global stage's 8 binned px at bin 4, so both stages see the same silhouettes.
+  static constexpr int kBackgroundPx = 32;
+
+  /// Where a crop sits: its centre (px of the frame; the crop spans [c − S/2, c + S/2 − 1]
+  /// around the integer c, S = P · bin, so its mirror axis is at c − ½), whether it is mirrored,
+  /// and its binning: a crop pixel is bin × bin px of the frame, 1 where at least half of them
+  /// are (a wide stage, bin 2, reaches twice as far at the same input size).
+  struct Crop {
+    int cu = 0, cv = 0;
+    bool mirrored = false;
+    int size = 0;  ///< P, crop pixels each way
+    int bin = 1;
+    double mid_u() const { return cu - 0.5; }
+    double mid_v() const { return cv - 0.5; }
+  };
+  /// View v (0..3: a1, a2, b1, b2, the order of VisualState::valid) is mirrored for object a.
+  static bool mirrored(int view) { return view < 2; }
+  /// The crop around an estimate (u, v) of view `view`'s end face (non-finite: the frame centre).
+  static Crop crop_at(const snn::NetworkDesc& d, int view, double u, double v, int rows, int cols,
+                      int bin = 1);
+
+  /// One frame (row-major uint8, rows × cols) → its binary image at bin 1 (1 = object).
+  static snn::BinaryImage binarise(const std::uint8_t* frame, int rows, int cols);
+  /// The input raster of a crop of a binary frame (one column, [1, P, P], 0 outside the frame;
+  /// a binned pixel is 1 where at least half of its frame px inside the frame are).
+  static snn::Raster input(const snn::BinaryImage& binary, const Crop& c);
+
+  /// Targets in `d`'s output order for a view whose end face is at (u, v) with axis angle α
+  /// (rad, the image's), seen through crop c.
+  static std::vector<double> targets(const snn::NetworkDesc& d, const Crop& c, double u, double v,
+                                     double alpha);
+  struct View {
+    double u = 0, v = 0, alpha = 0;  ///< px of the frame, rad (wrapped to (−π, π])
+  };
+  /// Decoded outputs of crop c → the view's end face in the frame.
+  static View decode(const snn::NetworkDesc& d, const Crop& c, const std::vector<double>& outputs);
+  /// Throws std::runtime_error (naming `where`) unless `d` is a v1_fovea network with a square
+  /// image input [1, P, P] (P even) and exactly the outputs kOutputs.
+  static void check(const snn::NetworkDesc& d, const std::string& where);
+};
+
+}  // namespace neuroservo::regions

@@ -1,0 +1,117 @@
+#include "neuroservo/regions/visual_cortex_fovea.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include "neuroservo/regions/visual_cortex_snn.hpp"
+
+namespace neuroservo::regions {
+
+namespace {
+
+int output_index(std::string_view name) {
+  for (size_t i = 0; i < V1FoveaCoding::kOutputs.size(); ++i)
+    if (V1FoveaCoding::kOutputs[i] == name) return int(i);
+  return -1;
+}
+
+double wrap_pi(double a) {
+  a = std::remainder(a, 2.0 * M_PI);  // [−π, π]
+  return a <= -M_PI ? a + 2.0 * M_PI : a;
+}
+
+}  // namespace
+
+void V1FoveaCoding::check(const snn::NetworkDesc& d, const std::string& where) {
+  if (d.module != "v1_fovea")
+    throw std::runtime_error(where + ": describes module '" + d.module + "', not 'v1_fovea'");
+  if (d.input_shape.size() != 3 || d.input_shape[0] != 1 || d.input_shape[1] != d.input_shape[2] ||
+      d.input_shape[1] % 2 != 0 || d.input_shape[1] < 8)
+    throw std::runtime_error(where + ": V1's foveal input must be a square crop [1, P, P] with P "
+                             "even and at least 8");
+  std::vector<int> seen(kOutputs.size(), 0);
+  for (const snn::CodingDesc& c : d.output_coding) {
+    const int i = output_index(c.name);
+    if (i < 0) throw std::runtime_error(where + ": unknown V1 fovea output '" + c.name + "'");
+    if (seen[size_t(i)]++) throw std::runtime_error(where + ": output '" + c.name + "' twice");
+  }
+  for (size_t i = 0; i < kOutputs.size(); ++i)
+    if (!seen[i])
+      throw std::runtime_error(where + ": lacks the output '" + std::string(kOutputs[i]) + "'");
+}
+
+V1FoveaCoding::Crop V1FoveaCoding::crop_at(const snn::NetworkDesc& d, int view, double u,
+                                           double v, int rows, int cols, int bin) {
+  if (bin < 1) throw std::invalid_argument("V1FoveaCoding: bin must be >= 1, got " + std::to_string(bin));
+  Crop c;
+  c.size = d.input_shape.at(1);
+  c.bin = bin;
+  c.mirrored = mirrored(view);
+  // A coordinate beyond the frame (or NaN) is put back on it: the crop then shows what is there.
+  auto centre = [](double x, int n) {
+    return std::isfinite(x) ? int(std::lround(std::clamp(x, 0.0, double(n - 1)))) : n / 2;
+  };
+  c.cu = centre(u, cols);
+  c.cv = centre(v, rows);
+  return c;
+}
+
+snn::BinaryImage V1FoveaCoding::binarise(const std::uint8_t* frame, int rows, int cols) {
+  V1Coding::Layout l;
+  l.frame_rows = l.rows = rows;
+  l.frame_cols = l.cols = cols;
+  l.bin = 1;
+  return V1Coding::binarise(l, frame, kBackgroundPx);
+}
+
+snn::Raster V1FoveaCoding::input(const snn::BinaryImage& binary, const Crop& c) {
+  const int P = c.size, b = c.bin, h = P * b / 2;
+  snn::Raster r = snn::Raster::Zero(long(P) * P, 1);
+  for (int i = 0; i < P; ++i)
+    for (int j = 0; j < P; ++j) {
+      int on = 0, in = 0;
+      for (int bi = 0; bi < b; ++bi) {
+        const int y = c.cv - h + i * b + bi;
+        if (y < 0 || y >= binary.rows()) continue;
+        for (int bj = 0; bj < b; ++bj) {
+          const int k = j * b + bj;  // frame column k of the crop, mirrored or not
+          const int x = c.mirrored ? c.cu + h - 1 - k : c.cu - h + k;
+          if (x < 0 || x >= binary.cols()) continue;
+          ++in;
+          on += binary(y, x) != 0;
+        }
+      }
+      if (in > 0 && 2 * on >= in) r(long(i) * P + j, 0) = 1;
+    }
+  return r;
+}
+
+std::vector<double> V1FoveaCoding::targets(const snn::NetworkDesc& d, const Crop& c, double u,
+                                           double v, double alpha) {
+  const double s = c.mirrored ? -1.0 : 1.0;
+  const double value[3] = {s * (u - c.mid_u()), v - c.mid_v(),
+                           wrap_pi(c.mirrored ? M_PI - alpha : alpha)};
+  std::vector<double> t;
+  for (const snn::CodingDesc& cd : d.output_coding) {
+    double x = value[output_index(cd.name)];
+    if (!std::isfinite(x)) x = 0.5 * (cd.lo + cd.hi);  // no feature: the range's centre
+    t.push_back(x);
+  }
+  return t;
+}
+
+V1FoveaCoding::View V1FoveaCoding::decode(const snn::NetworkDesc& d, const Crop& c,
+                                          const std::vector<double>& outputs) {
+  double value[3] = {0, 0, 0};
+  for (size_t k = 0; k < d.output_coding.size() && k < outputs.size(); ++k)
+    value[output_index(d.output_coding[k].name)] = outputs[k];
+  const double s = c.mirrored ? -1.0 : 1.0;
+  View w;
+  w.u = c.mid_u() + s * value[0];
+  w.v = c.mid_v() + value[1];
+  w.alpha = wrap_pi(c.mirrored ? M_PI - value[2] : value[2]);
+  return w;
+}
+
+}  // namespace neuroservo::regions
