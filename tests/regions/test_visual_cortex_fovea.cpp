@@ -125,3 +125,28 @@ TEST(V1Fovea, ADescriptionOfAnotherModuleOrShapeIsRefused) {
     EXPECT_NE(std::string(e.what()).find("lacks the output 'alpha'"), std::string::npos) << e.what();
   }
 }
+
+// The covered-view rule (eval perception's validity figures): a's end face is covered when its centre lies within b's projected radius of
+// b's projected axis segment (from b's end face along α_b, of b's projected length), not beyond it.
+TEST(V1Fovea, AnEndFaceInsideTheOtherBodysSilhouetteIsLabelledCovered) {
+  // x: u, v of a1, a2, b1, b2 then α a1, a2, b1, b2. b's end face at (100, 50), body towards +u.
+  double x[12] = {0, 0, 0, 0, 100, 50, 100, 50, M_PI, M_PI, 0.0, 0.0};
+  const double radius[4] = {10, 10, 10, 10};
+  x[0] = 150;  // a1's end face on b's body, 0 px off its axis
+  x[1] = 50;
+  EXPECT_TRUE(V1FoveaCoding::end_face_covered(x, radius, 0, 200));
+  x[1] = 59;  // 9 px off the axis: inside b's radius of 10
+  EXPECT_TRUE(V1FoveaCoding::end_face_covered(x, radius, 0, 200));
+  x[1] = 61;  // beside the body
+  EXPECT_FALSE(V1FoveaCoding::end_face_covered(x, radius, 0, 200));
+  x[0] = 320;  // beyond b's far end (100 + 200) on its axis line
+  x[1] = 50;
+  EXPECT_FALSE(V1FoveaCoding::end_face_covered(x, radius, 0, 200));
+  x[0] = 95;  // just before b's end face, within its radius: the tips touch
+  EXPECT_TRUE(V1FoveaCoding::end_face_covered(x, radius, 0, 200));
+  // The other camera's views are their own: a2 at (0, 0) is far from b2.
+  EXPECT_FALSE(V1FoveaCoding::end_face_covered(x, radius, 1, 200));
+  // A view without a feature is not labelled covered.
+  x[4] = NAN;
+  EXPECT_FALSE(V1FoveaCoding::end_face_covered(x, radius, 0, 200));
+}

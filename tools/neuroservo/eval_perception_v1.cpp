@@ -32,6 +32,7 @@
 #include <neuroservo/io/config.hpp>
 #include <neuroservo/io/home.hpp>
 #include <neuroservo/regions/visual_cortex.hpp>
+#include <neuroservo/regions/visual_cortex_fovea.hpp>
 #include <neuroservo/regions/visual_cortex_snn.hpp>
 #include <neuroservo/sim/config.hpp>
 #include <neuroservo/sim/rig.hpp>
@@ -85,6 +86,9 @@ struct Tally {
   Errors position, angle, radius;          // pooled (frame px, rad, frame px)
   Errors pos_separated, pos_overlapping, ang_separated, ang_overlapping;
   long tp = 0, fp = 0, fn = 0, tn = 0;  // positive: flagged unreliable, truth: not valid
+  // positive: flagged unreliable, label: the end face covered (V1FoveaCoding::end_face_covered)
+  long ctp = 0, cfp = 0, cfn = 0, ctn = 0;
+  Errors pos_published;  // positions of the views published valid
   long non_finite = 0;                  // coordinates published as NaN
   std::vector<double> ms;
   json to_json(double downscale) const {
@@ -107,6 +111,14 @@ struct Tally {
                      {"recall_unreliable", tp + fn ? json(double(tp) / double(tp + fn)) : json()},
                      {"precision_valid", tn + fn ? json(double(tn) / double(tn + fn)) : json()},
                      {"recall_valid", tn + fp ? json(double(tn) / double(tn + fp)) : json()}};
+    j["covered_label"] = {
+        {"rule", "end-face centre within the other object's projected radius of its projected "
+                 "axis segment (V1FoveaCoding::end_face_covered)"},
+        {"flagged_and_covered", ctp}, {"flagged_but_not_covered", cfp},
+        {"covered_not_flagged", cfn}, {"neither", ctn},
+        {"precision", ctp + cfp ? json(double(ctp) / double(ctp + cfp)) : json()},
+        {"recall", ctp + cfn ? json(double(ctp) / double(ctp + cfn)) : json()}};
+    j["position_full_res_px_published_valid"] = pos_published.summary(downscale);
     j["non_finite_coordinates"] = non_finite;
     if (!ms.empty()) {
       std::vector<double> m = ms;
@@ -140,7 +152,8 @@ double segment_distance(Eigen::Vector2d p1, Eigen::Vector2d d1, Eigen::Vector2d 
 }
 
 void tally(Tally& t, const regions::VisualState& st, const double* x, const double* radius,
-           const double* valid, const std::array<bool, 2>& overlap_cam) {
+           const double* valid, const std::array<bool, 2>& overlap_cam,
+           const std::array<bool, 4>& covered) {
   static const char* kNames[12] = {"u_a1", "v_a1", "u_a2", "v_a2", "u_b1", "v_b1",
                                    "u_b2", "v_b2", "alpha_a1", "alpha_a2", "alpha_b1", "alpha_b2"};
   for (int i = 0; i < 12; ++i) {
@@ -171,6 +184,14 @@ void tally(Tally& t, const regions::VisualState& st, const double* x, const doub
     else if (flagged) ++t.fp;
     else if (!truth_valid) ++t.fn;
     else ++t.tn;
+    const bool cov = covered[size_t(v)];
+    (flagged ? (cov ? t.ctp : t.cfp) : (cov ? t.cfn : t.ctn))++;
+    if (!flagged) {
+      const int obj = v / 2, cam = v % 2;
+      for (int j = 0; j < 2; ++j)
+        if (std::isfinite(st.x[4 * obj + 2 * cam + j]))
+          t.pos_published.add(st.x[4 * obj + 2 * cam + j] - x[4 * obj + 2 * cam + j]);
+    }
   }
 }
 
@@ -243,10 +264,15 @@ int run_eval_perception_v1(const EvalPerceptionOptions& o) {
         ov[size_t(c)] = d < (cal.radius_um[0] + cal.radius_um[1]) * k;
         n_overlap_cam += ov[size_t(c)];
       }
+      std::array<bool, 4> covered{};
+      for (int v = 0; v < 4; ++v)
+        covered[size_t(v)] = regions::V1FoveaCoding::end_face_covered(
+            xi, &radius.v[4 * i], v, cal.length_um[size_t(1 - v / 2)] * cal.px_per_um(v % 2));
+      snn.reset();  // independent samples: nothing carried from one to the next
       auto t0 = std::chrono::steady_clock::now();
       const regions::VisualState s = snn.step(std::uint64_t(i), f1, f2);
       ts.ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
-      tally(ts, s, xi, &radius.v[4 * i], &valid.v[4 * i], ov);
+      tally(ts, s, xi, &radius.v[4 * i], &valid.v[4 * i], ov, covered);
       for (const auto& l : snn.last_stats()) {
         if (!layer_acc.count(l.name)) layer_order.push_back(l.name);
         auto& a = layer_acc[l.name];
@@ -263,7 +289,7 @@ int run_eval_perception_v1(const EvalPerceptionOptions& o) {
         t0 = std::chrono::steady_clock::now();
         const regions::VisualState st = teacher->step(f1, f2);
         tt.ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
-        tally(tt, st, xi, &radius.v[4 * i], &valid.v[4 * i], ov);
+        tally(tt, st, xi, &radius.v[4 * i], &valid.v[4 * i], ov, covered);
         for (int j = 0; j < 12; ++j)
           csv << i << ",teacher," << j << ","
               << (j >= 8 ? std::remainder(st.x[j] - xi[j], 2 * M_PI) : st.x[j] - xi[j]) << ","

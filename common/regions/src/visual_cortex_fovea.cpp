@@ -1,5 +1,7 @@
 #include "neuroservo/regions/visual_cortex_fovea.hpp"
 
+#include <Eigen/Core>
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -85,6 +87,18 @@ snn::Raster V1FoveaCoding::input(const snn::BinaryImage& binary, const Crop& c) 
       if (in > 0 && 2 * on >= in) r(long(i) * P + j, 0) = 1;
     }
   return r;
+}
+
+bool V1FoveaCoding::end_face_covered(const double* x, const double* radius_px, int view,
+                                     double other_length_px) {
+  const int obj = view / 2, cam = view % 2, other = 2 * (1 - obj) + cam;
+  const Eigen::Vector2d p(x[4 * obj + 2 * cam], x[4 * obj + 2 * cam + 1]);
+  const Eigen::Vector2d q(x[4 * (1 - obj) + 2 * cam], x[4 * (1 - obj) + 2 * cam + 1]);
+  const double a = x[8 + other];
+  if (!p.allFinite() || !q.allFinite() || !std::isfinite(a)) return false;
+  const Eigen::Vector2d d(std::cos(a), std::sin(a));
+  const double t = std::clamp((p - q).dot(d), 0.0, other_length_px);
+  return (p - (q + t * d)).norm() < radius_px[other];
 }
 
 std::vector<double> V1FoveaCoding::targets(const snn::NetworkDesc& d, const Crop& c, double u,

@@ -64,6 +64,13 @@ struct V1FoveaCoding {
   struct View {
     double u = 0, v = 0, alpha = 0;  ///< px of the frame, rad (wrapped to (−π, π])
   };
+  /// Whether view `view`'s end face is covered by the other object, from the truth (for eval
+  /// perception's validity figures, docs/snn.md): its centre lies within the other object's
+  /// projected radius of that object's projected axis segment (from its end face along its α, of
+  /// length `other_length_px`, an upper bound of the projected length). x: the 12 values of the
+  /// state (SPEC §1), radius_px: the 4 views'.
+  static bool end_face_covered(const double* x, const double* radius_px, int view,
+                               double other_length_px);
   /// Decoded outputs of crop c → the view's end face in the frame.
   static View decode(const snn::NetworkDesc& d, const Crop& c, const std::vector<double>& outputs);
   /// Throws std::runtime_error (naming `where`) unless `d` is a v1_fovea network with a square
