@@ -342,8 +342,9 @@ json pfc_summary_calibrate(const snn::Network& net, const snn::Dataset& val) {
 /// Calibration::px_per_um: |dv_i/dz| of J_u), which the backend compares with its calibration.
 class V1Frames {
  public:
-  explicit V1Frames(const cli::h5::In& f)
-      : path_(f.path()), file_(f.path(), H5F_ACC_RDONLY), n_(f.read("x", 12).rows()) {
+  /// `n`: the samples the set's labels hold ('frames' must hold as many).
+  V1Frames(const cli::h5::In& f, std::size_t n)
+      : path_(f.path()), file_(f.path(), H5F_ACC_RDONLY), n_(n) {
     if (!file_.nameExists("frames"))
       throw std::runtime_error("'" + path_ + "': has no dataset 'frames'");
     frames_ = file_.openDataSet("frames");
@@ -394,7 +395,7 @@ ModuleData load_v1(const cli::h5::In& f, const snn::NetworkDesc& desc) {
   regions::V1Coding::check(desc, "the network description");
   const cli::h5::Array x = f.read("x", 12), radius = f.read("radius_px", 4),
                        valid = f.read("valid", 4);
-  V1Frames frames(f);
+  V1Frames frames(f, x.rows());
   const int rows = frames.rows(), cols = frames.cols();
   const regions::V1Coding::Layout lay = regions::V1Coding::layout(
       desc, rows, cols, frames.what() + " for network '" + desc.name + "'");
@@ -433,7 +434,7 @@ ModuleData load_v1_fovea(const cli::h5::In& f, const snn::NetworkDesc& desc, int
   using regions::V1FoveaCoding;
   V1FoveaCoding::check(desc, "the network description");
   const cli::h5::Array x = f.read("x", 12);
-  V1Frames frames(f);
+  V1Frames frames(f, x.rows());
   const int rows = frames.rows(), cols = frames.cols();
   const int P = desc.input_shape[1] * bin;  // the crop's side in px of the frame
   if (rows < P || cols < P)

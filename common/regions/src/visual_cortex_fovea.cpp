@@ -6,22 +6,17 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "checks.hpp"
+
 #include "neuroservo/regions/visual_cortex_snn.hpp"
 
 namespace neuroservo::regions {
 
 namespace {
 
-int output_index(std::string_view name) {
-  for (size_t i = 0; i < V1FoveaCoding::kOutputs.size(); ++i)
-    if (V1FoveaCoding::kOutputs[i] == name) return int(i);
-  return -1;
-}
+using detail::wrap_pi;
 
-double wrap_pi(double a) {
-  a = std::remainder(a, 2.0 * M_PI);  // [−π, π]
-  return a <= -M_PI ? a + 2.0 * M_PI : a;
-}
+int output_index(std::string_view name) { return detail::index_of(V1FoveaCoding::kOutputs, name); }
 
 }  // namespace
 
@@ -32,15 +27,7 @@ void V1FoveaCoding::check(const snn::NetworkDesc& d, const std::string& where) {
       d.input_shape[1] % 2 != 0 || d.input_shape[1] < 8)
     throw std::runtime_error(where + ": V1's foveal input must be a square crop [1, P, P] with P "
                              "even and at least 8");
-  std::vector<int> seen(kOutputs.size(), 0);
-  for (const snn::CodingDesc& c : d.output_coding) {
-    const int i = output_index(c.name);
-    if (i < 0) throw std::runtime_error(where + ": unknown V1 fovea output '" + c.name + "'");
-    if (seen[size_t(i)]++) throw std::runtime_error(where + ": output '" + c.name + "' twice");
-  }
-  for (size_t i = 0; i < kOutputs.size(); ++i)
-    if (!seen[i])
-      throw std::runtime_error(where + ": lacks the output '" + std::string(kOutputs[i]) + "'");
+  detail::require_outputs(d, kOutputs, "V1 fovea", where);
 }
 
 V1FoveaCoding::Crop V1FoveaCoding::crop_at(const snn::NetworkDesc& d, int view, double u,

@@ -7,20 +7,15 @@
 #include <map>
 #include <stdexcept>
 
+#include "checks.hpp"
+
 namespace neuroservo::regions {
 
 namespace {
 
-int output_index(std::string_view name) {
-  for (size_t i = 0; i < V1Coding::kOutputs.size(); ++i)
-    if (V1Coding::kOutputs[i] == name) return int(i);
-  return -1;
-}
+using detail::wrap_pi;
 
-double wrap_pi(double a) {
-  a = std::remainder(a, 2.0 * M_PI);  // [−π, π]
-  return a <= -M_PI ? a + 2.0 * M_PI : a;
-}
+int output_index(std::string_view name) { return detail::index_of(V1Coding::kOutputs, name); }
 
 }  // namespace
 
@@ -30,15 +25,7 @@ void V1Coding::check(const snn::NetworkDesc& d, const std::string& where) {
   if (d.input_shape.size() != 3 || d.input_shape[0] != 8)
     throw std::runtime_error(where + ": V1's input must be an image of shape [8, H, W] (the "
                              "stitched binary frames cut by a 2x4 window)");
-  std::vector<int> seen(kOutputs.size(), 0);
-  for (const snn::CodingDesc& c : d.output_coding) {
-    const int i = output_index(c.name);
-    if (i < 0) throw std::runtime_error(where + ": unknown V1 output '" + c.name + "'");
-    if (seen[size_t(i)]++) throw std::runtime_error(where + ": output '" + c.name + "' twice");
-  }
-  for (size_t i = 0; i < kOutputs.size(); ++i)
-    if (!seen[i])
-      throw std::runtime_error(where + ": lacks the output '" + std::string(kOutputs[i]) + "'");
+  detail::require_outputs(d, kOutputs, "V1", where);
 }
 
 V1Coding::Layout V1Coding::layout(const snn::NetworkDesc& d, int frame_rows, int frame_cols,
@@ -161,6 +148,28 @@ void check_scale(const snn::Provenance& p, const Calibration& calibration, const
   }
 }
 
+/// Adds one run's layer statistics to a stage's entries acc[first..] (created, named
+/// prefix + layer, on its first run): spikes and synaptic operations summed, rates averaged over
+/// the stage's `runs` a step, the dense cost scaled to them.
+void add_run_stats(std::vector<snn::LayerStats>& acc, size_t first,
+                   const std::vector<snn::LayerStats>& run, const std::string& prefix,
+                   double runs) {
+  if (acc.size() == first)
+    for (snn::LayerStats l : run) {
+      l.name = prefix + l.name;
+      l.spikes = l.synops = 0;
+      l.firing_rate = 0;
+      l.cost_model *= runs;  // summed over the runs, as synops
+      acc.push_back(l);
+    }
+  for (size_t j = 0; j < run.size(); ++j) {
+    snn::LayerStats& a = acc[first + j];
+    a.spikes += run[j].spikes;
+    a.synops += run[j].synops;
+    a.firing_rate += run[j].firing_rate / runs;
+  }
+}
+
 }  // namespace
 
 VisualCortexSnn::VisualCortexSnn(const std::string& model_path, const Calibration& calibration,
@@ -231,22 +240,8 @@ VisualState VisualCortexSnn::compute(const cv::Mat& frame1, const cv::Mat& frame
         u = w.u;
         v = w.v;
         if (params_.fovea_alpha) s.x[8 + view] = w.alpha;
-        const auto& fs = st.session->stats();
-        const double runs = 4.0 * passes;
-        if (stats_.size() == first)
-          for (snn::LayerStats l : fs) {
-            l.name = "fovea" + std::to_string(k) + "/" + l.name;
-            l.spikes = l.synops = 0;
-            l.firing_rate = 0;
-            l.cost_model *= runs;  // summed over the runs, as synops
-            stats_.push_back(l);
-          }
-        for (size_t j = 0; j < fs.size(); ++j) {
-          snn::LayerStats& acc = stats_[first + j];
-          acc.spikes += fs[j].spikes;
-          acc.synops += fs[j].synops;
-          acc.firing_rate += fs[j].firing_rate / runs;
-        }
+        add_run_stats(stats_, first, st.session->stats(), "fovea" + std::to_string(k) + "/",
+                      4.0 * passes);
       }
     }
   }
