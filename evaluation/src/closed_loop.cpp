@@ -81,7 +81,7 @@ void InProcessLoop::make_regions() {
   const auto& b = cfg_.backends;
   if (perception_ == Perception::vision)
     v1_ = regions::make_primary_visual_cortex(
-        {b.v1, cfg_.calibration, cfg_.v1, b.v1_model, b.v1_fovea_models, b.v1_snn});
+        {b.v1, cfg_.calibration, cfg_.v1, b.v1_model, b.v1_stages, b.v1_snn});
   vh_ = regions::make_high_visual_cortex({b.vh, cfg_.calibration, cfg_.vh, b.vh_model});
   members_.clear();
   for (int m = 0; m < cfg_.summary.expected_members; ++m) {

@@ -92,7 +92,7 @@ DeploymentConfig load_deployment(const LoopFiles& files) {
   lc.v1 = v1c.params;
   lc.backends.v1 = v1c.backend;
   lc.backends.v1_model = v1c.model;
-  lc.backends.v1_fovea_models = v1c.fovea_models;
+  lc.backends.v1_stages = v1c.stages;
   lc.backends.v1_snn = v1c.snn_params;
   io::ConfigReader vh_reader = reader_of(files.vh);
   const regions::HighVisualCortexServiceConfig vc =

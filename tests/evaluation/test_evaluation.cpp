@@ -226,9 +226,9 @@ TEST(LoadDeployment, TheSnnV1FilesFovealStagesReachTheLoop) {
   files.v1 = std::string(NEUROSERVO_SOURCE_DIR) + "/deploy/config/snn/v1.yaml";
   const evaluation::LoopConfig lc = evaluation::load_deployment(files).loop;
   ASSERT_EQ(lc.backends.v1.backend, regions::Backend::snn);
-  ASSERT_EQ(lc.backends.v1_fovea_models.size(), 2u);
-  EXPECT_NE(lc.backends.v1_fovea_models[0].find("v1_fovea_wide_compact.nsm"), std::string::npos);
-  EXPECT_NE(lc.backends.v1_fovea_models[1].find("v1_fovea_compact.nsm"), std::string::npos);
+  ASSERT_EQ(lc.backends.v1_stages.fovea.size(), 2u);
+  EXPECT_NE(lc.backends.v1_stages.fovea[0].find("v1_fovea_wide_compact.nsm"), std::string::npos);
+  EXPECT_NE(lc.backends.v1_stages.fovea[1].find("v1_fovea_compact.nsm"), std::string::npos);
   EXPECT_EQ(lc.backends.v1_snn.fovea_passes, 2);
 }
 

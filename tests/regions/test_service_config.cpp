@@ -64,11 +64,11 @@ TEST(ServiceConfig, V1FoveaKeys) {
   const auto ok = load(regions::load_visual_cortex_config,
                        snn + "fovea_model: f.nsm\nfovea_wide_model: w.nsm\nfovea_passes: 3\n",
                        "/cfg/v1.yaml");
-  ASSERT_EQ(ok.fovea_models.size(), 2u);
-  EXPECT_EQ(ok.fovea_models[0], "/cfg/w.nsm");  // the wide stage runs first
-  EXPECT_EQ(ok.fovea_models[1], "/cfg/f.nsm");
+  ASSERT_EQ(ok.stages.fovea.size(), 2u);
+  EXPECT_EQ(ok.stages.fovea[0], "/cfg/w.nsm");  // the wide stage runs first
+  EXPECT_EQ(ok.stages.fovea[1], "/cfg/f.nsm");
   EXPECT_EQ(ok.snn_params.fovea_passes, 3);
-  EXPECT_TRUE(load(regions::load_visual_cortex_config, snn, "v1.yaml").fovea_models.empty());
+  EXPECT_TRUE(load(regions::load_visual_cortex_config, snn, "v1.yaml").stages.fovea.empty());
   EXPECT_EQ(error_of([&] { load(regions::load_visual_cortex_config, snn + "fovea_model: f.nsm\nfovea_passes: 9\n", "v1.yaml"); }),
             "v1.yaml: key 'fovea_passes' must be in [1, 8], got 9");
   EXPECT_NE(error_of([&] { load(regions::load_visual_cortex_config, snn + "fovea_wide_model: w.nsm\n", "v1.yaml"); })
@@ -79,6 +79,21 @@ TEST(ServiceConfig, V1FoveaKeys) {
             std::string::npos);
   EXPECT_NE(error_of([&] { load(regions::load_visual_cortex_config, "calibration: " + kCalibration + "\nfovea_model: f.nsm\n", "v1.yaml"); })
                 .find("'fovea_model' is used only with backend: snn"),
+            std::string::npos);
+  // The axis stage: after the fine one, its keys only with it, far beyond near.
+  const auto ax = load(regions::load_visual_cortex_config,
+                       snn + "fovea_model: f.nsm\naxis_model: a.nsm\naxis_far_radii: 5\n", "/cfg/v1.yaml");
+  EXPECT_EQ(ax.stages.axis, "/cfg/a.nsm");
+  EXPECT_EQ(ax.snn_params.axis_far_radii, 5.0);
+  EXPECT_TRUE(ok.stages.axis.empty());
+  EXPECT_NE(error_of([&] { load(regions::load_visual_cortex_config, snn + "axis_model: a.nsm\n", "v1.yaml"); })
+                .find("'axis_model' is used only with fovea_model"),
+            std::string::npos);
+  EXPECT_NE(error_of([&] { load(regions::load_visual_cortex_config, snn + "fovea_model: f.nsm\naxis_gate_rad: 0.2\n", "v1.yaml"); })
+                .find("'axis_gate_rad' is used only with axis_model"),
+            std::string::npos);
+  EXPECT_NE(error_of([&] { load(regions::load_visual_cortex_config, snn + "fovea_model: f.nsm\naxis_model: a.nsm\naxis_near_radii: 4\naxis_far_radii: 4.5\n", "v1.yaml"); })
+                .find("'axis_far_radii' must be at least axis_near_radii + 1"),
             std::string::npos);
 }
 

@@ -150,3 +150,58 @@ TEST(V1Fovea, AnEndFaceInsideTheOtherBodysSilhouetteIsLabelledCovered) {
   x[4] = NAN;
   EXPECT_FALSE(V1FoveaCoding::end_face_covered(x, radius, 0, 200));
 }
+
+// V1's axis stage coding (V1AxisCoding): the target is the axis's vertical offset at the crop's
+// middle column, the same for a mirrored crop; decode gives back a point of the axis; an axis
+// near vertical has no target; descriptions of another module or outputs are refused.
+namespace {
+
+snn::NetworkDesc tiny_axis(const std::string& module = "v1_axis", const std::string& out = "dv") {
+  return snn::parse_description(nlohmann::json::parse(R"({
+    "name": "axis_tiny", "module": ")" + module + R"(", "preset": "custom", "T": 2,
+    "input": {"shape": [1, 16, 16]},
+    "layers": [{"name": "out", "type": "dense", "size": 4, "from": "input"}],
+    "output": {"layer": "out", "coding": [{"name": ")" + out + R"(", "lo": -8, "hi": 8, "neurons": 4}]}})"));
+}
+
+}  // namespace
+
+TEST(V1Axis, TheOffsetIsTheAxisHeightAtTheCropsMiddleColumnAndDecodeLandsOnTheAxis) {
+  const snn::NetworkDesc d = tiny_axis();
+  regions::V1AxisCoding::check(d, "tiny");
+  // An end face at (100, 50), its axis at 0.1 rad: v = 50 + (u - 100) tan 0.1.
+  const double u = 100, v = 50, alpha = 0.1;
+  for (const int view : {0, 2}) {  // mirrored (a) or not (b): the same offset
+    const V1FoveaCoding::Crop c = V1FoveaCoding::crop_at(d, view, 140, 52, 200, 300);
+    EXPECT_EQ(c.mirrored, view == 0);
+    const double dv = regions::V1AxisCoding::offset(c, u, v, alpha);
+    EXPECT_NEAR(dv, 50 + (139.5 - 100) * std::tan(0.1) - 51.5, 1e-12);
+    const auto t = regions::V1AxisCoding::targets(d, c, u, v, alpha);
+    ASSERT_EQ(t.size(), 1u);
+    const auto q = regions::V1AxisCoding::decode(d, c, t);
+    // The decoded point lies on the axis line through (u, v) along alpha.
+    EXPECT_NEAR((q[1] - v) * std::cos(alpha) - (q[0] - u) * std::sin(alpha), 0.0, 1e-12);
+  }
+  // a's axis points near π: the same line read from the other side gives the same offset.
+  const V1FoveaCoding::Crop c = V1FoveaCoding::crop_at(d, 0, 60, 45, 200, 300);
+  EXPECT_NEAR(regions::V1AxisCoding::offset(c, u, v, M_PI + alpha),
+              regions::V1AxisCoding::offset(c, u, v, alpha), 1e-9);
+  // Within 0.2 rad of vertical: no target (the range's centre instead).
+  EXPECT_TRUE(std::isnan(regions::V1AxisCoding::offset(c, u, v, M_PI / 2 - 0.1)));
+  EXPECT_EQ(regions::V1AxisCoding::targets(d, c, u, v, M_PI / 2 - 0.1)[0], 0.0);
+}
+
+TEST(V1Axis, ADescriptionOfAnotherModuleOrOutputIsRefused) {
+  auto what = [](const snn::NetworkDesc& d) {
+    try {
+      regions::V1AxisCoding::check(d, "a.yaml");
+    } catch (const std::runtime_error& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  EXPECT_EQ(what(tiny_axis("v1_fovea")), "a.yaml: describes module 'v1_fovea', not 'v1_axis'");
+  EXPECT_NE(what(tiny_axis("v1_axis", "du")).find("du"), std::string::npos);
+  // And a foveal description is not an axis one, nor the other way round.
+  EXPECT_NE(what(tiny()).find("not 'v1_axis'"), std::string::npos);
+}

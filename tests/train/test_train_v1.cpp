@@ -95,11 +95,32 @@ output:
     - {name: alpha, lo: -0.7, hi: 0.7, neurons: 8}
 )";
 
+// V1's axis stage on the same frames: a 16 x 16 px crop (about 5 radii at downscale 16), dv on
+// ±4 px (offsets of N(0, 0.2 R) clipped to ±0.6 R, R ≈ 3.1 px).
+const char* kTinyAxis = R"(
+name: v1_axis_cli_tiny
+module: v1_axis
+preset: custom
+T: 4
+seed: 3
+input:
+  shape: [1, 16, 16]
+layers:
+  - {name: conv1, type: conv2d, from: input, channels: 4, kernel: 3, stride: 1, padding: 1}
+  - {name: pool1, type: avgpool2d, from: conv1, kernel: 2}
+  - {name: fc1, type: dense, size: 48, from: pool1, init_gain: 3.0, bias_init: 0.2}
+  - {name: out, type: dense, size: 16, from: fc1, init_gain: 2.0, bias_init: 0.2}
+output:
+  layer: out
+  coding:
+    - {name: dv, lo: -4, hi: 4, neurons: 16}
+)";
+
 /// A v1 set read back: frames (N, 2, H, W), x (N, 12), the calibration's J_u.
 struct V1Set {
   int n = 0, rows = 0, cols = 0;
   std::vector<std::uint8_t> frames;
-  std::vector<double> x;
+  std::vector<double> x, radius;
   regions::Calibration cal;
   cv::Mat frame(int i, int cam) const {
     return cv::Mat(rows, cols, CV_8UC1,
@@ -121,6 +142,8 @@ V1Set read_set(const std::string& path) {
   fr.read(s.frames.data(), H5::PredType::NATIVE_UINT8);
   s.x.resize(size_t(s.n) * 12);
   f.openDataSet("x").read(s.x.data(), H5::PredType::NATIVE_DOUBLE);
+  s.radius.resize(size_t(s.n) * 4);
+  f.openDataSet("radius_px").read(s.radius.data(), H5::PredType::NATIVE_DOUBLE);
   std::vector<double> J(12);
   f.openAttribute("J_u").read(H5::PredType::NATIVE_DOUBLE, J.data());
   for (int r = 0; r < 4; ++r)
@@ -136,6 +159,7 @@ class TrainV1 : public ::testing::Test {
     fs::create_directories(*dir_ / "ds64");
     std::ofstream(*dir_ / "tiny_v1.yaml") << kTinyV1;
     std::ofstream(*dir_ / "tiny_fovea.yaml") << kTinyFovea;
+    std::ofstream(*dir_ / "tiny_axis.yaml") << kTinyAxis;
     const Result a = run("dataset --module v1 --count 160 --seed 7 --downscale 16 --out " +
                          dir_->string());
     ASSERT_EQ(a.rc, 0) << a.output;
@@ -339,7 +363,7 @@ TEST_F(TrainV1, ATinyFoveaTrainedHereBeatsTheCropsCentreAndRunsBehindTheGlobalSt
   }
   regions::VisualCortexSnn::Params vp;
   vp.fovea_passes = 2;
-  regions::VisualCortexSnn both(p("v1.nsm"), s.cal, {p("fovea.nsm")}, vp);
+  regions::VisualCortexSnn both(p("v1.nsm"), s.cal, {{p("fovea.nsm")}}, vp);
   EXPECT_TRUE(both.has_fovea());
   const regions::VisualState st = both.step(3, s.frame(3, 0), s.frame(3, 1));
   for (int j = 0; j < 12; ++j) EXPECT_TRUE(std::isfinite(st.x[j])) << j;
@@ -354,12 +378,97 @@ TEST_F(TrainV1, ATinyFoveaTrainedHereBeatsTheCropsCentreAndRunsBehindTheGlobalSt
                            " --epochs 1 --patience 0 --val-split 0.25 --seed 2");
   ASSERT_EQ(small.rc, 0) << small.output;
   try {
-    regions::VisualCortexSnn bad(p("v1.nsm"), s.cal, {p("fovea64.nsm")}, vp);
+    regions::VisualCortexSnn bad(p("v1.nsm"), s.cal, {{p("fovea64.nsm")}}, vp);
     ADD_FAILURE() << "a fovea of another frame size was accepted";
   } catch (const std::runtime_error& e) {
     const std::string w = e.what();
     EXPECT_NE(w.find("fovea model file"), std::string::npos) << w;
     EXPECT_TRUE(w.find("38 x 32") != std::string::npos || w.find("px/um") != std::string::npos)
         << w;
+  }
+}
+
+// The axis stage, trained here: on the held-out quarter's views, crops centred 4 radii behind the
+// truth's end face along its axis and ±0.5 R off it (as the foveal α's error puts them); the
+// network's axis offset beats the trivial answer (0: the crop's centre on the axis) by a stated
+// factor. Measured while writing this test: 0.19 of the trivial rms after 12 epochs (0.60 px
+// against 3.23 px on 320 crops); it must stay below 0.5. Then the backend
+// runs global, foveal and axis stages and counts where the axis α was used; an axis stage
+// without a foveal one is refused.
+TEST_F(TrainV1, ATinyAxisStageTrainedHereFindsTheAxisAndRunsBehindTheFovea) {
+  const Result r = run("train v1_axis --preset " + p("tiny_axis.yaml") + " --data " + p("v1.h5") +
+                       " --out " + p("axis.nsm") +
+                       " --epochs 12 --patience 0 --val-split 0.25 --val-pick stride --batch 16" +
+                       " --lr 3e-3 --seed 2");
+  ASSERT_EQ(r.rc, 0) << r.output;
+  const snn::Model m = snn::load_model(p("axis.nsm"), "v1_axis");
+  EXPECT_EQ(m.provenance.metrics.at("crops").at("size_px").get<int>(), 16);
+
+  const V1Set s = read_set(p("v1.h5"));
+  snn::InferenceSession session(m.network);
+  const snn::NetworkDesc& d = m.network.description();
+  double se_net = 0, se_zero = 0;
+  int n = 0;
+  for (int i = 3; i < s.n; i += 4)
+    for (int view = 0; view < 4; ++view) {
+      const int obj = view / 2, cam = view % 2;
+      const double u = s.x[size_t(12 * i + 4 * obj + 2 * cam)],
+                   v = s.x[size_t(12 * i + 4 * obj + 2 * cam + 1)], a = s.x[size_t(12 * i + 8 + view)],
+                   R = s.radius[size_t(4 * i + view)];
+      if (!std::isfinite(u) || !std::isfinite(v) || !std::isfinite(a)) continue;
+      const cv::Mat f = s.frame(i, cam);
+      const snn::BinaryImage b = regions::V1FoveaCoding::binarise(f.ptr<std::uint8_t>(), s.rows, s.cols);
+      for (const double e : {0.5 * R, -0.5 * R}) {
+        const double qu = u + 4 * R * std::cos(a) - e * std::sin(a),
+                     qv = v + 4 * R * std::sin(a) + e * std::cos(a);
+        if (qu < 8 || qv < 8 || qu > s.cols - 8 || qv > s.rows - 8) continue;
+        const auto c = regions::V1FoveaCoding::crop_at(d, view, qu, qv, s.rows, s.cols);
+        const double truth = regions::V1AxisCoding::offset(c, u, v, a);
+        if (!std::isfinite(truth)) continue;
+        session.run(regions::V1FoveaCoding::input(b, c));
+        const auto q = regions::V1AxisCoding::decode(d, c, session.decoded());
+        se_net += std::pow(q[1] - c.mid_v() - truth, 2);
+        se_zero += truth * truth;
+        ++n;
+      }
+    }
+  ASSERT_GT(n, 40);
+  const double rms_net = std::sqrt(se_net / n), rms_zero = std::sqrt(se_zero / n);
+  std::cout << "axis " << rms_net << " px rms, crop centre " << rms_zero << " px, " << n << " crops\n";
+  EXPECT_LT(rms_net, 0.5 * rms_zero) << "axis " << rms_net << " px, crop centre " << rms_zero;
+
+  if (!fs::exists(p("v1.nsm"))) {
+    const Result g = run("train v1 --preset " + p("tiny_v1.yaml") + " --data " + p("v1.h5") +
+                         " --out " + p("v1.nsm") + " --epochs 2 --patience 0 --seed 2");
+    ASSERT_EQ(g.rc, 0) << g.output;
+  }
+  if (!fs::exists(p("fovea.nsm"))) {
+    const Result g = run("train v1_fovea --preset " + p("tiny_fovea.yaml") + " --data " +
+                         p("v1.h5") + " --out " + p("fovea.nsm") + " --epochs 2 --patience 0 --seed 2");
+    ASSERT_EQ(g.rc, 0) << g.output;
+  }
+  regions::VisualCortexSnn::Params vp;
+  vp.axis_gate_rad = 3.2;  // every angle the stage finds is taken: the counts are its own
+  regions::VisualCortexSnn all(p("v1.nsm"), s.cal, {{p("fovea.nsm")}, p("axis.nsm")}, vp);
+  EXPECT_TRUE(all.has_axis());
+  for (int i = 0; i < 8; ++i) {
+    const regions::VisualState st = all.step(std::uint64_t(i), s.frame(i, 0), s.frame(i, 1));
+    for (int j = 0; j < 12; ++j) EXPECT_TRUE(std::isfinite(st.x[j])) << j;
+  }
+  const auto& k = all.axis_counts();
+  EXPECT_EQ(k.two_points + k.one_point + k.gated + k.no_point, 32);
+  EXPECT_EQ(k.gated, 0);
+  EXPECT_GT(k.two_points + k.one_point, 0);
+  bool axis_layers = false;
+  for (const auto& l : all.last_stats()) axis_layers |= l.name == "axis/out";
+  EXPECT_TRUE(axis_layers || k.two_points + k.one_point == 0);
+  // The axis stage without a foveal one, or a foveal model in its slot: refused.
+  EXPECT_THROW(regions::VisualCortexSnn(p("v1.nsm"), s.cal, {{}, p("axis.nsm")}, vp),
+               std::invalid_argument);
+  try {
+    regions::VisualCortexSnn bad(p("v1.nsm"), s.cal, {{p("fovea.nsm")}, p("fovea.nsm")}, vp);
+    ADD_FAILURE() << "a foveal model was accepted as the axis stage";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("expected 'v1_axis'"), std::string::npos) << e.what();
   }
 }

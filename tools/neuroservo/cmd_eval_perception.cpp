@@ -51,6 +51,22 @@ void add_eval_perception(CLI::App& eval, std::shared_ptr<EvalPerceptionOptions> 
       ->check(CLI::Range(1, 8));
   c->add_flag("!--global-alpha", o->fovea_alpha,
               "v1 with --fovea: publish the global stage's alpha, not the fovea's");
+  c->add_option("--axis", o->axis,
+                "v1 with --fovea: the axis stage's model (neuroservo train v1_axis), run after "
+                "the fine stage, as the backend's axis_model")
+      ->check(CLI::ExistingFile);
+  c->add_option("--axis-gate", o->axis_gate_rad,
+                "v1 with --axis: its alpha is used only this close to the foveal one [rad]")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 3.2));
+  c->add_option("--axis-near", o->axis_near_radii,
+                "v1 with --axis: the near point's distance behind the end face [the view's radii]")
+      ->capture_default_str()
+      ->check(CLI::Range(0.5, 100.0));
+  c->add_option("--axis-far", o->axis_far_radii,
+                "v1 with --axis: the far point's distance behind the end face [the view's radii]")
+      ->capture_default_str()
+      ->check(CLI::Range(0.5, 100.0));
   *sub = c;
 }
 

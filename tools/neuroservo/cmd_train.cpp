@@ -6,7 +6,7 @@
 /// become the network's input values and targets, and how decoded outputs become errors in
 /// physical units. Modules with an adapter today: cerebellum, pfc_predict, pfc_summary (whose
 /// inputs are the outputs of trained pfc_predict members, --members), pfc_plan (one subnetwork
-/// a run, --subnet), v1, v1_fovea (V1's foveal stage), vh.
+/// a run, --subnet), v1, v1_fovea (V1's foveal stage), v1_axis (its axis stage), vh.
 #include <CLI/CLI.hpp>
 
 #include <algorithm>
@@ -75,7 +75,7 @@ struct Adapter {
   /// After training: what the module measures on the validation split for its provenance
   /// (pfc_summary: the σ calibration).
   json (*calibrate)(const snn::Network& net, const snn::Dataset& val) = nullptr;
-  /// Instead of `load`, for a module whose crops take --fovea-bin (v1_fovea).
+  /// Instead of `load`, for a module whose crops take --fovea-bin (v1_fovea, v1_axis).
   ModuleData (*load_binned)(const cli::h5::In& f, const snn::NetworkDesc& desc, int bin) = nullptr;
 };
 
@@ -493,6 +493,97 @@ std::map<std::string, double> v1_fovea_errors(const snn::NetworkDesc& desc,
   return e;
 }
 
+// ---- v1_axis ----------------------------------------------------------------------------------
+
+/// Crop centres per view and frame, where along the axis and how far off it, in the view's
+/// radius R (the truth's radius_px, so the rule holds at any zoom or downscale): uniform between
+/// kAxisNear and kAxisFar behind the truth's end face (and no further than the body's projected
+/// length less half a crop, so the crop holds body), then off the axis along its normal by
+/// N(0, kAxisSigma) clipped to ±kAxisClip. The backend's points (axis_near_radii 2.25,
+/// axis_far_radii 6.4: 56 and 160 px at downscale 4, R ≈ 25 px) sit on the foveal stages'
+/// estimate, whose lateral error at 160 px is the end face's (≈ 1 px) plus 160 px × their α
+/// error (0.025 rad std): ≈ 4 px = 0.16 R.
+constexpr int kAxisCropsPerView = 2;
+constexpr double kAxisNear = 1.6, kAxisFar = 8.0, kAxisSigma = 0.2, kAxisClip = 0.6;
+
+/// Every view of every frame of v1.h5, kAxisCropsPerView crops each whose whole crop lies in the
+/// frame (as the backend's), centred on the truth's axis as above (seeded by sample, view and
+/// crop); the target is the axis's vertical offset at the crop's middle column
+/// (V1AxisCoding::offset). The body's projected length comes from the set's pose, J_u and
+/// length_um (the data's exact camera model).
+ModuleData load_v1_axis(const cli::h5::In& f, const snn::NetworkDesc& desc, int bin) {
+  using regions::V1AxisCoding;
+  using regions::V1FoveaCoding;
+  V1AxisCoding::check(desc, "the network description");
+  const cli::h5::Array x = f.read("x", 12), pose = f.read("pose", 10),
+                       radius = f.read("radius_px", 4);
+  V1Frames frames(f, x.rows());
+  const std::vector<double> J = f.attr_doubles("J_u", 12), L = f.attr_doubles("length_um", 2);
+  const int rows = frames.rows(), cols = frames.cols();
+  const int S = desc.input_shape[1] * bin;  // the crop's side in px of the frame
+  const double half = 0.5 * S;
+  ModuleData d;
+  d.facts = frames.facts();
+  d.facts["bin"] = bin;
+  d.facts["binarisation"] = {{"threshold", regions::V1Coding::kThreshold},
+                             {"background_px", V1FoveaCoding::kBackgroundPx},
+                             {"binned_pixel", "1 where at least half of its bin x bin px are"}};
+  d.facts["crops"] = {{"size_px", S},
+                      {"per_view", kAxisCropsPerView},
+                      {"along_axis_radii", {kAxisNear, kAxisFar}},
+                      {"off_axis_sigma_radii", kAxisSigma},
+                      {"off_axis_clip_radii", kAxisClip}};
+  long skipped = 0;
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    const std::uint8_t* buf = frames.read(i);
+    const snn::BinaryImage binary[2] = {V1FoveaCoding::binarise(buf, rows, cols),
+                                     V1FoveaCoding::binarise(buf + size_t(rows) * cols, rows, cols)};
+    const double* xi = &x.v[12 * i];
+    for (int view = 0; view < 4; ++view) {
+      const int obj = view / 2, cam = view % 2;
+      const double u = xi[4 * obj + 2 * cam], v = xi[4 * obj + 2 * cam + 1], alpha = xi[8 + view];
+      const double R = radius.v[4 * i + size_t(view)];
+      if (!std::isfinite(u) || !std::isfinite(v) || !std::isfinite(alpha) || !(R > 0)) continue;
+      // The body's far end in this camera: J_u's rows of the camera times L·d (pose: x, y, z,
+      // yaw, pitch; d = [cos p cos y, cos p sin y, sin p]).
+      const double yaw = pose.v[10 * i + 5 * obj + 3], pitch = pose.v[10 * i + 5 * obj + 4];
+      const double dw[3] = {std::cos(pitch) * std::cos(yaw), std::cos(pitch) * std::sin(yaw),
+                            std::sin(pitch)};
+      double du = 0, dv = 0;
+      for (int k = 0; k < 3; ++k) {
+        du += J[3 * (2 * cam) + k] * L[size_t(obj)] * dw[k];
+        dv += J[3 * (2 * cam + 1) + k] * L[size_t(obj)] * dw[k];
+      }
+      const double near = kAxisNear * R, far = std::min(kAxisFar * R, std::hypot(du, dv) - half);
+      std::mt19937_64 rng(0xa815u ^ (std::uint64_t(i) << 8) ^ std::uint64_t(view));
+      std::uniform_real_distribution<double> along(near, std::max(near, far));
+      std::normal_distribution<double> off(0.0, kAxisSigma * R);
+      const double ca = std::cos(alpha), sa = std::sin(alpha);
+      for (int k = 0; k < kAxisCropsPerView; ++k) {
+        const double D = along(rng), e = std::clamp(off(rng), -kAxisClip * R, kAxisClip * R);
+        const double qu = u + D * ca - e * sa, qv = v + D * sa + e * ca;
+        if (far < near || qu < half || qv < half || qu > cols - half || qv > rows - half ||
+            !std::isfinite(V1AxisCoding::offset(V1FoveaCoding::Crop{}, u, v, alpha))) {
+          ++skipped;
+          continue;
+        }
+        const V1FoveaCoding::Crop c = V1FoveaCoding::crop_at(desc, view, qu, qv, rows, cols, bin);
+        d.rasters.push_back(V1FoveaCoding::input(binary[cam], c));
+        d.inputs.emplace_back();
+        d.targets.push_back(V1AxisCoding::targets(desc, c, u, v, alpha));
+        d.episode.push_back(long(i));
+      }
+    }
+  }
+  d.facts["crops"]["skipped"] = skipped;
+  return d;
+}
+
+std::map<std::string, double> v1_axis_errors(const snn::NetworkDesc&, const std::vector<double>& out,
+                                             const std::vector<double>& target) {
+  return {{"dv", out.at(0) - target.at(0)}};
+}
+
 // ---- pfc_plan (one subnetwork a run) -------------------------------------------------------
 
 using regions::PfcPlanCoding;
@@ -706,6 +797,15 @@ const std::vector<Adapter>& adapters() {
        "stage), twice per view; from v1.h5 (frames, x)",
        nullptr, &v1_fovea_errors, "px of the frames, rad", {"position_rms", "du", "dv", "alpha"},
        nullptr, nullptr, &load_v1_fovea},
+      {"v1_axis", "v1",
+       "V1's axis stage (regions/visual_cortex_fovea.hpp, V1AxisCoding): target: the truth's "
+       "axis's vertical offset dv (px of the frame) from the centre of a P x P px crop (64 in "
+       "the compact preset) at its middle column; inputs: the crop of the frame binarised (at "
+       "bin 1, then --fovea-bin), object a's mirrored left-right, centred 1.6-8 radii R behind "
+       "the truth's end face along its axis (within the body's projected length less half a "
+       "crop, from pose, J_u, length_um) and N(0, 0.2 R) off it, clipped to +-0.6 R, twice per "
+       "view, only crops wholly in the frame; from v1.h5 (frames, x, pose, radius_px)",
+       nullptr, &v1_axis_errors, "px of the frames", {"dv"}, nullptr, nullptr, &load_v1_axis},
       {"pfc_plan", "plan",
        "one subnetwork a run (--subnet, a model each), from plan.h5 (s_T_um, tau_max, gains_yaml, "
        "rig_config). attraction: inputs x_d - x_t, x_{t-1} - x_t, x_t (x, x_d, x_prev), target "
@@ -829,8 +929,10 @@ int run(const Options& o, const std::string& command_line) {
                                  : "--members is for pfc_summary, not " + o.module);
   if (o.module == "v1") regions::V1Coding::check(desc, desc_path);
   if (o.module == "v1_fovea") regions::V1FoveaCoding::check(desc, desc_path);
-  if (o.fovea_bin != 1 && o.module != "v1_fovea")
-    throw std::runtime_error("--fovea-bin is for v1_fovea (V1's foveal stage), not " + o.module);
+  if (o.module == "v1_axis") regions::V1AxisCoding::check(desc, desc_path);
+  if (o.fovea_bin != 1 && o.module != "v1_fovea" && o.module != "v1_axis")
+    throw std::runtime_error("--fovea-bin is for v1_fovea and v1_axis (V1's crop stages), not " +
+                             o.module);
   if (o.module == "pfc_plan") {
     const auto s = PfcPlanCoding::check(desc, desc_path);
     if (s != PfcPlanCoding::parse(o.subnet))
@@ -1017,9 +1119,9 @@ const neuroservo::cli::Registration reg{
           ->capture_default_str()
           ->check(CLI::IsMember({"error", "spread"}));
       app.add_option("--fovea-bin", o->fovea_bin,
-                     "v1_fovea: the crop's binning, recorded in the model: 1 (the fine stage, "
-                     "a crop of P x P px of the frame) or more (a wide stage: P bin x P bin px, "
-                     "binned; it reaches bin times as far)")
+                     "v1_fovea, v1_axis: the crop's binning, recorded in the model: 1 (a crop "
+                     "of P x P px of the frame: the fine and axis stages) or more (a wide stage: "
+                     "P bin x P bin px, binned; it reaches bin times as far)")
           ->capture_default_str()
           ->check(CLI::Range(1, 8));
       app.add_option("--subnet", o->subnet,

@@ -8,6 +8,8 @@
 
 #include <memory>
 #include <string>
+
+#include <neuroservo/regions/visual_cortex_snn.hpp>
 #include <vector>
 
 namespace neuroservo::cli {
@@ -20,6 +22,10 @@ struct EvalPerceptionOptions {
   std::vector<std::string> fovea;  ///< v1: the foveal stages' models, coarse to fine (none: global only)
   int fovea_passes = 2;   ///< v1: VisualCortexSnn::Params
   bool fovea_alpha = true;
+  std::string axis;       ///< v1 with fovea: the axis stage's model (empty: none)
+  double axis_gate_rad = regions::VisualCortexSnn::Params{}.axis_gate_rad;
+  double axis_near_radii = regions::VisualCortexSnn::Params{}.axis_near_radii;
+  double axis_far_radii = regions::VisualCortexSnn::Params{}.axis_far_radii;
 };
 
 void add_eval_perception(CLI::App& eval, std::shared_ptr<EvalPerceptionOptions> o, CLI::App** sub);

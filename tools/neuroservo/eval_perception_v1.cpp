@@ -212,12 +212,15 @@ int run_eval_perception_v1(const EvalPerceptionOptions& o) {
     const regions::Calibration cal = evaluation::exact_calibration(rig, "exact (test set's rig)");
     const double downscale = f.attr_double("downscale");
 
-    if (!o.fovea.empty() && o.module != "v1")
-      throw std::runtime_error("--fovea is for --module v1");
+    if (!o.axis.empty() && o.fovea.empty())
+      throw std::runtime_error("--axis needs --fovea (it starts from the foveal stages' answer)");
     regions::VisualCortexSnn::Params vp;
     vp.fovea_passes = o.fovea_passes;
     vp.fovea_alpha = o.fovea_alpha;
-    regions::VisualCortexSnn snn(o.model, cal, o.fovea, vp);
+    vp.axis_gate_rad = o.axis_gate_rad;
+    vp.axis_near_radii = o.axis_near_radii;
+    vp.axis_far_radii = o.axis_far_radii;
+    regions::VisualCortexSnn snn(o.model, cal, {o.fovea, o.axis}, vp);
     const auto [rows, cols] = snn.frame_size();
     const cli::h5::Array x = f.read("x", 12), radius = f.read("radius_px", 4),
                          valid = f.read("valid", 4);
@@ -303,6 +306,17 @@ int run_eval_perception_v1(const EvalPerceptionOptions& o) {
     j["T"] = snn.network().description().steps;
     if (snn.has_fovea())
       j["fovea"] = {{"models", o.fovea}, {"passes", o.fovea_passes}, {"alpha_from", o.fovea_alpha ? "fovea" : "global"}};
+    if (snn.has_axis()) {
+      const auto& a = snn.axis_counts();
+      j["axis"] = {{"model", o.axis},
+                   {"near_radii", o.axis_near_radii},
+                   {"far_radii", o.axis_far_radii},
+                   {"gate_rad", o.axis_gate_rad},
+                   {"views", {{"two_points", a.two_points},
+                              {"one_point", a.one_point},
+                              {"gated", a.gated},
+                              {"no_point", a.no_point}}}};
+    }
     j["data"] = {{"file", o.data}, {"seed", f.attr_double("seed")}, {"samples", n},
                  {"downscale", downscale}, {"frame", {cols, rows}}};
     j["overlapping_camera_views"] = n_overlap_cam;

@@ -38,7 +38,7 @@ std::unique_ptr<PrimaryVisualCortex> make_primary_visual_cortex(const VisualCort
   if (c.backend.backend == Backend::snn) {
     std::unique_ptr<PrimaryVisualCortex> snn;
     try {
-      snn = std::make_unique<VisualCortexSnn>(c.model.path, c.calibration, c.fovea_models,
+      snn = std::make_unique<VisualCortexSnn>(c.model.path, c.calibration, c.stages,
                                               c.snn_params);
     } catch (const std::exception& e) {
       throw io::ConfigError(c.model.where + ": " + e.what());

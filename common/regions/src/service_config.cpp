@@ -105,16 +105,27 @@ VisualCortexServiceConfig load_visual_cortex_config(io::ConfigReader& cfg) {
     static const io::Spec<std::string> kFovea{
         "fovea_model", "V1's fine foveal stage (neuroservo train v1_fovea), relative to this "
                        "file; snn only, optional"};
-    const bool fine = cfg.has("fovea_model");
+    static const io::Spec<std::string> kAxis{
+        "axis_model", "V1's axis stage (neuroservo train v1_axis), run after fovea_model; "
+                      "relative to this file; snn only, optional"};
+    const bool fine = cfg.has("fovea_model"), axis = cfg.has("axis_model");
     if (cfg.has("fovea_wide_model") && !fine)
       cfg.fail("fovea_wide_model", "is used only with fovea_model (the fine stage it precedes)");
-    if (cfg.has("fovea_wide_model")) out.fovea_models.push_back(read_path(cfg, kWide, ""));
-    if (fine) out.fovea_models.push_back(read_path(cfg, kFovea, ""));
+    if (axis && !fine)
+      cfg.fail("axis_model", "is used only with fovea_model (it starts from the foveal answer)");
+    if (cfg.has("fovea_wide_model")) out.stages.fovea.push_back(read_path(cfg, kWide, ""));
+    if (fine) out.stages.fovea.push_back(read_path(cfg, kFovea, ""));
+    if (axis) out.stages.axis = read_path(cfg, kAxis, "");
     for (const char* k : {"fovea_passes", "fovea_alpha"})
       if (cfg.has(k) && !fine) cfg.fail(k, "is used only with fovea_model (V1's foveal stage)");
+    for (const char* k : {"axis_near_radii", "axis_far_radii", "axis_gate_rad"})
+      if (cfg.has(k) && !axis) cfg.fail(k, "is used only with axis_model (V1's axis stage)");
     VisualCortexSnn::Params::table().read(cfg, out.snn_params);
+    if (axis && out.snn_params.axis_far_radii < out.snn_params.axis_near_radii + 1.0)
+      cfg.fail("axis_far_radii", "must be at least axis_near_radii + 1");
   } else {
-    for (const char* k : {"fovea_model", "fovea_wide_model", "fovea_passes", "fovea_alpha"})
+    for (const char* k : {"fovea_model", "fovea_wide_model", "fovea_passes", "fovea_alpha",
+                          "axis_model", "axis_near_radii", "axis_far_radii", "axis_gate_rad"})
       if (cfg.has(k)) cfg.fail(k, "is used only with backend: snn (backend is teacher)");
   }
   cfg.finish();

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 #include "checks.hpp"
@@ -18,16 +19,47 @@ using detail::wrap_pi;
 
 int output_index(std::string_view name) { return detail::index_of(V1FoveaCoding::kOutputs, name); }
 
+/// A crop network's module and input: a square crop [1, P, P], P even, at least 8.
+void check_crop_input(const snn::NetworkDesc& d, const std::string& module, const char* what,
+                      const std::string& where) {
+  if (d.module != module)
+    throw std::runtime_error(where + ": describes module '" + d.module + "', not '" + module + "'");
+  if (d.input_shape.size() != 3 || d.input_shape[0] != 1 || d.input_shape[1] != d.input_shape[2] ||
+      d.input_shape[1] % 2 != 0 || d.input_shape[1] < 8)
+    throw std::runtime_error(where + ": V1's " + what + " input must be a square crop [1, P, P] "
+                             "with P even and at least 8");
+}
+
 }  // namespace
 
 void V1FoveaCoding::check(const snn::NetworkDesc& d, const std::string& where) {
-  if (d.module != "v1_fovea")
-    throw std::runtime_error(where + ": describes module '" + d.module + "', not 'v1_fovea'");
-  if (d.input_shape.size() != 3 || d.input_shape[0] != 1 || d.input_shape[1] != d.input_shape[2] ||
-      d.input_shape[1] % 2 != 0 || d.input_shape[1] < 8)
-    throw std::runtime_error(where + ": V1's foveal input must be a square crop [1, P, P] with P "
-                             "even and at least 8");
+  check_crop_input(d, "v1_fovea", "foveal", where);
   detail::require_outputs(d, kOutputs, "V1 fovea", where);
+}
+
+void V1AxisCoding::check(const snn::NetworkDesc& d, const std::string& where) {
+  check_crop_input(d, "v1_axis", "axis stage's", where);
+  detail::require_outputs(d, kOutputs, "V1 axis", where);
+}
+
+double V1AxisCoding::offset(const V1FoveaCoding::Crop& c, double u, double v, double alpha) {
+  const double ca = std::cos(alpha), sa = std::sin(alpha);
+  if (!std::isfinite(u) || !std::isfinite(v) || !std::isfinite(alpha) || std::abs(ca) < std::sin(0.2))
+    return std::numeric_limits<double>::quiet_NaN();
+  return v + (c.mid_u() - u) * sa / ca - c.mid_v();
+}
+
+std::vector<double> V1AxisCoding::targets(const snn::NetworkDesc& d, const V1FoveaCoding::Crop& c,
+                                          double u, double v, double alpha) {
+  double x = offset(c, u, v, alpha);
+  const snn::CodingDesc& cd = d.output_coding.at(0);
+  if (!std::isfinite(x)) x = 0.5 * (cd.lo + cd.hi);
+  return {x};
+}
+
+std::array<double, 2> V1AxisCoding::decode(const snn::NetworkDesc&, const V1FoveaCoding::Crop& c,
+                                           const std::vector<double>& outputs) {
+  return {c.mid_u(), c.mid_v() + (outputs.empty() ? 0.0 : outputs[0])};
 }
 
 V1FoveaCoding::Crop V1FoveaCoding::crop_at(const snn::NetworkDesc& d, int view, double u,

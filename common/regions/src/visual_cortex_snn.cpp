@@ -120,7 +120,16 @@ const io::Table<VisualCortexSnn::Params>& VisualCortexSnn::Params::table() {
       {{&P::fovea_passes, {"fovea_passes", io::in(1, 8), "",
                            "foveal passes per view, each recentred on the last (snn, fovea_model)"}},
        {&P::fovea_alpha, {"fovea_alpha", io::finite(), "",
-                          "alpha from the foveal stage, not the global one (snn, fovea_model)"}}}};
+                          "alpha from the foveal stage, not the global one (snn, fovea_model)"}},
+       {&P::axis_near_radii, {"axis_near_radii", io::in(0.5, 100.0), "radii",
+                              "the axis stage's near point behind the end face, in the view's "
+                              "radius (snn, axis_model)"}},
+       {&P::axis_far_radii, {"axis_far_radii", io::in(0.5, 100.0), "radii",
+                             "the axis stage's far point behind the end face, at least "
+                             "axis_near_radii + 1 (snn, axis_model)"}},
+       {&P::axis_gate_rad, {"axis_gate_rad", io::in(0.0, 3.2), "rad",
+                            "the axis stage's alpha is used only this close to the foveal one "
+                            "(snn, axis_model)"}}}};
   return t;
 }
 
@@ -173,9 +182,17 @@ void add_run_stats(std::vector<snn::LayerStats>& acc, size_t first,
 }  // namespace
 
 VisualCortexSnn::VisualCortexSnn(const std::string& model_path, const Calibration& calibration,
-                                 const std::vector<std::string>& fovea_paths, const Params& params)
+                                 const Stages& stages, const Params& params)
     : path_(model_path), params_(params) {
   Params::table().check(params_);
+  if (params_.axis_far_radii < params_.axis_near_radii + 1.0)
+    throw std::invalid_argument("VisualCortexSnn::Params: axis_far_radii (" +
+                                std::to_string(params_.axis_far_radii) +
+                                ") must be at least axis_near_radii + 1 (" +
+                                std::to_string(params_.axis_near_radii + 1.0) + ")");
+  if (!stages.axis.empty() && stages.fovea.empty())
+    throw std::invalid_argument("V1's axis stage ('" + stages.axis + "') needs a foveal stage: it "
+                                "starts from the end face and alpha the foveal stages found");
   snn::Model m = snn::load_model(model_path, "v1");
   const std::string where = "model file '" + model_path + "'";
   V1Coding::check(m.network.description(), where);
@@ -185,10 +202,14 @@ VisualCortexSnn::VisualCortexSnn(const std::string& model_path, const Calibratio
   layout_ = V1Coding::layout(m.network.description(), rows, cols, where);
   net_ = std::make_unique<snn::Network>(std::move(m.network));
   session_ = std::make_unique<snn::InferenceSession>(*net_);
-  for (const std::string& fp : fovea_paths) {
-    snn::Model f = snn::load_model(fp, "v1_fovea");
-    const std::string fw = "fovea model file '" + fp + "'";
-    V1FoveaCoding::check(f.network.description(), fw);
+  std::vector<std::string> paths = stages.fovea;
+  if (!stages.axis.empty()) paths.push_back(stages.axis);
+  for (const std::string& fp : paths) {
+    const bool axis = !stages.axis.empty() && &fp == &paths.back();
+    snn::Model f = snn::load_model(fp, axis ? "v1_axis" : "v1_fovea");
+    const std::string fw = (axis ? "axis model file '" : "fovea model file '") + fp + "'";
+    if (axis) V1AxisCoding::check(f.network.description(), fw);
+    else V1FoveaCoding::check(f.network.description(), fw);
     int fr = 0, fc = 0;
     check_scale(f.provenance, calibration, fw, &fr, &fc);
     if (fr != rows || fc != cols)
@@ -200,8 +221,51 @@ VisualCortexSnn::VisualCortexSnn(const std::string& model_path, const Calibratio
     if (st.bin < 1 || st.bin > 8) throw std::runtime_error(fw + ": records a crop bin outside 1..8");
     st.net = std::make_unique<snn::Network>(std::move(f.network));
     st.session = std::make_unique<snn::InferenceSession>(*st.net);
-    fovea_.push_back(std::move(st));
+    if (axis) axis_ = std::move(st);
+    else fovea_.push_back(std::move(st));
   }
+}
+
+int VisualCortexSnn::refine_axis(const snn::BinaryImage& binary, int view, VisualState& s) {
+  const snn::NetworkDesc& ad = axis_.net->description();
+  const int R = layout_.frame_rows, C = layout_.frame_cols;
+  const int obj = view / 2, cam = view % 2;
+  double& u = s.x[4 * obj + 2 * cam];
+  double& v = s.x[4 * obj + 2 * cam + 1];
+  double& alpha = s.x[8 + view];
+  const double radius = s.radius_px[size_t(view)];
+  if (!std::isfinite(u) || !std::isfinite(v) || !std::isfinite(alpha) || !(radius > 0)) {
+    ++axis_counts_.no_point;
+    return 0;
+  }
+  // A point is used only where its whole crop lies in the frame: the training crops did.
+  const double half = 0.5 * ad.input_shape[1] * axis_.bin;
+  std::array<double, 2> found[2];
+  int n = 0;
+  for (const double D : {params_.axis_near_radii * radius, params_.axis_far_radii * radius}) {
+    const double qu = u + D * std::cos(alpha), qv = v + D * std::sin(alpha);
+    if (qu < half || qv < half || qu > C - half || qv > R - half) continue;
+    const V1FoveaCoding::Crop c = V1FoveaCoding::crop_at(ad, view, qu, qv, R, C, axis_.bin);
+    axis_.session->run(V1FoveaCoding::input(binary, c));
+    found[n++] = V1AxisCoding::decode(ad, c, axis_.session->decoded());
+    add_run_stats(stats_, axis_stats_first_, axis_.session->stats(), "axis/", 1.0);
+  }
+  if (n == 0) {
+    ++axis_counts_.no_point;
+    return 0;
+  }
+  // Two points: the angle through them, whatever the end face's error; one: through it and
+  // the end face.
+  const std::array<double, 2> from = n == 2 ? found[0] : std::array<double, 2>{u, v};
+  const std::array<double, 2>& to = found[n - 1];
+  const double a = std::atan2(to[1] - from[1], to[0] - from[0]);
+  if (std::abs(wrap_pi(a - alpha)) > params_.axis_gate_rad) {
+    ++axis_counts_.gated;
+    return n;
+  }
+  alpha = a;
+  ++(n == 2 ? axis_counts_.two_points : axis_counts_.one_point);
+  return n;
 }
 
 VisualCortexSnn::~VisualCortexSnn() = default;
@@ -243,6 +307,16 @@ VisualState VisualCortexSnn::compute(const cv::Mat& frame1, const cv::Mat& frame
         add_run_stats(stats_, first, st.session->stats(), "fovea" + std::to_string(k) + "/",
                       4.0 * passes);
       }
+    }
+  }
+  if (axis_.net) {
+    axis_stats_first_ = stats_.size();
+    int runs = 0;
+    for (int view = 0; view < 4; ++view) runs += refine_axis(binary[view % 2], view, s);
+    // Entries summed over `runs` runs of one: rates become means, the dense cost the sum.
+    for (size_t j = axis_stats_first_; j < stats_.size(); ++j) {
+      stats_[j].firing_rate /= runs;
+      stats_[j].cost_model *= runs;
     }
   }
   return s;

@@ -76,8 +76,8 @@ struct LoopConfig {
     regions::BackendChoice v1, vh, predictor, summary, planner, cerebellum;
     regions::ModelChoice cerebellum_model;  ///< the snn backend's model file (empty: teacher)
     regions::ModelChoice v1_model;          ///< V1's snn model file (empty: teacher)
-    /// V1's foveal stages, coarse to fine (empty: none), and their parameters (snn only).
-    std::vector<std::string> v1_fovea_models;
+    /// V1's foveal and axis stages (empty: none), and their parameters (snn only).
+    regions::VisualCortexSnn::Stages v1_stages;
     regions::VisualCortexSnn::Params v1_snn;
     /// The members' model file ("{member}" replaced by the member index; empty: teacher).
     regions::ModelChoice predictor_model;

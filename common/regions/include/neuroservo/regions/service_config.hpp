@@ -78,6 +78,8 @@ ModelChoice read_model(io::ConfigReader& cfg, const BackendChoice& backend,
 ///                      v1_fovea), relative to the file; with it, VisualCortexSnn::Params::
 ///                      table()'s fovea_passes and fovea_alpha, and optionally
 ///   fovea_wide_model: FILE  the wide stage run before it (train v1_fovea --fovea-bin 2)
+///   axis_model: FILE  snn only, optional, with fovea_model: V1's axis stage (neuroservo train
+///                     v1_axis), with axis_near_radii, axis_far_radii and axis_gate_rad
 struct VisualCortexServiceConfig {
   BackendChoice backend;
   Calibration calibration;
@@ -85,8 +87,8 @@ struct VisualCortexServiceConfig {
   /// snn only: `model: FILE`, V1's network (neuroservo train v1); the teacher's keys are unused.
   ModelChoice model;
   /// snn only: the foveal stages' files, coarse to fine (fovea_wide_model, fovea_model; empty:
-  /// the global stage alone), and their keys.
-  std::vector<std::string> fovea_models;
+  /// the global stage alone), the axis stage's (axis_model), and their keys.
+  VisualCortexSnn::Stages stages;
   VisualCortexSnn::Params snn_params;
 };
 VisualCortexServiceConfig load_visual_cortex_config(io::ConfigReader& cfg);

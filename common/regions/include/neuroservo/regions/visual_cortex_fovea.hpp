@@ -78,4 +78,35 @@ struct V1FoveaCoding {
   static void check(const snn::NetworkDesc& d, const std::string& where);
 };
 
+/// V1's axis stage: a small spiking CNN that looks at a view's body, not its end face, through a
+/// P × P crop centred on a point of the estimated axis (the foveal stages' end face plus D along
+/// their α), and answers how far above or below the crop's centre the true axis crosses the
+/// crop's middle column.
+/// Why: the foveal stages find α from the body they see in a 96 px crop, about 48 px of it, so a
+/// px of edge error is 0.02 rad; their α std was 0.025 rad against the teacher's 7·10⁻⁵, and VH's
+/// eqs. 9–10 turn 0.02–0.07 rad into hundreds of µm of r (docs/snn.md, "The closed loop with V1
+/// on its SNNs"). Two points of the axis 100 px apart found to a fraction of a px fix α to a few
+/// mrad, independently of the end face (which may be hidden).
+/// What is network and what is rule:
+///  - network: the axis's vertical offset at the crop's middle column (px of the frame);
+///  - rule: the crops (V1FoveaCoding's, mirrored for a), their centres along the estimate, the
+///    angle through the points found, and the gate that keeps the foveal α when the two disagree
+///    by more than VisualCortexSnn::Params::axis_gate_rad (another object across the crop).
+struct V1AxisCoding {
+  static constexpr std::array<std::string_view, 1> kOutputs{"dv"};
+  /// The axis's offset from a crop's centre, vertically at its middle column (px; the crop's
+  /// mirroring leaves it unchanged), for a view whose end face is at (u, v) with axis angle α;
+  /// NaN for an axis within 0.2 rad of vertical (the training sets' lie within 0.5 rad of
+  /// horizontal).
+  static double offset(const V1FoveaCoding::Crop& c, double u, double v, double alpha);
+  static std::vector<double> targets(const snn::NetworkDesc& d, const V1FoveaCoding::Crop& c,
+                                     double u, double v, double alpha);
+  /// Decoded outputs → the point of the axis on the crop's middle column (u, v px of the frame).
+  static std::array<double, 2> decode(const snn::NetworkDesc& d, const V1FoveaCoding::Crop& c,
+                                      const std::vector<double>& outputs);
+  /// Throws std::runtime_error (naming `where`) unless `d` is a v1_axis network with a square
+  /// image input [1, P, P] (P even) and exactly the outputs kOutputs.
+  static void check(const snn::NetworkDesc& d, const std::string& where);
+};
+
 }  // namespace neuroservo::regions

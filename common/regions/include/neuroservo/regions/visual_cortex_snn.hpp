@@ -16,7 +16,9 @@
 ///  - foveal (optional, visual_cortex_fovea.hpp): each view's end face refined through crops
 ///    centred on the last estimate, coarse to fine: `fovea_wide_model` (a binned crop that
 ///    reaches far) once, then `fovea_model` (full resolution) `fovea_passes` times, each pass
-///    recentred on the last answer; they replace (u, v) and, with `fovea_alpha`, α.
+///    recentred on the last answer; they replace (u, v) and, with `fovea_alpha`, α;
+///  - axis (optional, V1AxisCoding): `axis_model` finds two points of each view's axis behind
+///    the end face the foveal stages found, and α becomes the angle through them.
 #include <array>
 #include <cstdint>
 #include <memory>
@@ -87,18 +89,35 @@ class VisualCortexSnn final : public PrimaryVisualCortex {
   struct Params {
     int fovea_passes = 2;     ///< foveal passes per view, each recentred on the last answer
     bool fovea_alpha = true;  ///< α from the foveal stage (false: the global stage's)
-    /// fovea_passes, fovea_alpha declared once: the check and v1's config file use them.
+    /// The axis stage's two points, at these distances from the end face along the foveal α,
+    /// in the view's radius (the global stage's, px): so they scale with zoom and downscale. A
+    /// point whose crop would leave the frame is not used (one point: α through it and the
+    /// end face; none: the foveal α). The compact model was trained on points 1.6–8 radii
+    /// behind the end face (bodies ≈ 12 radii long).
+    double axis_near_radii = 2.25;
+    double axis_far_radii = 6.4;
+    /// The axis stage's α replaces the foveal one only within this of it (rad): a larger
+    /// disagreement is another object's body across a crop, not a better angle.
+    double axis_gate_rad = 0.1;
+    /// fovea_passes, fovea_alpha, axis_* declared once: the check and v1's config file use them.
     static const io::Table<Params>& table();
+  };
+  /// The optional stages after the global one: foveal (coarse to fine; empty: none) and axis
+  /// (empty: none; it needs a foveal stage).
+  struct Stages {
+    std::vector<std::string> fovea;
+    std::string axis;
   };
   /// `model_path` is read with snn::load_model (module "v1") and checked: its coding, and that it
   /// was trained on frames of the calibration's scale (the model records px per µm of the
   /// training data's cameras, i.e. their downscale). `fovea_paths` (coarse to fine, may be
   /// empty) are the foveal stages' models (module "v1_fovea", each with the crop binning it was
   /// trained with), checked the same way and against the global model's frame size; the last
-  /// runs `fovea_passes` times, the others once. Throws std::runtime_error naming the file,
-  /// std::invalid_argument for bad params.
+  /// runs `fovea_passes` times, the others once; `stages.axis` the axis stage's (module
+  /// "v1_axis"), checked the same way. Throws std::runtime_error naming the file,
+  /// std::invalid_argument for bad params or an axis stage without a foveal one.
   VisualCortexSnn(const std::string& model_path, const Calibration& calibration,
-                  const std::vector<std::string>& fovea_paths, const Params& params);
+                  const Stages& stages, const Params& params);
   /// The global stage alone.
   VisualCortexSnn(const std::string& model_path, const Calibration& calibration)
       : VisualCortexSnn(model_path, calibration, {}, Params()) {}
@@ -114,6 +133,13 @@ class VisualCortexSnn final : public PrimaryVisualCortex {
   /// over its runs of the step; rates are means per run).
   const std::vector<snn::LayerStats>& last_stats() const { return stats_; }
   bool has_fovea() const { return !fovea_.empty(); }
+  bool has_axis() const { return axis_.net != nullptr; }
+  /// Views since construction that took the axis stage's α (through two points, or one point
+  /// and the end face), and that kept the foveal one (the gate, or no point in the frame).
+  struct AxisCounts {
+    long two_points = 0, one_point = 0, gated = 0, no_point = 0;
+  };
+  const AxisCounts& axis_counts() const { return axis_counts_; }
   int fovea_stages() const { return int(fovea_.size()); }
   const Params& params() const { return params_; }
 
@@ -134,6 +160,12 @@ class VisualCortexSnn final : public PrimaryVisualCortex {
     int bin = 1;
   };
   std::vector<FoveaStage> fovea_;  // coarse to fine
+  FoveaStage axis_;                // net null: none
+  AxisCounts axis_counts_;
+  size_t axis_stats_first_ = 0;  // the axis stage's first entry in stats_ this step
+  /// The axis stage on view `view` of state s (its end face and α already the foveal stages');
+  /// returns its network runs.
+  int refine_axis(const snn::BinaryImage& binary, int view, VisualState& s);
   std::vector<snn::LayerStats> stats_;
 };
 
