@@ -205,3 +205,18 @@ TEST(V1Axis, ADescriptionOfAnotherModuleOrOutputIsRefused) {
   // And a foveal description is not an axis one, nor the other way round.
   EXPECT_NE(what(tiny()).find("not 'v1_axis'"), std::string::npos);
 }
+
+// The axis check: a point inside a body band (and half a radius either side of it across the
+// axis) is on the body; one beside it, or at the frame's edge, is not.
+TEST(V1Axis, APointIsOnABodyOnlyWhereTheBandIsAroundIt) {
+  // A horizontal band of rows 20..29 (R = 5) from column 10 to 50.
+  snn::BinaryImage b = snn::BinaryImage::Zero(60, 80);
+  for (int y = 20; y < 30; ++y)
+    for (int x = 10; x <= 50; ++x) b(y, x) = 1;
+  EXPECT_TRUE(regions::V1AxisCoding::on_body(b, 30, 24.5, 0.0, 5));
+  EXPECT_TRUE(regions::V1AxisCoding::on_body(b, 30, 24.5, M_PI, 5));  // a's axis, the same band
+  EXPECT_FALSE(regions::V1AxisCoding::on_body(b, 30, 28.5, 0.0, 5));  // 2.5 px below: off
+  EXPECT_FALSE(regions::V1AxisCoding::on_body(b, 60, 24.5, 0.0, 5));  // beyond the band's end
+  EXPECT_FALSE(regions::V1AxisCoding::on_body(b, 30, 59.8, 0.0, 5));  // past the frame's edge
+  EXPECT_FALSE(regions::V1AxisCoding::on_body(b, NAN, 24.5, 0.0, 5));
+}

@@ -61,8 +61,8 @@ TEST(ShippedModels, LoadCarryTheirRebuildCommandAndFitTheBudget) {
         << "scripts/train-models does not write " << file;
   }
   EXPECT_EQ(modules, (std::set<std::string>{"cerebellum", "pfc_predict", "pfc_summary", "pfc_plan",
-                                            "v1", "v1_fovea", "vh"}))
-      << "every region ships a compact model (v1 two: its global and foveal stages)";
+                                            "v1", "v1_fovea", "v1_axis", "vh"}))
+      << "every region ships a compact model (v1 three: its global, foveal and axis stages)";
   EXPECT_LE(total, kBudgetBytes) << n << " models, " << total << " bytes";
   std::cout << n << " shipped models, " << total / 1024 << " KiB (budget " << kBudgetBytes / 1024
             << " KiB)\n";

@@ -67,6 +67,12 @@ void add_eval_perception(CLI::App& eval, std::shared_ptr<EvalPerceptionOptions> 
                 "v1 with --axis: the far point's distance behind the end face [the view's radii]")
       ->capture_default_str()
       ->check(CLI::Range(0.5, 100.0));
+  c->add_option("--axis-passes", o->axis_passes,
+                "v1 with --axis: runs per point, each recentred on the last answer")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 4));
+  c->add_flag("!--no-axis-check", o->axis_check,
+              "v1 with --axis: do not publish a view invalid when its axis point is off every body");
   *sub = c;
 }
 

@@ -26,6 +26,8 @@ struct EvalPerceptionOptions {
   double axis_gate_rad = regions::VisualCortexSnn::Params{}.axis_gate_rad;
   double axis_near_radii = regions::VisualCortexSnn::Params{}.axis_near_radii;
   double axis_far_radii = regions::VisualCortexSnn::Params{}.axis_far_radii;
+  bool axis_check = true;
+  int axis_passes = 1;
 };
 
 void add_eval_perception(CLI::App& eval, std::shared_ptr<EvalPerceptionOptions> o, CLI::App** sub);

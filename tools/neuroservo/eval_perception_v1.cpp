@@ -220,6 +220,8 @@ int run_eval_perception_v1(const EvalPerceptionOptions& o) {
     vp.axis_gate_rad = o.axis_gate_rad;
     vp.axis_near_radii = o.axis_near_radii;
     vp.axis_far_radii = o.axis_far_radii;
+    vp.axis_check = o.axis_check;
+    vp.axis_passes = o.axis_passes;
     regions::VisualCortexSnn snn(o.model, cal, {o.fovea, o.axis}, vp);
     const auto [rows, cols] = snn.frame_size();
     const cli::h5::Array x = f.read("x", 12), radius = f.read("radius_px", 4),
@@ -312,10 +314,12 @@ int run_eval_perception_v1(const EvalPerceptionOptions& o) {
                    {"near_radii", o.axis_near_radii},
                    {"far_radii", o.axis_far_radii},
                    {"gate_rad", o.axis_gate_rad},
+                   {"passes", o.axis_passes},
                    {"views", {{"two_points", a.two_points},
                               {"one_point", a.one_point},
                               {"gated", a.gated},
-                              {"no_point", a.no_point}}}};
+                              {"no_point", a.no_point},
+                              {"off_body_published_invalid", a.off_body}}}};
     }
     j["data"] = {{"file", o.data}, {"seed", f.attr_double("seed")}, {"samples", n},
                  {"downscale", downscale}, {"frame", {cols, rows}}};

@@ -57,6 +57,19 @@ std::vector<double> V1AxisCoding::targets(const snn::NetworkDesc& d, const V1Fov
   return {x};
 }
 
+bool V1AxisCoding::on_body(const snn::BinaryImage& binary, double u, double v, double alpha,
+                           double radius_px) {
+  const double h = 0.5 * radius_px, nu = -std::sin(alpha), nv = std::cos(alpha);
+  for (const double t : {0.0, -h, h}) {
+    const double x = u + t * nu, y = v + t * nv;
+    if (!std::isfinite(x) || !std::isfinite(y)) return false;
+    const long c = std::lround(x), r = std::lround(y);
+    if (r < 0 || c < 0 || r >= binary.rows() || c >= binary.cols() || binary(r, c) == 0)
+      return false;
+  }
+  return true;
+}
+
 std::array<double, 2> V1AxisCoding::decode(const snn::NetworkDesc&, const V1FoveaCoding::Crop& c,
                                            const std::vector<double>& outputs) {
   return {c.mid_u(), c.mid_v() + (outputs.empty() ? 0.0 : outputs[0])};

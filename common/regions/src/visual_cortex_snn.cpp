@@ -129,7 +129,13 @@ const io::Table<VisualCortexSnn::Params>& VisualCortexSnn::Params::table() {
                              "axis_near_radii + 1 (snn, axis_model)"}},
        {&P::axis_gate_rad, {"axis_gate_rad", io::in(0.0, 3.2), "rad",
                             "the axis stage's alpha is used only this close to the foveal one "
-                            "(snn, axis_model)"}}}};
+                            "(snn, axis_model)"}},
+       {&P::axis_passes, {"axis_passes", io::in(1, 4), "",
+                          "axis stage runs per point, each recentred on the last answer (snn, "
+                          "axis_model)"}},
+       {&P::axis_check, {"axis_check", io::finite(), "",
+                         "a view whose axis point is off every body is published invalid (snn, "
+                         "axis_model)"}}}};
   return t;
 }
 
@@ -241,14 +247,26 @@ int VisualCortexSnn::refine_axis(const snn::BinaryImage& binary, int view, Visua
   // A point is used only where its whole crop lies in the frame: the training crops did.
   const double half = 0.5 * ad.input_shape[1] * axis_.bin;
   std::array<double, 2> found[2];
-  int n = 0;
+  int n = 0, runs = 0;
+  bool off = false;
   for (const double D : {params_.axis_near_radii * radius, params_.axis_far_radii * radius}) {
     const double qu = u + D * std::cos(alpha), qv = v + D * std::sin(alpha);
     if (qu < half || qv < half || qu > C - half || qv > R - half) continue;
-    const V1FoveaCoding::Crop c = V1FoveaCoding::crop_at(ad, view, qu, qv, R, C, axis_.bin);
-    axis_.session->run(V1FoveaCoding::input(binary, c));
-    found[n++] = V1AxisCoding::decode(ad, c, axis_.session->decoded());
-    add_run_stats(stats_, axis_stats_first_, axis_.session->stats(), "axis/", 1.0);
+    found[n] = {qu, qv};
+    for (int pass = 0; pass < params_.axis_passes; ++pass) {
+      const V1FoveaCoding::Crop c =
+          V1FoveaCoding::crop_at(ad, view, found[n][0], found[n][1], R, C, axis_.bin);
+      axis_.session->run(V1FoveaCoding::input(binary, c));
+      found[n] = V1AxisCoding::decode(ad, c, axis_.session->decoded());
+      add_run_stats(stats_, axis_stats_first_, axis_.session->stats(), "axis/", 1.0);
+      ++runs;
+    }
+    off |= !V1AxisCoding::on_body(binary, found[n][0], found[n][1], alpha, radius);
+    ++n;
+  }
+  if (off && params_.axis_check) {
+    s.valid[size_t(view)] = false;
+    ++axis_counts_.off_body;
   }
   if (n == 0) {
     ++axis_counts_.no_point;
@@ -261,11 +279,11 @@ int VisualCortexSnn::refine_axis(const snn::BinaryImage& binary, int view, Visua
   const double a = std::atan2(to[1] - from[1], to[0] - from[0]);
   if (std::abs(wrap_pi(a - alpha)) > params_.axis_gate_rad) {
     ++axis_counts_.gated;
-    return n;
+    return runs;
   }
   alpha = a;
   ++(n == 2 ? axis_counts_.two_points : axis_counts_.one_point);
-  return n;
+  return runs;
 }
 
 VisualCortexSnn::~VisualCortexSnn() = default;

@@ -3,8 +3,10 @@
 # refused at start for a calibration of another scale. The global stage (model) sees the whole
 # frame pair binned 4 x 4; the foveal stages (regions/visual_cortex_fovea.hpp) then refine each
 # end face through crops around the last estimate: the wide one (fovea_wide_model, 192 px binned
-# 2 x 2) once, the fine one (fovea_model, 96 px at full resolution) fovea_passes times.
-# Rebuilt by scripts/train-models v1 v1_fovea. Use it with
+# 2 x 2) once, the fine one (fovea_model, 96 px at full resolution) fovea_passes times; the axis
+# stage (axis_model) then finds two points of each view's body (axis_near_radii and
+# axis_far_radii behind that end face) and alpha becomes the angle through them.
+# Rebuilt by scripts/train-models v1 v1_fovea v1_axis. Use it with
 # `neuroservo eval avoidance --perception vision --v1 deploy/config/snn/v1.yaml`, or in a launch
 # file instead of the teacher's file.
 backend: snn
@@ -13,3 +15,4 @@ model: ../../../models/v1_compact.nsm
 fovea_wide_model: ../../../models/v1_fovea_wide_compact.nsm
 fovea_model: ../../../models/v1_fovea_compact.nsm
 fovea_passes: 2
+axis_model: ../../../models/v1_axis_compact.nsm

@@ -104,6 +104,11 @@ struct V1AxisCoding {
   /// Decoded outputs → the point of the axis on the crop's middle column (u, v px of the frame).
   static std::array<double, 2> decode(const snn::NetworkDesc& d, const V1FoveaCoding::Crop& c,
                                       const std::vector<double>& outputs);
+  /// Whether an axis point (u, v) found in a binary frame lies on a body: the frame is 1 at it
+  /// and at half a radius either side of it across the axis α (a body band is R/|cos α| ≥ R
+  /// tall at its axis). A rule, not the network: crops off every body still get an answer.
+  static bool on_body(const snn::BinaryImage& binary, double u, double v, double alpha,
+                      double radius_px);
   /// Throws std::runtime_error (naming `where`) unless `d` is a v1_axis network with a square
   /// image input [1, P, P] (P even) and exactly the outputs kOutputs.
   static void check(const snn::NetworkDesc& d, const std::string& where);

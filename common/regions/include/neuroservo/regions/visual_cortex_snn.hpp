@@ -98,7 +98,16 @@ class VisualCortexSnn final : public PrimaryVisualCortex {
     double axis_far_radii = 6.4;
     /// The axis stage's α replaces the foveal one only within this of it (rad): a larger
     /// disagreement is another object's body across a crop, not a better angle.
-    double axis_gate_rad = 0.1;
+    double axis_gate_rad = 0.3;
+    /// Runs of the axis stage per point, each recentred on the last answer.
+    int axis_passes = 1;
+    /// The axis stage as a check of the foveal answer: a view is published invalid when a point
+    /// it found is not on a body (V1AxisCoding::on_body: the binary frame at the point and half
+    /// a radius either side of it across the axis). The foveal α sends the crops off the body
+    /// when it is far off, as for poses beyond the training sets' (|α| beyond 0.5 rad of
+    /// horizontal), where the networks answer within their ranges and the planner, trusting
+    /// them, turns the object further away; pfc_plan's blind policy then stops turning it.
+    bool axis_check = true;
     /// fovea_passes, fovea_alpha, axis_* declared once: the check and v1's config file use them.
     static const io::Table<Params>& table();
   };
@@ -135,9 +144,11 @@ class VisualCortexSnn final : public PrimaryVisualCortex {
   bool has_fovea() const { return !fovea_.empty(); }
   bool has_axis() const { return axis_.net != nullptr; }
   /// Views since construction that took the axis stage's α (through two points, or one point
-  /// and the end face), and that kept the foveal one (the gate, or no point in the frame).
+  /// and the end face), that kept the foveal one (the gate, or no point in the frame), and that
+  /// axis_check published invalid.
   struct AxisCounts {
     long two_points = 0, one_point = 0, gated = 0, no_point = 0;
+    long off_body = 0;  ///< views published invalid by axis_check (also counted above)
   };
   const AxisCounts& axis_counts() const { return axis_counts_; }
   int fovea_stages() const { return int(fovea_.size()); }
