@@ -220,3 +220,17 @@ TEST(V1Axis, APointIsOnABodyOnlyWhereTheBandIsAroundIt) {
   EXPECT_FALSE(regions::V1AxisCoding::on_body(b, 30, 59.8, 0.0, 5));  // past the frame's edge
   EXPECT_FALSE(regions::V1AxisCoding::on_body(b, NAN, 24.5, 0.0, 5));
 }
+
+// The body seen along α ends where the band does: a thin holder rod beyond it (narrower than a
+// radius) does not extend it, and a direction off the band leaves it within a few px.
+TEST(V1Axis, TheBodyAlongAlphaEndsWhereTheBandDoesNotAtTheHoldersRod) {
+  snn::BinaryImage b = snn::BinaryImage::Zero(60, 120);
+  for (int y = 20; y < 30; ++y)  // the body: rows 20..29 (R = 5), columns 10..50
+    for (int x = 10; x <= 50; ++x) b(y, x) = 1;
+  for (int y = 24; y < 26; ++y)  // the holder's rod: 2 px tall, columns 51..110
+    for (int x = 51; x <= 110; ++x) b(y, x) = 1;
+  const double L = regions::V1AxisCoding::body_length(b, 10, 24.5, 0.0, 5, 200);
+  EXPECT_NEAR(L, 40.0, 1.0);
+  EXPECT_LT(regions::V1AxisCoding::body_length(b, 10, 24.5, 0.5, 5, 200), 15.0);  // α far off
+  EXPECT_NEAR(regions::V1AxisCoding::body_length(b, 10, 24.5, 0.0, 5, 20), 20.0, 1.0);  // at most max
+}

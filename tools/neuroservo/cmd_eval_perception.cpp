@@ -71,6 +71,10 @@ void add_eval_perception(CLI::App& eval, std::shared_ptr<EvalPerceptionOptions> 
                 "v1 with --axis: runs per point, each recentred on the last answer")
       ->capture_default_str()
       ->check(CLI::Range(1, 4));
+  c->add_option("--axis-min-body", o->axis_min_body_radii,
+                "v1 with --axis: the shortest body along alpha the check accepts [radii]")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 100.0));
   c->add_flag("!--no-axis-check", o->axis_check,
               "v1 with --axis: do not publish a view invalid when its axis point is off every body");
   *sub = c;

@@ -28,6 +28,7 @@ struct EvalPerceptionOptions {
   double axis_far_radii = regions::VisualCortexSnn::Params{}.axis_far_radii;
   bool axis_check = true;
   int axis_passes = 1;
+  double axis_min_body_radii = regions::VisualCortexSnn::Params{}.axis_min_body_radii;
 };
 
 void add_eval_perception(CLI::App& eval, std::shared_ptr<EvalPerceptionOptions> o, CLI::App** sub);

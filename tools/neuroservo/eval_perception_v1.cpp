@@ -222,6 +222,7 @@ int run_eval_perception_v1(const EvalPerceptionOptions& o) {
     vp.axis_far_radii = o.axis_far_radii;
     vp.axis_check = o.axis_check;
     vp.axis_passes = o.axis_passes;
+    vp.axis_min_body_radii = o.axis_min_body_radii;
     regions::VisualCortexSnn snn(o.model, cal, {o.fovea, o.axis}, vp);
     const auto [rows, cols] = snn.frame_size();
     const cli::h5::Array x = f.read("x", 12), radius = f.read("radius_px", 4),

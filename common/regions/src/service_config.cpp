@@ -118,14 +118,16 @@ VisualCortexServiceConfig load_visual_cortex_config(io::ConfigReader& cfg) {
     if (axis) out.stages.axis = read_path(cfg, kAxis, "");
     for (const char* k : {"fovea_passes", "fovea_alpha"})
       if (cfg.has(k) && !fine) cfg.fail(k, "is used only with fovea_model (V1's foveal stage)");
-    for (const char* k : {"axis_near_radii", "axis_far_radii", "axis_gate_rad"})
+    for (const char* k : {"axis_near_radii", "axis_far_radii", "axis_gate_rad", "axis_passes",
+                          "axis_check", "axis_min_body_radii"})
       if (cfg.has(k) && !axis) cfg.fail(k, "is used only with axis_model (V1's axis stage)");
     VisualCortexSnn::Params::table().read(cfg, out.snn_params);
     if (axis && out.snn_params.axis_far_radii < out.snn_params.axis_near_radii + 1.0)
       cfg.fail("axis_far_radii", "must be at least axis_near_radii + 1");
   } else {
     for (const char* k : {"fovea_model", "fovea_wide_model", "fovea_passes", "fovea_alpha",
-                          "axis_model", "axis_near_radii", "axis_far_radii", "axis_gate_rad"})
+                          "axis_model", "axis_near_radii", "axis_far_radii", "axis_gate_rad",
+                          "axis_passes", "axis_check", "axis_min_body_radii"})
       if (cfg.has(k)) cfg.fail(k, "is used only with backend: snn (backend is teacher)");
   }
   cfg.finish();

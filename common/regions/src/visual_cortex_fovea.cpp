@@ -70,6 +70,17 @@ bool V1AxisCoding::on_body(const snn::BinaryImage& binary, double u, double v, d
   return true;
 }
 
+double V1AxisCoding::body_length(const snn::BinaryImage& binary, double u, double v,
+                                 double alpha, double radius_px, double max_px) {
+  const double cu = std::cos(alpha), sv = std::sin(alpha);
+  double last_on = 0.0;
+  for (double t = 0.5 * radius_px; t <= max_px; t += 1.0) {
+    if (on_body(binary, u + t * cu, v + t * sv, alpha, radius_px)) last_on = t;
+    else if (t - last_on >= 3.0) break;
+  }
+  return last_on;
+}
+
 std::array<double, 2> V1AxisCoding::decode(const snn::NetworkDesc&, const V1FoveaCoding::Crop& c,
                                            const std::vector<double>& outputs) {
   return {c.mid_u(), c.mid_v() + (outputs.empty() ? 0.0 : outputs[0])};

@@ -134,8 +134,10 @@ const io::Table<VisualCortexSnn::Params>& VisualCortexSnn::Params::table() {
                           "axis stage runs per point, each recentred on the last answer (snn, "
                           "axis_model)"}},
        {&P::axis_check, {"axis_check", io::finite(), "",
-                         "a view whose axis point is off every body is published invalid (snn, "
-                         "axis_model)"}}}};
+                         "a view whose body along alpha is too short, or whose axis point is off "
+                         "every body, is published invalid (snn, axis_model)"}},
+       {&P::axis_min_body_radii, {"axis_min_body_radii", io::in(0.0, 100.0), "radii",
+                                  "the shortest body axis_check accepts (snn, axis_model)"}}}};
   return t;
 }
 
@@ -244,12 +246,18 @@ int VisualCortexSnn::refine_axis(const snn::BinaryImage& binary, int view, Visua
     ++axis_counts_.no_point;
     return 0;
   }
-  // A point is used only where its whole crop lies in the frame: the training crops did.
+  // A point is used only where its whole crop lies in the frame and on the body seen along α
+  // (the training crops did both); the far point comes closer on a short body.
   const double half = 0.5 * ad.input_shape[1] * axis_.bin;
+  const double near = params_.axis_near_radii * radius, far = params_.axis_far_radii * radius;
+  const double body = V1AxisCoding::body_length(binary, u, v, alpha, radius, far + half);
+  bool off = body < params_.axis_min_body_radii * radius;
+  double D_points[2] = {near, std::min(far, body - half)};
+  const int wanted = D_points[1] >= near + radius ? 2 : near <= body - half ? 1 : 0;
   std::array<double, 2> found[2];
   int n = 0, runs = 0;
-  bool off = false;
-  for (const double D : {params_.axis_near_radii * radius, params_.axis_far_radii * radius}) {
+  for (int i = 0; i < wanted; ++i) {
+    const double D = D_points[i];
     const double qu = u + D * std::cos(alpha), qv = v + D * std::sin(alpha);
     if (qu < half || qv < half || qu > C - half || qv > R - half) continue;
     found[n] = {qu, qv};
@@ -270,7 +278,7 @@ int VisualCortexSnn::refine_axis(const snn::BinaryImage& binary, int view, Visua
   }
   if (n == 0) {
     ++axis_counts_.no_point;
-    return 0;
+    return runs;
   }
   // Two points: the angle through them, whatever the end face's error; one: through it and
   // the end face.

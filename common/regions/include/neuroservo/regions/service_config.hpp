@@ -79,7 +79,8 @@ ModelChoice read_model(io::ConfigReader& cfg, const BackendChoice& backend,
 ///                      table()'s fovea_passes and fovea_alpha, and optionally
 ///   fovea_wide_model: FILE  the wide stage run before it (train v1_fovea --fovea-bin 2)
 ///   axis_model: FILE  snn only, optional, with fovea_model: V1's axis stage (neuroservo train
-///                     v1_axis), with axis_near_radii, axis_far_radii and axis_gate_rad
+///                     v1_axis), with axis_near_radii, axis_far_radii, axis_gate_rad,
+///                     axis_passes, axis_check and axis_min_body_radii
 struct VisualCortexServiceConfig {
   BackendChoice backend;
   Calibration calibration;

@@ -109,6 +109,12 @@ struct V1AxisCoding {
   /// tall at its axis). A rule, not the network: crops off every body still get an answer.
   static bool on_body(const snn::BinaryImage& binary, double u, double v, double alpha,
                       double radius_px);
+  /// How far (px) the body reaches from its end face (u, v) along α: the first point, in 1 px
+  /// steps from half a radius on, after which on_body fails for 3 px in a row (the holder's rod
+  /// beyond the body is thinner than a radius), at most `max_px`. The axis points stay within
+  /// it, and a body much shorter than any pose gives says α is far off.
+  static double body_length(const snn::BinaryImage& binary, double u, double v, double alpha,
+                            double radius_px, double max_px);
   /// Throws std::runtime_error (naming `where`) unless `d` is a v1_axis network with a square
   /// image input [1, P, P] (P even) and exactly the outputs kOutputs.
   static void check(const snn::NetworkDesc& d, const std::string& where);

@@ -101,13 +101,17 @@ class VisualCortexSnn final : public PrimaryVisualCortex {
     double axis_gate_rad = 0.3;
     /// Runs of the axis stage per point, each recentred on the last answer.
     int axis_passes = 1;
-    /// The axis stage as a check of the foveal answer: a view is published invalid when a point
-    /// it found is not on a body (V1AxisCoding::on_body: the binary frame at the point and half
-    /// a radius either side of it across the axis). The foveal α sends the crops off the body
-    /// when it is far off, as for poses beyond the training sets' (|α| beyond 0.5 rad of
-    /// horizontal), where the networks answer within their ranges and the planner, trusting
-    /// them, turns the object further away; pfc_plan's blind policy then stops turning it.
+    /// The axis stage as a check of the foveal answer: a view is published invalid when the
+    /// body seen along the foveal α from the end face (V1AxisCoding::body_length) is shorter
+    /// than axis_min_body_radii, or a point the stage found is not on a body
+    /// (V1AxisCoding::on_body). A far-off α leaves the body within a few radii, as for poses
+    /// beyond the training sets' (|α| beyond 0.5 rad of horizontal), where the networks answer
+    /// within their ranges and the planner, trusting them, turns the object further away;
+    /// pfc_plan's blind policy then stops turning it.
     bool axis_check = true;
+    /// The shortest body the check accepts, in radii: the training poses' bodies are at least
+    /// ≈ 5.6 radii long in either view (12 radii, foreshortened by at most cos 62°).
+    double axis_min_body_radii = 3.0;
     /// fovea_passes, fovea_alpha, axis_* declared once: the check and v1's config file use them.
     static const io::Table<Params>& table();
   };
