@@ -116,18 +116,21 @@ VisualCortexServiceConfig load_visual_cortex_config(io::ConfigReader& cfg) {
     if (cfg.has("fovea_wide_model")) out.stages.fovea.push_back(read_path(cfg, kWide, ""));
     if (fine) out.stages.fovea.push_back(read_path(cfg, kFovea, ""));
     if (axis) out.stages.axis = read_path(cfg, kAxis, "");
-    for (const char* k : {"fovea_passes", "fovea_alpha"})
-      if (cfg.has(k) && !fine) cfg.fail(k, "is used only with fovea_model (V1's foveal stage)");
-    for (const char* k : {"axis_near_radii", "axis_far_radii", "axis_gate_rad", "axis_passes",
-                          "axis_check", "axis_min_body_radii"})
-      if (cfg.has(k) && !axis) cfg.fail(k, "is used only with axis_model (V1's axis stage)");
+    // A stage's keys (VisualCortexSnn::Params, named by their stage's prefix) need its model.
+    for (const auto& p : VisualCortexSnn::Params::table().params) {
+      const std::string& k = p.key();
+      const bool axis_key = k.rfind("axis_", 0) == 0;
+      if (cfg.has(k) && !(axis_key ? axis : fine))
+        cfg.fail(k, axis_key ? "is used only with axis_model (V1's axis stage)"
+                             : "is used only with fovea_model (V1's foveal stage)");
+    }
     VisualCortexSnn::Params::table().read(cfg, out.snn_params);
     if (axis && out.snn_params.axis_far_radii < out.snn_params.axis_near_radii + 1.0)
       cfg.fail("axis_far_radii", "must be at least axis_near_radii + 1");
   } else {
-    for (const char* k : {"fovea_model", "fovea_wide_model", "fovea_passes", "fovea_alpha",
-                          "axis_model", "axis_near_radii", "axis_far_radii", "axis_gate_rad",
-                          "axis_passes", "axis_check", "axis_min_body_radii"})
+    std::vector<std::string> snn_only{"fovea_model", "fovea_wide_model", "axis_model"};
+    for (const auto& p : VisualCortexSnn::Params::table().params) snn_only.push_back(p.key());
+    for (const std::string& k : snn_only)
       if (cfg.has(k)) cfg.fail(k, "is used only with backend: snn (backend is teacher)");
   }
   cfg.finish();
