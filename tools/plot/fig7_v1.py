@@ -48,7 +48,8 @@ fig.savefig(os.path.join(d, "fig7_v1.png"), dpi=110)
 
 layers = [l for l in j.get("layers", []) if l["name"] != "input"]
 if layers:
-    fig, ax = plt.subplots(1, 2, figsize=(11, 4))
+    # One bar a layer of every stage (global, fovea<i>/..., axis/...): labels stand upright.
+    fig, ax = plt.subplots(1, 2, figsize=(max(11, 0.45 * len(layers)), 5.5))
     names = [l["name"] for l in layers]
     ax[0].bar(names, [100 * l["firing_rate"] for l in layers])
     ax[0].set_ylabel("firing rate [%]")
@@ -56,6 +57,8 @@ if layers:
     ax[1].bar(names, [l["dense_cost"] for l in layers], alpha=0.3, label="dense cost (eqs. 5-6)")
     ax[1].set_yscale("log")
     ax[1].legend(fontsize=8)
+    for a in ax:
+        a.tick_params(axis="x", labelrotation=90, labelsize=7)
     fig.suptitle("V1 SNN per layer (Fig. 10), mean over the test frames")
     fig.tight_layout()
     fig.savefig(os.path.join(d, "fig10_v1.png"), dpi=110)
