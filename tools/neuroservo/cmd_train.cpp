@@ -10,6 +10,7 @@
 #include <CLI/CLI.hpp>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -415,6 +416,29 @@ ModuleData load_v1(const cli::h5::In& f, const snn::NetworkDesc& desc) {
   return d;
 }
 
+/// What a crop stage's model records of its input (v1_fovea, v1_axis): the frames' facts, the
+/// crop's binning and the binarisation; throws naming the file when a crop of P px (of the
+/// frame) does not fit its frames.
+json crop_stage_facts(const V1Frames& frames, int P, int bin, const std::string& stage) {
+  if (frames.rows() < P || frames.cols() < P)
+    throw std::runtime_error(frames.what() + " are smaller than the " + stage + "'s " +
+                             std::to_string(P) + " x " + std::to_string(P) + " px crop");
+  json facts = frames.facts();
+  facts["bin"] = bin;
+  facts["binarisation"] = {{"threshold", regions::V1Coding::kThreshold},
+                           {"background_px", regions::V1FoveaCoding::kBackgroundPx},
+                           {"binned_pixel", "1 where at least half of its bin x bin px are"}};
+  return facts;
+}
+
+/// Sample i's two frames (V1Frames::read) binarised at bin 1, camera 1 then camera 2.
+std::array<snn::BinaryImage, 2> binarised(V1Frames& frames, std::size_t i) {
+  const std::uint8_t* buf = frames.read(i);
+  const int rows = frames.rows(), cols = frames.cols();
+  return {regions::V1FoveaCoding::binarise(buf, rows, cols),
+          regions::V1FoveaCoding::binarise(buf + size_t(rows) * cols, rows, cols)};
+}
+
 // ---- v1_fovea ---------------------------------------------------------------------------------
 
 /// Crops per view and frame, and the spread of their centres around the truth as shares of the
@@ -437,23 +461,14 @@ ModuleData load_v1_fovea(const cli::h5::In& f, const snn::NetworkDesc& desc, int
   V1Frames frames(f, x.rows());
   const int rows = frames.rows(), cols = frames.cols();
   const int P = desc.input_shape[1] * bin;  // the crop's side in px of the frame
-  if (rows < P || cols < P)
-    throw std::runtime_error(frames.what() + " are smaller than the fovea's " + std::to_string(P) +
-                             " x " + std::to_string(P) + " px crop");
   ModuleData d;
-  d.facts = frames.facts();
-  d.facts["bin"] = bin;
-  d.facts["binarisation"] = {{"threshold", regions::V1Coding::kThreshold},
-                             {"background_px", V1FoveaCoding::kBackgroundPx},
-                             {"binned_pixel", "1 where at least half of its bin x bin px are"}};
+  d.facts = crop_stage_facts(frames, P, bin, "fovea");
   d.facts["crops"] = {{"size_px", P},
                       {"per_view", kFoveaCropsPerView},
                       {"offset_sigma_px", kFoveaSigma * P},
                       {"offset_clip_px", kFoveaClip * P}};
   for (std::size_t i = 0; i < frames.size(); ++i) {
-    const std::uint8_t* buf = frames.read(i);
-    const snn::BinaryImage binary[2] = {V1FoveaCoding::binarise(buf, rows, cols),
-                                     V1FoveaCoding::binarise(buf + size_t(rows) * cols, rows, cols)};
+    const auto binary = binarised(frames, i);
     const double* xi = &x.v[12 * i];
     for (int view = 0; view < 4; ++view) {
       const int obj = view / 2, cam = view % 2;
@@ -523,11 +538,7 @@ ModuleData load_v1_axis(const cli::h5::In& f, const snn::NetworkDesc& desc, int 
   const int S = desc.input_shape[1] * bin;  // the crop's side in px of the frame
   const double half = 0.5 * S;
   ModuleData d;
-  d.facts = frames.facts();
-  d.facts["bin"] = bin;
-  d.facts["binarisation"] = {{"threshold", regions::V1Coding::kThreshold},
-                             {"background_px", V1FoveaCoding::kBackgroundPx},
-                             {"binned_pixel", "1 where at least half of its bin x bin px are"}};
+  d.facts = crop_stage_facts(frames, S, bin, "axis stage");
   d.facts["crops"] = {{"size_px", S},
                       {"per_view", kAxisCropsPerView},
                       {"along_axis_radii", {kAxisNear, kAxisFar}},
@@ -535,9 +546,7 @@ ModuleData load_v1_axis(const cli::h5::In& f, const snn::NetworkDesc& desc, int 
                       {"off_axis_clip_radii", kAxisClip}};
   long skipped = 0;
   for (std::size_t i = 0; i < frames.size(); ++i) {
-    const std::uint8_t* buf = frames.read(i);
-    const snn::BinaryImage binary[2] = {V1FoveaCoding::binarise(buf, rows, cols),
-                                     V1FoveaCoding::binarise(buf + size_t(rows) * cols, rows, cols)};
+    const auto binary = binarised(frames, i);
     const double* xi = &x.v[12 * i];
     for (int view = 0; view < 4; ++view) {
       const int obj = view / 2, cam = view % 2;
