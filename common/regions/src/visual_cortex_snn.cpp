@@ -252,12 +252,12 @@ int VisualCortexSnn::refine_axis(const snn::BinaryImage& binary, int view, Visua
   const double near = params_.axis_near_radii * radius, far = params_.axis_far_radii * radius;
   const double body = V1AxisCoding::body_length(binary, u, v, alpha, radius, far + half);
   bool off = body < params_.axis_min_body_radii * radius;
-  double D_points[2] = {near, std::min(far, body - half)};
-  const int wanted = D_points[1] >= near + radius ? 2 : near <= body - half ? 1 : 0;
+  const double at[2] = {near, std::min(far, body - half)};  // distances behind the end face
+  const int wanted = at[1] >= near + radius ? 2 : near <= body - half ? 1 : 0;
   std::array<double, 2> found[2];
   int n = 0, runs = 0;
   for (int i = 0; i < wanted; ++i) {
-    const double D = D_points[i];
+    const double D = at[i];
     const double qu = u + D * std::cos(alpha), qv = v + D * std::sin(alpha);
     if (qu < half || qv < half || qu > C - half || qv > R - half) continue;
     found[n] = {qu, qv};
