@@ -3,7 +3,9 @@
   NeuroServo QoS profiles (Fast DDS 2.9). Every service loads this file (or the one named by
   - -dds-profiles / NEUROSERVO_DDS_PROFILES) and picks a participant profile and one profile per
   writer and reader. Topics and their profiles:
-    rig/frames            frames       reliable, keep last 4, volatile, async (large: 2 images)
+    rig/frames            frames       reliable, volatile, async (large: 2 images); the writer
+                                      keeps the last 16 (0.5 s at 30 fps: a recorder's start-up
+                                      stall lost 1-2 full-resolution frames with 4), readers 4
     rig/truth             state
     v1/state vh/distance  state        reliable, keep last 8
     pfc/prediction/member member      state + liveliness: manual by topic, lease 2 s, so
@@ -125,7 +127,10 @@
 
     <data_writer profile_name="frames">
       <!-- data sharing off: SHM transport still carries local traffic -->
-      <topic><historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos></topic>
+      <!-- 16, not 4: on an idle host `neuroservo record` lost 1-2 of 600 full-resolution frame
+           pairs at 30 fps in one burst 1.5 s after its start with 4, none with 16
+           (bench/recording/results.txt, G); 16 x 10 MB of history at full resolution -->
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>16</depth></historyQos></topic>
       <qos>
         <data_sharing><kind>OFF</kind></data_sharing>
         <reliability><kind>RELIABLE</kind></reliability>
