@@ -439,6 +439,30 @@ std::array<snn::BinaryImage, 2> binarised(V1Frames& frames, std::size_t i) {
           regions::V1FoveaCoding::binarise(buf + size_t(rows) * cols, rows, cols)};
 }
 
+/// Calls f(i, view, the binary frame of the view's camera, u, v, α) for every view of every
+/// sample whose truth in x is finite, samples in order (the crop stages' loaders).
+template <class F>
+void for_each_true_view(V1Frames& frames, const cli::h5::Array& x, F&& f) {
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    const auto binary = binarised(frames, i);
+    const double* xi = &x.v[12 * i];
+    for (int view = 0; view < 4; ++view) {
+      const int obj = view / 2, cam = view % 2;
+      const double u = xi[4 * obj + 2 * cam], v = xi[4 * obj + 2 * cam + 1], alpha = xi[8 + view];
+      if (std::isfinite(u) && std::isfinite(v) && std::isfinite(alpha))
+        f(i, view, binary[size_t(cam)], u, v, alpha);
+    }
+  }
+}
+
+/// One crop sample of sample i: its raster and targets (no vector inputs), split with its frame.
+void add_crop(ModuleData& d, snn::Raster raster, std::vector<double> targets, std::size_t i) {
+  d.rasters.push_back(std::move(raster));
+  d.inputs.emplace_back();
+  d.targets.push_back(std::move(targets));
+  d.episode.push_back(long(i));
+}
+
 // ---- v1_fovea ---------------------------------------------------------------------------------
 
 /// Crops per view and frame, and the spread of their centres around the truth as shares of the
@@ -467,27 +491,18 @@ ModuleData load_v1_fovea(const cli::h5::In& f, const snn::NetworkDesc& desc, int
                       {"per_view", kFoveaCropsPerView},
                       {"offset_sigma_px", kFoveaSigma * P},
                       {"offset_clip_px", kFoveaClip * P}};
-  for (std::size_t i = 0; i < frames.size(); ++i) {
-    const auto binary = binarised(frames, i);
-    const double* xi = &x.v[12 * i];
-    for (int view = 0; view < 4; ++view) {
-      const int obj = view / 2, cam = view % 2;
-      const double u = xi[4 * obj + 2 * cam], v = xi[4 * obj + 2 * cam + 1], alpha = xi[8 + view];
-      if (!std::isfinite(u) || !std::isfinite(v) || !std::isfinite(alpha)) continue;
-      std::mt19937_64 rng(0x51ed2701u ^ (std::uint64_t(i) << 8) ^ std::uint64_t(view));
-      std::normal_distribution<double> off(0.0, kFoveaSigma * P);
-      for (int k = 0; k < kFoveaCropsPerView; ++k) {
-        const double du = std::clamp(off(rng), -kFoveaClip * P, kFoveaClip * P),
-                     dv = std::clamp(off(rng), -kFoveaClip * P, kFoveaClip * P);
-        const V1FoveaCoding::Crop c =
-            V1FoveaCoding::crop_at(desc, view, u + du, v + dv, rows, cols, bin);
-        d.rasters.push_back(V1FoveaCoding::input(binary[cam], c));
-        d.inputs.emplace_back();
-        d.targets.push_back(V1FoveaCoding::targets(desc, c, u, v, alpha));
-        d.episode.push_back(long(i));
-      }
+  for_each_true_view(frames, x, [&](std::size_t i, int view, const snn::BinaryImage& binary,
+                                    double u, double v, double alpha) {
+    std::mt19937_64 rng(0x51ed2701u ^ (std::uint64_t(i) << 8) ^ std::uint64_t(view));
+    std::normal_distribution<double> off(0.0, kFoveaSigma * P);
+    for (int k = 0; k < kFoveaCropsPerView; ++k) {
+      const double du = std::clamp(off(rng), -kFoveaClip * P, kFoveaClip * P),
+                   dv = std::clamp(off(rng), -kFoveaClip * P, kFoveaClip * P);
+      const V1FoveaCoding::Crop c =
+          V1FoveaCoding::crop_at(desc, view, u + du, v + dv, rows, cols, bin);
+      add_crop(d, V1FoveaCoding::input(binary, c), V1FoveaCoding::targets(desc, c, u, v, alpha), i);
     }
-  }
+  });
   return d;
 }
 
@@ -545,45 +560,42 @@ ModuleData load_v1_axis(const cli::h5::In& f, const snn::NetworkDesc& desc, int 
                       {"off_axis_sigma_radii", kAxisSigma},
                       {"off_axis_clip_radii", kAxisClip}};
   long skipped = 0;
-  for (std::size_t i = 0; i < frames.size(); ++i) {
-    const auto binary = binarised(frames, i);
-    const double* xi = &x.v[12 * i];
-    for (int view = 0; view < 4; ++view) {
-      const int obj = view / 2, cam = view % 2;
-      const double u = xi[4 * obj + 2 * cam], v = xi[4 * obj + 2 * cam + 1], alpha = xi[8 + view];
-      const double R = radius.v[4 * i + size_t(view)];
-      if (!std::isfinite(u) || !std::isfinite(v) || !std::isfinite(alpha) || !(R > 0)) continue;
-      // The body's far end in this camera: J_u's rows of the camera times L·d (pose: x, y, z,
-      // yaw, pitch; d = [cos p cos y, cos p sin y, sin p]).
-      const double yaw = pose.v[10 * i + 5 * obj + 3], pitch = pose.v[10 * i + 5 * obj + 4];
-      const double dw[3] = {std::cos(pitch) * std::cos(yaw), std::cos(pitch) * std::sin(yaw),
-                            std::sin(pitch)};
-      double du = 0, dv = 0;
-      for (int k = 0; k < 3; ++k) {
-        du += J[3 * (2 * cam) + k] * L[size_t(obj)] * dw[k];
-        dv += J[3 * (2 * cam + 1) + k] * L[size_t(obj)] * dw[k];
-      }
-      const double near = kAxisNear * R, far = std::min(kAxisFar * R, std::hypot(du, dv) - half);
-      std::mt19937_64 rng(0xa815u ^ (std::uint64_t(i) << 8) ^ std::uint64_t(view));
-      std::uniform_real_distribution<double> along(near, std::max(near, far));
-      std::normal_distribution<double> off(0.0, kAxisSigma * R);
-      const double ca = std::cos(alpha), sa = std::sin(alpha);
-      for (int k = 0; k < kAxisCropsPerView; ++k) {
-        const double D = along(rng), e = std::clamp(off(rng), -kAxisClip * R, kAxisClip * R);
-        const double qu = u + D * ca - e * sa, qv = v + D * sa + e * ca;
-        if (far < near || qu < half || qv < half || qu > cols - half || qv > rows - half ||
-            !std::isfinite(V1AxisCoding::offset(V1FoveaCoding::Crop{}, u, v, alpha))) {
-          ++skipped;
-          continue;
-        }
-        const V1FoveaCoding::Crop c = V1FoveaCoding::crop_at(desc, view, qu, qv, rows, cols, bin);
-        d.rasters.push_back(V1FoveaCoding::input(binary[cam], c));
-        d.inputs.emplace_back();
-        d.targets.push_back(V1AxisCoding::targets(desc, c, u, v, alpha));
-        d.episode.push_back(long(i));
-      }
+  for_each_true_view(frames, x, [&](std::size_t i, int view, const snn::BinaryImage& binary,
+                                    double u, double v, double alpha) {
+    const int obj = view / 2, cam = view % 2;
+    const double R = radius.v[4 * i + size_t(view)];
+    if (!(R > 0)) return;
+    // The body's far end in this camera: J_u's rows of the camera times L·d (pose: x, y, z,
+    // yaw, pitch; d = [cos p cos y, cos p sin y, sin p]).
+    const double yaw = pose.v[10 * i + 5 * obj + 3], pitch = pose.v[10 * i + 5 * obj + 4];
+    const double dw[3] = {std::cos(pitch) * std::cos(yaw), std::cos(pitch) * std::sin(yaw),
+                          std::sin(pitch)};
+    double du = 0, dv = 0;
+    for (int k = 0; k < 3; ++k) {
+      du += J[3 * (2 * cam) + k] * L[size_t(obj)] * dw[k];
+      dv += J[3 * (2 * cam + 1) + k] * L[size_t(obj)] * dw[k];
     }
-  }
+    const double near = kAxisNear * R, far = std::min(kAxisFar * R, std::hypot(du, dv) - half);
+    // No body to crop beyond half a crop, or an axis too near vertical for an offset target.
+    if (far < near || !std::isfinite(V1AxisCoding::offset(V1FoveaCoding::Crop{}, u, v, alpha))) {
+      skipped += kAxisCropsPerView;
+      return;
+    }
+    std::mt19937_64 rng(0xa815u ^ (std::uint64_t(i) << 8) ^ std::uint64_t(view));
+    std::uniform_real_distribution<double> along(near, far);
+    std::normal_distribution<double> off(0.0, kAxisSigma * R);
+    const double ca = std::cos(alpha), sa = std::sin(alpha);
+    for (int k = 0; k < kAxisCropsPerView; ++k) {
+      const double D = along(rng), e = std::clamp(off(rng), -kAxisClip * R, kAxisClip * R);
+      const double qu = u + D * ca - e * sa, qv = v + D * sa + e * ca;
+      if (qu < half || qv < half || qu > cols - half || qv > rows - half) {
+        ++skipped;
+        continue;
+      }
+      const V1FoveaCoding::Crop c = V1FoveaCoding::crop_at(desc, view, qu, qv, rows, cols, bin);
+      add_crop(d, V1FoveaCoding::input(binary, c), V1AxisCoding::targets(desc, c, u, v, alpha), i);
+    }
+  });
   d.facts["crops"]["skipped"] = skipped;
   return d;
 }

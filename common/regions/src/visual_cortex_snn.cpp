@@ -166,25 +166,29 @@ void check_scale(const snn::Provenance& p, const Calibration& calibration, const
 }
 
 /// Adds one run's layer statistics to a stage's entries acc[first..] (created, named
-/// prefix + layer, on its first run): spikes and synaptic operations summed, rates averaged over
-/// the stage's `runs` a step, the dense cost scaled to them.
+/// prefix + layer, on its first run): spikes, synaptic operations, the dense cost and the rates
+/// summed; average_rates then makes the rates means over the step's runs.
 void add_run_stats(std::vector<snn::LayerStats>& acc, size_t first,
-                   const std::vector<snn::LayerStats>& run, const std::string& prefix,
-                   double runs) {
+                   const std::vector<snn::LayerStats>& run, const std::string& prefix) {
   if (acc.size() == first)
     for (snn::LayerStats l : run) {
       l.name = prefix + l.name;
       l.spikes = l.synops = 0;
-      l.firing_rate = 0;
-      l.cost_model *= runs;  // summed over the runs, as synops
+      l.firing_rate = l.cost_model = 0;
       acc.push_back(l);
     }
   for (size_t j = 0; j < run.size(); ++j) {
     snn::LayerStats& a = acc[first + j];
     a.spikes += run[j].spikes;
     a.synops += run[j].synops;
-    a.firing_rate += run[j].firing_rate / runs;
+    a.cost_model += run[j].cost_model;
+    a.firing_rate += run[j].firing_rate;
   }
+}
+
+/// A stage's entries acc[first..] after its `runs` runs of the step: rates as means a run.
+void average_rates(std::vector<snn::LayerStats>& acc, size_t first, int runs) {
+  for (size_t j = first; j < acc.size(); ++j) acc[j].firing_rate /= runs;
 }
 
 }  // namespace
@@ -210,10 +214,8 @@ VisualCortexSnn::VisualCortexSnn(const std::string& model_path, const Calibratio
   layout_ = V1Coding::layout(m.network.description(), rows, cols, where);
   net_ = std::make_unique<snn::Network>(std::move(m.network));
   session_ = std::make_unique<snn::InferenceSession>(*net_);
-  std::vector<std::string> paths = stages.fovea;
-  if (!stages.axis.empty()) paths.push_back(stages.axis);
-  for (const std::string& fp : paths) {
-    const bool axis = !stages.axis.empty() && &fp == &paths.back();
+  // A crop stage's model, checked like the global one and against its frame size.
+  auto load_stage = [&](const std::string& fp, bool axis) {
     snn::Model f = snn::load_model(fp, axis ? "v1_axis" : "v1_fovea");
     const std::string fw = (axis ? "axis model file '" : "fovea model file '") + fp + "'";
     if (axis) V1AxisCoding::check(f.network.description(), fw);
@@ -229,12 +231,14 @@ VisualCortexSnn::VisualCortexSnn(const std::string& model_path, const Calibratio
     if (st.bin < 1 || st.bin > 8) throw std::runtime_error(fw + ": records a crop bin outside 1..8");
     st.net = std::make_unique<snn::Network>(std::move(f.network));
     st.session = std::make_unique<snn::InferenceSession>(*st.net);
-    if (axis) axis_ = std::move(st);
-    else fovea_.push_back(std::move(st));
-  }
+    return st;
+  };
+  for (const std::string& fp : stages.fovea) fovea_.push_back(load_stage(fp, false));
+  if (!stages.axis.empty()) axis_ = load_stage(stages.axis, true);
 }
 
-int VisualCortexSnn::refine_axis(const snn::BinaryImage& binary, int view, VisualState& s) {
+int VisualCortexSnn::refine_axis(const snn::BinaryImage& binary, int view, VisualState& s,
+                                 size_t stats_first) {
   const snn::NetworkDesc& ad = axis_.net->description();
   const int R = layout_.frame_rows, C = layout_.frame_cols;
   const int obj = view / 2, cam = view % 2;
@@ -266,7 +270,7 @@ int VisualCortexSnn::refine_axis(const snn::BinaryImage& binary, int view, Visua
           V1FoveaCoding::crop_at(ad, view, found[n][0], found[n][1], R, C, axis_.bin);
       axis_.session->run(V1FoveaCoding::input(binary, c));
       found[n] = V1AxisCoding::decode(ad, c, axis_.session->decoded());
-      add_run_stats(stats_, axis_stats_first_, axis_.session->stats(), "axis/", 1.0);
+      add_run_stats(stats_, stats_first, axis_.session->stats(), "axis/");
       ++runs;
     }
     off |= !V1AxisCoding::on_body(binary, found[n][0], found[n][1], alpha, radius);
@@ -330,20 +334,16 @@ VisualState VisualCortexSnn::compute(const cv::Mat& frame1, const cv::Mat& frame
         u = w.u;
         v = w.v;
         if (params_.fovea_alpha) s.x[8 + view] = w.alpha;
-        add_run_stats(stats_, first, st.session->stats(), "fovea" + std::to_string(k) + "/",
-                      4.0 * passes);
+        add_run_stats(stats_, first, st.session->stats(), "fovea" + std::to_string(k) + "/");
       }
     }
+    average_rates(stats_, first, 4 * passes);
   }
   if (axis_.net) {
-    axis_stats_first_ = stats_.size();
+    const size_t first = stats_.size();
     int runs = 0;
-    for (int view = 0; view < 4; ++view) runs += refine_axis(binary[view % 2], view, s);
-    // Entries summed over `runs` runs of one: rates become means, the dense cost the sum.
-    for (size_t j = axis_stats_first_; j < stats_.size(); ++j) {
-      stats_[j].firing_rate /= runs;
-      stats_[j].cost_model *= runs;
-    }
+    for (int view = 0; view < 4; ++view) runs += refine_axis(binary[view % 2], view, s, first);
+    average_rates(stats_, first, runs);
   }
   return s;
 }

@@ -177,10 +177,9 @@ class VisualCortexSnn final : public PrimaryVisualCortex {
   std::vector<FoveaStage> fovea_;  // coarse to fine
   FoveaStage axis_;                // net null: none
   AxisCounts axis_counts_;
-  size_t axis_stats_first_ = 0;  // the axis stage's first entry in stats_ this step
-  /// The axis stage on view `view` of state s (its end face and α already the foveal stages');
-  /// returns its network runs.
-  int refine_axis(const snn::BinaryImage& binary, int view, VisualState& s);
+  /// The axis stage on view `view` of state s (its end face and α already the foveal stages'),
+  /// its layer statistics added to stats_[stats_first..]; returns its network runs.
+  int refine_axis(const snn::BinaryImage& binary, int view, VisualState& s, size_t stats_first);
   std::vector<snn::LayerStats> stats_;
 };
 
