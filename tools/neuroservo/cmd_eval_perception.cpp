@@ -45,37 +45,37 @@ void add_eval_perception(CLI::App& eval, std::shared_ptr<EvalPerceptionOptions> 
                 "(--fovea WIDE FINE, as the backend's fovea_wide_model and fovea_model), run "
                 "after --model's global stage")
       ->check(CLI::ExistingFile);
-  c->add_option("--fovea-passes", o->fovea_passes,
+  c->add_option("--fovea-passes", o->v1.fovea_passes,
                 "v1 with --fovea: passes per view, each recentred on the last answer")
       ->capture_default_str()
       ->check(CLI::Range(1, 8));
-  c->add_flag("!--global-alpha", o->fovea_alpha,
+  c->add_flag("!--global-alpha", o->v1.fovea_alpha,
               "v1 with --fovea: publish the global stage's alpha, not the fovea's");
   c->add_option("--axis", o->axis,
                 "v1 with --fovea: the axis stage's model (neuroservo train v1_axis), run after "
                 "the fine stage, as the backend's axis_model")
       ->check(CLI::ExistingFile);
-  c->add_option("--axis-gate", o->axis_gate_rad,
+  c->add_option("--axis-gate", o->v1.axis_gate_rad,
                 "v1 with --axis: its alpha is used only this close to the foveal one [rad]")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 3.2));
-  c->add_option("--axis-near", o->axis_near_radii,
+  c->add_option("--axis-near", o->v1.axis_near_radii,
                 "v1 with --axis: the near point's distance behind the end face [the view's radii]")
       ->capture_default_str()
       ->check(CLI::Range(0.5, 100.0));
-  c->add_option("--axis-far", o->axis_far_radii,
+  c->add_option("--axis-far", o->v1.axis_far_radii,
                 "v1 with --axis: the far point's distance behind the end face [the view's radii]")
       ->capture_default_str()
       ->check(CLI::Range(0.5, 100.0));
-  c->add_option("--axis-passes", o->axis_passes,
+  c->add_option("--axis-passes", o->v1.axis_passes,
                 "v1 with --axis: runs per point, each recentred on the last answer")
       ->capture_default_str()
       ->check(CLI::Range(1, 4));
-  c->add_option("--axis-min-body", o->axis_min_body_radii,
+  c->add_option("--axis-min-body", o->v1.axis_min_body_radii,
                 "v1 with --axis: the shortest body along alpha the check accepts [radii]")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 100.0));
-  c->add_flag("!--no-axis-check", o->axis_check,
+  c->add_flag("!--no-axis-check", o->v1.axis_check,
               "v1 with --axis: do not publish a view invalid when its axis point is off every body");
   *sub = c;
 }

@@ -20,15 +20,8 @@ struct EvalPerceptionOptions {
   bool teacher = true;  ///< run the classical teacher on the same samples
   bool plot = true;
   std::vector<std::string> fovea;  ///< v1: the foveal stages' models, coarse to fine (none: global only)
-  int fovea_passes = 2;   ///< v1: VisualCortexSnn::Params
-  bool fovea_alpha = true;
-  std::string axis;       ///< v1 with fovea: the axis stage's model (empty: none)
-  double axis_gate_rad = regions::VisualCortexSnn::Params{}.axis_gate_rad;
-  double axis_near_radii = regions::VisualCortexSnn::Params{}.axis_near_radii;
-  double axis_far_radii = regions::VisualCortexSnn::Params{}.axis_far_radii;
-  bool axis_check = true;
-  int axis_passes = 1;
-  double axis_min_body_radii = regions::VisualCortexSnn::Params{}.axis_min_body_radii;
+  std::string axis;  ///< v1 with fovea: the axis stage's model (empty: none)
+  regions::VisualCortexSnn::Params v1;  ///< v1: the stages' parameters (--fovea-passes, --axis-*)
 };
 
 void add_eval_perception(CLI::App& eval, std::shared_ptr<EvalPerceptionOptions> o, CLI::App** sub);

@@ -214,16 +214,7 @@ int run_eval_perception_v1(const EvalPerceptionOptions& o) {
 
     if (!o.axis.empty() && o.fovea.empty())
       throw std::runtime_error("--axis needs --fovea (it starts from the foveal stages' answer)");
-    regions::VisualCortexSnn::Params vp;
-    vp.fovea_passes = o.fovea_passes;
-    vp.fovea_alpha = o.fovea_alpha;
-    vp.axis_gate_rad = o.axis_gate_rad;
-    vp.axis_near_radii = o.axis_near_radii;
-    vp.axis_far_radii = o.axis_far_radii;
-    vp.axis_check = o.axis_check;
-    vp.axis_passes = o.axis_passes;
-    vp.axis_min_body_radii = o.axis_min_body_radii;
-    regions::VisualCortexSnn snn(o.model, cal, {o.fovea, o.axis}, vp);
+    regions::VisualCortexSnn snn(o.model, cal, {o.fovea, o.axis}, o.v1);
     const auto [rows, cols] = snn.frame_size();
     const cli::h5::Array x = f.read("x", 12), radius = f.read("radius_px", 4),
                          valid = f.read("valid", 4);
@@ -308,14 +299,14 @@ int run_eval_perception_v1(const EvalPerceptionOptions& o) {
     j["preset"] = snn.provenance().preset;
     j["T"] = snn.network().description().steps;
     if (snn.has_fovea())
-      j["fovea"] = {{"models", o.fovea}, {"passes", o.fovea_passes}, {"alpha_from", o.fovea_alpha ? "fovea" : "global"}};
+      j["fovea"] = {{"models", o.fovea}, {"passes", o.v1.fovea_passes}, {"alpha_from", o.v1.fovea_alpha ? "fovea" : "global"}};
     if (snn.has_axis()) {
       const auto& a = snn.axis_counts();
       j["axis"] = {{"model", o.axis},
-                   {"near_radii", o.axis_near_radii},
-                   {"far_radii", o.axis_far_radii},
-                   {"gate_rad", o.axis_gate_rad},
-                   {"passes", o.axis_passes},
+                   {"near_radii", o.v1.axis_near_radii},
+                   {"far_radii", o.v1.axis_far_radii},
+                   {"gate_rad", o.v1.axis_gate_rad},
+                   {"passes", o.v1.axis_passes},
                    {"views", {{"two_points", a.two_points},
                               {"one_point", a.one_point},
                               {"gated", a.gated},
