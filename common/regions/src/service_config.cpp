@@ -125,7 +125,7 @@ VisualCortexServiceConfig load_visual_cortex_config(io::ConfigReader& cfg) {
                              : "is used only with fovea_model (V1's foveal stage)");
     }
     VisualCortexSnn::Params::table().read(cfg, out.snn_params);
-    if (axis && out.snn_params.axis_far_radii < out.snn_params.axis_near_radii + 1.0)
+    if (axis && !out.snn_params.axis_points_apart())
       cfg.fail("axis_far_radii", "must be at least axis_near_radii + 1");
   } else {
     std::vector<std::string> snn_only{"fovea_model", "fovea_wide_model", "axis_model"};

@@ -197,7 +197,7 @@ VisualCortexSnn::VisualCortexSnn(const std::string& model_path, const Calibratio
                                  const Stages& stages, const Params& params)
     : path_(model_path), params_(params) {
   Params::table().check(params_);
-  if (params_.axis_far_radii < params_.axis_near_radii + 1.0)
+  if (!params_.axis_points_apart())
     throw std::invalid_argument("VisualCortexSnn::Params: axis_far_radii (" +
                                 std::to_string(params_.axis_far_radii) +
                                 ") must be at least axis_near_radii + 1 (" +

@@ -114,6 +114,9 @@ class VisualCortexSnn final : public PrimaryVisualCortex {
     double axis_min_body_radii = 3.0;
     /// fovea_passes, fovea_alpha, axis_* declared once: the check and v1's config file use them.
     static const io::Table<Params>& table();
+    /// The one rule between keys (the constructor and v1's config file check it): the far point
+    /// at least a radius beyond the near one.
+    bool axis_points_apart() const { return axis_far_radii >= axis_near_radii + 1.0; }
   };
   /// The optional stages after the global one: foveal (coarse to fine; empty: none) and axis
   /// (empty: none; it needs a foveal stage).
