@@ -427,3 +427,39 @@ TEST(Dataset, DownscaleSetsTheFrameSizeAndTheStoredRigConfig) {
   EXPECT_LT(fd[3], 400u);  // 2448 / 8 = 306 columns
   fs::remove_all(d);
 }
+
+TEST(Dataset, WidePitchDrawsV1StatesBeyondTheSamplersPitchRange) {
+  // The sampler's default pitch range is ±0.25 rad; --wide-pitch 0.5 --wide-share 1 draws every
+  // state from ±0.5, which the closed loop reaches when it turns the objects (docs/datasets.md).
+  const fs::path d = temp_dir("wide");
+  const Result r =
+      run("--module v1 --count 40 --downscale 8 --wide-pitch 0.5 --wide-share 1 --out " + d.string());
+  ASSERT_EQ(r.rc, 0) << r.output;
+  H5::H5File f((d / "v1.h5").string(), H5F_ACC_RDONLY);
+  double wide = 0.0;
+  f.openAttribute("wide_pitch_rad").read(H5::PredType::NATIVE_DOUBLE, &wide);
+  EXPECT_DOUBLE_EQ(wide, 0.5);
+  const Array pose = read(f, "pose");
+  int beyond = 0;
+  for (int i = 0; i < 40; ++i)
+    for (int o = 0; o < 2; ++o) {
+      EXPECT_LE(std::abs(pose(i, o, 4)), 0.5 + 1e-12) << "sample " << i << " object " << o;
+      beyond += std::abs(pose(i, o, 4)) > 0.25;
+    }
+  EXPECT_GT(beyond, 0);
+  fs::remove_all(d);
+}
+
+TEST(Dataset, WidePitchIsRefusedForModulesOtherThanV1AndOutsideThePitchTravel) {
+  const fs::path d = temp_dir("wide_bad");
+  const Result vh = run("--module vh --count 1 --wide-pitch 0.5 --out " + d.string());
+  EXPECT_EQ(vh.rc, 2);
+  EXPECT_NE(vh.output.find("--wide-pitch applies to --module v1 only"), std::string::npos)
+      << vh.output;
+  const Result travel = run("--module v1 --count 1 --downscale 8 --wide-pitch 1.45 --out " + d.string());
+  EXPECT_NE(travel.rc, 0);
+  EXPECT_NE(travel.output.find("--wide-pitch"), std::string::npos) << travel.output;
+  EXPECT_NE(travel.output.find("pitch travel [-1.4, 1.4]"), std::string::npos) << travel.output;
+  EXPECT_FALSE(fs::exists(d / "v1.h5"));
+  fs::remove_all(d);
+}

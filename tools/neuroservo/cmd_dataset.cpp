@@ -371,6 +371,12 @@ struct Options {
   /// from loop episodes: the loop enters s_T at its boundary, so alone it never shows the deep
   /// entries and fast approaches the cerebellum must also answer.
   double cerebellum_intrusions = 0.5;
+  /// v1: a share of the states (wide_share) comes from scenarios whose pitch is drawn in
+  /// ±wide_pitch_rad instead of the sampler's default range (0: off). The closed loop turns the
+  /// objects beyond the scenarios' start and goal pitches (avoidance), and a V1 network fails
+  /// where it never saw the body at such angles (docs/snn.md, "V1's training states").
+  double wide_pitch_rad = 0.0;
+  double wide_share = 0.5;
 };
 
 /// `what` about a file option, saying for a default where it was looked for.
@@ -482,26 +488,47 @@ std::uint64_t item_seed(std::uint64_t seed, std::uint64_t salt, std::uint64_t in
 }
 
 /// A random state of a sampled scenario: both poses at the same progress u ∈ [0, 1] along the
-/// scenario's straight path (so crossing scenarios give near, touching and overlapping pairs).
+/// scenario's straight start→goal path. With --wide-pitch, a draw of `wide_share` takes the
+/// scenario from a second sampler (its own seed) whose pitch range is ±wide_pitch_rad.
 struct PoseSampler {
   sim::ScenarioSampler scenarios;
+  std::optional<sim::ScenarioSampler> wide;
   Random rnd;
+  double wide_share = 0.0;
   PoseSampler(const Context& c, std::uint64_t scenario_seed, std::uint64_t progress_seed)
-      : scenarios(c.rig_cfg, [&] {
-          sim::SamplerConfig s;
-          s.seed = scenario_seed;
-          s.image_margin_px = margin_px(c);
-          s.end_face_clear_px = end_face_clear_px(c);
-          return s;
-        }()),
-        rnd(progress_seed) {
+      : scenarios(c.rig_cfg, config(c, scenario_seed, 0.0)), rnd(progress_seed) {
     scenarios.set_closest_distance(c.distance);
+    if (c.opt.wide_pitch_rad > 0.0) {
+      try {
+        wide.emplace(c.rig_cfg, config(c, sub_seed(scenario_seed, 7), c.opt.wide_pitch_rad));
+      } catch (const std::invalid_argument& e) {
+        throw std::invalid_argument("--wide-pitch " + io::format_number(c.opt.wide_pitch_rad) +
+                                    ": " + e.what());
+      }
+      wide->set_closest_distance(c.distance);
+      wide_share = c.opt.wide_share;
+    }
   }
   std::array<sim::Pose, 2> next() {
-    const sim::Scenario s = scenarios.sample();
+    // The share's draw is taken only with --wide-pitch, so the default stream is unchanged.
+    const bool from_wide = wide && rnd.uniform() < wide_share;
+    const sim::Scenario s = (from_wide ? *wide : scenarios).sample();
     const double u = rnd.uniform();
     return {sim::ScenarioSampler::interpolate(s.start[0], s.goal[0], u),
             sim::ScenarioSampler::interpolate(s.start[1], s.goal[1], u)};
+  }
+
+ private:
+  static sim::SamplerConfig config(const Context& c, std::uint64_t seed, double pitch_rad) {
+    sim::SamplerConfig s;
+    s.seed = seed;
+    s.image_margin_px = margin_px(c);
+    s.end_face_clear_px = end_face_clear_px(c);
+    if (pitch_rad > 0.0) {
+      s.pitch_min_rad = -pitch_rad;
+      s.pitch_max_rad = pitch_rad;
+    }
+    return s;
   }
 };
 
@@ -637,6 +664,10 @@ void gen_v1(Context& c, const fs::path& path) {
   H5Out::attr(frames, "unit", "DN");
   FrameWriter writer(frames, n, H, W);
   const bool deflate = writer.deflated();
+  if (poses.wide) {
+    H5Out::attr(f.file(), "wide_pitch_rad", {c.opt.wide_pitch_rad}, {1});
+    H5Out::attr(f.file(), "wide_share", {c.opt.wide_share}, {1});
+  }
 
   std::vector<double> x, radius, poses_out;
   std::vector<std::uint8_t> valid;
@@ -1195,6 +1226,12 @@ int run(const Options& opt) {
               << "' (allowed: " << allowed_modules() << ")\n";
     return 2;
   }
+  if (opt.wide_pitch_rad > 0.0 &&
+      std::find(modules.begin(), modules.end(), "v1") == modules.end()) {
+    std::cerr << "neuroservo dataset: --wide-pitch applies to --module v1 only (got '"
+              << opt.module << "')\n";
+    return 2;
+  }
   std::error_code ec;
   fs::create_directories(opt.out, ec);
   const fs::path probe = fs::path(opt.out) / ".neuroservo_dataset_probe";
@@ -1273,6 +1310,15 @@ static neuroservo::cli::Registration reg{
       app.add_option("--cerebellum-intrusions", opt->cerebellum_intrusions,
                      "Share of cerebellum.h5 from random intrusions on the axis model (driver 3); "
                      "the rest from loop episodes (driver 2)")
+          ->capture_default_str()
+          ->check(CLI::Range(0.0, 1.0));
+      app.add_option("--wide-pitch", opt->wide_pitch_rad,
+                     "v1: draw --wide-share of the states from scenarios with pitch in +-RAD "
+                     "(within the rig's pitch travel) instead of the sampler's +-0.25 rad; 0: off")
+          ->capture_default_str()
+          ->check(CLI::Range(0.0, 1.5));
+      app.add_option("--wide-share", opt->wide_share,
+                     "v1: share of the states drawn with --wide-pitch, in [0, 1]")
           ->capture_default_str()
           ->check(CLI::Range(0.0, 1.0));
       app.add_option("--jobs,-j", opt->jobs,
