@@ -7,7 +7,11 @@
 
 #include <iostream>
 
+#include <neuroservo/io/config.hpp>
 #include <neuroservo/io/home.hpp>
+#include <neuroservo/regions/service_config.hpp>
+
+#include <stdexcept>
 
 namespace neuroservo::cli {
 
@@ -27,9 +31,14 @@ void add_eval_perception(CLI::App& eval, std::shared_ptr<EvalPerceptionOptions> 
       "vh_errors.csv, fig7_vh.png, fig10_vh.png (" +
           io::resolve_data("plot/fig7.py") + ")");
   c->add_option("--module", o->module, "Region")->required()->check(CLI::IsMember({"v1", "vh"}));
-  c->add_option("--model", o->model, "Model file (neuroservo train MODULE)")
-      ->required()
-      ->check(CLI::ExistingFile);
+  auto* model = c->add_option("--model", o->model, "Model file (neuroservo train MODULE); or --config")
+                    ->check(CLI::ExistingFile);
+  c->add_option("--config", o->config,
+                "The region's service config with backend: snn (e.g. deploy/config/snn/v1.yaml): "
+                "its model files and stage keys, instead of --model and, for v1, --fovea, --axis "
+                "and their options")
+      ->check(CLI::ExistingFile)
+      ->excludes(model);
   c->add_option("--data", o->data,
                 "Test set (neuroservo dataset --module MODULE with a seed never used for training)")
       ->required()
@@ -80,8 +89,37 @@ void add_eval_perception(CLI::App& eval, std::shared_ptr<EvalPerceptionOptions> 
   *sub = c;
 }
 
-int run_eval_perception(const EvalPerceptionOptions& o) {
+namespace {
+
+/// --config's models and stage keys in place of the options they stand for.
+EvalPerceptionOptions from_config(EvalPerceptionOptions o) {
+  io::ConfigReader cfg = io::ConfigReader::from_file(o.config);
+  if (o.module == "v1") {
+    const regions::VisualCortexServiceConfig v = regions::load_visual_cortex_config(cfg);
+    if (v.backend.backend != regions::Backend::snn)
+      throw std::invalid_argument("--config " + o.config + ": backend is not snn");
+    o.model = v.model.path;
+    o.fovea = v.stages.fovea;
+    o.axis = v.stages.axis;
+    o.v1 = v.snn_params;
+  } else {
+    const regions::HighVisualCortexServiceConfig v = regions::load_high_visual_cortex_config(cfg);
+    if (v.backend.backend != regions::Backend::snn)
+      throw std::invalid_argument("--config " + o.config + ": backend is not snn");
+    o.model = v.model.path;
+  }
+  return o;
+}
+
+}  // namespace
+
+int run_eval_perception(const EvalPerceptionOptions& opt) {
   try {
+    if (opt.model.empty() && opt.config.empty()) {
+      std::cerr << "neuroservo eval perception: --model or --config is required\n";
+      return 2;
+    }
+    const EvalPerceptionOptions o = opt.config.empty() ? opt : from_config(opt);
     if (o.module == "v1") return run_eval_perception_v1(o);
     if (o.module == "vh") return run_eval_perception_vh(o);
     std::cerr << "eval perception: no module '" << o.module << "'\n";

@@ -1,7 +1,9 @@
 /// `neuroservo replay`: publishes a recording (common/mcap) back onto DDS, each channel on its
 /// topic (or --remap'ped) with its recorded QoS profile (channel metadata qos_profile) and type, the
 /// payloads as recorded (dds::RawWriter: never decoded). Two ways to pace it:
-///  - timed (default): at the recorded log times, scaled by --rate (0: as fast as possible);
+///  - timed (default): at the recorded log times, scaled by --rate (0: as fast as possible; the
+///    profiles' keep-last histories then decide what a slower reader gets: like a live rig that
+///    runs faster than its consumer, it keeps the newest samples and skips the rest);
 ///  - --step (lockstep): the recorded per-step messages are grouped by the step of their header
 ///    (every message of idl/ starts with MessageHeader), and step k+1 is published once every
 ///    expected reader has answered step k, as the lockstep rig does: the answers are the declared
@@ -357,7 +359,9 @@ neuroservo::cli::Registration reg{
     [](CLI::App& app) -> neuroservo::cli::Run {
       auto a = std::make_shared<Args>();
       app.add_option("file", a->file, "MCAP recording (neuroservo record)")->required()->check(CLI::ExistingFile);
-      auto* rate = app.add_option("--rate", a->rate, "speed factor against the recorded times (0: as fast as possible)")
+      auto* rate = app.add_option("--rate", a->rate, "speed factor against the recorded times (0: as fast as possible; a reader slower than that "
+                                  "keeps only the newest samples its keep-last history holds, e.g. 4 frames: use --step "
+                                  "for every step answered)")
                        ->capture_default_str()
                        ->check(CLI::NonNegativeNumber);
       app.add_flag("--step", a->step,

@@ -25,6 +25,12 @@ struct Command {
 
 std::vector<Command>& registry();
 
+/// Parses and runs one command line of the CLI (argv[0] the program name), as main does: its exit
+/// status. `eval report` runs the other sub-commands through it, in this process.
+int run_command_line(int argc, const char* const* argv);
+/// The same for the arguments after the program name.
+int run_command_line(const std::vector<std::string>& args);
+
 struct Registration {
   Registration(std::string name, std::string description, Setup setup) {
     registry().push_back({std::move(name), std::move(description), std::move(setup)});

@@ -16,6 +16,9 @@ namespace neuroservo::cli {
 
 struct EvalPerceptionOptions {
   std::string module, model, data, out;
+  /// A service config with backend: snn (deploy/config/snn/v1.yaml, vh.yaml): its model files
+  /// and stage keys stand for --model, --fovea, --axis and the stages' options.
+  std::string config;
   int count = 0;      ///< samples of --data used (0: all)
   bool teacher = true;  ///< run the classical teacher on the same samples
   bool plot = true;

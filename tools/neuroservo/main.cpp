@@ -8,14 +8,13 @@
 #include <map>
 
 namespace neuroservo::cli {
+
 std::vector<Command>& registry() {
   static std::vector<Command> commands;
   return commands;
 }
-}  // namespace neuroservo::cli
 
-int main(int argc, char** argv) {
-  using namespace neuroservo::cli;
+int run_command_line(int argc, const char* const* argv) {
   CLI::App app{"neuroservo: brain-inspired collision-free planning of two cylinders under two "
                "microscopes, as DDS services"};
   app.require_subcommand(1);
@@ -48,3 +47,13 @@ int main(int argc, char** argv) {
   }
   return 2;
 }
+
+int run_command_line(const std::vector<std::string>& args) {
+  std::vector<const char*> argv{"neuroservo"};
+  for (const auto& a : args) argv.push_back(a.c_str());
+  return run_command_line(static_cast<int>(argv.size()), argv.data());
+}
+
+}  // namespace neuroservo::cli
+
+int main(int argc, char** argv) { return neuroservo::cli::run_command_line(argc, argv); }
