@@ -9,3 +9,11 @@ if(TARGET neuroservo_evaluation)
     add_dependencies(test_evaluation neuroservo)
   endif()
 endif()
+
+# `neuroservo eval report`: the page from the steps' files (quick), the whole pipeline (slow).
+if(TARGET neuroservo)
+  neuroservo_test(test_eval_report SOURCES test_eval_report.cpp TIMEOUT 120)
+  add_dependencies(test_eval_report neuroservo)
+  neuroservo_test(test_eval_report_run SOURCES test_eval_report_run.cpp LABELS slow TIMEOUT 1200)
+  add_dependencies(test_eval_report_run neuroservo)
+endif()

@@ -24,6 +24,7 @@
 #include "eval_control.hpp"
 #include "eval_faults.hpp"
 #include "eval_perception.hpp"
+#include "eval_report.hpp"
 #include "neuroservo/control/gains.hpp"
 #include "neuroservo/evaluation/closed_loop.hpp"
 #include "neuroservo/evaluation/config.hpp"
@@ -473,7 +474,12 @@ static neuroservo::cli::Registration reg{
       auto faults_opt = std::make_shared<neuroservo::cli::EvalFaultsOptions>();
       CLI::App* faults = nullptr;
       neuroservo::cli::add_eval_faults(app, faults_opt, &faults);
-      return [opt, av, control_opt, control, perception_opt, perception, faults_opt, faults] {
+      auto report_opt = std::make_shared<neuroservo::cli::EvalReportOptions>();
+      CLI::App* report = nullptr;
+      neuroservo::cli::add_eval_report(app, report_opt, &report);
+      return [opt, av, control_opt, control, perception_opt, perception, faults_opt, faults,
+              report_opt, report] {
+        if (report->parsed()) return neuroservo::cli::run_eval_report(*report_opt);
         if (faults->parsed()) return neuroservo::cli::run_eval_faults(*faults_opt);
         if (control->parsed()) return neuroservo::cli::run_eval_control(*control_opt);
         if (perception->parsed()) return neuroservo::cli::run_eval_perception(*perception_opt);

@@ -1,0 +1,117 @@
+#!/usr/bin/python3
+"""Draws the paper's Fig. 13 (one full run) from the output of `neuroservo eval avoidance --out DIR`:
+
+  (a) the distance r: the truth, VH's estimate and the ensemble summary's prediction for the next
+      step with its ±σ band, with s_T;
+  (b) the size of the planner's parts, |τ_p1| (attraction), |τ_p2| (predictive repulsion) and the
+      cerebellum's |τ_r| (reactive), in µm/s;
+  (c) the published drive per channel (a's and b's translations in µm/s, the four rotations in
+      rad/s on the right axis).
+
+Episode: --episode E (default: of the predictive controller's episodes that came inside s_T, the
+one whose deepest intrusion is the median; else episode 0). Needs python3-matplotlib (Debian);
+reads summary.json and traces/episode_EEEE_predictive.csv.
+"""
+import argparse
+import csv
+import json
+import math
+import os
+import sys
+
+try:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+except ImportError as e:  # pragma: no cover
+    sys.exit(f"fig13.py: {e}: install python3-matplotlib (apt) and run with /usr/bin/python3")
+
+# τ's SPEC order: a trans x, y, z; b trans x, y, z; a yaw, pitch; b yaw, pitch.
+CHANNELS = ["a x", "a y", "a z", "b x", "b y", "b z", "a yaw", "a pitch", "b yaw", "b pitch"]
+
+
+def load_trace(path):
+    with open(path, newline="") as f:
+        rows = list(csv.DictReader(f))
+    if not rows:
+        sys.exit(f"fig13.py: {path} has no steps")
+    def col(name):
+        if name not in rows[0]:
+            sys.exit(f"fig13.py: {path} has no column '{name}' (docs/evaluation.md)")
+        return np.array([float(r[name]) if r[name] != "" else math.nan for r in rows])
+    names = ["k", "r_um", "r_est_um", "r_pred_um", "sigma_pred_um", "tau_attraction",
+             "tau_predictive", "tau_reactive"] + [f"tau_{i}" for i in range(10)]
+    return {n: col(n) for n in names}
+
+
+def pick_episode(summary):
+    runs = [r for r in summary.get("runs", []) if r.get("controller") == "predictive"]
+    if not runs:
+        sys.exit("fig13.py: summary.json has no predictive runs")
+    inside = sorted((r for r in runs if (r.get("deepest_intrusion_um") or 0) > 0),
+                    key=lambda r: r["deepest_intrusion_um"])
+    return (inside[len(inside) // 2] if inside else runs[0])["episode"]
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("dir", help="output directory of `neuroservo eval avoidance`")
+    ap.add_argument("--episode", type=int, help="episode to draw (default: see above)")
+    ap.add_argument("--out", help="figure file (default: DIR/fig13.png)")
+    a = ap.parse_args()
+    summary_path = os.path.join(a.dir, "summary.json")
+    try:
+        with open(summary_path) as f:
+            summary = json.load(f)
+    except OSError as e:
+        sys.exit(f"fig13.py: cannot read {summary_path}: {e.strerror}")
+    e = a.episode if a.episode is not None else pick_episode(summary)
+    path = os.path.join(a.dir, "traces", f"episode_{e:04d}_predictive.csv")
+    if not os.path.exists(path):
+        sys.exit(f"fig13.py: {path} missing (no predictive run of episode {e}, or --no-traces)")
+    t = load_trace(path)
+    s_T = summary["config"]["s_T_um"]
+    cfg = summary["config"]
+    backends = ", ".join(f"{r} {cfg.get(r + '_backend', '?')}"
+                         for r in ("v1", "vh", "pfc_predict", "pfc_summary", "pfc_plan", "cerebellum"))
+
+    fig, (ax_a, ax_b, ax_c) = plt.subplots(3, 1, figsize=(11, 11), sharex=True)
+    k = t["k"]
+    ax_a.plot(k, t["r_um"], color="black", label="r, truth")
+    ax_a.plot(k, t["r_est_um"], color="tab:green", label="r, VH's estimate")
+    # The prediction made at step k is for step k + 1: drawn there.
+    ax_a.plot(k + 1, t["r_pred_um"], color="tab:red", label="r̄ of t+1, predicted a step before")
+    ax_a.fill_between(k + 1, t["r_pred_um"] - t["sigma_pred_um"], t["r_pred_um"] + t["sigma_pred_um"],
+                      color="tab:red", alpha=0.2, label="± σ")
+    ax_a.axhline(s_T, color="grey", linewidth=0.8, label="s_T")
+    ax_a.set(ylabel="r [µm]", title="(a) distance: truth, estimate, prediction")
+    ax_b.plot(k, t["tau_attraction"], label="|τ_p1| attraction")
+    ax_b.plot(k, t["tau_predictive"], label="|τ_p2| predictive repulsion")
+    ax_b.plot(k, t["tau_reactive"], label="|τ_r| cerebellum")
+    ax_b.set_yscale("symlog", linthresh=100.0)  # eq. 16 asks up to ~35 tau_max far from the goal
+    ax_b.set(ylabel="µm/s (log above 100)", title="(b) the parts of the command, before saturation")
+    for i in range(6):
+        ax_c.plot(k, t[f"tau_{i}"], linewidth=0.9, label=CHANNELS[i])
+    ax_c.set(xlabel="step (50 ms)", ylabel="translation [µm/s]", title="(c) published drive per channel")
+    ax_r = ax_c.twinx()
+    for i in range(6, 10):
+        ax_r.plot(k, t[f"tau_{i}"], linewidth=0.9, linestyle="--", label=CHANNELS[i])
+    ax_r.set_ylabel("rotation [rad/s]")
+    for ax in (ax_a, ax_b, ax_c):
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8, loc="upper right")
+    ax_r.legend(fontsize=8, loc="lower right")
+    run = next(r for r in summary["runs"] if r["episode"] == e and r["controller"] == "predictive")
+    fig.suptitle(f"One full run: episode {e} (seed {summary['seed']}, perception "
+                 f"{summary['perception']}; {backends}); min r {run['r_min_um']:.0f} µm, goal "
+                 f"{'reached' if run['goal_reached'] else 'not reached'}", fontsize=9)
+    fig.tight_layout()
+    out = a.out or os.path.join(a.dir, "fig13.png")
+    fig.savefig(out, dpi=110)
+    print(f"wrote {out} (episode {e})")
+
+
+if __name__ == "__main__":
+    main()
