@@ -450,11 +450,11 @@ TEST(Dataset, WidePitchDrawsV1StatesBeyondTheSamplersPitchRange) {
   fs::remove_all(d);
 }
 
-TEST(Dataset, WidePitchIsRefusedForModulesOtherThanV1AndOutsideThePitchTravel) {
+TEST(Dataset, WidePitchIsRefusedForControlModulesAndOutsideThePitchTravel) {
   const fs::path d = temp_dir("wide_bad");
-  const Result vh = run("--module vh --count 1 --wide-pitch 0.5 --out " + d.string());
+  const Result vh = run("--module plan --count 1 --wide-pitch 0.5 --out " + d.string());
   EXPECT_EQ(vh.rc, 2);
-  EXPECT_NE(vh.output.find("--wide-pitch applies to --module v1 only"), std::string::npos)
+  EXPECT_NE(vh.output.find("--wide-pitch applies to --module v1 and vh only"), std::string::npos)
       << vh.output;
   const Result travel = run("--module v1 --count 1 --downscale 8 --wide-pitch 1.45 --out " + d.string());
   EXPECT_NE(travel.rc, 0);

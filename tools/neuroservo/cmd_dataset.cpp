@@ -371,10 +371,10 @@ struct Options {
   /// from loop episodes: the loop enters s_T at its boundary, so alone it never shows the deep
   /// entries and fast approaches the cerebellum must also answer.
   double cerebellum_intrusions = 0.5;
-  /// v1: a share of the states (wide_share) comes from scenarios whose pitch is drawn in
+  /// v1, vh: a share of the states (wide_share) comes from scenarios whose pitch is drawn in
   /// ±wide_pitch_rad instead of the sampler's default range (0: off). The closed loop turns the
-  /// objects beyond the scenarios' start and goal pitches (avoidance), and a V1 network fails
-  /// where it never saw the body at such angles (docs/snn.md, "V1's training states").
+  /// objects beyond the scenarios' start and goal pitches (avoidance), and a network fails where
+  /// it never saw such states (docs/snn.md, "V1's training states").
   double wide_pitch_rad = 0.0;
   double wide_share = 0.5;
 };
@@ -532,6 +532,13 @@ struct PoseSampler {
   }
 };
 
+/// --wide-pitch's values, on a file whose states PoseSampler drew with it.
+void wide_attrs(H5Out& f, const Context& c) {
+  if (!(c.opt.wide_pitch_rad > 0.0)) return;
+  H5Out::attr(f.file(), "wide_pitch_rad", {c.opt.wide_pitch_rad}, {1});
+  H5Out::attr(f.file(), "wide_share", {c.opt.wide_share}, {1});
+}
+
 void calibration_attrs(H5::H5Object& obj, const regions::Calibration& cal) {
   std::vector<double> J;
   append(J, cal.J_u);
@@ -664,10 +671,7 @@ void gen_v1(Context& c, const fs::path& path) {
   H5Out::attr(frames, "unit", "DN");
   FrameWriter writer(frames, n, H, W);
   const bool deflate = writer.deflated();
-  if (poses.wide) {
-    H5Out::attr(f.file(), "wide_pitch_rad", {c.opt.wide_pitch_rad}, {1});
-    H5Out::attr(f.file(), "wide_share", {c.opt.wide_share}, {1});
-  }
+  wide_attrs(f, c);
 
   std::vector<double> x, radius, poses_out;
   std::vector<std::uint8_t> valid;
@@ -751,8 +755,9 @@ void gen_vh(Context& c, const fs::path& path) {
         rig.set_closest_distance(c.distance);
         // The classical VH pipeline on the same x (eqs. 9–11, exact calibration): the reference an
         // SNN is compared with, stored beside the truth labels. Stateless: any thread may run it.
-        std::shared_ptr<regions::HighVisualCortex> teacher =
-            regions::make_high_visual_cortex({{}, c.calibration, {}});
+        regions::HighVisualCortexServiceConfig vh_teacher;  // backend: teacher, its defaults
+        vh_teacher.calibration = c.calibration;
+        std::shared_ptr<regions::HighVisualCortex> teacher = regions::make_high_visual_cortex(vh_teacher);
         return [&c, rig = std::move(rig), teacher = std::move(teacher)](
                    long j, int) mutable -> std::optional<VhSample> {
           PoseSampler poses(c, item_seed(c.opt.seed, 2, j), item_seed(c.opt.seed, 102, j));
@@ -795,6 +800,7 @@ void gen_vh(Context& c, const fs::path& path) {
   base_attrs(f, c, "vh", n,
              "sim::certified_closest_distance() (geometry::shortest_distance, certified gap <= 1e-3 "
              "µm) on the rig's true cylinders; x from sim::Rig::truth()");
+  wide_attrs(f, c);
   const hsize_t N = static_cast<hsize_t>(n);
   f.write("x", x, {N, 12}, "px, rad", "features x (layout as in v1.h5)");
   f.write("s", s, {N, 3}, "µm", "s = p_b* − p_a*, zero on overlap");
@@ -1226,9 +1232,9 @@ int run(const Options& opt) {
               << "' (allowed: " << allowed_modules() << ")\n";
     return 2;
   }
-  if (opt.wide_pitch_rad > 0.0 &&
-      std::find(modules.begin(), modules.end(), "v1") == modules.end()) {
-    std::cerr << "neuroservo dataset: --wide-pitch applies to --module v1 only (got '"
+  auto has = [&](const char* m) { return std::find(modules.begin(), modules.end(), m) != modules.end(); };
+  if (opt.wide_pitch_rad > 0.0 && !has("v1") && !has("vh")) {
+    std::cerr << "neuroservo dataset: --wide-pitch applies to --module v1 and vh only (got '"
               << opt.module << "')\n";
     return 2;
   }
@@ -1313,12 +1319,12 @@ static neuroservo::cli::Registration reg{
           ->capture_default_str()
           ->check(CLI::Range(0.0, 1.0));
       app.add_option("--wide-pitch", opt->wide_pitch_rad,
-                     "v1: draw --wide-share of the states from scenarios with pitch in +-RAD "
+                     "v1, vh: draw --wide-share of the states from scenarios with pitch in +-RAD "
                      "(within the rig's pitch travel) instead of the sampler's +-0.25 rad; 0: off")
           ->capture_default_str()
           ->check(CLI::Range(0.0, 1.5));
       app.add_option("--wide-share", opt->wide_share,
-                     "v1: share of the states drawn with --wide-pitch, in [0, 1]")
+                     "v1, vh: share of the states drawn with --wide-pitch, in [0, 1]")
           ->capture_default_str()
           ->check(CLI::Range(0.0, 1.0));
       app.add_option("--jobs,-j", opt->jobs,
