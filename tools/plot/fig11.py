@@ -12,9 +12,6 @@ DIR/intrusion_scatter.png, puts every episode's deepest intrusion of the predict
 against the baseline's. Needs python3-matplotlib (Debian); reads summary.json and traces/*.csv.
 """
 import argparse
-import csv
-import json
-import math
 import os
 import sys
 
@@ -23,19 +20,12 @@ try:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     import numpy as np
+    from avoidance_dir import read_summary, read_trace
 except ImportError as e:  # pragma: no cover
     sys.exit(f"fig11.py: {e}: install python3-matplotlib (apt) and run with /usr/bin/python3")
 
 COLOURS = {"predictive": "tab:red", "baseline": "tab:blue"}
 STYLES = ["-", "--", ":", "-."]
-
-
-def load_trace(path):
-    with open(path, newline="") as f:
-        rows = list(csv.DictReader(f))
-    def col(name):
-        return np.array([float(r[name]) if r[name] != "" else math.nan for r in rows])
-    return {k: col(k) for k in ("k", "r_um", "s_x_um", "s_y_um", "s_z_um")}
 
 
 def main():
@@ -47,11 +37,7 @@ def main():
     a = ap.parse_args()
 
     summary_path = os.path.join(a.dir, "summary.json")
-    try:
-        with open(summary_path) as f:
-            summary = json.load(f)
-    except OSError as e:
-        sys.exit(f"fig11.py: cannot read {summary_path}: {e.strerror}")
+    summary = read_summary(a.dir, "fig11.py")
     s_T = summary["config"]["s_T_um"]
     runs = summary["runs"]
     by = {}
@@ -84,7 +70,7 @@ def main():
             path = os.path.join(a.dir, "traces", f"episode_{e:04d}_{ctl}.csv")
             if not os.path.exists(path):
                 sys.exit(f"fig11.py: {path} missing (was the run made with --no-traces?)")
-            t = load_trace(path)
+            t = read_trace(path, ("k", "r_um", "s_x_um", "s_y_um", "s_z_um"), "fig11.py")
             lab = f"ep {e} {ctl}"
             st = dict(color=COLOURS[ctl], linestyle=STYLES[i % len(STYLES)], label=lab)
             ax_a.plot(t["s_x_um"], t["s_y_um"], t["s_z_um"], **st)

@@ -13,9 +13,6 @@ one whose deepest intrusion is the median; else episode 0). Needs python3-matplo
 reads summary.json and traces/episode_EEEE_predictive.csv.
 """
 import argparse
-import csv
-import json
-import math
 import os
 import sys
 
@@ -24,6 +21,7 @@ try:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     import numpy as np
+    from avoidance_dir import read_summary, read_trace
 except ImportError as e:  # pragma: no cover
     sys.exit(f"fig13.py: {e}: install python3-matplotlib (apt) and run with /usr/bin/python3")
 
@@ -31,18 +29,8 @@ except ImportError as e:  # pragma: no cover
 CHANNELS = ["a x", "a y", "a z", "b x", "b y", "b z", "a yaw", "a pitch", "b yaw", "b pitch"]
 
 
-def load_trace(path):
-    with open(path, newline="") as f:
-        rows = list(csv.DictReader(f))
-    if not rows:
-        sys.exit(f"fig13.py: {path} has no steps")
-    def col(name):
-        if name not in rows[0]:
-            sys.exit(f"fig13.py: {path} has no column '{name}' (docs/evaluation.md)")
-        return np.array([float(r[name]) if r[name] != "" else math.nan for r in rows])
-    names = ["k", "r_um", "r_est_um", "r_pred_um", "sigma_pred_um", "tau_attraction",
-             "tau_predictive", "tau_reactive"] + [f"tau_{i}" for i in range(10)]
-    return {n: col(n) for n in names}
+TRACE_COLUMNS = ["k", "r_um", "r_est_um", "r_pred_um", "sigma_pred_um", "tau_attraction",
+                 "tau_predictive", "tau_reactive"] + [f"tau_{i}" for i in range(10)]
 
 
 def pick_episode(summary):
@@ -61,17 +49,12 @@ def main():
     ap.add_argument("--episode", type=int, help="episode to draw (default: see above)")
     ap.add_argument("--out", help="figure file (default: DIR/fig13.png)")
     a = ap.parse_args()
-    summary_path = os.path.join(a.dir, "summary.json")
-    try:
-        with open(summary_path) as f:
-            summary = json.load(f)
-    except OSError as e:
-        sys.exit(f"fig13.py: cannot read {summary_path}: {e.strerror}")
+    summary = read_summary(a.dir, "fig13.py")
     e = a.episode if a.episode is not None else pick_episode(summary)
     path = os.path.join(a.dir, "traces", f"episode_{e:04d}_predictive.csv")
     if not os.path.exists(path):
         sys.exit(f"fig13.py: {path} missing (no predictive run of episode {e}, or --no-traces)")
-    t = load_trace(path)
+    t = read_trace(path, TRACE_COLUMNS, "fig13.py")
     s_T = summary["config"]["s_T_um"]
     cfg = summary["config"]
     backends = ", ".join(f"{r} {cfg.get(r + '_backend', '?')}"
