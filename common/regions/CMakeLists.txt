@@ -7,6 +7,6 @@ neuroservo_library(regions
           src/prediction.cpp src/planning.cpp src/cerebellum.cpp src/service_config.cpp
           src/interfaces.cpp src/backends.cpp src/shadow.cpp src/cerebellum_snn.cpp src/prediction_snn.cpp
           src/summary_snn.cpp src/visual_cortex_snn.cpp src/visual_cortex_fovea.cpp src/planning_snn.cpp
-          src/high_visual_cortex_snn.cpp
+          src/high_visual_cortex_snn.cpp src/spikes.cpp
   DEPS Eigen3::Eigen neuroservo::task neuroservo::control neuroservo::geometry neuroservo::vision neuroservo::io neuroservo::snn
   PRIVATE_DEPS yaml-cpp)

@@ -108,18 +108,39 @@ void InProcessLoop::make_regions() {
   gateway_.emplace(gp);
 }
 
+template <class F>
+void InProcessLoop::for_each_region(F&& f) const {
+  f(regions::PrimaryVisualCortex::kName, v1_.get());
+  f(regions::HighVisualCortex::kName, vh_.get());
+  for (const auto& m : members_) f(regions::Predictor::kName, m.get());
+  f(regions::PredictionSummariser::kName, summariser_.get());
+  f(regions::Planning::kName, planner_.get());
+  f(regions::Cerebellum::kName, cerebellum_.get());
+}
+
 regions::ShadowByRegion InProcessLoop::shadow_stats() const {
   regions::ShadowByRegion out;
-  auto add = [&](std::string_view name, const auto* region) {
+  for_each_region([&](std::string_view name, const auto* region) {
     if (const auto* s = dynamic_cast<const regions::Shadowed*>(region))
       regions::add_shadow(out, name, s->shadow_stats());
-  };
-  add(regions::PrimaryVisualCortex::kName, v1_.get());
-  add(regions::HighVisualCortex::kName, vh_.get());
-  for (const auto& m : members_) add(regions::Predictor::kName, m.get());
-  add(regions::PredictionSummariser::kName, summariser_.get());
-  add(regions::Planning::kName, planner_.get());
-  add(regions::Cerebellum::kName, cerebellum_.get());
+  });
+  return out;
+}
+
+void InProcessLoop::record_spikes(bool on) {
+  for_each_region([&](std::string_view, const auto* region) {
+    // The regions are this loop's own (const only through for_each_region's signature).
+    if (auto* s = dynamic_cast<const regions::SpikeSource*>(region))
+      const_cast<regions::SpikeSource*>(s)->record_spikes(on);
+  });
+}
+
+std::vector<regions::NetworkSpikes> InProcessLoop::spikes() const {
+  std::vector<regions::NetworkSpikes> out;
+  for_each_region([&](std::string_view, const auto* region) {
+    if (const auto* s = dynamic_cast<const regions::SpikeSource*>(region))
+      out.insert(out.end(), s->last_spikes().begin(), s->last_spikes().end());
+  });
   return out;
 }
 
@@ -220,6 +241,8 @@ EpisodeResult run_episode(const LoopConfig& cfg, const sim::Scenario& scenario, 
                           Controller controller, Perception perception) {
   InProcessLoop loop(cfg, controller, perception);
   loop.start(scenario);
+  const bool spikes = cfg.record_trace && cfg.record_spikes;
+  if (spikes) loop.record_spikes(true);
   const task::StateX& x_d = loop.goal();
   EpisodeResult res;
   res.episode = episode;
@@ -272,7 +295,8 @@ EpisodeResult run_episode(const LoopConfig& cfg, const sim::Scenario& scenario, 
     res.goal_error_px = rec.goal_error_px;
     res.goal_error_rad = rec.goal_error_rad;
     in_tol = cfg.episode.within_tolerance(rec.goal_error_px, rec.goal_error_rad) ? in_tol + 1 : 0;
-    if (cfg.record_trace) res.trace.push_back(rec);
+    if (spikes) rec.spikes = loop.spikes();
+    if (cfg.record_trace) res.trace.push_back(std::move(rec));
     if (in_tol >= cfg.episode.settle_steps) {
       res.goal_reached = true;
       res.steps_to_goal = step - cfg.episode.settle_steps + 1;

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iomanip>
 #include <ostream>
 #include <stdexcept>
@@ -209,18 +210,41 @@ void write_trace_csv(std::ostream& out, const EpisodeResult& r) {
   }
 }
 
-void save_trace_csv(const std::string& path, const EpisodeResult& r) {
+namespace {
+
+/// `write(out)` into `path` through `path.part`, renamed when complete.
+void save_through_part(const std::string& path, const std::function<void(std::ostream&)>& write) {
   const std::string part = path + ".part";
   {
     std::ofstream out(part);
     if (!out) throw std::runtime_error("cannot write " + part);
-    write_trace_csv(out, r);
+    write(out);
     out.flush();
     if (!out) throw std::runtime_error("error writing " + part);
   }
   std::error_code ec;
   std::filesystem::rename(part, path, ec);
   if (ec) throw std::runtime_error("cannot rename " + part + " to " + path + ": " + ec.message());
+}
+
+}  // namespace
+
+void save_trace_csv(const std::string& path, const EpisodeResult& r) {
+  save_through_part(path, [&](std::ostream& out) { write_trace_csv(out, r); });
+}
+
+void write_spikes_csv(std::ostream& out, const EpisodeResult& r) {
+  out << "k,network,layer,neurons,T,t,neuron\n";
+  for (const StepRecord& s : r.trace)
+    for (const regions::NetworkSpikes& n : s.spikes) {
+      const std::string head = std::to_string(s.k) + "," + n.network + "," + n.layer + "," +
+                               std::to_string(n.neurons) + "," + std::to_string(n.T) + ",";
+      for (const auto& sp : n.spikes) out << head << sp.t << "," << sp.neuron << "\n";
+    }
+}
+
+void save_spikes_csv(const std::string& path, const EpisodeResult& r) {
+  save_through_part(path, [&](std::ostream& out) { write_spikes_csv(out, r); });
 }
 
 }  // namespace neuroservo::evaluation

@@ -17,7 +17,7 @@ using neuroservo::testing::run_neuroservo;
 namespace {
 
 const char* kSteps[] = {"data_v1", "data_vh", "data_pfc_predict", "data_plan", "v1", "vh",
-                        "cerebellum", "pfc_predict", "pfc_plan", "loop_snn", "loop_teacher",
+                        "cerebellum", "pfc_predict", "pfc_plan", "loop_snn", "fig13_run", "loop_teacher",
                         "fig11", "fig13"};
 
 fs::path temp_dir(const std::string& name) {
@@ -44,7 +44,7 @@ std::string slurp(const fs::path& p) {
 
 TEST(EvalReport, ThePageCarriesTheStepsNumbersAndSaysWhatIsMissing) {
   const fs::path d = temp_dir("page");
-  // Every step but Fig. 13 finished earlier; Fig. 13 runs and fails (no loop traces here).
+  // Every step but Fig. 13 finished earlier; Fig. 13 runs and fails (no run of its episode here).
   for (const char* s : kSteps)
     if (std::string(s) != "fig13") write(d / "logs" / (std::string(s) + ".done"), "ok\n");
   write(d / "v1/perception_v1.json",
@@ -59,7 +59,7 @@ TEST(EvalReport, ThePageCarriesTheStepsNumbersAndSaysWhatIsMissing) {
   EXPECT_NE(r.output.find("Fig. 13 ... FAILED (exit 1, logs/fig13.log)"), std::string::npos)
       << r.output;
   EXPECT_NE(r.output.find("1 steps failed"), std::string::npos) << r.output;
-  EXPECT_NE(slurp(d / "logs/fig13.log").find("fig13.py: summary.json has no predictive runs"), std::string::npos);
+  EXPECT_NE(slurp(d / "logs/fig13.log").find("fig13.py: cannot read"), std::string::npos);
   std::size_t skipped = 0;
   for (std::size_t p = r.output.find("done earlier"); p != std::string::npos;
        p = r.output.find("done earlier", p + 1))

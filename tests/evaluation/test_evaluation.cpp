@@ -9,6 +9,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
+#include <set>
 #include <string>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -335,4 +336,42 @@ TEST(ClosedLoop, TheInProcessLoopRunsTheDeclaredNodesInTheDeclaredOrder) {
   ASSERT_EQ(declared.size(), evaluation::InProcessLoop::kStages.size());
   for (std::size_t i = 0; i < declared.size(); ++i)
     EXPECT_EQ(declared[i], evaluation::InProcessLoop::kStages[i]) << "stage " << i;
+}
+
+// Fig. 13's rasters: with record_spikes every step keeps what each network region fired (its
+// output layer), the teacher regions nothing; without it the records carry none.
+TEST(ClosedLoop, RecordSpikesKeepsEachNetworkRegionsOutputSpikesPerStep) {
+  evaluation::LoopFiles files = teacher_files();
+  files.pfc_plan = kSource + "/deploy/config/snn/pfc_plan.yaml";
+  files.cerebellum = kSource + "/deploy/config/snn/cerebellum.yaml";
+  evaluation::LoopConfig lc = evaluation::load_deployment(files).loop;
+  lc.episode.max_steps = 6;
+  const sim::Scenario sc = first_crossing(lc);
+  const auto quiet = evaluation::run_episode(lc, sc, 0, Controller::predictive, Perception::features);
+  ASSERT_FALSE(quiet.trace.empty());
+  for (const auto& r : quiet.trace) EXPECT_TRUE(r.spikes.empty());
+  lc.record_spikes = true;
+  const auto res = evaluation::run_episode(lc, sc, 0, Controller::predictive, Perception::features);
+  ASSERT_EQ(res.trace.size(), quiet.trace.size());
+  for (const auto& r : res.trace) {
+    std::set<std::string> networks;
+    for (const auto& n : r.spikes) {
+      networks.insert(n.network);
+      EXPECT_GT(n.T, 0) << n.network;
+      for (const auto& s : n.spikes) {
+        EXPECT_GE(s.t, 0);
+        EXPECT_LT(s.t, n.T);
+        EXPECT_LT(s.neuron, n.neurons) << n.network;
+      }
+    }
+    // The planner runs attraction and saturation every step, the cerebellum its network; the
+    // teacher regions (VH, the members, the summary) are no spike sources.
+    EXPECT_TRUE(networks.count("pfc_plan/attraction")) << "step " << r.k;
+    EXPECT_TRUE(networks.count("pfc_plan/saturation")) << "step " << r.k;
+    EXPECT_TRUE(networks.count("cerebellum")) << "step " << r.k;
+    EXPECT_FALSE(networks.count("vh"));
+  }
+  // Recording changes nothing the loop does.
+  for (std::size_t i = 0; i < res.trace.size(); ++i)
+    EXPECT_EQ(res.trace[i].tau, quiet.trace[i].tau) << "step " << i;
 }

@@ -330,6 +330,41 @@ output: {layer: o, coding: [{lo: 0, hi: 1, neurons: 4}, {lo: -1, hi: 1, neurons:
   EXPECT_THROW(s.run(Raster::Zero(5, 20)), std::invalid_argument);
 }
 
+TEST(SnnInference, SpikesOfTheLastRunAreTheCountsAndStatsEventByEvent) {
+  // Fig. 13's rasters come from spikes(): per output neuron they must add up to run()'s counts,
+  // per layer to stats()' spikes, each within the window and the layer.
+  const auto d = desc_from_yaml(R"(
+T: 16
+seed: 3
+defaults: {init_gain: 2.0}
+input: {shape: [1, 4, 4]}
+layers:
+  - {name: c, type: conv2d, channels: 2, kernel: 3, padding: 1}
+  - {name: p, type: avgpool2d, kernel: 2}
+  - {name: o, type: dense, size: 6, bias_init: 0.3}
+output: {layer: o, coding: [{lo: 0, hi: 1, neurons: 6}]}
+)");
+  Network net(d);
+  InferenceSession s(net);
+  const Vector counts = s.run(random_rasters(16, 16, 1, 0.4, 5)[0]);
+  ASSERT_EQ(s.output_layer(), std::size_t(d.index_of("o")));
+  Vector from_spikes = Vector::Zero(counts.size());
+  for (const auto& sp : s.spikes(s.output_layer())) from_spikes[sp.neuron] += 1;
+  EXPECT_EQ(from_spikes, counts);
+  EXPECT_GT(counts.sum(), 0.0f);
+  for (std::size_t k = 0; k < s.stats().size(); ++k) {
+    const auto sp = s.spikes(k);
+    EXPECT_EQ(long(sp.size()), s.stats()[k].spikes) << s.stats()[k].name;
+    for (std::size_t i = 0; i < sp.size(); ++i) {
+      EXPECT_GE(sp[i].t, 0);
+      EXPECT_LT(sp[i].t, 16);
+      EXPECT_LT(sp[i].neuron, s.stats()[k].neurons);
+      if (i) EXPECT_LE(sp[i - 1].t, sp[i].t);  // step order
+    }
+  }
+  EXPECT_THROW(s.spikes(s.stats().size()), std::out_of_range);
+}
+
 TEST(SnnInference, OneColumnRasterMeansEveryStep) {
   const auto d = desc_from_yaml(R"(
 T: 12

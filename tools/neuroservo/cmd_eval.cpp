@@ -72,6 +72,7 @@ struct Options {
   std::string hidden_motion;  ///< VisualCortexTeacher::Params::hidden_motion
   double gate_px = -1;        ///< VisualCortexTeacher::Params::gate_px
   bool traces = true;
+  bool spikes = false;  ///< also traces/episode_EEEE_<controller>_spikes.csv (Fig. 13's rasters)
   bool force = false;
 };
 
@@ -142,6 +143,7 @@ int run_avoidance(const Options& o) {
   if (!o.hidden_motion.empty()) lc.v1.hidden_motion = o.hidden_motion;
   if (o.gate_px >= 0) lc.v1.gate_px = o.gate_px;
   lc.record_trace = o.traces;
+  lc.record_spikes = o.spikes;
   lc.validate();
   const evaluation::Perception perception = evaluation::perception_from_string(o.perception);
   std::vector<evaluation::Controller> controllers;
@@ -190,8 +192,11 @@ int run_avoidance(const Options& o) {
         if (o.traces) {
           std::ostringstream name;
           name << "episode_" << std::setw(4) << std::setfill('0') << it.episode << '_'
-               << evaluation::to_string(it.controller) << ".csv";
-          evaluation::save_trace_csv((out / "traces" / name.str()).string(), results[i]);
+               << evaluation::to_string(it.controller);
+          evaluation::save_trace_csv((out / "traces" / (name.str() + ".csv")).string(), results[i]);
+          if (o.spikes)
+            evaluation::save_spikes_csv((out / "traces" / (name.str() + "_spikes.csv")).string(),
+                                        results[i]);
           results[i].trace.clear();
           results[i].trace.shrink_to_fit();
         }
@@ -463,7 +468,12 @@ static neuroservo::cli::Registration reg{
                      "V1's hidden_motion: how it moves a view it cannot see "
                      "(regions/visual_cortex.hpp). Default: the --v1 file's")
           ->check(CLI::IsMember(V1::kHiddenMotionValues));
-      av->add_flag("!--no-traces", opt->traces, "Do not write the per-step CSV traces");
+      auto* no_traces = av->add_flag("!--no-traces", opt->traces, "Do not write the per-step CSV traces");
+      av->add_flag("--spikes", opt->spikes,
+                   "Also write what every region on its spiking networks fired, per step "
+                   "(output layers; traces/episode_EEEE_<controller>_spikes.csv, Fig. 13's "
+                   "rasters; a V1 episode is tens of MB: use it for a few episodes)")
+          ->excludes(no_traces);
       av->add_flag("--force", opt->force, "Overwrite an existing DIR/summary.json");
       auto control_opt = std::make_shared<neuroservo::cli::EvalControlOptions>();
       CLI::App* control = nullptr;

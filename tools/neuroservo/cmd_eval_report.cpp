@@ -12,6 +12,7 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -111,9 +112,34 @@ Models read_models(const std::string& dir) {
 struct Step {
   std::string id, title;
   std::vector<std::string> args;
+  /// Called just before the step runs (its args may rest on an earlier step's files); throws
+  /// std::runtime_error when it cannot run.
+  std::function<void(Step&)> prepare;
   bool ok = false, skipped = false;
   double wall_s = 0.0;
 };
+
+/// Fig. 13's episode: of the SNN loop's predictive episodes that came inside s_T, the one with
+/// the median deepest intrusion; else the first (fig13.py's default rule).
+int fig13_episode(const fs::path& summary) {
+  std::ifstream in(summary);
+  if (!in) throw std::runtime_error("cannot read " + summary.string() + " (the SNN loop's step)");
+  const json j = json::parse(in);
+  std::vector<std::pair<double, int>> inside;
+  int first = -1;
+  for (const json& r : j.at("runs")) {
+    if (r.at("controller") != "predictive") continue;
+    const int e = r.at("episode").get<int>();
+    if (first < 0) first = e;
+    const double d = r.at("deepest_intrusion_um").is_number() ? r.at("deepest_intrusion_um").get<double>() : 0.0;
+    if (d > 0.0) inside.push_back({d, e});
+  }
+  if (first < 0) throw std::runtime_error(summary.string() + " has no predictive runs");
+  if (inside.empty()) return first;
+  std::stable_sort(inside.begin(), inside.end(),
+                   [](const auto& a, const auto& b) { return a.first < b.first; });
+  return inside[inside.size() / 2].second;
+}
 
 /// Runs `f` with stdout and stderr (file descriptors 1 and 2, so printf, iostreams and the figure
 /// scripts alike) going to `log`; restores them afterwards.
@@ -287,8 +313,8 @@ void write_page(const fs::path& dir, const EvalReportOptions& o, const Sizes& n,
   md << "## Fig. 11: avoidance against the baseline, every region on its network\n\n"
      << image(dir, "loop_snn/fig11.png", "Fig. 11") << image(dir, "loop_snn/intrusion_scatter.png", "deepest intrusions");
   md << "## Fig. 13: one full run\n\n" << image(dir, "fig13.png", "Fig. 13")
-     << "Not drawn yet: the paper's spike raster of each region over the run (the regions do "
-        "not record their spikes).\n\n";
+     << "Panel (d) rasters each region's output layer over the run (`eval avoidance --spikes`, "
+        "fig13_run/traces/*_spikes.csv, which has every network run of every step).\n\n";
   md << "## Table III: planning\n\n| subnetwork | states | error rms [µm/s] | rotation rms [rad/s] "
         "| answering 0 | mean cosine |\n| --- | --- | --- | --- | --- | --- |\n";
   for (const char* s : {"attraction", "intrusion", "intrusion_intruding", "saturation", "planner"}) {
@@ -352,13 +378,26 @@ std::vector<Step> plan_steps(const EvalReportOptions& o, const Sizes& n, const f
         "--pfc-plan", snn + "/pfc_plan.yaml", "--out", d + "/loop_snn"})
     loop_snn.args.push_back(a);
   s.push_back(loop_snn);
+  // Fig. 13's episode again, alone, with what every network fired (--spikes).
+  Step run13{"fig13_run", "Fig. 13's episode again, with its spikes", {}};
+  run13.args = loop_snn.args;
+  run13.args.back() = d + "/fig13_run";
+  run13.prepare = [d](Step& st) {
+    const int e = fig13_episode(fs::path(d) / "loop_snn/summary.json");
+    for (std::size_t i = 0; i + 1 < st.args.size(); ++i)
+      if (st.args[i] == "--episodes") st.args[i + 1] = "1";
+    for (const std::string& a : std::vector<std::string>{"--first-episode", std::to_string(e),
+                                                          "--controllers", "predictive", "--spikes"})
+      st.args.push_back(a);
+  };
   Step loop_teacher{"loop_teacher", "closed loop, every region on its teacher, predictive", loop};
   for (const std::string& a : std::vector<std::string>{"--controllers", "predictive", "--out", d + "/loop_teacher"})
     loop_teacher.args.push_back(a);
+  s.push_back(run13);
   s.push_back(loop_teacher);
   s.push_back({"fig11", "Fig. 11", {"python", io::resolve_data("plot/fig11.py"), d + "/loop_snn"}});
   s.push_back({"fig13", "Fig. 13",
-               {"python", io::resolve_data("plot/fig13.py"), d + "/loop_snn", "--out",
+               {"python", io::resolve_data("plot/fig13.py"), d + "/fig13_run", "--out",
                 d + "/fig13.png"}});
   return s;
 }
@@ -430,7 +469,10 @@ int run_eval_report(const EvalReportOptions& o) {
     }
     fs::remove(done);
     const auto start = std::chrono::steady_clock::now();
-    const int rc = with_output_to(dir / "logs" / (s.id + ".log"), [&] { return run_args(s.args); });
+    const int rc = with_output_to(dir / "logs" / (s.id + ".log"), [&] {
+      if (s.prepare) s.prepare(s);
+      return run_args(s.args);
+    });
     s.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     s.ok = rc == 0;
     if (s.ok) std::ofstream(done) << "ok\n";

@@ -6,7 +6,11 @@
   (b) the size of the planner's parts, |τ_p1| (attraction), |τ_p2| (predictive repulsion) and the
       cerebellum's |τ_r| (reactive), in µm/s;
   (c) the published drive per channel (a's and b's translations in µm/s, the four rotations in
-      rad/s on the right axis).
+      rad/s on the right axis);
+  (d) with the run's spikes (`eval avoidance --spikes`: traces/episode_EEEE_predictive_spikes.csv),
+      a raster of each region's output layer over the run: V1's global stage, VH, member 0, the
+      summary, the planner's attraction subnetwork and the cerebellum (a dot per spike at step
+      k + t/T of its window).
 
 Episode: --episode E (default: of the predictive controller's episodes that came inside s_T, the
 one whose deepest intrusion is the median; else episode 0). Needs python3-matplotlib (Debian);
@@ -31,6 +35,25 @@ CHANNELS = ["a x", "a y", "a z", "b x", "b y", "b z", "a yaw", "a pitch", "b yaw
 
 TRACE_COLUMNS = ["k", "r_um", "r_est_um", "r_pred_um", "sigma_pred_um", "tau_attraction",
                  "tau_predictive", "tau_reactive"] + [f"tau_{i}" for i in range(10)]
+
+
+# Fig. 13's rasters: one network run per region (regions/spikes.hpp names them).
+RASTERS = ["v1/global", "vh", "pfc_predict/m0", "pfc_summary", "pfc_plan/attraction", "cerebellum"]
+
+
+def read_spikes(path):
+    """{network: (x, neuron, neurons)} for the RASTERS networks, x = k + t / T."""
+    import csv
+    xs = {n: ([], [], 0) for n in RASTERS}
+    with open(path, newline="") as f:
+        for r in csv.DictReader(f):
+            n = r["network"]
+            if n in xs:
+                x, y, _ = xs[n]
+                x.append(int(r["k"]) + int(r["t"]) / int(r["T"]))
+                y.append(int(r["neuron"]))
+                xs[n] = (x, y, int(r["neurons"]))
+    return xs
 
 
 def pick_episode(summary):
@@ -60,7 +83,22 @@ def main():
     backends = ", ".join(f"{r} {cfg.get(r + '_backend', '?')}"
                          for r in ("v1", "vh", "pfc_predict", "pfc_summary", "pfc_plan", "cerebellum"))
 
-    fig, (ax_a, ax_b, ax_c) = plt.subplots(3, 1, figsize=(11, 11), sharex=True)
+    spikes_path = os.path.join(a.dir, "traces", f"episode_{e:04d}_predictive_spikes.csv")
+    rasters = read_spikes(spikes_path) if os.path.exists(spikes_path) else None
+    fig = plt.figure(figsize=(11, 17 if rasters else 11))
+    grid = fig.add_gridspec(5 if rasters else 3, 3, height_ratios=[1, 1, 1, 0.8, 0.8][:5 if rasters else 3])
+    ax_a = fig.add_subplot(grid[0, :])
+    ax_b = fig.add_subplot(grid[1, :], sharex=ax_a)
+    ax_c = fig.add_subplot(grid[2, :], sharex=ax_a)
+    if rasters:
+        for i, n in enumerate(RASTERS):
+            ax = fig.add_subplot(grid[3 + i // 3, i % 3], sharex=ax_a)
+            x, y, neurons = rasters[n]
+            ax.scatter(x, y, s=0.3, marker=".", color="black", linewidths=0)
+            ax.set(title=f"(d) {n}: output layer", ylabel=f"neuron (of {neurons})" if neurons else "neuron",
+                   xlabel="step + t/T")
+            if not x:
+                ax.text(0.5, 0.5, "no spikes recorded", transform=ax.transAxes, ha="center")
     k = t["k"]
     ax_a.plot(k, t["r_um"], color="black", label="r, truth")
     ax_a.plot(k, t["r_est_um"], color="tab:green", label="r, VH's estimate")

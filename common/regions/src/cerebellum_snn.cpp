@@ -146,8 +146,10 @@ CerebellumOut CerebellumSnn::step(std::uint64_t k, const Eigen::Vector3d& s, boo
   if (r > 0.0) memory_.d_prev = s / r;
   const Eigen::Vector3d s_prev =
       CerebellumCoding::memory_input(memory_.inside, memory_.s_tilde, s, s_T_, d_prev);
+  begin_spikes();
   session_->run(net_->encode_input(
       CerebellumCoding::inputs(net_->description(), s, s_T_, s_prev, d_prev)));
+  keep_spikes("cerebellum", *session_);
   const auto d = CerebellumCoding::decode(session_->decoded());
   const long gate_spikes = session_->stats()[gate_layer_].spikes;  // layers[0] is the input
   out.active = gate_spikes < net_->steps();  // the comparison neuron did not silence every step

@@ -186,10 +186,12 @@ const std::vector<snn::LayerStats>& HighVisualCortexSnn::last_stats() const {
 
 Eigen::Vector3d HighVisualCortexSnn::decode(const task::StateX& x) {
   session_->run(net_->encode_input(VhCoding::inputs(net_->description(), cal_, x)));
+  keep_spikes("vh", *session_);
   return VhCoding::spherical(net_->description(), session_->decoded());
 }
 
 DistanceEstimate HighVisualCortexSnn::step(std::uint64_t, const task::StateX& x) {
+  begin_spikes();
   DistanceEstimate out;
   if (!x.allFinite()) {
     out.reason = "state has missing features";

@@ -320,19 +320,25 @@ void PlanningSnn::reset() { rules_.reset(); }
 Eigen::VectorXd PlanningSnn::attraction(const task::StateX& x, const task::StateX& x_prev,
                                         const task::StateX& x_d) {
   auto& n = *nets_[0];
-  return n.run(PfcPlanCoding::attraction_inputs(n.description(), x, x_prev, x_d));
+  Eigen::VectorXd out = n.run(PfcPlanCoding::attraction_inputs(n.description(), x, x_prev, x_d));
+  keep_spikes("pfc_plan/attraction", n.session());
+  return out;
 }
 
 Eigen::Vector3d PlanningSnn::intrusion(const SummaryOut& summary) {
   if (summary.members < 1 || summary.mean.empty()) return Eigen::Vector3d::Zero();
   auto& n = *nets_[1];
-  return n.run(PfcPlanCoding::intrusion_inputs(n.description(), summary, s_T_));
+  Eigen::VectorXd out = n.run(PfcPlanCoding::intrusion_inputs(n.description(), summary, s_T_));
+  keep_spikes("pfc_plan/intrusion", n.session());
+  return out;
 }
 
 Eigen::VectorXd PlanningSnn::saturation(const Eigen::VectorXd& tau_p1,
                                         const Eigen::Vector3d& tau_tilde) {
   auto& n = *nets_[2];
-  return n.run(PfcPlanCoding::saturation_inputs(n.description(), tau_p1, tau_tilde));
+  Eigen::VectorXd out = n.run(PfcPlanCoding::saturation_inputs(n.description(), tau_p1, tau_tilde));
+  keep_spikes("pfc_plan/saturation", n.session());
+  return out;
 }
 
 control::PlannerOutput PlanningSnn::step(std::uint64_t k, const task::StateX& x,
@@ -341,6 +347,7 @@ control::PlannerOutput PlanningSnn::step(std::uint64_t k, const task::StateX& x,
                                          const task::ViewFlags& valid) {
   if (!x.allFinite()) throw std::invalid_argument("PlanningSnn::step: x_t is not finite");
   if (!x_d.allFinite()) throw std::invalid_argument("PlanningSnn::step: x_d is not finite");
+  begin_spikes();
   // Rule: x_{t−1} per step, as PlanningTeacher (a re-published step answers the same).
   const task::StateX x_prev = rules_.begin(k, x, valid);
 

@@ -214,12 +214,14 @@ const std::vector<snn::LayerStats>& PredictionMemberSnn::last_stats() const {
 std::vector<Eigen::Vector3d> PredictionMemberSnn::step(std::uint64_t k, const Eigen::Vector3d& s,
                                                        bool valid) {
   constexpr int H = PfcPredictCoding::kHistory;
+  begin_spikes();
   past_.erase(past_.lower_bound(k), past_.end());
   if (valid && s.allFinite()) past_[k] = s;
   while (!past_.empty() && past_.begin()->first + std::uint64_t(H) <= k) past_.erase(past_.begin());
   if (past_.empty()) return {};
   const auto h = fill_history(past_, k);
   session_->run(net_->encode_input(PfcPredictCoding::inputs(net_->description(), h)));
+  keep_spikes("pfc_predict/m" + std::to_string(member_), *session_);
   return PfcPredictCoding::decode(net_->description(), session_->decoded(), h[H - 1]);
 }
 

@@ -279,12 +279,14 @@ const std::vector<snn::LayerStats>& PredictionSummarySnn::last_stats() const {
 SummaryOut PredictionSummarySnn::summarise_slots(
     std::uint64_t k, const std::vector<std::vector<Eigen::Vector3d>>& by_slot, bool calibrated) {
   SummaryOut out;
+  begin_spikes();
   out.step = k;
   out.horizon = horizon_;
   for (const auto& p : by_slot) out.members += static_cast<int>(p.size()) == horizon_;
   if (out.members == 0) return out;  // as the teacher: nothing heard, nothing to summarise
   const std::vector<Eigen::Vector3d> c = PfcSummaryCoding::reference(by_slot, horizon_);
   session_->run(net_->encode_input(PfcSummaryCoding::inputs(net_->description(), by_slot)));
+  keep_spikes("pfc_summary", *session_);
   std::vector<Eigen::Vector3d> corr;
   PfcSummaryCoding::split(net_->description(), session_->decoded(), corr, out.sigma);
   out.mean.resize(std::size_t(horizon_));

@@ -12,6 +12,11 @@
 namespace neuroservo::regions {
 
 namespace {
+/// Views in x's order, for the spike records' network names.
+constexpr const char* kViewNames[4] = {"a1", "a2", "b1", "b2"};
+}  // namespace
+
+namespace {
 
 using detail::wrap_pi;
 
@@ -269,6 +274,7 @@ int VisualCortexSnn::refine_axis(const snn::BinaryImage& binary, int view, Visua
       const V1FoveaCoding::Crop c =
           V1FoveaCoding::crop_at(ad, view, found[n][0], found[n][1], R, C, axis_.bin);
       axis_.session->run(V1FoveaCoding::input(binary, c));
+      if (recording_spikes()) keep_spikes(std::string("v1/axis ") + kViewNames[view], *axis_.session);
       found[n] = V1AxisCoding::decode(ad, c, axis_.session->decoded());
       add_run_stats(stats_, stats_first, axis_.session->stats(), "axis/");
       ++runs;
@@ -308,7 +314,9 @@ VisualState VisualCortexSnn::compute(const cv::Mat& frame1, const cv::Mat& frame
           "v1 snn: frames must be continuous CV_8UC1 of " + std::to_string(layout_.frame_cols) +
           " x " + std::to_string(layout_.frame_rows) + " px (the model's, " + path_ + "), got " +
           std::to_string(f->cols) + " x " + std::to_string(f->rows));
+  begin_spikes();
   session_->run(V1Coding::input(layout_, frame1.ptr<std::uint8_t>(), frame2.ptr<std::uint8_t>()));
+  keep_spikes("v1/global", *session_);
   VisualState s = V1Coding::decode(net_->description(), session_->decoded());
   stats_ = session_->stats();
   if (fovea_.empty()) return s;
@@ -330,6 +338,8 @@ VisualState VisualCortexSnn::compute(const cv::Mat& frame1, const cv::Mat& frame
       for (int pass = 0; pass < passes; ++pass) {
         const V1FoveaCoding::Crop c = V1FoveaCoding::crop_at(fd, view, u, v, R, C, st.bin);
         st.session->run(V1FoveaCoding::input(binary[cam], c));
+        if (recording_spikes())
+          keep_spikes("v1/fovea" + std::to_string(k) + " " + kViewNames[view], *st.session);
         const V1FoveaCoding::View w = V1FoveaCoding::decode(fd, c, st.session->decoded());
         u = w.u;
         v = w.v;

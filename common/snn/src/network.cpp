@@ -522,6 +522,23 @@ void InferenceSession::Events::by_neuron(long n) {
     }
 }
 
+std::vector<InferenceSession::Spike> InferenceSession::spikes(std::size_t layer) const {
+  if (layer >= ev_.size())
+    throw std::out_of_range("InferenceSession::spikes: layer " + std::to_string(layer) +
+                            " of a network of " + std::to_string(ev_.size()) + " layers");
+  const Events& E = ev_[layer];
+  std::vector<Spike> out;
+  out.reserve(E.idx.size());
+  for (std::size_t t = 0; t + 1 < E.step_off.size(); ++t)
+    for (int e = E.step_off[t]; e < E.step_off[t + 1]; ++e) out.push_back({int(t), E.idx[e]});
+  return out;
+}
+
+std::size_t InferenceSession::output_layer() const {
+  const auto& desc = net_.description();
+  return static_cast<std::size_t>(desc.index_of(desc.output));
+}
+
 const Vector& InferenceSession::run(const Raster& input) {
   const auto& nodes = net_.nodes();
   const auto& desc = net_.description();

@@ -39,6 +39,7 @@
 #include <neuroservo/gateway/gateway.hpp>
 #include <neuroservo/loop/declaration.hpp>
 #include <neuroservo/loop/episode_rules.hpp>
+#include <neuroservo/regions/spikes.hpp>
 #include <neuroservo/regions/calibration.hpp>
 #include <neuroservo/regions/interfaces.hpp>
 #include <neuroservo/regions/planning.hpp>
@@ -100,6 +101,10 @@ struct LoopConfig {
   loop::EpisodeRules episode;               ///< goal and end of an episode, as the episode monitor's
   std::uint64_t render_seed = 1;      ///< sensor noise seed (per step: seed·1000003 + k, as the rig)
   bool record_trace = true;           ///< keep the per-step records
+  /// With record_trace: keep, per step, what every region on its spiking networks fired (their
+  /// output layers, regions/spikes.hpp; Fig. 13's rasters). Off by default: a V1 step fires
+  /// thousands of spikes.
+  bool record_spikes = false;
   /// Throws std::invalid_argument naming the bad field and its allowed range.
   void validate() const;
 };
@@ -125,6 +130,8 @@ struct StepRecord {
   double tau_reactive = 0.0;    ///< |τ_r| (cerebellum) or the baseline's spring-damper
   task::Drive tau = task::Drive::zero();  ///< command sent
   bool safe_stop = false;
+  /// The step's network runs, region by region in step order (LoopConfig::record_spikes).
+  std::vector<regions::NetworkSpikes> spikes;
 };
 
 struct EpisodeResult {
@@ -196,9 +203,16 @@ class InProcessLoop {
   const regions::Planning& planner() const { return *planner_; }
   /// The shadowed regions' statistics since start() (see EpisodeResult::shadow).
   regions::ShadowByRegion shadow_stats() const;
+  /// From now on every region on its spiking networks keeps what they fire (not a shadowed one:
+  /// its wrapper is not a SpikeSource); spikes() gives the last decide()'s, in step order.
+  void record_spikes(bool on);
+  std::vector<regions::NetworkSpikes> spikes() const;
 
  private:
   void make_regions();
+  /// f(name, region) for every region, in step order (the members one by one).
+  template <class F>
+  void for_each_region(F&& f) const;
   LoopConfig cfg_;
   Controller controller_;
   Perception perception_;

@@ -66,5 +66,9 @@ void write_trace_csv(std::ostream& out, const EpisodeResult& r);
 /// Writes the trace to `path` through `path.part`, renamed when complete. Throws
 /// std::runtime_error naming the path when it cannot be written.
 void save_trace_csv(const std::string& path, const EpisodeResult& r);
+/// The trace's spikes (LoopConfig::record_spikes), one row per spike: k, network, layer,
+/// neurons, T, t (step within the window), neuron; written as save_trace_csv writes.
+void write_spikes_csv(std::ostream& out, const EpisodeResult& r);
+void save_spikes_csv(const std::string& path, const EpisodeResult& r);
 
 }  // namespace neuroservo::evaluation

@@ -22,6 +22,7 @@
 #include <string_view>
 #include <vector>
 
+#include <neuroservo/regions/spikes.hpp>
 #include <neuroservo/regions/interfaces.hpp>
 #include <neuroservo/snn/model_file.hpp>
 
@@ -64,7 +65,7 @@ struct CerebellumCoding {
   static void check(const snn::NetworkDesc& d, const std::string& where);
 };
 
-class CerebellumSnn final : public Cerebellum {
+class CerebellumSnn final : public Cerebellum, public SpikeSource {
  public:
   /// `model_path` is read with snn::load_model (module "cerebellum") and checked. The s_T its
   /// gate compares against is the model's provenance metric "s_T_um". Throws std::runtime_error

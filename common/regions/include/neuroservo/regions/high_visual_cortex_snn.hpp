@@ -29,6 +29,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <neuroservo/regions/spikes.hpp>
 #include <neuroservo/regions/calibration.hpp>
 #include <neuroservo/regions/interfaces.hpp>
 #include <neuroservo/snn/model_file.hpp>
@@ -81,7 +82,7 @@ struct VhCoding {
   static void check(const snn::NetworkDesc& d, const std::string& where);
 };
 
-class HighVisualCortexSnn final : public HighVisualCortex {
+class HighVisualCortexSnn final : public HighVisualCortex, public SpikeSource {
  public:
   /// `model_path` is read with snn::load_model (module "vh") and checked, then `calibration`
   /// against the one the model records. Throws std::runtime_error naming the file for a wrong

@@ -36,6 +36,7 @@
 #include <vector>
 
 #include <neuroservo/control/planner_output.hpp>
+#include <neuroservo/regions/spikes.hpp>
 #include <neuroservo/regions/calibration.hpp>
 #include <neuroservo/regions/interfaces.hpp>
 #include <neuroservo/regions/planning.hpp>
@@ -99,6 +100,7 @@ class PlanSubnet {
   long gate_spikes() const;
   int steps() const;
   const std::string& path() const { return path_; }
+  const snn::InferenceSession& session() const { return *session_; }
 
  private:
   std::string path_;
@@ -108,7 +110,7 @@ class PlanSubnet {
   int gate_layer_ = -1;
 };
 
-class PlanningSnn final : public Planning {
+class PlanningSnn final : public Planning, public SpikeSource {
  public:
   /// `model_pattern`: the models' path with "{subnet}" (replaced by attraction, intrusion,
   /// saturation). `params`: the rules' parameters (PlanningTeacher's; saturation must be

@@ -21,6 +21,7 @@
 #include <string_view>
 #include <vector>
 
+#include <neuroservo/regions/spikes.hpp>
 #include <neuroservo/regions/interfaces.hpp>
 #include <neuroservo/snn/model_file.hpp>
 
@@ -74,7 +75,7 @@ struct PfcPredictCoding {
   static snn::NetworkDesc member_description(const snn::NetworkDesc& preset, int member);
 };
 
-class PredictionMemberSnn final : public Predictor {
+class PredictionMemberSnn final : public Predictor, public SpikeSource {
  public:
   /// `model_path` is read with snn::load_model (module "pfc_predict") and checked; the model's
   /// provenance metric "member" (when present) must be `member`, and its q must be `horizon`.

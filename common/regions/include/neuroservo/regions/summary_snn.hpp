@@ -28,6 +28,7 @@
 #include <string_view>
 #include <vector>
 
+#include <neuroservo/regions/spikes.hpp>
 #include <neuroservo/regions/interfaces.hpp>
 #include <neuroservo/snn/model_file.hpp>
 
@@ -69,7 +70,7 @@ struct PfcSummaryCoding {
                     std::vector<Eigen::Vector3d>& correction, std::vector<double>& sigma);
 };
 
-class PredictionSummarySnn final : public PredictionSummariser {
+class PredictionSummarySnn final : public PredictionSummariser, public SpikeSource {
  public:
   /// `model_path` is read with snn::load_model (module "pfc_summary") and checked; its q must
   /// be `horizon` and it must have a slot for each of the `expected_members` members (0 .. n−1).

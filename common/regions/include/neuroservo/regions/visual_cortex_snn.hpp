@@ -26,6 +26,7 @@
 #include <string_view>
 #include <vector>
 
+#include <neuroservo/regions/spikes.hpp>
 #include <neuroservo/regions/calibration.hpp>
 #include <neuroservo/io/param.hpp>
 #include <neuroservo/regions/interfaces.hpp>
@@ -84,7 +85,7 @@ struct V1Coding {
   static void check(const snn::NetworkDesc& d, const std::string& where);
 };
 
-class VisualCortexSnn final : public PrimaryVisualCortex {
+class VisualCortexSnn final : public PrimaryVisualCortex, public SpikeSource {
  public:
   struct Params {
     int fovea_passes = 2;     ///< foveal passes per view, each recentred on the last answer

@@ -117,6 +117,19 @@ class InferenceSession {
   std::vector<double> decoded() const { return net_.decode_output(counts_); }
   /// Statistics of the last run, one entry per layer (input included).
   const std::vector<LayerStats>& stats() const { return stats_; }
+  /// One event of the last run: its step within the window and the neuron's index in its layer.
+  struct Spike {
+    int t = 0;
+    int neuron = 0;
+  };
+  /// Layer `layer`'s events of the last run (numbered as stats(); 0 is the input), in step
+  /// order: the spikes of a spiking layer, the nonzero entries of the input and of a pooling
+  /// layer. Throws std::out_of_range for a layer the network does not have.
+  std::vector<Spike> spikes(std::size_t layer) const;
+  /// The output layer's number in stats() and spikes().
+  std::size_t output_layer() const;
+  /// T, the steps of a window.
+  int steps() const { return net_.steps(); }
 
  private:
   /// Events of one layer over the window (spikes; graded values for the input and pooling),
