@@ -56,7 +56,7 @@ TEST(EvalReport, ThePageCarriesTheStepsNumbersAndSaysWhatIsMissing) {
                            "ratio_predictive_to_baseline": 0.05}})");
   const auto r = run_neuroservo("eval report --resume --out " + d.string());
   EXPECT_EQ(r.rc, 1) << r.output;
-  EXPECT_NE(r.output.find("Fig. 13 ... FAILED (exit 1, logs/fig13.log)"), std::string::npos)
+  EXPECT_NE(r.output.find("Fig. 13 (logs/fig13.log) ... FAILED (exit 1, logs/fig13.log)"), std::string::npos)
       << r.output;
   EXPECT_NE(r.output.find("1 steps failed"), std::string::npos) << r.output;
   EXPECT_NE(slurp(d / "logs/fig13.log").find("fig13.py: cannot read"), std::string::npos);

@@ -460,8 +460,9 @@ int run_eval_report(const EvalReportOptions& o) {
   for (std::size_t i = 0; i < steps.size(); ++i) {
     Step& s = steps[i];
     const fs::path done = dir / "logs" / (s.id + ".done");
-    std::cout << "eval report: [" << i + 1 << "/" << steps.size() << "] " << s.title << " ... "
-              << std::flush;
+    // The step's own progress goes to its log: named here, so a long step can be followed.
+    std::cout << "eval report: [" << i + 1 << "/" << steps.size() << "] " << s.title
+              << " (logs/" << s.id << ".log) ... " << std::flush;
     if (o.resume && fs::exists(done)) {
       s.skipped = s.ok = true;
       std::cout << "done earlier\n";
