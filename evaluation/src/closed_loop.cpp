@@ -90,7 +90,10 @@ void InProcessLoop::make_regions() {
     members_.push_back(regions::make_predictor(mc));
   }
   summariser_ = regions::make_prediction_summariser({b.summary, cfg_.summary, b.summary_model});
-  regions::PlanningServiceConfig pc{b.planner, cfg_.calibration, cfg_.planner};
+  regions::PlanningServiceConfig pc;  // deadline_s is the service's (lockstep here: unused)
+  pc.backend = b.planner;
+  pc.calibration = cfg_.calibration;
+  pc.params = cfg_.planner;
   pc.model = b.planner_model;
   pc.params.gains = cfg_.gains;
   planner_ = regions::make_planning(pc, cfg_.task);

@@ -108,7 +108,7 @@ CheckReport check_launch(const LaunchSpec& spec, const std::string& self_dir) {
                            "): not a node of the loop declaration (common/loop)");
       continue;
     }
-    Launched l{&svc, node, {}};
+    Launched l{&svc, node, {}, {}};
     for (const auto& b : node->inputs) l.inputs.push_back(b.topic);
     // The gateway reads the topics its config lists (its `goal` port stays the declared one).
     if (node->name == "gateway") {
