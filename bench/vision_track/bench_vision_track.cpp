@@ -166,7 +166,12 @@ int main(int argc, char** argv) {
     const sim::StateX x_d = loop.goal();
     // With --perception truth, V1 observes the trajectory without steering it.
     std::unique_ptr<regions::PrimaryVisualCortex> observer;
-    if (!vision) observer = regions::make_primary_visual_cortex({{}, cal, lc.v1});
+    if (!vision) {
+      regions::VisualCortexServiceConfig teacher;  // backend: teacher
+      teacher.calibration = cal;
+      teacher.params = lc.v1;
+      observer = regions::make_primary_visual_cortex(teacher);
+    }
     Stats st;
     for (int k = 0; k < steps; ++k) {
       const evaluation::LoopStep& ls = loop.decide();
