@@ -221,7 +221,7 @@ std::vector<Eigen::Vector3d> PredictionMemberSnn::step(std::uint64_t k, const Ei
   if (past_.empty()) return {};
   const auto h = fill_history(past_, k);
   session_->run(net_->encode_input(PfcPredictCoding::inputs(net_->description(), h)));
-  keep_spikes("pfc_predict/m" + std::to_string(member_), *session_);
+  if (recording_spikes()) keep_spikes("pfc_predict/m" + std::to_string(member_), *session_);
   return PfcPredictCoding::decode(net_->description(), session_->decoded(), h[H - 1]);
 }
 

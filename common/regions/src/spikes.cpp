@@ -2,11 +2,10 @@
 
 namespace neuroservo::regions {
 
-void SpikeSource::keep_spikes(const std::string& network, const snn::InferenceSession& session) {
-  if (!recording_) return;
+void SpikeSource::keep(std::string_view network, const snn::InferenceSession& session) {
   const std::size_t out = session.output_layer();
   NetworkSpikes n;
-  n.network = network;
+  n.network = std::string(network);
   n.layer = session.stats().at(out).name;
   n.neurons = session.stats().at(out).neurons;
   n.T = session.steps();

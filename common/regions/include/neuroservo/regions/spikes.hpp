@@ -2,10 +2,11 @@
 /// @file spikes.hpp
 /// What a region's spiking networks fired in its last step, for the paper's Fig. 13 (a spike
 /// raster of each region over a run). Every `backend: snn` region is a SpikeSource; recording is
-/// off by default and then costs nothing. What is kept is each network's output layer (the
+/// off by default and then costs a flag test per network run. What is kept is each network's output layer (the
 /// population the region decodes), one entry per run of a network in the step: V1 runs its
 /// foveal and axis stages once per view and pass, the planner its three subnetworks.
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <neuroservo/snn/network.hpp>
@@ -36,10 +37,14 @@ class SpikeSource {
  protected:
   /// A new step: forget the last one's spikes.
   void begin_spikes() { spikes_.clear(); }
-  /// After `session` ran network `network`: keep its output layer's spikes (when recording).
-  void keep_spikes(const std::string& network, const snn::InferenceSession& session);
+  /// After `session` ran network `network`: keep its output layer's spikes (when recording; a
+  /// name built per call is built under recording_spikes()).
+  void keep_spikes(std::string_view network, const snn::InferenceSession& session) {
+    if (recording_) keep(network, session);
+  }
 
  private:
+  void keep(std::string_view network, const snn::InferenceSession& session);
   bool recording_ = false;
   std::vector<NetworkSpikes> spikes_;
 };
