@@ -111,19 +111,19 @@ void InProcessLoop::make_regions() {
   gateway_.emplace(gp);
 }
 
-template <class F>
-void InProcessLoop::for_each_region(F&& f) const {
-  f(regions::PrimaryVisualCortex::kName, v1_.get());
-  f(regions::HighVisualCortex::kName, vh_.get());
-  for (const auto& m : members_) f(regions::Predictor::kName, m.get());
-  f(regions::PredictionSummariser::kName, summariser_.get());
-  f(regions::Planning::kName, planner_.get());
-  f(regions::Cerebellum::kName, cerebellum_.get());
+template <class Self, class F>
+void InProcessLoop::for_each_region(Self& self, F&& f) {
+  f(regions::PrimaryVisualCortex::kName, self.v1_.get());
+  f(regions::HighVisualCortex::kName, self.vh_.get());
+  for (const auto& m : self.members_) f(regions::Predictor::kName, m.get());
+  f(regions::PredictionSummariser::kName, self.summariser_.get());
+  f(regions::Planning::kName, self.planner_.get());
+  f(regions::Cerebellum::kName, self.cerebellum_.get());
 }
 
 regions::ShadowByRegion InProcessLoop::shadow_stats() const {
   regions::ShadowByRegion out;
-  for_each_region([&](std::string_view name, const auto* region) {
+  for_each_region(*this, [&](std::string_view name, const auto* region) {
     if (const auto* s = dynamic_cast<const regions::Shadowed*>(region))
       regions::add_shadow(out, name, s->shadow_stats());
   });
@@ -131,16 +131,14 @@ regions::ShadowByRegion InProcessLoop::shadow_stats() const {
 }
 
 void InProcessLoop::record_spikes(bool on) {
-  for_each_region([&](std::string_view, const auto* region) {
-    // The regions are this loop's own (const only through for_each_region's signature).
-    if (auto* s = dynamic_cast<const regions::SpikeSource*>(region))
-      const_cast<regions::SpikeSource*>(s)->record_spikes(on);
+  for_each_region(*this, [&](std::string_view, auto* region) {
+    if (auto* s = dynamic_cast<regions::SpikeSource*>(region)) s->record_spikes(on);
   });
 }
 
 std::vector<regions::NetworkSpikes> InProcessLoop::spikes() const {
   std::vector<regions::NetworkSpikes> out;
-  for_each_region([&](std::string_view, const auto* region) {
+  for_each_region(*this, [&](std::string_view, const auto* region) {
     if (const auto* s = dynamic_cast<const regions::SpikeSource*>(region))
       out.insert(out.end(), s->last_spikes().begin(), s->last_spikes().end());
   });

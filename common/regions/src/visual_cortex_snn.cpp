@@ -12,11 +12,9 @@
 namespace neuroservo::regions {
 
 namespace {
+
 /// Views in x's order, for the spike records' network names.
 constexpr const char* kViewNames[4] = {"a1", "a2", "b1", "b2"};
-}  // namespace
-
-namespace {
 
 using detail::wrap_pi;
 

@@ -210,9 +210,10 @@ class InProcessLoop {
 
  private:
   void make_regions();
-  /// f(name, region) for every region, in step order (the members one by one).
-  template <class F>
-  void for_each_region(F&& f) const;
+  /// f(name, region) for every region of `self`, in step order (the members one by one); the
+  /// regions are as const as `self`.
+  template <class Self, class F>
+  static void for_each_region(Self& self, F&& f);
   LoopConfig cfg_;
   Controller controller_;
   Perception perception_;
