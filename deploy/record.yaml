@@ -1,8 +1,9 @@
 # The demo (deploy/local.yaml) recorded as it runs: the same services, plus `neuroservo record`
 # writing every topic of the loop to runs/demo.mcap (relative to where you launch; MCAP, zstd,
 # readable by standard MCAP tools; `neuroservo info runs/demo.mcap` summarises it). The rig waits
-# for the recorder too (one more goal reader and rig/truth reader than the demo), so the recording
-# starts at step 0; when the episode monitor ends the launch, the recorder is stopped with SIGTERM
+# for the recorder too (one more goal reader and rig/truth reader than the demo), and the recorder
+# reads the rig's topics only once every region's output has its writers here (--wait-writers),
+# so the recording starts at step 0 on every topic; when the episode monitor ends the launch, the recorder is stopped with SIGTERM
 # and closes the file.
 #   build/release/bin/neuroservo launch deploy/record.yaml
 # Replay it into the perception and prediction services: deploy/replay.yaml.
@@ -10,7 +11,8 @@ stop_timeout_s: 5
 services:
   - name: record
     exec: neuroservo
-    args: [record, -o, runs/demo.mcap]
+    args: [record, -o, runs/demo.mcap, --wait-writers, v1/state, vh/distance,
+           pfc/prediction/member=3, pfc/prediction, pfc/torque, cerebellum/torque, gateway/command]
   - name: episode_monitor
     exec: neuroservo-episode-monitor
     args: [--config, "${LAUNCH_DIR}/config/teacher/episode_monitor.yaml"]

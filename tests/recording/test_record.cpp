@@ -76,6 +76,7 @@ class Record : public testing::ServiceTest {
     return {p.exit_code().value_or(-100), p.output()};
   }
   int infos_ = 0;
+  int started_ = 0;
 };
 
 msg::Command command(std::uint64_t k) {
@@ -282,6 +283,54 @@ TEST_F(Record, AllRecordsTopicsOutsideTheDeclarationThatAppearWhileRecording) {
   }
   EXPECT_EQ(replayed.back(), sent_blobs.back());
   EXPECT_GE(replayed.size(), 8u);
+}
+
+TEST_F(Record, WaitWritersReadsTheRigsTopicsOnlyOnceTheNamedTopicsHaveWriters) {
+  const auto said = [](testing::Process& p, const std::string& line) {
+    const auto end = std::chrono::steady_clock::now() + 30s;
+    while (p.output().find(line) == std::string::npos) {
+      if (std::chrono::steady_clock::now() > end) return false;
+      std::this_thread::sleep_for(20ms);
+    }
+    return true;
+  };
+  // The rig's frames writer exists first; the recorder holds its reader back.
+  auto rig_frames = testing::stand_in<msg::CameraPair>(node(), "v1", "frames");
+  auto& rec = record({"--topics", "rig/frames", "vh/distance", "--wait-writers", "vh/distance",
+                      "--compression", "none"});
+  ASSERT_TRUE(said(rec, "waiting for the writers of vh/distance before reading the rig's topics"))
+      << logs();
+  // Nothing writes vh/distance yet, so no reader of rig/frames exists to match.
+  EXPECT_EQ(rig_frames.matched(), 0);
+  auto distance = testing::stand_in<msg::Distance>(node(), "cerebellum", "distance");
+  ASSERT_TRUE(said(rec, "record: reading the rig's topics")) << logs();
+  EXPECT_THAT(rec.output(), HasSubstr("record: vh/distance has 1 writer(s)"));
+  ASSERT_TRUE(rig_frames.wait_for_matched(1, 30s)) << logs();
+  for (std::uint64_t k = 0; k < 3; ++k) {
+    ASSERT_TRUE(rig_frames.write(frames(k)));
+    ASSERT_TRUE(rig_frames.wait_for_acknowledgments(20s));
+  }
+  rec.signal(SIGINT);
+  ASSERT_TRUE(rec.wait(30s).has_value());
+  ASSERT_EQ(rec.exit_code(), 0) << logs();
+  {
+    const mcap::Reader r(file());
+    EXPECT_EQ(read_back(r)["rig/frames"].size(), 3u);
+  }
+
+  // What it cannot wait for is an error naming the item.
+  for (const auto& [item, message] : std::vector<std::pair<std::string, std::string>>{
+           {"rig/truth", "'rig/truth' is written by the rig"},
+           {"pfc/torque", "'pfc/torque' is not a recorded topic"},
+           {"vh/distance=0", "'vh/distance=0': N must be an integer in [1, 1000]"},
+           {"vh/distance=2x", "N must be an integer"}}) {
+    auto& bad = start({testing::bin("neuroservo"), "record", "-o", (dir() / "bad.mcap").string(),
+                       "--topics", "rig/truth", "vh/distance", "--wait-writers", item},
+                      "bad-" + std::to_string(started_++) + ".log");
+    ASSERT_TRUE(bad.wait(30s).has_value());
+    EXPECT_NE(bad.exit_code(), 0) << item;
+    EXPECT_THAT(bad.output(), HasSubstr(message));
+  }
 }
 
 TEST_F(Record, AFullDiskOrAnUnwritablePathIsAnErrorWithAnExitCode) {

@@ -67,8 +67,11 @@ TEST_F(Replay, RecordedFramesReplayedIntoV1AndVhGiveTheRecordedDistances) {
     // --- Record the teacher loop (deploy/record.yaml's services, a short episode): every region
     // is in the lockstep chain, so every recorded frame has its recorded vh/distance.
     const std::string monitor_cfg = write("monitor.yaml", "max_steps: 60\n");
+    // --wait-writers: the recorder reads the rig's topics, and so the rig starts, only once v1's
+    // and vh's writers reach it (else vh's first distances can go out before vh matched it).
     auto& recorder = service("neuroservo", {"record", "-o", file, "--topics", "rig/frames", "rig/truth",
-                                            "task/goal", "v1/state", "vh/distance"});
+                                            "task/goal", "v1/state", "vh/distance", "--wait-writers",
+                                            "v1/state", "vh/distance"});
     ASSERT_TRUE(eventually([&] { return recorder.output().find("record: recording") != std::string::npos; }, 30s))
         << logs();
     auto& monitor = service("neuroservo-episode-monitor", {"--config", monitor_cfg});
@@ -119,9 +122,16 @@ TEST_F(Replay, RecordedFramesReplayedIntoV1AndVhGiveTheRecordedDistances) {
                                                      std::lock_guard lock(mutex);
                                                      replayed[d.header().step()] = d;
                                                    });
-  service("neuroservo-v1", {"--config", cfg + "teacher/v1.yaml"});
-  service("neuroservo-vh", {"--config", cfg + "teacher/vh.yaml"});
+  auto& v1 = service("neuroservo-v1", {"--config", cfg + "teacher/v1.yaml"});
+  auto& vh = service("neuroservo-vh", {"--config", cfg + "teacher/vh.yaml"});
   ASSERT_TRUE(distances.wait_for_matched(1, 30s)) << logs();
+  // The writers' side of the matches (what a volatile writer sends depends on it): v1 has matched
+  // vh, and vh this test's reader, before the first replayed frame.
+  const auto said = [](testing::Process& p, const std::string& line) {
+    return [&p, line] { return p.output().find(line) != std::string::npos; };
+  };
+  ASSERT_TRUE(eventually(said(v1, "v1/state: 1 reader(s) matched"), 30s)) << logs();
+  ASSERT_TRUE(eventually(said(vh, "vh/distance: 1 reader(s) matched"), 30s)) << logs();
   auto& replay = service("neuroservo", {"replay", file, "--step", "--topics", "rig/frames"});
   ASSERT_TRUE(replay.wait(180s).has_value()) << logs();
   ASSERT_EQ(replay.exit_code(), 0) << logs();

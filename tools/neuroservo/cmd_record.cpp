@@ -16,6 +16,7 @@
 #include <neuroservo/msgs/schemas.hpp>
 #include <neuroservo/service/service.hpp>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
@@ -51,7 +52,55 @@ struct Args {
   std::string profiles;
   std::string participant;
   double queue_mb = 2000.0;
+  std::vector<std::string> wait_writers;  ///< TOPIC or TOPIC=N
 };
+
+/// One --wait-writers topic: recorded topic and how many writers it must have matched.
+struct WaitWriters {
+  std::string topic;
+  int count = 1;
+  bool said = false;
+};
+
+/// The rig's outputs (the declaration's node "rig"): what --wait-writers holds back.
+std::set<std::string> rig_topics() {
+  std::set<std::string> out;
+  for (const auto& b : neuroservo::loop::Declaration::get().node("rig").outputs) out.insert(b.topic);
+  return out;
+}
+
+/// --wait-writers' TOPIC[=N] items, checked against the recorded topics. Throws
+/// std::invalid_argument naming the item.
+std::vector<WaitWriters> parse_wait_writers(const std::vector<std::string>& items,
+                                            const std::vector<neuroservo::loop::Topic>& recorded) {
+  const std::set<std::string> rig = rig_topics();
+  std::vector<WaitWriters> out;
+  for (const auto& item : items) {
+    WaitWriters w;
+    const auto eq = item.find('=');
+    w.topic = item.substr(0, eq);
+    if (eq != std::string::npos) {
+      const std::string n = item.substr(eq + 1);
+      std::size_t used = 0;
+      try {
+        w.count = std::stoi(n, &used);
+      } catch (const std::exception&) {
+        used = 0;
+      }
+      if (used == 0 || used != n.size() || w.count < 1 || w.count > 1000)
+        throw std::invalid_argument("--wait-writers: '" + item + "': N must be an integer in [1, 1000]");
+    }
+    const bool is_recorded = std::any_of(recorded.begin(), recorded.end(),
+                                         [&](const auto& t) { return t.name == w.topic; });
+    if (!is_recorded)
+      throw std::invalid_argument("--wait-writers: '" + w.topic + "' is not a recorded topic");
+    if (rig.count(w.topic))
+      throw std::invalid_argument("--wait-writers: '" + w.topic +
+                                  "' is written by the rig, whose topics are the ones held back");
+    out.push_back(w);
+  }
+  return out;
+}
 
 struct Pending {
   std::uint16_t channel;
@@ -137,6 +186,7 @@ const neuroservo::msgs::OmgIdlSchema* known_schema(const std::string& type_name)
 int run_record(const Args& a) {
   io::install_signal_handlers();
   const std::vector<neuroservo::loop::Topic> topics = rec::declared_topics(a.topics);
+  std::vector<WaitWriters> waits = parse_wait_writers(a.wait_writers, topics);
   mcap::WriterOptions options;
   options.compression = mcap::parse_compression(a.compression);
   options.chunk_size = a.chunk_size;
@@ -194,17 +244,46 @@ int run_record(const Args& a) {
                               },
                               hooks, qos);
   };
-  for (const auto& t : topics) {
-    const auto& schema = neuroservo::msgs::omgidl_schema(t.message);
-    add(t.name, std::string(schema.type_name), &schema, t.qos, {});
-  }
-  {
+  // With --wait-writers the rig's topics are read only once the named topics have their
+  // writers: a rig that waits for its readers (--wait-readers, --wait-goal-readers) then starts
+  // step 0 only when what the loop answers it with reaches this recorder from that step on.
+  const std::set<std::string> held = waits.empty() ? std::set<std::string>{} : rig_topics();
+  auto add_declared = [&](bool rig) {
+    for (const auto& t : topics) {
+      if (held.count(t.name) != static_cast<std::size_t>(rig)) continue;
+      const auto& schema = neuroservo::msgs::omgidl_schema(t.message);
+      add(t.name, std::string(schema.type_name), &schema, t.qos, {});
+    }
     std::lock_guard lock(writer_mutex);
     writer.flush();
-  }
+  };
+  add_declared(false);
   std::cout << "record: recording " << topics.size() << " topics"
             << (a.all ? " and every topic discovered on the domain" : "") << " to " << a.out << " ("
             << a.compression << ") on DDS domain " << node.domain_id() << std::endl;
+  if (!waits.empty()) {
+    std::cout << "record: waiting for the writers of";
+    for (const auto& w : waits) std::cout << " " << w.topic << (w.count > 1 ? "=" + std::to_string(w.count) : "");
+    std::cout << " before reading the rig's topics" << std::endl;
+  }
+  // Opens the gate once every --wait-writers topic has its writers; true once open.
+  bool gate_open = waits.empty();
+  auto try_open_gate = [&] {
+    if (gate_open) return;
+    bool all = true;
+    for (auto& w : waits) {
+      const int n = by_topic.at(w.topic)->reader.matched();
+      if (n >= w.count && !w.said) {
+        std::cout << "record: " << w.topic << " has " << n << " writer(s)" << std::endl;
+        w.said = true;
+      }
+      all = all && n >= w.count;
+    }
+    if (!all) return;
+    add_declared(true);
+    gate_open = true;
+    std::cout << "record: reading the rig's topics" << std::endl;
+  };
 
   // --all: a topic discovered on the domain that the declaration does not have. Its reader takes
   // the profile "state" with the reliability and durability the discovered endpoint has, so that
@@ -222,6 +301,7 @@ int run_record(const Args& a) {
                             ") is not a ROS 2 topic (rt/ prefix): not recorded");
       return;
     }
+    if (!gate_open && held.count(*name)) return;  // declared: added when the gate opens
     if (const auto it = by_topic.find(*name); it != by_topic.end()) {
       if (it->second->type_name != e.type_name) {
         say(*name + "\n" + e.type_name, "topic " + *name + " also has type " + e.type_name +
@@ -289,6 +369,7 @@ int run_record(const Args& a) {
 
   const auto start = std::chrono::steady_clock::now();
   while (!io::shutdown_requested()) {
+    try_open_gate();
     if (a.duration_s > 0 &&
         std::chrono::steady_clock::now() - start >= std::chrono::duration<double>(a.duration_s)) {
       break;
@@ -362,6 +443,12 @@ neuroservo::cli::Registration reg{
                      "waits (and what the DDS writers drop meanwhile is counted lost), >= 1")
           ->capture_default_str()
           ->check(CLI::Range(1.0, 1e6));
+      app.add_option("--wait-writers", a->wait_writers,
+                     "read the rig's topics (rig/frames, rig/truth, task/goal) only once each of "
+                     "these recorded topics has N (default 1) writers: a rig started with "
+                     "--wait-readers/--wait-goal-readers counting this recorder then begins step 0 "
+                     "when the loop's answers to it are recorded too")
+          ->option_text("TOPIC[=N] ...");
       app.add_option("--domain", a->domain,
                      "DDS domain id [0, 232] (default: $NEUROSERVO_DOMAIN_ID, else 0)")
           ->check(CLI::Range(0, 232));

@@ -78,6 +78,13 @@ bool take_fault(std::uint64_t step) {
   ++g_faulted;
   return true;
 }
+dds::StatusHooks logging_matches(std::string topic, dds::StatusHooks hooks) {
+  hooks.matched_changed = [topic = std::move(topic), then = std::move(hooks.matched_changed)](int n) {
+    spdlog::info("{}: {} reader(s) matched", topic, n);
+    if (then) then(n);
+  };
+  return hooks;
+}
 }  // namespace detail
 
 HealthReporter::HealthReporter(dds::Node& node, std::string source)

@@ -66,6 +66,11 @@ const OutputFault& output_fault();
 void set_output_fault(const OutputFault& f);
 /// Whether an output of `step` is faulted: one of the first --fault N outputs of a step >= K.
 bool take_fault(std::uint64_t step);
+/// `hooks` with its matched_changed also logging "TOPIC: N reader(s) matched" (info): what a
+/// user reads to see discovery finish, and what tests wait for before they start a step that a
+/// late reader would miss (a reliable volatile writer sends a reader only what it writes after
+/// it matched that reader, however early the reader matched the writer).
+dds::StatusHooks logging_matches(std::string topic, dds::StatusHooks hooks);
 }  // namespace detail
 
 /// A declared output: a dds::Writer whose write() honours --fault (OutputFault); with no fault
@@ -183,7 +188,8 @@ Output<T> output(Context& ctx, std::string_view port, dds::StatusHooks hooks = {
                       std::string_view node = {}) {
   const loop::Binding& b = checked<T>(
       loop::Declaration::get().output(node.empty() ? std::string_view(ctx.service) : node, port));
-  return Output<T>(dds::Writer<T>(ctx.node(), b.topic, b.qos, std::move(hooks)));
+  return Output<T>(
+      dds::Writer<T>(ctx.node(), b.topic, b.qos, detail::logging_matches(b.topic, std::move(hooks))));
 }
 
 }  // namespace neuroservo::service
