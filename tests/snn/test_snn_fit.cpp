@@ -111,6 +111,63 @@ TEST(SnnFit, ACheckpointOfAnotherRunIsRefusedNamingWhatDiffers) {
   EXPECT_THROW(fit(b, train, val, o, f), std::runtime_error);
 }
 
+TEST(SnnFit, ACosineScheduleAnnealsTheRateAndResumesExactly) {
+  TrainOptions o;
+  o.epochs = 10;
+  o.learning_rate = 1e-2;
+  o.lr_schedule = "cosine";
+  o.lr_final_share = 0.1;
+  EXPECT_DOUBLE_EQ(o.learning_rate_at(0), 1e-2);
+  EXPECT_NEAR(o.learning_rate_at(5), 1e-3 + 9e-3 * 0.5, 1e-15);
+  EXPECT_NEAR(o.learning_rate_at(10), 1e-3, 1e-15);
+  for (long e = 1; e <= 10; ++e) EXPECT_LT(o.learning_rate_at(e), o.learning_rate_at(e - 1)) << e;
+  TrainOptions constant = o;
+  constant.lr_schedule = "constant";
+  EXPECT_DOUBLE_EQ(constant.learning_rate_at(7), 1e-2);
+  TrainOptions bad = o;
+  bad.lr_schedule = "step";
+  EXPECT_THROW(bad.validate(), std::invalid_argument);
+  bad = o;
+  bad.lr_final_share = 1.5;
+  EXPECT_THROW(bad.validate(), std::invalid_argument);
+
+  // Applied: the same run with a constant rate ends elsewhere.
+  o.epochs = 4;
+  o.batch_size = 16;
+  constant = o;
+  constant.lr_schedule = "constant";
+  Network a(small()), k(small());
+  const Dataset train = make(a, 96, 1), val = make(a, 32, 2);
+  FitOptions f;
+  f.patience = 0;
+  fit(a, train, val, o, f);
+  fit(k, train, val, constant, f);
+  EXPECT_FALSE(a.parameters() == k.parameters());
+
+  // Killed after epoch 2 (the checkpoint is written after each epoch's report), then resumed:
+  // the rates depend on the epoch only, so the network is the uninterrupted run's.
+  TempFile ck;
+  f.checkpoint = ck.p.string();
+  struct Killed {};
+  Network b(small());
+  EXPECT_THROW(fit(b, train, val, o, f, [](const EpochReport& e) { if (e.epoch == 3) throw Killed{}; }),
+               Killed);
+  f.resume = true;
+  Network c(small());
+  const FitResult resumed = fit(c, train, val, o, f);
+  EXPECT_EQ(resumed.epochs_run, 4);
+  EXPECT_TRUE(c.parameters() == a.parameters()) << "resumed parameters differ";
+  // More planned epochs change every rate: that checkpoint is another run's.
+  o.epochs = 6;
+  Network d(small());
+  try {
+    fit(d, train, val, o, f);
+    FAIL() << "no error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("epochs"), std::string::npos) << e.what();
+  }
+}
+
 TEST(SnnFit, EarlyStoppingKeepsTheBestEpochsParameters) {
   Network a(small());
   const Dataset train = make(a, 64, 1), val = make(a, 32, 2);

@@ -864,6 +864,8 @@ struct Options {
   std::string subnet;  ///< pfc_plan: attraction | intrusion | saturation
   int fovea_bin = 1;   ///< v1_fovea: the crop's binning
   double lr = 1e-3, val_split = 0.1;
+  std::string lr_schedule = "constant";  ///< snn::TrainOptions::lr_schedule
+  double lr_final = 0.05;                ///< cosine: the last rate as a share of --lr
   std::string val_pick = "spread";  ///< snn::held_out_episodes
   std::uint64_t seed = 1;
   bool resume = false;
@@ -1010,6 +1012,8 @@ int run(const Options& o, const std::string& command_line) {
   topt.epochs = o.epochs;
   topt.batch_size = o.batch;
   topt.learning_rate = o.lr;
+  topt.lr_schedule = o.lr_schedule;
+  topt.lr_final_share = o.lr_final;
   topt.seed = o.seed;
   topt.threads = o.jobs > 0 ? o.jobs : int(std::max(1u, std::thread::hardware_concurrency()));
   topt.chunks = 2;  // fixed: the result depends on the seed, never on --jobs
@@ -1030,9 +1034,9 @@ int run(const Options& o, const std::string& command_line) {
       probe.set_parameters(net.parameters());
       errs = "  val " + brief(error_summary(probe, val, *ad), *ad);
     }
-    std::fprintf(stderr, "epoch %3ld/%d  loss train %.6f  val %.6f%s%s  %.1f s\n", e.epoch,
-                 o.epochs, e.train_loss, e.val_loss, errs.c_str(), e.best ? "  (best)" : "",
-                 e.seconds);
+    std::fprintf(stderr, "epoch %3ld/%d  lr %.2e  loss train %.6f  val %.6f%s%s  %.1f s\n",
+                 e.epoch, o.epochs, topt.learning_rate_at(e.epoch - 1), e.train_loss, e.val_loss,
+                 errs.c_str(), e.best ? "  (best)" : "", e.seconds);
   });
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
@@ -1105,6 +1109,14 @@ const neuroservo::cli::Registration reg{
       app.add_option("--epochs", o->epochs, "Most epochs")->capture_default_str()->check(CLI::Range(1, 100000));
       app.add_option("--batch", o->batch, "Minibatch size")->capture_default_str()->check(CLI::Range(1, 65536));
       app.add_option("--lr", o->lr, "Adam learning rate")->capture_default_str()->check(CLI::PositiveNumber);
+      app.add_option("--lr-schedule", o->lr_schedule,
+                     "learning rate over the epochs: constant, or cosine (from --lr down to "
+                     "--lr-final x --lr at --epochs; early stopping may end it sooner)")
+          ->capture_default_str()
+          ->check(CLI::IsMember(snn::kLrSchedules));
+      app.add_option("--lr-final", o->lr_final, "cosine: the last epochs' rate as a share of --lr, in [0, 1]")
+          ->capture_default_str()
+          ->check(CLI::Range(0.0, 1.0));
       app.add_option("--seed", o->seed, "Shuffling seed")->capture_default_str();
       app.add_option("--val-split", o->val_split,
                      "Share of the data's episodes held out for validation and early stopping")

@@ -58,7 +58,7 @@ constexpr std::uint32_t kVersion = 1;
 /// What a checkpoint must share with the run that resumes it.
 json run_identity(const Network& net, const Dataset& train, const Dataset& val,
                   const TrainOptions& o) {
-  return {{"module", net.description().module},
+  json id = {{"module", net.description().module},
           {"parameters", net.parameters().size()},
           {"fixed", net.fixed_weights().size()},
           {"train_hash", dataset_hash(train)},
@@ -70,6 +70,14 @@ json run_identity(const Network& net, const Dataset& train, const Dataset& val,
           {"epsilon", o.epsilon},
           {"seed", o.seed},
           {"chunks", o.chunks}};
+  // A schedule's rates depend on the planned epochs too; a constant rate's run may be resumed
+  // with more epochs (and checkpoints from before schedules existed stay resumable).
+  if (o.lr_schedule != "constant") {
+    id["lr_schedule"] = o.lr_schedule;
+    id["lr_final_share"] = o.lr_final_share;
+    id["epochs"] = o.epochs;
+  }
+  return id;
 }
 
 struct Checkpoint {

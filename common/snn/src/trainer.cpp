@@ -1,5 +1,6 @@
 #include "neuroservo/snn/trainer.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <numeric>
@@ -36,6 +37,9 @@ void TrainOptions::validate() const {
   if (epochs < 0) bad("epochs must be >= 0");
   if (batch_size < 1) bad("batch_size must be >= 1");
   if (!(learning_rate > 0)) bad("learning_rate must be > 0");
+  if (lr_schedule != "constant" && lr_schedule != "cosine")
+    bad("lr_schedule must be constant or cosine, not '" + lr_schedule + "'");
+  if (!(lr_final_share >= 0 && lr_final_share <= 1)) bad("lr_final_share must be in [0, 1]");
   if (!(beta1 >= 0 && beta1 < 1)) bad("beta1 must be in [0, 1)");
   if (!(beta2 >= 0 && beta2 < 1)) bad("beta2 must be in [0, 1)");
   if (!(epsilon > 0)) bad("epsilon must be > 0");
@@ -131,8 +135,16 @@ double Trainer::train_batch(const Dataset& data, const std::vector<size_t>& idx)
   return loss / double(idx.size());
 }
 
+double TrainOptions::learning_rate_at(long epoch) const {
+  if (lr_schedule != "cosine" || epochs <= 0) return learning_rate;
+  const double lr_final = lr_final_share * learning_rate;
+  const double x = std::clamp(double(epoch) / double(epochs), 0.0, 1.0);
+  return lr_final + (learning_rate - lr_final) * 0.5 * (1.0 + std::cos(std::acos(-1.0) * x));
+}
+
 double Trainer::train_epoch(const Dataset& data) {
   if (data.size() == 0) throw std::invalid_argument("train_epoch: empty data set");
+  adam_.set_learning_rate(opt_.learning_rate_at(epochs_));
   std::vector<size_t> order(data.size());
   std::iota(order.begin(), order.end(), 0);
   std::mt19937_64 rng(shuffle_state_);

@@ -9,6 +9,8 @@
 
 namespace neuroservo::snn {
 
+inline const std::vector<std::string> kLrSchedules{"constant", "cosine"};
+
 /// Samples: input rasters (n_in x T, or one column for constant inputs) and target values in the
 /// order of the output coding.
 struct Dataset {
@@ -25,6 +27,15 @@ struct TrainOptions {
   int epochs = 10;
   int batch_size = 32;
   double learning_rate = 1e-3;
+  /// How the learning rate changes over the epochs: constant, or cosine (epoch e of `epochs`,
+  /// from 0, runs at lr_final + (learning_rate - lr_final) (1 + cos(pi e / epochs)) / 2, with
+  /// lr_final = lr_final_share * learning_rate). A fixed Adam rate leaves the validation loss
+  /// jumping from epoch to epoch (docs/snn.md, VH: 137 -> 167 -> 171 -> 137 um); annealing
+  /// lets the last epochs settle. The rate depends only on the epoch, so a resume is exact.
+  std::string lr_schedule = "constant";
+  double lr_final_share = 0.05;  ///< cosine: the last epochs' rate as a share, in [0, 1]
+  /// The rate of epoch `epoch` (0-based) under this schedule.
+  double learning_rate_at(long epoch) const;
   double beta1 = 0.9, beta2 = 0.999, epsilon = 1e-8;
   std::uint64_t seed = 1;  ///< shuffling
   int threads = 2;         ///< worker threads (the machine's two cores)
@@ -39,6 +50,7 @@ class Adam {
  public:
   Adam(long n, double lr, double beta1, double beta2, double eps);
   void step(Vector& params, const Vector& grad);
+  void set_learning_rate(double lr) { lr_ = lr; }
   long steps() const { return t_; }
   /// Moments and step count, for checkpoints (a resumed run continues bit for bit).
   const Eigen::VectorXd& first_moment() const { return m_; }
