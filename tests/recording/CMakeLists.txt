@@ -25,7 +25,8 @@ set_tests_properties(RecordingNpm.Install PROPERTIES FIXTURES_SETUP npm_reader
                      LABELS "integration;npm" TIMEOUT 600)
 # One ctest per case (gtest_discover_tests would not carry the fixture).
 foreach(case DecodesEveryMessageOfEveryChannelForEveryCompression
-             ReadsAKilledRecordingUpToItsLastCompleteChunk)
+             ReadsAKilledRecordingUpToItsLastCompleteChunk
+             ReadsAChannelWithoutASchemaBesideTheDecodedOnes)
   add_test(NAME RecordingNpm.${case} COMMAND test_recording_npm --gtest_filter=RecordingNpm.${case})
   set_tests_properties(RecordingNpm.${case} PROPERTIES LABELS "integration;npm" TIMEOUT 300
                        FIXTURES_REQUIRED npm_reader SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")

@@ -2,9 +2,11 @@
 // @foxglove/omgidl-parser and @foxglove/omgidl-serialization (tests/recording/independent,
 // installed into the build tree by its install.sh, the RecordingNpm.Install fixture) decode every
 // message of every declared topic with the recorded schemas alone, for every compression, and a
-// SIGKILLed recording up to its last complete chunk. Without a reachable npm registry the packages
+// SIGKILLed recording up to its last complete chunk, and reads `record --all`'s channel without a
+// schema (schema id 0) beside the decoded ones. Without a reachable npm registry the packages
 // are not installed and these cases skip, saying so (label `npm`).
 #include <neuroservo/dds/node.hpp>
+#include <neuroservo/dds/raw.hpp>
 #include <neuroservo/loop/declaration.hpp>
 #include <neuroservo/mcap/reader.hpp>
 #include <neuroservo/msgs/msgs.hpp>
@@ -159,6 +161,46 @@ TEST_F(RecordingNpm, DecodesEveryMessageOfEveryChannelForEveryCompression) {
     EXPECT_EQ(topics["cerebellum/shadow"]["last"]["features"][0]["name"], "tau_tilde_x");
     EXPECT_EQ(topics["cerebellum/shadow"]["last"]["features"][0]["difference"], -8.0);
   }
+}
+
+TEST_F(RecordingNpm, ReadsAChannelWithoutASchemaBesideTheDecodedOnes) {
+  const std::string path = file("all.mcap");
+  auto& rec = start({testing::bin("neuroservo"), "record", "-o", path, "--all"}, "record-all.log");
+  const auto end = std::chrono::steady_clock::now() + 30s;
+  while (rec.output().find("record: recording") == std::string::npos &&
+         std::chrono::steady_clock::now() < end) {
+    std::this_thread::sleep_for(20ms);
+  }
+  // A type outside idl/ on a topic the declaration does not have: recorded without a schema.
+  dds::RawWriter blob(node(), "lab/blob", "acme::msg::dds_::Blob_", "state");
+  const auto& goal_topic = loop::Declaration::get().topic("task/goal");
+  dds::Writer<msg::Goal> goal(node(), goal_topic.name, goal_topic.qos);
+  ASSERT_TRUE(blob.wait_for_matched(1, 30s)) << logs();
+  ASSERT_TRUE(goal.wait_for_matched(1, 30s)) << logs();
+  for (std::uint64_t k = 0; k < 7; ++k) {
+    std::vector<std::uint8_t> b = {0x00, 0x01, 0x00, 0x00};  // CDR_LE encapsulation
+    for (int i = 0; i < 8; ++i) b.push_back(static_cast<std::uint8_t>(k + i));
+    ASSERT_TRUE(blob.write(b.data(), b.size()));
+    ASSERT_TRUE(blob.wait_for_acknowledgments(20s));
+  }
+  msg::Goal g;
+  g.header(msg::make_header(3, "test"));
+  g.s_T(410.0);
+  ASSERT_TRUE(goal.write(g));
+  ASSERT_TRUE(goal.wait_for_acknowledgments(20s));
+  rec.signal(SIGINT);
+  ASSERT_TRUE(rec.wait(30s).has_value());
+  ASSERT_EQ(rec.exit_code(), 0) << logs();
+  const json j = independent_read(path);
+  EXPECT_TRUE(j.value("closed", false)) << j.dump();
+  ASSERT_TRUE(j.contains("topics") && j["topics"].contains("lab/blob")) << j.dump();
+  const auto& x = j["topics"]["lab/blob"];
+  EXPECT_EQ(x.value("count", 0), 7) << j.dump();
+  EXPECT_EQ(x.value("undecoded", false), true);
+  EXPECT_FALSE(x.contains("schema")) << x.dump();  // no schema record names it
+  ASSERT_TRUE(j["topics"].contains("task/goal")) << j.dump();
+  EXPECT_EQ(j["topics"]["task/goal"].value("count", 0), 1);
+  EXPECT_EQ(j["topics"]["task/goal"]["last"].value("s_T", 0.0), 410.0);
 }
 
 TEST_F(RecordingNpm, ReadsAKilledRecordingUpToItsLastCompleteChunk) {

@@ -159,7 +159,8 @@ TEST_F(Record, KeepsTheBytesOfEveryTopicAndClosesOnSigint) {
   EXPECT_THAT(out, HasSubstr("closed:      yes"));
   EXPECT_THAT(out, HasSubstr("messages:    34"));
   EXPECT_THAT(out, HasSubstr("lz4"));
-  EXPECT_THAT(out, ::testing::ContainsRegex("gateway/command +30 msgs"));
+  EXPECT_THAT(out, ::testing::ContainsRegex("gateway/command +30 msgs +[0-9.]+ Hz"));
+  EXPECT_THAT(out, ::testing::ContainsRegex("task/goal +1 msgs +- Hz"));  // one message: no rate
   EXPECT_THAT(out, HasSubstr("neuroservo::msg::dds_::CameraPair_ [cdr/omgidl]  qos frames"));
 }
 

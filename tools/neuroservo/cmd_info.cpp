@@ -72,7 +72,13 @@ int run_info(const std::string& path) {
     const auto qos = c.metadata.find(rec::kQosKey);
     std::cout << "  " << std::left << std::setw(24) << c.topic << std::right << std::setw(9) << n
               << " msgs";
-    if (duration > 0) std::cout << std::setw(10) << n / duration << " Hz";
+    // n messages at a steady rate over the file's span are n - 1 intervals (the span is the
+    // whole file's, so a topic that started late reads low); one message has no rate.
+    if (duration > 0 && n >= 2) {
+      std::cout << std::setw(10) << static_cast<double>(n - 1) / duration << " Hz";
+    } else if (duration > 0) {
+      std::cout << std::setw(13) << "- Hz";
+    }
     std::cout << "  " << (schema != s.schemas.end() ? schema->second.name : "(no schema)")
               << " [" << c.message_encoding;
     if (schema != s.schemas.end()) std::cout << "/" << schema->second.encoding;
