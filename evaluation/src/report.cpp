@@ -65,6 +65,17 @@ ControllerSummary summarise(const std::vector<EpisodeResult>& results) {
   return s;
 }
 
+int fig13_episode(const std::vector<EpisodeResult>& predictive) {
+  if (predictive.empty()) return -1;
+  std::vector<std::pair<double, int>> inside;
+  for (const auto& r : predictive)
+    if (r.deepest_intrusion_um > 0.0) inside.push_back({r.deepest_intrusion_um, r.episode});
+  if (inside.empty()) return predictive.front().episode;
+  std::stable_sort(inside.begin(), inside.end(),
+                   [](const auto& a, const auto& b) { return a.first < b.first; });
+  return inside[inside.size() / 2].second;
+}
+
 Comparison compare(const std::vector<EpisodeResult>& predictive,
                    const std::vector<EpisodeResult>& baseline) {
   std::map<int, const EpisodeResult*> base;

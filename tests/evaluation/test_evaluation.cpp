@@ -262,6 +262,21 @@ TEST(Report, IntrusionIsAveragedOverTheEpisodesWhereEitherIntrudes) {
   EXPECT_DOUBLE_EQ(s.max_deepest_intrusion_um, 90.0);
 }
 
+TEST(Report, Fig13IsTheEpisodeOfTheMedianIntrusionElseTheFirst) {
+  auto ep = [](int e, double depth) {
+    evaluation::EpisodeResult r;
+    r.episode = e;
+    r.controller = Controller::predictive;
+    r.deepest_intrusion_um = depth;
+    return r;
+  };
+  // Inside s_T: 7 (30 um), 9 (5 um), 4 (80 um): the median is episode 7's; 8 never came inside.
+  EXPECT_EQ(evaluation::fig13_episode({ep(8, 0), ep(7, 30), ep(9, 5), ep(4, 80)}), 7);
+  EXPECT_EQ(evaluation::fig13_episode({ep(8, 0), ep(7, 30), ep(9, 5)}), 7);  // the upper median
+  EXPECT_EQ(evaluation::fig13_episode({ep(5, 0), ep(6, 0)}), 5);
+  EXPECT_EQ(evaluation::fig13_episode({}), -1);
+}
+
 TEST(Report, TraceCsvHasOneFieldPerColumnAndEmptyForUnknown) {
   evaluation::EpisodeResult r;
   evaluation::StepRecord s;

@@ -293,6 +293,7 @@ int run_avoidance(const Options& o) {
   for (int p = 1; p >= 0; --p)
     if (!shadows[p].empty()) shadow[p ? "predictive" : "baseline"] = evaluation::to_json(shadows[p]);
   if (!shadow.empty()) j["shadow"] = shadow;
+  if (!by[1].empty()) j["fig13_episode"] = evaluation::fig13_episode(by[1]);
   const bool both = !by[0].empty() && !by[1].empty();
   evaluation::Comparison cmp;
   if (both) {

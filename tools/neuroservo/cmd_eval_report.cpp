@@ -119,26 +119,15 @@ struct Step {
   double wall_s = 0.0;
 };
 
-/// Fig. 13's episode: of the SNN loop's predictive episodes that came inside s_T, the one with
-/// the median deepest intrusion; else the first (fig13.py's default rule).
+/// Fig. 13's episode, as `eval avoidance` chose it (evaluation::fig13_episode, summary.json's
+/// `fig13_episode`).
 int fig13_episode(const fs::path& summary) {
   std::ifstream in(summary);
   if (!in) throw std::runtime_error("cannot read " + summary.string() + " (the SNN loop's step)");
   const json j = json::parse(in);
-  std::vector<std::pair<double, int>> inside;
-  int first = -1;
-  for (const json& r : j.at("runs")) {
-    if (r.at("controller") != "predictive") continue;
-    const int e = r.at("episode").get<int>();
-    if (first < 0) first = e;
-    const double d = r.at("deepest_intrusion_um").is_number() ? r.at("deepest_intrusion_um").get<double>() : 0.0;
-    if (d > 0.0) inside.push_back({d, e});
-  }
-  if (first < 0) throw std::runtime_error(summary.string() + " has no predictive runs");
-  if (inside.empty()) return first;
-  std::stable_sort(inside.begin(), inside.end(),
-                   [](const auto& a, const auto& b) { return a.first < b.first; });
-  return inside[inside.size() / 2].second;
+  if (!j.contains("fig13_episode") || !j.at("fig13_episode").is_number_integer())
+    throw std::runtime_error(summary.string() + " has no fig13_episode (no predictive runs)");
+  return j.at("fig13_episode").get<int>();
 }
 
 /// Runs `f` with stdout and stderr (file descriptors 1 and 2, so printf, iostreams and the figure

@@ -12,8 +12,9 @@
       summary, the planner's attraction subnetwork and the cerebellum (a dot per spike at step
       k + t/T of its window).
 
-Episode: --episode E (default: of the predictive controller's episodes that came inside s_T, the
-one whose deepest intrusion is the median; else episode 0). Needs python3-matplotlib (Debian);
+Episode: --episode E (default: summary.json's fig13_episode, chosen by `eval avoidance`: of the
+predictive controller's episodes that came inside s_T, the one whose deepest intrusion is the
+median; else its first episode). Needs python3-matplotlib (Debian);
 reads summary.json and traces/episode_EEEE_predictive.csv.
 """
 import argparse
@@ -57,12 +58,12 @@ def read_spikes(path):
 
 
 def pick_episode(summary):
-    runs = [r for r in summary.get("runs", []) if r.get("controller") == "predictive"]
-    if not runs:
-        sys.exit("fig13.py: summary.json has no predictive runs")
-    inside = sorted((r for r in runs if (r.get("deepest_intrusion_um") or 0) > 0),
-                    key=lambda r: r["deepest_intrusion_um"])
-    return (inside[len(inside) // 2] if inside else runs[0])["episode"]
+    # The rule lives in one place, evaluation::fig13_episode (C++), which wrote this field.
+    e = summary.get("fig13_episode")
+    if e is None:
+        sys.exit("fig13.py: summary.json has no fig13_episode (no predictive runs, or written by "
+                 "an older neuroservo): pass --episode")
+    return e
 
 
 def main():

@@ -49,6 +49,11 @@ struct Comparison {
 Comparison compare(const std::vector<EpisodeResult>& predictive,
                    const std::vector<EpisodeResult>& baseline);
 
+/// Fig. 13's episode (the one rule; summary.json's `fig13_episode`, which fig13.py and `eval
+/// report` read): of the runs that came inside s_T, the one with the median deepest intrusion
+/// (the upper median, ties in run order); with none inside, the first run; -1 for no runs.
+int fig13_episode(const std::vector<EpisodeResult>& predictive);
+
 nlohmann::json to_json(const ControllerSummary& s);
 nlohmann::json to_json(const Comparison& c);
 /// One episode's scores (no trace).
