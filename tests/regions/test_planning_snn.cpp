@@ -159,7 +159,7 @@ snn::Dataset to_dataset(const snn::Network& net, const std::vector<Sample>& v) {
   snn::Dataset d;
   for (const Sample& x : v) {
     d.inputs.push_back(net.encode_input(x.in));
-    const auto t = PfcPlanCoding::targets(x.target);
+    const auto t = PfcPlanCoding::targets(net.description(), x.target);
     snn::Vector tv(long(t.size()));
     for (size_t j = 0; j < t.size(); ++j) tv[long(j)] = snn::Scalar(t[j]);
     d.targets.push_back(tv);
@@ -231,6 +231,47 @@ TEST(PlanningSnn, EachTinySubnetworkTrainedOnTheTeacherBeatsPredictingTheMean) {
     std::printf("[pfc_plan] tiny %s: rms error %.1f (predicting the mean: %.1f)\n",
                 PfcPlanCoding::name(s).c_str(), rms, rms_mean);
     EXPECT_LT(rms, 0.6 * rms_mean) << PfcPlanCoding::name(s);  // stated factor
+  }
+}
+
+TEST(PlanningSnn, AFinePairCarriesTheValueWithinItsRangeAndTheCoarsePairTheRest) {
+  // The tiny attraction with fine pairs [0, 0.3] rad/s on rotations 6 and 8.
+  std::string yaml = tiny_yaml(Sub::attraction);
+  const std::string fine = pp("tau_p1_6_fine", 0.3, 4) + pp("tau_p1_8_fine", 0.3, 4);
+  yaml.replace(yaml.find("size: 88,"), 9, "size: 104,");
+  const snn::NetworkDesc d = snn::parse_description(snn::yaml_to_json(yaml + fine));
+  EXPECT_EQ(PfcPlanCoding::check(d, "tiny"), Sub::attraction);
+  Eigen::VectorXd v = Eigen::VectorXd::Zero(10);
+  v[0] = 900;    // no fine pair: all coarse
+  v[6] = 0.1;    // within the fine range: all fine, the coarse pair silent
+  v[8] = -2.0;   // beyond it: fine -0.3, coarse -1.7
+  v[9] = 0.05;   // no fine pair
+  const std::vector<double> t = PfcPlanCoding::targets(d, v);
+  ASSERT_EQ(t.size(), 24u);
+  EXPECT_DOUBLE_EQ(t[0], 900);
+  EXPECT_DOUBLE_EQ(t[12], 0.0);   // tau_p1_6 coarse
+  EXPECT_DOUBLE_EQ(t[13], 0.0);
+  EXPECT_DOUBLE_EQ(t[16], 0.0);   // tau_p1_8 coarse plus
+  EXPECT_DOUBLE_EQ(t[17], 1.7);   // and minus
+  EXPECT_DOUBLE_EQ(t[20], 0.1);   // tau_p1_6 fine plus
+  EXPECT_DOUBLE_EQ(t[23], 0.3);   // tau_p1_8 fine minus
+  const Eigen::VectorXd back = PfcPlanCoding::decode(d, t);
+  ASSERT_EQ(back.size(), 10);
+  EXPECT_LT((back - v).norm(), 1e-12);
+  // A fine pair without its coarse pair before it, or before the coarse pairs, is refused.
+  std::string base = yaml;
+  base.replace(base.find("size: 104,"), 10, "size: 112,");  // room for one more pair
+  for (const auto& [extra, message] : std::vector<std::pair<std::string, std::string>>{
+           {pp("tau_p1_12_fine", 0.3, 4), "no coarse pair tau_p1_12_plus/_minus before it"},
+           {pp("tau_p1_6_fine", 0.3, 4), "a second fine pair"},
+           {pp("tau_p1_10", 0.3, 4), "coarse pairs come before the fine ones"}}) {
+    const snn::NetworkDesc bad = snn::parse_description(snn::yaml_to_json(base + fine + extra));
+    try {
+      PfcPlanCoding::check(bad, "bad");
+      ADD_FAILURE() << "accepted: " << message;
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find(message), std::string::npos) << e.what();
+    }
   }
 }
 

@@ -9,6 +9,7 @@
 #include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <stdexcept>
 
 namespace neuroservo::regions {
@@ -19,6 +20,7 @@ namespace {
 struct Parsed {
   std::string base;
   int half = 0;
+  bool fine = false;
 };
 Parsed parse_name(std::string n) {
   Parsed p;
@@ -32,7 +34,10 @@ Parsed parse_name(std::string n) {
     p.half = -1;
     n.resize(n.size() - 6);
   }
-  if (ends("_fine")) n.resize(n.size() - 5);
+  if (ends("_fine")) {
+    n.resize(n.size() - 5);
+    p.fine = true;
+  }
   p.base = n;
   return p;
 }
@@ -53,6 +58,64 @@ int index_of(const std::string& s, const std::string& prefix, int n) {
 }
 
 int axis_of(char c) { return c == 'x' ? 0 : c == 'y' ? 1 : c == 'z' ? 2 : -1; }
+
+/// One output population of a subnetwork: which value it codes, which half, and whether it is
+/// the fine pair (range [0, fine_range]).
+struct OutputSlot {
+  long value = 0;
+  int half = 1;
+  bool fine = false;
+  double fine_range = 0;
+};
+
+/// The output coding as slots: the coarse pairs of values 0..n−1 first (n = the pairs before the
+/// first fine one), then fine pairs of some of those values. Throws std::runtime_error naming
+/// what does not fit.
+std::vector<OutputSlot> output_slots(const snn::NetworkDesc& d) {
+  const auto& out = d.output_coding;
+  std::vector<OutputSlot> slots;
+  std::map<std::string, long> value_of;
+  std::vector<bool> has_fine;
+  bool seen_fine = false;
+  for (std::size_t k = 0; k < out.size(); ++k) {
+    const Parsed p = parse_name(out[k].name);
+    const int half = k % 2 == 0 ? 1 : -1;
+    if (p.half != half)
+      throw std::runtime_error("pfc_plan output '" + out[k].name + "': expected a push-pull " +
+                               (half > 0 ? "_plus" : "_minus") + " population here");
+    if (half < 0 && parse_name(out[k - 1].name).base != p.base)
+      throw std::runtime_error("pfc_plan output '" + out[k].name + "' does not pair with '" +
+                               out[k - 1].name + "'");
+    OutputSlot s;
+    s.half = half;
+    s.fine = p.fine;
+    if (!p.fine) {
+      if (seen_fine)
+        throw std::runtime_error("pfc_plan output '" + out[k].name +
+                                 "': coarse pairs come before the fine ones");
+      if (half > 0) {
+        value_of[p.base] = long(value_of.size());
+        has_fine.push_back(false);
+      }
+      s.value = value_of.at(p.base);
+    } else {
+      seen_fine = true;
+      const auto it = value_of.find(p.base);
+      if (it == value_of.end())
+        throw std::runtime_error("pfc_plan output '" + out[k].name + "': no coarse pair " +
+                                 p.base + "_plus/_minus before it");
+      if (half > 0 && has_fine[it->second])
+        throw std::runtime_error("pfc_plan output '" + out[k].name + "': a second fine pair");
+      if (half > 0) has_fine[it->second] = true;
+      if (out[k].lo != 0 || !(out[k].hi > 0))
+        throw std::runtime_error("pfc_plan output '" + out[k].name + "': a fine pair's range is [0, F]");
+      s.value = it->second;
+      s.fine_range = out[k].hi;
+    }
+    slots.push_back(s);
+  }
+  return slots;
+}
 
 }  // namespace
 
@@ -159,19 +222,34 @@ std::vector<double> PfcPlanCoding::saturation_inputs(const snn::NetworkDesc& d,
   return v;
 }
 
-std::vector<double> PfcPlanCoding::targets(const Eigen::VectorXd& v) {
+std::vector<double> PfcPlanCoding::targets(const snn::NetworkDesc& d, const Eigen::VectorXd& v) {
+  const std::vector<OutputSlot> slots = output_slots(d);
+  // The fine part of each value that has a fine pair; the coarse pair codes the rest.
+  Eigen::VectorXd fine = Eigen::VectorXd::Zero(v.size());
+  for (const OutputSlot& s : slots) {
+    if (s.value >= v.size())
+      throw std::invalid_argument("pfc_plan targets: " + std::to_string(v.size()) +
+                                  " values for an output coding of more");
+    if (s.fine) fine[s.value] = std::clamp(v[s.value], -s.fine_range, s.fine_range);
+  }
   std::vector<double> t;
-  t.reserve(2 * v.size());
-  for (long i = 0; i < v.size(); ++i) {
-    t.push_back(std::max(v[i], 0.0));
-    t.push_back(std::max(-v[i], 0.0));
+  t.reserve(slots.size());
+  for (const OutputSlot& s : slots) {
+    const double x = s.fine ? fine[s.value] : v[s.value] - fine[s.value];
+    t.push_back(std::max(s.half * x, 0.0));
   }
   return t;
 }
 
-Eigen::VectorXd PfcPlanCoding::decode(const std::vector<double>& o) {
-  Eigen::VectorXd v(long(o.size() / 2));
-  for (long i = 0; i < v.size(); ++i) v[i] = o[2 * i] - o[2 * i + 1];
+Eigen::VectorXd PfcPlanCoding::decode(const snn::NetworkDesc& d, const std::vector<double>& o) {
+  const std::vector<OutputSlot> slots = output_slots(d);
+  if (o.size() != slots.size())
+    throw std::invalid_argument("pfc_plan decode: " + std::to_string(o.size()) + " outputs for " +
+                                std::to_string(slots.size()) + " populations");
+  long n = 0;
+  for (const OutputSlot& s : slots) n = std::max(n, s.value + 1);
+  Eigen::VectorXd v = Eigen::VectorXd::Zero(n);
+  for (std::size_t k = 0; k < slots.size(); ++k) v[slots[k].value] += slots[k].half * o[k];
   return v;
 }
 
@@ -181,8 +259,10 @@ PfcPlanCoding::Subnet PfcPlanCoding::check(const snn::NetworkDesc& d, const std:
   const auto& out = d.output_coding;
   std::string got;
   for (const auto& c : out) got += (got.empty() ? "" : ", ") + c.name;
+  // Coarse pairs first (checked here by name), then any fine pairs (output_slots checks them).
   auto outputs_are = [&](const std::string& prefix, int n, bool axes) {
-    if (out.size() != std::size_t(2 * n)) return false;
+    if (out.size() < std::size_t(2 * n)) return false;
+    if (out.size() > std::size_t(2 * n) && !parse_name(out[2 * n].name).fine) return false;
     for (int i = 0; i < n; ++i) {
       const std::string b = prefix + (axes ? std::string(1, "xyz"[i]) : std::to_string(i));
       if (out[2 * i].name != b + "_plus" || out[2 * i + 1].name != b + "_minus") return false;
@@ -199,6 +279,11 @@ PfcPlanCoding::Subnet PfcPlanCoding::check(const snn::NetworkDesc& d, const std:
                              "tau_p1_0_minus, ... tau_p1_9_minus (attraction), tau_p2_x_plus ... "
                              "tau_p2_z_minus (intrusion: tau~) or tau_p_0_plus ... tau_p_9_minus "
                              "(saturation)");
+  try {
+    output_slots(d);
+  } catch (const std::runtime_error& e) {
+    throw std::runtime_error(where + ": " + e.what());
+  }
   if (d.input_coding.empty()) throw std::runtime_error(where + ": has no input coding");
   // The input names are checked by computing them once on zeros.
   try {
@@ -250,7 +335,7 @@ PlanSubnet::~PlanSubnet() = default;
 
 Eigen::VectorXd PlanSubnet::run(const std::vector<double>& inputs) {
   session_->run(net_->encode_input(inputs));
-  return PfcPlanCoding::decode(session_->decoded());
+  return PfcPlanCoding::decode(net_->description(), session_->decoded());
 }
 
 const snn::NetworkDesc& PlanSubnet::description() const { return net_->description(); }

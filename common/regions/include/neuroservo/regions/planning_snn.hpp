@@ -79,11 +79,15 @@ struct PfcPlanCoding {
   static std::vector<double> saturation_inputs(const snn::NetworkDesc& d,
                                                const Eigen::VectorXd& tau_p1,
                                                const Eigen::Vector3d& tau_tilde);
-  /// Targets in the output coding: 10 values (attraction, saturation: tau_<p1|p>_<i>_plus/minus)
-  /// or 3 (intrusion: τ̃, tau_p2_<x|y|z>_plus/minus), as push-pull pairs.
-  static std::vector<double> targets(const Eigen::VectorXd& v);
-  /// Decoded push-pull outputs → the values (plus − minus).
-  static Eigen::VectorXd decode(const std::vector<double>& outputs);
+  /// Targets in `d`'s output coding: 10 values (attraction, saturation: tau_<p1|p>_<i>_plus/minus)
+  /// or 3 (intrusion: τ̃, tau_p2_<x|y|z>_plus/minus), as push-pull pairs in value order, then
+  /// optionally a fine pair for some values (<name>_fine_plus/minus, on [0, F]): the fine pair
+  /// carries the part of the value within ±F and the coarse pair the rest, so a value near 0 (a
+  /// rotation near the goal) is resolved at the fine pair's step and weighs in the loss at its
+  /// range instead of the coarse one's.
+  static std::vector<double> targets(const snn::NetworkDesc& d, const Eigen::VectorXd& v);
+  /// Decoded outputs → the values: plus − minus of each value's pairs, summed.
+  static Eigen::VectorXd decode(const snn::NetworkDesc& d, const std::vector<double>& outputs);
 };
 
 /// One trained subnetwork, batch-1.
