@@ -56,6 +56,27 @@ INSTANTIATE_TEST_SUITE_P(Services, ServiceCli,
                          ::testing::Values("neuroservo-rig", "neuroservo-gateway",
                                            "neuroservo-driver"));
 
+// $NEUROSERVO_DOMAIN_ID is read by one function for the services and the CLI: a value that is no
+// domain id is a config error naming it, not domain 0 or a wrapped number.
+TEST(ServiceConfig, ADomainIdFromTheEnvironmentOutside0To232IsAnErrorNamingIt) {
+  for (const char* bad : {"233", "12x", "-1"}) {
+    ::setenv("NEUROSERVO_DOMAIN_ID", bad, 1);
+    Process service({bin("neuroservo-gateway")});
+    Process record({bin("neuroservo"), "record", "-o",
+                    (std::filesystem::temp_directory_path() / "ns-env-domain.mcap").string()});
+    ::unsetenv("NEUROSERVO_DOMAIN_ID");
+    for (Process* p : {&service, &record}) {
+      ASSERT_TRUE(p->wait(30s)) << bad;
+      EXPECT_EQ(p->exit_code(), 2) << p->output();
+      EXPECT_NE(p->output().find(std::string("NEUROSERVO_DOMAIN_ID must be an integer in [0, 232], got '") +
+                                 bad + "'"),
+                std::string::npos)
+          << p->output();
+    }
+  }
+  std::filesystem::remove(std::filesystem::temp_directory_path() / "ns-env-domain.mcap");
+}
+
 TEST(ServiceConfig, BadValuesNameTheKeyAndTheAllowedValues) {
   const std::vector<Case> cases = {
       {"neuroservo-rig", "mode: fast\n", {"'mode'", "[lockstep, realtime]", "'fast'"}},

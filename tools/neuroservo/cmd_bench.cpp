@@ -39,6 +39,7 @@
 #include "neuroservo/io/home.hpp"
 #include "neuroservo/loop/declaration.hpp"
 #include "neuroservo/msgs/schemas.hpp"
+#include "neuroservo/service/service.hpp"
 #include "neuroservo/regions/service_config.hpp"
 #include "neuroservo/sim/rig_service.hpp"
 
@@ -258,12 +259,7 @@ int run_bench_loop(const BenchLoopOptions& o) {
       members = regions::load_prediction_summary_config(rc).params.expected_members;
     }
   }
-  int domain = o.domain;
-  if (domain < 0) {
-    const char* env = std::getenv("NEUROSERVO_DOMAIN_ID");
-    domain = env && *env ? std::atoi(env) : 0;
-  }
-  if (domain > 232) throw std::invalid_argument("--domain: 0..232");
+  const int domain = service::resolve_domain(o.domain);
   const fs::path out = fs::absolute(
       o.out.empty() ? fs::path("runs") / ("bench-loop-" + o.backends + "-" + timestamp()) : fs::path(o.out));
   fs::create_directories(out / "logs");

@@ -228,13 +228,8 @@ int run_calibration(const Args& a) {
   if (!std::filesystem::is_directory(out_dir)) {
     throw std::runtime_error("--out: folder " + out_dir.string() + " does not exist");
   }
-  std::string participant = a.participant;
-  if (participant.empty()) {
-    const char* env = std::getenv("NEUROSERVO_DDS_PARTICIPANT");
-    participant = env && *env ? env : "neuroservo";
-  }
   dds::Node node("calibrate", neuroservo::service::resolve_domain(a.domain),
-                 dds::NodeOptions{"", participant});
+                 dds::NodeOptions{"", neuroservo::service::resolve_participant(a.participant)});
   // A move the gateway saturated (norm or axis limit) did not travel the commanded distance:
   // watch gateway/command and refuse to fit such a run.
   std::atomic<int> saturated{0};

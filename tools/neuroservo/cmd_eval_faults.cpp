@@ -38,6 +38,7 @@
 #include "neuroservo/io/home.hpp"
 #include "neuroservo/loop/declaration.hpp"
 #include "neuroservo/msgs/msgs.hpp"
+#include "neuroservo/service/service.hpp"
 #include "neuroservo/sim/rig_service.hpp"
 
 namespace neuroservo::cli {
@@ -182,11 +183,7 @@ class Matrix {
     if (rig_.mode != "lockstep")
       throw std::runtime_error(cfg_ + "rig.yaml: eval faults runs the lockstep loop (mode: " +
                                rig_.mode + ")");
-    domain_ = o.domain;
-    if (domain_ < 0) {
-      const char* env = std::getenv("NEUROSERVO_DOMAIN_ID");
-      domain_ = env && *env ? std::atoi(env) : 0;
-    }
+    domain_ = service::resolve_domain(o.domain);
     bin_ = self_dir() + "/";
   }
 

@@ -196,7 +196,7 @@ int run_record(const Args& a) {
   // The writer thread writes messages while the main thread may add a discovered topic's channel.
   std::mutex writer_mutex;
 
-  dds::NodeOptions node_options{a.profiles, rec::participant(a.participant)};
+  dds::NodeOptions node_options{a.profiles, neuroservo::service::resolve_participant(a.participant)};
   node_options.discover_endpoints = a.all;
   dds::Node node("record", neuroservo::service::resolve_domain(a.domain), node_options);
   Queue queue(static_cast<std::size_t>(a.queue_mb * 1e6));

@@ -164,7 +164,7 @@ int run_replay(const Args& a) {
   }
 
   dds::Node node("replay", neuroservo::service::resolve_domain(a.domain),
-                 dds::NodeOptions{a.profiles, rec::participant(a.participant)});
+                 dds::NodeOptions{a.profiles, neuroservo::service::resolve_participant(a.participant)});
   std::map<std::uint16_t, Out> outs;
   std::set<std::string> replayed_per_step, replayed;
   for (const auto& [id, c] : summary.channels) {

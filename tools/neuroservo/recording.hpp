@@ -43,11 +43,4 @@ inline std::vector<loop::Topic> declared_topics(const std::vector<std::string>& 
   return out;
 }
 
-/// --dds-participant, else $NEUROSERVO_DDS_PARTICIPANT, else "neuroservo".
-inline std::string participant(const std::string& requested) {
-  if (!requested.empty()) return requested;
-  const char* env = std::getenv("NEUROSERVO_DDS_PARTICIPANT");
-  return env && *env ? env : "neuroservo";
-}
-
 }  // namespace neuroservo::cli::recording

@@ -19,14 +19,25 @@ namespace neuroservo::service {
 int resolve_domain(int requested) {
   if (requested >= 0) return requested;
   if (const char* env = std::getenv("NEUROSERVO_DOMAIN_ID"); env && *env) {
+    std::size_t used = 0;
+    int d = -1;
     try {
-      return std::stoi(env);
+      d = std::stoi(env, &used);
     } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used == 0 || env[used] != '\0' || d < 0 || d > 232)
       throw io::ConfigError(std::string("NEUROSERVO_DOMAIN_ID must be an integer in [0, 232], "
                                         "got '") + env + "'");
-    }
+    return d;
   }
   return 0;
+}
+
+std::string resolve_participant(const std::string& requested) {
+  if (!requested.empty()) return requested;
+  const char* env = std::getenv("NEUROSERVO_DDS_PARTICIPANT");
+  return env && *env ? env : "neuroservo";
 }
 
 OutputFault OutputFault::parse(const std::string& spec) {
@@ -209,10 +220,7 @@ int run(const std::string& service, const std::string& description, int argc, ch
     return app.exit(e);  // --help prints and exits 0; errors exit non-zero with the message
   }
   if (opt.instance.empty()) opt.instance = service;
-  if (opt.participant_profile.empty()) {
-    const char* env = std::getenv("NEUROSERVO_DDS_PARTICIPANT");
-    opt.participant_profile = env && *env ? env : "neuroservo";
-  }
+  opt.participant_profile = resolve_participant(opt.participant_profile);
   try {
     io::setup_logging(opt.instance, opt.log_level);
     io::install_signal_handlers();

@@ -133,8 +133,12 @@ int run(const std::string& service, const std::string& description, int argc, ch
         const std::function<void(CLI::App&)>& add_options,
         const std::function<int(Context&)>& body);
 
-/// The DDS domain id to use: `requested` if >= 0, else $NEUROSERVO_DOMAIN_ID, else 0.
+/// The DDS domain id to use: `requested` if >= 0, else $NEUROSERVO_DOMAIN_ID, else 0. Throws
+/// io::ConfigError when the variable is not an integer in [0, 232].
 int resolve_domain(int requested);
+/// The participant profile to use: `requested` if not empty, else $NEUROSERVO_DDS_PARTICIPANT,
+/// else "neuroservo".
+std::string resolve_participant(const std::string& requested);
 
 /// Throws std::logic_error when message type T is not the one the loop declares for `b` (a
 /// service reading a port with the wrong type would never match its writer).
