@@ -245,6 +245,15 @@ TEST_F(TrainV1, ATinyV1TrainedHereBeatsTheTrainingMeanAndRunsAsTheBackend) {
                            p("vh.h5") + " --out " + p("evx"));
   EXPECT_EQ(wrong.rc, 2) << wrong.output;
   EXPECT_NE(wrong.output.find("is a 'vh' dataset"), std::string::npos) << wrong.output;
+  // A stage option outside the range its config key has is refused with that range.
+  for (const auto& [arg, message] : std::vector<std::pair<std::string, std::string>>{
+           {"--axis-gate 4", "--axis-gate: must be in [0, 3.2], got 4"},
+           {"--fovea-passes 0", "--fovea-passes: must be in [1, 8], got 0"}}) {
+    const Result r = run("eval perception --module v1 --model " + p("v1.nsm") + " --data " +
+                         p("v1.h5") + " --out " + p("evy") + " " + arg);
+    EXPECT_NE(r.rc, 0) << arg;
+    EXPECT_NE(r.output.find(message), std::string::npos) << r.output;
+  }
 
   // Frames of another size than the model's are refused.
   EXPECT_THROW(v1.step(1000, cv::Mat(64, 76, CV_8UC1, cv::Scalar(0)),

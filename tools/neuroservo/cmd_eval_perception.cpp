@@ -4,6 +4,7 @@
 /// teacher on the same samples. The dispatcher; each module's evaluation is its own file
 /// (eval_perception_v1.cpp, eval_perception_vh.cpp).
 #include "eval_perception.hpp"
+#include "command.hpp"
 
 #include <iostream>
 
@@ -30,6 +31,8 @@ void add_eval_perception(CLI::App& eval, std::shared_ptr<EvalPerceptionOptions> 
       "(Fig. 10), batch-1 inference time on this thread; writes DIR/perception_vh.json, "
       "vh_errors.csv, fig7_vh.png, fig10_vh.png (" +
           io::resolve_data("plot/fig7.py") + ")");
+  // The v1 stage options take the ranges VisualCortexSnn::Params declares (its config keys').
+  const auto& v1_params = regions::VisualCortexSnn::Params::table();
   c->add_option("--module", o->module, "Region")->required()->check(CLI::IsMember({"v1", "vh"}));
   auto* model = c->add_option("--model", o->model, "Model file (neuroservo train MODULE); or --config")
                     ->check(CLI::ExistingFile);
@@ -57,7 +60,7 @@ void add_eval_perception(CLI::App& eval, std::shared_ptr<EvalPerceptionOptions> 
   c->add_option("--fovea-passes", o->v1.fovea_passes,
                 "v1 with --fovea: passes per view, each recentred on the last answer")
       ->capture_default_str()
-      ->check(CLI::Range(1, 8));
+      ->check(in_range(v1_params.spec<int>("fovea_passes")));
   c->add_flag("!--global-alpha", o->v1.fovea_alpha,
               "v1 with --fovea: publish the global stage's alpha, not the fovea's");
   c->add_option("--axis", o->axis,
@@ -67,23 +70,23 @@ void add_eval_perception(CLI::App& eval, std::shared_ptr<EvalPerceptionOptions> 
   c->add_option("--axis-gate", o->v1.axis_gate_rad,
                 "v1 with --axis: its alpha is used only this close to the foveal one [rad]")
       ->capture_default_str()
-      ->check(CLI::Range(0.0, 3.2));
+      ->check(in_range(v1_params.spec<double>("axis_gate_rad")));
   c->add_option("--axis-near", o->v1.axis_near_radii,
                 "v1 with --axis: the near point's distance behind the end face [the view's radii]")
       ->capture_default_str()
-      ->check(CLI::Range(0.5, 100.0));
+      ->check(in_range(v1_params.spec<double>("axis_near_radii")));
   c->add_option("--axis-far", o->v1.axis_far_radii,
                 "v1 with --axis: the far point's distance behind the end face [the view's radii]")
       ->capture_default_str()
-      ->check(CLI::Range(0.5, 100.0));
+      ->check(in_range(v1_params.spec<double>("axis_far_radii")));
   c->add_option("--axis-passes", o->v1.axis_passes,
                 "v1 with --axis: runs per point, each recentred on the last answer")
       ->capture_default_str()
-      ->check(CLI::Range(1, 4));
+      ->check(in_range(v1_params.spec<int>("axis_passes")));
   c->add_option("--axis-min-body", o->v1.axis_min_body_radii,
                 "v1 with --axis: the shortest body along alpha the check accepts [radii]")
       ->capture_default_str()
-      ->check(CLI::Range(0.0, 100.0));
+      ->check(in_range(v1_params.spec<double>("axis_min_body_radii")));
   c->add_flag("!--no-axis-check", o->v1.axis_check,
               "v1 with --axis: do not publish a view invalid when its axis point is off every body");
   *sub = c;

@@ -8,6 +8,8 @@
 ///
 /// The setup function adds options to the sub-command and returns the function that runs it.
 #include <CLI/CLI.hpp>
+#include <neuroservo/io/param.hpp>
+
 #include <functional>
 #include <string>
 #include <vector>
@@ -30,6 +32,28 @@ std::vector<Command>& registry();
 int run_command_line(int argc, const char* const* argv);
 /// The same for the arguments after the program name.
 int run_command_line(const std::vector<std::string>& args);
+
+/// A CLI11 check of an option that sets a declared parameter: the range of its io::Spec (the
+/// one the class checks and its config key reads), so the option's range is not written again.
+/// "must be in [0, 3.2], got 4" as the config reader says it.
+template <class T>
+CLI::Validator in_range(const io::Spec<T>& spec) {
+  constexpr bool integer = std::is_integral_v<T>;
+  const io::Range r = spec.range;
+  return CLI::Validator(
+      [r](std::string& text) -> std::string {
+        double v = 0;
+        try {
+          std::size_t used = 0;
+          v = std::stod(text, &used);
+          if (used != text.size()) return "not a number: " + text;
+        } catch (const std::exception&) {
+          return "not a number: " + text;
+        }
+        return r.contains(v) ? std::string() : r.violation(v, integer);
+      },
+      r.text(integer));
+}
 
 struct Registration {
   Registration(std::string name, std::string description, Setup setup) {
