@@ -4,6 +4,10 @@
 # x8..x11 (the angle Jacobian depends on the pose).
 # Each image error is coded twice: coarse [0, 300] px (its direction when far) and fine [0, 8] px
 # (clamped; one px asks ~300 of eq. 16's PI, so tau_p1 saturates within ~7 px of the goal).
+# Rotations out: a coarse pair on [0, 15] rad/s and, after all coarse pairs, a fine pair on
+# [0, 0.3] rad/s (0.0019 rad/s a spike): the fine pair carries the part within +-0.3, the coarse
+# pair the rest (PfcPlanCoding::targets). Near the goal the rotations are small, and one coarse
+# spike (0.125 rad/s) was more than they ask: closed loop, 34 goals of 200 without, 147 with.
 name: pfc_plan_attraction_compact
 module: pfc_plan
 preset: compact
@@ -92,7 +96,7 @@ input:
 layers:
   - {name: fc1, type: dense, size: 192, from: input}
   - {name: fc2, type: dense, size: 96, from: fc1}
-  - {name: out, type: dense, size: 168, from: fc2}
+  - {name: out, type: dense, size: 232, from: fc2}
 output:
   # Push-pull pairs: value = plus - minus (translations um/s, rotations rad/s), bounded targets (see header).
   layer: out
@@ -117,3 +121,11 @@ output:
     - {name: tau_p1_8_minus, lo: 0, hi: 15, neurons: 6}
     - {name: tau_p1_9_plus, lo: 0, hi: 15, neurons: 6}
     - {name: tau_p1_9_minus, lo: 0, hi: 15, neurons: 6}
+    - {name: tau_p1_6_fine_plus, lo: 0, hi: 0.3, neurons: 8}
+    - {name: tau_p1_6_fine_minus, lo: 0, hi: 0.3, neurons: 8}
+    - {name: tau_p1_7_fine_plus, lo: 0, hi: 0.3, neurons: 8}
+    - {name: tau_p1_7_fine_minus, lo: 0, hi: 0.3, neurons: 8}
+    - {name: tau_p1_8_fine_plus, lo: 0, hi: 0.3, neurons: 8}
+    - {name: tau_p1_8_fine_minus, lo: 0, hi: 0.3, neurons: 8}
+    - {name: tau_p1_9_fine_plus, lo: 0, hi: 0.3, neurons: 8}
+    - {name: tau_p1_9_fine_minus, lo: 0, hi: 0.3, neurons: 8}
