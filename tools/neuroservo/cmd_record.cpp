@@ -10,6 +10,11 @@
 /// on a loaded host the writer thread, not the disk, is what falls behind). Chunks are flushed at least every --flush-s, so a SIGKILL loses at most that
 /// much; SIGINT/SIGTERM (or --duration) close the file cleanly. A write error (full disk) stops the
 /// recording with exit code 1 and leaves a file without footer, which readers report as not closed.
+///
+/// A reliable volatile writer sends a reader only what it writes after it matched that reader, so
+/// a recorder that joins while the loop runs misses a topic's first steps. `--wait-writers TOPIC[=N]`
+/// holds back the readers of the rig's topics until the named topics have N writers: a rig that
+/// waits for its readers then starts step 0 only once the regions' answers reach the recorder.
 #include <neuroservo/dds/raw.hpp>
 #include <neuroservo/io/runtime.hpp>
 #include <neuroservo/mcap/writer.hpp>

@@ -8,7 +8,9 @@
 ///  - saturation: (τ_p1, τ_p2) → τ_p (eq. 19, "priority": the repulsion keeps its share).
 /// What is network and what is rule:
 ///  - network: the three maps above and the intrusion gate;
-///  - rule (coding): inputs are differences (x_d − x_t, x_{t−1} − x_t, angles wrapped to
+///  - rule (coding): a value in or out may come as a coarse and a fine push-pull pair (the
+///    rotations: one coarse spike, 0.125 rad/s, is more than eq. 16 asks near the goal);
+///    inputs are differences (x_d − x_t, x_{t−1} − x_t, angles wrapped to
 ///    (−π, π]) and, for the summary, r̄_j = |s̄_j|, d̄_j = s̄_j / r̄_j and min_j r̄_j for the gate;
 ///    the intrusion block's τ̃ is published as the drive [−τ̃; τ̃; 0] (eq. 17's R_m† K_ar is in
 ///    the network, the drive's layout is not);
