@@ -28,7 +28,7 @@ class In {
   explicit In(std::string path) : path_(std::move(path)) {
     H5::Exception::dontPrint();
     try {
-      file_ = H5::H5File(path_, H5F_ACC_RDONLY);
+      file_.openFile(path_, H5F_ACC_RDONLY);  // not a copy-assignment: deprecated in HDF5 1.10
     } catch (const H5::Exception&) {
       throw std::runtime_error("'" + path_ + "': cannot open as an HDF5 file");
     }
