@@ -157,9 +157,10 @@ std::vector<Sample> samples(Sub s, const snn::NetworkDesc& d, int n, unsigned se
 
 snn::Dataset to_dataset(const snn::Network& net, const std::vector<Sample>& v) {
   snn::Dataset d;
+  const auto slots = PfcPlanCoding::output_slots(net.description());
   for (const Sample& x : v) {
     d.inputs.push_back(net.encode_input(x.in));
-    const auto t = PfcPlanCoding::targets(net.description(), x.target);
+    const auto t = PfcPlanCoding::targets(slots, x.target);
     snn::Vector tv(long(t.size()));
     for (size_t j = 0; j < t.size(); ++j) tv[long(j)] = snn::Scalar(t[j]);
     d.targets.push_back(tv);
@@ -246,7 +247,8 @@ TEST(PlanningSnn, AFinePairCarriesTheValueWithinItsRangeAndTheCoarsePairTheRest)
   v[6] = 0.1;    // within the fine range: all fine, the coarse pair silent
   v[8] = -2.0;   // beyond it: fine -0.3, coarse -1.7
   v[9] = 0.05;   // no fine pair
-  const std::vector<double> t = PfcPlanCoding::targets(d, v);
+  const auto slots = PfcPlanCoding::output_slots(d);
+  const std::vector<double> t = PfcPlanCoding::targets(slots, v);
   ASSERT_EQ(t.size(), 24u);
   EXPECT_DOUBLE_EQ(t[0], 900);
   EXPECT_DOUBLE_EQ(t[12], 0.0);   // tau_p1_6 coarse
@@ -255,7 +257,7 @@ TEST(PlanningSnn, AFinePairCarriesTheValueWithinItsRangeAndTheCoarsePairTheRest)
   EXPECT_DOUBLE_EQ(t[17], 1.7);   // and minus
   EXPECT_DOUBLE_EQ(t[20], 0.1);   // tau_p1_6 fine plus
   EXPECT_DOUBLE_EQ(t[23], 0.3);   // tau_p1_8 fine minus
-  const Eigen::VectorXd back = PfcPlanCoding::decode(d, t);
+  const Eigen::VectorXd back = PfcPlanCoding::decode(slots, t);
   ASSERT_EQ(back.size(), 10);
   EXPECT_LT((back - v).norm(), 1e-12);
   // A fine pair without its coarse pair before it, or before the coarse pairs, is refused.

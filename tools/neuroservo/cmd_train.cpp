@@ -619,6 +619,7 @@ constexpr double kIntrusionBand = 100.0;
 
 ModuleData load_pfc_plan(const cli::h5::In& f, const snn::NetworkDesc& desc) {
   const PfcPlanCoding::Subnet sub = PfcPlanCoding::check(desc, "the description");
+  const std::vector<PfcPlanCoding::OutputSlot> slots = PfcPlanCoding::output_slots(desc);
   const double s_T = f.attr_double("s_T_um"), tau_max = f.attr_double("tau_max");
   const cli::h5::Array ep = f.read("episode", 1);
   ModuleData d;
@@ -635,7 +636,7 @@ ModuleData load_pfc_plan(const cli::h5::In& f, const snn::NetworkDesc& desc) {
       const task::StateX xt = state_row(x, i), xpt = state_row(xp, i), xdt = state_row(xd, i);
       const Eigen::VectorXd t1 = plan_data::eq16(teacher, xt, xpt, xdt);
       d.inputs.push_back(PfcPlanCoding::attraction_inputs(desc, xt, xpt, xdt));
-      d.targets.push_back(PfcPlanCoding::targets(desc, PfcPlanCoding::bounded(t1, tau_max)));
+      d.targets.push_back(PfcPlanCoding::targets(slots, PfcPlanCoding::bounded(t1, tau_max)));
       d.episode.push_back(long(ep.at(i)));
       // States at the goal position with the angles off: the teacher's episodes turn while they
       // travel, so without these (0.02 % of a set) the block never learns to turn once the
@@ -657,7 +658,7 @@ ModuleData load_pfc_plan(const cli::h5::In& f, const snn::NetworkDesc& desc) {
           continue;  // turned onto a camera's view axis: α undefined, no such state
         }
         d.inputs.push_back(PfcPlanCoding::attraction_inputs(desc, xa, xa, xdt));
-        d.targets.push_back(PfcPlanCoding::targets(desc, PfcPlanCoding::bounded(ta, tau_max)));
+        d.targets.push_back(PfcPlanCoding::targets(slots, PfcPlanCoding::bounded(ta, tau_max)));
         d.episode.push_back(long(ep.at(i)));
         ++turned;
       }
@@ -679,7 +680,7 @@ ModuleData load_pfc_plan(const cli::h5::In& f, const snn::NetworkDesc& desc) {
       if (r_min > s_T + kIntrusionBand) continue;
       const Eigen::Vector3d tilde(p2.at(i, 3), p2.at(i, 4), p2.at(i, 5));
       d.inputs.push_back(PfcPlanCoding::intrusion_inputs(desc, s, s_T));
-      d.targets.push_back(PfcPlanCoding::targets(desc, PfcPlanCoding::bounded_tilde(tilde, tau_max)));
+      d.targets.push_back(PfcPlanCoding::targets(slots, PfcPlanCoding::bounded_tilde(tilde, tau_max)));
       d.episode.push_back(long(ep.at(i)));
       ++kept;
     }
@@ -693,7 +694,7 @@ ModuleData load_pfc_plan(const cli::h5::In& f, const snn::NetworkDesc& desc) {
     d.inputs.push_back(PfcPlanCoding::saturation_inputs(
         desc, PfcPlanCoding::bounded(row10(p1, i), tau_max),
         PfcPlanCoding::bounded_tilde(tilde, tau_max)));
-    d.targets.push_back(PfcPlanCoding::targets(desc, row10(p, i)));
+    d.targets.push_back(PfcPlanCoding::targets(slots, row10(p, i)));
     d.episode.push_back(long(ep.at(i)));
   }
   return d;
@@ -750,7 +751,8 @@ std::map<std::string, double> v1_errors(const snn::NetworkDesc& desc,
 std::map<std::string, double> pfc_plan_errors(const snn::NetworkDesc& desc,
                                               const std::vector<double>& decoded,
                                               const std::vector<double>& targets) {
-  const Eigen::VectorXd a = PfcPlanCoding::decode(desc, decoded), b = PfcPlanCoding::decode(desc, targets);
+  const std::vector<PfcPlanCoding::OutputSlot> slots = PfcPlanCoding::output_slots(desc);
+  const Eigen::VectorXd a = PfcPlanCoding::decode(slots, decoded), b = PfcPlanCoding::decode(slots, targets);
   std::map<std::string, double> e;
   const std::string out0 = desc.output_coding.at(0).name;
   if (a.size() == 3) {  // intrusion: τ̃ → the drive [−τ̃; τ̃; 0]

@@ -59,64 +59,6 @@ int index_of(const std::string& s, const std::string& prefix, int n) {
 
 int axis_of(char c) { return c == 'x' ? 0 : c == 'y' ? 1 : c == 'z' ? 2 : -1; }
 
-/// One output population of a subnetwork: which value it codes, which half, and whether it is
-/// the fine pair (range [0, fine_range]).
-struct OutputSlot {
-  long value = 0;
-  int half = 1;
-  bool fine = false;
-  double fine_range = 0;
-};
-
-/// The output coding as slots: the coarse pairs of values 0..n−1 first (n = the pairs before the
-/// first fine one), then fine pairs of some of those values. Throws std::runtime_error naming
-/// what does not fit.
-std::vector<OutputSlot> output_slots(const snn::NetworkDesc& d) {
-  const auto& out = d.output_coding;
-  std::vector<OutputSlot> slots;
-  std::map<std::string, long> value_of;
-  std::vector<bool> has_fine;
-  bool seen_fine = false;
-  for (std::size_t k = 0; k < out.size(); ++k) {
-    const Parsed p = parse_name(out[k].name);
-    const int half = k % 2 == 0 ? 1 : -1;
-    if (p.half != half)
-      throw std::runtime_error("pfc_plan output '" + out[k].name + "': expected a push-pull " +
-                               (half > 0 ? "_plus" : "_minus") + " population here");
-    if (half < 0 && parse_name(out[k - 1].name).base != p.base)
-      throw std::runtime_error("pfc_plan output '" + out[k].name + "' does not pair with '" +
-                               out[k - 1].name + "'");
-    OutputSlot s;
-    s.half = half;
-    s.fine = p.fine;
-    if (!p.fine) {
-      if (seen_fine)
-        throw std::runtime_error("pfc_plan output '" + out[k].name +
-                                 "': coarse pairs come before the fine ones");
-      if (half > 0) {
-        value_of[p.base] = long(value_of.size());
-        has_fine.push_back(false);
-      }
-      s.value = value_of.at(p.base);
-    } else {
-      seen_fine = true;
-      const auto it = value_of.find(p.base);
-      if (it == value_of.end())
-        throw std::runtime_error("pfc_plan output '" + out[k].name + "': no coarse pair " +
-                                 p.base + "_plus/_minus before it");
-      if (half > 0 && has_fine[it->second])
-        throw std::runtime_error("pfc_plan output '" + out[k].name + "': a second fine pair");
-      if (half > 0) has_fine[it->second] = true;
-      if (out[k].lo != 0 || !(out[k].hi > 0))
-        throw std::runtime_error("pfc_plan output '" + out[k].name + "': a fine pair's range is [0, F]");
-      s.value = it->second;
-      s.fine_range = out[k].hi;
-    }
-    slots.push_back(s);
-  }
-  return slots;
-}
-
 }  // namespace
 
 PfcPlanCoding::Subnet PfcPlanCoding::parse(const std::string& name) {
@@ -222,8 +164,54 @@ std::vector<double> PfcPlanCoding::saturation_inputs(const snn::NetworkDesc& d,
   return v;
 }
 
-std::vector<double> PfcPlanCoding::targets(const snn::NetworkDesc& d, const Eigen::VectorXd& v) {
-  const std::vector<OutputSlot> slots = output_slots(d);
+std::vector<PfcPlanCoding::OutputSlot> PfcPlanCoding::output_slots(const snn::NetworkDesc& d) {
+  const auto& out = d.output_coding;
+  std::vector<OutputSlot> slots;
+  std::map<std::string, long> value_of;
+  std::vector<bool> has_fine;
+  bool seen_fine = false;
+  for (std::size_t k = 0; k < out.size(); ++k) {
+    const Parsed p = parse_name(out[k].name);
+    const int half = k % 2 == 0 ? 1 : -1;
+    if (p.half != half)
+      throw std::runtime_error("pfc_plan output '" + out[k].name + "': expected a push-pull " +
+                               (half > 0 ? "_plus" : "_minus") + " population here");
+    if (half < 0 && parse_name(out[k - 1].name).base != p.base)
+      throw std::runtime_error("pfc_plan output '" + out[k].name + "' does not pair with '" +
+                               out[k - 1].name + "'");
+    OutputSlot s;
+    s.half = half;
+    s.fine = p.fine;
+    if (!p.fine) {
+      if (seen_fine)
+        throw std::runtime_error("pfc_plan output '" + out[k].name +
+                                 "': coarse pairs come before the fine ones");
+      if (half > 0) {
+        value_of[p.base] = long(value_of.size());
+        has_fine.push_back(false);
+      }
+      s.value = value_of.at(p.base);
+    } else {
+      seen_fine = true;
+      const auto it = value_of.find(p.base);
+      if (it == value_of.end())
+        throw std::runtime_error("pfc_plan output '" + out[k].name + "': no coarse pair " +
+                                 p.base + "_plus/_minus before it");
+      if (half > 0 && has_fine[it->second])
+        throw std::runtime_error("pfc_plan output '" + out[k].name + "': a second fine pair");
+      if (half > 0) has_fine[it->second] = true;
+      if (out[k].lo != 0 || !(out[k].hi > 0))
+        throw std::runtime_error("pfc_plan output '" + out[k].name + "': a fine pair's range is [0, F]");
+      s.value = it->second;
+      s.fine_range = out[k].hi;
+    }
+    slots.push_back(s);
+  }
+  return slots;
+}
+
+std::vector<double> PfcPlanCoding::targets(const std::vector<OutputSlot>& slots,
+                                           const Eigen::VectorXd& v) {
   // The fine part of each value that has a fine pair; the coarse pair codes the rest.
   Eigen::VectorXd fine = Eigen::VectorXd::Zero(v.size());
   for (const OutputSlot& s : slots) {
@@ -241,8 +229,8 @@ std::vector<double> PfcPlanCoding::targets(const snn::NetworkDesc& d, const Eige
   return t;
 }
 
-Eigen::VectorXd PfcPlanCoding::decode(const snn::NetworkDesc& d, const std::vector<double>& o) {
-  const std::vector<OutputSlot> slots = output_slots(d);
+Eigen::VectorXd PfcPlanCoding::decode(const std::vector<OutputSlot>& slots,
+                                      const std::vector<double>& o) {
   if (o.size() != slots.size())
     throw std::invalid_argument("pfc_plan decode: " + std::to_string(o.size()) + " outputs for " +
                                 std::to_string(slots.size()) + " populations");
@@ -329,13 +317,14 @@ PlanSubnet::PlanSubnet(const std::string& path, PfcPlanCoding::Subnet expected) 
   net_ = std::make_unique<snn::Network>(std::move(m.network));
   session_ = std::make_unique<snn::InferenceSession>(*net_);
   if (s == PfcPlanCoding::Subnet::intrusion) gate_layer_ = net_->description().index_of("gate");
+  slots_ = PfcPlanCoding::output_slots(net_->description());
 }
 
 PlanSubnet::~PlanSubnet() = default;
 
 Eigen::VectorXd PlanSubnet::run(const std::vector<double>& inputs) {
   session_->run(net_->encode_input(inputs));
-  return PfcPlanCoding::decode(net_->description(), session_->decoded());
+  return PfcPlanCoding::decode(slots_, session_->decoded());
 }
 
 const snn::NetworkDesc& PlanSubnet::description() const { return net_->description(); }

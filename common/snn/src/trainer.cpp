@@ -37,7 +37,7 @@ void TrainOptions::validate() const {
   if (epochs < 0) bad("epochs must be >= 0");
   if (batch_size < 1) bad("batch_size must be >= 1");
   if (!(learning_rate > 0)) bad("learning_rate must be > 0");
-  if (lr_schedule != "constant" && lr_schedule != "cosine")
+  if (std::find(kLrSchedules.begin(), kLrSchedules.end(), lr_schedule) == kLrSchedules.end())
     bad("lr_schedule must be constant or cosine, not '" + lr_schedule + "'");
   if (!(lr_final_share >= 0 && lr_final_share <= 1)) bad("lr_final_share must be in [0, 1]");
   if (!(beta1 >= 0 && beta1 < 1)) bad("beta1 must be in [0, 1)");

@@ -81,15 +81,27 @@ struct PfcPlanCoding {
   static std::vector<double> saturation_inputs(const snn::NetworkDesc& d,
                                                const Eigen::VectorXd& tau_p1,
                                                const Eigen::Vector3d& tau_tilde);
-  /// Targets in `d`'s output coding: 10 values (attraction, saturation: tau_<p1|p>_<i>_plus/minus)
+  /// One output population: the value it codes (its index), its half (+1 plus, −1 minus) and,
+  /// for a fine pair, the pair's range [0, fine_range].
+  struct OutputSlot {
+    long value = 0;
+    int half = 1;
+    bool fine = false;
+    double fine_range = 0;
+  };
+  /// `d`'s output coding as slots: 10 values (attraction, saturation: tau_<p1|p>_<i>_plus/minus)
   /// or 3 (intrusion: τ̃, tau_p2_<x|y|z>_plus/minus), as push-pull pairs in value order, then
   /// optionally a fine pair for some values (<name>_fine_plus/minus, on [0, F]): the fine pair
   /// carries the part of the value within ±F and the coarse pair the rest, so a value near 0 (a
   /// rotation near the goal) is resolved at the fine pair's step and weighs in the loss at its
-  /// range instead of the coarse one's.
-  static std::vector<double> targets(const snn::NetworkDesc& d, const Eigen::VectorXd& v);
+  /// range instead of the coarse one's. Built once per description (check() validates it).
+  /// Throws std::runtime_error naming what does not fit.
+  static std::vector<OutputSlot> output_slots(const snn::NetworkDesc& d);
+  /// Targets in the output coding of `slots`.
+  static std::vector<double> targets(const std::vector<OutputSlot>& slots, const Eigen::VectorXd& v);
   /// Decoded outputs → the values: plus − minus of each value's pairs, summed.
-  static Eigen::VectorXd decode(const snn::NetworkDesc& d, const std::vector<double>& outputs);
+  static Eigen::VectorXd decode(const std::vector<OutputSlot>& slots,
+                                const std::vector<double>& outputs);
 };
 
 /// One trained subnetwork, batch-1.
@@ -113,6 +125,7 @@ class PlanSubnet {
   std::unique_ptr<snn::Network> net_;  // stable address: the session keeps a reference
   std::unique_ptr<snn::InferenceSession> session_;
   snn::Provenance provenance_;
+  std::vector<PfcPlanCoding::OutputSlot> slots_;  // the output coding, parsed once
   int gate_layer_ = -1;
 };
 
