@@ -344,14 +344,24 @@ TEST(Dataset, SameSeedGivesIdenticalFiles) {
 
 TEST(Dataset, FilesDoNotDependOnTheThreadCount) {
   // Counts large enough that the episode sets span several episodes (and vh skips states), so
-  // items finish out of order on 3 threads; v1's samples are one item each.
-  const std::vector<std::pair<std::string, int>> sets = {
-      {"v1", 5}, {"vh", 40}, {"pfc_predict", 60}, {"plan", 70}, {"cerebellum", 50}};
+  // items finish out of order on 3 threads; v1's samples are one item each. vh: sampler states
+  // and then states of loop episodes.
+  struct Set {
+    std::string m;
+    int count;
+    std::string extra;
+  };
+  const std::vector<Set> sets = {{"v1", 5, ""},
+                                 {"vh", 300, " --vh-episodes 0.5"},
+                                 {"pfc_predict", 60, ""},
+                                 {"plan", 70, ""},
+                                 {"cerebellum", 50, ""}};
   const fs::path d1 = temp_dir("jobs1"), d3 = temp_dir("jobs3");
-  for (const auto& [m, count] : sets) {
+  for (const auto& [m, count, extra] : sets) {
     SCOPED_TRACE(m);
     const std::string args = "--module " + m + " --count " + std::to_string(count) +
-                             " --seed 5 --gains " + kGains + " --gateway " + kGateway + " --out ";
+                             extra + " --seed 5 --gains " + kGains + " --gateway " + kGateway +
+                             " --out ";
     const Result r1 = run(args + d1.string() + " --jobs 1");
     ASSERT_EQ(r1.rc, 0) << r1.output;
     const Result r3 = run(args + d3.string() + " --jobs 3");
@@ -360,10 +370,11 @@ TEST(Dataset, FilesDoNotDependOnTheThreadCount) {
     // The progress bar counts samples in order on every thread count.
     const std::string end = std::to_string(count) + "/" + std::to_string(count);
     EXPECT_NE(r3.output.find(m + ": " + end + "\n"), std::string::npos) << r3.output;
-    if (m == "pfc_predict" || m == "plan" || m == "cerebellum") {
+    if (m != "v1") {
       H5::H5File f((d3 / (m + ".h5")).string(), H5F_ACC_RDONLY);
       const auto ep = read(f, "episode").v;
-      EXPECT_GE(*std::max_element(ep.begin(), ep.end()), 2.0);
+      // vh: its 150 sampler states are episodes 0..149, loop episode e is 150 + e.
+      EXPECT_GE(*std::max_element(ep.begin(), ep.end()), m == "vh" ? 152.0 : 2.0);
     }
   }
   fs::remove_all(d1);
@@ -462,4 +473,47 @@ TEST(Dataset, WidePitchIsRefusedForControlModulesAndOutsideThePitchTravel) {
   EXPECT_NE(travel.output.find("pitch travel [-1.4, 1.4]"), std::string::npos) << travel.output;
   EXPECT_FALSE(fs::exists(d / "v1.h5"));
   fs::remove_all(d);
+}
+
+TEST(Dataset, VhEpisodesTakeLoopStatesAfterTheSamplersOwn) {
+  // --vh-episodes 0.5: the first half is the sampler-only set's start (same seed), the rest
+  // states along loop episodes, with their episode and step: every 6th step, every 2nd within
+  // 2 s_T.
+  const fs::path d = temp_dir("vh_episodes"), plain = temp_dir("vh_plain");
+  const std::string tail = " --seed 8 --gains " + kGains + " --gateway " + kGateway + " --out ";
+  ASSERT_EQ(run("--module vh --count 40 --vh-episodes 0.5" + tail + d.string()).rc, 0);
+  ASSERT_EQ(run("--module vh --count 20" + tail + plain.string()).rc, 0);
+  H5::H5File f((d / "vh.h5").string(), H5F_ACC_RDONLY), g((plain / "vh.h5").string(), H5F_ACC_RDONLY);
+  const Array x = read(f, "x"), x0 = read(g, "x"), ep = read(f, "episode"), step = read(f, "step");
+  const Array sph = read(f, "sph"), ca = read(f, "cylinder_a"), cb = read(f, "cylinder_b");
+  double share = 0.0;
+  f.openAttribute("vh_episodes").read(H5::PredType::NATIVE_DOUBLE, &share);
+  EXPECT_DOUBLE_EQ(share, 0.5);
+  for (int i = 0; i < 20; ++i) {
+    for (int k = 0; k < 12; ++k) ASSERT_EQ(x(i, k), x0(i, k)) << i;
+    EXPECT_EQ(ep(i), i);
+    EXPECT_EQ(step(i), -1);
+  }
+  std::array<double, 2> R{}, L{};
+  f.openAttribute("radius_um").read(H5::PredType::NATIVE_DOUBLE, R.data());
+  f.openAttribute("length_um").read(H5::PredType::NATIVE_DOUBLE, L.data());
+  for (int i = 20; i < 40; ++i) {
+    EXPECT_GE(ep(i), 20) << i;
+    EXPECT_GE(step(i), 0) << i;
+    if (i > 20 && ep(i) == ep(i - 1)) {
+      EXPECT_GT(step(i), step(i - 1)) << i;
+    }
+    EXPECT_EQ(static_cast<long>(step(i)) % (sph(i, 0) < 2 * 400.0 ? 2 : 6), 0) << i;
+    geometry::Cylinder a{vec3(ca, i, 0, true), vec3(ca, i, 1, true), R[0], L[0]};
+    geometry::Cylinder b{vec3(cb, i, 0, true), vec3(cb, i, 1, true), R[1], L[1]};
+    const geometry::DistanceResult dist = geometry::alternating_projections(a, b);
+    ASSERT_TRUE(dist.certified) << i;
+    EXPECT_NEAR(sph(i, 0), dist.r(), 1e-2) << i;
+  }
+  const Result other = run("--module plan --count 1 --vh-episodes 0.5 --out " + d.string());
+  EXPECT_EQ(other.rc, 2);
+  EXPECT_NE(other.output.find("--vh-episodes applies to --module vh only"), std::string::npos)
+      << other.output;
+  fs::remove_all(d);
+  fs::remove_all(plain);
 }

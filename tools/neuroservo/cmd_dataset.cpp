@@ -377,6 +377,8 @@ struct Options {
   /// it never saw such states (docs/snn.md, "V1's training states").
   double wide_pitch_rad = 0.0;
   double wide_share = 0.5;
+  /// vh: share of the states taken along loop episodes (vh_driver) instead of the sampler.
+  double vh_episodes = 0.0;
 };
 
 /// `what` about a file option, saying for a default where it was looked for.
@@ -735,89 +737,6 @@ void gen_v1(Context& c, const fs::path& path) {
 }
 
 /// One labelled vh state.
-struct VhSample {
-  sim::Truth truth;
-  regions::DistanceEstimate teacher;
-};
-
-void gen_vh(Context& c, const fs::path& path) {
-  const long n = c.opt.count;
-  std::vector<double> x, s, sph, pa, pb, ca, cb, Ja, s_teacher;
-  std::vector<std::uint8_t> overlap, teacher_valid;
-  Progress bar("vh", n);
-  long done = 0, skipped = 0;
-  // Candidate j is a state of its own scenario stream (item_seed): the sampler is nearly all of
-  // vh's cost, so it runs on the workers too; candidates without a label are skipped in order.
-  run_ordered(
-      c.jobs, std::numeric_limits<long>::max(), no_input,
-      [&] {
-        sim::Rig rig(c.rig_cfg);
-        rig.set_closest_distance(c.distance);
-        // The classical VH pipeline on the same x (eqs. 9–11, exact calibration): the reference an
-        // SNN is compared with, stored beside the truth labels. Stateless: any thread may run it.
-        regions::HighVisualCortexServiceConfig vh_teacher;  // backend: teacher, its defaults
-        vh_teacher.calibration = c.calibration;
-        std::shared_ptr<regions::HighVisualCortex> teacher = regions::make_high_visual_cortex(vh_teacher);
-        return [&c, rig = std::move(rig), teacher = std::move(teacher)](
-                   long j, int) mutable -> std::optional<VhSample> {
-          PoseSampler poses(c, item_seed(c.opt.seed, 2, j), item_seed(c.opt.seed, 102, j));
-          rig.reset(poses.next());
-          VhSample out;
-          out.truth = rig.truth();
-          // An uncertified distance or an undefined α is not a label.
-          if (!out.truth.closest || !out.truth.x.allFinite()) return std::nullopt;
-          out.teacher = teacher->step(static_cast<std::uint64_t>(j), out.truth.x);
-          return out;
-        };
-      },
-      [&](long, std::optional<VhSample> sample) {
-        if (!sample) {
-          if (++skipped > 100 * n + 1000) throw std::runtime_error("vh: too many unusable states");
-          return true;
-        }
-        const sim::Truth& t = sample->truth;
-        const regions::DistanceEstimate& est = sample->teacher;
-        append(x, t.x.transpose());
-        append(s_teacher, (est.valid ? est.s : Eigen::Vector3d::Zero()).transpose());
-        teacher_valid.push_back(est.valid ? 1 : 0);
-        append(s, t.closest->s.transpose());
-        const geometry::Spherical sp = geometry::to_spherical(t.closest->s);
-        sph.insert(sph.end(), {t.closest->r, sp.theta, sp.phi});
-        overlap.push_back(t.closest->overlap ? 1 : 0);
-        append(pa, t.closest->pa.transpose());
-        append(pb, t.closest->pb.transpose());
-        for (int o = 0; o < 2; ++o) {
-          auto& out = o == 0 ? ca : cb;
-          append(out, t.cylinder[o].p.transpose());
-          append(out, t.cylinder[o].d.transpose());
-          append(Ja, t.J_alpha[o]);
-        }
-        bar.update(++done);
-        return done < n;
-      });
-  bar.finish();
-  H5Out f(path);
-  base_attrs(f, c, "vh", n,
-             "sim::certified_closest_distance() (geometry::shortest_distance, certified gap <= 1e-3 "
-             "µm) on the rig's true cylinders; x from sim::Rig::truth()");
-  wide_attrs(f, c);
-  const hsize_t N = static_cast<hsize_t>(n);
-  f.write("x", x, {N, 12}, "px, rad", "features x (layout as in v1.h5)");
-  f.write("s", s, {N, 3}, "µm", "s = p_b* − p_a*, zero on overlap");
-  f.write("sph", sph, {N, 3}, "µm, rad, rad", "[r, θ, φ] of s (geometry::to_spherical; r = |s|)");
-  f.write("overlap", overlap, {N}, "", "1 when the cylinders intersect (r = 0)");
-  f.write("pa", pa, {N, 3}, "µm", "closest point on a (world frame)");
-  f.write("pb", pb, {N, 3}, "µm", "closest point on b (world frame)");
-  f.write("cylinder_a", ca, {N, 2, 3}, "µm, -", "true cylinder a: [end-face centre p; unit axis d]");
-  f.write("cylinder_b", cb, {N, 2, 3}, "µm, -", "true cylinder b: [end-face centre p; unit axis d]");
-  f.write("s_teacher", s_teacher, {N, 3}, "µm",
-          "regions::HighVisualCortexTeacher (eqs. 9-11) on x with the exact calibration; 0 where "
-          "teacher_valid = 0 (not a label: the classical reference)");
-  f.write("teacher_valid", teacher_valid, {N}, "", "1 when the teacher's estimate is valid");
-  f.write("J_alpha", Ja, {N, 2, 2, 2}, "rad/rad",
-          "ᶜᵅJ_w at the sample's pose [object, (α1, α2), (yaw, pitch)]");
-}
-
 // ---------------------------------------------------------------------------------------------
 // Episodes: pfc_predict, plan, cerebellum
 
@@ -851,6 +770,7 @@ struct StepInfo {
   Eigen::Vector3d s_prev = Eigen::Vector3d::Zero();
   bool s_prev_valid = false;
   bool inside_prev = false;
+  const sim::Truth* truth = nullptr;  ///< the step's rig truth; valid during on_step only
 };
 
 /// Runs episodes on the declared loop (evaluation::InProcessLoop, exact features and true
@@ -907,6 +827,7 @@ class EpisodeRunner {
       const sim::Truth& t = st.truth;
       if (!t.x.allFinite()) return;  // an axis along a view axis: features undefined
       info.k = k;
+      info.truth = &t;
       info.x_prev = have_prev ? info.x : t.x;
       info.x = t.x;
       info.s_prev = info.s;
@@ -946,6 +867,157 @@ class EpisodeRunner {
 void guard_episodes(long episodes, long n, const char* module) {
   if (episodes > 50 * n + 100)
     throw std::runtime_error(std::string(module) + ": episodes yield too few samples");
+}
+
+// ---- vh ------------------------------------------------------------------------------------
+
+struct VhSample {
+  sim::Truth truth;
+  regions::DistanceEstimate teacher;
+};
+
+/// vh's loop episodes: the teacher's loop, a random drive and the attraction + cerebellum loop
+/// (no predictive term: it goes on into s_T, as an imperfect controller does) in turn.
+Driver vh_driver(long episode) {
+  constexpr std::array<Driver, 3> kDrivers{Driver::teacher, Driver::random_smooth,
+                                           Driver::attraction_cerebellum};
+  return kDrivers[static_cast<std::size_t>(episode % 3)];
+}
+
+/// Steps between the vh states an episode gives: kVhEpisodeStride, and kVhNearStride near contact
+/// (r < 2 s_T), where the loop acts on VH's distance. Sparse enough that a set spans many
+/// episodes (their states are strongly correlated), dense enough near contact to show approaches.
+constexpr int kVhEpisodeStride = 6;
+constexpr int kVhNearStride = 2;
+
+/// vh.h5: (1 - vh_episodes) n independent sampler states (PoseSampler), then vh_episodes n states
+/// along loop episodes (vh_driver). The sampler alone is not the loop's distribution: the VH
+/// trained on it erred +137 / 148 um (mean / std) within s_T on the states an all-SNN loop
+/// visited, against 6 / 44 um on sampler states (docs/snn.md, "VH's training states").
+void gen_vh(Context& c, const fs::path& path) {
+  const long n = c.opt.count;
+  const long n_episode = std::lround(c.opt.vh_episodes * static_cast<double>(n));
+  const long n_sampler = n - n_episode;
+  std::vector<double> x, s, sph, pa, pb, ca, cb, Ja, s_teacher;
+  std::vector<std::uint8_t> overlap, teacher_valid;
+  std::vector<std::int64_t> episode, step;
+  Progress bar("vh", n);
+  long done = 0, skipped = 0;
+  // The classical VH pipeline on the same x (eqs. 9–11, exact calibration): the reference an
+  // SNN is compared with, stored beside the truth labels. Stateless: any thread may run it.
+  auto make_teacher = [&c] {
+    regions::HighVisualCortexServiceConfig vh_teacher;  // backend: teacher, its defaults
+    vh_teacher.calibration = c.calibration;
+    return std::shared_ptr<regions::HighVisualCortex>(regions::make_high_visual_cortex(vh_teacher));
+  };
+  auto add = [&](const VhSample& sample, std::int64_t ep, std::int64_t k) {
+    const sim::Truth& t = sample.truth;
+    const regions::DistanceEstimate& est = sample.teacher;
+    append(x, t.x.transpose());
+    append(s_teacher, (est.valid ? est.s : Eigen::Vector3d::Zero()).transpose());
+    teacher_valid.push_back(est.valid ? 1 : 0);
+    append(s, t.closest->s.transpose());
+    const geometry::Spherical sp = geometry::to_spherical(t.closest->s);
+    sph.insert(sph.end(), {t.closest->r, sp.theta, sp.phi});
+    overlap.push_back(t.closest->overlap ? 1 : 0);
+    append(pa, t.closest->pa.transpose());
+    append(pb, t.closest->pb.transpose());
+    for (int o = 0; o < 2; ++o) {
+      auto& out = o == 0 ? ca : cb;
+      append(out, t.cylinder[o].p.transpose());
+      append(out, t.cylinder[o].d.transpose());
+      append(Ja, t.J_alpha[o]);
+    }
+    episode.push_back(ep);
+    step.push_back(k);
+    bar.update(++done);
+  };
+  // Candidate j is a state of its own scenario stream (item_seed): the sampler is nearly all of
+  // vh's cost, so it runs on the workers too; candidates without a label are skipped in order.
+  if (n_sampler > 0) {
+    run_ordered(
+        c.jobs, std::numeric_limits<long>::max(), no_input,
+        [&] {
+          sim::Rig rig(c.rig_cfg);
+          rig.set_closest_distance(c.distance);
+          return [&c, rig = std::move(rig), teacher = make_teacher()](
+                     long j, int) mutable -> std::optional<VhSample> {
+            PoseSampler poses(c, item_seed(c.opt.seed, 2, j), item_seed(c.opt.seed, 102, j));
+            rig.reset(poses.next());
+            VhSample out;
+            out.truth = rig.truth();
+            // An uncertified distance or an undefined α is not a label.
+            if (!out.truth.closest || !out.truth.x.allFinite()) return std::nullopt;
+            out.teacher = teacher->step(static_cast<std::uint64_t>(j), out.truth.x);
+            return out;
+          };
+        },
+        [&](long, std::optional<VhSample> sample) {
+          if (!sample) {
+            if (++skipped > 100 * n + 1000) throw std::runtime_error("vh: too many unusable states");
+            return true;
+          }
+          add(*sample, done, -1);
+          return done < n_sampler;
+        });
+  }
+  if (n_episode > 0) {
+    const EpisodeRunner runner(c, 8);
+    const double near_um = 2.0 * c.task.s_T;
+    run_ordered(
+        c.jobs, std::numeric_limits<long>::max(), no_input,
+        [&] {
+          return [&, teacher = make_teacher()](long e, int) {
+            std::vector<std::pair<std::int64_t, VhSample>> out;
+            runner.run(e, vh_driver(e), [&](const StepInfo& i) {
+              const sim::Truth& t = *i.truth;
+              if (!t.closest) return true;  // uncertified: not a label
+              const int stride = t.closest->r < near_um ? kVhNearStride : kVhEpisodeStride;
+              if (i.k % stride != 0) return true;
+              VhSample v;
+              v.truth = t;
+              v.teacher = teacher->step(i.k, t.x);
+              out.emplace_back(static_cast<std::int64_t>(i.k), std::move(v));
+              return true;
+            });
+            return out;
+          };
+        },
+        [&](long e, std::vector<std::pair<std::int64_t, VhSample>> states) {
+          guard_episodes(e, n_episode, "vh");
+          for (const auto& [k, v] : states) {
+            if (done >= n) break;
+            add(v, n_sampler + e, k);
+          }
+          return done < n;
+        });
+  }
+  bar.finish();
+  H5Out f(path);
+  base_attrs(f, c, "vh", n,
+             "sim::certified_closest_distance() (geometry::shortest_distance, certified gap <= 1e-3 "
+             "µm) on the rig's true cylinders; x from sim::Rig::truth()");
+  wide_attrs(f, c);
+  if (n_episode > 0) H5Out::attr(f.file(), "vh_episodes", {c.opt.vh_episodes}, {1});
+  const hsize_t N = static_cast<hsize_t>(n);
+  f.write("x", x, {N, 12}, "px, rad", "features x (layout as in v1.h5)");
+  f.write("s", s, {N, 3}, "µm", "s = p_b* − p_a*, zero on overlap");
+  f.write("sph", sph, {N, 3}, "µm, rad, rad", "[r, θ, φ] of s (geometry::to_spherical; r = |s|)");
+  f.write("overlap", overlap, {N}, "", "1 when the cylinders intersect (r = 0)");
+  f.write("pa", pa, {N, 3}, "µm", "closest point on a (world frame)");
+  f.write("pb", pb, {N, 3}, "µm", "closest point on b (world frame)");
+  f.write("cylinder_a", ca, {N, 2, 3}, "µm, -", "true cylinder a: [end-face centre p; unit axis d]");
+  f.write("cylinder_b", cb, {N, 2, 3}, "µm, -", "true cylinder b: [end-face centre p; unit axis d]");
+  f.write("s_teacher", s_teacher, {N, 3}, "µm",
+          "regions::HighVisualCortexTeacher (eqs. 9-11) on x with the exact calibration; 0 where "
+          "teacher_valid = 0 (not a label: the classical reference)");
+  f.write("teacher_valid", teacher_valid, {N}, "", "1 when the teacher's estimate is valid");
+  f.write("J_alpha", Ja, {N, 2, 2, 2}, "rad/rad",
+          "ᶜᵅJ_w at the sample's pose [object, (α1, α2), (yaw, pitch)]");
+  f.write("episode", episode, {N}, "",
+          "the state's episode: its own index for a sampler state, n_sampler + e for a state of "
+          "loop episode e (training holds out whole episodes)");
+  f.write("step", step, {N}, "", "control step within the episode (-1: a sampler state)");
 }
 
 /// One pfc_predict window: s_{t−4} … s_t and s_{t+1} … s_{t+3}, row-major.
@@ -1238,6 +1310,11 @@ int run(const Options& opt) {
               << opt.module << "')\n";
     return 2;
   }
+  if (opt.vh_episodes > 0.0 && !has("vh")) {
+    std::cerr << "neuroservo dataset: --vh-episodes applies to --module vh only (got '"
+              << opt.module << "')\n";
+    return 2;
+  }
   std::error_code ec;
   fs::create_directories(opt.out, ec);
   const fs::path probe = fs::path(opt.out) / ".neuroservo_dataset_probe";
@@ -1262,7 +1339,9 @@ int run(const Options& opt) {
     load_rig(c);
     // Fail before any work when a control set needs gains that cannot be read.
     for (const auto& m : modules)
-      if (m == "pfc_predict" || m == "plan" || m == "cerebellum") c.need_gains();
+      if (m == "pfc_predict" || m == "plan" || m == "cerebellum" ||
+          (m == "vh" && opt.vh_episodes > 0.0))
+        c.need_gains();
     for (const auto& m : modules) {
       // Written under a temporary name and renamed when complete: a failed run leaves no
       // truncated <module>.h5 behind.
@@ -1325,6 +1404,12 @@ static neuroservo::cli::Registration reg{
           ->check(CLI::Range(0.0, 1.5));
       app.add_option("--wide-share", opt->wide_share,
                      "v1, vh: share of the states drawn with --wide-pitch, in [0, 1]")
+          ->capture_default_str()
+          ->check(CLI::Range(0.0, 1.0));
+      app.add_option("--vh-episodes", opt->vh_episodes,
+                     "vh: share of the states taken along loop episodes (the teacher's loop, a "
+                     "random drive and attraction + cerebellum in turn; every 6th step, every "
+                     "2nd within 2 s_T), the rest from the scenario sampler, in [0, 1]")
           ->capture_default_str()
           ->check(CLI::Range(0.0, 1.0));
       app.add_option("--jobs,-j", opt->jobs,

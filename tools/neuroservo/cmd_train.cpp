@@ -708,6 +708,15 @@ ModuleData load_vh(const cli::h5::In& f, const snn::NetworkDesc& desc) {
     throw std::runtime_error("'" + f.path() + "': 'x' has " + std::to_string(x.rows()) +
                              " samples, 'sph' " + std::to_string(sph.rows()));
   const regions::Calibration cal = cli::vh_calibration(f);
+  // States along loop episodes (dataset --vh-episodes) carry their episode, so the split holds
+  // out whole episodes; a sampler-only set's states are independent.
+  std::optional<cli::h5::Array> ep;
+  if (f.has("episode")) {
+    ep = f.read("episode", 1);
+    if (ep->rows() != x.rows())
+      throw std::runtime_error("'" + f.path() + "': 'x' has " + std::to_string(x.rows()) +
+                               " samples, 'episode' " + std::to_string(ep->rows()));
+  }
   ModuleData d;
   d.facts["calibration"] = regions::VhCoding::calibration_facts(cal);
   for (std::size_t i = 0; i < x.rows(); ++i) {
@@ -716,7 +725,7 @@ ModuleData load_vh(const cli::h5::In& f, const snn::NetworkDesc& desc) {
     d.inputs.push_back(regions::VhCoding::inputs(desc, cal, xi));
     d.targets.push_back(regions::VhCoding::targets(desc, {s.at(i, 0), s.at(i, 1), s.at(i, 2)},
                                                    {sph.at(i, 0), sph.at(i, 1), sph.at(i, 2)}));
-    d.episode.push_back(long(i));  // independent states: each sample is its own "episode"
+    d.episode.push_back(ep ? long(ep->at(i)) : long(i));
   }
   return d;
 }
