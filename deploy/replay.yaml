@@ -3,14 +3,18 @@
 # where you launch) in lockstep: step k+1 once v1, vh and pfc_summary have answered step k, so the
 # services see every frame, as they would behind the lockstep rig. v1 -> vh -> the ensemble ->
 # pfc_summary run with their teacher configs (swap a config's backend to run a network on the same
-# frames), and `neuroservo record` keeps what they publish in runs/replay.mcap. The launch ends
-# when the replay has published its last step and every reader has acknowledged it.
+# frames), and `neuroservo record` keeps what they publish in runs/replay.mcap. The recorder reads
+# rig/frames (without keeping them) only once every answer topic has its writers, and the replay
+# waits for two readers of rig/frames (v1 and the recorder): step 0 goes out when the recorder
+# can keep the answers to it. The launch ends when the replay has published its last step and
+# every reader has acknowledged it.
 #   build/release/bin/neuroservo launch deploy/replay.yaml
 stop_timeout_s: 5
 services:
   - name: record
     exec: neuroservo
     args: [record, -o, runs/replay.mcap, --topics, v1/state, vh/distance, pfc/prediction/member,
+           pfc/prediction, --wait-writers, v1/state, vh/distance, pfc/prediction/member=3,
            pfc/prediction]
   - name: v1
     exec: neuroservo-v1
@@ -42,6 +46,5 @@ services:
   - name: replay
     exec: neuroservo
     args: [replay, runs/demo.mcap, --step, --topics, rig/frames, --answer, v1/state, vh/distance,
-           pfc/prediction]
+           pfc/prediction, --wait-readers, "2"]
     main: true
-    start_delay_s: 1.0

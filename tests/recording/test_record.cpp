@@ -286,15 +286,17 @@ TEST_F(Record, AllRecordsTopicsOutsideTheDeclarationThatAppearWhileRecording) {
   EXPECT_GE(replayed.size(), 8u);
 }
 
+/// Whether p's log gets `line` (within a generous bound: the event, not a time, is waited for).
+bool said(testing::Process& p, const std::string& line) {
+  const auto end = std::chrono::steady_clock::now() + 30s;
+  while (p.output().find(line) == std::string::npos) {
+    if (std::chrono::steady_clock::now() > end) return false;
+    std::this_thread::sleep_for(20ms);
+  }
+  return true;
+}
+
 TEST_F(Record, WaitWritersReadsTheRigsTopicsOnlyOnceTheNamedTopicsHaveWriters) {
-  const auto said = [](testing::Process& p, const std::string& line) {
-    const auto end = std::chrono::steady_clock::now() + 30s;
-    while (p.output().find(line) == std::string::npos) {
-      if (std::chrono::steady_clock::now() > end) return false;
-      std::this_thread::sleep_for(20ms);
-    }
-    return true;
-  };
   // The rig's frames writer exists first; the recorder holds its reader back.
   auto rig_frames = testing::stand_in<msg::CameraPair>(node(), "v1", "frames");
   auto& rec = record({"--topics", "rig/frames", "vh/distance", "--wait-writers", "vh/distance",
@@ -332,6 +334,34 @@ TEST_F(Record, WaitWritersReadsTheRigsTopicsOnlyOnceTheNamedTopicsHaveWriters) {
     EXPECT_NE(bad.exit_code(), 0) << item;
     EXPECT_THAT(bad.output(), HasSubstr(message));
   }
+}
+
+TEST_F(Record, WaitWritersReadsARigTopicItDoesNotRecordSoAReplayCanCountIt) {
+  // deploy/replay.yaml: the recorder keeps only the regions' answers, and the replay of rig/frames
+  // waits for two readers (v1 and this recorder), which the recorder opens once it is ready.
+  auto rig_frames = testing::stand_in<msg::CameraPair>(node(), "v1", "frames");
+  auto& rec = record({"--topics", "vh/distance", "--wait-writers", "vh/distance", "--compression",
+                      "none"});
+  ASSERT_TRUE(said(rec, "waiting for the writers of vh/distance")) << logs();
+  EXPECT_EQ(rig_frames.matched(), 0);
+  auto distance = testing::stand_in<msg::Distance>(node(), "cerebellum", "distance");
+  ASSERT_TRUE(said(rec, "record: reading rig/frames (not recorded")) << logs();
+  ASSERT_TRUE(rig_frames.wait_for_matched(1, 30s)) << logs();
+  ASSERT_TRUE(distance.wait_for_matched(1, 30s)) << logs();
+  for (std::uint64_t k = 0; k < 3; ++k) {
+    ASSERT_TRUE(rig_frames.write(frames(k)));
+    msg::Distance d;
+    d.header().step(k);
+    ASSERT_TRUE(distance.write(d));
+  }
+  ASSERT_TRUE(distance.wait_for_acknowledgments(20s));
+  rec.signal(SIGINT);
+  ASSERT_TRUE(rec.wait(30s).has_value());
+  ASSERT_EQ(rec.exit_code(), 0) << logs();
+  const mcap::Reader r(file());
+  auto kept = read_back(r);
+  EXPECT_EQ(kept["vh/distance"].size(), 3u);
+  EXPECT_EQ(kept.count("rig/frames"), 0u);  // read, not recorded
 }
 
 TEST_F(Record, AFullDiskOrAnUnwritablePathIsAnErrorWithAnExitCode) {

@@ -14,7 +14,9 @@
 /// A reliable volatile writer sends a reader only what it writes after it matched that reader, so
 /// a recorder that joins while the loop runs misses a topic's first steps. `--wait-writers TOPIC[=N]`
 /// holds back the readers of the rig's topics until the named topics have N writers: a rig that
-/// waits for its readers then starts step 0 only once the regions' answers reach the recorder.
+/// waits for its readers then starts step 0 only once the regions' answers reach the recorder. A
+/// rig topic outside --topics then gets a best-effort reader that keeps nothing, so that a replay
+/// recorded beside (deploy/replay.yaml) can wait for this recorder the same way.
 #include <neuroservo/dds/raw.hpp>
 #include <neuroservo/io/runtime.hpp>
 #include <neuroservo/mcap/writer.hpp>
@@ -273,6 +275,7 @@ int run_record(const Args& a) {
   }
   // Opens the gate once every --wait-writers topic has its writers; true once open.
   bool gate_open = waits.empty();
+  std::deque<dds::RawReader> presence;  // readers of rig topics not recorded (opened with the gate)
   auto try_open_gate = [&] {
     if (gate_open) return;
     bool all = true;
@@ -286,6 +289,20 @@ int run_record(const Args& a) {
     }
     if (!all) return;
     add_declared(true);
+    // A rig topic this recorder does not keep (a replay's rig/frames, when only the regions'
+    // answers are recorded) still gets a reader, best effort so that it never holds the writer
+    // back: a rig or replay waiting for N readers counts this recorder only once it is ready.
+    for (const auto& b : neuroservo::loop::Declaration::get().node("rig").outputs) {
+      if (by_topic.count(b.topic)) continue;
+      dds::ReaderQos qos;
+      qos.reliable = false;
+      qos.transient_local = false;
+      const auto& schema = neuroservo::msgs::omgidl_schema(b.message);
+      presence.emplace_back(node, b.topic, std::string(schema.type_name), b.qos,
+                            [](dds::RawSample&, const dds::SampleMeta&) {}, dds::StatusHooks{}, qos);
+      std::cout << "record: reading " << b.topic << " (not recorded: a reader a waiting rig or "
+                << "replay counts)" << std::endl;
+    }
     gate_open = true;
     std::cout << "record: reading the rig's topics" << std::endl;
   };
@@ -452,7 +469,9 @@ neuroservo::cli::Registration reg{
                      "read the rig's topics (rig/frames, rig/truth, task/goal) only once each of "
                      "these recorded topics has N (default 1) writers: a rig started with "
                      "--wait-readers/--wait-goal-readers counting this recorder then begins step 0 "
-                     "when the loop's answers to it are recorded too")
+                     "when the loop's answers to it are recorded too (a rig topic outside "
+                     "--topics is then read, best effort, and not recorded: a replay's "
+                     "--wait-readers counts it)")
           ->option_text("TOPIC[=N] ...");
       app.add_option("--domain", a->domain,
                      "DDS domain id [0, 232] (default: $NEUROSERVO_DOMAIN_ID, else 0)")
