@@ -277,6 +277,36 @@ TEST(PlanningSnn, AFinePairCarriesTheValueWithinItsRangeAndTheCoarsePairTheRest)
   }
 }
 
+TEST(PlanningSnn, AnglesComeAsCosineAndSineSoAWrapAtPiIsNoJump) {
+  // c<i> / s<i>: the current angle as cos / sin, equal on both sides of the wrap at ±π, where
+  // x<i> (the angle itself) jumps by 2π. A cosine of a pixel coordinate is refused.
+  const std::string in = "    - {name: x8, lo: -3.2, hi: 3.2, neurons: 4}\n"
+                         "    - {name: c8, lo: -1, hi: 1, neurons: 4}\n"
+                         "    - {name: s8, lo: -1, hi: 1, neurons: 4}\n";
+  std::string yaml = tiny_yaml(Sub::attraction);
+  yaml.replace(yaml.find("size: 128\n"), 9, "size: 140");  // the input
+  yaml.insert(yaml.find("layers:\n"), in);
+  const snn::NetworkDesc d = snn::parse_description(snn::yaml_to_json(yaml));
+  EXPECT_EQ(PfcPlanCoding::check(d, "tiny"), Sub::attraction);
+  task::StateX below = task::StateX::Zero(), above = task::StateX::Zero();
+  below[8] = M_PI - 1e-3;
+  above[8] = -M_PI + 1e-3;
+  const std::vector<double> a = PfcPlanCoding::attraction_inputs(d, below, below, below);
+  const std::vector<double> b = PfcPlanCoding::attraction_inputs(d, above, above, above);
+  const std::size_t n = a.size();
+  ASSERT_EQ(n, d.input_coding.size());
+  EXPECT_NEAR(a[n - 3] - b[n - 3], 2 * M_PI - 2e-3, 1e-9);  // x8 jumps
+  EXPECT_NEAR(a[n - 2], -1.0, 1e-6);                         // cos
+  EXPECT_NEAR(a[n - 2], b[n - 2], 1e-9);
+  EXPECT_NEAR(a[n - 1], 1e-3, 1e-6);                         // sin, continuous
+  EXPECT_NEAR(a[n - 1], -b[n - 1], 1e-9);
+  std::string bad = yaml;
+  bad.replace(bad.find("name: c8,"), 9, "name: c3,");
+  EXPECT_THROW(PfcPlanCoding::attraction_inputs(snn::parse_description(snn::yaml_to_json(bad)),
+                                                below, below, below),
+               std::invalid_argument);
+}
+
 TEST(PlanningSnn, TheIntrusionGateSilencesTheBlockAboveSTAndLetsItActBelow) {
   Dir dir;
   regions::PlanSubnet net(save_tiny(dir.p, Sub::intrusion, 0), Sub::intrusion);

@@ -93,10 +93,12 @@ std::vector<double> PfcPlanCoding::attraction_inputs(const snn::NetworkDesc& d,
       val = x_prev[i] - x[i];
     } else if (i >= 0 && p.base[0] == 'x' && p.half == 0) {
       val = x[i];
+    } else if (i >= 0 && is_angle(i) && (p.base[0] == 'c' || p.base[0] == 's') && p.half == 0) {
+      val = p.base[0] == 'c' ? std::cos(x[i]) : std::sin(x[i]);  // no jump where α wraps at ±π
     } else {
       throw std::invalid_argument("pfc_plan attraction network: unknown input '" + c.name + "'");
     }
-    if (is_angle(i) && p.base[0] != 'x') val = wrap(val);
+    if (is_angle(i) && (p.base[0] == 'e' || p.base[0] == 'd')) val = wrap(val);
     v.push_back(half_of(val, p.half));
   }
   return v;

@@ -66,7 +66,8 @@ struct PfcPlanCoding {
   static Eigen::Vector3d bounded_tilde(const Eigen::Vector3d& tau_tilde, double tau_max);
 
   /// Attraction inputs. Names: e<i> = (x_d − x_t)_i, d<i> = (x_{t−1} − x_t)_i (i = 0..11 in
-  /// x's layout; angles wrapped), x<i> = (x_t)_i; each difference may come as a push-pull pair
+  /// x's layout; angles wrapped), x<i> = (x_t)_i, c<i> / s<i> = cos / sin of the angle (x_t)_i
+  /// (i = 8..11: continuous where the angle wraps at ±π); each difference may come as a push-pull pair
   /// <name>_plus / <name>_minus and, to code it twice at two ranges (coarse and fine), with
   /// "_fine" before the suffix (e0_fine_plus).
   static std::vector<double> attraction_inputs(const snn::NetworkDesc& d, const task::StateX& x,
