@@ -29,15 +29,8 @@ stop_all() {
   for p in "${pids[@]}"; do wait "$p" 2> /dev/null || true; done
   pids=()
 }
-# Only this domain's shared-memory port files (dds::remove_shm_ports does the same).
-clean_shm() {
-  local base=$((7400 + 250 * domain)) p files=()
-  for ((p = base; p < base + 250; ++p)); do
-    files+=("/dev/shm/fastrtps_port$p" "/dev/shm/sem.fastrtps_port${p}_mutex")
-  done
-  rm -f "${files[@]}"
-}
-trap 'stop_all; clean_shm' EXIT
+source "$root/bench/recording/shm.sh"
+trap 'stop_all; clean_domain_shm "$domain"' EXIT
 load() { sed 's/.*load average: //' < <(uptime); }
 svc() {  # svc LOG EXE ARGS...: starts a service in the background
   local log=$1; shift
@@ -69,7 +62,7 @@ for ((round = 1; round <= rounds; ++round)); do
   wait "$mon" || true
   kill -INT "$rec"; wait "$rec" || true
   stop_all
-  clean_shm
+  clean_domain_shm "$domain"
   # rig/frames' span: the last minus the first frame's log time (neuroservo info of a file that
   # holds rig/frames and the one latched goal, written before step 0).
   grep -h "episode summary" "$out/monitor$round.log" | sed 's/^/  live: /'
@@ -91,7 +84,7 @@ for ((round = 1; round <= rounds; ++round)); do
     fi
     line=$("$bin/neuroservo" replay "$f" --step --topics rig/frames "${answer[@]}" | tail -1)
     stop_all
-    clean_shm
+    clean_domain_shm "$domain"
     # "replay: N samples, S steps (R re-published) in T s ..."
     steps=$(sed -n 's/.* \([0-9]*\) steps.*/\1/p' <<< "$line")
     wall=$(sed -n 's/.* in \([0-9.e+-]*\) s.*/\1/p' <<< "$line")

@@ -24,16 +24,9 @@ domain=${NEUROSERVO_DOMAIN_ID:-$((200 + RANDOM % 30))}
 out=${OUT:-$(mktemp -d)}
 mkdir -p "$out"
 export NEUROSERVO_DDS_PARTICIPANT=loopback
-# Only this domain's shared-memory port files (as dds::remove_shm_ports): other sessions' domains
-# are left alone.
-cleanup() {
-  local base=$((7400 + 250 * domain)) p files=()
-  for ((p = base; p < base + 250; ++p)); do
-    files+=("/dev/shm/fastrtps_port$p" "/dev/shm/sem.fastrtps_port${p}_mutex")
-  done
-  rm -f "${files[@]}"
-}
-trap cleanup EXIT
+# Only this domain's shared-memory port files: other sessions' domains are left alone.
+source "$root/bench/recording/shm.sh"
+trap 'clean_domain_shm "$domain"' EXIT
 profiles=${NEUROSERVO_DDS_PROFILES:-$root/deploy/fastdds/profiles.xml}
 depth=$(/usr/bin/python3 -c '
 import re, sys
