@@ -630,7 +630,11 @@ ModuleData load_pfc_plan(const cli::h5::In& f, const snn::NetworkDesc& desc) {
     // Eq. 16 alone: PlanningTeacher with its rules off, on the set's rig and gains.
     const cli::h5::Array x = f.read("x", 12), xp = f.read("x_prev", 12), xd = f.read("x_d", 12);
     regions::PlanningTeacher teacher = plan_data::eq16_teacher(f);
-    constexpr double kGoalBand = 8.0, kTurn = 0.5;
+    // Two turns: up to ±0.5 rad, and up to ±0.08 rad (the last few hundredths of a rad the goal
+    // tolerance, 0.02 rad, needs: with the wide turns alone the closed loop stopped 0.02–0.03 rad
+    // short, the block silent there).
+    constexpr double kGoalBand = 8.0;
+    constexpr std::array<double, 2> kTurns{0.5, 0.08};
     long turned = 0;
     for (std::size_t i = 0; i < n; ++i) {
       const task::StateX xt = state_row(x, i), xpt = state_row(xp, i), xdt = state_row(xd, i);
@@ -641,15 +645,16 @@ ModuleData load_pfc_plan(const cli::h5::In& f, const snn::NetworkDesc& desc) {
       // States at the goal position with the angles off: the teacher's episodes turn while they
       // travel, so without these (0.02 % of a set) the block never learns to turn once the
       // translation is done (measured: every closed-loop goal missed on the angles). Each state
-      // within kGoalBand px of x_d in every image coordinate is added once more with x_d's
-      // positions and its angles turned by up to ±kTurn rad, no motion (x_{t−1} = x_t).
+      // within kGoalBand px of x_d in every image coordinate is added once per kTurns with x_d's
+      // positions and its angles turned by up to ±turn rad, no motion (x_{t−1} = x_t).
       double e_max = 0;
       for (int j = 0; j < 8; ++j) e_max = std::max(e_max, std::abs(xdt[j] - xt[j]));
-      if (e_max < kGoalBand) {
-        std::mt19937_64 rng(0x9e3779b97f4a7c15ull ^ std::uint64_t(i));  // by index: deterministic
+      if (e_max >= kGoalBand) continue;
+      std::mt19937_64 rng(0x9e3779b97f4a7c15ull ^ std::uint64_t(i));  // by index: deterministic
+      for (const double turn : kTurns) {
         task::StateX xa = xdt;
         for (int j = 8; j < 12; ++j)
-          xa[j] = std::remainder(xdt[j] + kTurn * (2.0 * double(rng() >> 11) * 0x1.0p-53 - 1.0),
+          xa[j] = std::remainder(xdt[j] + turn * (2.0 * double(rng() >> 11) * 0x1.0p-53 - 1.0),
                                  2 * M_PI);
         Eigen::VectorXd ta;
         try {
@@ -844,7 +849,7 @@ const std::vector<Adapter>& adapters() {
        "eq. 16's tau_p1 of PlanningTeacher with its rules off (all views seen, no retreat, full "
        "boundary attraction), recomputed on the data's exact calibration and gains, bounded to "
        "tau_max; plus every state within 8 px of x_d again at x_d's positions with its angles "
-       "turned by up to 0.5 rad (labels the same way). intrusion: inputs the summary (pred_mean, pred_sigma: r_bar, d_bar, sigma per "
+       "turned by up to 0.5 rad and once more by up to 0.08 rad (labels the same way). intrusion: inputs the summary (pred_mean, pred_sigma: r_bar, d_bar, sigma per "
        "step, min r_bar) + s_T, target tau~ of the data's tau_p2 (eq. 17) bounded to |tau_p2| <= "
        "tau_max; only states with min r_bar <= s_T + 100 um (the gate silences the rest). "
        "saturation: inputs the data's tau_p1 (after the teacher's rules) bounded to tau_max and "

@@ -1,7 +1,9 @@
 # pfc_plan attraction subnetwork: x_d, x_t, x_{t-1} -> tau_p1 of eq. 16, bounded to tau_max = 2000
 # (regions/planning_snn.hpp). Inputs are differences, push-pull: e<i> = x_d - x_t, d<i> = x_{t-1} - x_t
 # (i in x's layout: u, v of a1, a2, b1, b2 in px, then the 4 angles, wrapped), and the current angles
-# x8..x11 (the angle Jacobian depends on the pose).
+# as cosine and sine, c8/s8..c11/s11 (the angle Jacobian depends on the pose; object a's angles lie
+# near +-pi, where the angle itself, coded before as x8..x11, jumps by 2 pi: closed loop on exact
+# features 147 goals of 200 with x<i>, 187 with c<i>/s<i>).
 # Each image error is coded twice: coarse [0, 300] px (its direction when far) and fine [0, 8] px
 # (clamped; one px asks ~300 of eq. 16's PI, so tau_p1 saturates within ~7 px of the goal).
 # Rotations out: a coarse pair on [0, 15] rad/s and, after all coarse pairs, a fine pair on
@@ -15,7 +17,7 @@ T: 20
 seed: 1
 defaults: {k_r: 0.2, v_th: 0.5, surrogate: rectangular, surrogate_width: 1.0}
 input:
-  size: 488
+  size: 512
   coding:
     - {name: e0_plus, lo: 0, hi: 300, neurons: 8}
     - {name: e0_minus, lo: 0, hi: 300, neurons: 8}
@@ -89,10 +91,14 @@ input:
     - {name: d10_minus, lo: 0, hi: 0.05, neurons: 4}
     - {name: d11_plus, lo: 0, hi: 0.05, neurons: 4}
     - {name: d11_minus, lo: 0, hi: 0.05, neurons: 4}
-    - {name: x8, lo: -3.14159, hi: 3.14159265358979, neurons: 10}
-    - {name: x9, lo: -3.14159, hi: 3.14159265358979, neurons: 10}
-    - {name: x10, lo: -3.14159, hi: 3.14159265358979, neurons: 10}
-    - {name: x11, lo: -3.14159, hi: 3.14159265358979, neurons: 10}
+    - {name: c8, lo: -1, hi: 1, neurons: 8}
+    - {name: s8, lo: -1, hi: 1, neurons: 8}
+    - {name: c9, lo: -1, hi: 1, neurons: 8}
+    - {name: s9, lo: -1, hi: 1, neurons: 8}
+    - {name: c10, lo: -1, hi: 1, neurons: 8}
+    - {name: s10, lo: -1, hi: 1, neurons: 8}
+    - {name: c11, lo: -1, hi: 1, neurons: 8}
+    - {name: s11, lo: -1, hi: 1, neurons: 8}
 layers:
   - {name: fc1, type: dense, size: 192, from: input}
   - {name: fc2, type: dense, size: 96, from: fc1}
