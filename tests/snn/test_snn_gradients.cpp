@@ -204,3 +204,78 @@ TEST(SnnTraining, OptionsValidated) {
   o.threads = 0;
   EXPECT_THROW(o.validate(), std::invalid_argument);
 }
+
+// Network::decoded_loss_and_gradient (the entry point PPO uses): a loss given on the decoded
+// values reaches the parameters through the rate decoding and BPTT. Checked against finite
+// differences, and against loss_and_gradient for that loss's own squared error.
+namespace {
+const char* kDecodedNet = R"(
+input: {size: 6}
+layers:
+  - {name: a, type: dense, size: 5}
+  - {name: b, type: dense, size: 4}
+output: {layer: b, coding: [{lo: 0, hi: 1, neurons: 2}, {lo: -2, hi: 2, neurons: 2}]}
+)";
+}  // namespace
+
+TEST(SnnGradients, DecodedLossMatchesFiniteDifferences) {
+  Network net(desc_from_yaml(std::string(kHead) + kDecodedNet));
+  net.set_smooth_forward(true);
+  const auto in = random_rasters(6, net.steps(), 3, 0.4, 21);
+  // A loss that is not a squared error: sum_b w . v^_b + 0.5 (v^_0b)^3.
+  const Network::DecodedLoss loss = [](const Eigen::MatrixXd& v, Eigen::MatrixXd& dv) {
+    double l = 0;
+    for (long b = 0; b < v.cols(); ++b) {
+      l += 0.7 * v(0, b) - 1.3 * v(1, b) + 0.5 * std::pow(v(0, b), 3);
+      dv(0, b) = 0.7 + 1.5 * v(0, b) * v(0, b);
+      dv(1, b) = -1.3;
+    }
+    return l;
+  };
+  auto ws = net.make_workspace();
+  Vector g = Vector::Zero(net.parameters().size());
+  net.decoded_loss_and_gradient(in, 0, in.size(), loss, 1.0, &g, *ws);
+  const Vector p0 = net.parameters();
+  std::mt19937 rng(7);
+  std::normal_distribution<float> nd;
+  for (const auto& b : blocks(net)) {
+    Vector dir = Vector::Zero(p0.size());
+    for (long i = 0; i < b.size; ++i) dir[b.offset + i] = nd(rng);
+    dir /= dir.norm();
+    const double eps = 1e-2;
+    net.set_parameters(p0 + Scalar(eps) * dir);
+    const double lp = net.decoded_loss_and_gradient(in, 0, in.size(), loss, 1.0, nullptr, *ws);
+    net.set_parameters(p0 - Scalar(eps) * dir);
+    const double lm = net.decoded_loss_and_gradient(in, 0, in.size(), loss, 1.0, nullptr, *ws);
+    net.set_parameters(p0);
+    const double fd = (lp - lm) / (2 * eps), an = g.cast<double>().dot(dir.cast<double>());
+    EXPECT_NEAR(an, fd, 0.03 * std::abs(fd) + 2e-5) << b.what;
+    EXPECT_GT(std::abs(fd), 1e-5) << b.what;
+  }
+}
+
+TEST(SnnGradients, DecodedLossOfTheSquaredErrorIsLossAndGradient) {
+  Network net(desc_from_yaml(std::string(kHead) + kDecodedNet));
+  const auto in = random_rasters(6, net.steps(), 4, 0.4, 23);
+  const auto tg = random_targets(net.description(), 4, 24);
+  const auto& cod = net.description().output_coding;
+  const Network::DecodedLoss mse = [&](const Eigen::MatrixXd& v, Eigen::MatrixXd& dv) {
+    double l = 0;
+    const double J = double(cod.size());
+    for (long b = 0; b < v.cols(); ++b)
+      for (long j = 0; j < v.rows(); ++j) {
+        const double range = cod[size_t(j)].hi - cod[size_t(j)].lo;
+        const double e = (v(j, b) - tg[size_t(b)][j]) / range;
+        l += e * e / J;
+        dv(j, b) = 2.0 / J * e / range;
+      }
+    return l;
+  };
+  auto ws = net.make_workspace();
+  Vector g1 = Vector::Zero(net.parameters().size()), g2 = g1;
+  const double l1 = net.loss_and_gradient(in, tg, 0, in.size(), 0.25, &g1, *ws);
+  const double l2 = net.decoded_loss_and_gradient(in, 0, in.size(), mse, 0.25, &g2, *ws);
+  EXPECT_NEAR(l1, l2, 1e-9 * std::max(1.0, std::abs(l1)));
+  ASSERT_GT(g1.norm(), 0.0f);
+  EXPECT_LT((g1 - g2).norm(), 1e-5 * g1.norm());
+}

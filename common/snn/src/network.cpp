@@ -296,16 +296,12 @@ std::vector<double> Network::decode_output(const Vector& counts) const {
 Network::WorkspacePtr Network::make_workspace() const { return WorkspacePtr(new Workspace); }
 void Network::WorkspaceDeleter::operator()(Workspace* w) const { delete w; }
 
-double Network::loss_and_gradient(const std::vector<Raster>& inputs,
-                                  const std::vector<Vector>& targets, size_t begin, size_t end,
-                                  double scale, Vector* grad, Workspace& ws) const {
+void Network::forward_window(const std::vector<Raster>& inputs, size_t begin, size_t end,
+                             Workspace& ws) const {
   const int T = steps();
   const int B = int(end - begin);
   if (begin >= end || end > inputs.size())
     throw std::invalid_argument("loss_and_gradient: bad sample range");
-  if (targets.size() < end) throw std::invalid_argument("loss_and_gradient: too few targets");
-  if (grad && grad->size() != params_.size())
-    throw std::invalid_argument("loss_and_gradient: grad has the wrong size");
   const long TB = long(T) * B;
   const size_t K = nodes_.size();
   ws.B = B;
@@ -378,33 +374,14 @@ double Network::loss_and_gradient(const std::vector<Raster>& inputs,
         S.middleCols(long(t) * B, B).array() = (Ut.array() >= vth).template cast<Scalar>();
     }
   }
+}
 
-  // ---- loss on decoded outputs ----
+void Network::backward_window(const Matrix& G, Vector* grad, Workspace& ws) const {
+  const int T = steps();
+  const int B = ws.B;
+  const long TB = long(T) * B;
+  const size_t K = nodes_.size();
   const int out = desc_.index_of(desc_.output);
-  const Matrix& So = ws.S[out];
-  Matrix counts = Matrix::Zero(So.rows(), B);
-  for (int t = 0; t < T; ++t) counts += So.middleCols(long(t) * B, B);
-  const auto& cod = desc_.output_coding;
-  const double J = double(cod.size());
-  Matrix G(So.rows(), B);  // d loss / d S_out, the same at every step
-  double loss = 0;
-  for (int b = 0; b < B; ++b) {
-    const Vector& y = targets[begin + b];
-    if (y.size() != long(cod.size()))
-      throw std::invalid_argument("loss_and_gradient: target " + std::to_string(begin + b) +
-                                  " has " + std::to_string(y.size()) + " values, expected " +
-                                  std::to_string(cod.size()));
-    int row = 0;
-    for (size_t j = 0; j < cod.size(); ++j) {
-      const double range = cod[j].hi - cod[j].lo, delta = range / (double(cod[j].neurons) * T);
-      const double vhat = cod[j].lo + delta * counts.col(b).segment(row, cod[j].neurons).sum();
-      const double e = (vhat - y[j]) / range;
-      loss += e * e / J;
-      G.col(b).segment(row, cod[j].neurons).setConstant(Scalar(scale * 2.0 / J * e / range * delta));
-      row += cod[j].neurons;
-    }
-  }
-  if (!grad) return loss;
 
   // ---- backward (BPTT), layers in reverse ----
   for (size_t k = 1; k < K; ++k) ws.dS[k].setZero(nodes_[k].n, TB);
@@ -486,18 +463,91 @@ double Network::loss_and_gradient(const std::vector<Raster>& inputs,
     for (const auto& [g, str] : n.gated_by)
       ws.dS[g].rowwise() -= str * dI.colwise().sum();
   }
+}
+
+
+Matrix Network::window_counts(const Workspace& ws) const {
+  const Matrix& So = ws.S[desc_.index_of(desc_.output)];
+  Matrix counts = Matrix::Zero(So.rows(), ws.B);
+  for (int t = 0; t < steps(); ++t) counts += So.middleCols(long(t) * ws.B, ws.B);
+  return counts;
+}
+
+double Network::loss_and_gradient(const std::vector<Raster>& inputs,
+                                  const std::vector<Vector>& targets, size_t begin, size_t end,
+                                  double scale, Vector* grad, Workspace& ws) const {
+  if (begin >= end || end > inputs.size())
+    throw std::invalid_argument("loss_and_gradient: bad sample range");
+  if (targets.size() < end) throw std::invalid_argument("loss_and_gradient: too few targets");
+  if (grad && grad->size() != params_.size())
+    throw std::invalid_argument("loss_and_gradient: grad has the wrong size");
+  forward_window(inputs, begin, end, ws);
+  const int T = steps();
+  const int B = int(end - begin);
+  // ---- loss on decoded outputs ----
+  const Matrix counts = window_counts(ws);
+  const Matrix& So = ws.S[desc_.index_of(desc_.output)];
+  const auto& cod = desc_.output_coding;
+  const double J = double(cod.size());
+  Matrix G(So.rows(), B);  // d loss / d S_out, the same at every step
+  double loss = 0;
+  for (int b = 0; b < B; ++b) {
+    const Vector& y = targets[begin + b];
+    if (y.size() != long(cod.size()))
+      throw std::invalid_argument("loss_and_gradient: target " + std::to_string(begin + b) +
+                                  " has " + std::to_string(y.size()) + " values, expected " +
+                                  std::to_string(cod.size()));
+    int row = 0;
+    for (size_t j = 0; j < cod.size(); ++j) {
+      const double range = cod[j].hi - cod[j].lo, delta = range / (double(cod[j].neurons) * T);
+      const double vhat = cod[j].lo + delta * counts.col(b).segment(row, cod[j].neurons).sum();
+      const double e = (vhat - y[j]) / range;
+      loss += e * e / J;
+      G.col(b).segment(row, cod[j].neurons).setConstant(Scalar(scale * 2.0 / J * e / range * delta));
+      row += cod[j].neurons;
+    }
+  }
+  if (grad) backward_window(G, grad, ws);
   return loss;
+}
+
+double Network::decoded_loss_and_gradient(const std::vector<Raster>& inputs, size_t begin,
+                                          size_t end, const DecodedLoss& loss, double scale,
+                                          Vector* grad, Workspace& ws) const {
+  if (grad && grad->size() != params_.size())
+    throw std::invalid_argument("decoded_loss_and_gradient: grad has the wrong size");
+  forward_window(inputs, begin, end, ws);
+  const Matrix counts = window_counts(ws);
+  const auto& cod = desc_.output_coding;
+  const int B = ws.B;
+  Eigen::MatrixXd decoded(long(cod.size()), B);
+  for (int b = 0; b < B; ++b) {
+    const std::vector<double> v = decode_output(counts.col(b));
+    for (size_t j = 0; j < cod.size(); ++j) decoded(long(j), b) = v[j];
+  }
+  Eigen::MatrixXd d_decoded = Eigen::MatrixXd::Zero(decoded.rows(), B);
+  const double value = loss(decoded, d_decoded);
+  if (!grad) return value;
+  if (d_decoded.rows() != decoded.rows() || d_decoded.cols() != B)
+    throw std::invalid_argument("decoded_loss_and_gradient: the loss resized its gradient");
+  // v^_j = lo_j + Δ_j Σ_t Σ_{i in j} S_i[t]: d loss / d S_i[t] = Δ_j d loss / d v^_j, every step.
+  Matrix G(counts.rows(), B);
+  for (int b = 0; b < B; ++b) {
+    int row = 0;
+    for (size_t j = 0; j < cod.size(); ++j) {
+      const double dlt = (cod[j].hi - cod[j].lo) / (double(cod[j].neurons) * steps());
+      G.col(b).segment(row, cod[j].neurons).setConstant(Scalar(scale * dlt * d_decoded(long(j), b)));
+      row += cod[j].neurons;
+    }
+  }
+  backward_window(G, grad, ws);
+  return value;
 }
 
 Matrix Network::forward_counts(const std::vector<Raster>& inputs, size_t begin, size_t end,
                                Workspace& ws) const {
-  std::vector<Vector> dummy(end, Vector::Zero(long(desc_.output_coding.size())));
-  loss_and_gradient(inputs, dummy, begin, end, 1.0, nullptr, ws);
-  const Matrix& So = ws.S[desc_.index_of(desc_.output)];
-  const int B = int(end - begin);
-  Matrix counts = Matrix::Zero(So.rows(), B);
-  for (int t = 0; t < steps(); ++t) counts += So.middleCols(long(t) * B, B);
-  return counts;
+  forward_window(inputs, begin, end, ws);
+  return window_counts(ws);
 }
 
 // ---------------------------------------------------------------- sparse batch-1 inference

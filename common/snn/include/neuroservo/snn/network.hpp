@@ -3,6 +3,7 @@
 // surrogate gradients) and the sparse batch-1 inference path for the control loop.
 #include "neuroservo/snn/description.hpp"
 
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -64,6 +65,20 @@ class Network {
   double loss_and_gradient(const std::vector<Raster>& inputs, const std::vector<Vector>& targets,
                            size_t begin, size_t end, double scale, Vector* grad,
                            Workspace& ws) const;
+  /// A loss on the decoded outputs, for objectives other than loss_and_gradient's squared
+  /// error (PPO's policy loss on a Gaussian around decoded values): called with the decoded
+  /// values (one row per output coding, one column per sample of the range), it returns the
+  /// loss and writes d loss / d decoded into `d_decoded` (same shape, zero on entry).
+  using DecodedLoss =
+      std::function<double(const Eigen::MatrixXd& decoded, Eigen::MatrixXd& d_decoded)>;
+  /// Batched forward over samples [begin, end), `loss` on the decoded outputs, and, when grad
+  /// is not null, BPTT of its gradient: through the rate decoding (d v^_j / d S_i[t] = Δ_j for
+  /// each neuron i of output j, at every step) and the surrogate spikes into the parameters;
+  /// adds scale * d(loss)/d(params) to *grad. Returns loss's value. The same forward and
+  /// backward as loss_and_gradient (tested against finite differences in the smooth mode).
+  double decoded_loss_and_gradient(const std::vector<Raster>& inputs, size_t begin, size_t end,
+                                   const DecodedLoss& loss, double scale, Vector* grad,
+                                   Workspace& ws) const;
   /// Output spike counts of the batched path (n_out x batch), for evaluation.
   Matrix forward_counts(const std::vector<Raster>& inputs, size_t begin, size_t end,
                         Workspace& ws) const;
@@ -95,6 +110,14 @@ class Network {
 
  private:
   void sync_weights();
+  /// The forward pass of the batched path over samples [begin, end) into ws.
+  void forward_window(const std::vector<Raster>& inputs, size_t begin, size_t end,
+                      Workspace& ws) const;
+  /// Output spike counts of the last forward_window (n_out x B).
+  Matrix window_counts(const Workspace& ws) const;
+  /// BPTT of G = d loss / d S_out (n_out x B, the same at every step) after forward_window;
+  /// adds the parameter gradient to *grad.
+  void backward_window(const Matrix& G, Vector* grad, Workspace& ws) const;
   NetworkDesc desc_;
   std::vector<Node> nodes_;
   Vector params_, fixed_;
