@@ -109,6 +109,7 @@ CerebellumSnn::CerebellumSnn(const std::string& model_path) : path_(model_path) 
     throw std::runtime_error("model file '" + model_path +
                              "': provenance has no s_T_um (the s_T its gate was trained for)");
   s_T_ = provenance_.metrics["s_T_um"].get<double>();
+  rule_ = CerebellumRule(s_T_);
   net_ = std::make_unique<snn::Network>(std::move(m.network));
   session_ = std::make_unique<snn::InferenceSession>(*net_);
   gate_layer_ = net_->description().index_of("gate");
@@ -126,41 +127,45 @@ void CerebellumSnn::set_task(const task::TaskParams& task) {
 }
 
 void CerebellumSnn::reset() {
-  memory_ = {};
+  rule_.reset();
   last_step_.reset();
 }
 
 const std::vector<snn::LayerStats>& CerebellumSnn::last_stats() const { return session_->stats(); }
 
+std::vector<double> CerebellumRule::inputs(const snn::NetworkDesc& d, const Eigen::Vector3d& s) {
+  const Eigen::Vector3d d_prev = m_.d_prev;
+  const double r = s.norm();
+  if (r > 0.0) m_.d_prev = s / r;
+  const Eigen::Vector3d s_prev =
+      CerebellumCoding::memory_input(m_.inside, m_.s_tilde, s, s_T_, d_prev);
+  return CerebellumCoding::inputs(d, s, s_T_, s_prev, d_prev);
+}
+
+void CerebellumRule::update(bool active, const Eigen::Vector3d& s_tilde) {
+  m_.inside = active;
+  m_.s_tilde = active ? s_tilde : Eigen::Vector3d::Zero();
+}
+
 CerebellumOut CerebellumSnn::step(std::uint64_t k, const Eigen::Vector3d& s, bool valid) {
   CerebellumOut out;
   if (!valid || !s.allFinite()) return out;
   if (last_step_ && *last_step_ == k) {
-    memory_ = memory_before_last_;
+    rule_ = rule_before_last_;
   } else {
-    memory_before_last_ = memory_;
+    rule_before_last_ = rule_;
   }
   last_step_ = k;
-  const Eigen::Vector3d d_prev = memory_.d_prev;
-  const double r = s.norm();
-  if (r > 0.0) memory_.d_prev = s / r;
-  const Eigen::Vector3d s_prev =
-      CerebellumCoding::memory_input(memory_.inside, memory_.s_tilde, s, s_T_, d_prev);
   begin_spikes();
-  session_->run(net_->encode_input(
-      CerebellumCoding::inputs(net_->description(), s, s_T_, s_prev, d_prev)));
+  session_->run(net_->encode_input(rule_.inputs(net_->description(), s)));
   keep_spikes("cerebellum", *session_);
   const auto d = CerebellumCoding::decode(session_->decoded());
   const long gate_spikes = session_->stats()[gate_layer_].spikes;  // layers[0] is the input
   out.active = gate_spikes < net_->steps();  // the comparison neuron did not silence every step
+  rule_.update(out.active, d.s_tilde);
   if (out.active) {
     out.tau_tilde = d.tau_tilde;
     out.tau = task::Drive::repulsion(d.tau_tilde);
-    memory_.s_tilde = d.s_tilde;
-    memory_.inside = true;
-  } else {
-    memory_.s_tilde.setZero();
-    memory_.inside = false;
   }
   return out;
 }

@@ -65,6 +65,32 @@ struct CerebellumCoding {
   static void check(const snn::NetworkDesc& d, const std::string& where);
 };
 
+/// The rule around the network (see the file comment): the memory s̃ fed back, the entry rule
+/// and the overlap direction. CerebellumSnn runs it, and so does PPO's actor
+/// (evaluation/cerebellum_ppo.hpp), so fine-tuning trains the network inside the rule it runs in.
+class CerebellumRule {
+ public:
+  explicit CerebellumRule(double s_T = 400.0) : s_T_(s_T) {}
+  /// The network's input values for a valid, finite s_t (records its direction as d_{s,t−1} of
+  /// the next step).
+  std::vector<double> inputs(const snn::NetworkDesc& d, const Eigen::Vector3d& s);
+  /// After the window: `active` (the gate did not silence every step) and the decoded s̃_t.
+  void update(bool active, const Eigen::Vector3d& s_tilde);
+  void reset() { m_ = {}; }
+  double s_T() const { return s_T_; }
+
+ private:
+  struct Memory {
+    Eigen::Vector3d s_tilde = Eigen::Vector3d::Zero();
+    bool inside = false;
+    /// d_{s,t−1}: the direction of the last valid s with r > 0, kept outside the region too
+    /// (as RepulsionState::d_prev); +z until one is seen.
+    Eigen::Vector3d d_prev = Eigen::Vector3d::UnitZ();
+  };
+  double s_T_;
+  Memory m_;
+};
+
 class CerebellumSnn final : public Cerebellum, public SpikeSource {
  public:
   /// `model_path` is read with snn::load_model (module "cerebellum") and checked. The s_T its
@@ -85,20 +111,13 @@ class CerebellumSnn final : public Cerebellum, public SpikeSource {
   const std::vector<snn::LayerStats>& last_stats() const;
 
  private:
-  struct Memory {
-    Eigen::Vector3d s_tilde = Eigen::Vector3d::Zero();
-    bool inside = false;
-    /// d_{s,t−1}: the direction of the last valid s with r > 0, kept outside the region too
-    /// (as RepulsionState::d_prev); +z until one is seen.
-    Eigen::Vector3d d_prev = Eigen::Vector3d::UnitZ();
-  };
   std::string path_;
   std::unique_ptr<snn::Network> net_;  // stable address: the session keeps a reference
   std::unique_ptr<snn::InferenceSession> session_;
   snn::Provenance provenance_;
   double s_T_ = 400.0;
   int gate_layer_ = -1;
-  Memory memory_, memory_before_last_;
+  CerebellumRule rule_, rule_before_last_;
   std::optional<std::uint64_t> last_step_;
 };
 
