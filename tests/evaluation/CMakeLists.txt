@@ -10,6 +10,12 @@ if(TARGET neuroservo_evaluation)
   endif()
 endif()
 
+# PPO fine-tuning of the cerebellum (evaluation/cerebellum_ppo.hpp): tiny actors, few episodes.
+if(TARGET neuroservo_evaluation)
+  neuroservo_test(test_cerebellum_ppo SOURCES test_cerebellum_ppo.cpp
+    DEPS neuroservo::evaluation neuroservo::regions neuroservo::snn TIMEOUT 300)
+endif()
+
 # `neuroservo eval report`: the page from the steps' files (quick), the whole pipeline (slow).
 if(TARGET neuroservo)
   neuroservo_test(test_eval_report SOURCES test_eval_report.cpp TIMEOUT 120)

@@ -8,6 +8,9 @@ if(TARGET neuroservo AND TARGET neuroservo_regions)
                        ${HDF5_CXX_LIBRARIES} ${HDF5_LIBRARIES})
   target_include_directories(test_train_v1 PRIVATE ${HDF5_INCLUDE_DIRS})
   add_dependencies(test_train_v1 neuroservo)
+  neuroservo_test(test_train_ppo_cli SOURCES test_train_ppo_cli.cpp
+                  DEPS neuroservo::regions neuroservo::snn nlohmann_json::nlohmann_json)
+  add_dependencies(test_train_ppo_cli neuroservo)
 endif()
 # The shipped models and their snn configs (models/, deploy/config/snn/).
 if(TARGET neuroservo-v1 AND TARGET neuroservo_regions)

@@ -26,6 +26,7 @@
 #include "command.hpp"
 #include "h5_read.hpp"
 #include "plan_data.hpp"
+#include "train_ppo.hpp"
 #include "vh_data.hpp"
 #include <neuroservo/regions/cerebellum_snn.hpp>
 #include <neuroservo/regions/high_visual_cortex_snn.hpp>
@@ -881,6 +882,9 @@ struct Options {
   std::uint64_t seed = 1;
   bool resume = false;
   std::string recipe;  ///< how the model is rebuilt (provenance), e.g. scripts/train-models
+  bool ppo = false;    ///< the second stage: PPO fine-tuning of --from (train_ppo.hpp)
+  cli::train_ppo::Options ppo_options;
+  std::vector<CLI::Option*> stbp_only;  ///< options that --ppo does not take
 };
 
 /// mean and std of each named error over a data set.
@@ -1106,16 +1110,17 @@ const neuroservo::cli::Registration reg{
       app.footer("Modules:" + help_modules +
                  "\nA checkpoint OUT.ckpt is written after every epoch; --resume continues it and "
                  "gives the model an uninterrupted run gives. The result depends on --seed, never "
-                 "on --jobs.");
+                 "on --jobs.\n" + cli::train_ppo::help());
       app.add_option("module", o->module, "Region to train")
           ->required()
           ->check(CLI::IsMember(modules));
       app.add_option("--preset", o->preset,
                      "compact | paper (presets/<module>_<preset>.yaml) or a description file")
           ->capture_default_str();
-      app.add_option("--data", o->data, "Training set (neuroservo dataset --module ...)")
-          ->required()
-          ->check(CLI::ExistingFile);
+      o->stbp_only.push_back(
+          app.add_option("--data", o->data, "Training set (neuroservo dataset --module ...); "
+                                            "required without --ppo")
+              ->check(CLI::ExistingFile));
       app.add_option("--out", o->out, "Model file to write")->required();
       app.add_option("--epochs", o->epochs, "Most epochs")->capture_default_str()->check(CLI::Range(1, 100000));
       app.add_option("--batch", o->batch, "Minibatch size")->capture_default_str()->check(CLI::Range(1, 65536));
@@ -1147,6 +1152,9 @@ const neuroservo::cli::Registration reg{
           ->capture_default_str()
           ->check(CLI::Range(0, 64));
       app.add_flag("--resume", o->resume, "Continue from OUT.ckpt");
+      app.add_flag("--ppo", o->ppo,
+                   "The second stage: PPO fine-tuning of --from on intrusion episodes (cerebellum)");
+      cli::train_ppo::add_options(app, o->ppo_options);
       app.add_option("--member", o->member,
                      "pfc_predict: the ensemble member i (its LSM seed and structure; default 0)")
           ->check(CLI::Range(0, 1000));
@@ -1176,8 +1184,24 @@ const neuroservo::cli::Registration reg{
       app.add_option("--recipe", o->recipe,
                      "The command that rebuilds this model, recorded in its provenance "
                      "(scripts/train-models passes itself)");
+      for (const char* name : {"--preset", "--epochs", "--batch", "--lr", "--lr-schedule",
+                               "--lr-final", "--val-split", "--val-pick", "--patience", "--member",
+                               "--members", "--sigma-target", "--fovea-bin", "--subnet"})
+        o->stbp_only.push_back(app.get_option(name));
       return [o, &app] {
         try {
+          if (o->ppo) {
+            for (const CLI::Option* opt : o->stbp_only)
+              if (opt->count() > 0)
+                throw std::runtime_error(opt->get_name() + " is for STBP training, not --ppo");
+            return cli::train_ppo::run(o->ppo_options, o->module, o->out, o->resume, o->seed,
+                                       o->jobs, joined_args(app));
+          }
+          for (const CLI::Option* opt : o->ppo_options.added)
+            if (opt->count() > 0)
+              throw std::runtime_error(opt->get_name() + " is for --ppo");
+          if (o->data.empty())
+            throw std::runtime_error("--data is required (or --ppo --from MODEL)");
           return run(*o, joined_args(app));
         } catch (const std::exception& e) {
           std::cerr << "neuroservo train: " << e.what() << "\n";
