@@ -90,6 +90,9 @@ class World {
     Eigen::Vector3d s = Eigen::Vector3d::Zero();
     double r = 0;
     bool valid = false, contact = false;
+    /// The world cannot go on (loop: an axis along a view axis, where the image angle and the
+    /// planner's Jacobian are undefined); the other fields are the last step's.
+    bool ended = false;
   };
   virtual Obs observe() = 0;
   virtual void step(const task::Drive& tau_r) = 0;
@@ -143,9 +146,17 @@ class LoopWorld final : public World {
     loop_.start(sampler.sample());
   }
   Obs observe() override {
-    const LoopStep& st = loop_.decide();
+    const LoopStep* step = nullptr;
+    try {
+      step = &loop_.decide();
+    } catch (const std::invalid_argument&) {  // e.g. alpha_jacobian: axis along a view axis
+      last_.ended = true;
+      return last_;
+    }
+    const LoopStep& st = *step;
     tau_plan_ = st.tau_plan;
-    Obs ob;
+    Obs& ob = last_;
+    ob = Obs{};
     ob.valid = st.distance.valid && st.distance.s.allFinite();
     if (st.truth.closest) {
       ob.r = st.truth.closest->r;
@@ -161,6 +172,7 @@ class LoopWorld final : public World {
   const PpoWorld& w_;
   InProcessLoop loop_;
   task::Drive tau_plan_ = task::Drive::zero();
+  Obs last_;
 };
 
 std::unique_ptr<World> make_world(const PpoWorld& w, const CerebellumPpoOptions& o,
@@ -189,6 +201,10 @@ PpoEpisode run_ppo_episode(const PpoWorld& w, const CerebellumPpoOptions& o, std
   PpoEpisode ep;
   PpoObservation ob;
   World::Obs now = world->observe();
+  if (now.ended) {
+    ep.aborted = true;
+    return ep;
+  }
   auto score = [&](const World::Obs& x) {
     ep.r_min = std::min(ep.r_min, x.r);
     ep.steps_inside += x.r <= s_T ? 1 : 0;
@@ -227,11 +243,13 @@ PpoEpisode run_ppo_episode(const PpoWorld& w, const CerebellumPpoOptions& o, std
     }
     world->step(tau_r);
     now = world->observe();
+    if (now.ended) break;
   }
+  ep.aborted = now.ended;
   if (pending >= 0) {  // the world's step limit: cut
     const double depth = std::max(0.0, s_T - now.r);
     ep.rewards.push_back(-(depth * depth + pending) / (s_T * s_T));
-    score(now);
+    if (!now.ended) score(now);  // ended: `now` is the last step's, already scored
     ep.cut = true;
     ep.s_end = now.s;
     ep.s_end_prev = ob.s;
@@ -341,6 +359,7 @@ PpoEvalRow evaluate_ppo(const std::string& name, const PpoWorld& w, const Cerebe
   row.policy = name;
   row.episodes = o.eval_episodes;
   for (const PpoEpisode& e : eps) {
+    row.aborted += e.aborted ? 1 : 0;
     if (!e.intruded) continue;
     ++row.intruded;
     row.mean_depth += e.depth;

@@ -11,6 +11,9 @@ if(TARGET neuroservo AND TARGET neuroservo_regions)
   neuroservo_test(test_train_ppo_cli SOURCES test_train_ppo_cli.cpp
                   DEPS neuroservo::regions neuroservo::snn nlohmann_json::nlohmann_json)
   add_dependencies(test_train_ppo_cli neuroservo)
+  neuroservo_test(test_train_ppo_slow SOURCES test_train_ppo_slow.cpp
+                  DEPS neuroservo::snn nlohmann_json::nlohmann_json LABELS slow TIMEOUT 1200)
+  add_dependencies(test_train_ppo_slow neuroservo)
 endif()
 # The shipped models and their snn configs (models/, deploy/config/snn/).
 if(TARGET neuroservo-v1 AND TARGET neuroservo_regions)

@@ -96,7 +96,7 @@ json row_json(const evaluation::PpoEvalRow& r) {
           {"mean_depth_um", r.mean_depth}, {"mean_past_entry_um", r.mean_deeper},
           {"mean_steps_inside", r.mean_steps_inside},
           {"collision_steps", r.collision_steps}, {"collision_episodes", r.collision_episodes},
-          {"mean_return", r.mean_return}};
+          {"mean_return", r.mean_return}, {"aborted", r.aborted}};
 }
 
 void print_table(const CerebellumPpoOptions& o, const std::vector<evaluation::PpoEvalRow>& rows) {
@@ -108,6 +108,11 @@ void print_table(const CerebellumPpoOptions& o, const std::vector<evaluation::Pp
               "collisions (steps / episodes) | mean return |\n");
   std::printf("| --- | --- | --- | --- | --- | --- | --- |\n");
   for (const auto& r : rows) print_row(r);
+  for (const auto& r : rows)
+    if (r.aborted > 0)
+      std::printf("%s: %d episode(s) ended early (an axis along a view axis: the loop's features "
+                  "and the planner's angle Jacobian undefined)\n",
+                  r.policy.c_str(), r.aborted);
   std::printf("depth: mean max(0, s_T - min r); past entry: mean max(0, r where the policy "
               "first acted - min r); steps inside: mean steps with r <= s_T; collisions: "
               "steps / episodes with %s; return: mean sum of rewards (units of s_T^2), all over "

@@ -102,6 +102,9 @@ struct PpoEpisode {
   int collision_steps = 0;     ///< loop: the true shapes touch; axis: r < 1 µm
   std::vector<double> rewards;
   bool cut = false;            ///< ended by max_steps (or the loop's), not by leaving s_T
+  /// The loop could not go on (an axis along a view axis: features and the planner's angle
+  /// Jacobian undefined); the episode ends there, cut.
+  bool aborted = false;
   /// cut: s at the step after the last acting step, and s of that last acting step
   Eigen::Vector3d s_end = Eigen::Vector3d::Zero(), s_end_prev = Eigen::Vector3d::Zero();
   double ret() const;          ///< Σ rewards
@@ -117,6 +120,7 @@ struct PpoEvalRow {
   double mean_depth = 0, mean_steps_inside = 0;  ///< over the intruded episodes
   double mean_deeper = 0;  ///< mean PpoEpisode::deeper() over the intruded episodes
   int collision_steps = 0, collision_episodes = 0;
+  int aborted = 0;  ///< episodes the loop could not finish (PpoEpisode::aborted)
   double mean_return = 0;  ///< over the intruded episodes, reward units
 };
 /// The held-out episodes (o.eval_seed, o.eval_episodes); `make_policy()` gives a fresh policy
