@@ -34,13 +34,7 @@ const io::Table<PpoParams>& PpoParams::table() {
   return t;
 }
 
-void PpoParams::validate(const std::string& where) const {
-  try {
-    table().check(*this, where);
-  } catch (const io::ParamError& e) {
-    throw std::invalid_argument(e.what());
-  }
-}
+void PpoParams::validate(const std::string& where) const { table().check(*this, where); }
 
 // ---- Mlp ------------------------------------------------------------------------------------
 
@@ -236,7 +230,7 @@ Eigen::MatrixXd PpoLearner::batched_means(const PpoBatch& b) {
   return mu;
 }
 
-double PpoLearner::actor_step(const PpoBatch& b, const std::vector<size_t>& idx,
+void PpoLearner::actor_step(const PpoBatch& b, const std::vector<size_t>& idx,
                               const Eigen::VectorXd& logp_old, const Eigen::VectorXd& adv,
                               PpoStats& acc) {
   std::vector<Raster> in;
@@ -286,13 +280,11 @@ double PpoLearner::actor_step(const PpoBatch& b, const std::vector<size_t>& idx,
     g += grads[c];
     gs += dstd[c];
   }
-  double total = 0;
   for (const PpoStats& s : st) {
     acc.policy_loss += s.policy_loss * n;
     acc.aux_loss += s.aux_loss * n;
     acc.approx_kl += s.approx_kl * n;
     acc.clip_fraction += s.clip_fraction * n;
-    total += s.policy_loss + s.aux_loss;
   }
   gs.array() -= p_.entropy;  // d(−entropy)/d log σ_i = −1 per action
   Vector p = actor_.parameters();
@@ -300,7 +292,6 @@ double PpoLearner::actor_step(const PpoBatch& b, const std::vector<size_t>& idx,
   actor_.set_parameters(p);
   std_adam_.step(log_std_, gs.cast<Scalar>());
   log_std_ = log_std_.cwiseMax(Scalar(std::log(p_.min_std)));
-  return total;
 }
 
 PpoStats PpoLearner::update(const PpoBatch& b, std::uint64_t seed) {

@@ -38,7 +38,7 @@ struct PpoParams {
   int chunks = 2;            ///< fixed pieces of a minibatch (threads never change a result)
   int threads = 2;           ///< worker threads, in [1, 64]
   static const io::Table<PpoParams>& table();
-  /// Throws std::invalid_argument naming the field and its range.
+  /// Throws io::ParamError (a std::invalid_argument) naming the field and its range.
   void validate(const std::string& where = "ppo") const;
 };
 
@@ -120,7 +120,7 @@ class PpoLearner {
   void set_state(const State& s);
 
  private:
-  double actor_step(const PpoBatch& b, const std::vector<size_t>& idx,
+  void actor_step(const PpoBatch& b, const std::vector<size_t>& idx,
                     const Eigen::VectorXd& logp_old, const Eigen::VectorXd& adv, PpoStats& acc);
   Eigen::MatrixXd batched_means(const PpoBatch& b);
   Network& actor_;
