@@ -99,19 +99,21 @@ class TrainPpoCli : public ::testing::Test {
     fs::create_directories(*dir_);
     write_model(kTiny, "tiny.nsm", "cerebellum");
     write_model(kTinyPredict, "predict.nsm", "pfc_predict");
+    write_model(kTiny, "tiny_300.nsm", "cerebellum", 300.0);
   }
   static void TearDownTestSuite() {
     fs::remove_all(*dir_);
     delete dir_;
   }
   /// A model file of an untrained network (PPO needs no STBP stage to run).
-  static void write_model(const char* yaml, const std::string& name, const std::string& module) {
+  static void write_model(const char* yaml, const std::string& name, const std::string& module,
+                          double s_T = 400.0) {
     const std::string desc = p(name + ".yaml");
     std::ofstream(desc) << yaml;
     snn::Network net(snn::load_description(desc));
     snn::Provenance prov;
     prov.preset = "custom";
-    if (module == "cerebellum") prov.metrics["s_T_um"] = 400.0;
+    if (module == "cerebellum") prov.metrics["s_T_um"] = s_T;
     snn::save_model(p(name), net, prov);
   }
   static std::string p(const std::string& name) { return (*dir_ / name).string(); }
@@ -182,6 +184,19 @@ TEST_F(TrainPpoCli, AFromOfAnotherModuleIsRefusedNamingIt) {
   EXPECT_EQ(r.rc, 2) << r.output;
   EXPECT_NE(r.output.find("--from: "), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("'pfc_predict', expected 'cerebellum'"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(p("bad.nsm")));
+
+  // A cerebellum trained for another s_T (its gate encodes it): refused naming both values.
+  const Result t = run("train cerebellum --ppo --from " + p("tiny_300.nsm") +
+                       " --env axis --episodes 4 --out " + p("bad.nsm"));
+  EXPECT_EQ(t.rc, 2) << t.output;
+  EXPECT_NE(t.output.find("was trained for s_T = 300"), std::string::npos) << t.output;
+  EXPECT_NE(t.output.find("task.s_T = 400"), std::string::npos) << t.output;
+  // Not a model file at all.
+  const Result n = run("train cerebellum --ppo --from " + p("tiny.nsm.yaml") +
+                       " --env axis --episodes 4 --out " + p("bad.nsm"));
+  EXPECT_EQ(n.rc, 2) << n.output;
+  EXPECT_NE(n.output.find("--from: "), std::string::npos) << n.output;
   EXPECT_FALSE(fs::exists(p("bad.nsm")));
 }
 
