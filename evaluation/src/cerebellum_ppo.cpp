@@ -38,11 +38,7 @@ const io::Table<CerebellumPpoOptions>& CerebellumPpoOptions::table() {
 }
 
 void CerebellumPpoOptions::validate() const {
-  try {
-    table().check(*this);
-  } catch (const io::ParamError& e) {
-    throw std::invalid_argument(e.what());
-  }
+  table().check(*this);
   ppo.validate();
   if (eval_seed == seed)
     throw std::invalid_argument("ppo.eval_seed must differ from ppo.seed (" +
@@ -194,67 +190,77 @@ double PpoEpisode::ret() const {
   return s;
 }
 
-PpoEpisode run_ppo_episode(const PpoWorld& w, const CerebellumPpoOptions& o, std::uint64_t seed,
-                           std::uint64_t salt, long index, const PpoPolicy& policy) {
-  const std::unique_ptr<World> world = make_world(w, o, mix(seed, salt, std::uint64_t(index)));
-  const double s_T = w.task.s_T;
+namespace {
+
+/// An episode being scored: the truth of every step from the first acting one, and the
+/// reward of each acting step once the next step's distance is known.
+struct Scorer {
   PpoEpisode ep;
-  PpoObservation ob;
-  World::Obs now = world->observe();
-  if (now.ended) {
-    ep.aborted = true;
-    return ep;
+  double s_T;
+  double pending = -1;  ///< the torque cost γ_c |τ_r|² of the last acting step, awaiting r_{t+1}
+
+  void start(const World::Obs& x) {
+    ep.intruded = true;
+    ep.r_min = ep.r_start = x.r;
+    score(x);
   }
-  auto score = [&](const World::Obs& x) {
+  void score(const World::Obs& x) {
     ep.r_min = std::min(ep.r_min, x.r);
     ep.steps_inside += x.r <= s_T ? 1 : 0;
     ep.collision_steps += x.contact ? 1 : 0;
-  };
-  double pending = -1;  // the torque cost of the last acting step, awaiting r_{t+1}
-  const int limit = world->limit();
-  for (int k = 0; k < limit; ++k) {
-    if (pending >= 0) {
-      const double depth = std::max(0.0, s_T - now.r);
-      ep.rewards.push_back(-(depth * depth + pending) / (s_T * s_T));
-      pending = -1;
-    }
-    if (ep.intruded) score(now);
+  }
+  /// r_{t+1} arrived: the last acting step's reward (eq. 7, scaled by 1/s_T²).
+  void reward(const World::Obs& next) {
+    if (pending < 0) return;
+    const double depth = std::max(0.0, s_T - next.r);
+    ep.rewards.push_back(-(depth * depth + pending) / (s_T * s_T));
+    pending = -1;
+  }
+  void cut(const World::Obs& x, const Eigen::Vector3d& s_last) {
+    ep.cut = true;
+    ep.s_end = x.s;
+    ep.s_end_prev = s_last;
+  }
+};
+
+}  // namespace
+
+PpoEpisode run_ppo_episode(const PpoWorld& w, const CerebellumPpoOptions& o, std::uint64_t seed,
+                           std::uint64_t salt, long index, const PpoPolicy& policy) {
+  const std::unique_ptr<World> world = make_world(w, o, mix(seed, salt, std::uint64_t(index)));
+  Scorer sc{{}, w.task.s_T};
+  PpoEpisode& ep = sc.ep;
+  PpoObservation ob;
+  World::Obs now = world->observe();
+  for (int k = 0; k < world->limit() && !now.ended; ++k) {
+    sc.reward(now);
+    if (ep.intruded) sc.score(now);
     if (ep.intruded && ob.acting_step == o.max_steps) {
-      ep.cut = true;
-      ep.s_end = now.s;
-      ep.s_end_prev = ob.s;
+      sc.cut(now, ob.s);
       break;
     }
     ob.s_prev = ob.valid ? ob.s : now.s;
     ob.s = now.s;
     ob.valid = now.valid;
     const PpoDecision d = policy(ob);
-    if (!ep.intruded && d.active) {
-      ep.intruded = true;
-      ep.r_min = ep.r_start = now.r;
-      score(now);
-    }
+    if (!ep.intruded && d.active) sc.start(now);
     if (ep.intruded && !d.active) break;  // the intrusion is over: terminal
     task::Drive tau_r = task::Drive::zero();
     if (d.active) {
       tau_r = bounded_repulsion(d.tau_tilde, w.task.tau_max);
-      pending = o.gamma_c * tau_r.squaredNorm();
+      sc.pending = o.gamma_c * tau_r.squaredNorm();
       ++ob.acting_step;
     }
     world->step(tau_r);
     now = world->observe();
-    if (now.ended) break;
   }
   ep.aborted = now.ended;
-  if (pending >= 0) {  // the world's step limit: cut
-    const double depth = std::max(0.0, s_T - now.r);
-    ep.rewards.push_back(-(depth * depth + pending) / (s_T * s_T));
-    if (!now.ended) score(now);  // ended: `now` is the last step's, already scored
-    ep.cut = true;
-    ep.s_end = now.s;
-    ep.s_end_prev = ob.s;
+  if (sc.pending >= 0) {  // the world's step limit, or the loop could not go on: cut
+    sc.reward(now);  // ended: `now` is the last step's, already scored
+    if (!now.ended) sc.score(now);
+    sc.cut(now, ob.s);
   }
-  ep.depth = ep.intruded ? std::max(0.0, s_T - ep.r_min) : 0.0;
+  ep.depth = ep.intruded ? std::max(0.0, sc.s_T - ep.r_min) : 0.0;
   return ep;
 }
 
@@ -508,30 +514,65 @@ std::string parameter_hash(const snn::Network& net) {
 
 }  // namespace
 
-std::vector<PpoIterationReport> fine_tune_cerebellum(
-    snn::Network& actor, const PpoWorld& w, const CerebellumPpoOptions& o,
-    const std::string& checkpoint, bool resume,
-    const std::function<void(const PpoIterationReport&)>& on_iteration) {
-  o.validate();
-  if (resume && checkpoint.empty())
-    throw std::invalid_argument("PPO: --resume needs a checkpoint file");
-  snn::Mlp critic(kCriticFeatures, {o.ppo.critic_hidden, o.ppo.critic_hidden},
-                  mix(o.seed, kCritic, 0));
-  snn::PpoLearner learner(actor, cerebellum_mean_map(), memory_weights(o.memory_weight), critic,
-                          o.ppo);
-  json identity = o.identity();
-  identity["from"] = parameter_hash(actor);
-  identity["parameters"] = actor.parameters().size();
-  const long iterations = (o.episodes + o.episodes_per_iteration - 1) / o.episodes_per_iteration;
+namespace {
+
+/// What an iteration's rollout shows before the update.
+PpoIterationReport rollout_report(const Rollout& ro, long it, long iterations) {
+  PpoIterationReport rep;
+  rep.iteration = it + 1;
+  rep.iterations = iterations;
+  rep.episodes = long(ro.episodes.size());
+  for (const PpoEpisode& e : ro.episodes)
+    if (e.intruded) {
+      ++rep.intruded;
+      rep.mean_return += e.ret();
+      rep.mean_depth += e.depth;
+    }
+  if (rep.intruded > 0) {
+    rep.mean_return /= double(rep.intruded);
+    rep.mean_depth /= double(rep.intruded);
+  }
+  return rep;
+}
+
+/// The actor, the critic and the learner of one run, and its checkpoint.
+struct Run {
+  snn::Network& actor;
+  snn::Mlp critic;
+  snn::PpoLearner learner;
+  json identity;
   std::vector<PpoIterationReport> history;
-  long start = 0;
-  if (resume) {
-    const snn::PpoCheckpoint ck = snn::load_ppo_checkpoint(checkpoint);
+
+  Run(snn::Network& a, const CerebellumPpoOptions& o)
+      : actor(a),
+        critic(kCriticFeatures, {o.ppo.critic_hidden, o.ppo.critic_hidden}, mix(o.seed, kCritic, 0)),
+        learner(a, cerebellum_mean_map(), memory_weights(o.memory_weight), critic, o.ppo),
+        identity(o.identity()) {
+    identity["from"] = parameter_hash(a);
+    identity["parameters"] = a.parameters().size();
+  }
+
+  void save(const std::string& path) const {
+    snn::PpoCheckpoint ck;
+    ck.header["identity"] = identity;
+    json hist = json::array();
+    for (const PpoIterationReport& h : history) hist.push_back(report_json(h));
+    ck.header["history"] = hist;
+    ck.actor = actor.parameters();
+    ck.critic = critic.parameters();
+    ck.state = learner.state();
+    snn::save_ppo_checkpoint(path, ck);
+  }
+
+  /// Restores `path`'s run (refused, naming what differs, when it is another run's).
+  void restore(const std::string& path, long iterations,
+               const std::function<void(const PpoIterationReport&)>& on_iteration) {
+    const snn::PpoCheckpoint ck = snn::load_ppo_checkpoint(path);
     const json& old = ck.header.at("identity");
     for (auto it = identity.begin(); it != identity.end(); ++it)
       if (old.value(it.key(), json()) != it.value())
-        throw std::runtime_error("PPO checkpoint '" + checkpoint + "' was made by another run: "
-                                 "its " + it.key() + " is " + old.value(it.key(), json()).dump() +
+        throw std::runtime_error("PPO checkpoint '" + path + "' was made by another run: its " +
+                                 it.key() + " is " + old.value(it.key(), json()).dump() +
                                  ", this run's is " + it.value().dump());
     actor.set_parameters(ck.actor);
     critic.set_parameters(ck.critic);
@@ -540,48 +581,44 @@ std::vector<PpoIterationReport> fine_tune_cerebellum(
       history.push_back(report_from_json(h, iterations));
       if (on_iteration) on_iteration(history.back());
     }
-    start = long(history.size());
   }
-  for (long it = start; it < iterations; ++it) {
+
+  /// Iteration `it`: its episodes with the current policy, then the update.
+  PpoIterationReport iterate(const PpoWorld& w, const CerebellumPpoOptions& o, long it,
+                             long iterations) {
     const auto t0 = std::chrono::steady_clock::now();
     const long first = it * o.episodes_per_iteration;
     const long count = std::min<long>(o.episodes_per_iteration, o.episodes - first);
-    const Eigen::VectorXd sd = learner.std_dev();
-    const Rollout ro = collect(actor, w, o, sd, first, count);
-    PpoIterationReport rep;
-    rep.iteration = it + 1;
-    rep.iterations = iterations;
-    rep.episodes = count;
-    for (const PpoEpisode& e : ro.episodes)
-      if (e.intruded) {
-        ++rep.intruded;
-        rep.mean_return += e.ret();
-        rep.mean_depth += e.depth;
-      }
-    if (rep.intruded > 0) {
-      rep.mean_return /= double(rep.intruded);
-      rep.mean_depth /= double(rep.intruded);
-    }
+    const Rollout ro = collect(actor, w, o, learner.std_dev(), first, count);
+    PpoIterationReport rep = rollout_report(ro, it, iterations);
     const snn::PpoBatch batch = make_batch(ro, critic, w, o);
     rep.samples = long(batch.size());
-    if (batch.size() > 0) rep.stats = learner.update(batch, mix(o.seed, kShuffle, std::uint64_t(it)));
+    if (batch.size() > 0)
+      rep.stats = learner.update(batch, mix(o.seed, kShuffle, std::uint64_t(it)));
     rep.std_dev = learner.std_dev();
     rep.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    history.push_back(rep);
-    if (!checkpoint.empty()) {
-      snn::PpoCheckpoint ck;
-      ck.header["identity"] = identity;
-      json hist = json::array();
-      for (const PpoIterationReport& h : history) hist.push_back(report_json(h));
-      ck.header["history"] = hist;
-      ck.actor = actor.parameters();
-      ck.critic = critic.parameters();
-      ck.state = learner.state();
-      snn::save_ppo_checkpoint(checkpoint, ck);
-    }
-    if (on_iteration) on_iteration(rep);
+    return rep;
   }
-  return history;
+};
+
+}  // namespace
+
+std::vector<PpoIterationReport> fine_tune_cerebellum(
+    snn::Network& actor, const PpoWorld& w, const CerebellumPpoOptions& o,
+    const std::string& checkpoint, bool resume,
+    const std::function<void(const PpoIterationReport&)>& on_iteration) {
+  o.validate();
+  if (resume && checkpoint.empty())
+    throw std::invalid_argument("PPO: --resume needs a checkpoint file");
+  Run run(actor, o);
+  const long iterations = (o.episodes + o.episodes_per_iteration - 1) / o.episodes_per_iteration;
+  if (resume) run.restore(checkpoint, iterations, on_iteration);
+  for (long it = long(run.history.size()); it < iterations; ++it) {
+    run.history.push_back(run.iterate(w, o, it, iterations));
+    if (!checkpoint.empty()) run.save(checkpoint);
+    if (on_iteration) on_iteration(run.history.back());
+  }
+  return run.history;
 }
 
 }  // namespace neuroservo::evaluation
