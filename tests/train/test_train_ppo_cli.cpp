@@ -142,7 +142,7 @@ TEST_F(TrainPpoCli, FineTunesPrintsTheHeldOutTableAndWritesAModelTheBackendLoads
       << r.output;
   for (const char* row : {"| before (", "| after (", "| teacher (eqs. 13-15) |"})
     EXPECT_NE(r.output.find(row), std::string::npos) << row << "\n" << r.output;
-  EXPECT_NE(r.output.find("gamma_c = 0.01 s^2 (the repulsion provenance of"), std::string::npos)
+  EXPECT_NE(r.output.find("gamma_c = 0.01 s^2 (the repulsion tuner"), std::string::npos)
       << r.output;
   EXPECT_TRUE(fs::exists(p("a.nsm.ckpt")));
   const snn::Model m = snn::load_model(p("a.nsm"), "cerebellum");

@@ -8,10 +8,10 @@
 #include <fstream>
 #include <iostream>
 #include <optional>
-#include <regex>
 #include <thread>
 
 #include <neuroservo/control/gains.hpp>
+#include <neuroservo/control/tuning.hpp>
 #include <neuroservo/evaluation/config.hpp>
 #include <neuroservo/regions/cerebellum_snn.hpp>
 #include <neuroservo/snn/model_file.hpp>
@@ -22,18 +22,6 @@ namespace {
 
 using nlohmann::json;
 using evaluation::CerebellumPpoOptions;
-
-/// γ_c as the gains file's repulsion provenance states it ("# repulsion: ... gamma_c = X s^2",
-/// written by `neuroservo tune repulsion`, which minimised eq. 7 with it); none: nullopt.
-std::optional<double> gains_gamma_c(const std::string& path) {
-  std::ifstream f(path);
-  const std::regex re(R"(^#\s*repulsion:.*gamma_c\s*=\s*([0-9.eE+-]+)\s*s\^2)");
-  std::string line;
-  std::smatch m;
-  while (std::getline(f, line))
-    if (std::regex_search(line, m, re)) return std::stod(m[1].str());
-  return std::nullopt;
-}
 
 struct Setup {
   snn::Model model;
@@ -74,14 +62,9 @@ Setup prepare(Options& o) {
     throw std::runtime_error(where + " was trained for s_T = " + std::to_string(s_T) +
                              " um (its gate neuron's weights encode it); the rig config '" +
                              files.rig + "' has task.s_T = " + std::to_string(s.world.task.s_T));
-  if (!o.gamma_c_given) {
-    const auto g = gains_gamma_c(files.gains);
-    if (g) o.ppo.gamma_c = *g;
-    s.gamma_c_source = g ? "the repulsion provenance of '" + files.gains + "'"
-                         : "the tuner's default ('" + files.gains + "' states none)";
-  } else {
-    s.gamma_c_source = "--gamma-c";
-  }
+  // γ_c: the weight `neuroservo tune repulsion` minimised eq. 7 with (its default), unless given.
+  if (!o.gamma_c_given) o.ppo.gamma_c = control::RepulsionTuningOptions{}.gamma_c;
+  s.gamma_c_source = o.gamma_c_given ? "--gamma-c" : "the repulsion tuner's (neuroservo tune repulsion)";
   return s;
 }
 
@@ -147,7 +130,7 @@ std::string help() {
          "(terminal), or is cut after --max-steps acting steps (bootstrapped). Reward of acting "
          "step t, eq. 7 scaled by 1/s_T^2: r_t = -[max(0, s_T - r_{t+1})^2 + gamma_c |tau_r,t|^2] "
          "/ s_T^2, r in um, tau_r,t = sat([-a_t; a_t; 0], tau_max) the sampled drive in um/s, "
-         "gamma_c in s^2 (default: the gains file's repulsion provenance, 0.01), s_T the task's "
+         "gamma_c in s^2 (default 0.01, the weight neuroservo tune repulsion tuned the gains with), s_T the task's "
          "(the rig config's; it must be the model's). The memory outputs s~ are held to s_t by "
          "an auxiliary squared error (--memory-weight). A checkpoint OUT.ckpt is written after "
          "every iteration; --resume continues it and gives the model an uninterrupted run gives. "
@@ -174,7 +157,7 @@ void add_options(CLI::App& app, Options& o) {
           ->capture_default_str()
           ->check(CLI::Range(1, 1000)));
   add(app.add_option("--gamma-c", p.gamma_c, "--ppo: torque weight of eq. 7 [s^2] (default: "
-                                             "the gains file's repulsion provenance)")
+                                             "0.01, neuroservo tune repulsion's)")
           ->check(CLI::NonNegativeNumber));
   add(app.add_option("--memory-weight", p.memory_weight,
                      "--ppo: weight of the s~ memory outputs' squared error")
@@ -214,7 +197,7 @@ void add_options(CLI::App& app, Options& o) {
           ->check(CLI::NonNegativeNumber));
   add(app.add_option("--rig", o.rig, "--ppo: rig config (the task's s_T, tau_max; the loop's rig)")
           ->check(CLI::ExistingFile));
-  add(app.add_option("--gains", o.gains, "--ppo: gains file (the teacher, dt, gamma_c)")
+  add(app.add_option("--gains", o.gains, "--ppo: gains file (the teacher, dt)")
           ->check(CLI::ExistingFile));
 }
 

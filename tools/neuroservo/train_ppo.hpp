@@ -16,7 +16,7 @@ namespace neuroservo::cli::train_ppo {
 struct Options {
   std::string from;    ///< the STBP-trained model to fine-tune
   std::string rig;     ///< rig config (task, the loop's rig); empty: the home's
-  std::string gains;   ///< gains file (γ_c from its repulsion provenance, the teacher); empty: home's
+  std::string gains;   ///< gains file (the teacher, dt); empty: the home's
   std::string env = "loop";
   bool gamma_c_given = false;
   evaluation::CerebellumPpoOptions ppo;
