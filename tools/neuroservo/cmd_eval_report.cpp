@@ -114,7 +114,7 @@ struct Step {
   std::vector<std::string> args;
   /// Called just before the step runs (its args may rest on an earlier step's files); throws
   /// std::runtime_error when it cannot run.
-  std::function<void(Step&)> prepare;
+  std::function<void(Step&)> prepare{};
   bool ok = false, skipped = false;
   double wall_s = 0.0;
 };
