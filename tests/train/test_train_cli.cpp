@@ -15,6 +15,7 @@
 #include <neuroservo/snn/model_file.hpp>
 
 #include "../support/cli.hpp"
+#include "../support/tiny_nets.hpp"
 
 namespace fs = std::filesystem;
 using namespace neuroservo;
@@ -24,43 +25,7 @@ namespace {
 using Result = neuroservo::testing::CliResult;
 Result run(const std::string& args) { return neuroservo::testing::run_neuroservo(args); }
 
-// T = 10 and small layers: a few seconds per epoch at most on a loaded machine.
-const char* kTiny = R"(
-name: cerebellum_cli_tiny
-module: cerebellum
-preset: custom
-T: 10
-seed: 5
-input:
-  size: 120
-  coding:
-    - {name: s_r, lo: 0, hi: 500, neurons: 50}
-    - {name: s_theta, lo: -3.141592653589793, hi: 3.141592653589793, neurons: 10}
-    - {name: s_phi, lo: 0, hi: 3.141592653589793, neurons: 10}
-    - {name: s_T, lo: 0, hi: 1000, neurons: 20}
-    - {name: s_prev_x, lo: -500, hi: 500, neurons: 10}
-    - {name: s_prev_y, lo: -500, hi: 500, neurons: 10}
-    - {name: s_prev_z, lo: -500, hi: 500, neurons: 10}
-layers:
-  - {name: gate, type: gate, size: 1, k_r: 0.0, bias: false, from: [{layer: input, slice: [0, 50], constant: 0.0125, trainable: false}], inhibits: [mf, dcn], strength: 10.0}
-  - {name: mf, type: dense, size: 32, from: input}
-  - {name: dcn, type: dense, size: 24, from: mf}
-output:
-  layer: dcn
-  coding:
-    - {name: tau_x_plus, lo: 0, hi: 2500, neurons: 2}
-    - {name: tau_x_minus, lo: 0, hi: 2500, neurons: 2}
-    - {name: tau_y_plus, lo: 0, hi: 2500, neurons: 2}
-    - {name: tau_y_minus, lo: 0, hi: 2500, neurons: 2}
-    - {name: tau_z_plus, lo: 0, hi: 2500, neurons: 2}
-    - {name: tau_z_minus, lo: 0, hi: 2500, neurons: 2}
-    - {name: s_tilde_x_plus, lo: 0, hi: 500, neurons: 2}
-    - {name: s_tilde_x_minus, lo: 0, hi: 500, neurons: 2}
-    - {name: s_tilde_y_plus, lo: 0, hi: 500, neurons: 2}
-    - {name: s_tilde_y_minus, lo: 0, hi: 500, neurons: 2}
-    - {name: s_tilde_z_plus, lo: 0, hi: 500, neurons: 2}
-    - {name: s_tilde_z_minus, lo: 0, hi: 500, neurons: 2}
-)";
+const char* const kTiny = neuroservo::testing::kTinyCerebellum;
 
 /// A tiny prediction member: the one-step change as a push-pull pair, LSM 2x2x2, q = 3 (T = 8).
 const char* kTinyPredict = R"(
