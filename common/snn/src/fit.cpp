@@ -1,16 +1,15 @@
 #include "neuroservo/snn/fit.hpp"
 
-#include <zlib.h>
+#include "checkpoint_file.hpp"
+
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
-#include <fstream>
 #include <limits>
 #include <nlohmann/json.hpp>
-#include <sstream>
 #include <stdexcept>
 
 namespace neuroservo::snn {
@@ -108,55 +107,22 @@ void save(const std::string& path, const Checkpoint& c) {
   for (const EpochReport& e : c.history)
     hist.push_back({e.epoch, e.train_loss, e.val_loss, e.best, e.seconds});
   h["history"] = hist;
-  const std::string header = h.dump();
-  std::string buf(kMagic, 8);
-  put_raw(buf, &kVersion, 1);
-  const std::uint64_t hl = header.size();
-  put_raw(buf, &hl, 1);
-  buf += header;
-  put_raw(buf, c.params.data(), size_t(c.params.size()));
-  put_raw(buf, c.best_params.data(), size_t(c.best_params.size()));
-  put_raw(buf, c.state.adam_m.data(), size_t(c.state.adam_m.size()));
-  put_raw(buf, c.state.adam_v.data(), size_t(c.state.adam_v.size()));
-  const std::uint32_t crc =
-      crc32(0L, reinterpret_cast<const Bytef*>(buf.data()), static_cast<uInt>(buf.size()));
-  put_raw(buf, &crc, 1);
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream f(tmp, std::ios::binary);
-    f.write(buf.data(), std::streamsize(buf.size()));
-    if (!f) throw std::runtime_error("checkpoint '" + tmp + "': write failed");
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0)
-    throw std::runtime_error("checkpoint: cannot rename '" + tmp + "' to '" + path + "'");
+  std::string payload;
+  put_raw(payload, c.params.data(), size_t(c.params.size()));
+  put_raw(payload, c.best_params.data(), size_t(c.best_params.size()));
+  put_raw(payload, c.state.adam_m.data(), size_t(c.state.adam_m.size()));
+  put_raw(payload, c.state.adam_v.data(), size_t(c.state.adam_v.size()));
+  detail::write_checkpoint_file(path, kMagic, kVersion, h, payload, "checkpoint");
 }
 
 Checkpoint load(const std::string& path, long n_params) {
-  auto fail = [&](const std::string& m) {
-    return std::runtime_error("checkpoint '" + path + "': " + m);
-  };
-  std::ifstream f(path, std::ios::binary);
-  if (!f) throw fail("cannot open (nothing to resume)");
-  std::stringstream ss;
-  ss << f.rdbuf();
-  const std::string buf = ss.str();
-  if (buf.size() < 24 || std::memcmp(buf.data(), kMagic, 8) != 0)
-    throw fail("not a NeuroServo training checkpoint");
-  std::uint32_t crc_file;
-  std::memcpy(&crc_file, buf.data() + buf.size() - 4, 4);
-  if (crc32(0L, reinterpret_cast<const Bytef*>(buf.data()), static_cast<uInt>(buf.size() - 4)) !=
-      crc_file)
-    throw fail("checksum mismatch (corrupted or truncated)");
-  std::uint32_t version;
-  std::memcpy(&version, buf.data() + 8, 4);
-  if (version != kVersion) throw fail("unsupported version " + std::to_string(version));
-  std::uint64_t hl;
-  std::memcpy(&hl, buf.data() + 12, 8);
+  const detail::CheckpointFile file =
+      detail::read_checkpoint_file(path, kMagic, kVersion, "checkpoint", "training checkpoint");
   const size_t n = size_t(n_params);
-  const size_t need = 20 + hl + 2 * n * sizeof(Scalar) + 2 * n * sizeof(double) + 4;
-  if (buf.size() != need) throw fail("size does not fit the network being trained");
+  if (file.payload_size != 2 * n * sizeof(Scalar) + 2 * n * sizeof(double))
+    throw std::runtime_error("checkpoint '" + path + "': size does not fit the network being trained");
   Checkpoint c;
-  const json h = json::parse(buf.substr(20, hl));
+  const json& h = file.header;
   c.identity = h.at("identity");
   c.best_epoch = h.at("best_epoch");
   c.bad_epochs = h.at("bad_epochs");
@@ -167,7 +133,7 @@ Checkpoint load(const std::string& path, long n_params) {
   for (const json& e : h.at("history"))
     c.history.push_back({e.at(0).get<long>(), e.at(1).get<double>(), e.at(2).get<double>(),
                          e.at(3).get<bool>(), e.at(4).get<double>()});
-  const char* p = buf.data() + 20 + hl;
+  const char* p = file.payload();
   auto take = [&](auto& v, size_t count, auto tag) {
     using T = decltype(tag);
     v.resize(long(count));

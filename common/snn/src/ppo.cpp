@@ -1,11 +1,10 @@
 #include "neuroservo/snn/ppo.hpp"
 
-#include <zlib.h>
+#include "checkpoint_file.hpp"
+
 
 #include <algorithm>
 #include <cstring>
-#include <fstream>
-#include <sstream>
 #include <cmath>
 #include <numeric>
 #include <random>
@@ -360,59 +359,27 @@ void save_ppo_checkpoint(const std::string& path, const PpoCheckpoint& c) {
   h["sizes"] = {{"actor", c.actor.size()},       {"critic", c.critic.size()},
                 {"actions", st.log_std.size()},  {"actor_steps", st.actor_steps},
                 {"std_steps", st.std_steps},     {"critic_steps", st.critic_steps}};
-  const std::string header = h.dump();
-  std::string buf(kPpoMagic, 8);
-  buf.append(reinterpret_cast<const char*>(&kPpoVersion), 4);
-  const std::uint64_t hl = header.size();
-  buf.append(reinterpret_cast<const char*>(&hl), 8);
-  buf += header;
-  put_vec(buf, c.actor);
-  put_vec(buf, c.critic);
+  std::string payload;
+  put_vec(payload, c.actor);
+  put_vec(payload, c.critic);
   for (const Eigen::VectorXd* v : {&st.log_std, &st.actor_m, &st.actor_v, &st.std_m, &st.std_v,
                                    &st.critic_m, &st.critic_v})
-    put_vec(buf, *v);
-  const std::uint32_t crc =
-      crc32(0L, reinterpret_cast<const Bytef*>(buf.data()), static_cast<uInt>(buf.size()));
-  buf.append(reinterpret_cast<const char*>(&crc), 4);
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream f(tmp, std::ios::binary);
-    f.write(buf.data(), std::streamsize(buf.size()));
-    if (!f) throw std::runtime_error("PPO checkpoint '" + tmp + "': write failed");
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0)
-    throw std::runtime_error("PPO checkpoint: cannot rename '" + tmp + "' to '" + path + "'");
+    put_vec(payload, *v);
+  detail::write_checkpoint_file(path, kPpoMagic, kPpoVersion, h, payload, "PPO checkpoint");
 }
 
 PpoCheckpoint load_ppo_checkpoint(const std::string& path) {
-  auto fail = [&](const std::string& m) {
-    return std::runtime_error("PPO checkpoint '" + path + "': " + m);
-  };
-  std::ifstream f(path, std::ios::binary);
-  if (!f) throw fail("cannot open (nothing to resume)");
-  std::stringstream ss;
-  ss << f.rdbuf();
-  const std::string buf = ss.str();
-  if (buf.size() < 24 || std::memcmp(buf.data(), kPpoMagic, 8) != 0)
-    throw fail("not a NeuroServo PPO checkpoint");
-  std::uint32_t crc_file, version;
-  std::memcpy(&crc_file, buf.data() + buf.size() - 4, 4);
-  if (crc32(0L, reinterpret_cast<const Bytef*>(buf.data()), static_cast<uInt>(buf.size() - 4)) !=
-      crc_file)
-    throw fail("checksum mismatch (corrupted or truncated)");
-  std::memcpy(&version, buf.data() + 8, 4);
-  if (version != kPpoVersion) throw fail("unsupported version " + std::to_string(version));
-  std::uint64_t hl;
-  std::memcpy(&hl, buf.data() + 12, 8);
-  if (20 + hl > buf.size()) throw fail("truncated header");
+  const detail::CheckpointFile file =
+      detail::read_checkpoint_file(path, kPpoMagic, kPpoVersion, "PPO checkpoint", "PPO checkpoint");
   PpoCheckpoint c;
-  c.header = nlohmann::json::parse(buf.substr(20, hl));
+  c.header = file.header;
   const auto& z = c.header.at("sizes");
   const long na = z.at("actor"), nc = z.at("critic"), nact = z.at("actions");
-  const size_t need = 20 + hl + sizeof(Scalar) * size_t(na + nc) +
-                      sizeof(double) * size_t(nact * 3 + 2 * na + 2 * nc) + 4;
-  if (buf.size() != need) throw fail("size does not fit its header");
-  const char* p = buf.data() + 20 + hl;
+  const size_t need =
+      sizeof(Scalar) * size_t(na + nc) + sizeof(double) * size_t(nact * 3 + 2 * na + 2 * nc);
+  if (file.payload_size != need)
+    throw std::runtime_error("PPO checkpoint '" + path + "': size does not fit its header");
+  const char* p = file.payload();
   auto take = [&](auto& v, long n) {
     v.resize(n);
     std::memcpy(v.data(), p, sizeof(v[0]) * size_t(n));
