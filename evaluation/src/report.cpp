@@ -172,16 +172,32 @@ nlohmann::json to_json(const EpisodeResult& r) {
           {"safe_stops", r.safe_stops}};
 }
 
+namespace {
+
+/// The trace's columns in order: write_trace_csv writes them, read_trace_csv finds them by name.
+const std::vector<std::string>& trace_columns() {
+  static const std::vector<std::string> c = [] {
+    std::vector<std::string> v = {"k", "r_um", "s_x_um", "s_y_um", "s_z_um", "overlap",
+                                  "r_est_um", "r_pred_um", "sigma_pred_um", "goal_error_px",
+                                  "goal_error_rad", "valid_a1", "valid_a2", "valid_b1",
+                                  "valid_b2", "tau_attraction", "tau_predictive", "tau_reactive"};
+    for (int i = 0; i < 10; ++i) v.push_back("tau_" + std::to_string(i));
+    v.push_back("safe_stop");
+    static const char* const kX[12] = {"u_a1", "v_a1", "u_a2", "v_a2", "u_b1", "v_b1",
+                                       "u_b2", "v_b2", "alpha_a1", "alpha_a2", "alpha_b1",
+                                       "alpha_b2"};
+    for (const char* n : kX) v.push_back(std::string("v1_") + n);
+    for (const char* n : kX) v.push_back(std::string("true_") + n);
+    return v;
+  }();
+  return c;
+}
+
+}  // namespace
+
 void write_trace_csv(std::ostream& out, const EpisodeResult& r) {
-  out << "k,r_um,s_x_um,s_y_um,s_z_um,overlap,r_est_um,r_pred_um,sigma_pred_um,goal_error_px,"
-         "goal_error_rad,valid_a1,valid_a2,valid_b1,valid_b2,tau_attraction,tau_predictive,"
-         "tau_reactive";
-  for (int i = 0; i < 10; ++i) out << ",tau_" << i;
-  out << ",safe_stop";
-  static const char* const kX[12] = {"u_a1", "v_a1", "u_a2", "v_a2", "u_b1", "v_b1",
-                                     "u_b2", "v_b2", "alpha_a1", "alpha_a2", "alpha_b1", "alpha_b2"};
-  for (const char* n : kX) out << ",v1_" << n;
-  for (const char* n : kX) out << ",true_" << n;
+  const std::vector<std::string>& cols = trace_columns();
+  for (std::size_t i = 0; i < cols.size(); ++i) out << (i ? "," : "") << cols[i];
   out << '\n';
   out << std::setprecision(9);
   auto f = [&](double v) -> std::ostream& {
@@ -219,6 +235,85 @@ void write_trace_csv(std::ostream& out, const EpisodeResult& r) {
     }
     out << '\n';
   }
+}
+
+std::vector<StepRecord> read_trace_csv(std::istream& in, const std::string& where) {
+  auto split = [](const std::string& line) {
+    std::vector<std::string> f;
+    std::size_t a = 0;
+    for (;;) {
+      const std::size_t b = line.find(',', a);
+      f.push_back(line.substr(a, b == std::string::npos ? std::string::npos : b - a));
+      if (b == std::string::npos) return f;
+      a = b + 1;
+    }
+  };
+  std::string line;
+  if (!std::getline(in, line)) throw std::runtime_error(where + ": empty (no header)");
+  if (!line.empty() && line.back() == '\r') line.pop_back();
+  const std::vector<std::string> header = split(line);
+  const std::vector<std::string>& cols = trace_columns();
+  std::vector<std::size_t> at(cols.size());
+  for (std::size_t c = 0; c < cols.size(); ++c) {
+    const auto it = std::find(header.begin(), header.end(), cols[c]);
+    if (it == header.end())
+      throw std::runtime_error(where + ": not a trace of this build: no column '" + cols[c] + "'");
+    at[c] = static_cast<std::size_t>(it - header.begin());
+  }
+  std::vector<StepRecord> rows;
+  for (long n = 2; std::getline(in, line); ++n) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.empty()) continue;
+    const std::vector<std::string> f = split(line);
+    if (f.size() != header.size())
+      throw std::runtime_error(where + ":" + std::to_string(n) + ": " + std::to_string(f.size()) +
+                               " fields, the header has " + std::to_string(header.size()));
+    std::size_t c = 0;
+    auto num = [&]() -> double {
+      const std::string& v = f[at[c]];
+      const std::string& name = cols[c++];
+      if (v.empty()) return NAN;
+      std::size_t used = 0;
+      double d = 0;
+      try {
+        d = std::stod(v, &used);
+      } catch (const std::exception&) {
+        used = 0;
+      }
+      if (used != v.size())
+        throw std::runtime_error(where + ":" + std::to_string(n) + ": column '" + name +
+                                 "' is not a number: '" + v + "'");
+      return d;
+    };
+    StepRecord s;
+    const double k = num();
+    if (!(k >= 0)) throw std::runtime_error(where + ":" + std::to_string(n) + ": no step k");
+    s.k = static_cast<std::uint64_t>(k);
+    s.r = num();
+    for (int i = 0; i < 3; ++i) s.s(i) = num();
+    s.overlap = num() != 0.0;
+    s.r_est = num();
+    s.r_pred = num();
+    s.sigma_pred = num();
+    s.goal_error_px = num();
+    s.goal_error_rad = num();
+    for (bool& v : s.views_valid) v = num() != 0.0;
+    s.tau_attraction = num();
+    s.tau_predictive = num();
+    s.tau_reactive = num();
+    for (int i = 0; i < 10; ++i) s.tau[i] = num();
+    s.safe_stop = num() != 0.0;
+    for (int i = 0; i < 12; ++i) s.x_est[i] = num();
+    for (int i = 0; i < 12; ++i) s.x_true[i] = num();
+    rows.push_back(std::move(s));
+  }
+  return rows;
+}
+
+std::vector<StepRecord> load_trace_csv(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error("cannot read trace '" + path + "'");
+  return read_trace_csv(in, "trace '" + path + "'");
 }
 
 namespace {

@@ -299,6 +299,67 @@ TEST(Report, TraceCsvHasOneFieldPerColumnAndEmptyForUnknown) {
   EXPECT_EQ(rows, 2);
 }
 
+// A trace read back is the trace written (to test a region on the states a loop visited): every
+// field, NaN and unknown features as empty; a foreign file is refused naming what is wrong.
+TEST(Report, TraceCsvReadsBackWhatWasWritten) {
+  evaluation::EpisodeResult r;
+  evaluation::StepRecord a;
+  a.k = 7;
+  a.r = 212.25;
+  a.s = {-100.5, 150.0, 80.125};
+  a.overlap = false;
+  a.r_est = 330.0;  // r_pred, sigma_pred stay NaN
+  a.views_valid = {true, false, true, true};
+  a.x_true = task::StateX::Zero();
+  a.x_true[8] = 3.125;
+  a.x_est = a.x_true;
+  a.x_est[0] = NAN;  // V1 did not see u_a1
+  a.tau[9] = -2.5;
+  a.safe_stop = true;
+  evaluation::StepRecord b = a;
+  b.k = 8;
+  b.overlap = true;
+  r.trace = {a, b};
+  std::ostringstream out;
+  evaluation::write_trace_csv(out, r);
+  std::istringstream in(out.str());
+  const std::vector<evaluation::StepRecord> back = evaluation::read_trace_csv(in, "t");
+  ASSERT_EQ(back.size(), 2u);
+  EXPECT_EQ(back[0].k, 7u);
+  EXPECT_EQ(back[0].r, 212.25);
+  EXPECT_EQ(back[0].s, a.s);
+  EXPECT_EQ(back[0].r_est, 330.0);
+  EXPECT_TRUE(std::isnan(back[0].r_pred));
+  EXPECT_EQ(back[0].views_valid, a.views_valid);
+  EXPECT_EQ(back[0].x_true[8], 3.125);
+  EXPECT_TRUE(std::isnan(back[0].x_est[0]));
+  EXPECT_EQ(back[0].x_est[1], 0.0);
+  EXPECT_EQ(back[0].tau[9], -2.5);
+  EXPECT_TRUE(back[0].safe_stop);
+  EXPECT_FALSE(back[0].overlap);
+  EXPECT_TRUE(back[1].overlap);
+
+  auto error_of = [](const std::string& text) {
+    std::istringstream i(text);
+    try {
+      evaluation::read_trace_csv(i, "t.csv");
+    } catch (const std::runtime_error& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_NE(error_of("k,r_um\n1,2\n").find("t.csv: not a trace of this build: no column 's_x_um'"),
+            std::string::npos);
+  std::string bad = out.str();
+  bad.replace(bad.find("212.25"), 6, "2x2.25");
+  EXPECT_NE(error_of(bad).find("t.csv:2: column 'r_um' is not a number: '2x2.25'"),
+            std::string::npos)
+      << error_of(bad);
+  std::string short_row = out.str();
+  short_row.erase(short_row.find("\n8,") - 2);
+  EXPECT_NE(error_of(short_row).find("t.csv:2: "), std::string::npos) << error_of(short_row);
+}
+
 TEST(EvalCli, WritesASummaryAndATracePerRunAndRefusesToOverwrite) {
   const fs::path out = temp_dir("cli");
   const auto r = cli("eval avoidance --episodes 2 --perception features --max-steps 40 --jobs 2 --out " +

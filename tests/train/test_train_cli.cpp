@@ -444,4 +444,32 @@ TEST_F(TrainCli, TrainsVhResumesBitForBitAndEvaluatesItBesideTheTeacher) {
   EXPECT_FALSE(j.at("layers").empty());
   EXPECT_GT(j.at("inference_ms_batch1").at("snn").get<double>(), 0.0);
   EXPECT_TRUE(fs::exists(p("evp/vh_errors.csv")));
+
+  // --traces: the states an eval run visited. Traces carry no calibration; the model's own is
+  // the rig's exact one, so the teacher is exact on the true features there too.
+  const Result ev = run("eval avoidance --episodes 1 --perception features --max-steps 12 "
+                        "--controllers predictive --jobs 1 --out " + p("loop"));
+  ASSERT_EQ(ev.rc, 0) << ev.output;
+  const Result et = run("eval perception --module vh --model " + p("vh_a.nsm") + " --traces " +
+                        p("loop") + " --max-r 100000 --out " + p("evt") + " --no-plot");
+  ASSERT_EQ(et.rc, 0) << et.output;
+  std::ifstream ft(p("evt/perception_vh.json"));
+  const nlohmann::json jt = nlohmann::json::parse(ft);
+  EXPECT_EQ(jt.at("data").at("files").get<long>(), 1);
+  EXPECT_GT(jt.at("data").at("samples").get<long>(), 5);  // the episode's steps
+  EXPECT_LT(jt.at("teacher").at("r_um").at("rms").get<double>(), 1e-3);
+  EXPECT_EQ(jt.at("snn").at("r_um_by_truth_r").size(), 6u);
+  // Both sources, or neither, or a directory without traces: refused, naming what to give.
+  const Result both = run("eval perception --module vh --model " + p("vh_a.nsm") + " --traces " +
+                          p("loop") + " --data " + p("vh.h5") + " --out " + p("evt2"));
+  EXPECT_NE(both.rc, 0);
+  EXPECT_NE(both.output.find("excludes"), std::string::npos) << both.output;
+  const Result none = run("eval perception --module vh --model " + p("vh_a.nsm") + " --out " + p("evt2"));
+  EXPECT_EQ(none.rc, 2);
+  EXPECT_NE(none.output.find("vh needs --data TEST.h5 or --traces DIR"), std::string::npos)
+      << none.output;
+  const Result empty = run("eval perception --module vh --model " + p("vh_a.nsm") + " --traces " +
+                           p("evp") + " --out " + p("evt2"));
+  EXPECT_EQ(empty.rc, 2);
+  EXPECT_NE(empty.output.find("no episode_*.csv"), std::string::npos) << empty.output;
 }

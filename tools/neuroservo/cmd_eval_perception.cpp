@@ -1,5 +1,6 @@
 /// @file cmd_eval_perception.cpp
-/// `neuroservo eval perception --module v1|vh --model MODEL --data TEST.h5 --out DIR`: a
+/// `neuroservo eval perception --module v1|vh --model MODEL --data TEST.h5 --out DIR` (vh also
+/// `--traces DIR`: the states an eval run visited): a
 /// perception region's spiking network on a test set against the truth, beside the classical
 /// teacher on the same samples. The dispatcher; each module's evaluation is its own file
 /// (eval_perception_v1.cpp, eval_perception_vh.cpp).
@@ -42,12 +43,27 @@ void add_eval_perception(CLI::App& eval, std::shared_ptr<EvalPerceptionOptions> 
                 "and their options")
       ->check(CLI::ExistingFile)
       ->excludes(model);
-  c->add_option("--data", o->data,
-                "Test set (neuroservo dataset --module MODULE with a seed never used for training)")
-      ->required()
-      ->check(CLI::ExistingFile);
+  auto* data = c->add_option(
+                    "--data", o->data,
+                    "Test set (neuroservo dataset --module MODULE with a seed never used for "
+                    "training); or, for vh, --traces")
+                    ->check(CLI::ExistingFile);
+  c->add_option("--traces", o->traces,
+                "vh: instead of --data, the states an eval avoidance --traces run visited "
+                "(DIR/traces/episode_*.csv): VH on the loop's own distribution, its r error by "
+                "the truth's r; the calibration is the model's own (traces record none)")
+      ->check(CLI::ExistingDirectory)
+      ->excludes(data);
+  c->add_option("--max-r", o->max_r_um, "vh with --traces: only states with true r up to this [um]")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 1e6));
+  c->add_option("--trace-x", o->trace_x,
+                "vh with --traces: VH's input, the rig's true features or V1's published ones "
+                "(what the loop fed it)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"true", "v1"}));
   c->add_option("--out", o->out, "Output directory")->required();
-  c->add_option("--count", o->count, "Samples of --data used (0: all)")
+  c->add_option("--count", o->count, "Samples of --data (or --traces) used (0: all)")
       ->capture_default_str()
       ->check(CLI::Range(0, 100000000));
   c->add_flag("!--no-teacher", o->teacher, "v1: do not run the classical teacher beside it");
@@ -123,6 +139,14 @@ int run_eval_perception(const EvalPerceptionOptions& opt) {
       return 2;
     }
     const EvalPerceptionOptions o = opt.config.empty() ? opt : from_config(opt);
+    if (o.module == "v1" && o.data.empty()) {
+      std::cerr << "neuroservo eval perception: v1 needs --data (--traces is vh's)\n";
+      return 2;
+    }
+    if (o.module == "vh" && o.data.empty() == o.traces.empty()) {
+      std::cerr << "neuroservo eval perception: vh needs --data TEST.h5 or --traces DIR\n";
+      return 2;
+    }
     if (o.module == "v1") return run_eval_perception_v1(o);
     if (o.module == "vh") return run_eval_perception_vh(o);
     std::cerr << "eval perception: no module '" << o.module << "'\n";

@@ -19,7 +19,11 @@ struct EvalPerceptionOptions {
   /// A service config with backend: snn (deploy/config/snn/v1.yaml, vh.yaml): its model files
   /// and stage keys stand for --model, --fovea, --axis and the stages' options.
   std::string config;
-  int count = 0;      ///< samples of --data used (0: all)
+  /// vh: instead of --data, the states of eval avoidance's traces (DIR/traces/episode_*.csv)
+  /// with true r <= max_r_um, their x the truth's (trace_x "true") or V1's ("v1").
+  std::string traces, trace_x = "true";
+  double max_r_um = 1500.0;
+  int count = 0;      ///< samples of --data (or --traces) used (0: all)
   bool teacher = true;  ///< run the classical teacher on the same samples
   bool plot = true;
   std::vector<std::string> fovea;  ///< v1: the foveal stages' models, coarse to fine (none: global only)

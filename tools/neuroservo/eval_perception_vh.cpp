@@ -13,6 +13,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <array>
 #include <map>
 #include <time.h>
 
@@ -21,6 +22,8 @@
 #include "eval_perception.hpp"
 #include "vh_data.hpp"
 
+#include <neuroservo/evaluation/report.hpp>
+#include <neuroservo/geometry/spherical.hpp>
 #include <neuroservo/io/home.hpp>
 #include <neuroservo/regions/high_visual_cortex.hpp>
 #include <neuroservo/regions/high_visual_cortex_snn.hpp>
@@ -93,15 +96,128 @@ struct Scores {
   }
 };
 
-}  // namespace
+/// The samples an evaluation runs on: a vh.h5 test set, or the states of eval traces.
+struct TestSet {
+  std::vector<task::StateX> x;
+  std::vector<Eigen::Vector3d> sph;  ///< truth [r, θ, φ]
+  std::vector<bool> overlap;
+  std::vector<long> episode;  ///< traces: the episode of each state (−1 for a test set)
+  regions::Calibration cal;
+  json facts;  ///< what the report says of the data
+  std::string what;  ///< for the summary line
+};
 
-int run_eval_perception_vh(const EvalPerceptionOptions& o) {
+TestSet from_h5(const EvalPerceptionOptions& o) {
   const h5::In f(o.data);
   require_vh(f, "--data");
-  const regions::Calibration cal = vh_calibration(f);
+  TestSet t;
+  t.cal = vh_calibration(f);
   const h5::Array x = f.read("x", 12), sph = f.read("sph", 3), ov = f.read("overlap", 1);
   const std::size_t n = o.count > 0 ? std::min<std::size_t>(std::size_t(o.count), x.rows()) : x.rows();
   if (n == 0) throw std::runtime_error("--data '" + o.data + "' has no samples");
+  for (std::size_t i = 0; i < n; ++i) {
+    task::StateX xi;
+    for (int k = 0; k < 12; ++k) xi(k) = x.at(i, std::size_t(k));
+    t.x.push_back(xi);
+    t.sph.emplace_back(sph.at(i, 0), sph.at(i, 1), sph.at(i, 2));
+    t.overlap.push_back(ov.at(i) != 0.0);
+    t.episode.push_back(-1);
+  }
+  t.facts = {{"file", o.data}, {"seed", f.attr_double("seed")}, {"samples", n},
+             {"generator", f.attr_string("generator")}};
+  char buf[64];
+  std::snprintf(buf, sizeof buf, " (seed %.0f)", f.attr_double("seed"));
+  t.what = o.data + buf;
+  return t;
+}
+
+/// The states eval avoidance's traces (DIR/traces/episode_*.csv, or DIR's own) visited with true
+/// r <= --max-r: their x (the truth's, or V1's with --trace-x v1) and the truth's distance.
+/// Traces record no calibration: the teacher and the network's input stage use the model's own
+/// (its training set's exact J_u), and the set's features are the rig's true ones.
+TestSet from_traces(const EvalPerceptionOptions& o) {
+  fs::path dir(o.traces);
+  if (fs::is_directory(dir / "traces")) dir /= "traces";
+  std::vector<fs::path> files;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    const std::string n = e.path().filename().string();
+    if (n.rfind("episode_", 0) == 0 && e.path().extension() == ".csv" &&
+        n.find("_spikes") == std::string::npos)
+      files.push_back(e.path());
+  }
+  std::sort(files.begin(), files.end());
+  if (files.empty())
+    throw std::runtime_error("--traces '" + o.traces + "': no episode_*.csv (eval avoidance "
+                             "--traces writes them under DIR/traces)");
+  TestSet t;
+  const snn::Model m = snn::load_model(o.model, "vh");
+  t.cal = regions::VhCoding::calibration_of(m.provenance.metrics.value("calibration", json()),
+                                            "model file '" + o.model + "'");
+  long skipped_unknown = 0, beyond = 0;
+  for (const fs::path& p : files) {
+    // episode_NNNN_<controller>.csv
+    const long ep = std::stol(p.filename().string().substr(8, 4));
+    for (const evaluation::StepRecord& s : evaluation::load_trace_csv(p.string())) {
+      const task::StateX& x = o.trace_x == "v1" ? s.x_est : s.x_true;
+      if (!std::isfinite(s.r) || !x.allFinite()) {
+        ++skipped_unknown;
+        continue;
+      }
+      if (s.r > o.max_r_um) {
+        ++beyond;
+        continue;
+      }
+      const geometry::Spherical sp = geometry::to_spherical(s.s);
+      t.x.push_back(x);
+      t.sph.emplace_back(s.r, sp.theta, sp.phi);
+      t.overlap.push_back(s.overlap);
+      t.episode.push_back(ep);
+      if (o.count > 0 && long(t.x.size()) >= o.count) break;
+    }
+    if (o.count > 0 && long(t.x.size()) >= o.count) break;
+  }
+  if (t.x.empty())
+    throw std::runtime_error("--traces '" + o.traces + "': no state with true r <= " +
+                             std::to_string(o.max_r_um) + " um and known features");
+  t.facts = {{"traces", o.traces}, {"files", files.size()}, {"samples", t.x.size()},
+             {"x", o.trace_x == "v1" ? "V1's published x (what the loop fed VH)"
+                                     : "the rig's true x"},
+             {"max_r_um", o.max_r_um}, {"skipped_unknown", skipped_unknown},
+             {"skipped_beyond_max_r", beyond},
+             {"calibration", "the model's own (traces record none)"}};
+  t.what = "the traces of " + o.traces + " (" + o.trace_x + " x, true r <= " +
+           std::to_string(long(o.max_r_um)) + " um)";
+  return t;
+}
+
+/// Error of r by the truth's r, in bands: near contact is where the loop acts on it.
+struct Bands {
+  static constexpr std::array<double, 7> kEdges{0, 100, 200, 400, 800, 1500, 1e300};
+  std::array<Acc, 6> acc;
+  void add(double truth_r, double err) {
+    for (std::size_t b = 0; b < acc.size(); ++b)
+      if (truth_r >= kEdges[b] && truth_r < kEdges[b + 1]) acc[b].add(err);
+  }
+  json to_json() const {
+    json j = json::array();
+    for (std::size_t b = 0; b < acc.size(); ++b) {
+      json e = acc[b].to_json();
+      e["truth_r_from_um"] = kEdges[b];
+      if (b + 2 < kEdges.size()) e["truth_r_below_um"] = kEdges[b + 1];
+      j.push_back(e);
+    }
+    return j;
+  }
+};
+
+}  // namespace
+
+int run_eval_perception_vh(const EvalPerceptionOptions& o) {
+  if (o.data.empty() == o.traces.empty())
+    throw std::invalid_argument("vh: give --data TEST.h5 or --traces DIR (one of them)");
+  const TestSet t = o.traces.empty() ? from_h5(o) : from_traces(o);
+  const regions::Calibration& cal = t.cal;
+  const std::size_t n = t.x.size();
   // Refuses a model of another module, layout or calibration than the test set's.
   regions::HighVisualCortexSnn snn(o.model, cal);
   const regions::HighVisualCortexTeacher teacher(cal, {});
@@ -110,18 +226,18 @@ int run_eval_perception_vh(const EvalPerceptionOptions& o) {
 
   Scores s_snn, s_teacher;
   double snn_s = 0, teacher_s = 0, snn_cpu_s = 0, mean_r = 0;
-  for (std::size_t i = 0; i < n; ++i) mean_r += sph.at(i, 0) / double(n);
+  for (std::size_t i = 0; i < n; ++i) mean_r += t.sph[i](0) / double(n);
+  Bands bands_snn, bands_teacher;
   double ss_tot = 0;
   std::vector<snn::LayerStats> acc;
   std::ofstream csv(out / "vh_errors.csv");
-  csv << "i,overlap,r,theta,phi,snn_r,snn_theta,snn_phi,teacher_r,teacher_theta,teacher_phi\n";
+  csv << "i,episode,overlap,r,theta,phi,snn_r,snn_theta,snn_phi,teacher_r,teacher_theta,teacher_phi\n";
   csv.precision(9);
   using clock = std::chrono::steady_clock;
   for (std::size_t i = 0; i < n; ++i) {
-    task::StateX xi;
-    for (int k = 0; k < 12; ++k) xi(k) = x.at(i, std::size_t(k));
-    const Eigen::Vector3d truth(sph.at(i, 0), sph.at(i, 1), sph.at(i, 2));
-    const bool overlap = ov.at(i) != 0.0;
+    const task::StateX& xi = t.x[i];
+    const Eigen::Vector3d& truth = t.sph[i];
+    const bool overlap = t.overlap[i];
     ss_tot += std::pow(truth(0) - mean_r, 2);
     const double c0 = thread_cpu_s();
     const auto t0 = clock::now();
@@ -134,6 +250,8 @@ int run_eval_perception_vh(const EvalPerceptionOptions& o) {
     teacher_s += std::chrono::duration<double>(t2 - t1).count();
     s_snn.add(d, truth, overlap);
     s_teacher.add(e, truth, overlap);
+    if (d.valid) bands_snn.add(truth(0), d.sph.r - truth(0));
+    if (e.valid) bands_teacher.add(truth(0), e.sph.r - truth(0));
     const auto& st = snn.last_stats();
     if (acc.empty()) acc.assign(st.size(), {});
     for (std::size_t l = 0; l < st.size(); ++l) {
@@ -145,7 +263,7 @@ int run_eval_perception_vh(const EvalPerceptionOptions& o) {
       acc[l].synops += st[l].synops;
       acc[l].cost_model += st[l].cost_model;
     }
-    csv << i << "," << int(overlap) << "," << truth(0) << "," << truth(1) << "," << truth(2) << ","
+    csv << i << "," << t.episode[i] << "," << int(overlap) << "," << truth(0) << "," << truth(1) << "," << truth(2) << ","
         << d.sph.r << "," << d.sph.theta << "," << d.sph.phi << "," << e.sph.r << ","
         << e.sph.theta << "," << e.sph.phi << "\n";
   }
@@ -170,17 +288,18 @@ int run_eval_perception_vh(const EvalPerceptionOptions& o) {
                   {"T", snn.network().steps()},
                   {"parameters", snn.network().parameters().size()},
                   {"calibrated_inputs", regions::VhCoding::calibrated(snn.network().description())}};
-  j["data"] = {{"file", o.data}, {"seed", f.attr_double("seed")}, {"samples", n},
-               {"generator", f.attr_string("generator")},
-               {"overlap_share", [&] {
-                  double c = 0;
-                  for (std::size_t i = 0; i < n; ++i) c += ov.at(i) != 0.0;
-                  return c / double(n);
-                }()}};
+  j["data"] = t.facts;
+  j["data"]["overlap_share"] = [&] {
+    double c = 0;
+    for (bool v : t.overlap) c += v;
+    return c / double(n);
+  }();
   j["truth"] = "certified shortest distance of the true cylinders (sph); the teacher runs eqs. "
                "9-11 with the set's exact calibration on the same exact features";
   j["snn"] = s_snn.to_json(ss_tot);
   j["teacher"] = s_teacher.to_json(ss_tot);
+  j["snn"]["r_um_by_truth_r"] = bands_snn.to_json();
+  j["teacher"]["r_um_by_truth_r"] = bands_teacher.to_json();
   j["gaussian_fit"] = "maximum likelihood: mean and std of the errors";
   j["inference_ms_batch1"] = {{"snn", 1e3 * snn_s / double(n)},
                               {"snn_cpu", 1e3 * snn_cpu_s / double(n)},
@@ -199,9 +318,17 @@ int run_eval_perception_vh(const EvalPerceptionOptions& o) {
                 sc["phi_rad"]["mean"].get<double>(), sc["phi_rad"]["std"].get<double>(),
                 sc["invalid"].get<long>());
   };
-  std::printf("vh, %zu test samples of %s (seed %.0f), error mean / std (Table II):\n", n,
-              o.data.c_str(), f.attr_double("seed"));
+  std::printf("vh, %zu test samples of %s, error mean / std (Table II):\n", n, t.what.c_str());
   line("snn", j["snn"]);
+  std::printf("  snn r by the truth's r (um): ");
+  for (std::size_t b = 0; b < bands_snn.acc.size(); ++b) {
+    const json e = bands_snn.acc[b].to_json();
+    if (e["n"].get<long>() == 0) continue;
+    std::printf("%s%.0f-%s %.1f / %.1f (%ld)", b ? "; " : "", Bands::kEdges[b],
+                b + 2 < Bands::kEdges.size() ? std::to_string(long(Bands::kEdges[b + 1])).c_str() : "",
+                e["mean"].get<double>(), e["std"].get<double>(), e["n"].get<long>());
+  }
+  std::printf("\n");
   line("teacher", j["teacher"]);
   std::printf("  batch-1 inference %.3f ms wall, %.3f ms CPU (snn), %.3f ms wall (teacher), 1 "
               "thread\n  layers:",

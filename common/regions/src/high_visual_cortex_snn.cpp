@@ -71,6 +71,11 @@ bool VhCoding::cartesian_outputs(const snn::NetworkDesc& d) {
   return !d.output_coding.empty() && d.output_coding[0].name == kCartesianOutputs[0];
 }
 
+bool VhCoding::cartesian_with_r(const snn::NetworkDesc& d) {
+  return cartesian_outputs(d) && d.output_coding.size() == kCartesianOutputs.size() + 1 &&
+         d.output_coding.back().name == kCartesianR;
+}
+
 std::vector<double> VhCoding::targets(const snn::NetworkDesc& d, const Eigen::Vector3d& s,
                                       const Eigen::Vector3d& sph) {
   if (!cartesian_outputs(d)) return targets(sph);
@@ -79,6 +84,7 @@ std::vector<double> VhCoding::targets(const snn::NetworkDesc& d, const Eigen::Ve
     t.push_back(std::max(s(a), 0.0));
     t.push_back(std::max(-s(a), 0.0));
   }
+  if (cartesian_with_r(d)) t.push_back(sph(0));
   return t;
 }
 
@@ -87,7 +93,12 @@ Eigen::Vector3d VhCoding::spherical(const snn::NetworkDesc& d, const std::vector
   if (cartesian_outputs(d)) {
     const Eigen::Vector3d s(o.at(0) - o.at(1), o.at(2) - o.at(3), o.at(4) - o.at(5));
     const geometry::Spherical sp = geometry::to_spherical(s);
-    return {sp.r, sp.theta, sp.phi};
+    if (!cartesian_with_r(d)) return {sp.r, sp.theta, sp.phi};
+    // r from its own population unless it saturates; a silent one is contact (no direction).
+    const double r = std::max(0.0, o.at(6));
+    if (r >= d.output_coding.back().hi) return {sp.r, sp.theta, sp.phi};
+    if (r == 0.0) return {0.0, 0.0, 0.0};
+    return {r, sp.theta, sp.phi};
   }
   const double r = std::max(0.0, o.at(0));
   return {r, o.at(1) <= -pi ? pi : std::min(o.at(1), pi), std::clamp(o.at(2), 0.0, pi)};
@@ -101,18 +112,32 @@ nlohmann::json VhCoding::calibration_facts(const Calibration& cal) {
           {"length_um", {cal.length_um[0], cal.length_um[1]}}};
 }
 
+Calibration VhCoding::calibration_of(const nlohmann::json& facts, const std::string& where) {
+  if (!facts.is_object() || !facts.contains("J_u") || !facts.contains("radius_um") ||
+      !facts.contains("length_um"))
+    throw std::runtime_error(where + ": provenance has no calibration (J_u, radius_um, length_um)");
+  Calibration cal;
+  try {
+    for (int r = 0; r < 4; ++r)
+      for (int c = 0; c < 3; ++c) cal.J_u(r, c) = facts["J_u"].at(r).at(c).get<double>();
+    for (int o = 0; o < 2; ++o) {
+      cal.radius_um[o] = facts["radius_um"].at(o).get<double>();
+      cal.length_um[o] = facts["length_um"].at(o).get<double>();
+    }
+  } catch (const nlohmann::json::exception& e) {
+    throw std::runtime_error(where + ": provenance's calibration is malformed: " + e.what());
+  }
+  cal.source = where + " (the calibration the model was trained with)";
+  return cal;
+}
+
 void VhCoding::check_calibration(const nlohmann::json& facts, const Calibration& cal,
                                  const std::string& where) {
   const std::string retrain =
       " (more than " + num(100 * kCalibrationTolerance) +
       " %): the network holds the geometry it was trained on; train a model on a dataset of this "
       "rig (neuroservo dataset --module vh, neuroservo train vh)";
-  if (!facts.is_object() || !facts.contains("J_u") || !facts.contains("radius_um") ||
-      !facts.contains("length_um"))
-    throw std::runtime_error(where + ": provenance has no calibration (J_u, radius_um, length_um)");
-  Eigen::Matrix<double, 4, 3> J;
-  for (int r = 0; r < 4; ++r)
-    for (int c = 0; c < 3; ++c) J(r, c) = facts["J_u"][r][c].get<double>();
+  const Eigen::Matrix<double, 4, 3> J = calibration_of(facts, where).J_u;
   const double dj = (J - cal.J_u).norm() / J.norm();
   if (!(dj <= kCalibrationTolerance))
     throw std::runtime_error(where + ": was trained for another camera calibration: J_u differs by " +
@@ -144,18 +169,21 @@ void VhCoding::check(const snn::NetworkDesc& d, const std::string& where) {
     for (size_t i = 0; ok && i < want.size(); ++i) ok = d.output_coding[i].name == want[i];
     return ok;
   };
-  if (!is(kOutputs) && !is(kCartesianOutputs)) {
+  std::vector<std::string_view> with_r(kCartesianOutputs.begin(), kCartesianOutputs.end());
+  with_r.push_back(kCartesianR);
+  if (!is(kOutputs) && !is(kCartesianOutputs) && !is(with_r)) {
     std::string got;
     for (const auto& e : d.output_coding) got += (got.empty() ? "" : ", ") + e.name;
     throw std::runtime_error(where + ": not a vh network of this build: its output coding is [" +
                              got + "], expected [r, theta, phi] or [s_x_plus, s_x_minus, ..., "
-                             "s_z_minus]");
+                             "s_z_minus] (then optionally r)");
   }
-  if (is(kCartesianOutputs)) {
+  if (!is(kOutputs)) {
     for (const snn::CodingDesc& c : d.output_coding)
       if (c.lo != 0.0)
-        throw std::runtime_error(where + ": push-pull output '" + c.name +
-                                 "' must be coded from 0, its range starts at " + num(c.lo));
+        throw std::runtime_error(where + ": output '" + c.name +
+                                 "' must be coded from 0 (silence is contact), its range starts "
+                                 "at " + num(c.lo));
     return;
   }
   if (d.output_coding[0].lo != 0.0)

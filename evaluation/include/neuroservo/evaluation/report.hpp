@@ -71,6 +71,11 @@ void write_trace_csv(std::ostream& out, const EpisodeResult& r);
 /// Writes the trace to `path` through `path.part`, renamed when complete. Throws
 /// std::runtime_error naming the path when it cannot be written.
 void save_trace_csv(const std::string& path, const EpisodeResult& r);
+/// A trace CSV read back (what write_trace_csv wrote: an empty field is NaN, x_est/x_true
+/// unknown where empty), e.g. to test a region on the states a loop visited. Throws
+/// std::runtime_error naming `where` and the line for a missing column or a malformed field.
+std::vector<StepRecord> read_trace_csv(std::istream& in, const std::string& where);
+std::vector<StepRecord> load_trace_csv(const std::string& path);
 /// The trace's spikes (LoopConfig::record_spikes), one row per spike: k, network, layer,
 /// neurons, T, t (step within the window), neuron; written as save_trace_csv writes.
 void write_spikes_csv(std::ostream& out, const EpisodeResult& r);
