@@ -316,6 +316,34 @@ std::vector<StepRecord> load_trace_csv(const std::string& path) {
   return read_trace_csv(in, "trace '" + path + "'");
 }
 
+std::vector<TraceFile> find_traces(const std::string& dir, const std::string& controller) {
+  namespace fs = std::filesystem;
+  fs::path d(dir);
+  if (fs::is_directory(d / "traces")) d /= "traces";
+  if (!fs::is_directory(d)) throw std::runtime_error("traces: '" + dir + "' is not a directory");
+  std::vector<TraceFile> out;
+  for (const auto& e : fs::directory_iterator(d)) {
+    // episode_NNNN_<controller>.csv; the spike files (…_spikes.csv) are not traces.
+    const std::string n = e.path().filename().string();
+    if (n.size() < 18 || n.rfind("episode_", 0) != 0 || e.path().extension() != ".csv" ||
+        n.find("_spikes.csv") != std::string::npos || n[12] != '_')
+      continue;
+    const std::string digits = n.substr(8, 4);
+    if (!std::all_of(digits.begin(), digits.end(), [](char c) { return c >= '0' && c <= '9'; }))
+      continue;
+    TraceFile t{e.path().string(), std::stoi(digits), n.substr(13, n.size() - 13 - 4)};
+    if (controller.empty() || t.controller == controller) out.push_back(std::move(t));
+  }
+  std::sort(out.begin(), out.end(), [](const TraceFile& a, const TraceFile& b) {
+    return a.episode != b.episode ? a.episode < b.episode : a.controller < b.controller;
+  });
+  if (out.empty())
+    throw std::runtime_error("traces: '" + dir + "' has no episode_*_<controller>.csv" +
+                             (controller.empty() ? "" : " of controller " + controller) +
+                             " (eval avoidance --traces writes them under its --out/traces)");
+  return out;
+}
+
 namespace {
 
 /// `write(out)` into `path` through `path.part`, renamed when complete.

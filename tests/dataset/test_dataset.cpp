@@ -475,6 +475,68 @@ TEST(Dataset, WidePitchIsRefusedForControlModulesAndOutsideThePitchTravel) {
   fs::remove_all(d);
 }
 
+// --from-traces: a vh set of the states an eval run visited, each the trace's row (true x, the
+// recorded certified r), with its episode, step and the eval's seed; the teacher on those x
+// agrees with the truth (the traces' rig is the set's).
+TEST(Dataset, VhFromTracesKeepsEachVisitedStateOfTheRun) {
+  const fs::path loop = temp_dir("vh_traces_loop"), d = temp_dir("vh_traces");
+  const Result ev = neuroservo::testing::run_neuroservo(
+      "eval avoidance --episodes 1 --seed 3 --perception features --max-steps 12 --controllers "
+      "predictive --jobs 1 --gains " + kGains + " --out " + loop.string());
+  ASSERT_EQ(ev.rc, 0) << ev.output;
+  const Result r = run("--module vh --from-traces " + loop.string() + " --traces-max-r 100000 --out " +
+                       d.string());
+  ASSERT_EQ(r.rc, 0) << r.output;
+  // The trace's rows, read as text.
+  std::ifstream t(loop / "traces" / "episode_0000_predictive.csv");
+  std::string line;
+  std::getline(t, line);
+  auto split = [](const std::string& l) {
+    std::vector<std::string> f;
+    std::stringstream ss(l);
+    for (std::string x; std::getline(ss, x, ',');) f.push_back(x);
+    return f;
+  };
+  const std::vector<std::string> head = split(line);
+  auto col = [&](const std::string& n) {
+    return static_cast<std::size_t>(std::find(head.begin(), head.end(), n) - head.begin());
+  };
+  std::vector<std::vector<std::string>> rows;
+  while (std::getline(t, line)) rows.push_back(split(line));
+  ASSERT_GT(rows.size(), 5u);
+  H5::H5File f((d / "vh.h5").string(), H5F_ACC_RDONLY);
+  const Array x = read(f, "x"), sph = read(f, "sph"), s = read(f, "s"), ep = read(f, "episode"),
+              step = read(f, "step"), st = read(f, "s_teacher");
+  ASSERT_EQ(x.dims.at(0), rows.size());
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    const auto& row = rows[i];
+    EXPECT_EQ(step(i), std::stod(row[col("k")])) << i;
+    EXPECT_EQ(ep(i), 0);
+    EXPECT_DOUBLE_EQ(sph(i, 0), std::stod(row[col("r_um")])) << i;
+    EXPECT_DOUBLE_EQ(x(i, 0), std::stod(row[col("true_u_a1")])) << i;
+    EXPECT_DOUBLE_EQ(x(i, 11), std::stod(row[col("true_alpha_b2")])) << i;
+    for (int k = 0; k < 3; ++k) EXPECT_NEAR(st(i, k), s(i, k), 1e-3) << i;
+  }
+  std::uint64_t seed = 0;
+  f.openAttribute("seed").read(H5::PredType::NATIVE_UINT64, &seed);
+  EXPECT_EQ(seed, 3u);
+  // Nothing near enough, another module, or generating options: refused, naming the option.
+  const Result none = run("--module vh --from-traces " + loop.string() + " --traces-max-r 0 --out " +
+                          d.string() + "/none");
+  EXPECT_NE(none.rc, 0);
+  EXPECT_NE(none.output.find("no state with true r <= 0"), std::string::npos) << none.output;
+  const Result other = run("--module plan --from-traces " + loop.string() + " --out " + d.string());
+  EXPECT_EQ(other.rc, 2);
+  EXPECT_NE(other.output.find("--from-traces makes a vh set only"), std::string::npos) << other.output;
+  const Result mixed = run("--module vh --from-traces " + loop.string() + " --vh-episodes 0.5 --out " +
+                           d.string());
+  EXPECT_EQ(mixed.rc, 2);
+  EXPECT_NE(mixed.output.find("--vh-episodes and --wide-pitch generate states"), std::string::npos)
+      << mixed.output;
+  fs::remove_all(loop);
+  fs::remove_all(d);
+}
+
 TEST(Dataset, VhEpisodesTakeLoopStatesAfterTheSamplersOwn) {
   // --vh-episodes 0.5: the first half is the sampler-only set's start (same seed), the rest
   // states along loop episodes, with their episode and step: every 6th step, every 2nd within

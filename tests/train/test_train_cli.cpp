@@ -459,6 +459,26 @@ TEST_F(TrainCli, TrainsVhResumesBitForBitAndEvaluatesItBesideTheTeacher) {
   EXPECT_GT(jt.at("data").at("samples").get<long>(), 5);  // the episode's steps
   EXPECT_LT(jt.at("teacher").at("r_um").at("rms").get<double>(), 1e-3);
   EXPECT_EQ(jt.at("snn").at("r_um_by_truth_r").size(), 6u);
+  // --add-data: the loop's states appended to --data's, as episodes of their own; a set of
+  // another rig (its calibration) is refused, naming both files.
+  ASSERT_EQ(run("dataset --module vh --from-traces " + p("loop") + " --traces-max-r 100000 --out " +
+                p("vh_loop")).rc, 0);
+  const Result add = run(common + " --out " + p("vh_add.nsm") + " --epochs 1 --add-data " +
+                         p("vh_loop/vh.h5"));
+  ASSERT_EQ(add.rc, 0) << add.output;
+  const snn::Model madd = snn::load_model(p("vh_add.nsm"), "vh");
+  const long n_loop = jt.at("data").at("samples").get<long>();
+  EXPECT_EQ(madd.provenance.metrics.at("train_samples").get<long>() +
+                madd.provenance.metrics.at("val_samples").get<long>(),
+            60 + n_loop);
+  EXPECT_EQ(madd.provenance.metrics.at("data").at("added").at(0).at("file").get<std::string>(), "vh.h5");
+  ASSERT_EQ(run("dataset --module vh --count 4 --seed 4 --downscale 8 --out " + p("vh_ds8")).rc, 0);
+  const Result foreign = run(common + " --out " + p("vh_f.nsm") + " --epochs 1 --add-data " +
+                             p("vh_ds8/vh.h5"));
+  EXPECT_EQ(foreign.rc, 2) << foreign.output;
+  EXPECT_NE(foreign.output.find("--add-data '" + p("vh_ds8/vh.h5") + "' does not match --data"),
+            std::string::npos)
+      << foreign.output;
   // Both sources, or neither, or a directory without traces: refused, naming what to give.
   const Result both = run("eval perception --module vh --model " + p("vh_a.nsm") + " --traces " +
                           p("loop") + " --data " + p("vh.h5") + " --out " + p("evt2"));
@@ -471,5 +491,5 @@ TEST_F(TrainCli, TrainsVhResumesBitForBitAndEvaluatesItBesideTheTeacher) {
   const Result empty = run("eval perception --module vh --model " + p("vh_a.nsm") + " --traces " +
                            p("evp") + " --out " + p("evt2"));
   EXPECT_EQ(empty.rc, 2);
-  EXPECT_NE(empty.output.find("no episode_*.csv"), std::string::npos) << empty.output;
+  EXPECT_NE(empty.output.find("has no episode_*_<controller>.csv"), std::string::npos) << empty.output;
 }

@@ -10,6 +10,7 @@
 /// draws depend on their index only, and the calling thread writes them in index order.
 #include <H5Cpp.h>
 #include <yaml-cpp/yaml.h>
+#include <nlohmann/json.hpp>
 #include <zlib.h>
 
 #include <unistd.h>
@@ -44,6 +45,7 @@
 #include "neuroservo/regions/cerebellum.hpp"
 #include "neuroservo/evaluation/closed_loop.hpp"
 #include "neuroservo/evaluation/exact_calibration.hpp"
+#include "neuroservo/evaluation/report.hpp"
 #include "neuroservo/gateway/config.hpp"
 #include "neuroservo/geometry/spherical.hpp"
 #include "neuroservo/io/config.hpp"
@@ -379,6 +381,10 @@ struct Options {
   double wide_share = 0.5;
   /// vh: share of the states taken along loop episodes (vh_driver) instead of the sampler.
   double vh_episodes = 0.0;
+  /// vh: instead of generating, the states an eval avoidance --traces run visited (its --out),
+  /// those with true r <= traces_max_r_um.
+  std::string from_traces;
+  double traces_max_r_um = 1500.0;
 };
 
 /// `what` about a file option, saying for a default where it was looked for.
@@ -1020,6 +1026,78 @@ void gen_vh(Context& c, const fs::path& path) {
   f.write("step", step, {N}, "", "control step within the episode (-1: a sampler state)");
 }
 
+/// vh.h5 from an eval run's traces (--from-traces): the states the loop itself visited, with
+/// the rig's true features x and the certified distance the evaluation recorded, e.g. of a loop
+/// on its SNNs, whose errors take it where no teacher-driven episode goes (near contact with VH
+/// reading high). A trace keeps neither the cylinders nor the closest points, so this set has no
+/// pa, pb, cylinder_a/b, J_alpha; what train vh and eval perception read is all there. The traces
+/// must come from this rig (--rig, as the eval's): their x were rendered by it.
+void gen_vh_traces(Context& c, const fs::path& path) {
+  const std::vector<evaluation::TraceFile> files = evaluation::find_traces(c.opt.from_traces);
+  regions::HighVisualCortexServiceConfig vh_teacher;
+  vh_teacher.calibration = c.calibration;
+  const auto teacher = regions::make_high_visual_cortex(vh_teacher);
+  std::vector<double> x, s, sph, s_teacher;
+  std::vector<std::uint8_t> overlap, teacher_valid;
+  std::vector<std::int64_t> episode, step;
+  long unknown = 0, beyond = 0;
+  Progress bar("vh (traces)", static_cast<long>(files.size()));
+  long done = 0;
+  for (const evaluation::TraceFile& file : files) {
+    for (const evaluation::StepRecord& r : evaluation::load_trace_csv(file.path)) {
+      if (!std::isfinite(r.r) || !r.s.allFinite() || !r.x_true.allFinite()) {
+        ++unknown;
+        continue;
+      }
+      if (r.r > c.opt.traces_max_r_um) {
+        ++beyond;
+        continue;
+      }
+      append(x, r.x_true.transpose());
+      append(s, r.s.transpose());
+      const geometry::Spherical sp = geometry::to_spherical(r.s);
+      sph.insert(sph.end(), {r.r, sp.theta, sp.phi});
+      overlap.push_back(r.overlap ? 1 : 0);
+      const regions::DistanceEstimate est = teacher->step(r.k, r.x_true);
+      append(s_teacher, (est.valid ? est.s : Eigen::Vector3d::Zero()).transpose());
+      teacher_valid.push_back(est.valid ? 1 : 0);
+      episode.push_back(file.episode);
+      step.push_back(static_cast<std::int64_t>(r.k));
+    }
+    bar.update(++done);
+  }
+  bar.finish();
+  const long n = static_cast<long>(episode.size());
+  if (n == 0)
+    throw std::runtime_error("--from-traces '" + c.opt.from_traces + "': no state with true r <= " +
+                             std::to_string(c.opt.traces_max_r_um) + " um and known features");
+  std::cerr << "vh: " << n << " states of " << files.size() << " traces (" << beyond
+            << " beyond --traces-max-r, " << unknown << " without truth)\n";
+  // The set's seed is the eval's (its scenarios'), from the run's summary when there.
+  if (std::ifstream sum(fs::path(c.opt.from_traces) / "summary.json"); sum) {
+    const nlohmann::json j = nlohmann::json::parse(sum, nullptr, false);
+    if (j.is_object() && j.contains("seed") && j["seed"].is_number_unsigned())
+      c.opt.seed = j["seed"].get<std::uint64_t>();
+  }
+  H5Out f(path);
+  base_attrs(f, c, "vh", n,
+             "the certified distance an eval run recorded on the rig's true cylinders (trace "
+             "columns r_um, s_*_um, overlap); x the rig's true features (true_*)");
+  f.attr("from_traces", fs::absolute(c.opt.from_traces).string());
+  H5Out::attr(f.file(), "traces_max_r_um", {c.opt.traces_max_r_um}, {1});
+  const hsize_t N = static_cast<hsize_t>(n);
+  f.write("x", x, {N, 12}, "px, rad", "features x (layout as in v1.h5)");
+  f.write("s", s, {N, 3}, "µm", "s = p_b* − p_a*, zero on overlap");
+  f.write("sph", sph, {N, 3}, "µm, rad, rad", "[r, θ, φ] of s (geometry::to_spherical; r = |s|)");
+  f.write("overlap", overlap, {N}, "", "1 when the cylinders intersect (r = 0)");
+  f.write("s_teacher", s_teacher, {N, 3}, "µm",
+          "regions::HighVisualCortexTeacher (eqs. 9-11) on x with the exact calibration; 0 where "
+          "teacher_valid = 0 (not a label: the classical reference)");
+  f.write("teacher_valid", teacher_valid, {N}, "", "1 when the teacher's estimate is valid");
+  f.write("episode", episode, {N}, "", "the trace's episode (training holds out whole episodes)");
+  f.write("step", step, {N}, "", "control step k within the episode");
+}
+
 /// One pfc_predict window: s_{t−4} … s_t and s_{t+1} … s_{t+3}, row-major.
 struct PredictWindow {
   std::int64_t t = 0;
@@ -1310,6 +1388,16 @@ int run(const Options& opt) {
               << opt.module << "')\n";
     return 2;
   }
+  if (!opt.from_traces.empty() && opt.module != "vh") {
+    std::cerr << "neuroservo dataset: --from-traces makes a vh set only (--module vh; got '"
+              << opt.module << "')\n";
+    return 2;
+  }
+  if (!opt.from_traces.empty() && (opt.vh_episodes > 0.0 || opt.wide_pitch_rad > 0.0)) {
+    std::cerr << "neuroservo dataset: --from-traces takes the traces' states; --vh-episodes and "
+                 "--wide-pitch generate states and do not apply\n";
+    return 2;
+  }
   if (opt.vh_episodes > 0.0 && !has("vh")) {
     std::cerr << "neuroservo dataset: --vh-episodes applies to --module vh only (got '"
               << opt.module << "')\n";
@@ -1349,6 +1437,7 @@ int run(const Options& opt) {
       partial = path;
       partial += ".part";
       if (m == "v1") gen_v1(c, partial);
+      else if (m == "vh" && !opt.from_traces.empty()) gen_vh_traces(c, partial);
       else if (m == "vh") gen_vh(c, partial);
       else if (m == "pfc_predict") gen_pfc_predict(c, partial);
       else if (m == "plan") gen_plan(c, partial);
@@ -1412,6 +1501,15 @@ static neuroservo::cli::Registration reg{
                      "2nd within 2 s_T), the rest from the scenario sampler, in [0, 1]")
           ->capture_default_str()
           ->check(CLI::Range(0.0, 1.0));
+      app.add_option("--from-traces", opt->from_traces,
+                     "vh: instead of generating, the states an `eval avoidance --traces` run "
+                     "visited (DIR its --out): true features, the recorded certified distance; "
+                     "--count and --seed do not apply, --rig must be the eval's")
+          ->check(CLI::ExistingDirectory);
+      app.add_option("--traces-max-r", opt->traces_max_r_um,
+                     "vh with --from-traces: only states with true r up to this [um]")
+          ->capture_default_str()
+          ->check(CLI::Range(0.0, 1e6));
       app.add_option("--jobs,-j", opt->jobs,
                      "Threads (0: one per core); the files are the same for every value")
           ->capture_default_str()

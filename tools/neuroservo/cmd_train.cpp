@@ -874,6 +874,9 @@ struct Options {
   std::string module;
   std::string preset = "compact";
   std::string data, out;
+  /// More training sets of the same module (e.g. dataset --from-traces), appended after --data's
+  /// states with their episodes kept apart.
+  std::vector<std::string> add_data;
   int epochs = 40, batch = 32, jobs = 0, patience = 5;
   int member = -1;  ///< pfc_predict: the ensemble member (-1: not given, member 0)
   std::vector<std::string> members;  ///< pfc_summary: the members' model files, member 0 first
@@ -995,17 +998,39 @@ int run(const Options& o, const std::string& command_line) {
                     {"init_seed", v.init_seed}};
   }
 
+  auto load_file = [&](const std::string& path, const std::string& option) {
+    const cli::h5::In f(path);
+    const std::string dm = f.attr_string("module");
+    if (dm != ad->dataset_module)
+      throw std::runtime_error(option + " '" + path + "' is a '" + dm + "' dataset; train " +
+                               o.module + " needs a '" + ad->dataset_module +
+                               "' one (neuroservo dataset --module " + ad->dataset_module + ")");
+    ModuleData d = ad->load_members  ? ad->load_members(f, desc, o.members, o.sigma_target)
+                   : ad->load_binned ? ad->load_binned(f, desc, o.fovea_bin)
+                                     : ad->load(f, desc);
+    if (d.inputs.empty()) throw std::runtime_error(option + " '" + path + "' has no samples");
+    return d;
+  };
   const cli::h5::In f(o.data);
-  const std::string dm = f.attr_string("module");
-  if (dm != ad->dataset_module)
-    throw std::runtime_error("--data '" + o.data + "' is a '" + dm + "' dataset; train " +
-                             o.module + " needs a '" + ad->dataset_module +
-                             "' one (neuroservo dataset --module " + ad->dataset_module + ")");
-  const ModuleData md =
-      ad->load_members  ? ad->load_members(f, desc, o.members, o.sigma_target)
-      : ad->load_binned ? ad->load_binned(f, desc, o.fovea_bin)
-                        : ad->load(f, desc);
-  if (md.inputs.empty()) throw std::runtime_error("--data '" + o.data + "' has no samples");
+  ModuleData md = load_file(o.data, "--data");
+  for (const std::string& more : o.add_data) {
+    ModuleData d = load_file(more, "--add-data");
+    // What the model records of its data (the calibration VH's stage applied, s_T, ...) must
+    // hold for every file, or the network learns two rigs at once.
+    if (d.facts != md.facts)
+      throw std::runtime_error("--add-data '" + more + "' does not match --data '" + o.data +
+                               "': " + d.facts.dump() + " against " + md.facts.dump() +
+                               " (a set of another rig or task)");
+    const long offset = *std::max_element(md.episode.begin(), md.episode.end()) + 1;
+    for (std::size_t i = 0; i < d.inputs.size(); ++i) {
+      md.inputs.push_back(std::move(d.inputs[i]));
+      md.targets.push_back(std::move(d.targets[i]));
+      md.episode.push_back(offset + d.episode[i]);
+    }
+    if (md.rasters.empty() != d.rasters.empty())
+      throw std::runtime_error("--add-data '" + more + "': a set of another layout than --data's");
+    for (auto& r : d.rasters) md.rasters.push_back(std::move(r));
+  }
 
   // Held out by whole episodes (snn::held_out_episodes, --val-pick).
   std::set<long> held_out;
@@ -1081,6 +1106,12 @@ int run(const Options& o, const std::string& command_line) {
   prov.metrics["data"] = {{"file", fs::path(o.data).filename().string()},
                           {"generator", f.attr_string("generator")},
                           {"seed", f.attr_double("seed")}};
+  for (const std::string& more : o.add_data) {
+    const cli::h5::In g(more);
+    prov.metrics["data"]["added"].push_back({{"file", fs::path(more).filename().string()},
+                                             {"generator", g.attr_string("generator")},
+                                             {"seed", g.attr_double("seed")}});
+  }
   prov.metrics["train_wall_s_this_run"] = wall;
   prov.metrics["threads"] = topt.threads;
   if (!o.recipe.empty()) prov.metrics["rebuild"] = o.recipe;
@@ -1126,6 +1157,13 @@ const neuroservo::cli::Registration reg{
           app.add_option("--data", o->data, "Training set (neuroservo dataset --module ...); "
                                             "required without --ppo")
               ->check(CLI::ExistingFile));
+      o->stbp_only.push_back(
+          app.add_option("--add-data", o->add_data,
+                         "More training sets of the same module and rig (e.g. neuroservo dataset "
+                         "--module vh --from-traces), appended after --data's, their episodes "
+                         "kept apart (repeatable)")
+              ->check(CLI::ExistingFile)
+              ->take_all());
       app.add_option("--out", o->out, "Model file to write")->required();
       app.add_option("--epochs", o->epochs, "Most epochs")->capture_default_str()->check(CLI::Range(1, 100000));
       app.add_option("--batch", o->batch, "Minibatch size")->capture_default_str()->check(CLI::Range(1, 65536));

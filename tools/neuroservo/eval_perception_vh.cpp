@@ -136,28 +136,15 @@ TestSet from_h5(const EvalPerceptionOptions& o) {
 /// Traces record no calibration: the teacher and the network's input stage use the model's own
 /// (its training set's exact J_u), and the set's features are the rig's true ones.
 TestSet from_traces(const EvalPerceptionOptions& o) {
-  fs::path dir(o.traces);
-  if (fs::is_directory(dir / "traces")) dir /= "traces";
-  std::vector<fs::path> files;
-  for (const auto& e : fs::directory_iterator(dir)) {
-    const std::string n = e.path().filename().string();
-    if (n.rfind("episode_", 0) == 0 && e.path().extension() == ".csv" &&
-        n.find("_spikes") == std::string::npos)
-      files.push_back(e.path());
-  }
-  std::sort(files.begin(), files.end());
-  if (files.empty())
-    throw std::runtime_error("--traces '" + o.traces + "': no episode_*.csv (eval avoidance "
-                             "--traces writes them under DIR/traces)");
+  const std::vector<evaluation::TraceFile> files = evaluation::find_traces(o.traces);
   TestSet t;
   const snn::Model m = snn::load_model(o.model, "vh");
   t.cal = regions::VhCoding::calibration_of(m.provenance.metrics.value("calibration", json()),
                                             "model file '" + o.model + "'");
   long skipped_unknown = 0, beyond = 0;
-  for (const fs::path& p : files) {
-    // episode_NNNN_<controller>.csv
-    const long ep = std::stol(p.filename().string().substr(8, 4));
-    for (const evaluation::StepRecord& s : evaluation::load_trace_csv(p.string())) {
+  for (const evaluation::TraceFile& file : files) {
+    const long ep = file.episode;
+    for (const evaluation::StepRecord& s : evaluation::load_trace_csv(file.path)) {
       const task::StateX& x = o.trace_x == "v1" ? s.x_est : s.x_true;
       if (!std::isfinite(s.r) || !x.allFinite()) {
         ++skipped_unknown;

@@ -76,6 +76,16 @@ void save_trace_csv(const std::string& path, const EpisodeResult& r);
 /// std::runtime_error naming `where` and the line for a missing column or a malformed field.
 std::vector<StepRecord> read_trace_csv(std::istream& in, const std::string& where);
 std::vector<StepRecord> load_trace_csv(const std::string& path);
+/// One trace file of an eval run: DIR/traces/episode_<NNNN>_<controller>.csv.
+struct TraceFile {
+  std::string path;
+  int episode = 0;
+  std::string controller;
+};
+/// The trace files of an eval avoidance --traces run (`dir` its --out, or its traces/ folder),
+/// by episode then controller; `controller` non-empty keeps only its traces. Throws
+/// std::runtime_error naming `dir` when it holds none.
+std::vector<TraceFile> find_traces(const std::string& dir, const std::string& controller = "");
 /// The trace's spikes (LoopConfig::record_spikes), one row per spike: k, network, layer,
 /// neurons, T, t (step within the window), neuron; written as save_trace_csv writes.
 void write_spikes_csv(std::ostream& out, const EpisodeResult& r);
