@@ -340,7 +340,7 @@ std::vector<TraceFile> find_traces(const std::string& dir, const std::string& co
   if (out.empty())
     throw std::runtime_error("traces: '" + dir + "' has no episode_*_<controller>.csv" +
                              (controller.empty() ? "" : " of controller " + controller) +
-                             " (eval avoidance --traces writes them under its --out/traces)");
+                             " (eval avoidance writes them under its --out/traces unless --no-traces)");
   return out;
 }
 

@@ -381,7 +381,7 @@ struct Options {
   double wide_share = 0.5;
   /// vh: share of the states taken along loop episodes (vh_driver) instead of the sampler.
   double vh_episodes = 0.0;
-  /// vh: instead of generating, the states an eval avoidance --traces run visited (its --out),
+  /// vh: instead of generating, the states an eval avoidance run visited (its --out),
   /// those with true r <= traces_max_r_um.
   std::string from_traces;
   double traces_max_r_um = 1500.0;
@@ -1502,7 +1502,7 @@ static neuroservo::cli::Registration reg{
           ->capture_default_str()
           ->check(CLI::Range(0.0, 1.0));
       app.add_option("--from-traces", opt->from_traces,
-                     "vh: instead of generating, the states an `eval avoidance --traces` run "
+                     "vh: instead of generating, the states an `eval avoidance` run "
                      "visited (DIR its --out): true features, the recorded certified distance; "
                      "--count and --seed do not apply, --rig must be the eval's")
           ->check(CLI::ExistingDirectory);

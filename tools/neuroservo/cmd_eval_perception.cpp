@@ -49,7 +49,7 @@ void add_eval_perception(CLI::App& eval, std::shared_ptr<EvalPerceptionOptions> 
                     "training); or, for vh, --traces")
                     ->check(CLI::ExistingFile);
   c->add_option("--traces", o->traces,
-                "vh: instead of --data, the states an eval avoidance --traces run visited "
+                "vh: instead of --data, the states an eval avoidance run visited "
                 "(DIR/traces/episode_*.csv): VH on the loop's own distribution, its r error by "
                 "the truth's r; the calibration is the model's own (traces record none)")
       ->check(CLI::ExistingDirectory)

@@ -82,7 +82,7 @@ struct TraceFile {
   int episode = 0;
   std::string controller;
 };
-/// The trace files of an eval avoidance --traces run (`dir` its --out, or its traces/ folder),
+/// The trace files of an eval avoidance run (`dir` its --out, or its traces/ folder),
 /// by episode then controller; `controller` non-empty keeps only its traces. Throws
 /// std::runtime_error naming `dir` when it holds none.
 std::vector<TraceFile> find_traces(const std::string& dir, const std::string& controller = "");
