@@ -283,44 +283,6 @@ TEST(VhSnn, CartesianPushPullOutputsDecodeToTheSameSphericalDistance) {
   std::string bad = cart;
   bad.replace(bad.find("{name: s_y_plus, lo: 0"), 22, "{name: s_y_plus, lo: -1");
   EXPECT_NE(error_of([&] { VhCoding::check(snn::parse_description(snn::yaml_to_json(bad)), "bad"); })
-                .find("output 's_y_plus' must be coded from 0"),
-            std::string::npos);
-}
-
-// The dedicated r population: r comes from it (not |s|, which noise inflates near contact), the
-// direction from s; |s| only where r's population saturates; a silent r is contact.
-TEST(VhSnn, CartesianOutputsWithAnRPopulationTakeRFromItAndTheDirectionFromS) {
-  std::string cart = kTiny;
-  const std::string from = cart.substr(cart.find("    - {name: r,"));
-  std::string outs;
-  for (const char* n : {"s_x_plus", "s_x_minus", "s_y_plus", "s_y_minus", "s_z_plus", "s_z_minus"})
-    outs += std::string("    - {name: ") + n + ", lo: 0, hi: 4000, neurons: 10}\n";
-  cart.replace(cart.find(from), from.size(), outs + "    - {name: r, lo: 0, hi: 2000, neurons: 10}\n");
-  cart.replace(cart.find("size: 60, from: h"), 8, "size: 70");
-  const snn::NetworkDesc d = snn::parse_description(snn::yaml_to_json(cart));
-  VhCoding::check(d, "cartesian+r");
-  ASSERT_TRUE(VhCoding::cartesian_with_r(d));
-  const Eigen::Vector3d s(-300, 1200, -50);
-  const auto t = VhCoding::targets(d, s, Eigen::Vector3d(s.norm(), 0, 0));
-  ASSERT_EQ(t.size(), 7u);
-  EXPECT_EQ(t[6], s.norm());
-  // Decoded s says 1 237 µm, the r population 900 µm: r is the population's, θ is s's.
-  std::vector<double> o = t;
-  o[6] = 900.0;
-  Eigen::Vector3d sph = VhCoding::spherical(d, o);
-  EXPECT_EQ(sph(0), 900.0);
-  EXPECT_NEAR(sph(1), std::atan2(1200.0, -300.0), 1e-12);
-  // Saturated (at its top, 2 000 µm): |s| instead.
-  o = VhCoding::targets(d, 2.0 * s, Eigen::Vector3d(2.0 * s.norm(), 0, 0));
-  o[6] = 2000.0;
-  EXPECT_NEAR(VhCoding::spherical(d, o)(0), 2.0 * s.norm(), 1e-9);
-  // A silent r population is contact, whatever s says.
-  o[6] = 0.0;
-  EXPECT_EQ(VhCoding::spherical(d, o)(0), 0.0);
-  // r must be coded from 0 too.
-  std::string bad = cart;
-  bad.replace(bad.find("{name: r, lo: 0"), 15, "{name: r, lo: 5");
-  EXPECT_NE(error_of([&] { VhCoding::check(snn::parse_description(snn::yaml_to_json(bad)), "bad"); })
-                .find("output 'r' must be coded from 0"),
+                .find("push-pull output 's_y_plus' must be coded from 0"),
             std::string::npos);
 }

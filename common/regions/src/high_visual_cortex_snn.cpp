@@ -71,11 +71,6 @@ bool VhCoding::cartesian_outputs(const snn::NetworkDesc& d) {
   return !d.output_coding.empty() && d.output_coding[0].name == kCartesianOutputs[0];
 }
 
-bool VhCoding::cartesian_with_r(const snn::NetworkDesc& d) {
-  return cartesian_outputs(d) && d.output_coding.size() == kCartesianOutputs.size() + 1 &&
-         d.output_coding.back().name == kCartesianR;
-}
-
 std::vector<double> VhCoding::targets(const snn::NetworkDesc& d, const Eigen::Vector3d& s,
                                       const Eigen::Vector3d& sph) {
   if (!cartesian_outputs(d)) return targets(sph);
@@ -84,7 +79,6 @@ std::vector<double> VhCoding::targets(const snn::NetworkDesc& d, const Eigen::Ve
     t.push_back(std::max(s(a), 0.0));
     t.push_back(std::max(-s(a), 0.0));
   }
-  if (cartesian_with_r(d)) t.push_back(sph(0));
   return t;
 }
 
@@ -93,12 +87,7 @@ Eigen::Vector3d VhCoding::spherical(const snn::NetworkDesc& d, const std::vector
   if (cartesian_outputs(d)) {
     const Eigen::Vector3d s(o.at(0) - o.at(1), o.at(2) - o.at(3), o.at(4) - o.at(5));
     const geometry::Spherical sp = geometry::to_spherical(s);
-    if (!cartesian_with_r(d)) return {sp.r, sp.theta, sp.phi};
-    // r from its own population unless it saturates; a silent one is contact (no direction).
-    const double r = std::max(0.0, o.at(6));
-    if (r >= d.output_coding.back().hi) return {sp.r, sp.theta, sp.phi};
-    if (r == 0.0) return {0.0, 0.0, 0.0};
-    return {r, sp.theta, sp.phi};
+    return {sp.r, sp.theta, sp.phi};
   }
   const double r = std::max(0.0, o.at(0));
   return {r, o.at(1) <= -pi ? pi : std::min(o.at(1), pi), std::clamp(o.at(2), 0.0, pi)};
@@ -169,21 +158,18 @@ void VhCoding::check(const snn::NetworkDesc& d, const std::string& where) {
     for (size_t i = 0; ok && i < want.size(); ++i) ok = d.output_coding[i].name == want[i];
     return ok;
   };
-  std::vector<std::string_view> with_r(kCartesianOutputs.begin(), kCartesianOutputs.end());
-  with_r.push_back(kCartesianR);
-  if (!is(kOutputs) && !is(kCartesianOutputs) && !is(with_r)) {
+  if (!is(kOutputs) && !is(kCartesianOutputs)) {
     std::string got;
     for (const auto& e : d.output_coding) got += (got.empty() ? "" : ", ") + e.name;
     throw std::runtime_error(where + ": not a vh network of this build: its output coding is [" +
                              got + "], expected [r, theta, phi] or [s_x_plus, s_x_minus, ..., "
-                             "s_z_minus] (then optionally r)");
+                             "s_z_minus]");
   }
-  if (!is(kOutputs)) {
+  if (is(kCartesianOutputs)) {
     for (const snn::CodingDesc& c : d.output_coding)
       if (c.lo != 0.0)
-        throw std::runtime_error(where + ": output '" + c.name +
-                                 "' must be coded from 0 (silence is contact), its range starts "
-                                 "at " + num(c.lo));
+        throw std::runtime_error(where + ": push-pull output '" + c.name +
+                                 "' must be coded from 0, its range starts at " + num(c.lo));
     return;
   }
   if (d.output_coding[0].lo != 0.0)

@@ -48,19 +48,11 @@ struct VhCoding {
       "alpha_b1", "alpha_b2", "p_x", "p_y", "p_z", "p_r", "da_x", "da_y", "da_z", "db_x",
       "db_y", "db_z"};
   /// Outputs: [r, θ, φ] (the paper's), or s Cartesian as push-pull pairs (value = plus − minus,
-  /// so contact is a silent network and no output wraps around at ±π), optionally followed by
-  /// a population of r itself (kCartesianR). Why the extra r: |s| of noisy decoded components is
-  /// biased upward near contact (the norm of a zero-mean error is positive: with a 40 µm error a
-  /// component, about +64 µm at r = 0), the direction that collides; a population trained on r
-  /// has no such bias. The region then takes r from it and the direction from s, and |s| only
-  /// where r's population saturates (r at or above its range's top).
+  /// so contact is a silent network and no output wraps around at ±π).
   static constexpr std::array<std::string_view, 3> kOutputs{"r", "theta", "phi"};
   static constexpr std::array<std::string_view, 6> kCartesianOutputs{
       "s_x_plus", "s_x_minus", "s_y_plus", "s_y_minus", "s_z_plus", "s_z_minus"};
-  static constexpr std::string_view kCartesianR = "r";
   static bool cartesian_outputs(const snn::NetworkDesc& d);
-  /// Cartesian outputs followed by kCartesianR.
-  static bool cartesian_with_r(const snn::NetworkDesc& d);
   /// How far a service's calibration may be from the model's: relative, on J_u (Frobenius norm),
   /// each radius and each length. The shipped deploy/config/calibration.yaml (a calibrate run)
   /// is 0.07 % from the simulator's exact one.
@@ -74,7 +66,7 @@ struct VhCoding {
   static bool calibrated(const snn::NetworkDesc& d);
   /// The targets: [r, θ, φ] (geometry::to_spherical of s).
   static std::vector<double> targets(const Eigen::Vector3d& sph);
-  /// The targets in `d`'s output layout: [r, θ, φ] = sph, or s's push-pull pairs (then r).
+  /// The targets in `d`'s output layout: [r, θ, φ] = sph, or s's push-pull pairs.
   static std::vector<double> targets(const snn::NetworkDesc& d, const Eigen::Vector3d& s,
                                      const Eigen::Vector3d& sph);
   /// Decoded outputs (or targets) in `d`'s layout → [r, θ, φ] (θ in (−π, π], φ in [0, π]).
@@ -90,8 +82,7 @@ struct VhCoding {
   static Calibration calibration_of(const nlohmann::json& facts, const std::string& where);
   /// Throws std::runtime_error (naming `where`) unless `d` is a vh network whose inputs are
   /// among kInputs and whose outputs are exactly r, theta, phi with r's range starting at 0 (so
-  /// a silent population decodes to contact), or kCartesianOutputs (optionally then
-  /// kCartesianR), each from 0.
+  /// a silent population decodes to contact), or kCartesianOutputs, each from 0.
   static void check(const snn::NetworkDesc& d, const std::string& where);
 };
 
