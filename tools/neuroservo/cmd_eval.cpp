@@ -463,12 +463,12 @@ static neuroservo::cli::Registration reg{
           ->check(int_range(Planner::table(), "max_blind_steps"));
       av->add_option("--v1-gate-px", opt->gate_px,
                      "V1's innovation gate gate_px (0: off), in frame px "
-                     "(regions/visual_cortex.hpp). Default: the --v1 file's")
+                     "(regions/view_tracker.hpp). Default: the --v1 file's")
           ->check(real_range(V1::table(), "gate_px"));
       av->add_option("--v1-hidden-motion", opt->hidden_motion,
                      "V1's hidden_motion: how it moves a view it cannot see "
-                     "(regions/visual_cortex.hpp). Default: the --v1 file's")
-          ->check(CLI::IsMember(V1::kHiddenMotionValues));
+                     "(regions/view_tracker.hpp). Default: the --v1 file's")
+          ->check(CLI::IsMember(regions::ViewTracker::Params::kHiddenMotionValues));
       auto* no_traces = av->add_flag("!--no-traces", opt->traces, "Do not write the per-step CSV traces");
       av->add_flag("--spikes", opt->spikes,
                    "Also write what every region on its spiking networks fired, per step "

@@ -11,14 +11,30 @@
 
 namespace neuroservo::regions {
 
+namespace {
+const Calibration& validated(const Calibration& c) {
+  c.validate();
+  return c;
+}
+}  // namespace
+
 VisualCortexTeacher::VisualCortexTeacher(const Calibration& calibration, const Params& params)
-    : cal_(calibration) {
-  cal_.validate();
+    : cal_(validated(calibration)), tracker_(cal_, params.tracking()) {
   set_params(params);
+}
+
+ViewTracker::Params VisualCortexTeacher::Params::tracking() const {
+  ViewTracker::Params t;
+  t.hidden_motion = hidden_motion;
+  t.max_extrapolation_steps = max_extrapolation_steps;
+  t.gate_px = gate_px;
+  t.gate_growth_px = gate_growth_px;
+  return t;
 }
 
 const io::Table<VisualCortexTeacher::Params>& VisualCortexTeacher::Params::table() {
   using P = Params;
+  const io::Table<ViewTracker::Params>& tracking = ViewTracker::Params::table();
   static const io::Table<P> t{
       "VisualCortexTeacher::Params",
       {{&P::identity_max_mismatch_um, {"identity_max_mismatch_um", io::positive(), "µm",
@@ -26,13 +42,11 @@ const io::Table<VisualCortexTeacher::Params>& VisualCortexTeacher::Params::table
        // The extractor checks it again (vision::FeatureExtractor): its own declaration.
        {[](P& p) -> double& { return p.extractor.smooth_sigma_px; },
         {"smooth_sigma_px", io::in(0, 10), "px", "FeatureExtractor pre-smoothing"}},
-       {&P::hidden_motion, {"hidden_motion", P::kHiddenMotionValues,
-                            "how a view it cannot see moves"}},
-       {&P::gate_px, {"gate_px", io::in(0, 1000), "px", "innovation gate (0: off)"}},
-       {&P::gate_growth_px, {"gate_growth_px", io::in(0, 1000), "px",
-                             "the gate's growth per unseen step"}},
-       {io::check_only, &P::max_extrapolation_steps,
-        {"max_extrapolation_steps", io::in(0, 1000), "", "velocity extrapolation before a hold"}},
+       // The tracking rule's keys with its declarations (ViewTracker::Params::table()).
+       {&P::hidden_motion, tracking.spec<std::string>("hidden_motion")},
+       {&P::gate_px, tracking.spec<double>("gate_px")},
+       {&P::gate_growth_px, tracking.spec<double>("gate_growth_px")},
+       {io::check_only, &P::max_extrapolation_steps, tracking.spec<int>("max_extrapolation_steps")},
        {io::check_only, &P::min_line_sin,
         {"min_line_sin", io::in(0, 1), "", "axis line steep enough to fix u"}},
        {&P::line_alpha_gate_rad, {"line_alpha_gate_rad", io::in(0, M_PI), "rad",
@@ -57,19 +71,14 @@ void VisualCortexTeacher::set_params(const Params& params) {
     ex[c] = vision::FeatureExtractor(p);  // validates, naming the field
   }
   extractors_ = ex;
-  for (int c = 0; c < 2; ++c) {
-    // Least 3-D motion seen by the other camera, J_oc⁺ = J_ocᵀ(J_oc J_ocᵀ)⁻¹, as camera c sees it.
-    const Eigen::Matrix<double, 2, 3> Jc = cal_.J_u.block<2, 3>(2 * c, 0);
-    const Eigen::Matrix<double, 2, 3> Jo = cal_.J_u.block<2, 3>(2 * (1 - c), 0);
-    transfer_[c] = Jc * Jo.transpose() * (Jo * Jo.transpose()).inverse();
-  }
+  tracker_.set_params(params.tracking());
   params_ = params;
 }
 
 void VisualCortexTeacher::reset() {
   last_ = {};
   raw_ = {};
-  tracks_ = {};
+  tracker_.reset();
 }
 
 void VisualCortexTeacher::place_hidden_end_faces(std::array<vision::Features, 2>& f) const {
@@ -181,99 +190,26 @@ VisualState VisualCortexTeacher::step(const cv::Mat& frame1, const cv::Mat& fram
   raw_ = {f[0], f[1]};
 
   VisualState out;
-  const bool other_view = params_.hidden_motion == "other_view";
   // Measurements (u, v, α) and the extractor's verdict, per object and camera (idx = 2o + c; the
   // same object's other view is idx ^ 1).
   std::array<Eigen::Vector3d, 4> meas;
-  std::array<bool, 4> reliable{};
   for (int o = 0; o < 2; ++o) {
     for (int c = 0; c < 2; ++c) {
       const auto& of = f[c].object[o];
       meas[task::view(o, c)] = Eigen::Vector3d(of.uv.x(), of.uv.y(), of.alpha_rad);
-      reliable[task::view(o, c)] = of.reliable && !f[c].identity_ambiguous;
+      out.valid[task::view(o, c)] = of.reliable && !f[c].identity_ambiguous;
     }
   }
-  // hidden_motion "other_view": where view idx would be now, moved as its other view moved since
-  // idx was last measured (when that view is seen now, per `other_seen`).
-  auto moved_with_other_view = [&](int idx, bool other_seen) -> std::optional<Eigen::Vector3d> {
-    const Track& tr = tracks_[idx];
-    if (!tr.last || !tr.other_at_last || !other_seen) return std::nullopt;
-    Eigen::Vector3d e = *tr.last;
-    e.head<2>() += transfer_[idx % 2] * (meas[idx ^ 1].head<2>() - *tr.other_at_last);
-    return e;
-  };
-  for (int idx = 0; idx < 4; ++idx) {
-    out.valid[idx] = reliable[idx];
-    const Track& tr = tracks_[idx];
-    if (out.valid[idx] && tr.last && params_.gate_px > 0) {
-      Eigen::Vector3d pred = *tr.last;
-      if (other_view) {
-        // Seen one step ago: it moves on as it moved (the one-step velocity also has the part
-        // the other camera cannot see); else as the estimate would have it.
-        if (tr.age == 1 && tr.velocity) pred += *tr.velocity;
-        else if (auto e = moved_with_other_view(idx, reliable[idx ^ 1])) pred = *e;
-        else if (tr.published) pred = *tr.published;
-      } else if (tr.velocity) {
-        pred += *tr.velocity * static_cast<double>(std::min(tr.age, params_.max_extrapolation_steps));
-      }
-      const double gate = params_.gate_px + params_.gate_growth_px * tr.age;
-      if ((meas[idx].head<2>() - pred.head<2>()).norm() > gate) out.valid[idx] = false;
-    }
-  }
-  for (int idx = 0; idx < 4; ++idx) {
-    if (!out.valid[idx]) continue;
-    Track& tr = tracks_[idx];
-    const Eigen::Vector3d& m = meas[idx];
-    if (tr.last && tr.age == 1) {
-      // Image velocity, smoothed over consecutive measurements (one step's difference is
-      // noisy, and it is multiplied by up to max_extrapolation_steps).
-      Eigen::Vector3d v = m - *tr.last;
-      v[2] = std::remainder(v[2], 2 * M_PI);
-      tr.velocity = tr.velocity ? Eigen::Vector3d(0.5 * (*tr.velocity + v)) : v;
-    } else {
-      tr.velocity.reset();
-    }
-    tr.last = m;
-    tr.age = 0;
-    tr.other_at_last = out.valid[idx ^ 1] ? std::optional<Eigen::Vector2d>(meas[idx ^ 1].head<2>())
-                                          : std::nullopt;
-    out.radius_px[idx] = f[idx % 2].object[idx / 2].radius_px;
-  }
+  out.x = tracker_.track(meas, out.valid);
+  for (int idx = 0; idx < 4; ++idx)
+    if (out.valid[idx]) out.radius_px[idx] = f[idx % 2].object[idx / 2].radius_px;
   for (int o = 0; o < 2; ++o) {
     for (int c = 0; c < 2; ++c) {
-      const int idx = task::view(o, c);
-      Track& tr = tracks_[idx];
-      ++tr.age;  // now: steps since `last` as of the next call
-      if (!tr.last) continue;  // never seen: NaN
-      Eigen::Vector3d e = *tr.last;
-      if (!out.valid[idx]) {
-        if (other_view) {
-          if (auto moved = moved_with_other_view(idx, out.valid[idx ^ 1])) e = *moved;
-          else if (tr.published) e = *tr.published;
-        } else if (tr.velocity) {
-          e += *tr.velocity *
-               static_cast<double>(std::min(tr.age - 1, params_.max_extrapolation_steps));
-        }
-      }
-      out.x.u(o, c) = e[0];
-      out.x.v(o, c) = e[1];
-      out.x.alpha(o, c) = std::remainder(e[2], 2 * M_PI);
-    }
-  }
-  for (int o = 0; o < 2; ++o) {
-    for (int c = 0; c < 2; ++c) {
-      const int oc = 1 - c;
       const int idx = task::view(o, c);
       if (out.valid[idx]) continue;
-      const double* hv = nullptr;  // height from the other view, if that one sees the object
-      double v_other = 0.0;
-      if (out.valid[2 * o + oc]) {
-        // z = (v0_o − v_o)/k_o, v_c = v0_c − k_c z.
-        const double z = (cal_.v0_px[oc] - out.x.v(o, oc)) / cal_.px_per_um(oc);
-        v_other = cal_.v0_px[c] - cal_.px_per_um(c) * z;
-        hv = &v_other;
-        out.x.v(o, c) = v_other;
-      }
+      // Height from the other view, if that one sees the object.
+      const bool hv = tracker_.height_from_other_view(out.x, out.valid, o, c);
+      const double v_other = out.x.v(o, c);
       // The body was found but its end face is hidden: its long edges still give α and the axis
       // line exactly (the end-face centre lies on it, whatever hides the face). The estimate is
       // put on that line: at the other view's height where the line is steep enough for it
@@ -291,20 +227,14 @@ VisualState VisualCortexTeacher::step(const cv::Mat& frame1, const cv::Mat& fram
       const Eigen::Vector2d e(out.x.u(o, c), out.x.v(o, c));
       Eigen::Vector2d q = of.uv + dir * dir.dot(e - of.uv);
       if (hv && std::abs(dir.y()) >= params_.min_line_sin) {
-        q = of.uv + dir * ((*hv - of.uv.y()) / dir.y());
+        q = of.uv + dir * ((v_other - of.uv.y()) / dir.y());
       }
       out.x.u(o, c) = q.x();
       out.x.v(o, c) = q.y();
       out.x.alpha(o, c) = of.alpha_rad;
     }
   }
-  for (int o = 0; o < 2; ++o) {
-    for (int c = 0; c < 2; ++c) {
-      const int idx = task::view(o, c);
-      const Eigen::Vector3d e(out.x.u(o, c), out.x.v(o, c), out.x.alpha(o, c));
-      if (e.allFinite()) tracks_[idx].published = e;
-    }
-  }
+  tracker_.published(out.x);
   // Keep a camera's result as the next hint only when its objects were found reliably; an
   // unreliable result would hand a wrong identity to the next frame.
   for (int c = 0; c < 2; ++c) {

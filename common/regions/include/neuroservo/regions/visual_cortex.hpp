@@ -20,6 +20,7 @@
 #include <vector>
 
 #include <neuroservo/regions/calibration.hpp>
+#include <neuroservo/regions/view_tracker.hpp>
 #include <neuroservo/vision/features.hpp>
 #include <opencv2/core.hpp>
 
@@ -32,34 +33,20 @@ class VisualCortexTeacher final : public PrimaryVisualCortex {
  public:
   using PrimaryVisualCortex::step;
   struct Params {
-    /// The allowed values of hidden_motion (the check, the config reader and eval's option).
-    inline static const std::vector<std::string> kHiddenMotionValues{"other_view", "velocity"};
     /// Extractor settings; expected_radius_px and max_length_px are filled per camera from the
     /// calibration (radius · px/µm, 1.05 · length · px/µm) unless use_known_geometry is false.
     vision::FeatureExtractor::Params extractor;
     bool use_known_geometry = true;
     /// Largest vertical mismatch of an identity assignment across views [µm], > 0.
     double identity_max_mismatch_um = 50.0;
-    /// How an unreliable view moves while it is hidden:
-    ///  - "other_view": with the motion the other camera sees. The view's last measurement plus
-    ///    J_c·J_oc⁺ times the other view's (u, v) change since then (the least 3-D motion that
-    ///    camera saw; motion along its view axis is unobservable and taken as none), α held. A
-    ///    closed loop moves a hidden object only where the other camera sees it (pfc_plan's
-    ///    blind_policy "observed"), so this is the motion that happens; without the other view,
-    ///    the last estimate is held.
-    ///  - "velocity": extrapolated at the last measured image velocity (smoothed) for at most
-    ///    max_extrapolation_steps, then held. Right for an object that keeps moving unwatched;
-    ///    wrong by that velocity times the steps for one the controller has stopped.
+    /// The tracking rule (regions/view_tracker.hpp): hidden_motion, max_extrapolation_steps,
+    /// gate_px, gate_growth_px, declared there (the teacher's view agreement is its identity
+    /// check, identity_max_mismatch_um, so view_agreement_px stays off).
     std::string hidden_motion = "other_view";
-    /// Steps an unreliable view is extrapolated at its last image velocity before it is held
-    /// (hidden_motion "velocity"), in [0, 1000].
     int max_extrapolation_steps = 20;
-    /// Innovation gate: a "reliable" measurement farther than gate_px + gate_growth_px · (steps
-    /// since the last accepted one) from the track's prediction is taken as a misidentification
-    /// (an end face confused with the other silhouette) and treated as unreliable. gate_px > 0,
-    /// gate_growth_px >= 0; gate_px = 0 switches the gate off.
     double gate_px = 15.0;
     double gate_growth_px = 3.0;
+    ViewTracker::Params tracking() const;
     /// An unreliable view whose body was still found is estimated on the body's axis line; at
     /// the other view's height where |sin α| >= min_line_sin (the line is steep enough for the
     /// row to fix u), else at the foot of the extrapolated point. In [0, 1].
@@ -112,14 +99,7 @@ class VisualCortexTeacher final : public PrimaryVisualCortex {
   std::array<vision::FeatureExtractor, 2> extractors_;
   std::array<std::optional<vision::Features>, 2> last_;  // hints (last reliable result)
   std::array<std::optional<vision::Features>, 2> raw_;   // last step's results
-  struct Track {  // per object and camera: last two reliable measurements (u, v, α)
-    std::optional<Eigen::Vector3d> last, velocity;
-    std::optional<Eigen::Vector2d> other_at_last;  // the other view's (u, v) when `last` was taken
-    std::optional<Eigen::Vector3d> published;      // the last value published (measured or estimated)
-    int age = 0;  // steps since `last`
-  };
-  std::array<Track, 4> tracks_;
-  std::array<Eigen::Matrix2d, 2> transfer_;  // camera c's (u, v) change per other-view change
+  ViewTracker tracker_;
 };
 
 }  // namespace neuroservo::regions
