@@ -214,7 +214,11 @@ int run_eval_perception_v1(const EvalPerceptionOptions& o) {
 
     if (!o.axis.empty() && o.fovea.empty())
       throw std::runtime_error("--axis needs --fovea (it starts from the foveal stages' answer)");
-    regions::VisualCortexSnn snn(o.model, cal, {o.fovea, o.axis}, o.v1);
+    // The test set's frames are independent states, not a sequence: the tracking rule (memory
+    // across frames) does not apply; this measures the networks frame by frame.
+    regions::VisualCortexSnn::Params v1 = o.v1;
+    v1.track = false;
+    regions::VisualCortexSnn snn(o.model, cal, {o.fovea, o.axis}, v1);
     const auto [rows, cols] = snn.frame_size();
     const cli::h5::Array x = f.read("x", 12), radius = f.read("radius_px", 4),
                          valid = f.read("valid", 4);

@@ -38,8 +38,13 @@ std::unique_ptr<PrimaryVisualCortex> make_primary_visual_cortex(const VisualCort
   if (c.backend.backend == Backend::snn) {
     std::unique_ptr<PrimaryVisualCortex> snn;
     try {
-      snn = std::make_unique<VisualCortexSnn>(c.model.path, c.calibration, c.stages,
-                                              c.snn_params);
+      // The tracking keys the file shares with the teacher (hidden_motion, gate_px, ...), with
+      // the snn backend's own view_agreement_px.
+      VisualCortexSnn::Params p = c.snn_params;
+      const double agreement = p.tracking.view_agreement_px;
+      p.tracking = c.params.tracking();
+      p.tracking.view_agreement_px = agreement;
+      snn = std::make_unique<VisualCortexSnn>(c.model.path, c.calibration, c.stages, p);
     } catch (const std::exception& e) {
       throw io::ConfigError(c.model.where + ": " + e.what());
     }

@@ -13,7 +13,8 @@ namespace neuroservo::regions {
 namespace {
 
 bool is_calibrated_input(const std::string& n) {
-  return n.rfind("p_", 0) == 0 || n.rfind("da_", 0) == 0 || n.rfind("db_", 0) == 0;
+  return n.rfind("p_", 0) == 0 || n.rfind("da_", 0) == 0 || n.rfind("db_", 0) == 0 ||
+         n.rfind("pa_", 0) == 0 || n.rfind("pb_", 0) == 0 || n == "d_dot";
 }
 
 /// The teacher's axis (HighVisualCortexTeacher, direction: exact): the exact axis, eq. 10 where
@@ -58,7 +59,12 @@ std::vector<double> VhCoding::inputs(const snn::NetworkDesc& d, const Calibratio
     else if (i < 15) v.push_back(p(i - 12));
     else if (i == 15) v.push_back(p.norm());
     else if (i < 19) v.push_back(da(i - 16));
-    else v.push_back(db(i - 19));
+    else if (i < 22) v.push_back(db(i - 19));
+    else if (i == 22) v.push_back(p.dot(da));
+    else if (i == 23) v.push_back((p - p.dot(da) * da).norm());
+    else if (i == 24) v.push_back(-p.dot(db));
+    else if (i == 25) v.push_back((p - p.dot(db) * db).norm());
+    else v.push_back(da.dot(db));
   }
   return v;
 }

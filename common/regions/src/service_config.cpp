@@ -120,6 +120,7 @@ VisualCortexServiceConfig load_visual_cortex_config(io::ConfigReader& cfg) {
     for (const auto& p : VisualCortexSnn::Params::table().params) {
       const std::string& k = p.key();
       const bool axis_key = k.rfind("axis_", 0) == 0;
+      if (!axis_key && k.rfind("fovea_", 0) != 0) continue;  // the tracking rule's: any stages
       if (cfg.has(k) && !(axis_key ? axis : fine))
         cfg.fail(k, axis_key ? "is used only with axis_model (V1's axis stage)"
                              : "is used only with fovea_model (V1's foveal stage)");

@@ -70,8 +70,17 @@ task::StateX ViewTracker::track(const std::array<Eigen::Vector3d, 4>& meas, task
   const task::ViewFlags reliable = valid;
   std::array<std::optional<Eigen::Vector3d>, 4> pred;
   for (int idx = 0; idx < 4; ++idx) pred[idx] = prediction(idx, meas, reliable);
-  auto innovation = [&](int idx) {
+  auto innovation = [&](int idx) -> double {
     return pred[idx] ? (meas[idx].head<2>() - pred[idx]->head<2>()).norm() : INFINITY;
+  };
+  // Which of two disagreeing views moved off its own track: not the prediction above, which
+  // moves a view with its other view, the one that may be misread.
+  auto own_innovation = [&](int idx) -> double {
+    const Track& tr = tracks_[idx];
+    if (!tr.last) return INFINITY;
+    Eigen::Vector3d e = tr.published ? *tr.published : *tr.last;
+    if (tr.age == 1 && tr.velocity) e = *tr.last + *tr.velocity;
+    return (meas[idx].head<2>() - e.head<2>()).norm();
   };
   if (params_.view_agreement_px > 0) {
     for (int o = 0; o < 2; ++o) {
@@ -81,7 +90,7 @@ task::StateX ViewTracker::track(const std::array<Eigen::Vector3d, 4>& meas, task
       const double z0 = (cal_.v0_px[0] - meas[i0][1]) / cal_.px_per_um(0);
       const double z1 = (cal_.v0_px[1] - meas[i1][1]) / cal_.px_per_um(1);
       if (!(std::abs(z0 - z1) * cal_.px_per_um(0) > params_.view_agreement_px)) continue;
-      const double e0 = innovation(i0), e1 = innovation(i1);
+      const double e0 = own_innovation(i0), e1 = own_innovation(i1);
       // The one farther from where its track expects it; both where neither can tell.
       if (!(e0 < e1)) valid[i0] = false;
       if (!(e1 < e0)) valid[i1] = false;

@@ -140,7 +140,11 @@ const io::Table<VisualCortexSnn::Params>& VisualCortexSnn::Params::table() {
                          "a view whose body along alpha is too short, or whose axis point is off "
                          "every body, is published invalid (snn, axis_model)"}},
        {&P::axis_min_body_radii, {"axis_min_body_radii", io::in(0.0, 100.0), "radii",
-                                  "the shortest body axis_check accepts (snn, axis_model)"}}}};
+                                  "the shortest body axis_check accepts (snn, axis_model)"}},
+       {&P::track, {"track", io::finite(), "",
+                    "the tracking rule after the networks (snn; regions/view_tracker.hpp)"}},
+       {[](P& p) -> double& { return p.tracking.view_agreement_px; },
+        ViewTracker::Params::table().spec<double>("view_agreement_px")}}};
   return t;
 }
 
@@ -198,7 +202,7 @@ void average_rates(std::vector<snn::LayerStats>& acc, size_t first, int runs) {
 
 VisualCortexSnn::VisualCortexSnn(const std::string& model_path, const Calibration& calibration,
                                  const Stages& stages, const Params& params)
-    : path_(model_path), params_(params) {
+    : path_(model_path), params_(params), tracker_(calibration, params.tracking) {
   Params::table().check(params_);
   if (!params_.axis_points_apart())
     throw std::invalid_argument("VisualCortexSnn::Params: axis_far_radii (" +
@@ -317,7 +321,7 @@ VisualState VisualCortexSnn::compute(const cv::Mat& frame1, const cv::Mat& frame
   keep_spikes("v1/global", *session_);
   VisualState s = V1Coding::decode(net_->description(), session_->decoded());
   stats_ = session_->stats();
-  if (fovea_.empty()) return s;
+  if (fovea_.empty()) return tracked(std::move(s));
 
   const int R = layout_.frame_rows, C = layout_.frame_cols;
   const snn::BinaryImage binary[2] = {
@@ -353,6 +357,30 @@ VisualState VisualCortexSnn::compute(const cv::Mat& frame1, const cv::Mat& frame
     for (int view = 0; view < 4; ++view) runs += refine_axis(binary[view % 2], view, s, first);
     average_rates(stats_, first, runs);
   }
+  return tracked(std::move(s));
+}
+
+VisualState VisualCortexSnn::tracked(VisualState s) {
+  if (!params_.track) return s;
+  std::array<Eigen::Vector3d, 4> meas;
+  for (int o = 0; o < 2; ++o)
+    for (int c = 0; c < 2; ++c)
+      meas[task::view(o, c)] = Eigen::Vector3d(s.x.u(o, c), s.x.v(o, c), s.x.alpha(o, c));
+  task::StateX x = tracker_.track(meas, s.valid);
+  for (int o = 0; o < 2; ++o)
+    for (int c = 0; c < 2; ++c) {
+      const int idx = task::view(o, c);
+      if (s.valid[idx]) continue;
+      if (!std::isfinite(x.u(o, c))) {  // never accepted: the networks' answer, still invalid
+        x.u(o, c) = s.x.u(o, c);
+        x.v(o, c) = s.x.v(o, c);
+        x.alpha(o, c) = s.x.alpha(o, c);
+        continue;
+      }
+      tracker_.height_from_other_view(x, s.valid, o, c);
+    }
+  s.x = x;
+  tracker_.published(s.x);
   return s;
 }
 

@@ -43,10 +43,17 @@ struct VhCoding {
   /// alpha_a1, alpha_a2, alpha_b1, alpha_b2; or the calibrated stage's outputs: p_s (eq. 9,
   /// p_x, p_y, p_z in µm, b's end face relative to a's) with its length p_r, and the axis
   /// directions d_a, d_b (eq. 10; da_x ... db_z, unit vectors).
-  static constexpr std::array<std::string_view, 22> kInputs{
+  ///
+  /// Also the same geometry in each cylinder's own frame: pa_along = p_s·d_a and pa_perp =
+  /// |p_s − (p_s·d_a) d_a| (b's end face along and off a's axis), pb_along = −p_s·d_b and
+  /// pb_perp (a's end face along and off b's axis), and d_dot = d_a·d_b. Why: for long
+  /// cylinders side by side (antiparallel, end faces at opposite ends) the distance is the
+  /// small offset between the axes, a small difference of large p_s components, which the
+  /// world-frame coding resolves only to about its neuron spacing.
+  static constexpr std::array<std::string_view, 27> kInputs{
       "u_a1", "v_a1", "u_a2", "v_a2", "u_b1", "v_b1", "u_b2", "v_b2", "alpha_a1", "alpha_a2",
       "alpha_b1", "alpha_b2", "p_x", "p_y", "p_z", "p_r", "da_x", "da_y", "da_z", "db_x",
-      "db_y", "db_z"};
+      "db_y", "db_z", "pa_along", "pa_perp", "pb_along", "pb_perp", "d_dot"};
   /// Outputs: [r, θ, φ] (the paper's), or s Cartesian as push-pull pairs (value = plus − minus,
   /// so contact is a silent network and no output wraps around at ±π).
   static constexpr std::array<std::string_view, 3> kOutputs{"r", "theta", "phi"};

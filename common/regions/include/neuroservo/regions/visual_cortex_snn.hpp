@@ -28,6 +28,7 @@
 
 #include <neuroservo/regions/spikes.hpp>
 #include <neuroservo/regions/calibration.hpp>
+#include <neuroservo/regions/view_tracker.hpp>
 #include <neuroservo/io/param.hpp>
 #include <neuroservo/regions/interfaces.hpp>
 #include <neuroservo/snn/model_file.hpp>
@@ -113,7 +114,23 @@ class VisualCortexSnn final : public PrimaryVisualCortex, public SpikeSource {
     /// The shortest body the check accepts, in radii: the training poses' bodies are at least
     /// ≈ 5.6 radii long in either view (12 radii, foreshortened by at most cos 62°).
     double axis_min_body_radii = 3.0;
-    /// fovea_passes, fovea_alpha, axis_* declared once: the check and v1's config file use them.
+    /// The tracking rule after the networks (regions/view_tracker.hpp; false: each frame pair's
+    /// answer is published as it is). The networks answer each frame pair on its own, so a view
+    /// misread in one frame (an end face taken on the other body where the silhouettes meet)
+    /// would reach VH as it is: with the rule, a view whose height disagrees with its other view
+    /// by more than tracking.view_agreement_px, or which jumps from its track, is published
+    /// invalid and at its track's estimate. A view never accepted keeps the networks' answer.
+    bool track = true;
+    /// hidden_motion, gate_px, gate_growth_px and max_extrapolation_steps are the v1 file's
+    /// shared keys (VisualCortexTeacher::Params, for both backends); view_agreement_px is this
+    /// backend's (the teacher's identity check does its work there).
+    ViewTracker::Params tracking = [] {
+      ViewTracker::Params t;
+      t.view_agreement_px = 4.0;
+      return t;
+    }();
+    /// fovea_passes, fovea_alpha, axis_*, track, view_agreement_px declared once: the check and
+    /// v1's config file use them.
     static const io::Table<Params>& table();
     /// The one rule between keys (the constructor and v1's config file check it): the far point
     /// at least a radius beyond the near one.
@@ -139,7 +156,8 @@ class VisualCortexSnn final : public PrimaryVisualCortex, public SpikeSource {
   VisualCortexSnn(const std::string& model_path, const Calibration& calibration)
       : VisualCortexSnn(model_path, calibration, {}, Params()) {}
   ~VisualCortexSnn() override;
-  void reset() override {}
+  /// Forgets the tracks (a new episode).
+  void reset() override { tracker_.reset(); }
 
   const snn::Provenance& provenance() const { return provenance_; }
   const snn::Network& network() const { return *net_; }
@@ -184,7 +202,10 @@ class VisualCortexSnn final : public PrimaryVisualCortex, public SpikeSource {
   /// The axis stage on view `view` of state s (its end face and α already the foveal stages'),
   /// its layer statistics added to stats_[stats_first..]; returns its network runs.
   int refine_axis(const snn::BinaryImage& binary, int view, VisualState& s, size_t stats_first);
+  /// The tracking rule on the networks' answer (params_.track).
+  VisualState tracked(VisualState s);
   std::vector<snn::LayerStats> stats_;
+  ViewTracker tracker_;
 };
 
 }  // namespace neuroservo::regions
