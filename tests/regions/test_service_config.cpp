@@ -97,6 +97,23 @@ TEST(ServiceConfig, V1FoveaKeys) {
             std::string::npos);
 }
 
+// The snn backend's tracking rule: its own keys with any stages, the shared ones the teacher's;
+// the backend's tracker takes both (make_primary_visual_cortex).
+TEST(ServiceConfig, V1SnnTrackingKeys) {
+  const std::string snn = "calibration: " + kCalibration + "\nbackend: snn\nmodel: g.nsm\n";
+  const auto c = load(regions::load_visual_cortex_config,
+                      snn + "track: false\nview_agreement_px: 6\ngate_px: 20\n", "v1.yaml");
+  EXPECT_FALSE(c.snn_params.track);
+  EXPECT_EQ(c.snn_params.tracking.view_agreement_px, 6.0);
+  EXPECT_EQ(c.params.gate_px, 20.0);
+  EXPECT_TRUE(load(regions::load_visual_cortex_config, snn, "v1.yaml").snn_params.track);
+  EXPECT_EQ(error_of([&] { load(regions::load_visual_cortex_config, snn + "view_agreement_px: -2\n", "v1.yaml"); }),
+            "v1.yaml: key 'view_agreement_px' must be in [0, 1000], got -2");
+  EXPECT_NE(error_of([&] { load(regions::load_visual_cortex_config, "calibration: " + kCalibration + "\ntrack: true\n", "v1.yaml"); })
+                .find("'track' is used only with backend: snn"),
+            std::string::npos);
+}
+
 TEST(ServiceConfig, VhBadValueAndUnknownKey) {
   const std::string cal = "calibration: " + kCalibration + "\n";
   EXPECT_EQ(error_of([&] { load(regions::load_high_visual_cortex_config, cal + "direction: guess\n", "vh.yaml"); }),

@@ -201,7 +201,10 @@ TEST_F(TrainV1, ATinyV1TrainedHereBeatsTheTrainingMeanAndRunsAsTheBackend) {
   EXPECT_TRUE(m.provenance.metrics.at("validation_errors").contains("alpha_a1"));
 
   const V1Set s = read_set(p("v1.h5"));
-  regions::VisualCortexSnn v1(p("v1.nsm"), s.cal);
+  // The set's frames are independent states: the networks alone, without the tracking rule.
+  regions::VisualCortexSnn::Params untracked;
+  untracked.track = false;
+  regions::VisualCortexSnn v1(p("v1.nsm"), s.cal, {}, untracked);
   std::vector<double> mean(8, 0.0);
   int n_train = 0;
   for (int i = 0; i < s.n; ++i)
