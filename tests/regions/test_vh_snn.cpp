@@ -256,6 +256,48 @@ TEST(VhSnn, ConfigKeysAndModelErrorsNameTheFileAndWhatIsWrong) {
   EXPECT_NE(e.find("provenance has no calibration"), std::string::npos) << e;
 }
 
+// The calibrated stage's inputs in the cylinders' own frames: for two long cylinders side by
+// side, antiparallel, the offset between their axes is pa_perp and pb_perp directly.
+TEST(VhSnn, OwnFrameInputsGiveTheOffsetOfAntiparallelCylindersSideBySide) {
+  const regions::Calibration cal = calibration();
+  // a's end face at the origin pointing +x (tilted 0.1 rad up), b's at (5000, 300, 1200)
+  // pointing back along a: p_s = (5000, 300, 1200).
+  const Eigen::Vector3d da = Eigen::Vector3d(1, 0, 0.1).normalized(), db = -da;
+  const Eigen::Vector3d p(5000, 300, 1200);
+  task::StateX x;
+  const Eigen::Vector4d c0(300, 250, 300, 250);
+  x.segment<4>(0) = c0;
+  x.segment<4>(4) = cal.J_u * p + c0;
+  for (int o = 0; o < 2; ++o)
+    for (int i = 0; i < 2; ++i) {
+      const Eigen::Vector4d img = cal.J_u * (o == 0 ? da : db);
+      x(8 + 2 * o + i) = std::atan2(img(2 * i + 1), img(2 * i));
+    }
+  std::string frames = kTiny;
+  frames.replace(frames.find("    - {name: db_z"), 0,
+                 "    - {name: pa_along, lo: -8000, hi: 8000, neurons: 10}\n"
+                 "    - {name: pa_perp, lo: 0, hi: 4000, neurons: 10}\n"
+                 "    - {name: pb_along, lo: -8000, hi: 8000, neurons: 10}\n"
+                 "    - {name: pb_perp, lo: 0, hi: 4000, neurons: 10}\n"
+                 "    - {name: d_dot, lo: -1, hi: 1, neurons: 10}\n");
+  frames.replace(frames.find("size: 180"), 9, "size: 230");
+  const snn::NetworkDesc d = snn::parse_description(snn::yaml_to_json(frames));
+  VhCoding::check(d, "frames");
+  ASSERT_TRUE(VhCoding::calibrated(d));
+  const std::vector<double> in = VhCoding::inputs(d, cal, x);
+  auto at = [&](const std::string& n) -> double {
+    for (std::size_t i = 0; i < d.input_coding.size(); ++i)
+      if (d.input_coding[i].name == n) return in[i];
+    return NAN;
+  };
+  EXPECT_NEAR(at("pa_along"), p.dot(da), 1e-6);
+  EXPECT_NEAR(at("pa_perp"), (p - p.dot(da) * da).norm(), 1e-6);
+  EXPECT_NEAR(at("pb_along"), p.dot(da), 1e-6);  // a's end face seen from b: −p along −d_a
+  EXPECT_NEAR(at("pb_perp"), at("pa_perp"), 1e-6);
+  EXPECT_NEAR(at("d_dot"), -1.0, 1e-12);
+  EXPECT_LT(at("pa_perp"), 0.2 * p.norm());  // the axes' offset (758 um), not |p_s| (5 146 um)
+}
+
 TEST(VhSnn, CartesianPushPullOutputsDecodeToTheSameSphericalDistance) {
   std::string cart = kTiny;
   const std::string from = cart.substr(cart.find("    - {name: r,"));
