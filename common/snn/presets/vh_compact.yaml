@@ -12,6 +12,12 @@
 # same 12 000 states and 3 epochs, this gave r std 209 um on the test set against 283 um for
 # [r, theta, phi] outputs (r 200, theta 50, phi 50 neurons; docs/snn.md); vh_paper keeps the
 # paper's [r, theta, phi].
+# Inputs also in the cylinders' own frames (pa_along, pa_perp: b's end face along and off a's
+# axis; pb_along, pb_perp: a's along and off b's; d_dot = d_a . d_b): for long cylinders side by
+# side the distance is the small offset between their axes, which the world-frame p_s resolves
+# only to its 130 um neuron spacing. Measured (6 epochs, same data and schedule): on the all-SNN
+# loop's states within 100 um of contact r read +90 um high against +282 without them, and the
+# mixed test set's r std fell from 140 to 100 um (docs/snn.md, "VH in the cylinders' frames").
 name: vh_compact
 module: vh
 preset: compact
@@ -19,7 +25,7 @@ T: 20
 seed: 1
 defaults: {k_r: 0.2, v_th: 0.5, surrogate: rectangular, surrogate_width: 1.0}
 input:
-  size: 520
+  size: 960
   coding:
     - {name: p_x, lo: -6500, hi: 6500, neurons: 100}
     - {name: p_y, lo: -6500, hi: 6500, neurons: 100}
@@ -31,6 +37,11 @@ input:
     - {name: db_x, lo: -1, hi: 1, neurons: 20}
     - {name: db_y, lo: -1, hi: 1, neurons: 20}
     - {name: db_z, lo: -1, hi: 1, neurons: 20}
+    - {name: pa_along, lo: -8000, hi: 8000, neurons: 100}
+    - {name: pa_perp, lo: 0, hi: 4000, neurons: 100}
+    - {name: pb_along, lo: -8000, hi: 8000, neurons: 100}
+    - {name: pb_perp, lo: 0, hi: 4000, neurons: 100}
+    - {name: d_dot, lo: -1, hi: 1, neurons: 40}
 layers:
   - {name: fc1, type: dense, size: 256, from: input}
   - {name: fc2, type: dense, size: 256, from: fc1}
