@@ -16,3 +16,9 @@ fovea_wide_model: ../../../models/v1_fovea_wide_compact.nsm
 fovea_model: ../../../models/v1_fovea_compact.nsm
 fovea_passes: 2
 axis_model: ../../../models/v1_axis_compact.nsm
+# After the networks, the tracking rule (regions/view_tracker.hpp, docs/snn.md "V1's tracking
+# rule"): a view whose height disagrees with its other view by more than view_agreement_px, or
+# that jumps from its track beyond gate_px (+ gate_growth_px a step unseen), is published invalid
+# at its track's estimate.
+track: true
+view_agreement_px: 4
