@@ -84,6 +84,29 @@ TEST(ViewTracker, WithoutTracksADisagreeingPairIsNeitherAcceptedNorGuessed) {
   EXPECT_TRUE(valid[0] && valid[1]);
 }
 
+// A view's first answer (no track yet) while its other view is unreliable but tracked must
+// agree with that track's height: a network's confident misread at an episode's start would
+// otherwise be taken, and the tracked view's height then set from it.
+TEST(ViewTracker, ANewViewMustAgreeWithItsOtherViewsTrackWhileThatOneIsUnreliable) {
+  ViewTracker t(calibration(), agreeing(4.0));
+  task::ViewFlags valid{true, true, false, true};  // b's camera-1 view not seen yet
+  t.published(t.track(seen(100, 0, 500), valid));
+  ASSERT_TRUE(valid[3]);
+  // Now camera 1 answers for b, 120 px high, and camera 2's view of b is unreliable.
+  std::array<Eigen::Vector3d, 4> m = seen(100, 0, 500);
+  m[2][1] -= 120.0;
+  valid = {true, true, true, false};
+  task::StateX x = t.track(m, valid);
+  EXPECT_FALSE(valid[2]);
+  EXPECT_TRUE(std::isnan(x.u(1, 0)));  // still never accepted: unknown
+  EXPECT_EQ(x.v(1, 1), 260.0 - 0.05 * 500);  // b's camera-2 track kept its height
+  // The same first answer at b's height is taken.
+  m = seen(100, 0, 500);
+  valid = {true, true, true, false};
+  t.track(m, valid);
+  EXPECT_TRUE(valid[2]);
+}
+
 TEST(ViewTracker, AJumpBeyondTheGateIsRejectedUntilTheGateHasGrownToIt) {
   ViewTracker::Params p;
   p.gate_px = 15.0;

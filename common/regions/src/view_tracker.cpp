@@ -83,17 +83,29 @@ task::StateX ViewTracker::track(const std::array<Eigen::Vector3d, 4>& meas, task
     return (meas[idx].head<2>() - e.head<2>()).norm();
   };
   if (params_.view_agreement_px > 0) {
+    // z of a view (v_c = v0_c − k_c z); differences in camera 1's px.
+    auto z_of = [&](int cam, double v) { return (cal_.v0_px[cam] - v) / cal_.px_per_um(cam); };
     for (int o = 0; o < 2; ++o) {
       const int i0 = task::view(o, 0), i1 = task::view(o, 1);
-      if (!reliable[i0] || !reliable[i1]) continue;
-      // z from each view (v_c = v0_c − k_c z), the difference in camera 1's px.
-      const double z0 = (cal_.v0_px[0] - meas[i0][1]) / cal_.px_per_um(0);
-      const double z1 = (cal_.v0_px[1] - meas[i1][1]) / cal_.px_per_um(1);
-      if (!(std::abs(z0 - z1) * cal_.px_per_um(0) > params_.view_agreement_px)) continue;
-      const double e0 = own_innovation(i0), e1 = own_innovation(i1);
-      // The one farther from where its track expects it; both where neither can tell.
-      if (!(e0 < e1)) valid[i0] = false;
-      if (!(e1 < e0)) valid[i1] = false;
+      if (reliable[i0] && reliable[i1]) {
+        const double dz = z_of(0, meas[i0][1]) - z_of(1, meas[i1][1]);
+        if (!(std::abs(dz) * cal_.px_per_um(0) > params_.view_agreement_px)) continue;
+        const double e0 = own_innovation(i0), e1 = own_innovation(i1);
+        // The one farther from where its track expects it; both where neither can tell.
+        if (!(e0 < e1)) valid[i0] = false;
+        if (!(e1 < e0)) valid[i1] = false;
+        continue;
+      }
+      // One view reliable and new (no track), its other view unreliable now but tracked: the
+      // new one must agree with the height that track holds, or it is not taken (a first
+      // answer that contradicts what the other camera last saw is the misread one).
+      for (const auto& [i, j] : {std::pair{i0, i1}, std::pair{i1, i0}}) {
+        if (!reliable[i] || reliable[j] || tracks_[i].last || !tracks_[j].last) continue;
+        const Track& tj = tracks_[j];
+        const double vj = tj.published ? (*tj.published)[1] : (*tj.last)[1];
+        const double dz = z_of(i % 2, meas[i][1]) - z_of(j % 2, vj);
+        if (std::abs(dz) * cal_.px_per_um(0) > params_.view_agreement_px) valid[i] = false;
+      }
     }
   }
   for (int idx = 0; idx < 4; ++idx) {

@@ -371,13 +371,9 @@ VisualState VisualCortexSnn::tracked(VisualState s) {
     for (int c = 0; c < 2; ++c) {
       const int idx = task::view(o, c);
       if (s.valid[idx]) continue;
-      if (!std::isfinite(x.u(o, c))) {  // never accepted: the networks' answer, still invalid
-        x.u(o, c) = s.x.u(o, c);
-        x.v(o, c) = s.x.v(o, c);
-        x.alpha(o, c) = s.x.alpha(o, c);
-        continue;
-      }
-      tracker_.height_from_other_view(x, s.valid, o, c);
+      // Never accepted: unknown (as the teacher publishes it; VH then reports the state
+      // invalid), not the networks' answer, which they flagged or the rule refused.
+      if (std::isfinite(x.u(o, c))) tracker_.height_from_other_view(x, s.valid, o, c);
     }
   s.x = x;
   tracker_.published(s.x);

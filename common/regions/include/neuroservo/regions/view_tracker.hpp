@@ -6,7 +6,8 @@
 /// accepted measurement (u, v, α) and
 ///  - views agree: both views of one object see its height z (the v rows of J_u both hold z), so
 ///    where they differ by more than view_agreement_px one of them is wrong: the one farther from
-///    its track's prediction (both, without tracks) is not accepted;
+///    its track's prediction (both, without tracks) is not accepted; a new view (no track yet)
+///    whose other view is unreliable but tracked must agree with that track's height;
 ///  - innovation gate: a measurement farther than gate_px + gate_growth_px · (steps unseen) from
 ///    its track's prediction is taken as a misidentification (an end face confused with the other
 ///    silhouette) and not accepted;

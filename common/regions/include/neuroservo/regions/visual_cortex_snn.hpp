@@ -119,7 +119,8 @@ class VisualCortexSnn final : public PrimaryVisualCortex, public SpikeSource {
     /// misread in one frame (an end face taken on the other body where the silhouettes meet)
     /// would reach VH as it is: with the rule, a view whose height disagrees with its other view
     /// by more than tracking.view_agreement_px, or which jumps from its track, is published
-    /// invalid and at its track's estimate. A view never accepted keeps the networks' answer.
+    /// invalid and at its track's estimate. A view never accepted is unknown (NaN), as the
+    /// teacher publishes it: a flagged first answer is no estimate.
     bool track = true;
     /// hidden_motion, gate_px, gate_growth_px and max_extrapolation_steps are the v1 file's
     /// shared keys (VisualCortexTeacher::Params, for both backends); view_agreement_px is this
