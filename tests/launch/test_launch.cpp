@@ -141,7 +141,8 @@ TEST(Launch, ShippedLaunchFilesCheckAndNameExistingConfigs) {
   // The demo (local.yaml) and the other shipped launch files: they parse, and every config file
   // they pass to a service exists (a rename would otherwise surface only at launch time).
   for (const char* name :
-       {"local.yaml", "bringup.yaml", "calibrate.yaml", "record.yaml", "replay.yaml", "soak.yaml"}) {
+       {"local.yaml", "snn.yaml", "bringup.yaml", "calibrate.yaml", "record.yaml", "replay.yaml",
+        "soak.yaml"}) {
     const std::string file = neuroservo::testing::source(std::string("deploy/") + name);
     Process p({bin("neuroservo"), "launch", "--check", file});
     ASSERT_TRUE(p.wait(120s)) << name;

@@ -1,0 +1,41 @@
+// Multi-process: deploy/snn.yaml, the demo's loop with every region on its spiking network (the
+// shipped models), launched as `neuroservo launch` runs it, on a DDS domain of this test's own over
+// loopback. The default scenario (the demo's) must end with its goal reached and no collision,
+// as the episode monitor reports it.
+#include <gtest/gtest.h>
+
+#include <regex>
+#include <string>
+
+#include "../support/service_test.hpp"
+
+using neuroservo::testing::bin;
+using neuroservo::testing::source;
+using namespace std::chrono_literals;
+
+namespace {
+
+/// Suite base 220 (tests/README.md).
+class SnnDemo : public neuroservo::testing::ServiceTest {
+ protected:
+  SnnDemo() : ServiceTest(220, "snn-demo") {}
+};
+
+TEST_F(SnnDemo, TheLoopOnTheSpikingNetworksReachesTheDemosGoalWithoutCollision) {
+  auto& launch = start({bin("neuroservo"), "launch", source("deploy/snn.yaml"), "--domain",
+                        std::to_string(domain()), "--log-dir", (dir() / "logs").string()},
+                       "launch.log");
+  const auto status = launch.wait(280s);  // the monitor ends the launch (111 steps here)
+  const std::string out = launch.output();
+  ASSERT_TRUE(status.has_value()) << "the loop did not end\n" << out;
+  EXPECT_EQ(launch.exit_code(), 0) << out;
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(out, m, std::regex("episode summary: (\\{[^\\n]*\\})"))) << out;
+  EXPECT_NE(m[1].str().find("\"goal_reached\":true"), std::string::npos) << m[1];
+  EXPECT_NE(m[1].str().find("\"collisions\":0"), std::string::npos) << m[1];
+  // Every region ran its network: each snn service says which model it loaded.
+  for (const char* region : {"v1", "vh", "pfc_predict", "pfc_summary", "pfc_plan", "cerebellum"})
+    EXPECT_NE(out.find(std::string("config/snn/") + region + ".yaml"), std::string::npos) << region;
+}
+
+}  // namespace
