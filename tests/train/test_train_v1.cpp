@@ -374,6 +374,7 @@ TEST_F(TrainV1, ATinyFoveaTrainedHereBeatsTheCropsCentreAndRunsBehindTheGlobalSt
     ASSERT_EQ(g.rc, 0) << g.output;
   }
   regions::VisualCortexSnn::Params vp;
+  vp.track = false;  // the stages' own answer (a first frame's flagged view would be unknown)
   vp.fovea_passes = 2;
   regions::VisualCortexSnn both(p("v1.nsm"), s.cal, {{p("fovea.nsm")}}, vp);
   EXPECT_TRUE(both.has_fovea());
@@ -460,6 +461,7 @@ TEST_F(TrainV1, ATinyAxisStageTrainedHereFindsTheAxisAndRunsBehindTheFovea) {
     ASSERT_EQ(g.rc, 0) << g.output;
   }
   regions::VisualCortexSnn::Params vp;
+  vp.track = false;  // the stages' own answer (a first frame's flagged view would be unknown)
   vp.axis_gate_rad = 3.2;  // every angle the stage finds is taken: the counts are its own
   regions::VisualCortexSnn all(p("v1.nsm"), s.cal, {{p("fovea.nsm")}, p("axis.nsm")}, vp);
   EXPECT_TRUE(all.has_axis());
