@@ -13,6 +13,7 @@
 #include "neuroservo/evaluation/cerebellum_ppo.hpp"
 #include "neuroservo/evaluation/config.hpp"
 #include "neuroservo/regions/cerebellum_snn.hpp"
+#include "../support/tiny_nets.hpp"
 #include "neuroservo/snn/description.hpp"
 #include "neuroservo/snn/model_file.hpp"
 
@@ -23,49 +24,15 @@ namespace {
 
 const std::string kSource = NEUROSERVO_SOURCE_DIR;
 
-// The cerebellum layout at T = 10 with small layers (as tests/train's tiny network).
-const char* kTiny = R"(
-name: cerebellum_ppo_tiny
-module: cerebellum
-preset: custom
-T: 10
-seed: 5
-input:
-  size: 120
-  coding:
-    - {name: s_r, lo: 0, hi: 500, neurons: 50}
-    - {name: s_theta, lo: -3.141592653589793, hi: 3.141592653589793, neurons: 10}
-    - {name: s_phi, lo: 0, hi: 3.141592653589793, neurons: 10}
-    - {name: s_T, lo: 0, hi: 1000, neurons: 20}
-    - {name: s_prev_x, lo: -500, hi: 500, neurons: 10}
-    - {name: s_prev_y, lo: -500, hi: 500, neurons: 10}
-    - {name: s_prev_z, lo: -500, hi: 500, neurons: 10}
-layers:
-  - {name: gate, type: gate, size: 1, k_r: 0.0, bias: false, from: [{layer: input, slice: [0, 50], constant: 0.0125, trainable: false}], inhibits: [mf, dcn], strength: 10.0}
-  - {name: mf, type: dense, size: 32, from: input}
-  - {name: dcn, type: dense, size: 48, from: mf}
-output:
-  layer: dcn
-  coding:
-    - {name: tau_x_plus, lo: 0, hi: 2500, neurons: 4}
-    - {name: tau_x_minus, lo: 0, hi: 2500, neurons: 4}
-    - {name: tau_y_plus, lo: 0, hi: 2500, neurons: 4}
-    - {name: tau_y_minus, lo: 0, hi: 2500, neurons: 4}
-    - {name: tau_z_plus, lo: 0, hi: 2500, neurons: 4}
-    - {name: tau_z_minus, lo: 0, hi: 2500, neurons: 4}
-    - {name: s_tilde_x_plus, lo: 0, hi: 500, neurons: 4}
-    - {name: s_tilde_x_minus, lo: 0, hi: 500, neurons: 4}
-    - {name: s_tilde_y_plus, lo: 0, hi: 500, neurons: 4}
-    - {name: s_tilde_y_minus, lo: 0, hi: 500, neurons: 4}
-    - {name: s_tilde_z_plus, lo: 0, hi: 500, neurons: 4}
-    - {name: s_tilde_z_minus, lo: 0, hi: 500, neurons: 4}
-)";
+// The cerebellum layout at T = 10 with small layers (tests/support/tiny_nets.hpp), four neurons a
+// push-pull population: the policy tests' thresholds rest on that resolution.
+const std::string kTiny = neuroservo::testing::tiny_cerebellum("cerebellum_ppo_tiny", 4);
 
 snn::Network tiny_net() {
   const std::string path = (fs::temp_directory_path() / "cerebellum_ppo_tiny.yaml").string();
   {
     std::FILE* f = std::fopen(path.c_str(), "w");
-    std::fputs(kTiny, f);
+    std::fputs(kTiny.c_str(), f);
     std::fclose(f);
   }
   snn::Network net(snn::load_description(path));

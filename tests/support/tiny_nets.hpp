@@ -1,14 +1,16 @@
 #pragma once
 /// @file tiny_nets.hpp
-/// Tiny network descriptions shared by the tests that train or fine-tune through the CLI: small
-/// layers and T = 10, a few seconds an epoch at most on a loaded machine.
+/// Tiny network descriptions shared by the tests that train or fine-tune: small layers and
+/// T = 10, a few seconds an epoch at most on a loaded machine.
+#include <string>
 
 namespace neuroservo::testing {
 
 /// The cerebellum's layout (s_t as [r, θ, φ], s_T, the memory s̃_{t−1}; gate, two dense layers;
-/// τ̃ and s̃ as push-pull pairs), tiny.
-inline constexpr const char* kTinyCerebellum = R"(
-name: cerebellum_cli_tiny
+/// τ̃ and s̃ as push-pull pairs), tiny: `per_pair` neurons in each of the 12 output populations
+/// (the dcn layer is 12 × that), named `name`.
+inline std::string tiny_cerebellum(const std::string& name, int per_pair) {
+  std::string s = "name: " + name + R"(
 module: cerebellum
 preset: custom
 T: 10
@@ -26,22 +28,19 @@ input:
 layers:
   - {name: gate, type: gate, size: 1, k_r: 0.0, bias: false, from: [{layer: input, slice: [0, 50], constant: 0.0125, trainable: false}], inhibits: [mf, dcn], strength: 10.0}
   - {name: mf, type: dense, size: 32, from: input}
-  - {name: dcn, type: dense, size: 24, from: mf}
-output:
-  layer: dcn
-  coding:
-    - {name: tau_x_plus, lo: 0, hi: 2500, neurons: 2}
-    - {name: tau_x_minus, lo: 0, hi: 2500, neurons: 2}
-    - {name: tau_y_plus, lo: 0, hi: 2500, neurons: 2}
-    - {name: tau_y_minus, lo: 0, hi: 2500, neurons: 2}
-    - {name: tau_z_plus, lo: 0, hi: 2500, neurons: 2}
-    - {name: tau_z_minus, lo: 0, hi: 2500, neurons: 2}
-    - {name: s_tilde_x_plus, lo: 0, hi: 500, neurons: 2}
-    - {name: s_tilde_x_minus, lo: 0, hi: 500, neurons: 2}
-    - {name: s_tilde_y_plus, lo: 0, hi: 500, neurons: 2}
-    - {name: s_tilde_y_minus, lo: 0, hi: 500, neurons: 2}
-    - {name: s_tilde_z_plus, lo: 0, hi: 500, neurons: 2}
-    - {name: s_tilde_z_minus, lo: 0, hi: 500, neurons: 2}
 )";
+  s += "  - {name: dcn, type: dense, size: " + std::to_string(12 * per_pair) + ", from: mf}\n";
+  s += "output:\n  layer: dcn\n  coding:\n";
+  for (const char* q : {"tau", "s_tilde"})
+    for (const char* a : {"x", "y", "z"})
+      for (const char* sign : {"plus", "minus"})
+        s += std::string("    - {name: ") + q + "_" + a + "_" + sign + ", lo: 0, hi: " +
+             (std::string(q) == "tau" ? "2500" : "500") + ", neurons: " +
+             std::to_string(per_pair) + "}\n";
+  return s;
+}
+
+/// The CLI tests' tiny cerebellum: two neurons a push-pull population.
+inline const std::string kTinyCerebellum = tiny_cerebellum("cerebellum_cli_tiny", 2);
 
 }  // namespace neuroservo::testing

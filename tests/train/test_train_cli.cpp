@@ -25,7 +25,7 @@ namespace {
 using Result = neuroservo::testing::CliResult;
 Result run(const std::string& args) { return neuroservo::testing::run_neuroservo(args); }
 
-const char* const kTiny = neuroservo::testing::kTinyCerebellum;
+const char* const kTiny = neuroservo::testing::kTinyCerebellum.c_str();
 
 /// A tiny prediction member: the one-step change as a push-pull pair, LSM 2x2x2, q = 3 (T = 8).
 const char* kTinyPredict = R"(

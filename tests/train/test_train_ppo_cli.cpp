@@ -24,7 +24,7 @@ namespace {
 using Result = neuroservo::testing::CliResult;
 Result run(const std::string& args) { return neuroservo::testing::run_neuroservo(args); }
 
-const char* const kTiny = neuroservo::testing::kTinyCerebellum;
+const char* const kTiny = neuroservo::testing::kTinyCerebellum.c_str();
 
 const char* kTinyPredict = R"(
 name: pfc_predict_ppo_cli_tiny
