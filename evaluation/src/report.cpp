@@ -344,6 +344,25 @@ std::vector<TraceFile> find_traces(const std::string& dir, const std::string& co
   return out;
 }
 
+TraceStates load_trace_states(const std::string& dir, double max_r_um, bool v1_x) {
+  const std::vector<TraceFile> files = find_traces(dir);
+  TraceStates out;
+  out.files = files.size();
+  for (const TraceFile& file : files)
+    for (StepRecord& r : load_trace_csv(file.path)) {
+      if (!std::isfinite(r.r) || !r.s.allFinite() || !(v1_x ? r.x_est : r.x_true).allFinite()) {
+        ++out.unknown;
+        continue;
+      }
+      if (r.r > max_r_um) {
+        ++out.beyond;
+        continue;
+      }
+      out.states.push_back({file.episode, std::move(r)});
+    }
+  return out;
+}
+
 namespace {
 
 /// `write(out)` into `path` through `path.part`, renamed when complete.

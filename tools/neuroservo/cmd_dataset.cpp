@@ -896,6 +896,15 @@ Driver vh_driver(long episode) {
 constexpr int kVhEpisodeStride = 6;
 constexpr int kVhNearStride = 2;
 
+/// The classical VH pipeline (eqs. 9–11, backend teacher with its defaults, the exact
+/// calibration): the reference an SNN is compared with, stored beside vh.h5's truth labels.
+/// Stateless: any thread may run it.
+std::shared_ptr<regions::HighVisualCortex> vh_teacher(const Context& c) {
+  regions::HighVisualCortexServiceConfig cfg;
+  cfg.calibration = c.calibration;
+  return regions::make_high_visual_cortex(cfg);
+}
+
 /// vh.h5: (1 - vh_episodes) n independent sampler states (PoseSampler), then vh_episodes n states
 /// along loop episodes (vh_driver). The sampler alone is not the loop's distribution: the VH
 /// trained on it erred +137 / 148 um (mean / std) within s_T on the states an all-SNN loop
@@ -909,13 +918,7 @@ void gen_vh(Context& c, const fs::path& path) {
   std::vector<std::int64_t> episode, step;
   Progress bar("vh", n);
   long done = 0, skipped = 0;
-  // The classical VH pipeline on the same x (eqs. 9–11, exact calibration): the reference an
-  // SNN is compared with, stored beside the truth labels. Stateless: any thread may run it.
-  auto make_teacher = [&c] {
-    regions::HighVisualCortexServiceConfig vh_teacher;  // backend: teacher, its defaults
-    vh_teacher.calibration = c.calibration;
-    return std::shared_ptr<regions::HighVisualCortex>(regions::make_high_visual_cortex(vh_teacher));
-  };
+  auto make_teacher = [&c] { return vh_teacher(c); };
   auto add = [&](const VhSample& sample, std::int64_t ep, std::int64_t k) {
     const sim::Truth& t = sample.truth;
     const regions::DistanceEstimate& est = sample.teacher;
@@ -1033,46 +1036,30 @@ void gen_vh(Context& c, const fs::path& path) {
 /// pa, pb, cylinder_a/b, J_alpha; what train vh and eval perception read is all there. The traces
 /// must come from this rig (--rig, as the eval's): their x were rendered by it.
 void gen_vh_traces(Context& c, const fs::path& path) {
-  const std::vector<evaluation::TraceFile> files = evaluation::find_traces(c.opt.from_traces);
-  regions::HighVisualCortexServiceConfig vh_teacher;
-  vh_teacher.calibration = c.calibration;
-  const auto teacher = regions::make_high_visual_cortex(vh_teacher);
+  const evaluation::TraceStates visited =
+      evaluation::load_trace_states(c.opt.from_traces, c.opt.traces_max_r_um, false);
+  const auto teacher = vh_teacher(c);
   std::vector<double> x, s, sph, s_teacher;
   std::vector<std::uint8_t> overlap, teacher_valid;
   std::vector<std::int64_t> episode, step;
-  long unknown = 0, beyond = 0;
-  Progress bar("vh (traces)", static_cast<long>(files.size()));
-  long done = 0;
-  for (const evaluation::TraceFile& file : files) {
-    for (const evaluation::StepRecord& r : evaluation::load_trace_csv(file.path)) {
-      if (!std::isfinite(r.r) || !r.s.allFinite() || !r.x_true.allFinite()) {
-        ++unknown;
-        continue;
-      }
-      if (r.r > c.opt.traces_max_r_um) {
-        ++beyond;
-        continue;
-      }
-      append(x, r.x_true.transpose());
-      append(s, r.s.transpose());
-      const geometry::Spherical sp = geometry::to_spherical(r.s);
-      sph.insert(sph.end(), {r.r, sp.theta, sp.phi});
-      overlap.push_back(r.overlap ? 1 : 0);
-      const regions::DistanceEstimate est = teacher->step(r.k, r.x_true);
-      append(s_teacher, (est.valid ? est.s : Eigen::Vector3d::Zero()).transpose());
-      teacher_valid.push_back(est.valid ? 1 : 0);
-      episode.push_back(file.episode);
-      step.push_back(static_cast<std::int64_t>(r.k));
-    }
-    bar.update(++done);
+  for (const auto& [e, r] : visited.states) {
+    append(x, r.x_true.transpose());
+    append(s, r.s.transpose());
+    const geometry::Spherical sp = geometry::to_spherical(r.s);
+    sph.insert(sph.end(), {r.r, sp.theta, sp.phi});
+    overlap.push_back(r.overlap ? 1 : 0);
+    const regions::DistanceEstimate est = teacher->step(r.k, r.x_true);
+    append(s_teacher, (est.valid ? est.s : Eigen::Vector3d::Zero()).transpose());
+    teacher_valid.push_back(est.valid ? 1 : 0);
+    episode.push_back(e);
+    step.push_back(static_cast<std::int64_t>(r.k));
   }
-  bar.finish();
   const long n = static_cast<long>(episode.size());
   if (n == 0)
     throw std::runtime_error("--from-traces '" + c.opt.from_traces + "': no state with true r <= " +
                              std::to_string(c.opt.traces_max_r_um) + " um and known features");
-  std::cerr << "vh: " << n << " states of " << files.size() << " traces (" << beyond
-            << " beyond --traces-max-r, " << unknown << " without truth)\n";
+  std::cerr << "vh: " << n << " states of " << visited.files << " traces (" << visited.beyond
+            << " beyond --traces-max-r, " << visited.unknown << " without truth)\n";
   // The set's seed is the eval's (its scenarios'), from the run's summary when there.
   if (std::ifstream sum(fs::path(c.opt.from_traces) / "summary.json"); sum) {
     const nlohmann::json j = nlohmann::json::parse(sum, nullptr, false);

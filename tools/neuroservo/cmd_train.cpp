@@ -998,7 +998,8 @@ int run(const Options& o, const std::string& command_line) {
                     {"init_seed", v.init_seed}};
   }
 
-  auto load_file = [&](const std::string& path, const std::string& option) {
+  // Each file's samples and what the provenance says of it (file, generator, seed).
+  auto load_file = [&](const std::string& path, const std::string& option, json& source) {
     const cli::h5::In f(path);
     const std::string dm = f.attr_string("module");
     if (dm != ad->dataset_module)
@@ -1009,12 +1010,17 @@ int run(const Options& o, const std::string& command_line) {
                    : ad->load_binned ? ad->load_binned(f, desc, o.fovea_bin)
                                      : ad->load(f, desc);
     if (d.inputs.empty()) throw std::runtime_error(option + " '" + path + "' has no samples");
+    source = {{"file", fs::path(path).filename().string()},
+              {"generator", f.attr_string("generator")},
+              {"seed", f.attr_double("seed")}};
     return d;
   };
-  const cli::h5::In f(o.data);
-  ModuleData md = load_file(o.data, "--data");
+  json data_source;
+  ModuleData md = load_file(o.data, "--data", data_source);
   for (const std::string& more : o.add_data) {
-    ModuleData d = load_file(more, "--add-data");
+    json added;
+    ModuleData d = load_file(more, "--add-data", added);
+    data_source["added"].push_back(std::move(added));
     // What the model records of its data (the calibration VH's stage applied, s_T, ...) must
     // hold for every file, or the network learns two rigs at once.
     if (d.facts != md.facts)
@@ -1103,15 +1109,7 @@ int run(const Options& o, const std::string& command_line) {
   prov.metrics["val_samples"] = val.size();
   prov.metrics["val_pick"] = o.val_pick;
   prov.metrics["val_episodes"] = n_val_eps;
-  prov.metrics["data"] = {{"file", fs::path(o.data).filename().string()},
-                          {"generator", f.attr_string("generator")},
-                          {"seed", f.attr_double("seed")}};
-  for (const std::string& more : o.add_data) {
-    const cli::h5::In g(more);
-    prov.metrics["data"]["added"].push_back({{"file", fs::path(more).filename().string()},
-                                             {"generator", g.attr_string("generator")},
-                                             {"seed", g.attr_double("seed")}});
-  }
+  prov.metrics["data"] = data_source;
   prov.metrics["train_wall_s_this_run"] = wall;
   prov.metrics["threads"] = topt.threads;
   if (!o.recipe.empty()) prov.metrics["rebuild"] = o.recipe;

@@ -136,41 +136,28 @@ TestSet from_h5(const EvalPerceptionOptions& o) {
 /// Traces record no calibration: the teacher and the network's input stage use the model's own
 /// (its training set's exact J_u), and the set's features are the rig's true ones.
 TestSet from_traces(const EvalPerceptionOptions& o) {
-  const std::vector<evaluation::TraceFile> files = evaluation::find_traces(o.traces);
+  const evaluation::TraceStates visited =
+      evaluation::load_trace_states(o.traces, o.max_r_um, o.trace_x == "v1");
   TestSet t;
   const snn::Model m = snn::load_model(o.model, "vh");
   t.cal = regions::VhCoding::calibration_of(m.provenance.metrics.value("calibration", json()),
                                             "model file '" + o.model + "'");
-  long skipped_unknown = 0, beyond = 0;
-  for (const evaluation::TraceFile& file : files) {
-    const long ep = file.episode;
-    for (const evaluation::StepRecord& s : evaluation::load_trace_csv(file.path)) {
-      const task::StateX& x = o.trace_x == "v1" ? s.x_est : s.x_true;
-      if (!std::isfinite(s.r) || !x.allFinite()) {
-        ++skipped_unknown;
-        continue;
-      }
-      if (s.r > o.max_r_um) {
-        ++beyond;
-        continue;
-      }
-      const geometry::Spherical sp = geometry::to_spherical(s.s);
-      t.x.push_back(x);
-      t.sph.emplace_back(s.r, sp.theta, sp.phi);
-      t.overlap.push_back(s.overlap);
-      t.episode.push_back(ep);
-      if (o.count > 0 && long(t.x.size()) >= o.count) break;
-    }
+  for (const auto& [episode, s] : visited.states) {
     if (o.count > 0 && long(t.x.size()) >= o.count) break;
+    const geometry::Spherical sp = geometry::to_spherical(s.s);
+    t.x.push_back(o.trace_x == "v1" ? s.x_est : s.x_true);
+    t.sph.emplace_back(s.r, sp.theta, sp.phi);
+    t.overlap.push_back(s.overlap);
+    t.episode.push_back(episode);
   }
   if (t.x.empty())
     throw std::runtime_error("--traces '" + o.traces + "': no state with true r <= " +
                              std::to_string(o.max_r_um) + " um and known features");
-  t.facts = {{"traces", o.traces}, {"files", files.size()}, {"samples", t.x.size()},
+  t.facts = {{"traces", o.traces}, {"files", visited.files}, {"samples", t.x.size()},
              {"x", o.trace_x == "v1" ? "V1's published x (what the loop fed VH)"
                                      : "the rig's true x"},
-             {"max_r_um", o.max_r_um}, {"skipped_unknown", skipped_unknown},
-             {"skipped_beyond_max_r", beyond},
+             {"max_r_um", o.max_r_um}, {"skipped_unknown", visited.unknown},
+             {"skipped_beyond_max_r", visited.beyond},
              {"calibration", "the model's own (traces record none)"}};
   t.what = "the traces of " + o.traces + " (" + o.trace_x + " x, true r <= " +
            std::to_string(long(o.max_r_um)) + " um)";

@@ -86,6 +86,19 @@ struct TraceFile {
 /// by episode then controller; `controller` non-empty keeps only its traces. Throws
 /// std::runtime_error naming `dir` when it holds none.
 std::vector<TraceFile> find_traces(const std::string& dir, const std::string& controller = "");
+/// The states a run visited: the steps of its traces (find_traces(dir)) with true r <= max_r_um
+/// whose truth (r, s) and features x are known, x being V1's published ones (v1_x) or the truth's.
+struct TraceStates {
+  struct State {
+    int episode = 0;
+    StepRecord step;
+  };
+  std::vector<State> states;
+  std::size_t files = 0;
+  long unknown = 0;  ///< steps skipped: no truth or unknown features
+  long beyond = 0;   ///< steps skipped: true r > max_r_um
+};
+TraceStates load_trace_states(const std::string& dir, double max_r_um, bool v1_x);
 /// The trace's spikes (LoopConfig::record_spikes), one row per spike: k, network, layer,
 /// neurons, T, t (step within the window), neuron; written as save_trace_csv writes.
 void write_spikes_csv(std::ostream& out, const EpisodeResult& r);
