@@ -1,13 +1,14 @@
-# The demo (scripts/demo): the closed teacher loop (SPEC §3, §5) on the simulated rig: the rig
-# (lockstep, seeded start and goal), the gateway and every brain region with its classical teacher
-# backend, each its own process. The episode monitor ends the launch when the goal is reached (or
-# after max_steps), prints the summary and exits 0 only for a goal reached without collision.
+# The demo (scripts/demo): the closed loop of the paper (SPEC §3, §5) on the simulated rig, every
+# brain region on its trained spiking network: the rig (lockstep, seeded start and goal), the
+# gateway, and v1 (with its tracking rule), vh, three pfc_predict members, pfc_summary, pfc_plan
+# and the cerebellum on their `backend: snn` configs (deploy/config/snn/, the shipped models/;
+# docs/snn.md), each its own process. The episode monitor ends the launch when the goal is reached
+# (or after max_steps), prints the summary and exits 0 only for a goal reached without collision.
 #   build/release/bin/neuroservo launch deploy/local.yaml
+# The same loop on the classical teachers, the networks' reference: deploy/teacher.yaml.
 # Other scenario: edit deploy/config/teacher/rig.yaml (scenario.seed, scenario.episode).
-# Calibration: deploy/config/calibration.yaml is a `neuroservo launch deploy/calibrate.yaml` run on
-# this rig. The same loop runs in one process, many episodes at a time, as `neuroservo eval
-# avoidance` (docs/evaluation.md), which is where its measured results are kept.
-# deploy/bringup.yaml is the earlier bring-up stage (rig + gateway + scripted driver).
+# In one process over many episodes: `neuroservo eval avoidance` with the deploy/config/snn/ files
+# (docs/evaluation.md, docs/snn.md "VH in the cylinders' frames" for its measured results).
 stop_timeout_s: 5
 services:
   - name: episode_monitor
@@ -20,38 +21,38 @@ services:
     restart: on-failure
   - name: v1
     exec: neuroservo-v1
-    args: [--config, "${LAUNCH_DIR}/config/teacher/v1.yaml"]
+    args: [--config, "${LAUNCH_DIR}/config/snn/v1.yaml"]
     restart: on-failure   # rebuilds its state from the topics (docs/faults.md)
   - name: vh
     exec: neuroservo-vh
-    args: [--config, "${LAUNCH_DIR}/config/teacher/vh.yaml"]
+    args: [--config, "${LAUNCH_DIR}/config/snn/vh.yaml"]
     restart: on-failure   # rebuilds its state from the topics (docs/faults.md)
   - name: pfc_predict_0
     exec: neuroservo-pfc_predict
-    args: [--config, "${LAUNCH_DIR}/config/teacher/pfc_predict.yaml", --member, "0"]
+    args: [--config, "${LAUNCH_DIR}/config/snn/pfc_predict.yaml", --member, "0"]
     required: false    # a live ensemble: the loop goes on without a member
     restart: on-failure
   - name: pfc_predict_1
     exec: neuroservo-pfc_predict
-    args: [--config, "${LAUNCH_DIR}/config/teacher/pfc_predict.yaml", --member, "1"]
+    args: [--config, "${LAUNCH_DIR}/config/snn/pfc_predict.yaml", --member, "1"]
     required: false    # a live ensemble: the loop goes on without a member
     restart: on-failure
   - name: pfc_predict_2
     exec: neuroservo-pfc_predict
-    args: [--config, "${LAUNCH_DIR}/config/teacher/pfc_predict.yaml", --member, "2"]
+    args: [--config, "${LAUNCH_DIR}/config/snn/pfc_predict.yaml", --member, "2"]
     required: false    # a live ensemble: the loop goes on without a member
     restart: on-failure
   - name: pfc_summary
     exec: neuroservo-pfc_summary
-    args: [--config, "${LAUNCH_DIR}/config/teacher/pfc_summary.yaml"]
+    args: [--config, "${LAUNCH_DIR}/config/snn/pfc_summary.yaml"]
     restart: on-failure   # rebuilds its state from the topics (docs/faults.md)
   - name: pfc_plan
     exec: neuroservo-pfc_plan
-    args: [--config, "${LAUNCH_DIR}/config/teacher/pfc_plan.yaml"]
+    args: [--config, "${LAUNCH_DIR}/config/snn/pfc_plan.yaml"]
     restart: on-failure   # rebuilds its state from the topics (docs/faults.md)
   - name: cerebellum
     exec: neuroservo-cerebellum
-    args: [--config, "${LAUNCH_DIR}/config/teacher/cerebellum.yaml"]
+    args: [--config, "${LAUNCH_DIR}/config/snn/cerebellum.yaml"]
     restart: on-failure   # rebuilds its state from the topics (docs/faults.md)
   - name: rig
     exec: neuroservo-rig

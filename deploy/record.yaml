@@ -1,10 +1,11 @@
-# The demo (deploy/local.yaml) recorded as it runs: the same services, plus `neuroservo record`
-# writing every topic of the loop to runs/demo.mcap (relative to where you launch; MCAP, zstd,
-# readable by standard MCAP tools; `neuroservo info runs/demo.mcap` summarises it). The rig waits
-# for the recorder too (one more goal reader and rig/truth reader than the demo), and the recorder
-# reads the rig's topics only once every region's output has its writers here (--wait-writers),
-# so the recording starts at step 0 on every topic; when the episode monitor ends the launch, the recorder is stopped with SIGTERM
-# and closes the file.
+# The teacher loop (deploy/teacher.yaml) recorded as it runs: the same services, plus
+# `neuroservo record` writing every topic of the loop to runs/demo.mcap (relative to where you
+# launch; MCAP, zstd, readable by standard MCAP tools; `neuroservo info runs/demo.mcap` summarises
+# it). The rig waits for the recorder too (one more goal reader and rig/truth reader than the
+# teacher loop), and the recorder reads the rig's topics only once every region's output has its
+# writers here (--wait-writers), so the recording starts at step 0 on every topic; when the
+# episode monitor ends the launch, the recorder is stopped with SIGTERM and closes the file. For
+# the spiking loop, point the region services at deploy/config/snn/ as deploy/local.yaml does.
 #   build/release/bin/neuroservo launch deploy/record.yaml
 # Replay it into the perception and prediction services: deploy/replay.yaml.
 stop_timeout_s: 5

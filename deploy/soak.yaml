@@ -1,4 +1,4 @@
-# The soak (bench/soak/run.sh, docs/faults.md "Soak"): the teacher loop of deploy/local.yaml in
+# The soak (bench/soak/run.sh, docs/faults.md "Soak"): the teacher loop of deploy/teacher.yaml in
 # real time (frames at 1/period_s, late commands are late, none older than the rig config's
 # max_command_age: refused, the stages halt) for as long as the launch runs: the rig
 # starts the next seeded episode whenever one ends (--episodes 0, scored by the episode monitor's

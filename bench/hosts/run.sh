@@ -2,7 +2,7 @@
 # Measurements of issue 14 (docs/hosts.md), as root on one machine with network namespaces
 # (scripts/hosts):
 #  1. The teacher loop over 1, 2 and 3 namespace hosts (deploy/hosts/{one,two,three}_host*.yaml,
-#     participant lan, UDPv4 only) and, beside them, deploy/local.yaml on the machine itself
+#     participant lan, UDPv4 only) and, beside them, deploy/teacher.yaml on the machine itself
 #     (participant neuroservo: shared memory + UDP): goal, steps, step time p50/p99 (the episode
 #     monitor's, from the rig's stamps of consecutive steps), RUNS runs each.
 #  2. rig/frames between two hosts (the rig in h1, bench_dds frames-sub in h2, participant lan):
@@ -39,7 +39,7 @@ for layout in local one_host two_hosts three_hosts; do
   for r in $(seq "$runs"); do
     rm -rf "$out/logs"
     if [[ $layout == local ]]; then
-      "$bin/neuroservo" launch "$root/deploy/local.yaml" --domain $domain --quiet --log-dir "$out/logs" > "$out/launch.log" 2>&1 || true
+      "$bin/neuroservo" launch "$root/deploy/teacher.yaml" --domain $domain --quiet --log-dir "$out/logs" > "$out/launch.log" 2>&1 || true
     else
       "$bin/neuroservo" launch "$root/deploy/hosts/$layout.yaml" --hosts netns --netns-prefix bh- --domain $domain --quiet --log-dir "$out/logs" > "$out/launch.log" 2>&1 || true
     fi

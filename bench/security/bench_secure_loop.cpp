@@ -123,7 +123,7 @@ int main(int argc, char** argv) {
   app.add_option("--creds", creds, "credentials of deploy/security/make-credentials for FILE")
       ->required()
       ->check(CLI::ExistingDirectory);
-  app.add_option("--launch", launch, "launch file (default deploy/local.yaml of the source tree)");
+  app.add_option("--launch", launch, "launch file (default deploy/teacher.yaml of the source tree, the teacher loop)");
   app.add_option("--neuroservo", neuroservo, "the neuroservo CLI (default: beside this binary)");
   app.add_option("--rounds", rounds, "plain + secure episodes, alternating")
       ->check(CLI::Range(1, 100))
@@ -138,7 +138,7 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   const fs::path self = fs::read_symlink("/proc/self/exe");
   if (neuroservo.empty()) neuroservo = (self.parent_path() / "neuroservo").string();
-  if (launch.empty()) launch = std::string(NEUROSERVO_SOURCE_DIR) + "/deploy/local.yaml";
+  if (launch.empty()) launch = std::string(NEUROSERVO_SOURCE_DIR) + "/deploy/teacher.yaml";
   const fs::path logs = fs::temp_directory_path() / ("bench-secure-" + std::to_string(getpid()));
   std::map<std::string, Round> total;
   std::map<std::string, int> goals, stalls;

@@ -1,4 +1,4 @@
-# The teacher loop with every service on one host h1 (issue 14): deploy/local.yaml placed, the
+# The teacher loop with every service on one host h1 (issue 14): deploy/teacher.yaml placed, the
 # baseline the two- and three-host layouts are measured against (docs/hosts.md), over the same
 # participant `lan` (UDPv4 only).
 #   scripts/hosts up 1 && neuroservo launch deploy/hosts/one_host.yaml --hosts netns

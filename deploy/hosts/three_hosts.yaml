@@ -1,4 +1,4 @@
-# The teacher loop of deploy/local.yaml on three hosts (issue 14): the rig and the gateway | the
+# The teacher loop of deploy/teacher.yaml on three hosts (issue 14): the rig and the gateway | the
 # visual regions v1 and vh | the PFC regions (ensemble, summary, plan), the cerebellum and the
 # episode monitor. Every machine runs this same file with its own name:
 #   neuroservo launch deploy/hosts/three_hosts.yaml --host h1     # on the rig's machine, etc.

@@ -31,31 +31,42 @@ io::ConfigReader reader_of(const std::string& path) {
 }  // namespace
 
 namespace {
-/// Calls fn(member, path in the home's layout) for every file of `f`.
+/// Calls fn(member, path in the home's layout) for every file of `f`, the region files from
+/// deploy/config/<regions>/ (checked against kRegionSets).
 template <class Fn>
-void for_each_file(LoopFiles& f, Fn&& fn) {
+void for_each_file(LoopFiles& f, const std::string& regions, Fn&& fn) {
+  bool known = false;
+  std::string names;
+  for (const char* s : kRegionSets) {
+    known = known || regions == s;
+    names += std::string(names.empty() ? "" : ", ") + s;
+  }
+  if (!known)
+    throw std::invalid_argument("region configs '" + regions + "': expected one of " + names);
+  const std::string r = "deploy/config/" + regions + "/";
   fn(f.rig, "deploy/config/teacher/rig.yaml");
   fn(f.calibration, "deploy/config/calibration.yaml");
   fn(f.gains, "config/control/gains.yaml");
   fn(f.gateway, "deploy/config/teacher/gateway.yaml");
-  fn(f.v1, "deploy/config/teacher/v1.yaml");
-  fn(f.vh, "deploy/config/teacher/vh.yaml");
-  fn(f.pfc_plan, "deploy/config/teacher/pfc_plan.yaml");
-  fn(f.pfc_predict, "deploy/config/teacher/pfc_predict.yaml");
-  fn(f.pfc_summary, "deploy/config/teacher/pfc_summary.yaml");
-  fn(f.cerebellum, "deploy/config/teacher/cerebellum.yaml");
+  fn(f.v1, r + "v1.yaml");
+  fn(f.vh, r + "vh.yaml");
+  fn(f.pfc_plan, r + "pfc_plan.yaml");
+  fn(f.pfc_predict, r + "pfc_predict.yaml");
+  fn(f.pfc_summary, r + "pfc_summary.yaml");
+  fn(f.cerebellum, r + "cerebellum.yaml");
   fn(f.episode_monitor, "deploy/config/teacher/episode_monitor.yaml");
 }
 }  // namespace
 
-LoopFiles::LoopFiles() {
+LoopFiles::LoopFiles(const std::string& regions) {
   const io::Home home = io::home();
-  for_each_file(*this, [&](std::string& p, const char* rel) { p = io::resolve_data(rel, home); });
+  for_each_file(*this, regions,
+                [&](std::string& p, const std::string& rel) { p = io::resolve_data(rel, home); });
 }
 
-LoopFiles LoopFiles::under(const std::string& dir) {
-  LoopFiles out;
-  for_each_file(out, [&](std::string& p, const char* rel) {
+LoopFiles LoopFiles::under(const std::string& dir, const std::string& regions) {
+  LoopFiles out(regions);
+  for_each_file(out, regions, [&](std::string& p, const std::string& rel) {
     p = (std::filesystem::path(dir) / rel).string();
   });
   return out;

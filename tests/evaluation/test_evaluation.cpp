@@ -405,6 +405,31 @@ TEST(EvalCli, RejectsBadOptionsNamingThem) {
   fs::remove_all(out);
 }
 
+// --regions snn takes the six region files from deploy/config/snn/ (the demo's loop), and a file
+// named on the command line stays as given.
+TEST(EvalCli, RegionsSnnTakesTheRegionFilesFromTheSnnConfigsButAGivenFileWins) {
+  const fs::path out = temp_dir("regions");
+  const std::string teacher_vh = kSource + "/deploy/config/teacher/vh.yaml";
+  const auto r = cli("eval avoidance --regions snn --vh " + teacher_vh +
+                     " --episodes 1 --perception features --max-steps 3 --controllers predictive "
+                     "--no-traces --jobs 1 --out " + out.string());
+  ASSERT_EQ(r.rc, 0) << r.output;
+  std::ifstream f(out / "summary.json");
+  const auto c = nlohmann::json::parse(f)["config"];
+  EXPECT_EQ(c["regions"], "snn");
+  for (const char* region : {"v1", "pfc_plan", "pfc_predict", "pfc_summary", "cerebellum"}) {
+    EXPECT_EQ(c[region], kSource + "/deploy/config/snn/" + region + ".yaml") << region;
+    EXPECT_EQ(c[std::string(region) + "_backend"], "snn") << region;
+  }
+  EXPECT_EQ(c["vh"], teacher_vh);
+  EXPECT_EQ(c["vh_backend"], "teacher");
+
+  const auto bad = cli("eval avoidance --regions brain --episodes 1 --out " + out.string());
+  EXPECT_NE(bad.rc, 0);
+  EXPECT_NE(bad.output.find("--regions"), std::string::npos) << bad.output;
+  fs::remove_all(out);
+}
+
 TEST(ClosedLoop, TheInProcessLoopRunsTheDeclaredNodesInTheDeclaredOrder) {
   // A node added to the loop declaration (common/loop) fails this until the in-process loop runs
   // it too: eval, datasets and benches must not drift from the services' wiring.

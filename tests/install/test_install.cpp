@@ -76,10 +76,12 @@ TEST_F(Install, LaysOutTheProgramsAndTheHome) {
     const std::string name = e.path().filename().string();
     EXPECT_TRUE(name == "neuroservo" || name.rfind("neuroservo-", 0) == 0) << "installed: " << name;
   }
-  for (const char* f : {"deploy/local.yaml", "deploy/bringup.yaml", "deploy/calibrate.yaml",
-                        "deploy/config/calibration.yaml", "deploy/config/teacher/rig.yaml",
-                        "deploy/fastdds/profiles.xml", "config/control/gains.yaml",
-                        "presets/cerebellum_compact.yaml", "plot/fig11.py"})
+  for (const char* f : {"deploy/local.yaml", "deploy/teacher.yaml", "deploy/bringup.yaml",
+                        "deploy/calibrate.yaml", "deploy/config/calibration.yaml",
+                        "deploy/config/teacher/rig.yaml", "deploy/config/snn/vh.yaml",
+                        "models/vh_compact.nsm", "deploy/fastdds/profiles.xml",
+                        "config/control/gains.yaml", "presets/cerebellum_compact.yaml",
+                        "plot/fig11.py"})
     EXPECT_TRUE(fs::exists(home() / f)) << f;
 }
 
@@ -97,8 +99,9 @@ TEST_F(Install, EvalRunsFromAnotherFolder) {
   EXPECT_TRUE(fs::exists(work_ / "out" / "traces" / "episode_0000_baseline.csv"));
 }
 
-// The installed launch file checks: every service found beside the installed neuroservo, every
-// service's config parses (--check-config), the ports and the ensemble match.
+// The installed demo checks: every service found beside the installed neuroservo, every service's
+// config parses (--check-config: the snn configs' models found in the installed models/), the
+// ports and the ensemble match.
 TEST_F(Install, LaunchCheckRunsFromAnotherFolder) {
   const std::string file = (home() / "deploy/local.yaml").string();
   const auto [rc, out] = run({installed("neuroservo"), "launch", file, "--check"});
@@ -124,8 +127,8 @@ TEST_F(Install, HomeFromTheEnvironment) {
   EXPECT_EQ(j["config"]["pfc_summary"], summary.string());
   EXPECT_EQ(j["config"]["members"], 2);
 
-  // The copy's launch file runs 3 pfc_predict services against its ensemble of 2.
-  const std::string file = (copy / "deploy/local.yaml").string();
+  // The copy's teacher loop runs 3 pfc_predict services against its ensemble of 2.
+  const std::string file = (copy / "deploy/teacher.yaml").string();
   const auto [lrc, lout] = run({installed("neuroservo"), "launch", file, "--check"});
   EXPECT_EQ(lrc, 2) << lout;
   EXPECT_NE(lout.find("expects 2 members (" + summary.string() + ": members), the launch runs 3"),

@@ -138,10 +138,10 @@ TEST(Launch, MissingExecutableIsReported) {
 }
 
 TEST(Launch, ShippedLaunchFilesCheckAndNameExistingConfigs) {
-  // The demo (local.yaml) and the other shipped launch files: they parse, and every config file
-  // they pass to a service exists (a rename would otherwise surface only at launch time).
+  // The demo (local.yaml, the SNN loop) and the other shipped launch files: they parse, and every
+  // config file they pass to a service exists (a rename would otherwise surface only at launch).
   for (const char* name :
-       {"local.yaml", "snn.yaml", "bringup.yaml", "calibrate.yaml", "record.yaml", "replay.yaml",
+       {"local.yaml", "teacher.yaml", "bringup.yaml", "calibrate.yaml", "record.yaml", "replay.yaml",
         "soak.yaml"}) {
     const std::string file = neuroservo::testing::source(std::string("deploy/") + name);
     Process p({bin("neuroservo"), "launch", "--check", file});
@@ -163,9 +163,10 @@ TEST(Launch, ShippedLaunchFilesCheckAndNameExistingConfigs) {
 
 namespace {
 
-/// deploy/local.yaml with its configs taken from the source tree, edited by `edit`.
-std::string local_launch(const std::function<void(std::string&)>& edit) {
-  std::ifstream in(neuroservo::testing::source("deploy/local.yaml"));
+/// deploy/teacher.yaml (the teacher loop) with its configs taken from the source tree, edited by
+/// `edit`.
+std::string teacher_launch(const std::function<void(std::string&)>& edit) {
+  std::ifstream in(neuroservo::testing::source("deploy/teacher.yaml"));
   std::string text((std::istreambuf_iterator<char>(in)), {});
   const std::string dir = "${LAUNCH_DIR}";
   for (std::size_t at = text.find(dir); at != std::string::npos; at = text.find(dir, at))
@@ -184,7 +185,7 @@ void remove_block(std::string& text, const std::string& first_line) {
 }  // namespace
 
 TEST(LaunchCheck, TooFewMembersForTheSummaryAreNamed) {
-  LaunchFile f(local_launch([](std::string& t) { remove_block(t, "  - name: pfc_predict_2\n"); }));
+  LaunchFile f(teacher_launch([](std::string& t) { remove_block(t, "  - name: pfc_predict_2\n"); }));
   Process p({bin("neuroservo"), "launch", "--check", f.path});
   ASSERT_TRUE(p.wait(120s));
   EXPECT_EQ(p.exit_code(), 2) << p.output();
@@ -195,7 +196,7 @@ TEST(LaunchCheck, TooFewMembersForTheSummaryAreNamed) {
 
 TEST(LaunchCheck, AnInputNobodyWritesIsNamed) {
   // Without the cerebellum, the gateway's required input cerebellum/torque has no writer.
-  LaunchFile f(local_launch([](std::string& t) { remove_block(t, "  - name: cerebellum\n"); }));
+  LaunchFile f(teacher_launch([](std::string& t) { remove_block(t, "  - name: cerebellum\n"); }));
   Process p({bin("neuroservo"), "launch", "--check", f.path});
   ASSERT_TRUE(p.wait(120s));
   EXPECT_EQ(p.exit_code(), 2) << p.output();
@@ -210,7 +211,7 @@ TEST(LaunchCheck, AServiceConfigThatDoesNotParseIsNamedWithItsKey) {
   LaunchFile f("");
   const std::string cfg = (f.dir / "cerebellum.yaml").string();
   std::ofstream(cfg) << "backend: snn\n";
-  std::ofstream(f.path, std::ios::app) << local_launch([&](std::string& t) {
+  std::ofstream(f.path, std::ios::app) << teacher_launch([&](std::string& t) {
     const std::string from = neuroservo::testing::source("deploy") + "/config/teacher/cerebellum.yaml";
     const std::size_t at = t.find(from);
     ASSERT_NE(at, std::string::npos);

@@ -132,7 +132,8 @@ TEST_F(Security, TheSecureLoopReachesItsGoalWhileAParticipantWithoutCredentialsG
       std::this_thread::sleep_for(10ms);
     }
   });
-  Process& launch = start({bin("neuroservo"), "launch", source("deploy/local.yaml"), "--domain",
+  // The teacher loop: the demo's services and topics, on CI in a fraction of its time.
+  Process& launch = start({bin("neuroservo"), "launch", source("deploy/teacher.yaml"), "--domain",
                            std::to_string(domain()), "--log-dir", (dir() / "logs").string(),
                            "--secure", creds_.string()},
                           "launch.log");

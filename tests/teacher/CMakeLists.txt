@@ -15,7 +15,7 @@ if(TARGET neuroservo-rig AND TARGET neuroservo-v1)
                    neuroservo-cerebellum neuroservo-episode-monitor)
 endif()
 if(TARGET neuroservo-rig AND TARGET neuroservo-v1)
-  # The demo's loop on the spiking networks (deploy/snn.yaml), as `neuroservo launch` runs it.
+  # The demo: the loop on the spiking networks (deploy/local.yaml), as `neuroservo launch` runs it.
   neuroservo_test(test_snn_demo SOURCES test_snn_demo.cpp DEPS neuroservo::dds
                   LABELS integration TIMEOUT 300)
   add_dependencies(test_snn_demo neuroservo neuroservo-rig neuroservo-gateway neuroservo-v1

@@ -1,7 +1,7 @@
-// Multi-process: deploy/snn.yaml, the demo's loop with every region on its spiking network (the
-// shipped models), launched as `neuroservo launch` runs it, on a DDS domain of this test's own over
-// loopback. The default scenario (the demo's) must end with its goal reached and no collision,
-// as the episode monitor reports it.
+// Multi-process: deploy/local.yaml, the demo: the loop with every region on its spiking network
+// (the shipped models), launched as `neuroservo launch` runs it, on a DDS domain of this test's
+// own over loopback. The default scenario must end with its goal reached and no collision, as the
+// episode monitor reports it.
 #include <gtest/gtest.h>
 
 #include <regex>
@@ -22,7 +22,7 @@ class SnnDemo : public neuroservo::testing::ServiceTest {
 };
 
 TEST_F(SnnDemo, TheLoopOnTheSpikingNetworksReachesTheDemosGoalWithoutCollision) {
-  auto& launch = start({bin("neuroservo"), "launch", source("deploy/snn.yaml"), "--domain",
+  auto& launch = start({bin("neuroservo"), "launch", source("deploy/local.yaml"), "--domain",
                         std::to_string(domain()), "--log-dir", (dir() / "logs").string()},
                        "launch.log");
   const auto status = launch.wait(280s);  // the monitor ends the launch (111 steps here)

@@ -58,6 +58,7 @@ struct Options {
   std::vector<std::string> controllers{"predictive", "baseline"};
   int jobs = 0;
   int max_steps = -1;  ///< −1: the episode monitor file's max_steps
+  std::string regions = "teacher";  ///< the region files' folder (evaluation::kRegionSets)
   evaluation::LoopFiles files;  ///< the deployment's config files (defaults: the home's)
   // Overrides of the region files' values; empty / −1: as the file (files.pfc_plan, files.v1).
   std::string saturation;     ///< PlanningTeacher::Params::saturation
@@ -115,7 +116,7 @@ int run_avoidance(const Options& o) {
   if (fs::exists(out / "summary.json") && !o.force)
     throw std::runtime_error("--out: '" + (out / "summary.json").string() +
                              "' exists; pass --force to overwrite it or choose another --out");
-  const evaluation::LoopFiles home;  // the defaults
+  const evaluation::LoopFiles home(o.regions);  // the defaults
   require_readable(o.files.rig, home.rig, "--rig");
   require_readable(o.files.gateway, home.gateway, "--gateway");
   require_readable(o.files.calibration, home.calibration, "--calibration");
@@ -125,6 +126,7 @@ int run_avoidance(const Options& o) {
   require_readable(o.files.pfc_plan, home.pfc_plan, "--pfc-plan");
   require_readable(o.files.pfc_predict, home.pfc_predict, "--pfc-predict");
   require_readable(o.files.pfc_summary, home.pfc_summary, "--pfc-summary");
+  require_readable(o.files.cerebellum, home.cerebellum, "--cerebellum");
   require_readable(o.files.episode_monitor, home.episode_monitor, "--episode-monitor");
   evaluation::DeploymentConfig dc = evaluation::load_deployment(o.files);
   evaluation::LoopConfig& lc = dc.loop;
@@ -226,7 +228,8 @@ int run_avoidance(const Options& o) {
   j["perception"] = o.perception;
   j["threads"] = jobs;
   j["wall_s"] = wall;
-  j["config"] = {{"rig", o.files.rig},
+  j["config"] = {{"regions", o.regions},
+                 {"rig", o.files.rig},
                  {"calibration", o.files.calibration},
                  {"calibration_source", lc.calibration.source},
                  {"gains", o.files.gains},
@@ -405,26 +408,42 @@ static neuroservo::cli::Registration reg{
       av->add_option("--gains", opt->files.gains, "Controller gains")->capture_default_str();
       av->add_option("--gateway", opt->files.gateway, "Gateway config (axis_max)")
           ->capture_default_str();
-      av->add_option("--v1", opt->files.v1,
-                     "V1 service config (its region parameters; every region uses --calibration)")
-          ->capture_default_str();
-      av->add_option("--vh", opt->files.vh,
-                     "VH service config (its backend: teacher, or snn with its model)")
-          ->capture_default_str();
-      av->add_option("--pfc-plan", opt->files.pfc_plan,
-                     "pfc_plan service config (the planner's parameters; gains from --gains; "
-                     "deploy/config/snn/pfc_plan.yaml: its spiking subnetworks)")
-          ->capture_default_str();
-      av->add_option("--pfc-predict", opt->files.pfc_predict,
-                     "pfc_predict service config (every member's parameters, with its own index)")
-          ->capture_default_str();
-      av->add_option("--pfc-summary", opt->files.pfc_summary,
-                     "pfc_summary service config (members: the ensemble size; horizon; its backend: "
-                     "teacher, or snn with its model)")
-          ->capture_default_str();
-      av->add_option("--cerebellum", opt->files.cerebellum,
-                     "cerebellum service config (its backend: teacher, or snn with its model)")
-          ->capture_default_str();
+      av->add_option("--regions", opt->regions,
+                     "Where the six region files come from: teacher (deploy/config/teacher/, the "
+                     "classical teachers, deploy/teacher.yaml's loop) or snn (deploy/config/snn/, "
+                     "every region on its spiking network with the shipped models, the demo's "
+                     "loop of deploy/local.yaml). --v1 ... --cerebellum replace single files")
+          ->capture_default_str()
+          ->check(CLI::IsMember(std::vector<std::string>(evaluation::kRegionSets.begin(),
+                                                         evaluation::kRegionSets.end())));
+      // The region files' defaults follow --regions (set in the callback, unless given).
+      struct RegionFile {
+        CLI::Option* option;
+        std::string evaluation::LoopFiles::*file;
+      };
+      auto region_files = std::make_shared<std::vector<RegionFile>>();
+      const auto region_file = [&](const char* name, std::string evaluation::LoopFiles::*file,
+                                   const std::string& what) {
+        region_files->push_back(
+            {av->add_option(name, opt->files.*file,
+                            what + ". Default: the --regions folder's (shown: teacher's)")
+                 ->capture_default_str(),
+             file});
+      };
+      region_file("--v1", &evaluation::LoopFiles::v1,
+                  "V1 service config (its region parameters; every region uses --calibration)");
+      region_file("--vh", &evaluation::LoopFiles::vh,
+                  "VH service config (its backend: teacher, or snn with its model)");
+      region_file("--pfc-plan", &evaluation::LoopFiles::pfc_plan,
+                  "pfc_plan service config (the planner's parameters; gains from --gains; "
+                  "deploy/config/snn/pfc_plan.yaml: its spiking subnetworks)");
+      region_file("--pfc-predict", &evaluation::LoopFiles::pfc_predict,
+                  "pfc_predict service config (every member's parameters, with its own index)");
+      region_file("--pfc-summary", &evaluation::LoopFiles::pfc_summary,
+                  "pfc_summary service config (members: the ensemble size; horizon; its backend: "
+                  "teacher, or snn with its model)");
+      region_file("--cerebellum", &evaluation::LoopFiles::cerebellum,
+                  "cerebellum service config (its backend: teacher, or snn with its model)");
       // Overrides of single region parameters; without them, the values of the files above.
       av->add_option("--planner-saturation", opt->saturation,
                      "pfc_plan's saturation: how it bounds attraction + predictive repulsion "
@@ -488,13 +507,16 @@ static neuroservo::cli::Registration reg{
       auto report_opt = std::make_shared<neuroservo::cli::EvalReportOptions>();
       CLI::App* report = nullptr;
       neuroservo::cli::add_eval_report(app, report_opt, &report);
-      return [opt, av, control_opt, control, perception_opt, perception, faults_opt, faults,
-              report_opt, report] {
+      return [opt, av, region_files, control_opt, control, perception_opt, perception, faults_opt,
+              faults, report_opt, report] {
         if (report->parsed()) return neuroservo::cli::run_eval_report(*report_opt);
         if (faults->parsed()) return neuroservo::cli::run_eval_faults(*faults_opt);
         if (control->parsed()) return neuroservo::cli::run_eval_control(*control_opt);
         if (perception->parsed()) return neuroservo::cli::run_eval_perception(*perception_opt);
         if (!av->parsed()) return 2;
+        const evaluation::LoopFiles chosen(opt->regions);
+        for (const RegionFile& f : *region_files)
+          if (f.option->count() == 0) opt->files.*f.file = chosen.*f.file;
         return run_avoidance(*opt);
       };
     }};

@@ -47,8 +47,8 @@ void add_placement_options(CLI::App& app, LaunchArgs& args) {
 
 neuroservo::cli::Registration reg{
     "launch",
-    "Start every service of a launch file as its own process (see deploy/local.yaml); Ctrl-C "
-    "stops them all",
+    "Start every service of a launch file as its own process (see deploy/local.yaml, the demo; "
+    "deploy/teacher.yaml, the same loop on the teachers); Ctrl-C stops them all",
     [](CLI::App& app) {
       auto args = std::make_shared<LaunchArgs>();
       app.add_option("file", args->file,

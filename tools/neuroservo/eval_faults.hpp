@@ -1,7 +1,7 @@
 #pragma once
 /// @file eval_faults.hpp
 /// `neuroservo eval faults` (cmd_eval_faults.cpp), added to `eval` by cmd_eval.cpp: the teacher
-/// loop as separate processes (as deploy/local.yaml runs it, on loopback and a domain of its
+/// loop as separate processes (as deploy/teacher.yaml runs it, on loopback and a domain of its
 /// own), one episode per (service, fault), the fault injected mid-episode; measured from the
 /// topics (rig/truth, gateway/command, the gateway's inputs).
 #include <CLI/CLI.hpp>

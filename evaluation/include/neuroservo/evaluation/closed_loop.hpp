@@ -64,7 +64,7 @@ std::string to_string(Perception p);
 Controller controller_from_string(const std::string& s);
 Perception perception_from_string(const std::string& s);
 
-/// Everything one episode needs. Defaults are those of deploy/local.yaml.
+/// Everything one episode needs. Defaults are those of deploy/teacher.yaml (the teacher loop).
 struct LoopConfig {
   sim::RigConfig rig;                 ///< cameras (teacher: downscale 4), objects, axes, render
   regions::Calibration calibration;   ///< what the regions know of the optics

@@ -1,10 +1,15 @@
-# The demo's loop on the brain's spiking networks (docs/snn.md): the same services as
-# deploy/local.yaml, every region (v1 with its tracking rule, vh, the three pfc_predict members,
-# pfc_summary, pfc_plan, cerebellum) on its `backend: snn` config (deploy/config/snn/, the shipped
-# models/). In-process, this loop had 0 collisions and 188 goals in 200 vision episodes of seed 1
-# (docs/snn.md, "VH in the cylinders' frames"). The episode monitor ends the launch as in the
-# demo and exits 0 only for a goal reached without collision.
-#   build/release/bin/neuroservo launch deploy/snn.yaml
+# The teacher loop: the demo's loop (deploy/local.yaml) with every brain region on its classical
+# teacher backend (SPEC §3, §5; deploy/config/teacher/), the reference the spiking networks were
+# trained on and are checked against: the rig (lockstep, seeded start and goal), the gateway, v1,
+# vh, three pfc_predict members, pfc_summary, pfc_plan and the cerebellum, each its own process.
+# The episode monitor ends the launch when the goal is reached (or after max_steps), prints the
+# summary and exits 0 only for a goal reached without collision.
+#   build/release/bin/neuroservo launch deploy/teacher.yaml
+# Other scenario: edit deploy/config/teacher/rig.yaml (scenario.seed, scenario.episode).
+# Calibration: deploy/config/calibration.yaml is a `neuroservo launch deploy/calibrate.yaml` run on
+# this rig. The same loop runs in one process, many episodes at a time, as `neuroservo eval
+# avoidance` (its default configs; docs/evaluation.md, where its measured results are kept).
+# deploy/bringup.yaml is the earlier bring-up stage (rig + gateway + scripted driver).
 stop_timeout_s: 5
 services:
   - name: episode_monitor
@@ -17,38 +22,38 @@ services:
     restart: on-failure
   - name: v1
     exec: neuroservo-v1
-    args: [--config, "${LAUNCH_DIR}/config/snn/v1.yaml"]
+    args: [--config, "${LAUNCH_DIR}/config/teacher/v1.yaml"]
     restart: on-failure   # rebuilds its state from the topics (docs/faults.md)
   - name: vh
     exec: neuroservo-vh
-    args: [--config, "${LAUNCH_DIR}/config/snn/vh.yaml"]
+    args: [--config, "${LAUNCH_DIR}/config/teacher/vh.yaml"]
     restart: on-failure   # rebuilds its state from the topics (docs/faults.md)
   - name: pfc_predict_0
     exec: neuroservo-pfc_predict
-    args: [--config, "${LAUNCH_DIR}/config/snn/pfc_predict.yaml", --member, "0"]
+    args: [--config, "${LAUNCH_DIR}/config/teacher/pfc_predict.yaml", --member, "0"]
     required: false    # a live ensemble: the loop goes on without a member
     restart: on-failure
   - name: pfc_predict_1
     exec: neuroservo-pfc_predict
-    args: [--config, "${LAUNCH_DIR}/config/snn/pfc_predict.yaml", --member, "1"]
+    args: [--config, "${LAUNCH_DIR}/config/teacher/pfc_predict.yaml", --member, "1"]
     required: false    # a live ensemble: the loop goes on without a member
     restart: on-failure
   - name: pfc_predict_2
     exec: neuroservo-pfc_predict
-    args: [--config, "${LAUNCH_DIR}/config/snn/pfc_predict.yaml", --member, "2"]
+    args: [--config, "${LAUNCH_DIR}/config/teacher/pfc_predict.yaml", --member, "2"]
     required: false    # a live ensemble: the loop goes on without a member
     restart: on-failure
   - name: pfc_summary
     exec: neuroservo-pfc_summary
-    args: [--config, "${LAUNCH_DIR}/config/snn/pfc_summary.yaml"]
+    args: [--config, "${LAUNCH_DIR}/config/teacher/pfc_summary.yaml"]
     restart: on-failure   # rebuilds its state from the topics (docs/faults.md)
   - name: pfc_plan
     exec: neuroservo-pfc_plan
-    args: [--config, "${LAUNCH_DIR}/config/snn/pfc_plan.yaml"]
+    args: [--config, "${LAUNCH_DIR}/config/teacher/pfc_plan.yaml"]
     restart: on-failure   # rebuilds its state from the topics (docs/faults.md)
   - name: cerebellum
     exec: neuroservo-cerebellum
-    args: [--config, "${LAUNCH_DIR}/config/snn/cerebellum.yaml"]
+    args: [--config, "${LAUNCH_DIR}/config/teacher/cerebellum.yaml"]
     restart: on-failure   # rebuilds its state from the topics (docs/faults.md)
   - name: rig
     exec: neuroservo-rig
