@@ -32,18 +32,18 @@ io::ConfigReader reader_of(const std::string& path) {
 
 namespace {
 /// Calls fn(member, path in the home's layout) for every file of `f`, the region files from
-/// deploy/config/<regions>/ (checked against kRegionSets).
+/// deploy/config/<backends>/ (checked against kBackends).
 template <class Fn>
-void for_each_file(LoopFiles& f, const std::string& regions, Fn&& fn) {
+void for_each_file(LoopFiles& f, const std::string& backends, Fn&& fn) {
   bool known = false;
   std::string names;
-  for (const char* s : kRegionSets) {
-    known = known || regions == s;
-    names += std::string(names.empty() ? "" : ", ") + s;
+  for (const std::string& s : kBackends) {
+    known = known || backends == s;
+    names += (names.empty() ? "" : ", ") + s;
   }
   if (!known)
-    throw std::invalid_argument("region configs '" + regions + "': expected one of " + names);
-  const std::string r = "deploy/config/" + regions + "/";
+    throw std::invalid_argument("backends '" + backends + "': expected one of " + names);
+  const std::string r = "deploy/config/" + backends + "/";
   fn(f.rig, "deploy/config/teacher/rig.yaml");
   fn(f.calibration, "deploy/config/calibration.yaml");
   fn(f.gains, "config/control/gains.yaml");
@@ -58,15 +58,15 @@ void for_each_file(LoopFiles& f, const std::string& regions, Fn&& fn) {
 }
 }  // namespace
 
-LoopFiles::LoopFiles(const std::string& regions) {
+LoopFiles::LoopFiles(const std::string& backends) {
   const io::Home home = io::home();
-  for_each_file(*this, regions,
+  for_each_file(*this, backends,
                 [&](std::string& p, const std::string& rel) { p = io::resolve_data(rel, home); });
 }
 
-LoopFiles LoopFiles::under(const std::string& dir, const std::string& regions) {
-  LoopFiles out(regions);
-  for_each_file(out, regions, [&](std::string& p, const std::string& rel) {
+LoopFiles LoopFiles::under(const std::string& dir, const std::string& backends) {
+  LoopFiles out(backends);
+  for_each_file(out, backends, [&](std::string& p, const std::string& rel) {
     p = (std::filesystem::path(dir) / rel).string();
   });
   return out;

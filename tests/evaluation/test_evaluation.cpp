@@ -405,18 +405,18 @@ TEST(EvalCli, RejectsBadOptionsNamingThem) {
   fs::remove_all(out);
 }
 
-// --regions snn takes the six region files from deploy/config/snn/ (the demo's loop), and a file
+// --backends snn takes the six region files from deploy/config/snn/ (the demo's loop), and a file
 // named on the command line stays as given.
-TEST(EvalCli, RegionsSnnTakesTheRegionFilesFromTheSnnConfigsButAGivenFileWins) {
-  const fs::path out = temp_dir("regions");
+TEST(EvalCli, BackendsSnnTakesTheRegionFilesFromTheSnnConfigsButAGivenFileWins) {
+  const fs::path out = temp_dir("backends");
   const std::string teacher_vh = kSource + "/deploy/config/teacher/vh.yaml";
-  const auto r = cli("eval avoidance --regions snn --vh " + teacher_vh +
+  const auto r = cli("eval avoidance --backends snn --vh " + teacher_vh +
                      " --episodes 1 --perception features --max-steps 3 --controllers predictive "
                      "--no-traces --jobs 1 --out " + out.string());
   ASSERT_EQ(r.rc, 0) << r.output;
   std::ifstream f(out / "summary.json");
   const auto c = nlohmann::json::parse(f)["config"];
-  EXPECT_EQ(c["regions"], "snn");
+  EXPECT_EQ(c["backends"], "snn");
   for (const char* region : {"v1", "pfc_plan", "pfc_predict", "pfc_summary", "cerebellum"}) {
     EXPECT_EQ(c[region], kSource + "/deploy/config/snn/" + region + ".yaml") << region;
     EXPECT_EQ(c[std::string(region) + "_backend"], "snn") << region;
@@ -424,9 +424,9 @@ TEST(EvalCli, RegionsSnnTakesTheRegionFilesFromTheSnnConfigsButAGivenFileWins) {
   EXPECT_EQ(c["vh"], teacher_vh);
   EXPECT_EQ(c["vh_backend"], "teacher");
 
-  const auto bad = cli("eval avoidance --regions brain --episodes 1 --out " + out.string());
+  const auto bad = cli("eval avoidance --backends brain --episodes 1 --out " + out.string());
   EXPECT_NE(bad.rc, 0);
-  EXPECT_NE(bad.output.find("--regions"), std::string::npos) << bad.output;
+  EXPECT_NE(bad.output.find("--backends"), std::string::npos) << bad.output;
   fs::remove_all(out);
 }
 

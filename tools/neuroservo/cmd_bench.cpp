@@ -35,6 +35,7 @@
 #include "command.hpp"
 #include "neuroservo/dds/node.hpp"
 #include "neuroservo/dds/raw.hpp"
+#include "neuroservo/evaluation/config.hpp"
 #include "neuroservo/io/config.hpp"
 #include "neuroservo/io/home.hpp"
 #include "neuroservo/loop/declaration.hpp"
@@ -226,7 +227,8 @@ std::string num_str(double v, int prec = 1) {
 }
 
 int run_bench_loop(const BenchLoopOptions& o) {
-  if (o.backends != "teacher" && o.backends != "snn")
+  if (std::find(evaluation::kBackends.begin(), evaluation::kBackends.end(), o.backends) ==
+      evaluation::kBackends.end())
     throw std::invalid_argument("--backends: '" + o.backends + "' (teacher or snn)");
   if (o.steps < 1) throw std::invalid_argument("--steps: must be >= 1");
   if (o.warmup < 0) throw std::invalid_argument("--warmup: must be >= 0");
@@ -751,7 +753,7 @@ Registration reg{
       lp->add_option("--backends", o->backends,
                      "teacher: the regions' classical teachers (deploy/config/teacher); snn: their "
                      "spiking networks (deploy/config/snn, the shipped models)")
-          ->check(CLI::IsMember({"teacher", "snn"}))
+          ->check(CLI::IsMember(evaluation::kBackends))
           ->capture_default_str();
       lp->add_option("--config", o->config,
                      "folder of the regions' config files (v1.yaml ... cerebellum.yaml), instead "

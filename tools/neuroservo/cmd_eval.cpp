@@ -58,7 +58,7 @@ struct Options {
   std::vector<std::string> controllers{"predictive", "baseline"};
   int jobs = 0;
   int max_steps = -1;  ///< −1: the episode monitor file's max_steps
-  std::string regions = "teacher";  ///< the region files' folder (evaluation::kRegionSets)
+  std::string backends = "teacher";  ///< the region files' folder (evaluation::kBackends)
   evaluation::LoopFiles files;  ///< the deployment's config files (defaults: the home's)
   // Overrides of the region files' values; empty / −1: as the file (files.pfc_plan, files.v1).
   std::string saturation;     ///< PlanningTeacher::Params::saturation
@@ -116,7 +116,7 @@ int run_avoidance(const Options& o) {
   if (fs::exists(out / "summary.json") && !o.force)
     throw std::runtime_error("--out: '" + (out / "summary.json").string() +
                              "' exists; pass --force to overwrite it or choose another --out");
-  const evaluation::LoopFiles home(o.regions);  // the defaults
+  const evaluation::LoopFiles home(o.backends);  // the defaults
   require_readable(o.files.rig, home.rig, "--rig");
   require_readable(o.files.gateway, home.gateway, "--gateway");
   require_readable(o.files.calibration, home.calibration, "--calibration");
@@ -228,7 +228,7 @@ int run_avoidance(const Options& o) {
   j["perception"] = o.perception;
   j["threads"] = jobs;
   j["wall_s"] = wall;
-  j["config"] = {{"regions", o.regions},
+  j["config"] = {{"backends", o.backends},
                  {"rig", o.files.rig},
                  {"calibration", o.files.calibration},
                  {"calibration_source", lc.calibration.source},
@@ -408,15 +408,14 @@ static neuroservo::cli::Registration reg{
       av->add_option("--gains", opt->files.gains, "Controller gains")->capture_default_str();
       av->add_option("--gateway", opt->files.gateway, "Gateway config (axis_max)")
           ->capture_default_str();
-      av->add_option("--regions", opt->regions,
-                     "Where the six region files come from: teacher (deploy/config/teacher/, the "
+      av->add_option("--backends", opt->backends,
+                     "The regions' backends, the folder their six files come from: teacher (deploy/config/teacher/, the "
                      "classical teachers, deploy/teacher.yaml's loop) or snn (deploy/config/snn/, "
                      "every region on its spiking network with the shipped models, the demo's "
                      "loop of deploy/local.yaml). --v1 ... --cerebellum replace single files")
           ->capture_default_str()
-          ->check(CLI::IsMember(std::vector<std::string>(evaluation::kRegionSets.begin(),
-                                                         evaluation::kRegionSets.end())));
-      // The region files' defaults follow --regions (set in the callback, unless given).
+          ->check(CLI::IsMember(evaluation::kBackends));
+      // The region files' defaults follow --backends (set in the callback, unless given).
       struct RegionFile {
         CLI::Option* option;
         std::string evaluation::LoopFiles::*file;
@@ -426,7 +425,7 @@ static neuroservo::cli::Registration reg{
                                    const std::string& what) {
         region_files->push_back(
             {av->add_option(name, opt->files.*file,
-                            what + ". Default: the --regions folder's (shown: teacher's)")
+                            what + ". Default: the --backends folder's (shown: teacher's)")
                  ->capture_default_str(),
              file});
       };
@@ -514,7 +513,7 @@ static neuroservo::cli::Registration reg{
         if (control->parsed()) return neuroservo::cli::run_eval_control(*control_opt);
         if (perception->parsed()) return neuroservo::cli::run_eval_perception(*perception_opt);
         if (!av->parsed()) return 2;
-        const evaluation::LoopFiles chosen(opt->regions);
+        const evaluation::LoopFiles chosen(opt->backends);
         for (const RegionFile& f : *region_files)
           if (f.option->count() == 0) opt->files.*f.file = chosen.*f.file;
         return run_avoidance(*opt);

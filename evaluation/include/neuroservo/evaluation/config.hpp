@@ -3,20 +3,21 @@
 /// The LoopConfig of a deployment, read from the same files its services read, so the in-process
 /// loop and `neuroservo launch deploy/local.yaml` (or deploy/teacher.yaml) run the same
 /// configuration.
-#include <array>
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include <neuroservo/evaluation/closed_loop.hpp>
 #include <neuroservo/sim/scenario.hpp>
 
 namespace neuroservo::evaluation {
 
-/// The folders of deploy/config/ that hold a config for each of the six regions (v1, vh,
-/// pfc_predict, pfc_summary, pfc_plan, cerebellum): "teacher", the classical teachers
-/// (deploy/teacher.yaml), and "snn", every region on its spiking network with the shipped models
-/// (deploy/local.yaml, the demo).
-inline constexpr std::array<const char*, 2> kRegionSets{"teacher", "snn"};
+/// The backends every region can run on, each a folder of deploy/config/ with a config for each of
+/// the six regions (v1, vh, pfc_predict, pfc_summary, pfc_plan, cerebellum): "teacher", the
+/// classical teachers (deploy/teacher.yaml), and "snn", every region on its spiking network with
+/// the shipped models (deploy/local.yaml, the demo). `eval avoidance --backends`, `bench loop
+/// --backends`.
+inline const std::vector<std::string> kBackends{"teacher", "snn"};
 
 /// A deployment's config files. Default-constructed: the neuroservo home's (io::home(): the source
 /// tree for an executable of a build tree, share/neuroservo for an installed one), which
@@ -27,7 +28,7 @@ struct LoopFiles {
   std::string calibration;      ///< deploy/config/calibration.yaml
   std::string gains;            ///< config/control/gains.yaml
   std::string gateway;          ///< for axis_max (deploy/config/teacher/gateway.yaml)
-  std::string v1;               ///< V1's parameters (deploy/config/<regions>/v1.yaml)
+  std::string v1;               ///< V1's parameters (deploy/config/<backends>/v1.yaml)
   std::string vh;               ///< VH's parameters (.../vh.yaml)
   std::string pfc_plan;         ///< the planner's parameters (.../pfc_plan.yaml)
   std::string pfc_predict;      ///< each member's (.../pfc_predict.yaml)
@@ -35,12 +36,12 @@ struct LoopFiles {
   std::string cerebellum;       ///< its backend (.../cerebellum.yaml)
   std::string episode_monitor;  ///< EpisodeRules (deploy/config/teacher/episode_monitor.yaml)
 
-  /// The home's files, the six region files from deploy/config/<regions>/ (one of kRegionSets;
+  /// The home's files, the six region files from deploy/config/<backends>/ (one of kBackends;
   /// std::invalid_argument otherwise, naming them).
-  explicit LoopFiles(const std::string& regions = "teacher");
+  explicit LoopFiles(const std::string& backends = "teacher");
   /// The same files in the tree at `dir` (a source tree, or a folder laid out like
   /// share/neuroservo), whatever the home: the tests take the source tree's.
-  static LoopFiles under(const std::string& dir, const std::string& regions = "teacher");
+  static LoopFiles under(const std::string& dir, const std::string& backends = "teacher");
 };
 
 struct DeploymentConfig {
