@@ -14,6 +14,7 @@
 #include <sstream>
 
 #include "../support/hosts.hpp"
+#include "../support/monitor_summary.hpp"
 
 using neuroservo::testing::Process;
 using neuroservo::testing::source;
@@ -27,11 +28,7 @@ class Hosts : public neuroservo::testing::HostsTest {
 
   /// The episode monitor's summary line of the last launch (null when it printed none).
   nlohmann::json summary(const std::string& logs = "logs") const {
-    const std::string text = log("episode_monitor", logs);
-    const std::string key = "episode summary: ";
-    const auto at = text.find(key);
-    if (at == std::string::npos) return nullptr;
-    return nlohmann::json::parse(text.substr(at + key.size(), text.find('\n', at) - at - key.size()));
+    return neuroservo::testing::monitor_summary(log("episode_monitor", logs));
   }
 
   /// Runs `file` to its end (the monitor's exit) and checks the goal was reached without collision.

@@ -5,10 +5,12 @@
 if(TARGET neuroservo-rig AND TARGET neuroservo-gateway)
   neuroservo_test(test_security SOURCES test_security.cpp
                   DEPS neuroservo::dds neuroservo::msgs neuroservo::msgs_convert neuroservo::loop
+                       nlohmann_json::nlohmann_json
                   LABELS security TIMEOUT 300)
   # The secure loop alone, out of the quick suite (its start can stall under load: docs/security.md).
   neuroservo_test(test_security_loop SOURCES test_security.cpp
                   DEPS neuroservo::dds neuroservo::msgs neuroservo::msgs_convert neuroservo::loop
+                       nlohmann_json::nlohmann_json
                   LABELS security-slow TIMEOUT 300)
   target_compile_definitions(test_security_loop PRIVATE NEUROSERVO_SECURITY_LOOP=1)
   foreach(t test_security test_security_loop)

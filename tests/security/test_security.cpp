@@ -13,12 +13,12 @@
 #include <filesystem>
 #include <fstream>
 #include <mutex>
-#include <regex>
 #include <sstream>
 #include <thread>
 #include <vector>
 
 #include "../support/declared.hpp"
+#include "../support/monitor_summary.hpp"
 #include "../support/service_test.hpp"
 
 using neuroservo::testing::bin;
@@ -144,10 +144,10 @@ TEST_F(Security, TheSecureLoopReachesItsGoalWhileAParticipantWithoutCredentialsG
   ASSERT_TRUE(status.has_value()) << "the secure loop did not end\n" << out;
   EXPECT_EQ(launch.exit_code(), 0) << out;
   // The monitor's summary: goal reached, no collision (the attacker's drive did not reach the rig).
-  std::smatch m;
-  ASSERT_TRUE(std::regex_search(out, m, std::regex("episode summary: (\\{[^\\n]*\\})"))) << out;
-  EXPECT_NE(m[1].str().find("\"goal_reached\":true"), std::string::npos) << m[1];
-  EXPECT_NE(m[1].str().find("\"collisions\":0"), std::string::npos) << m[1];
+  const auto s = neuroservo::testing::monitor_summary(out);
+  ASSERT_FALSE(s.is_null()) << out;
+  EXPECT_TRUE(s["goal_reached"].get<bool>()) << s.dump();
+  EXPECT_EQ(s["collisions"].get<int>(), 0) << s.dump();
   EXPECT_NE(out.find("DDS Security " + creds("gateway")), std::string::npos)
       << "the services did not run secure\n" << out;
   EXPECT_EQ(loot.samples.load(), 0);

@@ -16,7 +16,7 @@ if(TARGET neuroservo-rig AND TARGET neuroservo-v1)
 endif()
 if(TARGET neuroservo-rig AND TARGET neuroservo-v1)
   # The demo: the loop on the spiking networks (deploy/local.yaml), as `neuroservo launch` runs it.
-  neuroservo_test(test_snn_demo SOURCES test_snn_demo.cpp DEPS neuroservo::dds
+  neuroservo_test(test_snn_demo SOURCES test_snn_demo.cpp DEPS neuroservo::dds nlohmann_json::nlohmann_json
                   LABELS integration TIMEOUT 300)
   add_dependencies(test_snn_demo neuroservo neuroservo-rig neuroservo-gateway neuroservo-v1
                    neuroservo-vh neuroservo-pfc_predict neuroservo-pfc_summary neuroservo-pfc_plan

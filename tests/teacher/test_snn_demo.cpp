@@ -4,9 +4,9 @@
 // episode monitor reports it.
 #include <gtest/gtest.h>
 
-#include <regex>
 #include <string>
 
+#include "../support/monitor_summary.hpp"
 #include "../support/service_test.hpp"
 
 using neuroservo::testing::bin;
@@ -29,10 +29,10 @@ TEST_F(SnnDemo, TheLoopOnTheSpikingNetworksReachesTheDemosGoalWithoutCollision) 
   const std::string out = launch.output();
   ASSERT_TRUE(status.has_value()) << "the loop did not end\n" << out;
   EXPECT_EQ(launch.exit_code(), 0) << out;
-  std::smatch m;
-  ASSERT_TRUE(std::regex_search(out, m, std::regex("episode summary: (\\{[^\\n]*\\})"))) << out;
-  EXPECT_NE(m[1].str().find("\"goal_reached\":true"), std::string::npos) << m[1];
-  EXPECT_NE(m[1].str().find("\"collisions\":0"), std::string::npos) << m[1];
+  const auto s = neuroservo::testing::monitor_summary(out);
+  ASSERT_FALSE(s.is_null()) << out;
+  EXPECT_TRUE(s["goal_reached"].get<bool>()) << s.dump();
+  EXPECT_EQ(s["collisions"].get<int>(), 0) << s.dump();
   // Every region ran its network: each snn service says which model it loaded.
   for (const char* region : {"v1", "vh", "pfc_predict", "pfc_summary", "pfc_plan", "cerebellum"})
     EXPECT_NE(out.find(std::string("config/snn/") + region + ".yaml"), std::string::npos) << region;
