@@ -905,6 +905,42 @@ std::shared_ptr<regions::HighVisualCortex> vh_teacher(const Context& c) {
   return regions::make_high_visual_cortex(cfg);
 }
 
+/// The columns every vh.h5 has (gen_vh's and gen_vh_traces'): a state's features x, its certified
+/// distance, the classical teacher's estimate on x, and where the state comes from.
+struct VhColumns {
+  std::vector<double> x, s, sph, s_teacher;
+  std::vector<std::uint8_t> overlap, teacher_valid;
+  std::vector<std::int64_t> episode, step;
+
+  void add(const task::StateX& x_true, const Eigen::Vector3d& s_true, double r, bool overlaps,
+           const regions::DistanceEstimate& teacher, std::int64_t ep, std::int64_t k) {
+    append(x, x_true.transpose());
+    append(s, s_true.transpose());
+    const geometry::Spherical sp = geometry::to_spherical(s_true);
+    sph.insert(sph.end(), {r, sp.theta, sp.phi});
+    overlap.push_back(overlaps ? 1 : 0);
+    append(s_teacher, (teacher.valid ? teacher.s : Eigen::Vector3d::Zero()).transpose());
+    teacher_valid.push_back(teacher.valid ? 1 : 0);
+    episode.push_back(ep);
+    step.push_back(k);
+  }
+  long size() const { return static_cast<long>(episode.size()); }
+  /// Writes them, `episode_what` and `step_what` saying what the set's episode and step are.
+  void write(H5Out& f, const std::string& episode_what, const std::string& step_what) const {
+    const hsize_t N = static_cast<hsize_t>(size());
+    f.write("x", x, {N, 12}, "px, rad", "features x (layout as in v1.h5)");
+    f.write("s", s, {N, 3}, "µm", "s = p_b* − p_a*, zero on overlap");
+    f.write("sph", sph, {N, 3}, "µm, rad, rad", "[r, θ, φ] of s (geometry::to_spherical; r = |s|)");
+    f.write("overlap", overlap, {N}, "", "1 when the cylinders intersect (r = 0)");
+    f.write("s_teacher", s_teacher, {N, 3}, "µm",
+            "regions::HighVisualCortexTeacher (eqs. 9-11) on x with the exact calibration; 0 where "
+            "teacher_valid = 0 (not a label: the classical reference)");
+    f.write("teacher_valid", teacher_valid, {N}, "", "1 when the teacher's estimate is valid");
+    f.write("episode", episode, {N}, "", episode_what);
+    f.write("step", step, {N}, "", step_what);
+  }
+};
+
 /// vh.h5: (1 - vh_episodes) n independent sampler states (PoseSampler), then vh_episodes n states
 /// along loop episodes (vh_driver). The sampler alone is not the loop's distribution: the VH
 /// trained on it erred +137 / 148 um (mean / std) within s_T on the states an all-SNN loop
@@ -913,22 +949,14 @@ void gen_vh(Context& c, const fs::path& path) {
   const long n = c.opt.count;
   const long n_episode = std::lround(c.opt.vh_episodes * static_cast<double>(n));
   const long n_sampler = n - n_episode;
-  std::vector<double> x, s, sph, pa, pb, ca, cb, Ja, s_teacher;
-  std::vector<std::uint8_t> overlap, teacher_valid;
-  std::vector<std::int64_t> episode, step;
+  VhColumns cols;
+  std::vector<double> pa, pb, ca, cb, Ja;  // what only a state of this rig's truth has
   Progress bar("vh", n);
   long done = 0, skipped = 0;
   auto make_teacher = [&c] { return vh_teacher(c); };
   auto add = [&](const VhSample& sample, std::int64_t ep, std::int64_t k) {
     const sim::Truth& t = sample.truth;
-    const regions::DistanceEstimate& est = sample.teacher;
-    append(x, t.x.transpose());
-    append(s_teacher, (est.valid ? est.s : Eigen::Vector3d::Zero()).transpose());
-    teacher_valid.push_back(est.valid ? 1 : 0);
-    append(s, t.closest->s.transpose());
-    const geometry::Spherical sp = geometry::to_spherical(t.closest->s);
-    sph.insert(sph.end(), {t.closest->r, sp.theta, sp.phi});
-    overlap.push_back(t.closest->overlap ? 1 : 0);
+    cols.add(t.x, t.closest->s, t.closest->r, t.closest->overlap, sample.teacher, ep, k);
     append(pa, t.closest->pa.transpose());
     append(pb, t.closest->pb.transpose());
     for (int o = 0; o < 2; ++o) {
@@ -937,8 +965,6 @@ void gen_vh(Context& c, const fs::path& path) {
       append(out, t.cylinder[o].d.transpose());
       append(Ja, t.J_alpha[o]);
     }
-    episode.push_back(ep);
-    step.push_back(k);
     bar.update(++done);
   };
   // Candidate j is a state of its own scenario stream (item_seed): the sampler is nearly all of
@@ -1008,25 +1034,17 @@ void gen_vh(Context& c, const fs::path& path) {
              "µm) on the rig's true cylinders; x from sim::Rig::truth()");
   wide_attrs(f, c);
   if (n_episode > 0) H5Out::attr(f.file(), "vh_episodes", {c.opt.vh_episodes}, {1});
+  cols.write(f,
+             "the state's episode: its own index for a sampler state, n_sampler + e for a state "
+             "of loop episode e (training holds out whole episodes)",
+             "control step within the episode (-1: a sampler state)");
   const hsize_t N = static_cast<hsize_t>(n);
-  f.write("x", x, {N, 12}, "px, rad", "features x (layout as in v1.h5)");
-  f.write("s", s, {N, 3}, "µm", "s = p_b* − p_a*, zero on overlap");
-  f.write("sph", sph, {N, 3}, "µm, rad, rad", "[r, θ, φ] of s (geometry::to_spherical; r = |s|)");
-  f.write("overlap", overlap, {N}, "", "1 when the cylinders intersect (r = 0)");
   f.write("pa", pa, {N, 3}, "µm", "closest point on a (world frame)");
   f.write("pb", pb, {N, 3}, "µm", "closest point on b (world frame)");
   f.write("cylinder_a", ca, {N, 2, 3}, "µm, -", "true cylinder a: [end-face centre p; unit axis d]");
   f.write("cylinder_b", cb, {N, 2, 3}, "µm, -", "true cylinder b: [end-face centre p; unit axis d]");
-  f.write("s_teacher", s_teacher, {N, 3}, "µm",
-          "regions::HighVisualCortexTeacher (eqs. 9-11) on x with the exact calibration; 0 where "
-          "teacher_valid = 0 (not a label: the classical reference)");
-  f.write("teacher_valid", teacher_valid, {N}, "", "1 when the teacher's estimate is valid");
   f.write("J_alpha", Ja, {N, 2, 2, 2}, "rad/rad",
           "ᶜᵅJ_w at the sample's pose [object, (α1, α2), (yaw, pitch)]");
-  f.write("episode", episode, {N}, "",
-          "the state's episode: its own index for a sampler state, n_sampler + e for a state of "
-          "loop episode e (training holds out whole episodes)");
-  f.write("step", step, {N}, "", "control step within the episode (-1: a sampler state)");
 }
 
 /// vh.h5 from an eval run's traces (--from-traces): the states the loop itself visited, with
@@ -1039,22 +1057,11 @@ void gen_vh_traces(Context& c, const fs::path& path) {
   const evaluation::TraceStates visited =
       evaluation::load_trace_states(c.opt.from_traces, c.opt.traces_max_r_um, false);
   const auto teacher = vh_teacher(c);
-  std::vector<double> x, s, sph, s_teacher;
-  std::vector<std::uint8_t> overlap, teacher_valid;
-  std::vector<std::int64_t> episode, step;
-  for (const auto& [e, r] : visited.states) {
-    append(x, r.x_true.transpose());
-    append(s, r.s.transpose());
-    const geometry::Spherical sp = geometry::to_spherical(r.s);
-    sph.insert(sph.end(), {r.r, sp.theta, sp.phi});
-    overlap.push_back(r.overlap ? 1 : 0);
-    const regions::DistanceEstimate est = teacher->step(r.k, r.x_true);
-    append(s_teacher, (est.valid ? est.s : Eigen::Vector3d::Zero()).transpose());
-    teacher_valid.push_back(est.valid ? 1 : 0);
-    episode.push_back(e);
-    step.push_back(static_cast<std::int64_t>(r.k));
-  }
-  const long n = static_cast<long>(episode.size());
+  VhColumns cols;
+  for (const auto& [e, r] : visited.states)
+    cols.add(r.x_true, r.s, r.r, r.overlap, teacher->step(r.k, r.x_true), e,
+             static_cast<std::int64_t>(r.k));
+  const long n = cols.size();
   if (n == 0)
     throw std::runtime_error("--from-traces '" + c.opt.from_traces + "': no state with true r <= " +
                              std::to_string(c.opt.traces_max_r_um) + " um and known features");
@@ -1072,17 +1079,8 @@ void gen_vh_traces(Context& c, const fs::path& path) {
              "columns r_um, s_*_um, overlap); x the rig's true features (true_*)");
   f.attr("from_traces", fs::absolute(c.opt.from_traces).string());
   H5Out::attr(f.file(), "traces_max_r_um", {c.opt.traces_max_r_um}, {1});
-  const hsize_t N = static_cast<hsize_t>(n);
-  f.write("x", x, {N, 12}, "px, rad", "features x (layout as in v1.h5)");
-  f.write("s", s, {N, 3}, "µm", "s = p_b* − p_a*, zero on overlap");
-  f.write("sph", sph, {N, 3}, "µm, rad, rad", "[r, θ, φ] of s (geometry::to_spherical; r = |s|)");
-  f.write("overlap", overlap, {N}, "", "1 when the cylinders intersect (r = 0)");
-  f.write("s_teacher", s_teacher, {N, 3}, "µm",
-          "regions::HighVisualCortexTeacher (eqs. 9-11) on x with the exact calibration; 0 where "
-          "teacher_valid = 0 (not a label: the classical reference)");
-  f.write("teacher_valid", teacher_valid, {N}, "", "1 when the teacher's estimate is valid");
-  f.write("episode", episode, {N}, "", "the trace's episode (training holds out whole episodes)");
-  f.write("step", step, {N}, "", "control step k within the episode");
+  cols.write(f, "the trace's episode (training holds out whole episodes)",
+             "control step k within the episode");
 }
 
 /// One pfc_predict window: s_{t−4} … s_t and s_{t+1} … s_{t+3}, row-major.
