@@ -409,10 +409,11 @@ static neuroservo::cli::Registration reg{
       av->add_option("--gateway", opt->files.gateway, "Gateway config (axis_max)")
           ->capture_default_str();
       av->add_option("--backends", opt->backends,
-                     "The regions' backends, the folder their six files come from: teacher (deploy/config/teacher/, the "
-                     "classical teachers, deploy/teacher.yaml's loop) or snn (deploy/config/snn/, "
-                     "every region on its spiking network with the shipped models, the demo's "
-                     "loop of deploy/local.yaml). --v1 ... --cerebellum replace single files")
+                     "The regions' backends, the folder their six files come from: teacher "
+                     "(deploy/config/teacher/, the classical teachers, deploy/teacher.yaml's loop) "
+                     "or snn (deploy/config/snn/, every region on its spiking network with the "
+                     "shipped models, the demo's loop of deploy/local.yaml). --v1 ... --cerebellum "
+                     "replace single files")
           ->capture_default_str()
           ->check(CLI::IsMember(evaluation::kBackends));
       // The region files' defaults follow --backends (set in the callback, unless given).
