@@ -7,8 +7,8 @@
 #   build/release/bin/neuroservo launch deploy/local.yaml
 # The same loop on the classical teachers, the networks' reference: deploy/teacher.yaml.
 # Other scenario: edit deploy/config/teacher/rig.yaml (scenario.seed, scenario.episode).
-# In one process over many episodes: `neuroservo eval avoidance` with the deploy/config/snn/ files
-# (docs/evaluation.md, docs/snn.md "VH in the cylinders' frames" for its measured results).
+# In one process over many episodes: `neuroservo eval avoidance --backends snn` (docs/evaluation.md;
+# its measured results: docs/snn.md, "The all-SNN loop on a fresh seed").
 stop_timeout_s: 5
 services:
   - name: episode_monitor
