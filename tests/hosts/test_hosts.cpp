@@ -39,8 +39,7 @@ class Hosts : public neuroservo::testing::HostsTest {
     const auto s = summary();
     ASSERT_FALSE(s.is_null()) << log("episode_monitor") << log("rig");
     EXPECT_EQ(launcher.exit_code(), 0) << launcher.output();
-    EXPECT_TRUE(s["goal_reached"].get<bool>()) << s.dump();
-    EXPECT_EQ(s["collisions"].get<int>(), 0) << s.dump();
+    EXPECT_TRUE(neuroservo::testing::reached_goal_without_collision(s));
     EXPECT_GT(s["steps"].get<int>(), 20) << s.dump();
   }
 

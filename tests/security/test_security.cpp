@@ -144,10 +144,9 @@ TEST_F(Security, TheSecureLoopReachesItsGoalWhileAParticipantWithoutCredentialsG
   ASSERT_TRUE(status.has_value()) << "the secure loop did not end\n" << out;
   EXPECT_EQ(launch.exit_code(), 0) << out;
   // The monitor's summary: goal reached, no collision (the attacker's drive did not reach the rig).
-  const auto s = neuroservo::testing::monitor_summary(out);
-  ASSERT_FALSE(s.is_null()) << out;
-  EXPECT_TRUE(s["goal_reached"].get<bool>()) << s.dump();
-  EXPECT_EQ(s["collisions"].get<int>(), 0) << s.dump();
+  EXPECT_TRUE(neuroservo::testing::reached_goal_without_collision(
+      neuroservo::testing::monitor_summary(out)))
+      << out;
   EXPECT_NE(out.find("DDS Security " + creds("gateway")), std::string::npos)
       << "the services did not run secure\n" << out;
   EXPECT_EQ(loot.samples.load(), 0);

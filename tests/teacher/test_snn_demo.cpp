@@ -29,10 +29,9 @@ TEST_F(SnnDemo, TheLoopOnTheSpikingNetworksReachesTheDemosGoalWithoutCollision) 
   const std::string out = launch.output();
   ASSERT_TRUE(status.has_value()) << "the loop did not end\n" << out;
   EXPECT_EQ(launch.exit_code(), 0) << out;
-  const auto s = neuroservo::testing::monitor_summary(out);
-  ASSERT_FALSE(s.is_null()) << out;
-  EXPECT_TRUE(s["goal_reached"].get<bool>()) << s.dump();
-  EXPECT_EQ(s["collisions"].get<int>(), 0) << s.dump();
+  EXPECT_TRUE(neuroservo::testing::reached_goal_without_collision(
+      neuroservo::testing::monitor_summary(out)))
+      << out;
   // Every region ran its network: each snn service says which model it loaded.
   for (const char* region : {"v1", "vh", "pfc_predict", "pfc_summary", "pfc_plan", "cerebellum"})
     EXPECT_NE(out.find(std::string("config/snn/") + region + ".yaml"), std::string::npos) << region;
